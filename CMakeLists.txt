@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(affordance_service VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(AFFORD_BUILD_TESTS "Build the test suites" ON)
+option(AFFORD_BUILD_BENCH "Build the benchmarks" ON)
+set(AFFORD_SANITIZE "" CACHE STRING "Sanitizer to build with: address, undefined or thread")
+
+include(cmake/warnings.cmake)
+if(AFFORD_SANITIZE)
+  add_compile_options(-fsanitize=${AFFORD_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${AFFORD_SANITIZE})
+endif()
+
+# The service renders with its own code: VTK is not needed, and Debian's VTK config breaks on
+# a missing MPI target (pitfalls.md).
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
+
+find_package(Threads REQUIRED)
+find_package(absl CONFIG REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(assimp REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
+
+add_subdirectory(proto)
+add_subdirectory(core)
+add_subdirectory(storage)
+add_subdirectory(server)
+add_subdirectory(client)
+
+if(AFFORD_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(AFFORD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

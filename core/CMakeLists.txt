@@ -1,0 +1,17 @@
+# The perception and learning pipeline. Knows nothing of gRPC or SQLite.
+add_library(afford_core STATIC
+  convex_hull.cc
+  mass_properties.cc
+  mesh.cc
+  mesh_io.cc
+  model_analysis.cc
+  pose_render.cc
+  procedural_meshes.cc
+  rasterizer.cc
+  stable_poses.cc
+)
+add_library(afford::core ALIAS afford_core)
+target_include_directories(afford_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(afford_core
+  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
+  PRIVATE afford_warnings assimp::assimp PkgConfig::QHULL ${OpenCV_LIBS} OpenSSL::Crypto)

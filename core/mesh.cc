@@ -1,0 +1,141 @@
+#include "core/mesh.h"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <Eigen/Geometry>
+
+namespace afford {
+namespace {
+
+struct PositionKey {
+  double x, y, z;
+  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+
+struct PositionHash {
+  size_t operator()(const PositionKey& k) const {
+    uint64_t h = 1469598103934665603ull;
+    for (double d : {k.x, k.y, k.z}) {
+      if (d == 0.0) d = 0.0;  // -0 and +0 are the same position
+      uint64_t bits;
+      std::memcpy(&bits, &d, sizeof bits);
+      h = (h ^ bits) * 1099511628211ull;
+      h ^= h >> 29;
+    }
+    return h;
+  }
+};
+
+struct FaceKey {
+  std::array<int, 3> sorted;
+  bool operator==(const FaceKey& o) const { return sorted == o.sorted; }
+};
+
+struct FaceHash {
+  size_t operator()(const FaceKey& k) const {
+    uint64_t h = 1469598103934665603ull;
+    for (int i : k.sorted) h = (h ^ static_cast<uint64_t>(i)) * 1099511628211ull;
+    return h;
+  }
+};
+
+}  // namespace
+
+Eigen::Vector3d TriangleMesh::FaceNormal(int f) const {
+  const Eigen::Vector3i& t = faces[f];
+  Eigen::Vector3d n = (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]);
+  const double len = n.norm();
+  return len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+}
+
+double TriangleMesh::FaceArea(int f) const {
+  const Eigen::Vector3i& t = faces[f];
+  return 0.5 * (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]).norm();
+}
+
+BoundingBox ComputeBoundingBox(const std::vector<Eigen::Vector3d>& points) {
+  BoundingBox box;
+  if (points.empty()) return box;
+  box.min = box.max = points.front();
+  for (const Eigen::Vector3d& p : points) {
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  return box;
+}
+
+CleanupReport WeldAndDropDegenerate(TriangleMesh& mesh, double min_area_m2) {
+  CleanupReport report;
+  std::unordered_map<PositionKey, int, PositionHash> index_of;
+  index_of.reserve(mesh.vertices.size());
+  std::vector<int> remap(mesh.vertices.size());
+  std::vector<Eigen::Vector3d> welded;
+  welded.reserve(mesh.vertices.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = mesh.vertices[i];
+    auto [it, inserted] = index_of.try_emplace(PositionKey{v.x(), v.y(), v.z()},
+                                               static_cast<int>(welded.size()));
+    if (inserted) welded.push_back(v);
+    remap[i] = it->second;
+  }
+  report.merged_vertices = static_cast<int>(mesh.vertices.size() - welded.size());
+  mesh.vertices = std::move(welded);
+
+  std::unordered_set<FaceKey, FaceHash> seen;
+  seen.reserve(mesh.faces.size());
+  std::vector<Eigen::Vector3i> kept;
+  kept.reserve(mesh.faces.size());
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3i g(remap[f[0]], remap[f[1]], remap[f[2]]);
+    if (g[0] == g[1] || g[1] == g[2] || g[0] == g[2]) {
+      ++report.dropped_degenerate_faces;
+      continue;
+    }
+    const Eigen::Vector3d& a = mesh.vertices[g[0]];
+    const double area2 = (mesh.vertices[g[1]] - a).cross(mesh.vertices[g[2]] - a).norm();
+    if (0.5 * area2 <= min_area_m2) {
+      ++report.dropped_degenerate_faces;
+      continue;
+    }
+    FaceKey key{{g[0], g[1], g[2]}};
+    std::sort(key.sorted.begin(), key.sorted.end());
+    if (!seen.insert(key).second) {
+      ++report.dropped_duplicate_faces;
+      continue;
+    }
+    kept.push_back(g);
+  }
+  mesh.faces = std::move(kept);
+
+  // Vertices no face uses (stray points, corners of dropped faces) would distort the hull.
+  std::vector<int> compact(mesh.vertices.size(), -1);
+  std::vector<Eigen::Vector3d> used;
+  used.reserve(mesh.vertices.size());
+  for (Eigen::Vector3i& f : mesh.faces) {
+    for (int c = 0; c < 3; ++c) {
+      int& slot = compact[f[c]];
+      if (slot < 0) {
+        slot = static_cast<int>(used.size());
+        used.push_back(mesh.vertices[f[c]]);
+      }
+      f[c] = slot;
+    }
+  }
+  report.unused_vertices = static_cast<int>(mesh.vertices.size() - used.size());
+  mesh.vertices = std::move(used);
+  return report;
+}
+
+void AppendMesh(TriangleMesh& mesh, const TriangleMesh& other) {
+  const int offset = static_cast<int>(mesh.vertices.size());
+  mesh.vertices.insert(mesh.vertices.end(), other.vertices.begin(), other.vertices.end());
+  for (const Eigen::Vector3i& f : other.faces) {
+    mesh.faces.push_back(f + Eigen::Vector3i::Constant(offset));
+  }
+}
+
+}  // namespace afford

@@ -1,0 +1,213 @@
+#include "core/mesh_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <memory>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace afford {
+
+const std::vector<std::string>& SupportedMeshFormats() {
+  static const std::vector<std::string> kFormats = {"obj", "ply", "stl", "off", "glb", "gltf"};
+  return kFormats;
+}
+
+namespace {
+
+// Walks the node tree so that node transforms (glTF, some OBJ exporters) are applied.
+void CollectTriangles(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
+                      ImportedMesh& out, bool& bad_index, bool& non_finite) {
+  const aiMatrix4x4 transform = parent * node.mTransformation;
+  for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
+    const int base = static_cast<int>(out.mesh.vertices.size());
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D p = transform * mesh.mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) non_finite = true;
+      out.mesh.vertices.emplace_back(p.x, p.y, p.z);
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) {
+        ++out.skipped_primitives;
+        continue;
+      }
+      Eigen::Vector3i tri;
+      for (int c = 0; c < 3; ++c) {
+        if (face.mIndices[c] >= mesh.mNumVertices) bad_index = true;
+        tri[c] = base + static_cast<int>(face.mIndices[c]);
+      }
+      if (!bad_index) out.mesh.faces.push_back(tri);
+      ++out.input_triangles;
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) {
+    CollectTriangles(scene, *node.mChildren[c], transform, out, bad_index, non_finite);
+  }
+}
+
+// assimp's PLY and OFF readers accept an index past the vertex list and clamp or crash
+// later; a plain text pre-check gives the user the exact line instead.
+absl::Status CheckOffIndices(std::string_view bytes) {
+  std::string text(bytes.substr(0, std::min<size_t>(bytes.size(), 1 << 30)));
+  size_t i = 0;
+  auto next_line = [&](std::string_view& line) {
+    while (i < text.size()) {
+      size_t end = text.find('\n', i);
+      if (end == std::string::npos) end = text.size();
+      line = std::string_view(text).substr(i, end - i);
+      i = end + 1;
+      const size_t hash = line.find('#');
+      if (hash != std::string_view::npos) line = line.substr(0, hash);
+      if (line.find_first_not_of(" \t\r") != std::string_view::npos) return true;
+    }
+    return false;
+  };
+  std::string_view line;
+  if (!next_line(line)) return absl::OkStatus();
+  if (absl::StripAsciiWhitespace(std::string(line)) == "OFF" && !next_line(line)) return absl::OkStatus();
+  long nv = 0, nf = 0;
+  if (std::sscanf(std::string(line).c_str(), "%ld %ld", &nv, &nf) != 2) return absl::OkStatus();
+  for (long v = 0; v < nv; ++v) {
+    if (!next_line(line)) return absl::OkStatus();
+  }
+  for (long f = 0; f < nf; ++f) {
+    if (!next_line(line)) return absl::OkStatus();
+    std::string s(line);
+    char* p = s.data();
+    char* end = nullptr;
+    const long n = std::strtol(p, &end, 10);
+    p = end;
+    for (long k = 0; k < n; ++k) {
+      const long idx = std::strtol(p, &end, 10);
+      if (end == p) break;
+      p = end;
+      if (idx < 0 || idx >= nv) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "OFF face ", f, " uses vertex index ", idx, "; the file declares ", nv,
+            " vertices, so indices must be in [0, ", nv - 1, "]"));
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImportOptions& options) {
+  if (bytes.empty()) return absl::InvalidArgumentError("mesh file is empty (0 bytes)");
+  const std::string format = absl::AsciiStrToLower(options.format);
+  const auto& formats = SupportedMeshFormats();
+  if (std::find(formats.begin(), formats.end(), format) == formats.end()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("unsupported mesh format '", options.format,
+                     "'; accepted: ", absl::StrJoin(formats, ", ")));
+  }
+  if (!(options.scale_to_m > 0) || !std::isfinite(options.scale_to_m)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("scale_to_m must be a positive finite number; got ", options.scale_to_m));
+  }
+  if (format == "off") {
+    absl::Status s = CheckOffIndices(bytes);
+    if (!s.ok()) return s;
+  }
+
+  Assimp::Importer importer;
+  // Keep only triangles and polygons; lines and points are counted and skipped by us.
+  const unsigned flags = aiProcess_Triangulate | aiProcess_ValidateDataStructure;
+  const aiScene* scene = nullptr;
+  try {
+    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, format.c_str());
+  } catch (const std::exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat("could not parse ", format, " file: ", e.what()));
+  }
+  if (scene == nullptr || scene->mRootNode == nullptr) {
+    return absl::InvalidArgumentError(absl::StrCat("could not parse ", format,
+                                                   " file: ", importer.GetErrorString()));
+  }
+
+  ImportedMesh out;
+  bool bad_index = false;
+  bool non_finite = false;
+  CollectTriangles(*scene, *scene->mRootNode, aiMatrix4x4(), out, bad_index, non_finite);
+  if (bad_index) {
+    return absl::InvalidArgumentError(
+        "mesh has a face whose vertex index is out of range of its vertex list");
+  }
+  if (non_finite) {
+    return absl::InvalidArgumentError("mesh has NaN or infinite vertex coordinates");
+  }
+  if (out.mesh.faces.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mesh has no faces (", out.skipped_primitives,
+        " lines or points were skipped); a mesh needs triangles or polygons"));
+  }
+  if (out.mesh.faces.size() > options.max_faces) {
+    return absl::InvalidArgumentError(absl::StrCat("mesh has ", out.mesh.faces.size(),
+                                                   " triangles; at most ", options.max_faces,
+                                                   " are accepted"));
+  }
+  for (Eigen::Vector3d& v : out.mesh.vertices) v *= options.scale_to_m;
+
+  // Relative to the size, so that millimetre and metre meshes drop the same slivers.
+  const double diagonal = ComputeBoundingBox(out.mesh.vertices).Diagonal();
+  const double min_area = 1e-14 * diagonal * diagonal;
+  out.cleanup = WeldAndDropDegenerate(out.mesh, min_area);
+  if (out.mesh.faces.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mesh has zero area: all ", out.input_triangles, " triangles are degenerate"));
+  }
+  const BoundingBox box = ComputeBoundingBox(out.mesh.vertices);
+  const double largest_side = box.Extent().maxCoeff();
+  if (largest_side > options.max_extent_m) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mesh is ", largest_side, " m across after scaling by ", options.scale_to_m,
+        "; at most ", options.max_extent_m, " m is accepted (wrong --units or --scale?)"));
+  }
+  if (box.Diagonal() < options.min_extent_m) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mesh is ", box.Diagonal(), " m across after scaling by ", options.scale_to_m,
+        "; at least ", options.min_extent_m, " m is needed (wrong --units or --scale?)"));
+  }
+  if (out.skipped_primitives > 0) {
+    out.warnings.push_back(
+        absl::StrCat("skipped ", out.skipped_primitives, " line or point primitives"));
+  }
+  const int dropped = out.cleanup.dropped_degenerate_faces + out.cleanup.dropped_duplicate_faces;
+  if (dropped > 0) {
+    out.warnings.push_back(absl::StrCat("dropped ", out.cleanup.dropped_degenerate_faces,
+                                        " degenerate and ", out.cleanup.dropped_duplicate_faces,
+                                        " duplicate faces"));
+  }
+  return out;
+}
+
+std::string WritePlyBinary(const TriangleMesh& mesh) {
+  std::string out = absl::StrCat(
+      "ply\nformat binary_little_endian 1.0\nelement vertex ", mesh.vertices.size(),
+      "\nproperty float x\nproperty float y\nproperty float z\nelement face ", mesh.faces.size(),
+      "\nproperty list uchar int vertex_indices\nend_header\n");
+  out.reserve(out.size() + mesh.vertices.size() * 12 + mesh.faces.size() * 13);
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    const float xyz[3] = {static_cast<float>(v.x()), static_cast<float>(v.y()),
+                          static_cast<float>(v.z())};
+    out.append(reinterpret_cast<const char*>(xyz), sizeof xyz);
+  }
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    out.push_back(3);
+    const int32_t idx[3] = {f[0], f[1], f[2]};
+    out.append(reinterpret_cast<const char*>(idx), sizeof idx);
+  }
+  return out;
+}
+
+}  // namespace afford

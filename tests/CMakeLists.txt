@@ -1,0 +1,14 @@
+include(GoogleTest)
+
+# One test executable per module (style.md).
+function(afford_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gmock GTest::gtest_main afford_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+afford_test(core_test
+  SOURCES core/mesh_io_test.cc core/stable_poses_test.cc
+  LIBS afford::core)
