@@ -12,3 +12,7 @@ endfunction()
 afford_test(core_test
   SOURCES core/mesh_io_test.cc core/stable_poses_test.cc
   LIBS afford::core)
+
+afford_test(storage_test
+  SOURCES storage/model_store_test.cc
+  LIBS afford::storage SQLite::SQLite3)

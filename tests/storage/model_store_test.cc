@@ -1,0 +1,216 @@
+#include "storage/model_store.h"
+
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/testing/status_matchers.h"
+
+namespace afford::storage {
+namespace {
+
+using ::afford::testing::IsOk;
+using ::afford::testing::StatusIs;
+
+ModelRecord MakeRecord(const std::string& name, const std::string& hash, int poses = 2) {
+  ModelRecord m;
+  m.name = name;
+  m.category = "mug";
+  m.mesh_format = "ply";
+  m.mesh_bytes = std::string(1000, 'x') + name;
+  m.mesh_sha256 = hash;
+  m.scale_to_m = 0.01;
+  m.up_axis = "+Y";
+  m.vertex_count = 8;
+  m.face_count = 12;
+  m.watertight = true;
+  m.volume_m3 = 1e-3;
+  m.hull_volume_m3 = 1.1e-3;
+  m.surface_area_m2 = 0.06;
+  m.center_of_mass = {0.1, 0.2, 0.3};
+  m.center_of_mass_method = "solid";
+  m.bbox_min = {-1, -2, -3};
+  m.bbox_max = {1, 2, 3};
+  m.warnings = {"first", "second"};
+  for (int i = 0; i < poses; ++i) {
+    StablePoseRecord p;
+    p.index = i;
+    p.up = Eigen::Vector3d(0, i % 2 ? -1 : 1, 0);
+    p.probability = 1.0 / poses;
+    p.tipping_angle_rad = 0.5;
+    p.stability_margin_m = 0.05;
+    p.com_height_m = 0.07;
+    p.support_area_m2 = 0.01;
+    p.table_from_model(0, 3) = 0.25 * i;
+    p.table_from_model(1, 2) = 0.5;
+    p.support_polygon = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    m.stable_poses.push_back(p);
+  }
+  return m;
+}
+
+class ModelStoreTest : public ::testing::TestWithParam<bool> {
+ protected:
+  void SetUp() override {
+    if (GetParam()) {
+      path_ = (std::filesystem::temp_directory_path() /
+               ("afford_store_test_" + std::to_string(::getpid()) + ".db")).string();
+      std::filesystem::remove(path_);
+    } else {
+      path_ = ":memory:";
+    }
+    auto store = OpenSqliteModelStore(path_);
+    ASSERT_THAT(store, IsOk());
+    store_ = std::move(*store);
+  }
+  void TearDown() override {
+    store_.reset();
+    if (GetParam()) {
+      for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+    }
+  }
+  std::string path_;
+  std::unique_ptr<ModelStore> store_;
+};
+
+TEST_P(ModelStoreTest, AddThenGetReturnsEveryField) {
+  const ModelRecord in = MakeRecord("mug1", "hash1", 3);
+  auto id = store_->AddModel(in);
+  ASSERT_THAT(id, IsOk());
+  auto out = store_->GetModel("mug1", /*with_mesh=*/true);
+  ASSERT_THAT(out, IsOk());
+  EXPECT_EQ(out->id, *id);
+  EXPECT_EQ(out->mesh_bytes, in.mesh_bytes);
+  EXPECT_EQ(out->mesh_size, static_cast<int64_t>(in.mesh_bytes.size()));
+  EXPECT_EQ(out->mesh_sha256, "hash1");
+  EXPECT_EQ(out->up_axis, "+Y");
+  EXPECT_DOUBLE_EQ(out->scale_to_m, 0.01);
+  EXPECT_EQ(out->center_of_mass, in.center_of_mass);
+  EXPECT_EQ(out->bbox_max, in.bbox_max);
+  EXPECT_EQ(out->warnings, in.warnings);
+  EXPECT_EQ(out->stable_pose_count, 3);
+  ASSERT_EQ(out->stable_poses.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(out->stable_poses[i].index, i);
+    EXPECT_EQ(out->stable_poses[i].up, in.stable_poses[i].up);
+    EXPECT_EQ(out->stable_poses[i].table_from_model, in.stable_poses[i].table_from_model);
+    EXPECT_EQ(out->stable_poses[i].support_polygon, in.stable_poses[i].support_polygon);
+  }
+  EXPECT_FALSE(out->created_at.empty());
+  auto without_mesh = store_->GetModel("mug1", /*with_mesh=*/false);
+  ASSERT_THAT(without_mesh, IsOk());
+  EXPECT_TRUE(without_mesh->mesh_bytes.empty());
+}
+
+TEST_P(ModelStoreTest, DuplicatesAreRejectedAndChangeNothing) {
+  ASSERT_THAT(store_->AddModel(MakeRecord("a", "h1")), IsOk());
+  EXPECT_THAT(store_->AddModel(MakeRecord("a", "h2")),
+              StatusIs(absl::StatusCode::kAlreadyExists, "named 'a'"));
+  EXPECT_THAT(store_->AddModel(MakeRecord("b", "h1")),
+              StatusIs(absl::StatusCode::kAlreadyExists, "registered as 'a'"));
+  EXPECT_EQ(*store_->CountModels(), 1);
+  EXPECT_THAT(store_->GetModel("b", false), StatusIs(absl::StatusCode::kNotFound));
+}
+
+TEST_P(ModelStoreTest, ReplaceKeepsTheIdAndSwapsThePoses) {
+  auto id = store_->AddModel(MakeRecord("a", "h1", 2));
+  ASSERT_THAT(id, IsOk());
+  auto replaced = store_->ReplaceModel(MakeRecord("a", "h2", 5));
+  ASSERT_THAT(replaced, IsOk());
+  EXPECT_EQ(*replaced, *id);
+  auto out = store_->GetModel("a", false);
+  ASSERT_THAT(out, IsOk());
+  EXPECT_EQ(out->mesh_sha256, "h2");
+  EXPECT_EQ(out->stable_poses.size(), 5u);
+  EXPECT_THAT(store_->ReplaceModel(MakeRecord("zzz", "h3")), StatusIs(absl::StatusCode::kNotFound));
+}
+
+TEST_P(ModelStoreTest, ListFiltersByCategoryAndDeleteCascades) {
+  ModelRecord bowl = MakeRecord("bowl", "h2");
+  bowl.category = "bowl";
+  ASSERT_THAT(store_->AddModel(MakeRecord("mug", "h1")), IsOk());
+  ASSERT_THAT(store_->AddModel(bowl), IsOk());
+  auto all = store_->ListModels("");
+  ASSERT_THAT(all, IsOk());
+  ASSERT_EQ(all->size(), 2u);
+  EXPECT_EQ((*all)[0].name, "bowl");
+  EXPECT_EQ((*all)[0].stable_pose_count, 2);
+  EXPECT_EQ(store_->ListModels("mug")->size(), 1u);
+  EXPECT_THAT(store_->DeleteModel("mug"), IsOk());
+  EXPECT_THAT(store_->DeleteModel("mug"), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_EQ(*store_->CountModels(), 1);
+  // The same mesh may be registered again once its model is gone.
+  EXPECT_THAT(store_->AddModel(MakeRecord("mug2", "h1")), IsOk());
+}
+
+INSTANTIATE_TEST_SUITE_P(MemoryAndFile, ModelStoreTest, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "File" : "Memory"; });
+
+class SqliteFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = (std::filesystem::temp_directory_path() /
+             ("afford_file_test_" + std::to_string(::getpid()) + ".db")).string();
+    Remove();
+  }
+  void TearDown() override { Remove(); }
+  void Remove() {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+  }
+  std::string path_;
+};
+
+TEST_F(SqliteFileTest, ModelsSurviveReopening) {
+  {
+    auto store = OpenSqliteModelStore(path_);
+    ASSERT_THAT(store, IsOk());
+    ASSERT_THAT((*store)->AddModel(MakeRecord("kept", "h1", 4)), IsOk());
+  }
+  auto store = OpenSqliteModelStore(path_);
+  ASSERT_THAT(store, IsOk());
+  auto model = (*store)->GetModel("kept", true);
+  ASSERT_THAT(model, IsOk());
+  EXPECT_EQ(model->stable_poses.size(), 4u);
+}
+
+TEST_F(SqliteFileTest, DiskFullLeavesNothingBehind) {
+  SqliteOptions options;
+  auto store = OpenSqliteModelStore(path_, options);
+  ASSERT_THAT(store, IsOk());
+  ASSERT_THAT((*store)->AddModel(MakeRecord("small", "h1")), IsOk());
+  store->reset();
+  options.max_page_count = 12;  // a few pages beyond what the schema and one model use
+  store = OpenSqliteModelStore(path_, options);
+  ASSERT_THAT(store, IsOk());
+  ModelRecord big = MakeRecord("big", "h2", 3);
+  big.mesh_bytes = std::string(200000, 'y');
+  EXPECT_THAT((*store)->AddModel(big), StatusIs(absl::StatusCode::kResourceExhausted));
+  EXPECT_THAT((*store)->GetModel("big", false), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_EQ(*(*store)->CountModels(), 1);
+}
+
+TEST_F(SqliteFileTest, AFileThatIsNoDatabaseIsDataLoss) {
+  std::ofstream(path_) << std::string(8192, 'j');
+  EXPECT_THAT(OpenSqliteModelStore(path_), StatusIs(absl::StatusCode::kDataLoss));
+}
+
+TEST_F(SqliteFileTest, ANewerSchemaIsRefused) {
+  ASSERT_THAT(OpenSqliteModelStore(path_), IsOk());
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 999", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(db);
+  EXPECT_THAT(OpenSqliteModelStore(path_),
+              StatusIs(absl::StatusCode::kFailedPrecondition, "newer"));
+}
+
+TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 1); }
+
+}  // namespace
+}  // namespace afford::storage
