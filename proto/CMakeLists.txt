@@ -11,14 +11,16 @@ protobuf_generate(TARGET afford_proto LANGUAGE grpc
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${PROTO_OUT})
 
 # Standard health checking (grpc.health.v1), generated from Debian's grpc-proto so that
-# reflection can describe it.
+# reflection can describe it. protoc is called directly: protobuf_generate mis-derives output
+# paths for a .proto outside the source tree.
 set(HEALTH_PROTO_DIR /usr/share/grpc-proto)
-add_library(afford_health_proto STATIC ${HEALTH_PROTO_DIR}/grpc/health/v1/health.proto)
-target_link_libraries(afford_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+set(HEALTH_OUT ${PROTO_OUT}/grpc/health/v1)
+add_custom_command(
+  OUTPUT ${HEALTH_OUT}/health.pb.cc ${HEALTH_OUT}/health.pb.h
+  COMMAND protobuf::protoc --cpp_out=${PROTO_OUT} -I${HEALTH_PROTO_DIR}
+          ${HEALTH_PROTO_DIR}/grpc/health/v1/health.proto
+  DEPENDS ${HEALTH_PROTO_DIR}/grpc/health/v1/health.proto
+  COMMENT "Generating grpc.health.v1 messages")
+add_library(afford_health_proto STATIC ${HEALTH_OUT}/health.pb.cc)
+target_link_libraries(afford_health_proto PUBLIC protobuf::libprotobuf)
 target_include_directories(afford_health_proto PUBLIC ${PROTO_OUT})
-protobuf_generate(TARGET afford_health_proto LANGUAGE cpp
-  IMPORT_DIRS ${HEALTH_PROTO_DIR} PROTOC_OUT_DIR ${PROTO_OUT})
-protobuf_generate(TARGET afford_health_proto LANGUAGE grpc
-  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
-  PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
-  IMPORT_DIRS ${HEALTH_PROTO_DIR} PROTOC_OUT_DIR ${PROTO_OUT})

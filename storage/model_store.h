@@ -73,6 +73,11 @@ class ModelStore {
   virtual absl::Status DeleteModel(const std::string& name) = 0;
 
   virtual absl::StatusOr<int64_t> CountModels() = 0;
+
+  // A small key-value table for database-wide facts (e.g. that the demo models were seeded).
+  // NOT_FOUND for a key never set.
+  virtual absl::StatusOr<std::string> GetSetting(const std::string& key) = 0;
+  virtual absl::Status PutSetting(const std::string& key, const std::string& value) = 0;
 };
 
 struct SqliteOptions {

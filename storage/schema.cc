@@ -42,6 +42,10 @@ CREATE TABLE stable_poses (
   PRIMARY KEY (model_id, pose_index)
 );
 CREATE INDEX models_by_category ON models(category);
+CREATE TABLE settings (
+  key TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
 )sql",
   };
   return kMigrations;

@@ -183,6 +183,23 @@ class SqliteModelStore final : public ModelStore {
     return row ? s.Int(0) : 0;
   }
 
+  absl::StatusOr<std::string> GetSetting(const std::string& key) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, "SELECT value FROM settings WHERE key = ?"));
+    s.Bind(1, key);
+    ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) return absl::NotFoundError(absl::StrCat("no setting '", key, "'"));
+    return s.Text(0);
+  }
+
+  absl::Status PutSetting(const std::string& key, const std::string& value) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "INSERT INTO settings (key, value) VALUES (?, ?) "
+             "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
+    return s.Bind(1, key).Bind(2, value).Run();
+  }
+
  private:
   absl::StatusOr<int64_t> FindId(const std::string& name) {
     ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, "SELECT id FROM models WHERE name = ?"));

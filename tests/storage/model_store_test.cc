@@ -149,6 +149,13 @@ TEST_P(ModelStoreTest, ListFiltersByCategoryAndDeleteCascades) {
   EXPECT_THAT(store_->AddModel(MakeRecord("mug2", "h1")), IsOk());
 }
 
+TEST_P(ModelStoreTest, SettingsAreUpserted) {
+  EXPECT_THAT(store_->GetSetting("k"), StatusIs(absl::StatusCode::kNotFound));
+  ASSERT_THAT(store_->PutSetting("k", "1"), IsOk());
+  ASSERT_THAT(store_->PutSetting("k", "2"), IsOk());
+  EXPECT_EQ(*store_->GetSetting("k"), "2");
+}
+
 INSTANTIATE_TEST_SUITE_P(MemoryAndFile, ModelStoreTest, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "File" : "Memory"; });
 

@@ -1,0 +1,144 @@
+#include "server/config.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "core/status_macros.h"
+
+namespace afford {
+namespace {
+
+absl::Status SetKey(const std::string& key, const std::string& value, ServerConfig& config) {
+  auto parse_int = [&](int64_t& out) -> absl::Status {
+    if (!absl::SimpleAtoi(value, &out) || out < 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("'", key, "' needs a non-negative integer; got '", value, "'"));
+    }
+    return absl::OkStatus();
+  };
+  if (key == "listen") {
+    if (value.find(':') == std::string::npos) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("listen address '", value, "' is not HOST:PORT (e.g. 127.0.0.1:0)"));
+    }
+    config.listen = value;
+  } else if (key == "db") {
+    config.db_path = value;
+  } else if (key == "demo_models") {
+    if (!absl::SimpleAtob(value, &config.demo_models)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("'demo_models' needs true or false; got '", value, "'"));
+    }
+  } else if (key == "max_mesh_mb") {
+    RETURN_IF_ERROR(parse_int(config.max_mesh_mb));
+  } else if (key == "max_message_mb") {
+    RETURN_IF_ERROR(parse_int(config.max_message_mb));
+  } else if (key == "shutdown_grace_s") {
+    int64_t v = 0;
+    RETURN_IF_ERROR(parse_int(v));
+    config.shutdown_grace_s = static_cast<int>(v);
+  } else {
+    return absl::InvalidArgumentError(absl::StrCat("unknown setting '", key, "'"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+std::string DefaultDatabasePath() {
+  if (const char* env = std::getenv("AFFORDD_DB"); env && *env) return env;
+  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg) {
+    return absl::StrCat(xdg, "/affordd/models.db");
+  }
+  const char* home = std::getenv("HOME");
+  return absl::StrCat(home && *home ? home : ".", "/.local/share/affordd/models.db");
+}
+
+absl::Status ApplyConfigText(const std::string& text, ServerConfig& config) {
+  int line_number = 0;
+  for (absl::string_view raw : absl::StrSplit(text, '\n')) {
+    ++line_number;
+    std::string line(raw.substr(0, raw.find('#')));
+    absl::StripAsciiWhitespace(&line);
+    if (line.empty()) continue;
+    const size_t eq = line.find('=');
+    if (eq == std::string::npos) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("config line ", line_number, " '", line, "' is not 'key = value'"));
+    }
+    std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+    absl::StripAsciiWhitespace(&key);
+    absl::StripAsciiWhitespace(&value);
+    absl::Status s = SetKey(key, value, config);
+    if (!s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("config line ", line_number, ": ", s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+const char* ServerUsage() {
+  return "usage: affordd [--config FILE] [--listen HOST:PORT] [--db PATH]\n"
+         "               [--demo-models | --no-demo-models] [--max-mesh-mb N]\n"
+         "               [--max-message-mb N] [--shutdown-grace-s N]\n"
+         "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
+         "             printed on the first line of output)\n"
+         "  --db       SQLite model database (default $AFFORDD_DB, else\n"
+         "             $XDG_DATA_HOME/affordd/models.db, else ~/.local/share/affordd/models.db)\n"
+         "  --no-demo-models  do not seed the procedural demo models into a new database\n";
+}
+
+absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args) {
+  ServerConfig config;
+  // The config file first, so that flags override it.
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--config") {
+      if (i + 1 >= args.size()) return absl::InvalidArgumentError("--config needs a FILE");
+      std::ifstream in(args[i + 1]);
+      if (!in) return absl::InvalidArgumentError(absl::StrCat("cannot read config '", args[i + 1], "'"));
+      std::stringstream text;
+      text << in.rdbuf();
+      RETURN_IF_ERROR(ApplyConfigText(text.str(), config));
+    }
+  }
+  for (size_t i = 0; i < args.size(); ++i) {
+    std::string flag = args[i];
+    if (flag == "--help" || flag == "-h") return absl::CancelledError(ServerUsage());
+    if (flag == "--demo-models") {
+      config.demo_models = true;
+      continue;
+    }
+    if (flag == "--no-demo-models") {
+      config.demo_models = false;
+      continue;
+    }
+    std::string value;
+    const size_t eq = flag.find('=');
+    if (eq != std::string::npos) {
+      value = flag.substr(eq + 1);
+      flag = flag.substr(0, eq);
+    } else {
+      if (i + 1 >= args.size()) return absl::InvalidArgumentError(absl::StrCat(flag, " needs a value"));
+      value = args[++i];
+    }
+    if (flag == "--config") continue;
+    if (flag.rfind("--", 0) != 0) {
+      return absl::InvalidArgumentError(absl::StrCat("unexpected argument '", flag, "'\n", ServerUsage()));
+    }
+    std::string key = flag.substr(2);
+    for (char& c : key) if (c == '-') c = '_';
+    absl::Status s = SetKey(key, value, config);
+    if (!s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(s.message(), "\n", ServerUsage()));
+    }
+  }
+  if (config.db_path.empty()) config.db_path = DefaultDatabasePath();
+  return config;
+}
+
+}  // namespace afford

@@ -1,0 +1,97 @@
+// affordd: the affordance service. Serves ModelAdmin and Perception (affordance.v1), standard
+// health checking (grpc.health.v1) and server reflection on one port.
+
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include "grpc/health/v1/health.pb.h"
+#include "server/config.h"
+#include "server/registration.h"
+#include "server/services.h"
+#include "storage/model_store.h"
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  absl::StatusOr<afford::ServerConfig> config = afford::ParseServerFlags(args);
+  if (!config.ok()) {
+    const bool help = config.status().code() == absl::StatusCode::kCancelled;
+    (help ? std::cout : std::cerr) << (help ? "" : "affordd: ") << config.status().message() << "\n";
+    return help ? 0 : 2;
+  }
+
+  // Block the stop signals before gRPC starts its threads, so that only our waiter sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  if (config->db_path != ":memory:") {
+    const std::filesystem::path parent = std::filesystem::path(config->db_path).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  }
+  absl::StatusOr<std::unique_ptr<afford::storage::ModelStore>> store =
+      afford::storage::OpenSqliteModelStore(config->db_path);
+  if (!store.ok()) {
+    std::cerr << "affordd: cannot open model database '" << config->db_path
+              << "': " << store.status() << "\n";
+    return 1;
+  }
+  if (config->demo_models) {
+    absl::StatusOr<int> seeded = afford::SeedDemoModels(**store);
+    if (!seeded.ok()) {
+      std::cerr << "affordd: seeding demo models failed: " << seeded.status() << "\n";
+      return 1;
+    }
+    if (*seeded > 0) std::cerr << "affordd: registered " << *seeded << " demo models\n";
+  }
+
+  afford::ServiceLimits limits;
+  limits.max_mesh_bytes = config->max_mesh_mb << 20;
+  afford::ModelAdminService admin(store->get(), limits);
+  afford::PerceptionService perception;
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  // Linking health.proto's generated code lets reflection describe grpc.health.v1.Health.
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
+
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config->listen, grpc::InsecureServerCredentials(), &port);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(config->max_message_mb << 20));
+  builder.RegisterService(&admin);
+  builder.RegisterService(&perception);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    std::cerr << "affordd: cannot listen on " << config->listen << "\n";
+    return 1;
+  }
+  const std::string host = config->listen.substr(0, config->listen.rfind(':'));
+  std::cout << "affordd listening on " << host << ":" << port << std::endl;
+  std::cerr << "affordd: model database " << config->db_path << "\n";
+
+  std::thread stopper([&] {
+    int signal_number = 0;
+    sigwait(&stop_signals, &signal_number);
+    std::cerr << "affordd: signal " << signal_number << ", draining for up to "
+              << config->shutdown_grace_s << " s\n";
+    server->GetHealthCheckService()->SetServingStatus(false);
+    server->Shutdown(std::chrono::system_clock::now() +
+                     std::chrono::seconds(config->shutdown_grace_s));
+  });
+  server->Wait();
+  stopper.join();
+  std::cerr << "affordd: stopped\n";
+  return 0;
+}

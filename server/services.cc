@@ -1,0 +1,181 @@
+#include "server/services.h"
+
+#include "absl/strings/str_cat.h"
+#include "core/mesh_io.h"
+#include "core/pose_render.h"
+#include "server/conversions.h"
+#include "server/grpc_status.h"
+#include "server/registration.h"
+
+namespace afford {
+namespace {
+
+namespace pb = ::affordance::v1;
+
+grpc::Status NotYet(const char* method, const char* feature) {
+  return grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
+                      absl::StrCat(method, " is declared in affordance.v1 but not implemented in "
+                                           "this build: ", feature, " has not landed yet"));
+}
+
+constexpr char kLearning[] = "affordance learning (labels, classifiers, retraining)";
+constexpr char kRecognition[] = "recognition in depth frames";
+constexpr char kPartLabels[] = "part-affordance label rendering and pose refinement";
+
+}  // namespace
+
+grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
+                                         grpc::ServerReader<pb::AddModelRequest>* reader,
+                                         pb::AddModelResponse* response) {
+  pb::AddModelRequest message;
+  if (!reader->Read(&message) || !message.has_header()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "AddModel expects a first message with the header (name, format, ...), "
+                        "then the mesh file in chunks");
+  }
+  const pb::MeshHeader header = message.header();
+  if (header.total_bytes() > limits_.max_mesh_bytes) {
+    return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                        absl::StrCat("mesh of ", header.total_bytes(), " bytes exceeds the limit of ",
+                                     limits_.max_mesh_bytes, " bytes"));
+  }
+  RegistrationRequest request;
+  request.name = header.name();
+  request.category = header.category();
+  request.format = header.format();
+  request.scale_to_m = header.scale_to_m();
+  request.up_axis = header.up_axis();
+  request.replace = header.replace();
+  if (header.total_bytes() > 0) request.mesh_bytes.reserve(header.total_bytes());
+  while (reader->Read(&message)) {
+    if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client cancelled");
+    if (message.has_header()) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "AddModel got a second header; send one header, then only chunks");
+    }
+    if (static_cast<int64_t>(request.mesh_bytes.size() + message.chunk().size()) >
+        limits_.max_mesh_bytes) {
+      return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                          absl::StrCat("mesh upload exceeds the limit of ", limits_.max_mesh_bytes,
+                                       " bytes"));
+    }
+    request.mesh_bytes += message.chunk();
+  }
+  if (header.total_bytes() > 0 &&
+      static_cast<int64_t>(request.mesh_bytes.size()) != header.total_bytes()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        absl::StrCat("header announced ", header.total_bytes(), " bytes but ",
+                                     request.mesh_bytes.size(), " arrived"));
+  }
+  RegistrationLimits limits;
+  limits.max_faces = limits_.max_faces;
+  absl::StatusOr<RegistrationResult> result = RegisterModel(*store_, request, limits);
+  if (!result.ok()) return ToGrpcStatus(result.status());
+  ToProto(result->model, response->mutable_model());
+  response->set_replaced(result->replaced);
+  return grpc::Status::OK;
+}
+
+grpc::Status ModelAdminService::ListModels(grpc::ServerContext*, const pb::ListModelsRequest* request,
+                                           pb::ListModelsResponse* response) {
+  absl::StatusOr<std::vector<storage::ModelRecord>> models = store_->ListModels(request->category());
+  if (!models.ok()) return ToGrpcStatus(models.status());
+  for (const storage::ModelRecord& m : *models) ToProto(m, response->add_models());
+  return grpc::Status::OK;
+}
+
+grpc::Status ModelAdminService::GetModel(grpc::ServerContext*, const pb::GetModelRequest* request,
+                                         pb::Model* response) {
+  absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
+  if (!model.ok()) return ToGrpcStatus(model.status());
+  ToProto(*model, response);
+  return grpc::Status::OK;
+}
+
+grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext*,
+                                            const pb::DeleteModelRequest* request,
+                                            pb::DeleteModelResponse*) {
+  return ToGrpcStatus(store_->DeleteModel(request->name()));
+}
+
+grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
+                                            const pb::RenderModelRequest* request,
+                                            pb::RenderModelResponse* response) {
+  absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), true);
+  if (!model.ok()) return ToGrpcStatus(model.status());
+  const int pose_count = static_cast<int>(model->stable_poses.size());
+  if (request->pose_index() < 0 || request->pose_index() >= pose_count) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        absl::StrCat("model '", request->name(), "' has ", pose_count,
+                                     " stable poses (0..", pose_count - 1, "); pose ",
+                                     request->pose_index(), " does not exist"));
+  }
+  MeshImportOptions import;
+  import.format = model->mesh_format;
+  import.scale_to_m = model->scale_to_m;
+  absl::StatusOr<ImportedMesh> mesh = ImportMesh(model->mesh_bytes, import);
+  if (!mesh.ok()) {
+    return grpc::Status(grpc::StatusCode::DATA_LOSS,
+                        absl::StrCat("stored mesh of '", request->name(),
+                                     "' no longer imports: ", mesh.status().message()));
+  }
+  const storage::StablePoseRecord& record = model->stable_poses[request->pose_index()];
+  PoseRenderOptions options;
+  options.width_px = request->width_px() == 0 ? 640 : request->width_px();
+  options.height_px = request->height_px() == 0 ? 480 : request->height_px();
+  options.caption = absl::StrCat(request->name(), "  pose ", record.index, "/", pose_count,
+                                 "  p=", absl::SixDigits(record.probability), "  tip=",
+                                 absl::SixDigits(record.tipping_angle_rad * 180 / M_PI), " deg");
+  absl::StatusOr<std::string> png = RenderStablePosePng(mesh->mesh, ToStablePose(record), options);
+  if (!png.ok()) return ToGrpcStatus(png.status());
+  response->set_png(std::move(*png));
+  return grpc::Status::OK;
+}
+
+grpc::Status ModelAdminService::LabelModel(grpc::ServerContext*, const pb::LabelModelRequest*,
+                                           pb::LabelModelResponse*) {
+  return NotYet("LabelModel", kLearning);
+}
+grpc::Status ModelAdminService::Retrain(grpc::ServerContext*, const pb::RetrainRequest*, pb::Job*) {
+  return NotYet("Retrain", kLearning);
+}
+grpc::Status ModelAdminService::GetJob(grpc::ServerContext*, const pb::GetJobRequest*, pb::Job*) {
+  return NotYet("GetJob", kLearning);
+}
+grpc::Status ModelAdminService::ListJobs(grpc::ServerContext*, const pb::ListJobsRequest*,
+                                         pb::ListJobsResponse*) {
+  return NotYet("ListJobs", kLearning);
+}
+grpc::Status ModelAdminService::CancelJob(grpc::ServerContext*, const pb::CancelJobRequest*,
+                                          pb::Job*) {
+  return NotYet("CancelJob", kLearning);
+}
+grpc::Status ModelAdminService::ListClassifierVersions(grpc::ServerContext*,
+                                                       const pb::ListClassifierVersionsRequest*,
+                                                       pb::ListClassifierVersionsResponse*) {
+  return NotYet("ListClassifierVersions", kLearning);
+}
+grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext*,
+                                                    const pb::RollbackClassifiersRequest*,
+                                                    pb::ClassifierVersion*) {
+  return NotYet("RollbackClassifiers", kLearning);
+}
+
+grpc::Status PerceptionService::Recognize(grpc::ServerContext*, const pb::RecognizeRequest*,
+                                          pb::RecognizeResponse*) {
+  return NotYet("Recognize", kRecognition);
+}
+grpc::Status PerceptionService::RecognizeStream(
+    grpc::ServerContext*, grpc::ServerReaderWriter<pb::RecognizeResponse, pb::RecognizeRequest>*) {
+  return NotYet("RecognizeStream", kRecognition);
+}
+grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*, const pb::RenderLabelsRequest*,
+                                             pb::RenderLabelsResponse*) {
+  return NotYet("RenderLabels", kPartLabels);
+}
+grpc::Status PerceptionService::RefinePose(grpc::ServerContext*, const pb::RefinePoseRequest*,
+                                           pb::RefinePoseResponse*) {
+  return NotYet("RefinePose", kPartLabels);
+}
+
+}  // namespace afford

@@ -1,0 +1,80 @@
+#pragma once
+// The gRPC services: thin adapters that check the request, call registration/storage/core and
+// translate the Status. Thread-safe: the store is.
+
+#include <atomic>
+#include <memory>
+
+#include "affordance/v1/affordance.grpc.pb.h"
+#include "storage/model_store.h"
+
+namespace afford {
+
+struct ServiceLimits {
+  int64_t max_mesh_bytes = 512ll << 20;  // an upload beyond this is RESOURCE_EXHAUSTED
+  size_t max_faces = 20'000'000;
+};
+
+class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
+ public:
+  ModelAdminService(storage::ModelStore* store, ServiceLimits limits)
+      : store_(store), limits_(limits) {}
+
+  grpc::Status AddModel(grpc::ServerContext* context,
+                        grpc::ServerReader<affordance::v1::AddModelRequest>* reader,
+                        affordance::v1::AddModelResponse* response) override;
+  grpc::Status ListModels(grpc::ServerContext* context,
+                          const affordance::v1::ListModelsRequest* request,
+                          affordance::v1::ListModelsResponse* response) override;
+  grpc::Status GetModel(grpc::ServerContext* context, const affordance::v1::GetModelRequest* request,
+                        affordance::v1::Model* response) override;
+  grpc::Status DeleteModel(grpc::ServerContext* context,
+                           const affordance::v1::DeleteModelRequest* request,
+                           affordance::v1::DeleteModelResponse* response) override;
+  grpc::Status RenderModel(grpc::ServerContext* context,
+                           const affordance::v1::RenderModelRequest* request,
+                           affordance::v1::RenderModelResponse* response) override;
+  // Affordance learning is declared in the API but not built yet: these answer UNIMPLEMENTED
+  // with a message that says so.
+  grpc::Status LabelModel(grpc::ServerContext*, const affordance::v1::LabelModelRequest*,
+                          affordance::v1::LabelModelResponse*) override;
+  grpc::Status Retrain(grpc::ServerContext*, const affordance::v1::RetrainRequest*,
+                       affordance::v1::Job*) override;
+  grpc::Status GetJob(grpc::ServerContext*, const affordance::v1::GetJobRequest*,
+                      affordance::v1::Job*) override;
+  grpc::Status ListJobs(grpc::ServerContext*, const affordance::v1::ListJobsRequest*,
+                        affordance::v1::ListJobsResponse*) override;
+  grpc::Status CancelJob(grpc::ServerContext*, const affordance::v1::CancelJobRequest*,
+                         affordance::v1::Job*) override;
+  grpc::Status ListClassifierVersions(grpc::ServerContext*,
+                                      const affordance::v1::ListClassifierVersionsRequest*,
+                                      affordance::v1::ListClassifierVersionsResponse*) override;
+  grpc::Status RollbackClassifiers(grpc::ServerContext*,
+                                   const affordance::v1::RollbackClassifiersRequest*,
+                                   affordance::v1::ClassifierVersion*) override;
+
+ private:
+  storage::ModelStore* store_;
+  ServiceLimits limits_;
+};
+
+// Perception is declared in the API; every method answers UNIMPLEMENTED with a message that
+// says which issue brings it, until that lands.
+class PerceptionService final : public affordance::v1::Perception::Service {
+ public:
+  grpc::Status Recognize(grpc::ServerContext* context,
+                         const affordance::v1::RecognizeRequest* request,
+                         affordance::v1::RecognizeResponse* response) override;
+  grpc::Status RecognizeStream(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<affordance::v1::RecognizeResponse, affordance::v1::RecognizeRequest>*
+          stream) override;
+  grpc::Status RenderLabels(grpc::ServerContext* context,
+                            const affordance::v1::RenderLabelsRequest* request,
+                            affordance::v1::RenderLabelsResponse* response) override;
+  grpc::Status RefinePose(grpc::ServerContext* context,
+                          const affordance::v1::RefinePoseRequest* request,
+                          affordance::v1::RefinePoseResponse* response) override;
+};
+
+}  // namespace afford
