@@ -12,7 +12,9 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 
 namespace afford {
 
@@ -101,6 +103,40 @@ absl::Status CheckOffIndices(std::string_view bytes) {
   return absl::OkStatus();
 }
 
+// assimp's PLY reader loops forever on some malformed headers (an element count that is not
+// a number); the header is small, so it is checked here first.
+absl::Status CheckPlyHeader(std::string_view bytes) {
+  const size_t end = bytes.substr(0, 1 << 16).find("end_header");
+  if (bytes.substr(0, 3) != "ply" || end == std::string_view::npos) {
+    return absl::InvalidArgumentError(
+        "could not parse ply file: it must start with 'ply' and have an 'end_header' line "
+        "within its first 64 KiB");
+  }
+  bool has_format = false;
+  for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
+    const std::vector<std::string> words =
+        absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+    if (words.empty()) continue;
+    if (words[0] == "format") {
+      has_format = words.size() >= 2 && (words[1] == "ascii" || words[1] == "binary_little_endian" ||
+                                         words[1] == "binary_big_endian");
+    } else if (words[0] == "element") {
+      uint64_t count = 0;
+      if (words.size() != 3 || !absl::SimpleAtoi(words[2], &count)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "could not parse ply file: header line '", std::string(line),
+            "' is not 'element NAME COUNT'"));
+      }
+    }
+  }
+  if (!has_format) {
+    return absl::InvalidArgumentError(
+        "could not parse ply file: no 'format ascii|binary_little_endian|binary_big_endian 1.0' "
+        "line in the header");
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImportOptions& options) {
@@ -118,6 +154,10 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   }
   if (format == "off") {
     absl::Status s = CheckOffIndices(bytes);
+    if (!s.ok()) return s;
+  }
+  if (format == "ply") {
+    absl::Status s = CheckPlyHeader(bytes);
     if (!s.ok()) return s;
   }
 

@@ -17,10 +17,12 @@ set(HEALTH_PROTO_DIR /usr/share/grpc-proto)
 set(HEALTH_OUT ${PROTO_OUT}/grpc/health/v1)
 add_custom_command(
   OUTPUT ${HEALTH_OUT}/health.pb.cc ${HEALTH_OUT}/health.pb.h
-  COMMAND protobuf::protoc --cpp_out=${PROTO_OUT} -I${HEALTH_PROTO_DIR}
+         ${HEALTH_OUT}/health.grpc.pb.cc ${HEALTH_OUT}/health.grpc.pb.h
+  COMMAND protobuf::protoc --cpp_out=${PROTO_OUT} --grpc_out=${PROTO_OUT}
+          --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin> -I${HEALTH_PROTO_DIR}
           ${HEALTH_PROTO_DIR}/grpc/health/v1/health.proto
   DEPENDS ${HEALTH_PROTO_DIR}/grpc/health/v1/health.proto
   COMMENT "Generating grpc.health.v1 messages")
-add_library(afford_health_proto STATIC ${HEALTH_OUT}/health.pb.cc)
-target_link_libraries(afford_health_proto PUBLIC protobuf::libprotobuf)
+add_library(afford_health_proto STATIC ${HEALTH_OUT}/health.pb.cc ${HEALTH_OUT}/health.grpc.pb.cc)
+target_link_libraries(afford_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(afford_health_proto PUBLIC ${PROTO_OUT})

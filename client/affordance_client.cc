@@ -1,0 +1,110 @@
+#include "client/affordance_client.h"
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+namespace afford::client {
+
+namespace pb = ::affordance::v1;
+
+AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(options)) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(256 << 20);
+  channel_ = grpc::CreateCustomChannel(options_.server, grpc::InsecureChannelCredentials(), args);
+  admin_ = pb::ModelAdmin::NewStub(channel_);
+}
+
+std::unique_ptr<grpc::ClientContext> AffordanceClient::NewContext() const {
+  auto context = std::make_unique<grpc::ClientContext>();
+  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(options_.deadline_s));
+  return context;
+}
+
+grpc::Status AffordanceClient::AddModel(pb::MeshHeader header, const std::string& mesh_bytes,
+                                        pb::AddModelResponse* response,
+                                        const ProgressCallback& progress) {
+  auto context = NewContext();
+  std::unique_ptr<grpc::ClientWriter<pb::AddModelRequest>> writer =
+      admin_->AddModel(context.get(), response);
+  header.set_total_bytes(static_cast<int64_t>(mesh_bytes.size()));
+  pb::AddModelRequest message;
+  *message.mutable_header() = header;
+  bool open = writer->Write(message);
+  for (size_t sent = 0; open && sent < mesh_bytes.size();) {
+    const size_t n = std::min(options_.chunk_bytes, mesh_bytes.size() - sent);
+    message.set_chunk(mesh_bytes.substr(sent, n));
+    open = writer->Write(message);
+    sent += n;
+    if (progress) progress(sent, mesh_bytes.size());
+  }
+  // A server that rejected early closes the stream: Finish() carries its reason.
+  writer->WritesDone();
+  return writer->Finish();
+}
+
+grpc::Status AffordanceClient::ListModels(const std::string& category,
+                                          pb::ListModelsResponse* response) {
+  pb::ListModelsRequest request;
+  request.set_category(category);
+  return admin_->ListModels(NewContext().get(), request, response);
+}
+
+grpc::Status AffordanceClient::GetModel(const std::string& name, pb::Model* model) {
+  pb::GetModelRequest request;
+  request.set_name(name);
+  return admin_->GetModel(NewContext().get(), request, model);
+}
+
+grpc::Status AffordanceClient::DeleteModel(const std::string& name) {
+  pb::DeleteModelRequest request;
+  request.set_name(name);
+  pb::DeleteModelResponse response;
+  return admin_->DeleteModel(NewContext().get(), request, &response);
+}
+
+grpc::Status AffordanceClient::RenderModel(const pb::RenderModelRequest& request, std::string* png) {
+  pb::RenderModelResponse response;
+  grpc::Status status = admin_->RenderModel(NewContext().get(), request, &response);
+  if (status.ok()) *png = std::move(*response.mutable_png());
+  return status;
+}
+
+grpc::Status AffordanceClient::LabelModel(const pb::LabelModelRequest& request,
+                                          pb::LabelModelResponse* response) {
+  return admin_->LabelModel(NewContext().get(), request, response);
+}
+
+grpc::Status AffordanceClient::Retrain(const pb::RetrainRequest& request, pb::Job* job) {
+  return admin_->Retrain(NewContext().get(), request, job);
+}
+
+bool AffordanceClient::WaitUntilServing(int timeout_s) {
+  const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(timeout_s);
+  return channel_->WaitForConnected(deadline);
+}
+
+const char* StatusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    default: return "UNKNOWN";
+  }
+}
+
+}  // namespace afford::client

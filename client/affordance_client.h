@@ -1,0 +1,53 @@
+#pragma once
+// C++ client library for the affordance service. Depends on the API (proto) only.
+// Thread-safe: one client may be shared by threads (gRPC channels are).
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "affordance/v1/affordance.grpc.pb.h"
+
+namespace afford::client {
+
+struct ClientOptions {
+  std::string server = "127.0.0.1:50051";
+  int deadline_s = 600;         // per call
+  size_t chunk_bytes = 1 << 20;  // mesh upload chunk size
+};
+
+// Called during uploads with bytes sent so far and the total.
+using ProgressCallback = std::function<void(size_t sent, size_t total)>;
+
+class AffordanceClient {
+ public:
+  explicit AffordanceClient(ClientOptions options);
+
+  // Streams `mesh_bytes` after `header` in chunks; header.total_bytes is set here.
+  grpc::Status AddModel(affordance::v1::MeshHeader header, const std::string& mesh_bytes,
+                        affordance::v1::AddModelResponse* response,
+                        const ProgressCallback& progress = nullptr);
+  grpc::Status ListModels(const std::string& category, affordance::v1::ListModelsResponse* response);
+  grpc::Status GetModel(const std::string& name, affordance::v1::Model* model);
+  grpc::Status DeleteModel(const std::string& name);
+  grpc::Status RenderModel(const affordance::v1::RenderModelRequest& request, std::string* png);
+  grpc::Status LabelModel(const affordance::v1::LabelModelRequest& request,
+                          affordance::v1::LabelModelResponse* response);
+  grpc::Status Retrain(const affordance::v1::RetrainRequest& request, affordance::v1::Job* job);
+
+  // True when the server's health service answers SERVING within `timeout_s`.
+  bool WaitUntilServing(int timeout_s);
+
+ private:
+  std::unique_ptr<grpc::ClientContext> NewContext() const;
+  ClientOptions options_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<affordance::v1::ModelAdmin::Stub> admin_;
+};
+
+// "INVALID_ARGUMENT" for grpc::StatusCode::INVALID_ARGUMENT, and so on.
+const char* StatusCodeName(grpc::StatusCode code);
+
+}  // namespace afford::client

@@ -1,0 +1,482 @@
+// affordctl: the admin CLI of the affordance service. A client like any other: everything goes
+// through the ModelAdmin API. `--json` gives machine-readable output on stdout (fields are
+// documented in the README and kept stable); messages and progress go to stderr.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "client/affordance_client.h"
+#include "client/cli_args.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace pb = ::affordance::v1;
+using afford::client::AffordanceClient;
+using afford::client::StatusCodeName;
+using nlohmann::json;
+
+constexpr char kUsage[] =
+    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
+    "\n"
+    "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
+    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
+    "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
+    "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
+    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
+    "  model list [--category C]\n"
+    "  model show NAME          stable poses: index, up, probability, tipping angle\n"
+    "  model rm NAME\n"
+    "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
+    "\n"
+    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+
+const std::vector<std::string> kMeshExtensions = {"obj", "ply", "stl", "off", "glb", "gltf"};
+
+struct Cli {
+  afford::client::CliArgs args;
+  bool json_output = false;
+  bool quiet = false;
+  std::unique_ptr<AffordanceClient> client;
+};
+
+json Vec(const pb::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json SummaryJson(const pb::ModelSummary& s) {
+  return {{"id", s.id()},
+          {"name", s.name()},
+          {"category", s.category()},
+          {"vertex_count", s.vertex_count()},
+          {"face_count", s.face_count()},
+          {"stable_pose_count", s.stable_pose_count()},
+          {"mesh_sha256", s.mesh_sha256()},
+          {"created_at", s.created_at()}};
+}
+
+json ModelJson(const pb::Model& m) {
+  json j = SummaryJson(m.summary());
+  j["mesh_format"] = m.mesh_format();
+  j["mesh_bytes"] = m.mesh_bytes();
+  j["scale_to_m"] = m.scale_to_m();
+  j["up_axis"] = m.up_axis();
+  j["mass"] = {{"watertight", m.mass().watertight()},
+               {"volume_m3", m.mass().volume_m3()},
+               {"hull_volume_m3", m.mass().hull_volume_m3()},
+               {"surface_area_m2", m.mass().surface_area_m2()},
+               {"center_of_mass", Vec(m.mass().center_of_mass())},
+               {"center_of_mass_method", m.mass().center_of_mass_method()}};
+  j["bbox_min"] = Vec(m.bbox_min());
+  j["bbox_max"] = Vec(m.bbox_max());
+  j["warnings"] = json::array();
+  for (const std::string& w : m.warnings()) j["warnings"].push_back(w);
+  j["stable_poses"] = json::array();
+  for (const pb::StablePose& p : m.stable_poses()) {
+    json matrix = json::array();
+    for (int r = 0; r < 4; ++r) {
+      json row = json::array();
+      for (int c = 0; c < 4; ++c) {
+        row.push_back(p.table_from_model().m_size() == 16 ? p.table_from_model().m(4 * r + c) : 0.0);
+      }
+      matrix.push_back(row);
+    }
+    json polygon = json::array();
+    for (const pb::Vec3& v : p.support_polygon()) polygon.push_back(Vec(v));
+    j["stable_poses"].push_back({{"index", p.index()},
+                                 {"up", Vec(p.up())},
+                                 {"probability", p.probability()},
+                                 {"tipping_angle_rad", p.tipping_angle_rad()},
+                                 {"tipping_angle_deg", p.tipping_angle_rad() * 180.0 / M_PI},
+                                 {"stability_margin_m", p.stability_margin_m()},
+                                 {"com_height_m", p.com_height_m()},
+                                 {"support_area_m2", p.support_area_m2()},
+                                 {"table_from_model", matrix},
+                                 {"support_polygon", polygon}});
+  }
+  return j;
+}
+
+json ErrorJson(const grpc::Status& status) {
+  return {{"code", StatusCodeName(status.error_code())}, {"message", status.error_message()}};
+}
+
+// Prints a failed call and returns the exit code 1.
+int Fail(const Cli& cli, const std::string& what, const grpc::Status& status) {
+  std::cerr << "affordctl: " << what << ": " << StatusCodeName(status.error_code()) << ": "
+            << status.error_message() << "\n";
+  if (cli.json_output) std::cout << json{{"error", ErrorJson(status)}}.dump(2) << "\n";
+  return 1;
+}
+
+int Usage(const std::string& message) {
+  std::cerr << "affordctl: " << message << "\n\n" << kUsage;
+  return 2;
+}
+
+void PrintModelText(const pb::Model& m) {
+  const pb::ModelSummary& s = m.summary();
+  std::printf("%s  (id %lld, category %s)\n", s.name().c_str(), static_cast<long long>(s.id()),
+              s.category().empty() ? "-" : s.category().c_str());
+  std::printf("  mesh: %s, %lld bytes, %d vertices, %d faces, sha256 %.16s...\n",
+              m.mesh_format().c_str(), static_cast<long long>(m.mesh_bytes()), s.vertex_count(),
+              s.face_count(), s.mesh_sha256().c_str());
+  std::printf("  scale_to_m %g, up %s, size %.3f x %.3f x %.3f m\n", m.scale_to_m(),
+              m.up_axis().c_str(), m.bbox_max().x() - m.bbox_min().x(),
+              m.bbox_max().y() - m.bbox_min().y(), m.bbox_max().z() - m.bbox_min().z());
+  const pb::MassProperties& mass = m.mass();
+  std::printf("  watertight %s, volume %.4g m^3 (hull %.4g), centre of mass (%.4f, %.4f, %.4f) [%s]\n",
+              mass.watertight() ? "yes" : "no", mass.volume_m3(), mass.hull_volume_m3(),
+              mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
+              mass.center_of_mass_method().c_str());
+  for (const std::string& w : m.warnings()) std::printf("  warning: %s\n", w.c_str());
+  std::printf("  stable poses: %d\n", m.stable_poses_size());
+  std::printf("  %5s  %-26s  %11s  %12s  %10s  %12s\n", "index", "up (model frame)", "probability",
+              "tipping_deg", "margin_m", "com_height_m");
+  for (const pb::StablePose& p : m.stable_poses()) {
+    std::printf("  %5d  (%7.4f, %7.4f, %7.4f)  %11.4f  %12.2f  %10.4f  %12.4f\n", p.index(),
+                p.up().x(), p.up().y(), p.up().z(), p.probability(),
+                p.tipping_angle_rad() * 180.0 / M_PI, p.stability_margin_m(), p.com_height_m());
+  }
+}
+
+bool ReadFile(const fs::path& path, std::string& out, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = "cannot read '" + path.string() + "'";
+    return false;
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  out = buffer.str();
+  return true;
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string ExtensionOf(const fs::path& path) {
+  std::string ext = Lower(path.extension().string());
+  return ext.empty() ? "" : ext.substr(1);
+}
+
+struct AddJob {
+  fs::path file;
+  pb::MeshHeader header;
+};
+
+void DrawProgress(const std::string& name, size_t sent, size_t total) {
+  const int width = 30;
+  const double share = total ? static_cast<double>(sent) / total : 1.0;
+  const int filled = static_cast<int>(share * width);
+  std::fprintf(stderr, "\rupload %-24.24s [%s%s] %3d%% %7.1f/%.1f MiB", name.c_str(),
+               std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(),
+               static_cast<int>(100 * share), sent / 1048576.0, total / 1048576.0);
+  if (sent >= total) std::fprintf(stderr, "\n");
+}
+
+// Splits one CSV line; quoted fields may hold commas.
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') {
+      quoted = !quoted;
+    } else if (c == ',' && !quoted) {
+      fields.emplace_back();
+    } else if (c != '\r') {
+      fields.back().push_back(c);
+    }
+  }
+  return fields;
+}
+
+bool ApplyScaleAndUp(const Cli& cli, pb::MeshHeader& header, std::string& error) {
+  if (cli.args.Has("scale") && cli.args.Has("units")) {
+    error = "give --scale or --units, not both";
+    return false;
+  }
+  if (cli.args.Has("scale")) {
+    try {
+      header.set_scale_to_m(std::stod(cli.args.Get("scale")));
+    } catch (const std::exception&) {
+      error = "--scale needs a number; got '" + cli.args.Get("scale") + "'";
+      return false;
+    }
+  }
+  if (cli.args.Has("units")) {
+    const std::string u = Lower(cli.args.Get("units"));
+    const std::map<std::string, double> units = {{"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}, {"in", 0.0254}};
+    if (!units.count(u)) {
+      error = "--units must be mm, cm, m or in; got '" + cli.args.Get("units") + "'";
+      return false;
+    }
+    header.set_scale_to_m(units.at(u));
+  }
+  if (cli.args.Has("up")) header.set_up_axis(cli.args.Get("up"));
+  return true;
+}
+
+bool CollectAddJobs(const Cli& cli, const fs::path& target, std::vector<AddJob>& jobs,
+                    std::string& error) {
+  pb::MeshHeader defaults;
+  if (!ApplyScaleAndUp(cli, defaults, error)) return false;
+  defaults.set_replace(cli.args.Has("replace"));
+  defaults.set_category(cli.args.Get("category"));
+  std::error_code ec;
+  if (fs::is_directory(target, ec)) {
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::recursive_directory_iterator(target, ec)) {
+      const std::string ext = ExtensionOf(entry.path());
+      if (entry.is_regular_file() &&
+          std::find(kMeshExtensions.begin(), kMeshExtensions.end(), ext) != kMeshExtensions.end()) {
+        files.push_back(entry.path());
+      }
+    }
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) {
+      AddJob job{f, defaults};
+      job.header.set_name(f.stem().string());
+      job.header.set_format(ExtensionOf(f));
+      if (!cli.args.Has("category")) job.header.set_category(f.parent_path().filename().string());
+      jobs.push_back(job);
+    }
+    if (jobs.empty()) error = "no mesh files (" "obj, ply, stl, off, glb, gltf) under '" + target.string() + "'";
+    return !jobs.empty();
+  }
+  if (ExtensionOf(target) == "csv") {
+    std::ifstream in(target);
+    if (!in) {
+      error = "cannot read manifest '" + target.string() + "'";
+      return false;
+    }
+    std::string line;
+    std::getline(in, line);
+    const std::vector<std::string> columns = SplitCsv(line);
+    auto column = [&](const std::string& name) {
+      auto it = std::find(columns.begin(), columns.end(), name);
+      return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());
+    };
+    const int file_col = column("file");
+    if (file_col < 0) {
+      error = "manifest '" + target.string() + "' has no `file` column";
+      return false;
+    }
+    const int name_col = column("model_name"), category_col = column("category"),
+              scale_col = column("scale_to_m"), up_col = column("up_axis");
+    int row = 1;
+    while (std::getline(in, line)) {
+      ++row;
+      if (line.find_first_not_of(" \r\t") == std::string::npos) continue;
+      const std::vector<std::string> fields = SplitCsv(line);
+      auto field = [&](int col) { return col >= 0 && col < static_cast<int>(fields.size()) ? fields[col] : ""; };
+      AddJob job{target.parent_path() / field(file_col), defaults};
+      job.header.set_name(field(name_col).empty() ? job.file.stem().string() : field(name_col));
+      job.header.set_format(ExtensionOf(job.file));
+      if (!field(category_col).empty() && !cli.args.Has("category")) job.header.set_category(field(category_col));
+      if (!field(scale_col).empty() && !cli.args.Has("scale") && !cli.args.Has("units")) {
+        try {
+          job.header.set_scale_to_m(std::stod(field(scale_col)));
+        } catch (const std::exception&) {
+          error = "manifest row " + std::to_string(row) + ": scale_to_m '" + field(scale_col) + "' is no number";
+          return false;
+        }
+      }
+      if (!field(up_col).empty() && !cli.args.Has("up")) job.header.set_up_axis(field(up_col));
+      jobs.push_back(job);
+    }
+    return true;
+  }
+  AddJob job{target, defaults};
+  job.header.set_name(cli.args.Has("name") ? cli.args.Get("name") : target.stem().string());
+  job.header.set_format(ExtensionOf(target));
+  jobs.push_back(job);
+  return true;
+}
+
+int ModelAdd(Cli& cli) {
+  if (cli.args.positional.size() < 3) return Usage("model add needs FILE, DIR or MANIFEST.csv");
+  const fs::path target = cli.args.positional[2];
+  std::vector<AddJob> jobs;
+  std::string error;
+  if (!CollectAddJobs(cli, target, jobs, error)) return Usage(error);
+  const bool batch = jobs.size() > 1 || fs::is_directory(target) || ExtensionOf(target) == "csv";
+  if (batch && cli.args.Has("name")) return Usage("--name applies to a single file only");
+
+  json results = json::array();
+  int failed = 0;
+  const bool tty = ::isatty(STDERR_FILENO);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const AddJob& job = jobs[i];
+    const std::string name = job.header.name();
+    std::string bytes;
+    grpc::Status status;
+    pb::AddModelResponse response;
+    const auto start = std::chrono::steady_clock::now();
+    if (!ReadFile(job.file, bytes, error)) {
+      status = grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error);
+    } else {
+      afford::client::ProgressCallback progress;
+      if (tty && !cli.quiet && bytes.size() > (1u << 20)) {
+        progress = [&](size_t sent, size_t total) { DrawProgress(name, sent, total); };
+      }
+      status = cli.client->AddModel(job.header, bytes, &response, progress);
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!status.ok()) ++failed;
+    if (!cli.quiet) {
+      if (batch) std::fprintf(stderr, "[%zu/%zu] ", i + 1, jobs.size());
+      if (status.ok()) {
+        std::fprintf(stderr, "%s: %s (%d stable poses, %d faces, %.2f s)\n", name.c_str(),
+                     response.replaced() ? "replaced" : "added", response.model().stable_poses_size(),
+                     response.model().summary().face_count(), seconds);
+        for (const std::string& w : response.model().warnings()) {
+          std::fprintf(stderr, "    warning: %s\n", w.c_str());
+        }
+      } else {
+        std::fprintf(stderr, "%s: %s: %s\n", name.c_str(), StatusCodeName(status.error_code()),
+                     status.error_message().c_str());
+      }
+    }
+    json entry = {{"file", job.file.string()}, {"name", name}, {"ok", status.ok()}};
+    if (status.ok()) {
+      entry["model"] = ModelJson(response.model());
+      entry["replaced"] = response.replaced();
+    } else {
+      entry["error"] = ErrorJson(status);
+    }
+    results.push_back(entry);
+  }
+  if (cli.json_output) {
+    if (batch) {
+      std::cout << json{{"results", results},
+                        {"added", static_cast<int>(jobs.size()) - failed},
+                        {"failed", failed}}.dump(2) << "\n";
+    } else if (results[0]["ok"].get<bool>()) {
+      json model = results[0]["model"];
+      model["replaced"] = results[0]["replaced"];
+      std::cout << model.dump(2) << "\n";
+    } else {
+      std::cout << json{{"error", results[0]["error"]}}.dump(2) << "\n";
+    }
+  }
+  if (batch && !cli.quiet) {
+    std::fprintf(stderr, "%zu registered, %d failed\n", jobs.size() - failed, failed);
+  }
+  return failed == 0 ? 0 : 1;
+}
+
+int ModelList(Cli& cli) {
+  pb::ListModelsResponse response;
+  grpc::Status status = cli.client->ListModels(cli.args.Get("category"), &response);
+  if (!status.ok()) return Fail(cli, "model list", status);
+  if (cli.json_output) {
+    json models = json::array();
+    for (const pb::ModelSummary& s : response.models()) models.push_back(SummaryJson(s));
+    std::cout << json{{"models", models}}.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%-28s %-12s %8s %8s %6s\n", "name", "category", "vertices", "faces", "poses");
+  for (const pb::ModelSummary& s : response.models()) {
+    std::printf("%-28s %-12s %8d %8d %6d\n", s.name().c_str(), s.category().c_str(),
+                s.vertex_count(), s.face_count(), s.stable_pose_count());
+  }
+  return 0;
+}
+
+int ModelShow(Cli& cli) {
+  if (cli.args.positional.size() < 3) return Usage("model show needs NAME");
+  pb::Model model;
+  grpc::Status status = cli.client->GetModel(cli.args.positional[2], &model);
+  if (!status.ok()) return Fail(cli, "model show", status);
+  if (cli.json_output) {
+    std::cout << ModelJson(model).dump(2) << "\n";
+  } else {
+    PrintModelText(model);
+  }
+  return 0;
+}
+
+int ModelRemove(Cli& cli) {
+  if (cli.args.positional.size() < 3) return Usage("model rm needs NAME");
+  const std::string name = cli.args.positional[2];
+  grpc::Status status = cli.client->DeleteModel(name);
+  if (!status.ok()) return Fail(cli, "model rm", status);
+  if (cli.json_output) {
+    std::cout << json{{"deleted", name}}.dump(2) << "\n";
+  } else if (!cli.quiet) {
+    std::fprintf(stderr, "%s: deleted\n", name.c_str());
+  }
+  return 0;
+}
+
+int ModelRender(Cli& cli) {
+  if (cli.args.positional.size() < 3) return Usage("model render needs NAME");
+  if (!cli.args.Has("out")) return Usage("model render needs --out FILE.png");
+  pb::RenderModelRequest request;
+  request.set_name(cli.args.positional[2]);
+  try {
+    request.set_pose_index(std::stoi(cli.args.Get("pose", "0")));
+    request.set_width_px(std::stoi(cli.args.Get("width", "640")));
+    request.set_height_px(std::stoi(cli.args.Get("height", "480")));
+  } catch (const std::exception&) {
+    return Usage("--pose, --width and --height need integers");
+  }
+  std::string png;
+  grpc::Status status = cli.client->RenderModel(request, &png);
+  if (!status.ok()) return Fail(cli, "model render", status);
+  const std::string out = cli.args.Get("out");
+  std::ofstream file(out, std::ios::binary);
+  file.write(png.data(), static_cast<std::streamsize>(png.size()));
+  if (!file) {
+    std::cerr << "affordctl: cannot write '" << out << "'\n";
+    return 1;
+  }
+  if (cli.json_output) {
+    std::cout << json{{"out", out}, {"bytes", png.size()}, {"pose", request.pose_index()}}.dump(2) << "\n";
+  } else if (!cli.quiet) {
+    std::fprintf(stderr, "wrote %s (%zu bytes)\n", out.c_str(), png.size());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Cli cli;
+  std::string error;
+  if (!afford::client::ParseCliArgs(argc, argv, {"json", "quiet", "replace", "help"}, cli.args, error)) {
+    return Usage(error);
+  }
+  if (cli.args.Has("help") || cli.args.positional.empty()) {
+    std::cout << kUsage;
+    return cli.args.positional.empty() && !cli.args.Has("help") ? 2 : 0;
+  }
+  cli.json_output = cli.args.Has("json");
+  cli.quiet = cli.args.Has("quiet");
+  afford::client::ClientOptions options;
+  const char* env_server = std::getenv("AFFORD_SERVER");
+  options.server = cli.args.Get("server", env_server && *env_server ? env_server : options.server);
+  cli.client = std::make_unique<AffordanceClient>(options);
+
+  const std::vector<std::string>& p = cli.args.positional;
+  if (p[0] == "model" && p.size() >= 2) {
+    if (p[1] == "add") return ModelAdd(cli);
+    if (p[1] == "list") return ModelList(cli);
+    if (p[1] == "show") return ModelShow(cli);
+    if (p[1] == "rm") return ModelRemove(cli);
+    if (p[1] == "render") return ModelRender(cli);
+  }
+  return Usage("unknown command '" + p[0] + (p.size() > 1 ? " " + p[1] : "") + "'");
+}

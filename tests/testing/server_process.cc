@@ -1,0 +1,153 @@
+#include "tests/testing/server_process.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace afford::testing {
+namespace {
+
+std::vector<char*> CArgs(const std::vector<std::string>& argv) {
+  std::vector<char*> c;
+  for (const std::string& a : argv) c.push_back(const_cast<char*>(a.c_str()));
+  c.push_back(nullptr);
+  return c;
+}
+
+}  // namespace
+
+std::string AffordctlPath() { return AFFORD_AFFORDCTL_PATH; }
+std::string AffordDPath() { return AFFORD_AFFORDD_PATH; }
+
+std::string MakeTempDir(const std::string& prefix) {
+  std::string pattern = (std::filesystem::temp_directory_path() / (prefix + "XXXXXX")).string();
+  char* made = mkdtemp(pattern.data());
+  return made ? std::string(made) : std::string();
+}
+
+CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s) {
+  CommandResult result;
+  int out_pipe[2], err_pipe[2];
+  if (pipe(out_pipe) != 0 || pipe(err_pipe) != 0) return result;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(out_pipe[1], STDOUT_FILENO);
+    dup2(err_pipe[1], STDERR_FILENO);
+    close(out_pipe[0]);
+    close(err_pipe[0]);
+    const int devnull = open("/dev/null", O_RDONLY);
+    dup2(devnull, STDIN_FILENO);
+    std::vector<char*> args = CArgs(argv);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  close(out_pipe[1]);
+  close(err_pipe[1]);
+  pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  int open_fds = 2;
+  char buffer[65536];
+  while (open_fds > 0 && std::chrono::steady_clock::now() < deadline) {
+    if (poll(fds, 2, 200) <= 0) continue;
+    for (int i = 0; i < 2; ++i) {
+      if (fds[i].fd < 0 || !(fds[i].revents & (POLLIN | POLLHUP))) continue;
+      const ssize_t n = read(fds[i].fd, buffer, sizeof buffer);
+      if (n <= 0) {
+        close(fds[i].fd);
+        fds[i].fd = -1;
+        --open_fds;
+      } else {
+        (i == 0 ? result.out : result.err).append(buffer, n);
+      }
+    }
+  }
+  if (open_fds > 0) kill(pid, SIGKILL);
+  for (auto& fd : fds) if (fd.fd >= 0) close(fd.fd);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return result;
+}
+
+ServerProcess::ServerProcess(std::string db_path, std::vector<std::string> extra_flags)
+    : db_path_(std::move(db_path)), extra_flags_(std::move(extra_flags)) {
+  if (db_path_.empty()) {
+    db_path_ = MakeTempDir("affordd_test_") + "/models.db";
+    owns_db_ = true;
+  }
+}
+
+ServerProcess::~ServerProcess() {
+  Stop();
+  if (owns_db_) std::filesystem::remove_all(std::filesystem::path(db_path_).parent_path());
+  if (!log_path_.empty()) std::filesystem::remove(log_path_);
+}
+
+bool ServerProcess::Start() {
+  int out_pipe[2];
+  if (pipe(out_pipe) != 0) return false;
+  log_path_ = db_path_ + ".log";
+  std::vector<std::string> argv = {AffordDPath(), "--listen", "127.0.0.1:0", "--db", db_path_};
+  argv.insert(argv.end(), extra_flags_.begin(), extra_flags_.end());
+  pid_ = fork();
+  if (pid_ == 0) {
+    dup2(out_pipe[1], STDOUT_FILENO);
+    const int log = open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(log, STDERR_FILENO);
+    close(out_pipe[0]);
+    std::vector<char*> args = CArgs(argv);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  close(out_pipe[1]);
+  // The first line is "affordd listening on HOST:PORT".
+  std::string line;
+  pollfd fd = {out_pipe[0], POLLIN, 0};
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (line.find('\n') == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    if (poll(&fd, 1, 200) <= 0) continue;
+    char c[256];
+    const ssize_t n = read(out_pipe[0], c, sizeof c);
+    if (n <= 0) break;
+    line.append(c, n);
+  }
+  close(out_pipe[0]);
+  const size_t nl = line.find('\n');
+  if (nl == std::string::npos) return false;
+  line = line.substr(0, nl);
+  address_ = line.substr(line.rfind(' ') + 1);
+  return line.rfind("affordd listening on ", 0) == 0;
+}
+
+void ServerProcess::Stop() {
+  if (pid_ <= 0) return;
+  kill(pid_, SIGTERM);
+  int status = 0;
+  for (int i = 0; i < 200; ++i) {
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid_, SIGKILL);
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeout_s) const {
+  std::vector<std::string> argv = {AffordctlPath(), "--server", address_};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return RunCommand(argv, timeout_s);
+}
+
+}  // namespace afford::testing

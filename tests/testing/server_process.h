@@ -1,0 +1,51 @@
+#pragma once
+// Starts the real affordd binary on 127.0.0.1:0 with a temporary database, and runs the real
+// affordctl against it. Used by the integration and real-data suites.
+
+#include <sys/types.h>
+
+#include <string>
+#include <vector>
+
+namespace afford::testing {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+// Runs `argv` (no shell), with a time limit, and captures its output.
+CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s = 300);
+
+class ServerProcess {
+ public:
+  // `db_path` empty: a fresh temporary file. `extra_flags` go after --listen and --db.
+  explicit ServerProcess(std::string db_path = "", std::vector<std::string> extra_flags = {});
+  ~ServerProcess();
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  bool Start();  // false when the server did not print its address within 30 s
+  void Stop();   // SIGTERM, then wait
+  const std::string& address() const { return address_; }
+  const std::string& db_path() const { return db_path_; }
+
+  // affordctl --server ADDRESS args...
+  CommandResult Ctl(const std::vector<std::string>& args, int timeout_s = 300) const;
+
+ private:
+  std::string db_path_;
+  bool owns_db_ = false;
+  std::vector<std::string> extra_flags_;
+  pid_t pid_ = -1;
+  std::string address_;
+  std::string log_path_;
+};
+
+std::string AffordctlPath();
+std::string AffordDPath();
+// A new empty temporary directory.
+std::string MakeTempDir(const std::string& prefix);
+
+}  // namespace afford::testing
