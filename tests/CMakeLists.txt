@@ -28,3 +28,8 @@ afford_test(integration_test
   SOURCES integration/admin_cli_test.cc
   LIBS afford_test_server_process afford::core afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+
+afford_test(realdata_test
+  SOURCES realdata/real_meshes_test.cc
+  LIBS afford_test_server_process nlohmann_json::nlohmann_json)
+target_compile_definitions(realdata_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs, builds and starts affordd on its embedded default: a SQLite file at
+# ~/.local/share/affordd/models.db (or $AFFORDD_DB) seeded with procedural demo models.
+# Shows the models, then keeps serving until Ctrl-C.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./deploy/install-deps.sh
+./deploy/build.sh
+
+LISTEN="${AFFORDD_LISTEN:-127.0.0.1:50051}"
+LOG="$(mktemp -t affordd.XXXXXX.out)"
+./build/server/affordd --listen "$LISTEN" "$@" >"$LOG" &
+PID=$!
+trap 'kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; rm -f "$LOG"' EXIT INT TERM
+for _ in $(seq 1 100); do
+  grep -q "listening on" "$LOG" 2>/dev/null && break
+  kill -0 "$PID" 2>/dev/null || { echo "affordd failed to start" >&2; exit 1; }
+  sleep 0.1
+done
+ADDR="$(head -1 "$LOG" | awk '{print $NF}')"
+echo
+echo "affordd is serving on $ADDR"
+echo
+./build/client/affordctl --server "$ADDR" model list
+echo
+./build/client/affordctl --server "$ADDR" model show mug | head -12
+cat <<TOUR
+
+Try, in another terminal:
+  ./build/client/affordctl --server $ADDR model add MESH.obj --name my_mesh --units cm --up +Y
+  ./build/client/affordctl --server $ADDR model show my_mesh
+  ./build/client/affordctl --server $ADDR --json model show mug
+  ./build/client/affordctl --server $ADDR model render mug --pose 0 --out mug.png
+Stop the server with Ctrl-C.
+TOUR
+wait "$PID"
