@@ -1,0 +1,2 @@
+add_executable(registration_bench registration_bench.cc)
+target_link_libraries(registration_bench PRIVATE afford::core afford_warnings)

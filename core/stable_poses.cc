@@ -53,6 +53,7 @@ class PlanarFaceClustering {
  private:
   struct Cluster {
     Eigen::Vector3d weighted_normal = Eigen::Vector3d::Zero();
+    double max_deviation = 0;  // radians: no triangle is further from the cluster's normal
     std::vector<int> triangles;
     std::vector<int> neighbours;  // triangle or cluster ids; resolve with Find()
     int stamp = 0;
@@ -84,16 +85,26 @@ class PlanarFaceClustering {
   void TryMerge(int a, int b) {
     const Eigen::Vector3d merged =
         (clusters_[a].weighted_normal + clusters_[b].weighted_normal).normalized();
+    // Each cluster keeps a cone (its normal, an upper bound on its triangles' deviation). When
+    // the merged cone is narrow enough the triangles need not be visited one by one.
+    double deviation = 0;
     for (int c : {a, b}) {
-      for (int t : clusters_[c].triangles) {
-        if (normals_[t].dot(merged) < cos_max_) return;
+      deviation = std::max(deviation, clusters_[c].max_deviation + AngleBetween(Normal(c), merged));
+    }
+    if (deviation >= max_angle_) {
+      double exact_cos = 1.0;
+      for (int c : {a, b}) {
+        for (int t : clusters_[c].triangles) exact_cos = std::min(exact_cos, normals_[t].dot(merged));
       }
+      if (exact_cos < cos_max_) return;
+      deviation = std::acos(std::clamp(exact_cos, -1.0, 1.0));
     }
     if (clusters_[a].triangles.size() < clusters_[b].triangles.size()) std::swap(a, b);
     Cluster& keep = clusters_[a];
     Cluster& gone = clusters_[b];
     parent_[b] = a;
     keep.weighted_normal += gone.weighted_normal;
+    keep.max_deviation = deviation;
     keep.triangles.insert(keep.triangles.end(), gone.triangles.begin(), gone.triangles.end());
     keep.neighbours.insert(keep.neighbours.end(), gone.neighbours.begin(), gone.neighbours.end());
     gone = Cluster{};
