@@ -33,3 +33,7 @@ afford_test(realdata_test
   SOURCES realdata/real_meshes_test.cc
   LIBS afford_test_server_process nlohmann_json::nlohmann_json)
 target_compile_definitions(realdata_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+afford_test(server_test
+  SOURCES server/server_test.cc
+  LIBS afford::server)
