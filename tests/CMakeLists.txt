@@ -11,7 +11,7 @@ endfunction()
 
 afford_test(core_test
   SOURCES core/mesh_io_test.cc core/stable_poses_test.cc
-  LIBS afford::core)
+  LIBS afford::core assimp::assimp)
 
 afford_test(storage_test
   SOURCES storage/model_store_test.cc

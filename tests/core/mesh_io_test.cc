@@ -1,5 +1,7 @@
 #include "core/mesh_io.h"
 
+#include <assimp/Exporter.hpp>
+#include <assimp/scene.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -70,6 +72,43 @@ TEST(MeshIoTest, StlAndOffAreRead) {
   auto from_off = ImportMesh(off, o);
   ASSERT_THAT(from_off, IsOk());
   EXPECT_EQ(from_off->mesh.faces.size(), 4u);
+}
+
+// A GLB written by assimp's own exporter, read back through ImportMesh.
+TEST(MeshIoTest, GlbIsRead) {
+  const TriangleMesh box = MakeBox({0, 0, 0}, {0.2, 0.1, 0.05});
+  aiScene scene;
+  scene.mRootNode = new aiNode();
+  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mNumMaterials = 1;
+  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mNumMeshes = 1;
+  scene.mRootNode->mMeshes = new unsigned[1]{0};
+  scene.mRootNode->mNumMeshes = 1;
+  aiMesh* mesh = scene.mMeshes[0];
+  mesh->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  mesh->mNumVertices = static_cast<unsigned>(box.vertices.size());
+  mesh->mVertices = new aiVector3D[mesh->mNumVertices];
+  for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+    mesh->mVertices[i] = aiVector3D(box.vertices[i].x(), box.vertices[i].y(), box.vertices[i].z());
+  }
+  mesh->mNumFaces = static_cast<unsigned>(box.faces.size());
+  mesh->mFaces = new aiFace[mesh->mNumFaces];
+  for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+    mesh->mFaces[f].mNumIndices = 3;
+    mesh->mFaces[f].mIndices = new unsigned[3];
+    for (int c = 0; c < 3; ++c) mesh->mFaces[f].mIndices[c] = box.faces[f][c];
+  }
+  Assimp::Exporter exporter;
+  const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, "glb2");
+  ASSERT_NE(blob, nullptr) << exporter.GetErrorString();
+  MeshImportOptions o;
+  o.format = "glb";
+  auto read = ImportMesh(std::string(static_cast<const char*>(blob->data), blob->size), o);
+  ASSERT_THAT(read, IsOk());
+  EXPECT_EQ(read->mesh.faces.size(), 12u);
+  EXPECT_TRUE(IsWatertight(read->mesh));
+  EXPECT_NEAR(ComputeMassProperties(read->mesh).volume_m3, 0.001, 1e-9);
 }
 
 TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
