@@ -1,7 +1,8 @@
 #include "core/mass_properties.h"
 
 #include <cmath>
-#include <unordered_map>
+#include <algorithm>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -15,17 +16,19 @@ uint64_t EdgeKey(int from, int to) {
 }  // namespace
 
 bool IsWatertight(const TriangleMesh& mesh) {
-  std::unordered_map<uint64_t, int> directed;
+  // Sorted directed edges: faster than a hash map for millions of edges, and no allocation
+  // per entry.
+  std::vector<uint64_t> directed;
   directed.reserve(mesh.faces.size() * 3);
   for (const Eigen::Vector3i& f : mesh.faces) {
-    for (int c = 0; c < 3; ++c) {
-      if (++directed[EdgeKey(f[c], f[(c + 1) % 3])] > 1) return false;
-    }
+    for (int c = 0; c < 3; ++c) directed.push_back(EdgeKey(f[c], f[(c + 1) % 3]));
   }
-  for (const auto& [key, count] : directed) {
+  std::sort(directed.begin(), directed.end());
+  if (std::adjacent_find(directed.begin(), directed.end()) != directed.end()) return false;
+  for (const uint64_t key : directed) {
     const int from = static_cast<int>(key >> 32);
     const int to = static_cast<int>(key & 0xffffffffu);
-    if (directed.find(EdgeKey(to, from)) == directed.end()) return false;
+    if (!std::binary_search(directed.begin(), directed.end(), EdgeKey(to, from))) return false;
   }
   return !mesh.faces.empty();
 }
