@@ -42,7 +42,8 @@ absl::StatusOr<ConvexHull> ComputeConvexHull(const std::vector<Eigen::Vector3d>&
     return absl::InvalidArgumentError(
         absl::StrCat("mesh has ", points.size(), " distinct vertices; a solid needs at least 4"));
   }
-  const double diagonal = ComputeBoundingBox(points).Diagonal();
+  const BoundingBox box = ComputeBoundingBox(points);
+  const double diagonal = box.Diagonal();
   const double thickness = SmallestPrincipalExtent(points);
   if (thickness <= kMinRelativeThickness * diagonal) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -51,8 +52,7 @@ absl::StatusOr<ConvexHull> ComputeConvexHull(const std::vector<Eigen::Vector3d>&
   }
 
   // qhull wants a contiguous coordinate array; centre it for numerical range.
-  const Eigen::Vector3d centre = ComputeBoundingBox(points).min * 0.5 +
-                                 ComputeBoundingBox(points).max * 0.5;
+  const Eigen::Vector3d centre = 0.5 * (box.min + box.max);
   std::vector<coordT> coords(points.size() * 3);
   for (size_t i = 0; i < points.size(); ++i) {
     for (int c = 0; c < 3; ++c) coords[3 * i + c] = points[i][c] - centre[c];

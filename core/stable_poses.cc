@@ -318,16 +318,38 @@ StablePoseResult ComputeStablePoses(const ConvexHull& hull, const Eigen::Vector3
   }
 
   // Follow each face's toppling chain to a stable face. The centre of mass drops at every step
-  // on an exact hull, so a chain that revisits a face can only come from rounding.
-  std::vector<double> settled(faces.size(), 0.0);
+  // on an exact hull, so a chain that revisits a face can only come from rounding; such a
+  // face's share is reported as unresolved. Destinations are memoised: each face is walked once.
+  constexpr int kUnknown = -2, kUnresolved = -1, kOnPath = -3;
+  std::vector<int> destination(faces.size(), kUnknown);
+  std::vector<int> path;
   for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
+    path.clear();
     int current = f;
-    for (size_t step = 0; step <= faces.size() && current >= 0 && !faces[current].stable; ++step) {
+    int end = kUnresolved;
+    while (true) {
+      if (destination[current] >= 0 || destination[current] == kUnresolved) {
+        end = destination[current];
+        break;
+      }
+      if (destination[current] == kOnPath) break;  // a cycle
+      if (faces[current].stable) {
+        end = current;
+        break;
+      }
+      destination[current] = kOnPath;
+      path.push_back(current);
+      if (faces[current].topples_to < 0) break;
       current = faces[current].topples_to;
     }
+    for (int p : path) destination[p] = end;
+    if (faces[f].stable) destination[f] = f;
+  }
+  std::vector<double> settled(faces.size(), 0.0);
+  for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
     const double share = faces[f].solid_angle / total_solid_angle;
-    if (current >= 0 && faces[current].stable) {
-      settled[current] += share;
+    if (destination[f] >= 0) {
+      settled[destination[f]] += share;
     } else {
       result.unresolved_probability += share;
     }

@@ -256,11 +256,12 @@ class SqliteModelStore final : public ModelStore {
   }
 
   absl::Status InsertPoses(int64_t model_id, const std::vector<StablePoseRecord>& poses) {
+    ASSIGN_OR_RETURN(Statement row, Statement::Prepare(db_,
+        "INSERT INTO stable_poses (model_id, pose_index, up_x, up_y, up_z, probability, "
+        "tipping_angle_rad, stability_margin_m, com_height_m, support_area_m2, "
+        "table_from_model, support_polygon) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
     for (const StablePoseRecord& p : poses) {
-      ASSIGN_OR_RETURN(Statement row, Statement::Prepare(db_,
-          "INSERT INTO stable_poses (model_id, pose_index, up_x, up_y, up_z, probability, "
-          "tipping_angle_rad, stability_margin_m, com_height_m, support_area_m2, "
-          "table_from_model, support_polygon) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+      row.Reset();
       row.Bind(1, model_id).Bind(2, int64_t{p.index});
       for (int c = 0; c < 3; ++c) row.Bind(3 + c, p.up[c]);
       row.Bind(6, p.probability).Bind(7, p.tipping_angle_rad).Bind(8, p.stability_margin_m);

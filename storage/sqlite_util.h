@@ -37,6 +37,13 @@ class Statement {
     return Check(sqlite3_bind_blob64(stmt_, i, data, size, SQLITE_TRANSIENT));
   }
 
+  // Clears the bindings and rewinds, so that a prepared statement runs again.
+  void Reset() {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+    bind_status_ = absl::OkStatus();
+  }
+
   // Runs a statement that returns no rows.
   absl::Status Run();
   // Steps once: true with a row, false when done.
