@@ -1,5 +1,7 @@
 #include "core/mass_properties.h"
 
+#include "core/flat_id_set.h"
+
 #include <cmath>
 #include <algorithm>
 #include <vector>
@@ -16,19 +18,25 @@ uint64_t EdgeKey(int from, int to) {
 }  // namespace
 
 bool IsWatertight(const TriangleMesh& mesh) {
-  // Sorted directed edges: faster than a hash map for millions of edges, and no allocation
-  // per entry.
   std::vector<uint64_t> directed;
   directed.reserve(mesh.faces.size() * 3);
+  FlatIdSet edges(mesh.faces.size() * 3);
   for (const Eigen::Vector3i& f : mesh.faces) {
-    for (int c = 0; c < 3; ++c) directed.push_back(EdgeKey(f[c], f[(c + 1) % 3]));
+    for (int c = 0; c < 3; ++c) {
+      const uint64_t key = EdgeKey(f[c], f[(c + 1) % 3]);
+      const int id = static_cast<int>(directed.size());
+      if (edges.FindOrInsert(HashMix(kHashSeed, key), id,
+                             [&](int other) { return directed[other] == key; }) != id) {
+        return false;  // the same directed edge twice: non-manifold or inconsistently oriented
+      }
+      directed.push_back(key);
+    }
   }
-  std::sort(directed.begin(), directed.end());
-  if (std::adjacent_find(directed.begin(), directed.end()) != directed.end()) return false;
   for (const uint64_t key : directed) {
-    const int from = static_cast<int>(key >> 32);
-    const int to = static_cast<int>(key & 0xffffffffu);
-    if (!std::binary_search(directed.begin(), directed.end(), EdgeKey(to, from))) return false;
+    const uint64_t reverse = EdgeKey(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32));
+    if (edges.Find(HashMix(kHashSeed, reverse), [&](int other) { return directed[other] == reverse; }) < 0) {
+      return false;  // a boundary edge: the surface is open
+    }
   }
   return !mesh.faces.empty();
 }

@@ -1,47 +1,34 @@
 #include "core/mesh.h"
 
+#include "core/flat_id_set.h"
+
 #include <algorithm>
 #include <array>
 #include <cstring>
-#include <unordered_map>
-#include <unordered_set>
+#include <vector>
 
 #include <Eigen/Geometry>
 
 namespace afford {
 namespace {
 
-struct PositionKey {
-  double x, y, z;
-  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-
-struct PositionHash {
-  size_t operator()(const PositionKey& k) const {
-    uint64_t h = 1469598103934665603ull;
-    for (double d : {k.x, k.y, k.z}) {
-      if (d == 0.0) d = 0.0;  // -0 and +0 are the same position
-      uint64_t bits;
-      std::memcpy(&bits, &d, sizeof bits);
-      h = (h ^ bits) * 1099511628211ull;
-      h ^= h >> 29;
-    }
-    return h;
+uint64_t HashPosition(const Eigen::Vector3d& v) {
+  uint64_t h = kHashSeed;
+  for (int c = 0; c < 3; ++c) {
+    double d = v[c];
+    if (d == 0.0) d = 0.0;  // -0 and +0 are the same position
+    uint64_t bits;
+    std::memcpy(&bits, &d, sizeof bits);
+    h = HashMix(h, bits);
   }
-};
+  return h;
+}
 
-struct FaceKey {
-  std::array<int, 3> sorted;
-  bool operator==(const FaceKey& o) const { return sorted == o.sorted; }
-};
-
-struct FaceHash {
-  size_t operator()(const FaceKey& k) const {
-    uint64_t h = 1469598103934665603ull;
-    for (int i : k.sorted) h = (h ^ static_cast<uint64_t>(i)) * 1099511628211ull;
-    return h;
-  }
-};
+uint64_t HashFace(const std::array<int, 3>& sorted) {
+  uint64_t h = kHashSeed;
+  for (int i : sorted) h = HashMix(h, static_cast<uint64_t>(i));
+  return h;
+}
 
 }  // namespace
 
@@ -70,23 +57,26 @@ BoundingBox ComputeBoundingBox(const std::vector<Eigen::Vector3d>& points) {
 
 CleanupReport WeldAndDropDegenerate(TriangleMesh& mesh, double min_area_m2) {
   CleanupReport report;
-  std::unordered_map<PositionKey, int, PositionHash> index_of;
-  index_of.reserve(mesh.vertices.size());
+  FlatIdSet welded_ids(mesh.vertices.size());
   std::vector<int> remap(mesh.vertices.size());
   std::vector<Eigen::Vector3d> welded;
   welded.reserve(mesh.vertices.size());
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     const Eigen::Vector3d& v = mesh.vertices[i];
-    auto [it, inserted] = index_of.try_emplace(PositionKey{v.x(), v.y(), v.z()},
-                                               static_cast<int>(welded.size()));
-    if (inserted) welded.push_back(v);
-    remap[i] = it->second;
+    const int candidate = static_cast<int>(welded.size());
+    const int id = welded_ids.FindOrInsert(HashPosition(v), candidate, [&](int other) {
+      const Eigen::Vector3d& w = welded[other];
+      return w.x() == v.x() && w.y() == v.y() && w.z() == v.z();
+    });
+    if (id == candidate) welded.push_back(v);
+    remap[i] = id;
   }
   report.merged_vertices = static_cast<int>(mesh.vertices.size() - welded.size());
   mesh.vertices = std::move(welded);
 
-  std::unordered_set<FaceKey, FaceHash> seen;
-  seen.reserve(mesh.faces.size());
+  FlatIdSet kept_ids(mesh.faces.size());
+  std::vector<std::array<int, 3>> kept_sorted;
+  kept_sorted.reserve(mesh.faces.size());
   std::vector<Eigen::Vector3i> kept;
   kept.reserve(mesh.faces.size());
   for (const Eigen::Vector3i& f : mesh.faces) {
@@ -101,12 +91,16 @@ CleanupReport WeldAndDropDegenerate(TriangleMesh& mesh, double min_area_m2) {
       ++report.dropped_degenerate_faces;
       continue;
     }
-    FaceKey key{{g[0], g[1], g[2]}};
-    std::sort(key.sorted.begin(), key.sorted.end());
-    if (!seen.insert(key).second) {
+    std::array<int, 3> sorted = {g[0], g[1], g[2]};
+    std::sort(sorted.begin(), sorted.end());
+    const int candidate = static_cast<int>(kept.size());
+    const int id = kept_ids.FindOrInsert(HashFace(sorted), candidate,
+                                         [&](int other) { return kept_sorted[other] == sorted; });
+    if (id != candidate) {
       ++report.dropped_duplicate_faces;
       continue;
     }
+    kept_sorted.push_back(sorted);
     kept.push_back(g);
   }
   mesh.faces = std::move(kept);

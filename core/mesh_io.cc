@@ -176,6 +176,14 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   }
 
   ImportedMesh out;
+  // Reserve once: growing vectors of millions of corners costs more than the parse.
+  size_t total_vertices = 0, total_faces = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    total_vertices += scene->mMeshes[m]->mNumVertices;
+    total_faces += scene->mMeshes[m]->mNumFaces;
+  }
+  out.mesh.vertices.reserve(total_vertices);
+  out.mesh.faces.reserve(total_faces);
   bool bad_index = false;
   bool non_finite = false;
   CollectTriangles(*scene, *scene->mRootNode, aiMatrix4x4(), out, bad_index, non_finite);
