@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 #include <queue>
+#include <tuple>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -40,7 +41,7 @@ class PlanarFaceClustering {
       clusters_[a].neighbours.push_back(b);
       clusters_[b].neighbours.push_back(a);
       const double angle = AngleBetween(normals[a], normals[b]);
-      if (angle < max_angle_) queue_.push({angle, a, b, 0, 0});
+      if (angle < max_angle_) Push(angle, a, b);
     }
     Run();
   }
@@ -61,10 +62,21 @@ class PlanarFaceClustering {
   struct Candidate {
     double angle;
     int a, b, stamp_a, stamp_b;
-    bool operator>(const Candidate& o) const { return angle > o.angle; }
+    // Ties (common on symmetric meshes) break on the ids, so that the merge order depends on
+    // the geometry only and not on what else is queued.
+    bool operator>(const Candidate& o) const {
+      return std::tie(angle, a, b, stamp_a, stamp_b) >
+             std::tie(o.angle, o.a, o.b, o.stamp_a, o.stamp_b);
+    }
   };
 
   Eigen::Vector3d Normal(int c) const { return clusters_[c].weighted_normal.normalized(); }
+
+  // Pairs are queued with the lower id first, so a pair has one spelling.
+  void Push(double angle, int a, int b) {
+    if (b < a) std::swap(a, b);
+    queue_.push({angle, a, b, clusters_[a].stamp, clusters_[b].stamp});
+  }
 
   void Run() {
     while (!queue_.empty()) {
@@ -72,10 +84,10 @@ class PlanarFaceClustering {
       queue_.pop();
       const int a = Find(top.a), b = Find(top.b);
       if (a == b) continue;
+      // A stale entry needs no refresh: every merge pushes fresh candidates for all the merged
+      // cluster's neighbours, so a current twin of this pair is already queued.
       if (a != top.a || b != top.b || clusters_[a].stamp != top.stamp_a ||
           clusters_[b].stamp != top.stamp_b) {
-        const double angle = AngleBetween(Normal(a), Normal(b));
-        if (angle < max_angle_) queue_.push({angle, a, b, clusters_[a].stamp, clusters_[b].stamp});
         continue;
       }
       TryMerge(a, b);
@@ -99,7 +111,11 @@ class PlanarFaceClustering {
       if (exact_cos < cos_max_) return;
       deviation = std::acos(std::clamp(exact_cos, -1.0, 1.0));
     }
-    if (clusters_[a].triangles.size() < clusters_[b].triangles.size()) std::swap(a, b);
+    // The larger cluster absorbs the smaller; on equal sizes the lower id survives.
+    if (clusters_[a].triangles.size() < clusters_[b].triangles.size() ||
+        (clusters_[a].triangles.size() == clusters_[b].triangles.size() && b < a)) {
+      std::swap(a, b);
+    }
     Cluster& keep = clusters_[a];
     Cluster& gone = clusters_[b];
     parent_[b] = a;
@@ -121,7 +137,7 @@ class PlanarFaceClustering {
     const Eigen::Vector3d normal = Normal(a);
     for (int r : roots) {
       const double angle = AngleBetween(normal, Normal(r));
-      if (angle < max_angle_) queue_.push({angle, a, r, keep.stamp, clusters_[r].stamp});
+      if (angle < max_angle_) Push(angle, a, r);
     }
   }
 
