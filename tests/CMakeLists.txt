@@ -37,3 +37,9 @@ target_compile_definitions(realdata_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SO
 afford_test(server_test
   SOURCES server/server_test.cc
   LIBS afford::server)
+
+find_package(Bullet REQUIRED)
+afford_test(physics_test
+  SOURCES core/physics_drop_test.cc
+  LIBS afford::core ${BULLET_LIBRARIES})
+target_include_directories(physics_test PRIVATE ${BULLET_INCLUDE_DIRS})
