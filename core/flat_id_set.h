@@ -30,16 +30,6 @@ class FlatIdSet {
     }
   }
 
-  // The stored id whose item `equal` accepts, or -1.
-  template <typename Equal>
-  int Find(uint64_t hash, Equal&& equal) const {
-    const size_t mask = slots_.size() - 1;
-    for (size_t i = hash & mask;; i = (i + 1) & mask) {
-      if (slots_[i] < 0) return -1;
-      if (equal(slots_[i])) return slots_[i];
-    }
-  }
-
  private:
   std::vector<int> slots_;
 };

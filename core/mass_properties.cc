@@ -1,6 +1,6 @@
 #include "core/mass_properties.h"
 
-#include "core/flat_id_set.h"
+#include "core/keyed_rows.h"
 
 #include <cmath>
 #include <algorithm>
@@ -11,34 +11,28 @@
 namespace afford {
 namespace {
 
-uint64_t EdgeKey(int from, int to) {
-  return (static_cast<uint64_t>(static_cast<uint32_t>(from)) << 32) | static_cast<uint32_t>(to);
-}
-
 }  // namespace
 
 bool IsWatertight(const TriangleMesh& mesh) {
-  std::vector<uint64_t> directed;
-  directed.reserve(mesh.faces.size() * 3);
-  FlatIdSet edges(mesh.faces.size() * 3);
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    for (int c = 0; c < 3; ++c) {
-      const uint64_t key = EdgeKey(f[c], f[(c + 1) % 3]);
-      const int id = static_cast<int>(directed.size());
-      if (edges.FindOrInsert(HashMix(kHashSeed, key), id,
-                             [&](int other) { return directed[other] == key; }) != id) {
-        return false;  // the same directed edge twice: non-manifold or inconsistently oriented
-      }
-      directed.push_back(key);
+  if (mesh.faces.empty()) return false;
+  // Row v lists the targets of the directed edges leaving vertex v.
+  const size_t corners = mesh.faces.size() * 3;
+  KeyedRows outgoing(
+      static_cast<int>(mesh.vertices.size()), corners,
+      [&](size_t i) { return mesh.faces[i / 3][i % 3]; },
+      [&](size_t i) { return mesh.faces[i / 3][(i % 3 + 1) % 3]; });
+  for (int v = 0; v < outgoing.num_keys(); ++v) {
+    std::sort(outgoing.begin(v), outgoing.end(v));
+    // The same directed edge twice: non-manifold, or neighbours oriented inconsistently.
+    if (std::adjacent_find(outgoing.begin(v), outgoing.end(v)) != outgoing.end(v)) return false;
+  }
+  for (int v = 0; v < outgoing.num_keys(); ++v) {
+    for (const int* w = outgoing.begin(v); w != outgoing.end(v); ++w) {
+      // No reverse edge: a boundary, so the surface is open.
+      if (!std::binary_search(outgoing.begin(*w), outgoing.end(*w), v)) return false;
     }
   }
-  for (const uint64_t key : directed) {
-    const uint64_t reverse = EdgeKey(static_cast<int>(key & 0xffffffffu), static_cast<int>(key >> 32));
-    if (edges.Find(HashMix(kHashSeed, reverse), [&](int other) { return directed[other] == reverse; }) < 0) {
-      return false;  // a boundary edge: the surface is open
-    }
-  }
-  return !mesh.faces.empty();
+  return true;
 }
 
 MassProperties ComputeMassProperties(const TriangleMesh& mesh) {

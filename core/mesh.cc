@@ -1,6 +1,7 @@
 #include "core/mesh.h"
 
 #include "core/flat_id_set.h"
+#include "core/keyed_rows.h"
 
 #include <algorithm>
 #include <array>
@@ -21,12 +22,6 @@ uint64_t HashPosition(const Eigen::Vector3d& v) {
     std::memcpy(&bits, &d, sizeof bits);
     h = HashMix(h, bits);
   }
-  return h;
-}
-
-uint64_t HashFace(const std::array<int, 3>& sorted) {
-  uint64_t h = kHashSeed;
-  for (int i : sorted) h = HashMix(h, static_cast<uint64_t>(i));
   return h;
 }
 
@@ -74,11 +69,8 @@ CleanupReport WeldAndDropDegenerate(TriangleMesh& mesh, double min_area_m2) {
   report.merged_vertices = static_cast<int>(mesh.vertices.size() - welded.size());
   mesh.vertices = std::move(welded);
 
-  FlatIdSet kept_ids(mesh.faces.size());
-  std::vector<std::array<int, 3>> kept_sorted;
-  kept_sorted.reserve(mesh.faces.size());
-  std::vector<Eigen::Vector3i> kept;
-  kept.reserve(mesh.faces.size());
+  std::vector<Eigen::Vector3i> candidates;
+  candidates.reserve(mesh.faces.size());
   for (const Eigen::Vector3i& f : mesh.faces) {
     const Eigen::Vector3i g(remap[f[0]], remap[f[1]], remap[f[2]]);
     if (g[0] == g[1] || g[1] == g[2] || g[0] == g[2]) {
@@ -91,17 +83,38 @@ CleanupReport WeldAndDropDegenerate(TriangleMesh& mesh, double min_area_m2) {
       ++report.dropped_degenerate_faces;
       continue;
     }
-    std::array<int, 3> sorted = {g[0], g[1], g[2]};
-    std::sort(sorted.begin(), sorted.end());
-    const int candidate = static_cast<int>(kept.size());
-    const int id = kept_ids.FindOrInsert(HashFace(sorted), candidate,
-                                         [&](int other) { return kept_sorted[other] == sorted; });
-    if (id != candidate) {
-      ++report.dropped_duplicate_faces;
-      continue;
+    candidates.push_back(g);
+  }
+  // Faces over the same three vertices, whatever their order, are duplicates: the first one
+  // is kept. Grouped by their lowest vertex, then sorted within each (small) group.
+  auto sorted_corners = [&](int i) {
+    std::array<int, 3> c = {candidates[i][0], candidates[i][1], candidates[i][2]};
+    std::sort(c.begin(), c.end());
+    return c;
+  };
+  KeyedRows by_lowest(
+      static_cast<int>(mesh.vertices.size()), candidates.size(),
+      [&](size_t i) { return candidates[i].minCoeff(); },
+      [](size_t i) { return static_cast<int>(i); });
+  std::vector<bool> duplicate(candidates.size(), false);
+  for (int v = 0; v < by_lowest.num_keys(); ++v) {
+    if (by_lowest.end(v) - by_lowest.begin(v) < 2) continue;
+    std::sort(by_lowest.begin(v), by_lowest.end(v), [&](int x, int y) {
+      const auto cx = sorted_corners(x), cy = sorted_corners(y);
+      return cx != cy ? cx < cy : x < y;
+    });
+    for (const int* f = by_lowest.begin(v) + 1; f != by_lowest.end(v); ++f) {
+      if (sorted_corners(*f) == sorted_corners(*(f - 1))) duplicate[*f] = true;
     }
-    kept_sorted.push_back(sorted);
-    kept.push_back(g);
+  }
+  std::vector<Eigen::Vector3i> kept;
+  kept.reserve(candidates.size());
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    if (duplicate[i]) {
+      ++report.dropped_duplicate_faces;
+    } else {
+      kept.push_back(candidates[i]);
+    }
   }
   mesh.faces = std::move(kept);
 

@@ -1,6 +1,7 @@
 #include "server/registration.h"
 
 #include <cctype>
+#include <chrono>
 
 #include "absl/strings/str_cat.h"
 #include "core/mesh_io.h"
@@ -26,7 +27,7 @@ absl::Status ValidateModelName(const std::string& name) {
 }
 
 absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
-                                                 const RegistrationRequest& request,
+                                                 RegistrationRequest request,
                                                  const RegistrationLimits& limits) {
   RETURN_IF_ERROR(ValidateModelName(request.name));
   const std::string up_axis = request.up_axis.empty() ? "+Z" : request.up_axis;
@@ -36,16 +37,18 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   options.import.format = request.format;
   options.import.scale_to_m = request.scale_to_m == 0 ? 1.0 : request.scale_to_m;
   options.import.max_faces = limits.max_faces;
+  const auto start = std::chrono::steady_clock::now();
   ASSIGN_OR_RETURN(const ModelAnalysis analysis, AnalyzeModel(request.mesh_bytes, options));
+  const auto analysed = std::chrono::steady_clock::now();
 
   storage::ModelRecord record;
   record.name = request.name;
   record.category = request.category;
   record.mesh_format = options.import.format;
   for (char& c : record.mesh_format) c = static_cast<char>(std::tolower(c));
-  record.mesh_bytes = request.mesh_bytes;
   record.mesh_size = static_cast<int64_t>(request.mesh_bytes.size());
   record.mesh_sha256 = Sha256Hex(request.mesh_bytes);
+  record.mesh_bytes = std::move(request.mesh_bytes);  // tens of MB for a scan: not copied
   record.scale_to_m = options.import.scale_to_m;
   record.up_axis = up_axis;
   record.vertex_count = static_cast<int>(analysis.imported.mesh.vertices.size());
@@ -86,6 +89,9 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   } else {
     RETURN_IF_ERROR(store.AddModel(record).status());
   }
+  const auto stored = std::chrono::steady_clock::now();
+  result.analysis_ms = std::chrono::duration<double, std::milli>(analysed - start).count();
+  result.store_ms = std::chrono::duration<double, std::milli>(stored - analysed).count();
   ASSIGN_OR_RETURN(result.model, store.GetModel(request.name, /*with_mesh=*/false));
   return result;
 }
@@ -102,7 +108,7 @@ absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store) {
     request.category = demo.category;
     request.format = "ply";
     request.mesh_bytes = WritePlyBinary(demo.mesh);
-    absl::StatusOr<RegistrationResult> result = RegisterModel(store, request);
+    absl::StatusOr<RegistrationResult> result = RegisterModel(store, std::move(request));
     if (result.ok()) {
       ++added;
     } else if (result.status().code() != absl::StatusCode::kAlreadyExists) {

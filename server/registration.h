@@ -28,12 +28,14 @@ struct RegistrationLimits {
 struct RegistrationResult {
   storage::ModelRecord model;  // as stored, without mesh bytes
   bool replaced = false;
+  double analysis_ms = 0;  // import, checks, mass properties, hull, stable poses
+  double store_ms = 0;     // the database transaction
 };
 
 // INVALID_ARGUMENT for a bad name, axis or mesh (nothing stored); ALREADY_EXISTS for a taken
 // name (unless `replace`) or an identical mesh registered under another name.
 absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
-                                                 const RegistrationRequest& request,
+                                                 RegistrationRequest request,
                                                  const RegistrationLimits& limits = {});
 
 // Names are what scripts and file stems use: 1..128 of letters, digits, '_', '-', '.'.

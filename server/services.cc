@@ -1,5 +1,8 @@
 #include "server/services.h"
 
+#include <chrono>
+#include <iostream>
+
 #include "absl/strings/str_cat.h"
 #include "core/mesh_io.h"
 #include "core/pose_render.h"
@@ -27,6 +30,7 @@ constexpr char kPartLabels[] = "part-affordance label rendering and pose refinem
 grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
                                          grpc::ServerReader<pb::AddModelRequest>* reader,
                                          pb::AddModelResponse* response) {
+  const auto start = std::chrono::steady_clock::now();
   pb::AddModelRequest message;
   if (!reader->Read(&message) || !message.has_header()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
@@ -69,8 +73,18 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   }
   RegistrationLimits limits;
   limits.max_faces = limits_.max_faces;
-  absl::StatusOr<RegistrationResult> result = RegisterModel(*store_, request, limits);
-  if (!result.ok()) return ToGrpcStatus(result.status());
+  const double receive_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const size_t mesh_size = request.mesh_bytes.size();
+  absl::StatusOr<RegistrationResult> result = RegisterModel(*store_, std::move(request), limits);
+  if (!result.ok()) {
+    std::cerr << "affordd: AddModel '" << header.name() << "' refused: " << result.status() << "\n";
+    return ToGrpcStatus(result.status());
+  }
+  std::cerr << "affordd: registered '" << header.name() << "' (" << mesh_size << " bytes, "
+            << result->model.face_count << " faces, " << result->model.stable_pose_count
+            << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
+            << " ms, store " << result->store_ms << " ms\n";
   ToProto(result->model, response->mutable_model());
   response->set_replaced(result->replaced);
   return grpc::Status::OK;

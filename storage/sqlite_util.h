@@ -33,8 +33,9 @@ class Statement {
     return Check(sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()),
                                    SQLITE_TRANSIENT));
   }
+  // Not copied (meshes are large): `data` must stay valid until Run()/Step() has finished.
   Statement& BindBlob(int i, const void* data, size_t size) {
-    return Check(sqlite3_bind_blob64(stmt_, i, data, size, SQLITE_TRANSIENT));
+    return Check(sqlite3_bind_blob64(stmt_, i, data, size, SQLITE_STATIC));
   }
 
   // Clears the bindings and rewinds, so that a prepared statement runs again.
