@@ -3,11 +3,13 @@
 // the worst case for the hull and the face clustering) and a scan-like bumpy lathe (a mug-like
 // surface of revolution with noise: most vertices inside the hull, as in real scans).
 //
-// Usage: registration_bench [--max-faces N] [--repeats R]
+// Usage: registration_bench [--max-faces N] [--repeats R] [--write DIR]
+// --write also saves each mesh as DIR/<shape>_<faces>.ply, for bench/server_registration.sh.
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -42,10 +44,12 @@ afford::TriangleMesh BumpyLathe(int rings, int segments, unsigned seed) {
 int main(int argc, char** argv) {
   size_t max_faces = 1'100'000;
   int repeats = 3;
+  std::string write_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--max-faces") max_faces = std::strtoul(argv[i + 1], nullptr, 10);
     if (flag == "--repeats") repeats = std::atoi(argv[i + 1]);
+    if (flag == "--write") write_dir = argv[i + 1];
   }
   std::printf("| shape | faces | vertices | hull tris | poses | parse+clean ms | mass ms | hull ms | poses ms | total ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
@@ -61,6 +65,10 @@ int main(int argc, char** argv) {
   }
   for (const Case& c : cases) {
     const std::string bytes = afford::WritePlyBinary(c.mesh);
+    if (!write_dir.empty()) {
+      std::ofstream(write_dir + "/" + c.shape + "_" + std::to_string(c.mesh.faces.size()) + ".ply",
+                    std::ios::binary) << bytes;
+    }
     double best[5] = {1e18, 1e18, 1e18, 1e18, 1e18};
     size_t hull_tris = 0, poses = 0, vertices = 0;
     for (int r = 0; r < repeats; ++r) {
