@@ -349,14 +349,16 @@ int ModelAdd(Cli& cli) {
                      status.error_message().c_str());
       }
     }
-    json entry = {{"file", job.file.string()}, {"name", name}, {"ok", status.ok()}};
-    if (status.ok()) {
-      entry["model"] = ModelJson(response.model());
-      entry["replaced"] = response.replaced();
-    } else {
-      entry["error"] = ErrorJson(status);
+    if (cli.json_output) {
+      json entry = {{"file", job.file.string()}, {"name", name}, {"ok", status.ok()}};
+      if (status.ok()) {
+        entry["model"] = ModelJson(response.model());
+        entry["replaced"] = response.replaced();
+      } else {
+        entry["error"] = ErrorJson(status);
+      }
+      results.push_back(std::move(entry));
     }
-    results.push_back(entry);
   }
   if (cli.json_output) {
     if (batch) {

@@ -60,13 +60,13 @@ void CollectTriangles(const aiScene& scene, const aiNode& node, const aiMatrix4x
 // assimp's PLY and OFF readers accept an index past the vertex list and clamp or crash
 // later; a plain text pre-check gives the user the exact line instead.
 absl::Status CheckOffIndices(std::string_view bytes) {
-  std::string text(bytes.substr(0, std::min<size_t>(bytes.size(), 1 << 30)));
+  const std::string_view text = bytes;
   size_t i = 0;
   auto next_line = [&](std::string_view& line) {
     while (i < text.size()) {
       size_t end = text.find('\n', i);
       if (end == std::string::npos) end = text.size();
-      line = std::string_view(text).substr(i, end - i);
+      line = text.substr(i, end - i);
       i = end + 1;
       const size_t hash = line.find('#');
       if (hash != std::string_view::npos) line = line.substr(0, hash);
