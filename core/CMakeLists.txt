@@ -1,14 +1,18 @@
 # The perception and learning pipeline. Knows nothing of gRPC or SQLite.
 add_library(afford_core STATIC
+  affordance_learning.cc
+  affordances.cc
   convex_hull.cc
   mass_properties.cc
   mesh.cc
   mesh_io.cc
   model_analysis.cc
+  pose_descriptors.cc
   pose_render.cc
   procedural_meshes.cc
   rasterizer.cc
   stable_poses.cc
+  surface_sampling.cc
 )
 add_library(afford::core ALIAS afford_core)
 target_include_directories(afford_core PUBLIC ${PROJECT_SOURCE_DIR})

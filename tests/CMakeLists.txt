@@ -10,7 +10,8 @@ function(afford_test name)
 endfunction()
 
 afford_test(core_test
-  SOURCES core/mesh_io_test.cc core/stable_poses_test.cc
+  SOURCES core/mesh_io_test.cc core/stable_poses_test.cc core/affordances_test.cc
+          core/pose_descriptors_test.cc core/affordance_learning_test.cc
   LIBS afford::core assimp::assimp)
 
 afford_test(storage_test
