@@ -1,5 +1,5 @@
 # Client library and command-line tools. Depends on the API (proto) only.
-add_library(afford_client STATIC affordance_client.cc cli_args.cc)
+add_library(afford_client STATIC affordance_client.cc cli_args.cc mesh_manifest.cc)
 add_library(afford::client ALIAS afford_client)
 target_include_directories(afford_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(afford_client PUBLIC afford::proto gRPC::grpc++ PRIVATE afford_warnings)

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "client/affordance_client.h"
+#include "client/mesh_manifest.h"
 #include "client/cli_args.h"
 
 namespace {
@@ -185,22 +186,6 @@ void DrawProgress(const std::string& name, size_t sent, size_t total) {
   if (sent >= total) std::fprintf(stderr, "\n");
 }
 
-// Splits one CSV line; quoted fields may hold commas.
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> fields(1);
-  bool quoted = false;
-  for (char c : line) {
-    if (c == '"') {
-      quoted = !quoted;
-    } else if (c == ',' && !quoted) {
-      fields.emplace_back();
-    } else if (c != '\r') {
-      fields.back().push_back(c);
-    }
-  }
-  return fields;
-}
-
 bool ApplyScaleAndUp(const Cli& cli, pb::MeshHeader& header, std::string& error) {
   if (cli.args.Has("scale") && cli.args.Has("units")) {
     error = "give --scale or --units, not both";
@@ -255,44 +240,17 @@ bool CollectAddJobs(const Cli& cli, const fs::path& target, std::vector<AddJob>&
     return !jobs.empty();
   }
   if (ExtensionOf(target) == "csv") {
-    std::ifstream in(target);
-    if (!in) {
-      error = "cannot read manifest '" + target.string() + "'";
-      return false;
-    }
-    std::string line;
-    std::getline(in, line);
-    const std::vector<std::string> columns = SplitCsv(line);
-    auto column = [&](const std::string& name) {
-      auto it = std::find(columns.begin(), columns.end(), name);
-      return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());
-    };
-    const int file_col = column("file");
-    if (file_col < 0) {
-      error = "manifest '" + target.string() + "' has no `file` column";
-      return false;
-    }
-    const int name_col = column("model_name"), category_col = column("category"),
-              scale_col = column("scale_to_m"), up_col = column("up_axis");
-    int row = 1;
-    while (std::getline(in, line)) {
-      ++row;
-      if (line.find_first_not_of(" \r\t") == std::string::npos) continue;
-      const std::vector<std::string> fields = SplitCsv(line);
-      auto field = [&](int col) { return col >= 0 && col < static_cast<int>(fields.size()) ? fields[col] : ""; };
-      AddJob job{target.parent_path() / field(file_col), defaults};
-      job.header.set_name(field(name_col).empty() ? job.file.stem().string() : field(name_col));
+    std::vector<afford::client::ManifestEntry> entries;
+    if (!afford::client::ReadMeshManifest(target, entries, error)) return false;
+    for (const afford::client::ManifestEntry& entry : entries) {
+      AddJob job{entry.file, defaults};
+      job.header.set_name(entry.name);
       job.header.set_format(ExtensionOf(job.file));
-      if (!field(category_col).empty() && !cli.args.Has("category")) job.header.set_category(field(category_col));
-      if (!field(scale_col).empty() && !cli.args.Has("scale") && !cli.args.Has("units")) {
-        try {
-          job.header.set_scale_to_m(std::stod(field(scale_col)));
-        } catch (const std::exception&) {
-          error = "manifest row " + std::to_string(row) + ": scale_to_m '" + field(scale_col) + "' is no number";
-          return false;
-        }
+      if (!entry.category.empty() && !cli.args.Has("category")) job.header.set_category(entry.category);
+      if (entry.scale_to_m != 0 && !cli.args.Has("scale") && !cli.args.Has("units")) {
+        job.header.set_scale_to_m(entry.scale_to_m);
       }
-      if (!field(up_col).empty() && !cli.args.Has("up")) job.header.set_up_axis(field(up_col));
+      if (!entry.up_axis.empty() && !cli.args.Has("up")) job.header.set_up_axis(entry.up_axis);
       jobs.push_back(job);
     }
     return true;

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <numeric>
+#include <thread>
 
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
@@ -40,7 +42,7 @@ struct GridPoint {
     switch (kind) {
       case ClassifierKind::kSvm: return absl::StrFormat("rbf C=%g gamma=%.3g", c, gamma);
       case ClassifierKind::kBoost:
-        return absl::StrFormat("real-adaboost weak=%d depth=%d", weak_count, depth);
+        return absl::StrFormat("gentle-adaboost weak=%d depth=%d", weak_count, depth);
       case ClassifierKind::kRandomForest:
         return absl::StrFormat("trees=%d depth=%d min_samples=%d", weak_count, depth,
                                min_samples);
@@ -147,7 +149,11 @@ cv::Ptr<cv::ml::StatModel> MakeModel(ClassifierKind kind, const GridPoint& g, do
     }
     case ClassifierKind::kBoost: {
       auto boost = cv::ml::Boost::create();
-      boost->setBoostType(cv::ml::Boost::REAL);
+      // Gentle AdaBoost: bounded weak responses. Real AdaBoost's unbounded ones drive every
+      // weight to zero once a weak tree separates the (small) training set, after which
+      // OpenCV asserts (sumw > 0) or answers 0 everywhere.
+      boost->setBoostType(cv::ml::Boost::GENTLE);
+      boost->setWeightTrimRate(0);
       boost->setWeakCount(g.weak_count);
       boost->setMaxDepth(g.depth);
       boost->setUseSurrogates(false);
@@ -189,15 +195,17 @@ double ProbabilityAvailable(const AffordanceClassifier& c, const cv::Mat& row) {
     }
     return total > 0 ? yes / total : (positive ? 1.0 : 0.0);
   }
-  // SVM: the decision value is a margin (support vectors at 1); Real AdaBoost: half the log
-  // odds. The sign convention of OpenCV's raw output differs by model, so take the side
+  // SVM: the decision value is a margin (support vectors at 1); Gentle AdaBoost: a sum of
+  // weak responses in [-1, 1], read as half the log odds. The sign convention of OpenCV's raw output differs by model, so take the side
   // from the label.
   const int flags = c.kind == ClassifierKind::kBoost
                         ? cv::ml::DTrees::PREDICT_SUM | cv::ml::StatModel::RAW_OUTPUT
                         : cv::ml::StatModel::RAW_OUTPUT;
   const double raw = std::abs(c.model->predict(row, cv::noArray(), flags));
   const double margin = positive ? raw : -raw;
-  return 1.0 / (1.0 + std::exp(-2.0 * margin));
+  const double p = 1.0 / (1.0 + std::exp(-2.0 * margin));
+  // A zero margin: the label decides the side of 0.5 (callers threshold at >= 0.5).
+  return positive ? p : std::min(p, std::nextafter(0.5, 0.0));
 }
 
 struct Dataset {
@@ -495,6 +503,147 @@ struct ClassifierSetBuilder {
   }
 };
 
+namespace {
+
+// The examples of one affordance under one feature spec.
+absl::StatusOr<Dataset> BuildDataset(const std::vector<TrainingExample>& examples,
+                                     Affordance affordance, const FeatureSpec& spec,
+                                     const std::vector<PoseDescriptor>& blocks) {
+  const int a = static_cast<int>(affordance);
+  std::vector<const TrainingExample*> usable;
+  for (const TrainingExample& e : examples) {
+    if (e.target[a].has_value()) usable.push_back(&e);
+  }
+  Dataset data;
+  for (PoseDescriptor d : blocks) {
+    data.block_sizes.push_back(
+        static_cast<int>(usable.empty() ? 0 : usable[0]->features[static_cast<int>(d)].size()));
+  }
+  const int dims = std::accumulate(data.block_sizes.begin(), data.block_sizes.end(), 0);
+  data.raw = cv::Mat(static_cast<int>(usable.size()), std::max(dims, 1), CV_32F, cv::Scalar(0));
+  for (size_t i = 0; i < usable.size(); ++i) {
+    ASSIGN_OR_RETURN(const std::vector<float> row, RawFeatures(usable[i]->features, blocks));
+    if (static_cast<int>(row.size()) != dims) {
+      return absl::InvalidArgumentError(absl::StrCat("descriptor ", spec.Name(), " has ",
+                                                     row.size(), " values in one example and ",
+                                                     dims, " in another"));
+    }
+    std::copy(row.begin(), row.end(), data.raw.ptr<float>(static_cast<int>(i)));
+    data.labels.push_back(*usable[i]->target[a] ? 1 : 0);
+    data.groups.push_back(usable[i]->group);
+  }
+  return data;
+}
+
+struct CandidateTask {
+  Affordance affordance;
+  FeatureSpec spec;
+  std::vector<PoseDescriptor> blocks;
+  ClassifierKind kind;
+};
+
+struct CandidateOutcome {
+  std::optional<CandidateMetrics> metrics;  // nullopt: the affordance has no usable example
+  std::shared_ptr<const AffordanceClassifier> fitted;
+  absl::Status status;
+};
+
+// Cross-validates the grid of one candidate and fits the chosen point on all its examples.
+// A grid point on which OpenCV fails (it asserts on some degenerate splits) is skipped; a
+// candidate whose every point fails scores 0 and says why in its params.
+CandidateOutcome RunCandidate(const std::vector<TrainingExample>& examples,
+                              const CandidateTask& task, const TrainingOptions& options) {
+  CandidateOutcome out;
+  absl::StatusOr<Dataset> data = BuildDataset(examples, task.affordance, task.spec, task.blocks);
+  if (!data.ok()) {
+    out.status = data.status();
+    return out;
+  }
+  if (data->labels.empty()) return out;
+  std::vector<int64_t> distinct = data->groups;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+  const int folds = std::min<int>(options.folds, static_cast<int>(distinct.size()));
+  const std::vector<int> fold =
+      AssignFolds(*data, std::max(folds, 1), options.seed + static_cast<int>(task.affordance));
+  std::vector<int> all(data->labels.size());
+  std::iota(all.begin(), all.end(), 0);
+
+  CandidateMetrics m;
+  m.affordance = task.affordance;
+  m.descriptor = task.spec.Name();
+  m.classifier = task.kind;
+  m.examples = static_cast<int>(all.size());
+  m.positives = std::accumulate(data->labels.begin(), data->labels.end(), 0);
+  const std::vector<GridPoint> grid = Grid(task.kind, static_cast<int>(task.blocks.size()));
+  GridPoint chosen = grid[grid.size() / 2];
+  if (m.positives == 0 || m.positives == m.examples) {
+    m.params = "constant";
+    m.cv_accuracy = 1;
+    m.cv_balanced_accuracy = 1;
+  } else if (folds < 2) {
+    // One model only: nothing to validate on; take the grid's middle and say so.
+    m.params = chosen.Describe(task.kind) + " (not cross-validated: one model)";
+  } else {
+    CvScore best{-1, -1};
+    std::string last_error;
+    for (const GridPoint& g : grid) {
+      absl::StatusOr<CvScore> s =
+          CrossValidate(*data, fold, folds, task.affordance, task.spec, task.blocks, task.kind, g);
+      if (!s.ok()) {
+        last_error = std::string(s.status().message());
+        continue;
+      }
+      if (s->accuracy > best.accuracy ||
+          (s->accuracy == best.accuracy && s->balanced > best.balanced)) {
+        best = *s;
+        chosen = g;
+      }
+    }
+    if (best.accuracy < 0) {
+      m.params = "failed: " + last_error;
+      out.metrics = m;
+      return out;
+    }
+    m.params = chosen.Describe(task.kind);
+    m.cv_accuracy = best.accuracy;
+    m.cv_balanced_accuracy = best.balanced;
+  }
+  absl::StatusOr<std::shared_ptr<AffordanceClassifier>> fitted =
+      Fit(*data, all, task.affordance, task.spec, task.blocks, task.kind, chosen);
+  if (fitted.ok()) {
+    out.fitted = *std::move(fitted);
+  } else {
+    m.params = "failed: " + std::string(fitted.status().message());
+    m.cv_accuracy = 0;
+    m.cv_balanced_accuracy = 0;
+  }
+  out.metrics = m;
+  return out;
+}
+
+}  // namespace
+
+std::vector<int> SelectTrainingPoses(const std::vector<double>& probabilities,
+                                     const PoseSelection& selection) {
+  std::vector<int> order(probabilities.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return probabilities[a] > probabilities[b]; });
+  std::vector<int> out;
+  double covered = 0;
+  for (int i : order) {
+    if (!out.empty() && (covered >= selection.coverage ||
+                         static_cast<int>(out.size()) >= selection.max_poses)) {
+      break;
+    }
+    out.push_back(i);
+    covered += probabilities[i];
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 absl::StatusOr<TrainingResult> TrainClassifiers(const std::vector<TrainingExample>& examples,
                                                 const TrainingOptions& options,
                                                 const TrainingProgress& progress,
@@ -510,112 +659,71 @@ absl::StatusOr<TrainingResult> TrainClassifiers(const std::vector<TrainingExampl
   std::vector<FeatureSpec> specs;
   for (PoseDescriptor d : options.descriptors) specs.push_back({false, d});
   if (options.combined_descriptor && options.descriptors.size() > 1) specs.push_back({true, {}});
-
-  const int total_units = kAffordanceCount * static_cast<int>(specs.size()) *
-                          static_cast<int>(options.classifiers.size());
-  int done_units = 0;
-  TrainingResult result;
+  std::vector<CandidateTask> tasks;
   for (Affordance affordance : kAllAffordances) {
-    const int a = static_cast<int>(affordance);
-    std::vector<const TrainingExample*> usable;
-    for (const TrainingExample& e : examples) {
-      if (e.target[a].has_value()) usable.push_back(&e);
-    }
-    std::optional<CandidateMetrics> best;
-    std::shared_ptr<const AffordanceClassifier> best_fitted;
     for (const FeatureSpec& spec : specs) {
       const std::vector<PoseDescriptor> blocks =
           spec.combined ? options.descriptors : std::vector<PoseDescriptor>{spec.descriptor};
-      Dataset data;
-      for (PoseDescriptor d : blocks) {
-        data.block_sizes.push_back(
-            static_cast<int>(usable.empty() ? 0 : usable[0]->features[static_cast<int>(d)].size()));
-      }
-      const int dims = std::accumulate(data.block_sizes.begin(), data.block_sizes.end(), 0);
-      data.raw = cv::Mat(static_cast<int>(usable.size()), std::max(dims, 1), CV_32F,
-                         cv::Scalar(0));
-      for (size_t i = 0; i < usable.size(); ++i) {
-        ASSIGN_OR_RETURN(const std::vector<float> row, RawFeatures(usable[i]->features, blocks));
-        if (static_cast<int>(row.size()) != dims) {
-          return absl::InvalidArgumentError(
-              absl::StrCat("descriptor ", spec.Name(), " has ", row.size(),
-                           " values in one example and ", dims, " in another"));
-        }
-        std::copy(row.begin(), row.end(), data.raw.ptr<float>(static_cast<int>(i)));
-        data.labels.push_back(*usable[i]->target[a] ? 1 : 0);
-        data.groups.push_back(usable[i]->group);
-      }
-      std::vector<int64_t> distinct = data.groups;
-      std::sort(distinct.begin(), distinct.end());
-      distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
-      const int folds = std::min<int>(options.folds, static_cast<int>(distinct.size()));
-      const std::vector<int> fold = AssignFolds(data, std::max(folds, 1), options.seed + a);
-      std::vector<int> all(usable.size());
-      std::iota(all.begin(), all.end(), 0);
-      const int positives = std::accumulate(data.labels.begin(), data.labels.end(), 0);
-
       for (ClassifierKind kind : options.classifiers) {
-        if (cancel != nullptr && cancel->load()) return absl::CancelledError("training cancelled");
-        if (progress) {
-          progress(static_cast<double>(done_units) / total_units,
-                   absl::StrCat(AffordanceName(affordance), " / ", spec.Name(), " / ",
-                                ClassifierKindName(kind)));
-        }
-        ++done_units;
-        if (usable.empty()) continue;
-        CandidateMetrics m;
-        m.affordance = affordance;
-        m.descriptor = spec.Name();
-        m.classifier = kind;
-        m.examples = static_cast<int>(usable.size());
-        m.positives = positives;
-        GridPoint chosen;
-        if (positives == 0 || positives == m.examples) {
-          m.params = "constant";
-          m.cv_accuracy = 1;
-          m.cv_balanced_accuracy = 1;
-        } else if (folds < 2) {
-          // One model only: nothing to validate on; take the grid's middle and say so.
-          const std::vector<GridPoint> grid = Grid(kind, static_cast<int>(blocks.size()));
-          chosen = grid[grid.size() / 2];
-          m.params = chosen.Describe(kind) + " (not cross-validated: one model)";
-        } else {
-          CvScore best_score{-1, -1};
-          for (const GridPoint& g : Grid(kind, static_cast<int>(blocks.size()))) {
-            ASSIGN_OR_RETURN(const CvScore s, CrossValidate(data, fold, folds, affordance, spec,
-                                                            blocks, kind, g));
-            if (s.accuracy > best_score.accuracy ||
-                (s.accuracy == best_score.accuracy && s.balanced > best_score.balanced)) {
-              best_score = s;
-              chosen = g;
-            }
-          }
-          m.params = chosen.Describe(kind);
-          m.cv_accuracy = best_score.accuracy;
-          m.cv_balanced_accuracy = best_score.balanced;
-        }
-        const bool better = !best.has_value() || m.cv_accuracy > best->cv_accuracy ||
-                            (m.cv_accuracy == best->cv_accuracy &&
-                             m.cv_balanced_accuracy > best->cv_balanced_accuracy);
-        std::shared_ptr<const AffordanceClassifier> fitted;
-        if (options.keep_all_candidates || better) {
-          ASSIGN_OR_RETURN(fitted, Fit(data, all, affordance, spec, blocks, kind, chosen));
-        }
-        if (better) {
-          best = m;
-          best_fitted = fitted;
-        }
-        result.candidates.push_back(m);
-        if (options.keep_all_candidates) result.fitted.push_back(fitted);
+        tasks.push_back({affordance, spec, blocks, kind});
       }
     }
-    if (best.has_value()) {
-      for (CandidateMetrics& m : result.candidates) {
-        m.selected |= m.affordance == affordance && m.descriptor == best->descriptor &&
-                      m.classifier == best->classifier;
+  }
+
+  // Candidates are independent: run them on a few workers, each taking the next task.
+  std::vector<CandidateOutcome> outcomes(tasks.size());
+  std::atomic<size_t> next{0};
+  std::atomic<int> finished{0};
+  std::atomic<bool> stopped{false};
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    for (size_t i; (i = next++) < tasks.size();) {
+      if (stopped.load() || (cancel != nullptr && cancel->load())) {
+        stopped = true;
+        return;
       }
-      best->selected = true;
-      ClassifierSetBuilder::Put(result.classifiers, best_fitted, *best);
+      outcomes[i] = RunCandidate(examples, tasks[i], options);
+      if (!outcomes[i].status.ok()) stopped = true;
+      const int done = ++finished;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(static_cast<double>(done) / (tasks.size() + 1),
+                 absl::StrCat(AffordanceName(tasks[i].affordance), " / ", tasks[i].spec.Name(),
+                              " / ", ClassifierKindName(tasks[i].kind)));
+      }
+    }
+  };
+  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(tasks.size())));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  if (cancel != nullptr && cancel->load()) return absl::CancelledError("training cancelled");
+  for (const CandidateOutcome& o : outcomes) RETURN_IF_ERROR(o.status);
+
+  TrainingResult result;
+  std::array<int, kAffordanceCount> best;
+  best.fill(-1);
+  for (size_t i = 0; i < outcomes.size(); ++i) {
+    if (!outcomes[i].metrics.has_value()) continue;
+    const CandidateMetrics& m = *outcomes[i].metrics;
+    int& b = best[static_cast<int>(m.affordance)];
+    if (outcomes[i].fitted != nullptr &&
+        (b < 0 || m.cv_accuracy > outcomes[b].metrics->cv_accuracy ||
+         (m.cv_accuracy == outcomes[b].metrics->cv_accuracy &&
+          m.cv_balanced_accuracy > outcomes[b].metrics->cv_balanced_accuracy))) {
+      b = static_cast<int>(i);
+    }
+  }
+  for (int b : best) {
+    if (b >= 0) outcomes[b].metrics->selected = true;
+  }
+  for (size_t i = 0; i < outcomes.size(); ++i) {
+    if (!outcomes[i].metrics.has_value()) continue;
+    result.candidates.push_back(*outcomes[i].metrics);
+    if (options.keep_all_candidates) result.fitted.push_back(outcomes[i].fitted);
+    if (outcomes[i].metrics->selected) {
+      ClassifierSetBuilder::Put(result.classifiers, outcomes[i].fitted, *outcomes[i].metrics);
     }
   }
   if (progress) progress(1.0, "done");

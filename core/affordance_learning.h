@@ -61,7 +61,21 @@ struct TrainingOptions {
   bool combined_descriptor = true;
   // Keep the fitted model of every candidate, not just the selected ones (for evaluation).
   bool keep_all_candidates = false;
+  // Candidates (affordance x descriptor x classifier) train in parallel on this many threads.
+  int threads = 2;
 };
+
+// Which stable poses of a model train: the most probable ones until they cover `coverage` of
+// the drop probability, at most `max_poses`, at least one. A round object has dozens of
+// near-identical rolling poses (one per facet of its side) and a ball hundreds; without the
+// cap they would outweigh every other model.
+struct PoseSelection {
+  double coverage = 0.95;
+  int max_poses = 12;
+};
+// Indices (ascending) into `probabilities`.
+std::vector<int> SelectTrainingPoses(const std::vector<double>& probabilities,
+                                     const PoseSelection& selection = {});
 
 // Cross-validation result of one affordance x descriptor x classifier candidate.
 struct CandidateMetrics {
@@ -109,7 +123,8 @@ class ClassifierSet {
 struct TrainingResult {
   ClassifierSet classifiers;
   std::vector<CandidateMetrics> candidates;  // every candidate, in evaluation order
-  // With keep_all_candidates: the fitted candidate i predicts candidates[i]'s affordance.
+  // With keep_all_candidates: the fitted candidate i predicts candidates[i]'s affordance
+  // (null where fitting failed; the candidate's params say why).
   std::vector<std::shared_ptr<const AffordanceClassifier>> fitted;
 };
 
@@ -117,7 +132,8 @@ struct TrainingResult {
 absl::StatusOr<double> PredictWith(const AffordanceClassifier& classifier,
                                    const PoseFeatures& features);
 
-// progress(fraction in [0, 1], what is being done now). Checks `cancel` between candidates:
+// progress(fraction in [0, 1], what was just done), called from the worker threads one at a
+// time. Checks `cancel` between candidates:
 // CANCELLED when it was set. INVALID_ARGUMENT for no examples, bad folds, or missing
 // descriptors; an affordance without both classes among its targets gets a constant
 // classifier (reported with params "constant").

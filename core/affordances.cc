@@ -119,6 +119,18 @@ std::vector<PoseLabel> ExpandRules(const RuleLabel& label,
   return out;
 }
 
+std::optional<bool> TrainingTarget(Affordance affordance, PoseLabel label,
+                                   double tipping_angle_rad) {
+  switch (label) {
+    case PoseLabel::kAvailable: return true;
+    case PoseLabel::kNotAvailable: return false;
+    case PoseLabel::kUncertain: return std::nullopt;
+    case PoseLabel::kUnlabelled: break;
+  }
+  if (affordance == Affordance::kUnstable) return ComputedUnstable(tipping_angle_rad);
+  return std::nullopt;
+}
+
 std::string AffordanceStateName(AffordanceState state) {
   switch (state) {
     case AffordanceState::kAvailable: return "available";

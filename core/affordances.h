@@ -63,6 +63,12 @@ std::vector<PoseLabel> ExpandRules(const RuleLabel& label,
                                    const std::vector<Eigen::Vector3d>& up_in_model,
                                    const Eigen::Vector3d& canonical_up);
 
+// The training target of one affordance in one pose: the operator's label; for unstable
+// without one, the geometric answer; nullopt (left out of training and scoring) otherwise,
+// and always for an uncertain label.
+std::optional<bool> TrainingTarget(Affordance affordance, PoseLabel label,
+                                   double tipping_angle_rad);
+
 enum class AffordanceState { kAvailable, kHidden, kAbsent };
 enum class AffordanceSource { kLabel, kPredicted, kComputed };
 std::string AffordanceStateName(AffordanceState state);    // available, hidden, absent

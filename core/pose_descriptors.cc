@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "core/procedural_meshes.h"
@@ -12,8 +15,9 @@
 namespace afford {
 namespace {
 
-constexpr std::array<const char*, kPoseDescriptorCount> kNames = {"see",  "nds3", "nds5",
-                                                                       "shot", "spin", "pfh"};
+constexpr std::array<const char*, kPoseDescriptorCount> kNames = {
+    "see", "nds3", "nds5", "shot", "spin", "pfh", "geom"};
+constexpr int kGeometrySize = 16;
 // Bump when an algorithm changes its values: cached descriptors of the old version are then
 // never read again.
 constexpr int kAlgorithmVersion = 1;
@@ -31,6 +35,7 @@ int Bin(double value, double lo, double hi, int bins) {
 struct RestingModel {
   TriangleMesh mesh;  // canonical table frame
   SurfaceSamples samples;
+  double com_height_m = 0;
   double height_m = 0;          // highest vertex above the plane
   double planar_radius_m = 0;   // farthest vertex from the N_p axis
 };
@@ -69,13 +74,14 @@ Eigen::Matrix3d CanonicalYaw(const TriangleMesh& mesh) {
   return yaw;  // rows: new x, new y (= z cross x), z
 }
 
-RestingModel Rest(const TriangleMesh& mesh, const Eigen::Matrix4d& table_from_model,
-                  const PoseDescriptorOptions& options) {
+RestingModel Rest(const TriangleMesh& mesh, const Eigen::Vector3d& center_of_mass,
+                  const Eigen::Matrix4d& table_from_model, const PoseDescriptorOptions& options) {
   RestingModel rest;
   rest.mesh = mesh;
   const Eigen::Matrix3d r = table_from_model.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = table_from_model.topRightCorner<3, 1>();
   for (Eigen::Vector3d& v : rest.mesh.vertices) v = r * v + t;
+  rest.com_height_m = (r * center_of_mass + t).z();
   rest.samples = SampleSurface(rest.mesh, options.sample_count, options.seed);
   const Eigen::Matrix3d yaw = CanonicalYaw(rest.mesh);
   for (Eigen::Vector3d& v : rest.mesh.vertices) {
@@ -235,6 +241,89 @@ std::vector<float> PfhVariant(const RestingModel& rest, int bins) {
   return h;
 }
 
+// Beyond the paper: how the model rests. Contact = vertices within 0.5% of the height (and
+// 0.1 mm) of the plane; their convex hull is the contact patch.
+//  0 tipping angle atan(margin / com height), rad     6 log planar radius (m)
+//  1 margin / planar radius                           7 contact patch elongation (minor/major)
+//  2 com height / height                              8 area share within 2% of the plane
+//  3 contact patch area / (pi R^2)                    9 area share facing up (n_z > 0.95)
+//  4 height / planar radius                          10 mean height of up-facing area / height
+//  5 log height (m)                                  11 area share facing down above 5% height
+// 12-15 rolling: how far the centre of mass rises, relative to its height, when the model is
+//  turned about a horizontal axis through it (canonical x, then y) by 15 and 30 degrees and
+//  set down again, mean of both senses. About 0 for a round cross-section (a can lying, a
+//  ball), large for a box on a face.
+std::vector<float> RestingGeometry(const RestingModel& rest) {
+  const double h = rest.height_m, r = rest.planar_radius_m;
+  const double contact_tol = std::max(1e-4, 0.005 * h);
+  std::vector<cv::Point2f> contact;
+  for (const Eigen::Vector3d& v : rest.mesh.vertices) {
+    if (v.z() <= contact_tol) contact.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
+  }
+  double margin = 0, patch_area = 0, elongation = 0;
+  if (contact.size() >= 3) {
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(contact, hull);
+    patch_area = cv::contourArea(hull);
+    margin = std::max(0.0, cv::pointPolygonTest(hull, cv::Point2f(0, 0), true));
+  }
+  if (contact.size() >= 2) {
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& p : contact) mean += Eigen::Vector2d(p.x, p.y);
+    mean /= static_cast<double>(contact.size());
+    for (const auto& p : contact) {
+      const Eigen::Vector2d d = Eigen::Vector2d(p.x, p.y) - mean;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
+    const double major = std::max(solver.eigenvalues()(1), 1e-30);
+    elongation = std::sqrt(std::max(0.0, solver.eigenvalues()(0)) / major);
+  }
+  double near_plane = 0, up = 0, up_height = 0, down_above = 0;
+  const double n = static_cast<double>(rest.samples.points.size());
+  for (size_t i = 0; i < rest.samples.points.size(); ++i) {
+    const double z = rest.samples.points[i].z(), nz = rest.samples.normals[i].z();
+    if (z <= 0.02 * h) near_plane += 1;
+    if (nz > 0.95) {
+      up += 1;
+      up_height += z;
+    }
+    if (nz < -0.95 && z > 0.05 * h) down_above += 1;
+  }
+  const double com_h = std::max(rest.com_height_m, 1e-9);
+  const Eigen::Vector3d com(0, 0, rest.com_height_m);
+  std::vector<float> rolling;
+  for (const Eigen::Vector3d& axis : {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()}) {
+    for (double deg : {15.0, 30.0}) {
+      double rise = 0;
+      for (double sense : {-1.0, 1.0}) {
+        const Eigen::Matrix3d turn =
+            Eigen::AngleAxisd(sense * deg * M_PI / 180, axis).toRotationMatrix();
+        double lowest = std::numeric_limits<double>::infinity();
+        for (const Eigen::Vector3d& v : rest.mesh.vertices) {
+          lowest = std::min(lowest, (turn * (v - com)).z() + com.z());
+        }
+        rise += -lowest / com_h / 2;
+      }
+      rolling.push_back(static_cast<float>(rise));
+    }
+  }
+  return {static_cast<float>(std::atan2(margin, com_h)),
+          static_cast<float>(margin / r),
+          static_cast<float>(rest.com_height_m / h),
+          static_cast<float>(patch_area / (M_PI * r * r)),
+          static_cast<float>(h / r),
+          static_cast<float>(std::log(h)),
+          static_cast<float>(std::log(r)),
+          static_cast<float>(elongation),
+          static_cast<float>(near_plane / n),
+          static_cast<float>(up / n),
+          static_cast<float>(up > 0 ? up_height / up / h : 0),
+          static_cast<float>(down_above / n),
+          rolling[0], rolling[1], rolling[2], rolling[3]};
+}
+
 }  // namespace
 
 std::string PoseDescriptorName(PoseDescriptor descriptor) {
@@ -246,7 +335,8 @@ absl::StatusOr<PoseDescriptor> ParsePoseDescriptor(std::string_view name) {
     if (name == kNames[i]) return static_cast<PoseDescriptor>(i);
   }
   return absl::InvalidArgumentError(
-      absl::StrCat("unknown descriptor '", std::string(name), "'; expected see, nds3, nds5, shot, spin, pfh"));
+      absl::StrCat("unknown descriptor '", std::string(name),
+                   "'; expected see, nds3, nds5, shot, spin, pfh, geom"));
 }
 
 int PoseDescriptorSize(PoseDescriptor descriptor, const PoseDescriptorOptions& o) {
@@ -258,6 +348,7 @@ int PoseDescriptorSize(PoseDescriptor descriptor, const PoseDescriptorOptions& o
       return kShotAzimuthBins * kShotElevationBins * kShotRadialBins * o.shot_cosine_bins;
     case PoseDescriptor::kSpin: return o.spin_radial_bins * o.spin_height_bins;
     case PoseDescriptor::kPfh: return 5 * o.pfh_bins;
+    case PoseDescriptor::kGeometry: return kGeometrySize;
   }
   return 0;
 }
@@ -274,6 +365,7 @@ std::string PoseDescriptorParamsKey(PoseDescriptor descriptor, const PoseDescrip
                       ":sweep=", o.spin_sweep_deg);
       break;
     case PoseDescriptor::kPfh: absl::StrAppend(&key, ":bins=", o.pfh_bins); break;
+    case PoseDescriptor::kGeometry: absl::StrAppend(&key, ":size=", kGeometrySize); break;
   }
   // Every descriptor sees the samples (SEE through the canonical yaw).
   absl::StrAppend(&key, ":n=", o.sample_count, ":seed=", o.seed);
@@ -292,9 +384,10 @@ std::vector<Eigen::Vector3d> SphericalExtentDirections(int subdivisions) {
 }
 
 absl::StatusOr<std::vector<std::vector<float>>> ComputePoseDescriptors(
-    const TriangleMesh& mesh, const Eigen::Matrix4d& table_from_model,
-    const std::vector<PoseDescriptor>& descriptors, const PoseDescriptorOptions& options) {
-  const RestingModel rest = Rest(mesh, table_from_model, options);
+    const TriangleMesh& mesh, const Eigen::Vector3d& center_of_mass,
+    const Eigen::Matrix4d& table_from_model, const std::vector<PoseDescriptor>& descriptors,
+    const PoseDescriptorOptions& options) {
+  const RestingModel rest = Rest(mesh, center_of_mass, table_from_model, options);
   if (rest.samples.points.empty() || rest.height_m <= 0 || rest.planar_radius_m <= 0) {
     return absl::InvalidArgumentError("mesh has no surface above its support plane to describe");
   }
@@ -316,6 +409,7 @@ absl::StatusOr<std::vector<std::vector<float>>> ComputePoseDescriptors(
         out.push_back(SpinImage(rest, options.spin_radial_bins, options.spin_height_bins));
         break;
       case PoseDescriptor::kPfh: out.push_back(PfhVariant(rest, options.pfh_bins)); break;
+      case PoseDescriptor::kGeometry: out.push_back(RestingGeometry(rest)); break;
     }
   }
   return out;

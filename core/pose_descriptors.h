@@ -21,13 +21,17 @@
 
 namespace afford {
 
-enum class PoseDescriptor { kSee = 0, kNds3, kNds5, kShot, kSpin, kPfh };
-inline constexpr int kPoseDescriptorCount = 6;
+// The paper's five (NDS in two sizes), and beyond the paper kGeometry: twelve numbers about
+// how the model rests (tipping angle, stability margin, contact patch, heights, upward-facing
+// area; see pose_descriptors.cc), which the histograms, normalised to the model's size,
+// cannot carry.
+enum class PoseDescriptor { kSee = 0, kNds3, kNds5, kShot, kSpin, kPfh, kGeometry };
+inline constexpr int kPoseDescriptorCount = 7;
 inline constexpr std::array<PoseDescriptor, kPoseDescriptorCount> kAllPoseDescriptors = {
-    PoseDescriptor::kSee,  PoseDescriptor::kNds3, PoseDescriptor::kNds5,
-    PoseDescriptor::kShot, PoseDescriptor::kSpin, PoseDescriptor::kPfh};
+    PoseDescriptor::kSee,  PoseDescriptor::kNds3, PoseDescriptor::kNds5,   PoseDescriptor::kShot,
+    PoseDescriptor::kSpin, PoseDescriptor::kPfh,  PoseDescriptor::kGeometry};
 
-// "see", "nds3", "nds5", "shot", "spin", "pfh".
+// "see", "nds3", "nds5", "shot", "spin", "pfh", "geom".
 std::string PoseDescriptorName(PoseDescriptor descriptor);
 absl::StatusOr<PoseDescriptor> ParsePoseDescriptor(std::string_view name);
 
@@ -52,12 +56,14 @@ std::string PoseDescriptorParamsKey(PoseDescriptor descriptor,
                                     const PoseDescriptorOptions& options);
 
 // Computes the requested descriptors of `mesh` (model frame, metres) resting in the pose
-// `table_from_model` (support plane z = 0, up +Z, origin under the centre of mass).
+// `table_from_model` (support plane z = 0, up +Z, origin under the centre of mass);
+// `center_of_mass` is in the model frame (kGeometry needs its height).
 // The result has one vector per requested descriptor, in request order. INVALID_ARGUMENT for
 // a mesh without area.
 absl::StatusOr<std::vector<std::vector<float>>> ComputePoseDescriptors(
-    const TriangleMesh& mesh, const Eigen::Matrix4d& table_from_model,
-    const std::vector<PoseDescriptor>& descriptors, const PoseDescriptorOptions& options);
+    const TriangleMesh& mesh, const Eigen::Vector3d& center_of_mass,
+    const Eigen::Matrix4d& table_from_model, const std::vector<PoseDescriptor>& descriptors,
+    const PoseDescriptorOptions& options);
 
 // The unit directions of the SEE rays (face centres of the subdivided icosahedron), in the
 // canonical-yaw table frame, in bin order.

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/mass_properties.h"
 #include "core/procedural_meshes.h"
 
 namespace afford {
@@ -15,9 +16,13 @@ namespace {
 // 4 binomial standard errors of a share near 0.5 with 20k samples, rounded up.
 constexpr double kShareTolerance = 0.015;
 
+Eigen::Vector3d CentreOf(const TriangleMesh& mesh) {
+  return ComputeMassProperties(mesh).center_of_mass;
+}
+
 std::vector<float> Describe(const TriangleMesh& mesh, PoseDescriptor d,
                             const PoseDescriptorOptions& options = {}) {
-  auto out = ComputePoseDescriptors(mesh, Eigen::Matrix4d::Identity(), {d}, options);
+  auto out = ComputePoseDescriptors(mesh, CentreOf(mesh), Eigen::Matrix4d::Identity(), {d}, options);
   EXPECT_TRUE(out.ok()) << out.status();
   if (!out.ok()) return {};
   EXPECT_EQ(static_cast<int>((*out)[0].size()), PoseDescriptorSize(d, options));
@@ -81,6 +86,7 @@ TEST(PoseDescriptorTest, NamesAndSizesFollowThePaper) {
   EXPECT_EQ(PoseDescriptorSize(PoseDescriptor::kShot, o), 352);
   EXPECT_EQ(PoseDescriptorSize(PoseDescriptor::kSpin, o), 32 * 64);
   EXPECT_EQ(PoseDescriptorSize(PoseDescriptor::kPfh, o), 225);
+  EXPECT_EQ(PoseDescriptorSize(PoseDescriptor::kGeometry, o), 16);
   for (PoseDescriptor d : kAllPoseDescriptors) {
     auto parsed = ParsePoseDescriptor(PoseDescriptorName(d));
     ASSERT_TRUE(parsed.ok());
@@ -251,15 +257,54 @@ TEST(ShotTest, CylinderIsSymmetricInAzimuth) {
   for (int az = 1; az < 8; ++az) EXPECT_NEAR(sector[az], sector[0], 0.05 * sector[0]);
 }
 
+// The resting geometry of an upright a x b x c box, in closed form.
+TEST(RestingGeometryTest, UprightBox) {
+  const double a = 0.4, b = 0.2, c = 0.3;
+  const TriangleMesh box = MakeBox({-a / 2, -b / 2, 0}, {a / 2, b / 2, c});
+  const std::vector<float> g = Describe(box, PoseDescriptor::kGeometry);
+  const double r = std::hypot(a / 2, b / 2), total = 2 * a * b + 2 * (a + b) * c;
+  EXPECT_NEAR(g[0], std::atan2(b / 2, c / 2), 1e-6);  // tipping over the long edge
+  EXPECT_NEAR(g[1], b / 2 / r, 1e-6);
+  EXPECT_NEAR(g[2], 0.5, 1e-9);
+  EXPECT_NEAR(g[3], a * b / (M_PI * r * r), 1e-6);
+  EXPECT_NEAR(g[4], c / r, 1e-6);
+  EXPECT_NEAR(g[5], std::log(c), 1e-6);
+  EXPECT_NEAR(g[6], std::log(r), 1e-6);
+  EXPECT_NEAR(g[7], b / a, 1e-6);  // the four bottom corners
+  EXPECT_NEAR(g[9], a * b / total, kShareTolerance);
+  EXPECT_NEAR(g[10], 1.0, 1e-6);  // the only up-facing area is the top
+  EXPECT_NEAR(g[11], 0.0, 1e-9);
+  // Turned by t about x (the long axis) through the centre of mass, the lowest corner drops
+  // to c/2 cos t + b/2 sin t below it.
+  for (int k = 0; k < 2; ++k) {
+    const double t = (k == 0 ? 15.0 : 30.0) * M_PI / 180;
+    EXPECT_NEAR(g[12 + k], (c / 2 * std::cos(t) + b / 2 * std::sin(t)) / (c / 2) - 1, 1e-6);
+    EXPECT_NEAR(g[14 + k], (c / 2 * std::cos(t) + a / 2 * std::sin(t)) / (c / 2) - 1, 1e-6);
+  }
+}
+
+// A cylinder lying on its side rolls: turning it about its axis barely lifts its centre.
+TEST(RestingGeometryTest, LyingCylinderRolls) {
+  const double r = 0.05, length = 0.3;
+  TriangleMesh cylinder = MakeCylinder(r, length, 128);
+  // Axis along x, resting on the plane, centre of mass above the origin.
+  TransformMesh(cylinder, Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(),
+                Eigen::Vector3d(-length / 2, 0, r));
+  const std::vector<float> g = Describe(cylinder, PoseDescriptor::kGeometry);
+  EXPECT_LT(g[12], 0.01);  // about its axis
+  EXPECT_LT(g[13], 0.01);
+  EXPECT_GT(g[14], 0.5);  // end over end: lifts a lot
+}
+
 TEST(PoseDescriptorTest, DeterministicForASeedAndDifferentForAnother) {
   const TriangleMesh mug = MakeDemoModels()[3].mesh;
   ASSERT_EQ(MakeDemoModels()[3].name, "mug");
   const std::vector<PoseDescriptor> all(kAllPoseDescriptors.begin(), kAllPoseDescriptors.end());
   PoseDescriptorOptions options;
-  auto first = ComputePoseDescriptors(mug, Eigen::Matrix4d::Identity(), all, options);
-  auto again = ComputePoseDescriptors(mug, Eigen::Matrix4d::Identity(), all, options);
+  auto first = ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
+  auto again = ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
   options.seed = 7;
-  auto other = ComputePoseDescriptors(mug, Eigen::Matrix4d::Identity(), all, options);
+  auto other = ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
   ASSERT_TRUE(first.ok() && again.ok() && other.ok());
   EXPECT_EQ(*first, *again);
   EXPECT_NE((*first)[1], (*other)[1]);  // NDS3 depends on the samples
@@ -272,9 +317,9 @@ TEST(PoseDescriptorTest, DependsOnThePose) {
   standing.topLeftCorner<3, 3>() =
       Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   standing.topRightCorner<3, 1>() = Eigen::Vector3d(-0.05, 0, 0.2);  // new support at z = 0
-  auto lying = ComputePoseDescriptors(box, Eigen::Matrix4d::Identity(), {PoseDescriptor::kNds3},
+  auto lying = ComputePoseDescriptors(box, CentreOf(box), Eigen::Matrix4d::Identity(), {PoseDescriptor::kNds3},
                                       {});
-  auto upright = ComputePoseDescriptors(box, standing, {PoseDescriptor::kNds3}, {});
+  auto upright = ComputePoseDescriptors(box, CentreOf(box), standing, {PoseDescriptor::kNds3}, {});
   ASSERT_TRUE(lying.ok() && upright.ok());
   // Bottom-face share at dot -1: 0.4 x 0.1 lying, 0.1 x 0.1 standing.
   const double total = 2 * (0.4 * 0.1 + 0.4 * 0.1 + 0.1 * 0.1);
@@ -286,7 +331,8 @@ TEST(PoseDescriptorTest, RejectsAMeshWithoutArea) {
   TriangleMesh flat;
   flat.vertices = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
   flat.faces = {{0, 1, 2}};
-  EXPECT_EQ(ComputePoseDescriptors(flat, Eigen::Matrix4d::Identity(), {PoseDescriptor::kSee}, {})
+  EXPECT_EQ(ComputePoseDescriptors(flat, Eigen::Vector3d::Zero(), Eigen::Matrix4d::Identity(),
+                                   {PoseDescriptor::kSee}, {})
                 .status()
                 .code(),
             absl::StatusCode::kInvalidArgument);
