@@ -1,9 +1,12 @@
 #pragma once
-// The model database: registered meshes with their mass properties and stable poses.
+// The model database: registered meshes with their mass properties and stable poses, the
+// operator's affordance labels, cached pose descriptors, trained classifier versions with
+// their predictions, and background jobs.
 // Implementations are thread-safe; every mutating call is one transaction (all or nothing).
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +26,31 @@ struct StablePoseRecord {
   double support_area_m2 = 0;
   Eigen::Matrix4d table_from_model = Eigen::Matrix4d::Identity();
   std::vector<Eigen::Vector3d> support_polygon;
+};
+
+// An operator label of one affordance: by rule (`rules` non-empty; survives a mesh
+// replacement) or per pose (`per_pose`, dropped when the mesh is replaced).
+struct AffordanceLabelRecord {
+  std::string affordance;          // "rollable", ... (core/affordances.h names)
+  std::vector<std::string> rules;  // "upright", "side", ...
+  double tolerance_deg = 25.0;
+  std::string up_axis;             // the axis the rules refer to; empty: the model's
+  // One character per stable pose: '1' available, '0' not, '?' uncertain, '.' unlabelled.
+  std::string per_pose;
+};
+
+// What one classifier version predicts for one model: per pose (pose-major), per affordance
+// (core order), the probability that it is available; NaN where the version has no
+// classifier for that affordance.
+struct PredictionRecord {
+  int64_t classifier_version = 0;
+  std::vector<double> available_probability;
+};
+
+// A cached pose descriptor; the key names the mesh, the pose and every descriptor parameter.
+struct DescriptorCacheEntry {
+  std::string key;
+  std::vector<float> values;
 };
 
 struct ModelRecord {
@@ -49,6 +77,35 @@ struct ModelRecord {
   std::vector<std::string> warnings;
   int stable_pose_count = 0;  // filled by List and Get
   std::vector<StablePoseRecord> stable_poses;  // filled by Get
+  std::vector<AffordanceLabelRecord> labels;   // filled by Get; ignored by Add and Replace
+  // Add and Replace store it with the model; Get fills that of the serving version, if any.
+  std::optional<PredictionRecord> prediction;
+  std::vector<DescriptorCacheEntry> descriptors;  // stored by Add and Replace; never read back
+};
+
+struct ClassifierVersionRecord {
+  int64_t version = 0;  // assigned by the store, increasing
+  std::string created_at;
+  int64_t job_id = 0;
+  std::string training_set_sha256;
+  std::string params;   // JSON: folds, seed, descriptors, classifiers, pose selection
+  std::string metrics;  // JSON: every candidate's cross-validation result
+  int model_count = 0;
+  int example_count = 0;
+  double training_seconds = 0;
+  std::string classifiers;  // ClassifierSet::Serialize(); filled by GetClassifierVersion only
+  bool serving = false;     // filled by List and Get
+};
+
+struct JobRecord {
+  int64_t id = 0;
+  std::string kind;   // "retrain"
+  std::string state;  // "queued", "running", "succeeded", "failed", "cancelled"
+  double progress = 0;
+  std::string message;
+  std::string params;  // JSON
+  std::string created_at, started_at, finished_at;
+  int64_t classifier_version = 0;
 };
 
 class ModelStore {
@@ -78,6 +135,45 @@ class ModelStore {
   // NOT_FOUND for a key never set.
   virtual absl::StatusOr<std::string> GetSetting(const std::string& key) = 0;
   virtual absl::Status PutSetting(const std::string& key, const std::string& value) = 0;
+
+  // Labels. Sets `set` (replacing the affordance's previous label) and removes `clear`, all
+  // or nothing. NOT_FOUND for an unknown model. Callers validate names and pose counts.
+  virtual absl::Status UpdateLabels(const std::string& model_name,
+                                    const std::vector<AffordanceLabelRecord>& set,
+                                    const std::vector<std::string>& clear) = 0;
+
+  // Descriptor cache. NOT_FOUND for a key never stored.
+  virtual absl::StatusOr<std::vector<float>> GetCachedDescriptor(const std::string& key) = 0;
+  virtual absl::Status PutCachedDescriptors(int64_t model_id,
+                                            const std::vector<DescriptorCacheEntry>& entries) = 0;
+
+  // Classifier versions. AddClassifierVersion stores the version and its predictions (by
+  // model id) and, with `serve`, makes it the serving version, in one transaction. Returns the
+  // new version.
+  virtual absl::StatusOr<int64_t> AddClassifierVersion(
+      const ClassifierVersionRecord& version,
+      const std::vector<std::pair<int64_t, PredictionRecord>>& predictions, bool serve) = 0;
+  virtual absl::StatusOr<std::vector<ClassifierVersionRecord>> ListClassifierVersions() = 0;
+  // NOT_FOUND for an unknown version.
+  virtual absl::StatusOr<ClassifierVersionRecord> GetClassifierVersion(int64_t version) = 0;
+  // 0 when nothing was ever trained.
+  virtual absl::StatusOr<int64_t> GetServingClassifierVersion() = 0;
+  // Stores `predictions` (missing ones, e.g. for models added since the version was trained)
+  // and switches serving to `version`, in one transaction. NOT_FOUND for an unknown version.
+  virtual absl::Status ServeClassifierVersion(
+      int64_t version, const std::vector<std::pair<int64_t, PredictionRecord>>& predictions) = 0;
+  // NOT_FOUND when the version predicted nothing for the model.
+  virtual absl::StatusOr<PredictionRecord> GetPrediction(int64_t model_id, int64_t version) = 0;
+
+  // Jobs. CreateJob starts one as "queued".
+  virtual absl::StatusOr<int64_t> CreateJob(const std::string& kind, const std::string& params) = 0;
+  // Writes state, progress, message, started_at, finished_at and classifier_version.
+  virtual absl::Status UpdateJob(const JobRecord& job) = 0;
+  virtual absl::StatusOr<JobRecord> GetJob(int64_t id) = 0;  // NOT_FOUND
+  virtual absl::StatusOr<std::vector<JobRecord>> ListJobs() = 0;  // newest first
+  // Marks every queued or running job failed with `message` (a restarted server cannot
+  // resume them). Returns how many.
+  virtual absl::StatusOr<int> FailUnfinishedJobs(const std::string& message) = 0;
 };
 
 struct SqliteOptions {

@@ -47,6 +47,56 @@ CREATE TABLE settings (
   value TEXT NOT NULL
 );
 )sql",
+      // 2: affordance learning: labels, descriptor cache, classifier versions, predictions,
+      // background jobs.
+      R"sql(
+CREATE TABLE affordance_labels (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  affordance TEXT NOT NULL,
+  rules TEXT NOT NULL DEFAULT '',      -- comma-separated rule names; empty: per pose
+  tolerance_deg REAL NOT NULL DEFAULT 25,
+  up_axis TEXT NOT NULL DEFAULT '',
+  per_pose TEXT NOT NULL DEFAULT '',   -- '1', '0', '?', '.' per stable pose
+  updated_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+  PRIMARY KEY (model_id, affordance)
+);
+CREATE TABLE pose_descriptors (
+  cache_key TEXT PRIMARY KEY,
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  descriptor BLOB NOT NULL             -- little-endian float32 values
+);
+CREATE INDEX pose_descriptors_by_model ON pose_descriptors(model_id);
+CREATE TABLE classifier_versions (
+  version INTEGER PRIMARY KEY AUTOINCREMENT,
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+  job_id INTEGER NOT NULL DEFAULT 0,
+  training_set_sha256 TEXT NOT NULL,
+  params TEXT NOT NULL,
+  metrics TEXT NOT NULL,
+  model_count INTEGER NOT NULL,
+  example_count INTEGER NOT NULL,
+  training_seconds REAL NOT NULL,
+  classifiers BLOB NOT NULL
+);
+CREATE TABLE predictions (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  classifier_version INTEGER NOT NULL REFERENCES classifier_versions(version) ON DELETE CASCADE,
+  available_probability BLOB NOT NULL, -- little-endian doubles, pose-major, 6 per pose
+  PRIMARY KEY (model_id, classifier_version)
+);
+CREATE TABLE jobs (
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  kind TEXT NOT NULL,
+  state TEXT NOT NULL,
+  progress REAL NOT NULL DEFAULT 0,
+  message TEXT NOT NULL DEFAULT '',
+  params TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now')),
+  started_at TEXT NOT NULL DEFAULT '',
+  finished_at TEXT NOT NULL DEFAULT '',
+  classifier_version INTEGER NOT NULL DEFAULT 0
+);
+)sql",
   };
   return kMigrations;
 }

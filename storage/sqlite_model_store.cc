@@ -3,6 +3,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 
@@ -25,6 +26,52 @@ std::vector<double> UnpackDoubles(const std::string& blob) {
   std::vector<double> values(blob.size() / sizeof(double));
   std::memcpy(values.data(), blob.data(), values.size() * sizeof(double));
   return values;
+}
+
+std::vector<float> UnpackFloats(const std::string& blob) {
+  std::vector<float> values(blob.size() / sizeof(float));
+  std::memcpy(values.data(), blob.data(), values.size() * sizeof(float));
+  return values;
+}
+
+constexpr char kServingVersion[] = "serving_classifier_version";
+
+constexpr char kVersionColumns[] =
+    "version, created_at, job_id, training_set_sha256, params, metrics, model_count, "
+    "example_count, training_seconds";
+
+ClassifierVersionRecord ReadVersionRow(const Statement& s, int64_t serving) {
+  ClassifierVersionRecord v;
+  v.version = s.Int(0);
+  v.created_at = s.Text(1);
+  v.job_id = s.Int(2);
+  v.training_set_sha256 = s.Text(3);
+  v.params = s.Text(4);
+  v.metrics = s.Text(5);
+  v.model_count = static_cast<int>(s.Int(6));
+  v.example_count = static_cast<int>(s.Int(7));
+  v.training_seconds = s.Double(8);
+  v.serving = v.version == serving;
+  return v;
+}
+
+constexpr char kJobColumns[] =
+    "id, kind, state, progress, message, params, created_at, started_at, finished_at, "
+    "classifier_version";
+
+JobRecord ReadJobRow(const Statement& s) {
+  JobRecord j;
+  j.id = s.Int(0);
+  j.kind = s.Text(1);
+  j.state = s.Text(2);
+  j.progress = s.Double(3);
+  j.message = s.Text(4);
+  j.params = s.Text(5);
+  j.created_at = s.Text(6);
+  j.started_at = s.Text(7);
+  j.finished_at = s.Text(8);
+  j.classifier_version = s.Int(9);
+  return j;
 }
 
 constexpr char kModelColumns[] =
@@ -92,6 +139,7 @@ class SqliteModelStore final : public ModelStore {
     RETURN_IF_ERROR(CheckHashFree(model.mesh_sha256, model.name));
     ASSIGN_OR_RETURN(const int64_t id, InsertModel(model, /*id=*/0));
     RETURN_IF_ERROR(InsertPoses(id, model.stable_poses));
+    RETURN_IF_ERROR(InsertModelExtras(id, model));
     RETURN_IF_ERROR(txn.Commit());
     return id;
   }
@@ -101,10 +149,17 @@ class SqliteModelStore final : public ModelStore {
     ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
     ASSIGN_OR_RETURN(const int64_t id, FindId(model.name));
     RETURN_IF_ERROR(CheckHashFree(model.mesh_sha256, model.name));
+    // Rule labels hold for any mesh; per-pose labels name poses that are gone.
+    ASSIGN_OR_RETURN(std::vector<AffordanceLabelRecord> labels, ReadLabels(id));
+    labels.erase(std::remove_if(labels.begin(), labels.end(),
+                                [](const AffordanceLabelRecord& l) { return l.rules.empty(); }),
+                 labels.end());
     ASSIGN_OR_RETURN(Statement del, Statement::Prepare(db_, "DELETE FROM models WHERE id = ?"));
     RETURN_IF_ERROR(del.Bind(1, id).Run());
     ASSIGN_OR_RETURN(const int64_t same_id, InsertModel(model, id));
     RETURN_IF_ERROR(InsertPoses(same_id, model.stable_poses));
+    RETURN_IF_ERROR(InsertLabels(same_id, labels));
+    RETURN_IF_ERROR(InsertModelExtras(same_id, model));
     RETURN_IF_ERROR(txn.Commit());
     return same_id;
   }
@@ -148,6 +203,16 @@ class SqliteModelStore final : public ModelStore {
         p.support_polygon.emplace_back(poly[i], poly[i + 1], poly[i + 2]);
       }
       model.stable_poses.push_back(std::move(p));
+    }
+    ASSIGN_OR_RETURN(model.labels, ReadLabels(model.id));
+    ASSIGN_OR_RETURN(const int64_t serving, ServingLocked());
+    if (serving > 0) {
+      absl::StatusOr<PredictionRecord> prediction = PredictionLocked(model.id, serving);
+      if (prediction.ok()) {
+        model.prediction = *std::move(prediction);
+      } else if (prediction.status().code() != absl::StatusCode::kNotFound) {
+        return prediction.status();
+      }
     }
     return model;
   }
@@ -200,7 +265,275 @@ class SqliteModelStore final : public ModelStore {
     return s.Bind(1, key).Bind(2, value).Run();
   }
 
+  absl::Status UpdateLabels(const std::string& model_name,
+                            const std::vector<AffordanceLabelRecord>& set,
+                            const std::vector<std::string>& clear) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
+    ASSIGN_OR_RETURN(const int64_t id, FindId(model_name));
+    ASSIGN_OR_RETURN(Statement del, Statement::Prepare(
+        db_, "DELETE FROM affordance_labels WHERE model_id = ? AND affordance = ?"));
+    for (const std::string& affordance : clear) {
+      del.Reset();
+      RETURN_IF_ERROR(del.Bind(1, id).Bind(2, affordance).Run());
+    }
+    RETURN_IF_ERROR(InsertLabels(id, set));
+    return txn.Commit();
+  }
+
+  absl::StatusOr<std::vector<float>> GetCachedDescriptor(const std::string& key) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "SELECT descriptor FROM pose_descriptors WHERE cache_key = ?"));
+    s.Bind(1, key);
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no cached descriptor ", key));
+    return UnpackFloats(s.Blob(0));
+  }
+
+  absl::Status PutCachedDescriptors(int64_t model_id,
+                                    const std::vector<DescriptorCacheEntry>& entries) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
+    RETURN_IF_ERROR(InsertDescriptors(model_id, entries));
+    return txn.Commit();
+  }
+
+  absl::StatusOr<int64_t> AddClassifierVersion(
+      const ClassifierVersionRecord& v,
+      const std::vector<std::pair<int64_t, PredictionRecord>>& predictions, bool serve) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "INSERT INTO classifier_versions (job_id, training_set_sha256, params, metrics, "
+        "model_count, example_count, training_seconds, classifiers) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+    s.Bind(1, v.job_id).Bind(2, v.training_set_sha256).Bind(3, v.params).Bind(4, v.metrics);
+    s.Bind(5, int64_t{v.model_count}).Bind(6, int64_t{v.example_count});
+    s.Bind(7, v.training_seconds).BindBlob(8, v.classifiers.data(), v.classifiers.size());
+    RETURN_IF_ERROR(s.Run());
+    const int64_t version = sqlite3_last_insert_rowid(db_);
+    RETURN_IF_ERROR(InsertPredictions(version, predictions));
+    if (serve) RETURN_IF_ERROR(PutSettingLocked(kServingVersion, absl::StrCat(version)));
+    RETURN_IF_ERROR(txn.Commit());
+    return version;
+  }
+
+  absl::StatusOr<std::vector<ClassifierVersionRecord>> ListClassifierVersions() override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(const int64_t serving, ServingLocked());
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, absl::StrCat("SELECT ", kVersionColumns, ", NULL FROM classifier_versions "
+                          "ORDER BY version")));
+    std::vector<ClassifierVersionRecord> out;
+    while (true) {
+      ASSIGN_OR_RETURN(const bool row, s.Step());
+      if (!row) break;
+      out.push_back(ReadVersionRow(s, serving));
+    }
+    return out;
+  }
+
+  absl::StatusOr<ClassifierVersionRecord> GetClassifierVersion(int64_t version) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(const int64_t serving, ServingLocked());
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, absl::StrCat("SELECT ", kVersionColumns,
+                          ", classifiers FROM classifier_versions WHERE version = ?")));
+    s.Bind(1, version);
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no classifier version ", version));
+    ClassifierVersionRecord v = ReadVersionRow(s, serving);
+    v.classifiers = s.Blob(9);
+    return v;
+  }
+
+  absl::StatusOr<int64_t> GetServingClassifierVersion() override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return ServingLocked();
+  }
+
+  absl::Status ServeClassifierVersion(
+      int64_t version,
+      const std::vector<std::pair<int64_t, PredictionRecord>>& predictions) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "SELECT 1 FROM classifier_versions WHERE version = ?"));
+    s.Bind(1, version);
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no classifier version ", version));
+    RETURN_IF_ERROR(InsertPredictions(version, predictions));
+    RETURN_IF_ERROR(PutSettingLocked(kServingVersion, absl::StrCat(version)));
+    return txn.Commit();
+  }
+
+  absl::StatusOr<PredictionRecord> GetPrediction(int64_t model_id, int64_t version) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return PredictionLocked(model_id, version);
+  }
+
+  absl::StatusOr<int64_t> CreateJob(const std::string& kind, const std::string& params) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "INSERT INTO jobs (kind, state, params) VALUES (?, 'queued', ?)"));
+    RETURN_IF_ERROR(s.Bind(1, kind).Bind(2, params).Run());
+    return sqlite3_last_insert_rowid(db_);
+  }
+
+  absl::Status UpdateJob(const JobRecord& job) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "UPDATE jobs SET state = ?, progress = ?, message = ?, started_at = ?, finished_at = ?, "
+        "classifier_version = ? WHERE id = ?"));
+    s.Bind(1, job.state).Bind(2, job.progress).Bind(3, job.message).Bind(4, job.started_at);
+    s.Bind(5, job.finished_at).Bind(6, job.classifier_version).Bind(7, job.id);
+    RETURN_IF_ERROR(s.Run());
+    if (sqlite3_changes(db_) == 0) return absl::NotFoundError(absl::StrCat("no job ", job.id));
+    return absl::OkStatus();
+  }
+
+  absl::StatusOr<JobRecord> GetJob(int64_t id) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, absl::StrCat("SELECT ", kJobColumns, " FROM jobs WHERE id = ?")));
+    s.Bind(1, id);
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no job ", id));
+    return ReadJobRow(s);
+  }
+
+  absl::StatusOr<std::vector<JobRecord>> ListJobs() override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, absl::StrCat("SELECT ", kJobColumns, " FROM jobs ORDER BY id DESC")));
+    std::vector<JobRecord> out;
+    while (true) {
+      ASSIGN_OR_RETURN(const bool row, s.Step());
+      if (!row) break;
+      out.push_back(ReadJobRow(s));
+    }
+    return out;
+  }
+
+  absl::StatusOr<int> FailUnfinishedJobs(const std::string& message) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "UPDATE jobs SET state = 'failed', message = ?, "
+        "finished_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') "
+        "WHERE state IN ('queued', 'running')"));
+    RETURN_IF_ERROR(s.Bind(1, message).Run());
+    return sqlite3_changes(db_);
+  }
+
  private:
+  absl::Status InsertLabels(int64_t model_id, const std::vector<AffordanceLabelRecord>& labels) {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "INSERT INTO affordance_labels (model_id, affordance, rules, tolerance_deg, up_axis, "
+        "per_pose) VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT(model_id, affordance) DO UPDATE SET "
+        "rules = excluded.rules, tolerance_deg = excluded.tolerance_deg, "
+        "up_axis = excluded.up_axis, per_pose = excluded.per_pose, "
+        "updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now')"));
+    for (const AffordanceLabelRecord& l : labels) {
+      s.Reset();
+      s.Bind(1, model_id).Bind(2, l.affordance).Bind(3, absl::StrJoin(l.rules, ","));
+      s.Bind(4, l.tolerance_deg).Bind(5, l.up_axis).Bind(6, l.per_pose);
+      RETURN_IF_ERROR(s.Run());
+    }
+    return absl::OkStatus();
+  }
+
+  absl::StatusOr<std::vector<AffordanceLabelRecord>> ReadLabels(int64_t model_id) {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "SELECT affordance, rules, tolerance_deg, up_axis, per_pose FROM affordance_labels "
+        "WHERE model_id = ? ORDER BY affordance"));
+    s.Bind(1, model_id);
+    std::vector<AffordanceLabelRecord> out;
+    while (true) {
+      ASSIGN_OR_RETURN(const bool row, s.Step());
+      if (!row) break;
+      AffordanceLabelRecord l;
+      l.affordance = s.Text(0);
+      const std::string rules = s.Text(1);
+      if (!rules.empty()) l.rules = absl::StrSplit(rules, ',');
+      l.tolerance_deg = s.Double(2);
+      l.up_axis = s.Text(3);
+      l.per_pose = s.Text(4);
+      out.push_back(std::move(l));
+    }
+    return out;
+  }
+
+  absl::Status InsertDescriptors(int64_t model_id,
+                                 const std::vector<DescriptorCacheEntry>& entries) {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "INSERT INTO pose_descriptors (cache_key, model_id, descriptor) VALUES (?, ?, ?) "
+        "ON CONFLICT(cache_key) DO UPDATE SET model_id = excluded.model_id, "
+        "descriptor = excluded.descriptor"));
+    for (const DescriptorCacheEntry& e : entries) {
+      s.Reset();
+      s.Bind(1, e.key).Bind(2, model_id);
+      s.BindBlob(3, e.values.data(), e.values.size() * sizeof(float));
+      RETURN_IF_ERROR(s.Run());
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status InsertPredictions(
+      int64_t version, const std::vector<std::pair<int64_t, PredictionRecord>>& predictions) {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "INSERT INTO predictions (model_id, classifier_version, available_probability) "
+        "VALUES (?, ?, ?) ON CONFLICT(model_id, classifier_version) DO UPDATE SET "
+        "available_probability = excluded.available_probability"));
+    for (const auto& [model_id, p] : predictions) {
+      s.Reset();
+      const std::string blob =
+          PackDoubles(p.available_probability.data(), p.available_probability.size());
+      s.Bind(1, model_id).Bind(2, version).BindBlob(3, blob.data(), blob.size());
+      RETURN_IF_ERROR(s.Run());
+    }
+    return absl::OkStatus();
+  }
+
+  absl::StatusOr<PredictionRecord> PredictionLocked(int64_t model_id, int64_t version) {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "SELECT available_probability FROM predictions WHERE model_id = ? AND "
+        "classifier_version = ?"));
+    s.Bind(1, model_id).Bind(2, version);
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) {
+      return absl::NotFoundError(
+          absl::StrCat("classifier version ", version, " has no prediction for model ", model_id));
+    }
+    return PredictionRecord{version, UnpackDoubles(s.Blob(0))};
+  }
+
+  absl::StatusOr<int64_t> ServingLocked() {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "SELECT value FROM settings WHERE key = ?"));
+    s.Bind(1, std::string(kServingVersion));
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) return int64_t{0};
+    return static_cast<int64_t>(std::stoll(s.Text(0)));
+  }
+
+  absl::Status PutSettingLocked(const std::string& key, const std::string& value) {
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "INSERT INTO settings (key, value) VALUES (?, ?) "
+             "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
+    return s.Bind(1, key).Bind(2, value).Run();
+  }
+
+  // Stores what comes with a model record besides the model row and poses.
+  absl::Status InsertModelExtras(int64_t id, const ModelRecord& model) {
+    RETURN_IF_ERROR(InsertDescriptors(id, model.descriptors));
+    if (model.prediction.has_value()) {
+      RETURN_IF_ERROR(InsertPredictions(model.prediction->classifier_version,
+                                        {{id, *model.prediction}}));
+    }
+    return absl::OkStatus();
+  }
+
   absl::StatusOr<int64_t> FindId(const std::string& name) {
     ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, "SELECT id FROM models WHERE name = ?"));
     s.Bind(1, name);

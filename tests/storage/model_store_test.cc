@@ -156,6 +156,103 @@ TEST_P(ModelStoreTest, SettingsAreUpserted) {
   EXPECT_EQ(*store_->GetSetting("k"), "2");
 }
 
+TEST_P(ModelStoreTest, LabelsAreSetClearedAndRulesSurviveReplace) {
+  ASSERT_THAT(store_->AddModel(MakeRecord("mug", "h1")), IsOk());
+  AffordanceLabelRecord rule{"containment", {"upright"}, 20.0, "+Y", ""};
+  AffordanceLabelRecord per_pose{"rollable", {}, 25.0, "", "0?"};
+  ASSERT_THAT(store_->UpdateLabels("mug", {rule, per_pose}, {}), IsOk());
+  ModelRecord got = *store_->GetModel("mug", false);
+  ASSERT_EQ(got.labels.size(), 2u);
+  EXPECT_EQ(got.labels[0].affordance, "containment");
+  EXPECT_THAT(got.labels[0].rules, ::testing::ElementsAre("upright"));
+  EXPECT_EQ(got.labels[0].tolerance_deg, 20.0);
+  EXPECT_EQ(got.labels[0].up_axis, "+Y");
+  EXPECT_EQ(got.labels[1].per_pose, "0?");
+
+  // Replacing the mesh keeps the rule, drops the per-pose label (its poses are gone).
+  ASSERT_THAT(store_->ReplaceModel(MakeRecord("mug", "h2", 3)), IsOk());
+  got = *store_->GetModel("mug", false);
+  ASSERT_EQ(got.labels.size(), 1u);
+  EXPECT_EQ(got.labels[0].affordance, "containment");
+
+  rule.rules = {"side", "upside_down"};
+  ASSERT_THAT(store_->UpdateLabels("mug", {rule}, {}), IsOk());
+  EXPECT_THAT(store_->GetModel("mug", false)->labels[0].rules,
+              ::testing::ElementsAre("side", "upside_down"));
+  ASSERT_THAT(store_->UpdateLabels("mug", {}, {"containment"}), IsOk());
+  EXPECT_TRUE(store_->GetModel("mug", false)->labels.empty());
+  EXPECT_THAT(store_->UpdateLabels("cup", {rule}, {}), StatusIs(absl::StatusCode::kNotFound));
+}
+
+TEST_P(ModelStoreTest, DescriptorCacheRoundTripsAndGoesWithTheModel) {
+  ModelRecord m = MakeRecord("mug", "h1");
+  m.descriptors = {{"k1", {1.5f, -2.0f}}};
+  const int64_t id = *store_->AddModel(m);
+  EXPECT_THAT(*store_->GetCachedDescriptor("k1"), ::testing::ElementsAre(1.5f, -2.0f));
+  ASSERT_THAT(store_->PutCachedDescriptors(id, {{"k2", {3.0f}}}), IsOk());
+  EXPECT_THAT(*store_->GetCachedDescriptor("k2"), ::testing::ElementsAre(3.0f));
+  EXPECT_THAT(store_->GetCachedDescriptor("k3"), StatusIs(absl::StatusCode::kNotFound));
+  ASSERT_THAT(store_->DeleteModel("mug"), IsOk());
+  EXPECT_THAT(store_->GetCachedDescriptor("k1"), StatusIs(absl::StatusCode::kNotFound));
+}
+
+TEST_P(ModelStoreTest, ClassifierVersionsServePredictionsAndRollBack) {
+  const int64_t mug = *store_->AddModel(MakeRecord("mug", "h1"));
+  const int64_t cup = *store_->AddModel(MakeRecord("cup", "h2"));
+  EXPECT_EQ(*store_->GetServingClassifierVersion(), 0);
+  ClassifierVersionRecord v;
+  v.training_set_sha256 = "abc";
+  v.params = "{}";
+  v.metrics = "[]";
+  v.model_count = 2;
+  v.example_count = 4;
+  v.classifiers = "set-1";
+  const std::vector<double> p1(12, 0.25);
+  const int64_t first = *store_->AddClassifierVersion(v, {{mug, {0, p1}}}, /*serve=*/true);
+  v.classifiers = "set-2";
+  const std::vector<double> p2(12, 0.75);
+  const int64_t second = *store_->AddClassifierVersion(v, {{mug, {0, p2}}, {cup, {0, p2}}}, true);
+  EXPECT_GT(second, first);
+  EXPECT_EQ(*store_->GetServingClassifierVersion(), second);
+  ModelRecord got = *store_->GetModel("mug", false);
+  ASSERT_TRUE(got.prediction.has_value());
+  EXPECT_EQ(got.prediction->classifier_version, second);
+  EXPECT_EQ(got.prediction->available_probability, p2);
+
+  // Roll back: the first version predicted nothing for the cup, so that comes along.
+  ASSERT_THAT(store_->ServeClassifierVersion(first, {{cup, {0, p1}}}), IsOk());
+  EXPECT_EQ(store_->GetModel("mug", false)->prediction->available_probability, p1);
+  EXPECT_EQ(store_->GetModel("cup", false)->prediction->available_probability, p1);
+  const auto versions = *store_->ListClassifierVersions();
+  ASSERT_EQ(versions.size(), 2u);
+  EXPECT_TRUE(versions[0].serving);
+  EXPECT_FALSE(versions[1].serving);
+  EXPECT_TRUE(versions[1].classifiers.empty());  // the blob only with Get
+  EXPECT_EQ(store_->GetClassifierVersion(second)->classifiers, "set-2");
+  EXPECT_THAT(store_->ServeClassifierVersion(99, {}), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_EQ(*store_->GetServingClassifierVersion(), first);
+}
+
+TEST_P(ModelStoreTest, JobsAreTrackedAndUnfinishedOnesFailOnRestart) {
+  const int64_t a = *store_->CreateJob("retrain", "{\"folds\":2}");
+  const int64_t b = *store_->CreateJob("retrain", "{}");
+  JobRecord job = *store_->GetJob(a);
+  EXPECT_EQ(job.state, "queued");
+  EXPECT_EQ(job.params, "{\"folds\":2}");
+  job.state = "succeeded";
+  job.progress = 1;
+  job.classifier_version = 3;
+  job.finished_at = "2026-01-01T00:00:00Z";
+  ASSERT_THAT(store_->UpdateJob(job), IsOk());
+  EXPECT_EQ(store_->GetJob(a)->classifier_version, 3);
+  EXPECT_EQ(*store_->FailUnfinishedJobs("server restarted"), 1);
+  EXPECT_EQ(store_->GetJob(b)->state, "failed");
+  EXPECT_EQ(store_->GetJob(b)->message, "server restarted");
+  EXPECT_EQ(store_->GetJob(a)->state, "succeeded");
+  EXPECT_EQ(store_->ListJobs()->front().id, b);  // newest first
+  EXPECT_THAT(store_->GetJob(77), StatusIs(absl::StatusCode::kNotFound));
+}
+
 INSTANTIATE_TEST_SUITE_P(MemoryAndFile, ModelStoreTest, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "File" : "Memory"; });
 
@@ -217,7 +314,7 @@ TEST_F(SqliteFileTest, ANewerSchemaIsRefused) {
               StatusIs(absl::StatusCode::kFailedPrecondition, "newer"));
 }
 
-TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 1); }
+TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 2); }
 
 }  // namespace
 }  // namespace afford::storage
