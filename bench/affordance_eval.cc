@@ -67,7 +67,7 @@ std::vector<afford::LabelRule> RulesOf(const nlohmann::json& value, Affordance a
   return rules;
 }
 
-LoadedModel Load(const fs::path& data, const std::string& key, const nlohmann::json& entry,
+LoadedModel Load(const std::string& key, const nlohmann::json& entry,
                  double tolerance_deg, const afford::client::ManifestEntry& manifest,
                  int64_t group) {
   LoadedModel out;
@@ -230,7 +230,7 @@ int main(int argc, char** argv) {
   for (int t = 0; t < threads; ++t) {
     workers.emplace_back([&] {
       for (size_t i; (i = next++) < keys.size();) {
-        models[i] = Load(data, keys[i], labels["models"][keys[i]], tolerance, manifest[keys[i]],
+        models[i] = Load(keys[i], labels["models"][keys[i]], tolerance, manifest[keys[i]],
                          static_cast<int64_t>(i));
         std::lock_guard<std::mutex> lock(print);
         std::fprintf(stderr, "\rdescriptors [%zu/%zu] %-60.60s", i + 1, keys.size(),

@@ -79,6 +79,51 @@ grpc::Status AffordanceClient::Retrain(const pb::RetrainRequest& request, pb::Jo
   return admin_->Retrain(NewContext().get(), request, job);
 }
 
+grpc::Status AffordanceClient::GetJob(int64_t id, pb::Job* job) {
+  pb::GetJobRequest request;
+  request.set_id(id);
+  return admin_->GetJob(NewContext().get(), request, job);
+}
+
+grpc::Status AffordanceClient::ListJobs(pb::ListJobsResponse* response) {
+  return admin_->ListJobs(NewContext().get(), pb::ListJobsRequest(), response);
+}
+
+grpc::Status AffordanceClient::CancelJob(int64_t id, pb::Job* job) {
+  pb::CancelJobRequest request;
+  request.set_id(id);
+  return admin_->CancelJob(NewContext().get(), request, job);
+}
+
+grpc::Status AffordanceClient::WaitForJob(int64_t id, pb::Job* job,
+                                          const std::function<void(const pb::Job&)>& progress,
+                                          int poll_ms) {
+  while (true) {
+    grpc::Status status = GetJob(id, job);
+    if (!status.ok()) return status;
+    if (progress) progress(*job);
+    if (job->state() != pb::QUEUED && job->state() != pb::RUNNING) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(poll_ms));
+  }
+}
+
+grpc::Status AffordanceClient::ListClassifierVersions(pb::ListClassifierVersionsResponse* response) {
+  return admin_->ListClassifierVersions(NewContext().get(), pb::ListClassifierVersionsRequest(),
+                                        response);
+}
+
+grpc::Status AffordanceClient::GetClassifierVersion(int64_t version, pb::ClassifierVersion* out) {
+  pb::GetClassifierVersionRequest request;
+  request.set_version(version);
+  return admin_->GetClassifierVersion(NewContext().get(), request, out);
+}
+
+grpc::Status AffordanceClient::RollbackClassifiers(int64_t version, pb::ClassifierVersion* out) {
+  pb::RollbackClassifiersRequest request;
+  request.set_version(version);
+  return admin_->RollbackClassifiers(NewContext().get(), request, out);
+}
+
 bool AffordanceClient::WaitUntilServing(int timeout_s) {
   const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(timeout_s);
   return channel_->WaitForConnected(deadline);

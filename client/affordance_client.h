@@ -35,7 +35,18 @@ class AffordanceClient {
   grpc::Status RenderModel(const affordance::v1::RenderModelRequest& request, std::string* png);
   grpc::Status LabelModel(const affordance::v1::LabelModelRequest& request,
                           affordance::v1::LabelModelResponse* response);
+  // Starts a background retrain and returns the queued job at once.
   grpc::Status Retrain(const affordance::v1::RetrainRequest& request, affordance::v1::Job* job);
+  grpc::Status GetJob(int64_t id, affordance::v1::Job* job);
+  grpc::Status ListJobs(affordance::v1::ListJobsResponse* response);
+  grpc::Status CancelJob(int64_t id, affordance::v1::Job* job);
+  // Polls the job every `poll_ms` until it has ended; `progress` sees every poll.
+  grpc::Status WaitForJob(int64_t id, affordance::v1::Job* job,
+                          const std::function<void(const affordance::v1::Job&)>& progress = nullptr,
+                          int poll_ms = 250);
+  grpc::Status ListClassifierVersions(affordance::v1::ListClassifierVersionsResponse* response);
+  grpc::Status GetClassifierVersion(int64_t version, affordance::v1::ClassifierVersion* out);
+  grpc::Status RollbackClassifiers(int64_t version, affordance::v1::ClassifierVersion* out);
 
   // True when the server's health service answers SERVING within `timeout_s`.
   bool WaitUntilServing(int timeout_s);

@@ -16,160 +16,18 @@
 #include <nlohmann/json.hpp>
 
 #include "client/affordance_client.h"
-#include "client/mesh_manifest.h"
+#include "client/affordctl_common.h"
 #include "client/cli_args.h"
+#include "client/mesh_manifest.h"
 
 namespace {
 
 namespace fs = std::filesystem;
-namespace pb = ::affordance::v1;
 using afford::client::AffordanceClient;
 using afford::client::StatusCodeName;
-using nlohmann::json;
-
-constexpr char kUsage[] =
-    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
-    "\n"
-    "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
-    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
-    "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
-    "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
-    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
-    "  model list [--category C]\n"
-    "  model show NAME          stable poses: index, up, probability, tipping angle\n"
-    "  model rm NAME\n"
-    "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
-    "\n"
-    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+using namespace afford::ctl;  // NOLINT: the command helpers
 
 const std::vector<std::string> kMeshExtensions = {"obj", "ply", "stl", "off", "glb", "gltf"};
-
-struct Cli {
-  afford::client::CliArgs args;
-  bool json_output = false;
-  bool quiet = false;
-  std::unique_ptr<AffordanceClient> client;
-};
-
-json Vec(const pb::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-json SummaryJson(const pb::ModelSummary& s) {
-  return {{"id", s.id()},
-          {"name", s.name()},
-          {"category", s.category()},
-          {"vertex_count", s.vertex_count()},
-          {"face_count", s.face_count()},
-          {"stable_pose_count", s.stable_pose_count()},
-          {"mesh_sha256", s.mesh_sha256()},
-          {"created_at", s.created_at()}};
-}
-
-json ModelJson(const pb::Model& m) {
-  json j = SummaryJson(m.summary());
-  j["mesh_format"] = m.mesh_format();
-  j["mesh_bytes"] = m.mesh_bytes();
-  j["scale_to_m"] = m.scale_to_m();
-  j["up_axis"] = m.up_axis();
-  j["mass"] = {{"watertight", m.mass().watertight()},
-               {"volume_m3", m.mass().volume_m3()},
-               {"hull_volume_m3", m.mass().hull_volume_m3()},
-               {"surface_area_m2", m.mass().surface_area_m2()},
-               {"center_of_mass", Vec(m.mass().center_of_mass())},
-               {"center_of_mass_method", m.mass().center_of_mass_method()}};
-  j["bbox_min"] = Vec(m.bbox_min());
-  j["bbox_max"] = Vec(m.bbox_max());
-  j["warnings"] = json::array();
-  for (const std::string& w : m.warnings()) j["warnings"].push_back(w);
-  j["stable_poses"] = json::array();
-  for (const pb::StablePose& p : m.stable_poses()) {
-    json matrix = json::array();
-    for (int r = 0; r < 4; ++r) {
-      json row = json::array();
-      for (int c = 0; c < 4; ++c) {
-        row.push_back(p.table_from_model().m_size() == 16 ? p.table_from_model().m(4 * r + c) : 0.0);
-      }
-      matrix.push_back(row);
-    }
-    json polygon = json::array();
-    for (const pb::Vec3& v : p.support_polygon()) polygon.push_back(Vec(v));
-    j["stable_poses"].push_back({{"index", p.index()},
-                                 {"up", Vec(p.up())},
-                                 {"probability", p.probability()},
-                                 {"tipping_angle_rad", p.tipping_angle_rad()},
-                                 {"tipping_angle_deg", p.tipping_angle_rad() * 180.0 / M_PI},
-                                 {"stability_margin_m", p.stability_margin_m()},
-                                 {"com_height_m", p.com_height_m()},
-                                 {"support_area_m2", p.support_area_m2()},
-                                 {"table_from_model", matrix},
-                                 {"support_polygon", polygon}});
-  }
-  return j;
-}
-
-json ErrorJson(const grpc::Status& status) {
-  return {{"code", StatusCodeName(status.error_code())}, {"message", status.error_message()}};
-}
-
-// Prints a failed call and returns the exit code 1.
-int Fail(const Cli& cli, const std::string& what, const grpc::Status& status) {
-  std::cerr << "affordctl: " << what << ": " << StatusCodeName(status.error_code()) << ": "
-            << status.error_message() << "\n";
-  if (cli.json_output) std::cout << json{{"error", ErrorJson(status)}}.dump(2) << "\n";
-  return 1;
-}
-
-int Usage(const std::string& message) {
-  std::cerr << "affordctl: " << message << "\n\n" << kUsage;
-  return 2;
-}
-
-void PrintModelText(const pb::Model& m) {
-  const pb::ModelSummary& s = m.summary();
-  std::printf("%s  (id %lld, category %s)\n", s.name().c_str(), static_cast<long long>(s.id()),
-              s.category().empty() ? "-" : s.category().c_str());
-  std::printf("  mesh: %s, %lld bytes, %d vertices, %d faces, sha256 %.16s...\n",
-              m.mesh_format().c_str(), static_cast<long long>(m.mesh_bytes()), s.vertex_count(),
-              s.face_count(), s.mesh_sha256().c_str());
-  std::printf("  scale_to_m %g, up %s, size %.3f x %.3f x %.3f m\n", m.scale_to_m(),
-              m.up_axis().c_str(), m.bbox_max().x() - m.bbox_min().x(),
-              m.bbox_max().y() - m.bbox_min().y(), m.bbox_max().z() - m.bbox_min().z());
-  const pb::MassProperties& mass = m.mass();
-  std::printf("  watertight %s, volume %.4g m^3 (hull %.4g), centre of mass (%.4f, %.4f, %.4f) [%s]\n",
-              mass.watertight() ? "yes" : "no", mass.volume_m3(), mass.hull_volume_m3(),
-              mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
-              mass.center_of_mass_method().c_str());
-  for (const std::string& w : m.warnings()) std::printf("  warning: %s\n", w.c_str());
-  std::printf("  stable poses: %d\n", m.stable_poses_size());
-  std::printf("  %5s  %-26s  %11s  %12s  %10s  %12s\n", "index", "up (model frame)", "probability",
-              "tipping_deg", "margin_m", "com_height_m");
-  for (const pb::StablePose& p : m.stable_poses()) {
-    std::printf("  %5d  (%7.4f, %7.4f, %7.4f)  %11.4f  %12.2f  %10.4f  %12.4f\n", p.index(),
-                p.up().x(), p.up().y(), p.up().z(), p.probability(),
-                p.tipping_angle_rad() * 180.0 / M_PI, p.stability_margin_m(), p.com_height_m());
-  }
-}
-
-bool ReadFile(const fs::path& path, std::string& out, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = "cannot read '" + path.string() + "'";
-    return false;
-  }
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  out = buffer.str();
-  return true;
-}
-
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::string ExtensionOf(const fs::path& path) {
-  std::string ext = Lower(path.extension().string());
-  return ext.empty() ? "" : ext.substr(1);
-}
 
 struct AddJob {
   fs::path file;
@@ -416,7 +274,10 @@ int ModelRender(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(argc, argv, {"json", "quiet", "replace", "help"}, cli.args, error)) {
+  if (!afford::client::ParseCliArgs(argc, argv,
+                                    {"json", "quiet", "replace", "help", "clear", "interactive",
+                                     "all-poses", "wait", "no-combined"},
+                                    cli.args, error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {
@@ -438,5 +299,10 @@ int main(int argc, char** argv) {
     if (p[1] == "rm") return ModelRemove(cli);
     if (p[1] == "render") return ModelRender(cli);
   }
+  if (p[0] == "label") return Label(cli);
+  if (p[0] == "train") return Train(cli);
+  if (p[0] == "jobs") return Jobs(cli);
+  if (p[0] == "job" && p.size() >= 2 && p[1] == "cancel") return JobCancel(cli);
+  if (p[0] == "classifiers") return Classifiers(cli);
   return Usage("unknown command '" + p[0] + (p.size() > 1 ? " " + p[1] : "") + "'");
 }

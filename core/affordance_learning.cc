@@ -5,6 +5,7 @@
 #include <mutex>
 #include <numeric>
 #include <thread>
+#include <tuple>
 
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
@@ -701,19 +702,21 @@ absl::StatusOr<TrainingResult> TrainClassifiers(const std::vector<TrainingExampl
   if (cancel != nullptr && cancel->load()) return absl::CancelledError("training cancelled");
   for (const CandidateOutcome& o : outcomes) RETURN_IF_ERROR(o.status);
 
+  // Selection by validation accuracy, as the paper recommends; but with few positives a
+  // classifier that always answers "not available" scores high accuracy, so a candidate no
+  // better than that (balanced accuracy at most 0.5) ranks below every one that is.
+  auto rank = [](const CandidateMetrics& m) {
+    const bool informative = m.params == "constant" || m.cv_balanced_accuracy > 0.5 + 1e-9;
+    return std::make_tuple(informative, m.cv_accuracy, m.cv_balanced_accuracy);
+  };
   TrainingResult result;
   std::array<int, kAffordanceCount> best;
   best.fill(-1);
   for (size_t i = 0; i < outcomes.size(); ++i) {
-    if (!outcomes[i].metrics.has_value()) continue;
+    if (!outcomes[i].metrics.has_value() || outcomes[i].fitted == nullptr) continue;
     const CandidateMetrics& m = *outcomes[i].metrics;
     int& b = best[static_cast<int>(m.affordance)];
-    if (outcomes[i].fitted != nullptr &&
-        (b < 0 || m.cv_accuracy > outcomes[b].metrics->cv_accuracy ||
-         (m.cv_accuracy == outcomes[b].metrics->cv_accuracy &&
-          m.cv_balanced_accuracy > outcomes[b].metrics->cv_balanced_accuracy))) {
-      b = static_cast<int>(i);
-    }
+    if (b < 0 || rank(m) > rank(*outcomes[b].metrics)) b = static_cast<int>(i);
   }
   for (int b : best) {
     if (b >= 0) outcomes[b].metrics->selected = true;

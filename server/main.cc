@@ -17,6 +17,7 @@
 #include "server/config.h"
 #include "server/registration.h"
 #include "server/services.h"
+#include "server/affordance_learner.h"
 #include "storage/model_store.h"
 
 int main(int argc, char** argv) {
@@ -56,9 +57,18 @@ int main(int argc, char** argv) {
     if (*seeded > 0) std::cerr << "affordd: registered " << *seeded << " demo models\n";
   }
 
+  afford::AffordanceLearner learner(store->get());
+  if (absl::Status started = learner.Start(); !started.ok()) {
+    std::cerr << "affordd: cannot load the serving classifiers: " << started << "\n";
+    return 1;
+  }
+  if (auto serving = learner.Serving()) {
+    std::cerr << "affordd: serving classifier version " << serving->version << "\n";
+  }
+
   afford::ServiceLimits limits;
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
-  afford::ModelAdminService admin(store->get(), limits);
+  afford::ModelAdminService admin(store->get(), &learner, limits);
   afford::PerceptionService perception;
 
   grpc::EnableDefaultHealthCheckService(true);

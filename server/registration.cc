@@ -8,6 +8,7 @@
 #include "core/model_analysis.h"
 #include "core/procedural_meshes.h"
 #include "core/status_macros.h"
+#include "server/affordance_learner.h"
 
 namespace afford {
 
@@ -28,7 +29,8 @@ absl::Status ValidateModelName(const std::string& name) {
 
 absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
                                                  RegistrationRequest request,
-                                                 const RegistrationLimits& limits) {
+                                                 const RegistrationLimits& limits,
+                                                 const AffordanceLearner* learner) {
   RETURN_IF_ERROR(ValidateModelName(request.name));
   const std::string up_axis = request.up_axis.empty() ? "+Z" : request.up_axis;
   RETURN_IF_ERROR(ParseUpAxis(up_axis).status());
@@ -77,6 +79,11 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
     record.stable_poses.push_back(std::move(p));
   }
 
+  if (learner != nullptr) {
+    RETURN_IF_ERROR(learner->PredictForNewModel(analysis.imported.mesh, record));
+  }
+  const auto predicted = std::chrono::steady_clock::now();
+
   RegistrationResult result;
   if (request.replace) {
     absl::StatusOr<int64_t> id = store.ReplaceModel(record);
@@ -91,7 +98,8 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   }
   const auto stored = std::chrono::steady_clock::now();
   result.analysis_ms = std::chrono::duration<double, std::milli>(analysed - start).count();
-  result.store_ms = std::chrono::duration<double, std::milli>(stored - analysed).count();
+  result.predict_ms = std::chrono::duration<double, std::milli>(predicted - analysed).count();
+  result.store_ms = std::chrono::duration<double, std::milli>(stored - predicted).count();
   ASSIGN_OR_RETURN(result.model, store.GetModel(request.name, /*with_mesh=*/false));
   return result;
 }

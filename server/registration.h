@@ -10,6 +10,10 @@
 #include "storage/model_store.h"
 
 namespace afford {
+class AffordanceLearner;
+}
+
+namespace afford {
 
 struct RegistrationRequest {
   std::string name;
@@ -29,14 +33,17 @@ struct RegistrationResult {
   storage::ModelRecord model;  // as stored, without mesh bytes
   bool replaced = false;
   double analysis_ms = 0;  // import, checks, mass properties, hull, stable poses
+  double predict_ms = 0;   // pose descriptors and classifiers (0 with none serving)
   double store_ms = 0;     // the database transaction
 };
 
 // INVALID_ARGUMENT for a bad name, axis or mesh (nothing stored); ALREADY_EXISTS for a taken
-// name (unless `replace`) or an identical mesh registered under another name.
+// name (unless `replace`) or an identical mesh registered under another name. With a
+// `learner` whose classifiers serve, the model's affordances are predicted and stored with it.
 absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
                                                  RegistrationRequest request,
-                                                 const RegistrationLimits& limits = {});
+                                                 const RegistrationLimits& limits = {},
+                                                 const AffordanceLearner* learner = nullptr);
 
 // Names are what scripts and file stems use: 1..128 of letters, digits, '_', '-', '.'.
 absl::Status ValidateModelName(const std::string& name);

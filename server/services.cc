@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/mesh_io.h"
 #include "core/pose_render.h"
+#include "core/status_macros.h"
 #include "server/conversions.h"
 #include "server/grpc_status.h"
 #include "server/registration.h"
@@ -21,7 +22,6 @@ grpc::Status NotYet(const char* method, const char* feature) {
                                            "this build: ", feature, " has not landed yet"));
 }
 
-constexpr char kLearning[] = "affordance learning (labels, classifiers, retraining)";
 constexpr char kRecognition[] = "recognition in depth frames";
 constexpr char kPartLabels[] = "part-affordance label rendering and pose refinement";
 
@@ -76,7 +76,8 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   const double receive_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const size_t mesh_size = request.mesh_bytes.size();
-  absl::StatusOr<RegistrationResult> result = RegisterModel(*store_, std::move(request), limits);
+  absl::StatusOr<RegistrationResult> result =
+      RegisterModel(*store_, std::move(request), limits, learner_);
   if (!result.ok()) {
     std::cerr << "affordd: AddModel '" << header.name() << "' refused: " << result.status() << "\n";
     return ToGrpcStatus(result.status());
@@ -146,33 +147,155 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::LabelModel(grpc::ServerContext*, const pb::LabelModelRequest*,
-                                           pb::LabelModelResponse*) {
-  return NotYet("LabelModel", kLearning);
+namespace {
+
+absl::StatusOr<Affordance> FromProto(pb::Affordance affordance) {
+  const int index = static_cast<int>(affordance) - 1;
+  if (index < 0 || index >= kAffordanceCount) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "affordance ", static_cast<int>(affordance),
+        " is not one of ROLLABLE, CONTAINMENT, LIQUID_CONTAINMENT, UNSTABLE, STACKABLE_ONTO, "
+        "SITTABLE"));
+  }
+  return static_cast<Affordance>(index);
 }
-grpc::Status ModelAdminService::Retrain(grpc::ServerContext*, const pb::RetrainRequest*, pb::Job*) {
-  return NotYet("Retrain", kLearning);
+
+absl::StatusOr<std::vector<LabelChange>> LabelChangesFromProto(const pb::LabelModelRequest& r) {
+  std::vector<LabelChange> changes;
+  for (const pb::AffordanceLabel& label : r.labels()) {
+    LabelChange change;
+    ASSIGN_OR_RETURN(change.affordance, FromProto(label.affordance()));
+    switch (label.how_case()) {
+      case pb::AffordanceLabel::kRules:
+        change.kind = LabelChange::Kind::kRules;
+        change.rules.assign(label.rules().rules().begin(), label.rules().rules().end());
+        change.tolerance_deg = label.rules().tolerance_deg();
+        change.up_axis = label.rules().up_axis();
+        break;
+      case pb::AffordanceLabel::kPerPose:
+        change.kind = LabelChange::Kind::kPerPose;
+        for (const pb::PoseLabel& p : label.per_pose().poses()) {
+          change.per_pose.emplace_back(p.pose_index(), p.uncertain() ? PoseLabel::kUncertain
+                                                       : p.available() ? PoseLabel::kAvailable
+                                                                       : PoseLabel::kNotAvailable);
+        }
+        break;
+      case pb::AffordanceLabel::kClear: change.kind = LabelChange::Kind::kClear; break;
+      case pb::AffordanceLabel::HOW_NOT_SET:
+        return absl::InvalidArgumentError(absl::StrCat(
+            "label for ", AffordanceName(change.affordance),
+            " says neither rules, per_pose nor clear"));
+    }
+    changes.push_back(std::move(change));
+  }
+  return changes;
 }
-grpc::Status ModelAdminService::GetJob(grpc::ServerContext*, const pb::GetJobRequest*, pb::Job*) {
-  return NotYet("GetJob", kLearning);
+
+absl::StatusOr<RetrainOptions> RetrainOptionsFromProto(const pb::RetrainRequest& r) {
+  RetrainOptions o;
+  o.training.folds = r.folds() == 0 ? 2 : r.folds();
+  o.training.seed = r.seed() == 0 ? 1 : static_cast<uint64_t>(r.seed());
+  if (r.descriptors_size() > 0) {
+    o.training.descriptors.clear();
+    for (const std::string& d : r.descriptors()) {
+      ASSIGN_OR_RETURN(const PoseDescriptor descriptor, ParsePoseDescriptor(d));
+      o.training.descriptors.push_back(descriptor);
+    }
+  }
+  if (r.classifiers_size() > 0) {
+    o.training.classifiers.clear();
+    for (const std::string& c : r.classifiers()) {
+      ASSIGN_OR_RETURN(const ClassifierKind kind, ParseClassifierKind(c));
+      o.training.classifiers.push_back(kind);
+    }
+  }
+  o.training.combined_descriptor = !r.no_combined_descriptor();
+  if (r.pose_coverage() < 0 || r.pose_coverage() > 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("pose_coverage must be in [0, 1]; got ", r.pose_coverage()));
+  }
+  if (r.pose_coverage() > 0) o.poses.coverage = r.pose_coverage();
+  if (r.max_poses_per_model() < 0) {
+    return absl::InvalidArgumentError("max_poses_per_model must not be negative");
+  }
+  if (r.max_poses_per_model() > 0) o.poses.max_poses = r.max_poses_per_model();
+  return o;
 }
+
+}  // namespace
+
+grpc::Status ModelAdminService::LabelModel(grpc::ServerContext*,
+                                           const pb::LabelModelRequest* request,
+                                           pb::LabelModelResponse* response) {
+  absl::StatusOr<std::vector<LabelChange>> changes = LabelChangesFromProto(*request);
+  if (!changes.ok()) return ToGrpcStatus(changes.status());
+  absl::StatusOr<storage::ModelRecord> model = learner_->Label(request->name(), *changes);
+  if (!model.ok()) return ToGrpcStatus(model.status());
+  ToProto(*model, response->mutable_model());
+  return grpc::Status::OK;
+}
+
+grpc::Status ModelAdminService::Retrain(grpc::ServerContext*, const pb::RetrainRequest* request,
+                                        pb::Job* response) {
+  absl::StatusOr<RetrainOptions> options = RetrainOptionsFromProto(*request);
+  if (!options.ok()) return ToGrpcStatus(options.status());
+  absl::StatusOr<storage::JobRecord> job = learner_->StartRetrain(*options);
+  if (!job.ok()) return ToGrpcStatus(job.status());
+  ToProto(*job, response);
+  return grpc::Status::OK;
+}
+
+grpc::Status ModelAdminService::GetJob(grpc::ServerContext*, const pb::GetJobRequest* request,
+                                       pb::Job* response) {
+  absl::StatusOr<storage::JobRecord> job = store_->GetJob(request->id());
+  if (!job.ok()) return ToGrpcStatus(job.status());
+  ToProto(*job, response);
+  return grpc::Status::OK;
+}
+
 grpc::Status ModelAdminService::ListJobs(grpc::ServerContext*, const pb::ListJobsRequest*,
-                                         pb::ListJobsResponse*) {
-  return NotYet("ListJobs", kLearning);
+                                         pb::ListJobsResponse* response) {
+  absl::StatusOr<std::vector<storage::JobRecord>> jobs = store_->ListJobs();
+  if (!jobs.ok()) return ToGrpcStatus(jobs.status());
+  for (const storage::JobRecord& j : *jobs) ToProto(j, response->add_jobs());
+  return grpc::Status::OK;
 }
-grpc::Status ModelAdminService::CancelJob(grpc::ServerContext*, const pb::CancelJobRequest*,
-                                          pb::Job*) {
-  return NotYet("CancelJob", kLearning);
+
+grpc::Status ModelAdminService::CancelJob(grpc::ServerContext*, const pb::CancelJobRequest* request,
+                                          pb::Job* response) {
+  absl::StatusOr<storage::JobRecord> job = learner_->Cancel(request->id());
+  if (!job.ok()) return ToGrpcStatus(job.status());
+  ToProto(*job, response);
+  return grpc::Status::OK;
 }
-grpc::Status ModelAdminService::ListClassifierVersions(grpc::ServerContext*,
-                                                       const pb::ListClassifierVersionsRequest*,
-                                                       pb::ListClassifierVersionsResponse*) {
-  return NotYet("ListClassifierVersions", kLearning);
+
+grpc::Status ModelAdminService::ListClassifierVersions(
+    grpc::ServerContext*, const pb::ListClassifierVersionsRequest*,
+    pb::ListClassifierVersionsResponse* response) {
+  absl::StatusOr<std::vector<storage::ClassifierVersionRecord>> versions =
+      store_->ListClassifierVersions();
+  if (!versions.ok()) return ToGrpcStatus(versions.status());
+  for (const auto& v : *versions) ToProto(v, /*all_metrics=*/false, response->add_versions());
+  return grpc::Status::OK;
 }
+
+grpc::Status ModelAdminService::GetClassifierVersion(grpc::ServerContext*,
+                                                     const pb::GetClassifierVersionRequest* request,
+                                                     pb::ClassifierVersion* response) {
+  absl::StatusOr<storage::ClassifierVersionRecord> version =
+      store_->GetClassifierVersion(request->version());
+  if (!version.ok()) return ToGrpcStatus(version.status());
+  ToProto(*version, /*all_metrics=*/true, response);
+  return grpc::Status::OK;
+}
+
 grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext*,
-                                                    const pb::RollbackClassifiersRequest*,
-                                                    pb::ClassifierVersion*) {
-  return NotYet("RollbackClassifiers", kLearning);
+                                                    const pb::RollbackClassifiersRequest* request,
+                                                    pb::ClassifierVersion* response) {
+  absl::StatusOr<storage::ClassifierVersionRecord> version = learner_->Rollback(request->version());
+  if (!version.ok()) return ToGrpcStatus(version.status());
+  ToProto(*version, /*all_metrics=*/false, response);
+  return grpc::Status::OK;
 }
 
 grpc::Status PerceptionService::Recognize(grpc::ServerContext*, const pb::RecognizeRequest*,

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "affordance/v1/affordance.grpc.pb.h"
+#include "server/affordance_learner.h"
 #include "storage/model_store.h"
 
 namespace afford {
@@ -17,8 +18,8 @@ struct ServiceLimits {
 
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
  public:
-  ModelAdminService(storage::ModelStore* store, ServiceLimits limits)
-      : store_(store), limits_(limits) {}
+  ModelAdminService(storage::ModelStore* store, AffordanceLearner* learner, ServiceLimits limits)
+      : store_(store), learner_(learner), limits_(limits) {}
 
   grpc::Status AddModel(grpc::ServerContext* context,
                         grpc::ServerReader<affordance::v1::AddModelRequest>* reader,
@@ -34,8 +35,7 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   grpc::Status RenderModel(grpc::ServerContext* context,
                            const affordance::v1::RenderModelRequest* request,
                            affordance::v1::RenderModelResponse* response) override;
-  // Affordance learning is declared in the API but not built yet: these answer UNIMPLEMENTED
-  // with a message that says so.
+  // Affordance learning: labels, background retraining, classifier versions.
   grpc::Status LabelModel(grpc::ServerContext*, const affordance::v1::LabelModelRequest*,
                           affordance::v1::LabelModelResponse*) override;
   grpc::Status Retrain(grpc::ServerContext*, const affordance::v1::RetrainRequest*,
@@ -49,12 +49,16 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   grpc::Status ListClassifierVersions(grpc::ServerContext*,
                                       const affordance::v1::ListClassifierVersionsRequest*,
                                       affordance::v1::ListClassifierVersionsResponse*) override;
+  grpc::Status GetClassifierVersion(grpc::ServerContext*,
+                                    const affordance::v1::GetClassifierVersionRequest*,
+                                    affordance::v1::ClassifierVersion*) override;
   grpc::Status RollbackClassifiers(grpc::ServerContext*,
                                    const affordance::v1::RollbackClassifiersRequest*,
                                    affordance::v1::ClassifierVersion*) override;
 
  private:
   storage::ModelStore* store_;
+  AffordanceLearner* learner_;
   ServiceLimits limits_;
 };
 

@@ -1,0 +1,279 @@
+#include "client/affordctl_common.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace afford::ctl {
+
+namespace fs = std::filesystem;
+using afford::client::StatusCodeName;
+
+const char kUsage[] =
+    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
+    "\n"
+    "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
+    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
+    "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
+    "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
+    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
+    "  model list [--category C]\n"
+    "  model show NAME          stable poses: index, up, probability, tipping angle\n"
+    "  model rm NAME\n"
+    "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
+    "\n"
+    "  label NAME AFFORDANCE RULE[,RULE...] [--tolerance DEG] [--up AXIS]\n"
+    "      Labels every stable pose by a rule on its up vector: upright, upside_down, side, any,\n"
+    "      never, uncertain (left out of training), computed (unstable only: tipping angle).\n"
+    "  label NAME AFFORDANCE --poses 0=1,1=0,2=?   per pose: 1 available, 0 not, ? uncertain\n"
+    "  label NAME AFFORDANCE --clear               back to prediction\n"
+    "  label NAME --interactive [--all-poses] [--pictures DIR]\n"
+    "      Walks through the model's stable poses with a picture of each (the paper's tool).\n"
+    "  label import FILE        labels/affordances.json format; entries name models by file stem\n"
+    "  train [--folds K] [--seed S] [--descriptors see,nds3,...] [--classifiers svm,boost,rf]\n"
+    "        [--no-combined] [--pose-coverage P] [--max-poses N] [--wait]\n"
+    "      Starts a background retrain; --wait shows progress and waits for the result.\n"
+    "  jobs [ID]                list jobs, or show one\n"
+    "  job cancel ID\n"
+    "  classifiers list | show VERSION | rollback VERSION\n"
+    "\n"
+    "  AFFORDANCE: rollable, containment, liquid-containment, unstable, stackable-onto, sittable.\n"
+    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+
+json Vec(const pb::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+namespace {
+const char* const kAffordanceNames[] = {"rollable",       "containment", "liquid-containment",
+                                        "unstable",       "stackable-onto", "sittable"};
+}  // namespace
+
+std::string AffordanceName(pb::Affordance a) {
+  const int i = static_cast<int>(a) - 1;
+  return i >= 0 && i < 6 ? kAffordanceNames[i] : "";
+}
+
+pb::Affordance AffordanceFromName(const std::string& name) {
+  for (int i = 0; i < 6; ++i) {
+    if (name == kAffordanceNames[i]) return static_cast<pb::Affordance>(i + 1);
+  }
+  return pb::AFFORDANCE_UNSPECIFIED;
+}
+
+std::string StateName(pb::AffordanceState s) {
+  switch (s) {
+    case pb::AVAILABLE: return "available";
+    case pb::HIDDEN: return "hidden";
+    case pb::ABSENT: return "absent";
+    default: return "unspecified";
+  }
+}
+
+std::string SourceName(pb::AffordanceSource s) {
+  switch (s) {
+    case pb::LABEL: return "label";
+    case pb::PREDICTED: return "predicted";
+    case pb::COMPUTED: return "computed";
+    default: return "unspecified";
+  }
+}
+
+std::string JobStateName(pb::JobState s) {
+  switch (s) {
+    case pb::QUEUED: return "queued";
+    case pb::RUNNING: return "running";
+    case pb::SUCCEEDED: return "succeeded";
+    case pb::FAILED: return "failed";
+    case pb::CANCELLED: return "cancelled";
+    default: return "unspecified";
+  }
+}
+
+json JobJson(const pb::Job& job) {
+  return {{"id", job.id()},
+          {"kind", job.kind()},
+          {"state", JobStateName(job.state())},
+          {"progress", job.progress()},
+          {"message", job.message()},
+          {"created_at", job.created_at()},
+          {"started_at", job.started_at()},
+          {"finished_at", job.finished_at()},
+          {"classifier_version", job.classifier_version()},
+          {"params", json::parse(job.params_json().empty() ? "{}" : job.params_json(), nullptr,
+                                 false)}};
+}
+
+json SummaryJson(const pb::ModelSummary& s) {
+  return {{"id", s.id()},
+          {"name", s.name()},
+          {"category", s.category()},
+          {"vertex_count", s.vertex_count()},
+          {"face_count", s.face_count()},
+          {"stable_pose_count", s.stable_pose_count()},
+          {"mesh_sha256", s.mesh_sha256()},
+          {"created_at", s.created_at()}};
+}
+
+json ModelJson(const pb::Model& m) {
+  json j = SummaryJson(m.summary());
+  j["mesh_format"] = m.mesh_format();
+  j["mesh_bytes"] = m.mesh_bytes();
+  j["scale_to_m"] = m.scale_to_m();
+  j["up_axis"] = m.up_axis();
+  j["mass"] = {{"watertight", m.mass().watertight()},
+               {"volume_m3", m.mass().volume_m3()},
+               {"hull_volume_m3", m.mass().hull_volume_m3()},
+               {"surface_area_m2", m.mass().surface_area_m2()},
+               {"center_of_mass", Vec(m.mass().center_of_mass())},
+               {"center_of_mass_method", m.mass().center_of_mass_method()}};
+  j["bbox_min"] = Vec(m.bbox_min());
+  j["bbox_max"] = Vec(m.bbox_max());
+  j["warnings"] = json::array();
+  for (const std::string& w : m.warnings()) j["warnings"].push_back(w);
+  j["stable_poses"] = json::array();
+  for (const pb::StablePose& p : m.stable_poses()) {
+    json matrix = json::array();
+    for (int r = 0; r < 4; ++r) {
+      json row = json::array();
+      for (int c = 0; c < 4; ++c) {
+        row.push_back(p.table_from_model().m_size() == 16 ? p.table_from_model().m(4 * r + c) : 0.0);
+      }
+      matrix.push_back(row);
+    }
+    json polygon = json::array();
+    for (const pb::Vec3& v : p.support_polygon()) polygon.push_back(Vec(v));
+    json affordances = json::object();
+    for (const pb::AffordanceValue& a : p.affordances()) {
+      json value = {{"state", StateName(a.state())},
+                    {"source", SourceName(a.source())},
+                    {"confidence", a.confidence()}};
+      if (a.has_computed_state()) value["computed_state"] = StateName(a.computed_state());
+      if (a.has_predicted_state()) {
+        value["predicted_state"] = StateName(a.predicted_state());
+        value["predicted_confidence"] = a.predicted_confidence();
+      }
+      affordances[AffordanceName(a.affordance())] = value;
+    }
+    j["stable_poses"].push_back({{"index", p.index()},
+                                 {"up", Vec(p.up())},
+                                 {"probability", p.probability()},
+                                 {"tipping_angle_rad", p.tipping_angle_rad()},
+                                 {"tipping_angle_deg", p.tipping_angle_rad() * 180.0 / M_PI},
+                                 {"stability_margin_m", p.stability_margin_m()},
+                                 {"com_height_m", p.com_height_m()},
+                                 {"support_area_m2", p.support_area_m2()},
+                                 {"table_from_model", matrix},
+                                 {"support_polygon", polygon},
+                                 {"affordances", affordances}});
+  }
+  j["labels"] = json::object();
+  for (const pb::StoredLabel& l : m.labels()) {
+    json label = json::object();
+    if (l.rules_size() > 0) {
+      label["rules"] = json::array();
+      for (const std::string& r : l.rules()) label["rules"].push_back(r);
+      label["tolerance_deg"] = l.tolerance_deg();
+      if (!l.up_axis().empty()) label["up_axis"] = l.up_axis();
+    } else {
+      label["per_pose"] = l.per_pose();
+    }
+    j["labels"][AffordanceName(l.affordance())] = label;
+  }
+  j["classifier_version"] = m.classifier_version();
+  return j;
+}
+
+json ErrorJson(const grpc::Status& status) {
+  return {{"code", StatusCodeName(status.error_code())}, {"message", status.error_message()}};
+}
+
+// Prints a failed call and returns the exit code 1.
+int Fail(const Cli& cli, const std::string& what, const grpc::Status& status) {
+  std::cerr << "affordctl: " << what << ": " << StatusCodeName(status.error_code()) << ": "
+            << status.error_message() << "\n";
+  if (cli.json_output) std::cout << json{{"error", ErrorJson(status)}}.dump(2) << "\n";
+  return 1;
+}
+
+int Usage(const std::string& message) {
+  std::cerr << "affordctl: " << message << "\n\n" << kUsage;
+  return 2;
+}
+
+void PrintModelText(const pb::Model& m) {
+  const pb::ModelSummary& s = m.summary();
+  std::printf("%s  (id %lld, category %s)\n", s.name().c_str(), static_cast<long long>(s.id()),
+              s.category().empty() ? "-" : s.category().c_str());
+  std::printf("  mesh: %s, %lld bytes, %d vertices, %d faces, sha256 %.16s...\n",
+              m.mesh_format().c_str(), static_cast<long long>(m.mesh_bytes()), s.vertex_count(),
+              s.face_count(), s.mesh_sha256().c_str());
+  std::printf("  scale_to_m %g, up %s, size %.3f x %.3f x %.3f m\n", m.scale_to_m(),
+              m.up_axis().c_str(), m.bbox_max().x() - m.bbox_min().x(),
+              m.bbox_max().y() - m.bbox_min().y(), m.bbox_max().z() - m.bbox_min().z());
+  const pb::MassProperties& mass = m.mass();
+  std::printf("  watertight %s, volume %.4g m^3 (hull %.4g), centre of mass (%.4f, %.4f, %.4f) [%s]\n",
+              mass.watertight() ? "yes" : "no", mass.volume_m3(), mass.hull_volume_m3(),
+              mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
+              mass.center_of_mass_method().c_str());
+  for (const std::string& w : m.warnings()) std::printf("  warning: %s\n", w.c_str());
+  std::printf("  stable poses: %d\n", m.stable_poses_size());
+  std::printf("  %5s  %-26s  %11s  %12s  %10s  %12s\n", "index", "up (model frame)", "probability",
+              "tipping_deg", "margin_m", "com_height_m");
+  for (const pb::StablePose& p : m.stable_poses()) {
+    std::printf("  %5d  (%7.4f, %7.4f, %7.4f)  %11.4f  %12.2f  %10.4f  %12.4f\n", p.index(),
+                p.up().x(), p.up().y(), p.up().z(), p.probability(),
+                p.tipping_angle_rad() * 180.0 / M_PI, p.stability_margin_m(), p.com_height_m());
+  }
+  for (const pb::StoredLabel& l : m.labels()) {
+    std::string how;
+    for (const std::string& r : l.rules()) how += (how.empty() ? "" : ",") + r;
+    if (how.empty()) how = "per pose " + l.per_pose();
+    std::printf("  label %-19s %s\n", AffordanceName(l.affordance()).c_str(), how.c_str());
+  }
+  if (m.stable_poses_size() > 0 && m.stable_poses(0).affordances_size() > 0) {
+    std::printf("  affordances per pose (A available, h hidden, - absent; lowercase source: l label,"
+                " p predicted, c computed; classifier version %lld)\n",
+                static_cast<long long>(m.classifier_version()));
+    std::printf("  %5s", "index");
+    for (int a = 1; a <= 6; ++a) {
+      std::printf("  %-18s", AffordanceName(static_cast<pb::Affordance>(a)).c_str());
+    }
+    std::printf("\n");
+    for (const pb::StablePose& p : m.stable_poses()) {
+      std::printf("  %5d", p.index());
+      for (const pb::AffordanceValue& a : p.affordances()) {
+        const char state = a.state() == pb::AVAILABLE ? 'A' : a.state() == pb::HIDDEN ? 'h' : '-';
+        const char source = a.source() == pb::LABEL ? 'l' : a.source() == pb::COMPUTED ? 'c' : 'p';
+        char cell[32];
+        std::snprintf(cell, sizeof(cell), "%c %c %.2f", state, source, a.confidence());
+        std::printf("  %-18s", cell);
+      }
+      std::printf("\n");
+    }
+  }
+}
+
+bool ReadFile(const fs::path& path, std::string& out, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = "cannot read '" + path.string() + "'";
+    return false;
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  out = buffer.str();
+  return true;
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string ExtensionOf(const fs::path& path) {
+  std::string ext = Lower(path.extension().string());
+  return ext.empty() ? "" : ext.substr(1);
+}
+
+}  // namespace afford::ctl

@@ -1,0 +1,59 @@
+#pragma once
+// Shared by the affordctl commands: the parsed command line, error reporting, and the JSON
+// shapes of models and jobs (documented in the README; scripts read them, keep them stable).
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "client/affordance_client.h"
+#include "client/cli_args.h"
+
+namespace afford::ctl {
+
+namespace pb = ::affordance::v1;
+using nlohmann::json;
+
+extern const char kUsage[];
+
+struct Cli {
+  afford::client::CliArgs args;
+  bool json_output = false;
+  bool quiet = false;
+  std::unique_ptr<afford::client::AffordanceClient> client;
+};
+
+json Vec(const pb::Vec3& v);
+json SummaryJson(const pb::ModelSummary& s);
+// With stable_poses[].affordances{name: {state, source, confidence, ...}} and labels.
+json ModelJson(const pb::Model& m);
+json JobJson(const pb::Job& job);
+json ErrorJson(const grpc::Status& status);
+// Prints a failed call (and with --json an {"error": ...} object) and returns exit code 1.
+int Fail(const Cli& cli, const std::string& what, const grpc::Status& status);
+// Prints the message and the usage text, returns exit code 2.
+int Usage(const std::string& message);
+void PrintModelText(const pb::Model& m);
+bool ReadFile(const std::filesystem::path& path, std::string& out, std::string& error);
+std::string Lower(std::string s);
+std::string ExtensionOf(const std::filesystem::path& path);
+
+// "rollable", ... for the API enum; empty for an unknown value.
+std::string AffordanceName(pb::Affordance a);
+// The API enum for a name; AFFORDANCE_UNSPECIFIED for an unknown one.
+pb::Affordance AffordanceFromName(const std::string& name);
+std::string StateName(pb::AffordanceState s);    // available, hidden, absent
+std::string SourceName(pb::AffordanceSource s);  // label, predicted, computed
+std::string JobStateName(pb::JobState s);        // queued, running, ...
+
+// The learning commands (affordctl_learning.cc).
+int Label(Cli& cli);
+int LabelImport(Cli& cli);
+int Train(Cli& cli);
+int Jobs(Cli& cli);
+int JobCancel(Cli& cli);
+int Classifiers(Cli& cli);
+
+}  // namespace afford::ctl
