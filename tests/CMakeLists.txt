@@ -26,9 +26,10 @@ target_compile_definitions(afford_test_server_process PRIVATE
 add_dependencies(afford_test_server_process affordd affordctl)
 
 afford_test(integration_test
-  SOURCES integration/admin_cli_test.cc
+  SOURCES integration/admin_cli_test.cc integration/learning_cli_test.cc
   LIBS afford_test_server_process afford::core afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 afford_test(realdata_test
   SOURCES realdata/real_meshes_test.cc

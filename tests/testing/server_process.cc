@@ -34,18 +34,25 @@ std::string MakeTempDir(const std::string& prefix) {
   return made ? std::string(made) : std::string();
 }
 
-CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s) {
+CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s,
+                         const std::string& stdin_text) {
   CommandResult result;
   int out_pipe[2], err_pipe[2];
   if (pipe(out_pipe) != 0 || pipe(err_pipe) != 0) return result;
+  // Standard input from a file: no second writer loop, no pipe-buffer deadlock.
+  std::string stdin_path = "/dev/null";
+  if (!stdin_text.empty()) {
+    stdin_path = MakeTempDir("afford_stdin_") + "/stdin.txt";
+    std::ofstream(stdin_path, std::ios::binary) << stdin_text;
+  }
   const pid_t pid = fork();
   if (pid == 0) {
     dup2(out_pipe[1], STDOUT_FILENO);
     dup2(err_pipe[1], STDERR_FILENO);
     close(out_pipe[0]);
     close(err_pipe[0]);
-    const int devnull = open("/dev/null", O_RDONLY);
-    dup2(devnull, STDIN_FILENO);
+    const int input = open(stdin_path.c_str(), O_RDONLY);
+    dup2(input, STDIN_FILENO);
     std::vector<char*> args = CArgs(argv);
     execv(args[0], args.data());
     _exit(127);
@@ -75,6 +82,7 @@ CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s) {
   int status = 0;
   waitpid(pid, &status, 0);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  if (!stdin_text.empty()) std::filesystem::remove_all(std::filesystem::path(stdin_path).parent_path());
   return result;
 }
 
@@ -144,10 +152,19 @@ void ServerProcess::Stop() {
   pid_ = -1;
 }
 
-CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeout_s) const {
+void ServerProcess::Kill() {
+  if (pid_ <= 0) return;
+  kill(pid_, SIGKILL);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+}
+
+CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeout_s,
+                                 const std::string& stdin_text) const {
   std::vector<std::string> argv = {AffordctlPath(), "--server", address_};
   argv.insert(argv.end(), args.begin(), args.end());
-  return RunCommand(argv, timeout_s);
+  return RunCommand(argv, timeout_s, stdin_text);
 }
 
 }  // namespace afford::testing

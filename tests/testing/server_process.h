@@ -15,8 +15,10 @@ struct CommandResult {
   std::string err;  // stderr
 };
 
-// Runs `argv` (no shell), with a time limit, and captures its output.
-CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s = 300);
+// Runs `argv` (no shell), with a time limit, and captures its output. `stdin_text` is what the
+// command reads on standard input (empty: /dev/null).
+CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s = 300,
+                         const std::string& stdin_text = "");
 
 class ServerProcess {
  public:
@@ -28,11 +30,13 @@ class ServerProcess {
 
   bool Start();  // false when the server did not print its address within 30 s
   void Stop();   // SIGTERM, then wait
+  void Kill();   // SIGKILL: a crash, for recovery tests
   const std::string& address() const { return address_; }
   const std::string& db_path() const { return db_path_; }
 
   // affordctl --server ADDRESS args...
-  CommandResult Ctl(const std::vector<std::string>& args, int timeout_s = 300) const;
+  CommandResult Ctl(const std::vector<std::string>& args, int timeout_s = 300,
+                    const std::string& stdin_text = "") const;
 
  private:
   std::string db_path_;

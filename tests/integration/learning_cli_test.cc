@@ -1,0 +1,372 @@
+// Affordance learning through the real affordd and affordctl: labels, import, retraining in
+// the background, versions, rollback, prediction for new models, bad input.
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "affordance/v1/affordance.grpc.pb.h"
+#include "core/mesh_io.h"
+#include "core/procedural_meshes.h"
+#include "tests/testing/server_process.h"
+
+namespace afford {
+namespace {
+
+using ::afford::testing::CommandResult;
+using ::afford::testing::ServerProcess;
+using ::testing::HasSubstr;
+using nlohmann::json;
+namespace fs = std::filesystem;
+namespace pb = ::affordance::v1;
+
+const std::string kDemoLabels = std::string(AFFORD_SOURCE_DIR) + "/deploy/demo_labels.json";
+// Few candidates: the tests check the service, bench/affordance_eval the learning.
+const std::vector<std::string> kQuickTrain = {"--descriptors", "nds3,geom", "--classifiers",
+                                              "svm,rf", "--no-combined"};
+
+class LearningCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = afford::testing::MakeTempDir("afford_learning_");
+    server_ = std::make_unique<ServerProcess>();  // with the demo models
+    ASSERT_TRUE(server_->Start()) << "affordd did not start";
+  }
+  void TearDown() override {
+    server_.reset();
+    fs::remove_all(dir_);
+  }
+
+  json Json(const CommandResult& r) {
+    EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+    return json::parse(r.out, nullptr, false);
+  }
+  json Show(const std::string& name) { return Json(server_->Ctl({"--json", "model", "show", name})); }
+
+  // The index of the pose whose up vector is closest to `up` (model frame).
+  static int PoseNear(const json& model, double x, double y, double z) {
+    int best = -1;
+    double best_dot = -2;
+    for (const json& p : model["stable_poses"]) {
+      const double d = p["up"][0].get<double>() * x + p["up"][1].get<double>() * y +
+                       p["up"][2].get<double>() * z;
+      if (d > best_dot) {
+        best_dot = d;
+        best = p["index"];
+      }
+    }
+    return best;
+  }
+
+  CommandResult Train(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"--json", "train", "--wait"};
+    args.insert(args.end(), kQuickTrain.begin(), kQuickTrain.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    return server_->Ctl(args);
+  }
+
+  std::unique_ptr<pb::ModelAdmin::Stub> Admin() {
+    return pb::ModelAdmin::NewStub(
+        grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  }
+
+  std::string dir_;
+  std::unique_ptr<ServerProcess> server_;
+};
+
+TEST_F(LearningCliTest, RuleLabelsMarkPosesAvailableOrHidden) {
+  const json labelled =
+      Json(server_->Ctl({"--json", "label", "mug", "containment", "upright", "--tolerance", "20"}));
+  const int upright = PoseNear(labelled, 0, 0, 1);
+  const int upside_down = PoseNear(labelled, 0, 0, -1);
+  ASSERT_NE(upright, upside_down);
+  const json mug = Show("mug");
+  EXPECT_EQ(mug["labels"]["containment"]["rules"], json::array({"upright"}));
+  EXPECT_EQ(mug["labels"]["containment"]["tolerance_deg"], 20.0);
+  for (const json& pose : mug["stable_poses"]) {
+    const json& c = pose["affordances"]["containment"];
+    EXPECT_EQ(c["state"], pose["index"] == upright ? "available" : "hidden") << pose["index"];
+    EXPECT_EQ(c["source"], "label");
+    EXPECT_EQ(c["confidence"], 1.0);
+    // Nothing trained and nothing labelled: no evidence.
+    EXPECT_EQ(pose["affordances"]["sittable"]["confidence"], 0.0);
+    // Unstable always has the geometric answer.
+    EXPECT_EQ(pose["affordances"]["unstable"]["source"], "computed");
+    EXPECT_EQ(pose["affordances"]["unstable"]["state"],
+              pose["affordances"]["unstable"]["computed_state"]);
+  }
+  // "never" makes it absent everywhere.
+  Json(server_->Ctl({"--json", "label", "mug", "sittable", "never"}));
+  for (const json& pose : Show("mug")["stable_poses"]) {
+    EXPECT_EQ(pose["affordances"]["sittable"]["state"], "absent");
+  }
+}
+
+TEST_F(LearningCliTest, PerPoseLabelsMergeAndClear) {
+  Json(server_->Ctl({"--json", "label", "can", "rollable", "--poses", "1=1,2=?"}));
+  Json(server_->Ctl({"--json", "label", "can", "rollable", "--poses", "0=0"}));
+  json can = Show("can");
+  EXPECT_EQ(can["labels"]["rollable"]["per_pose"].get<std::string>().substr(0, 3), "01?");
+  EXPECT_EQ(can["stable_poses"][0]["affordances"]["rollable"]["state"], "hidden");
+  EXPECT_EQ(can["stable_poses"][1]["affordances"]["rollable"]["state"], "available");
+  EXPECT_EQ(can["stable_poses"][2]["affordances"]["rollable"]["source"], "predicted");
+  Json(server_->Ctl({"--json", "label", "can", "rollable", "--clear"}));
+  can = Show("can");
+  EXPECT_FALSE(can["labels"].contains("rollable"));
+  EXPECT_EQ(can["stable_poses"][1]["affordances"]["rollable"]["confidence"], 0.0);
+}
+
+TEST_F(LearningCliTest, BadLabelsAreRejectedAndChangeNothing) {
+  CommandResult r = server_->Ctl({"--json", "label", "no-such-model", "rollable", "side"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "NOT_FOUND");
+
+  r = server_->Ctl({"--json", "label", "mug", "containment", "sideways"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+  EXPECT_THAT(r.err, HasSubstr("unknown label rule 'sideways'"));
+
+  r = server_->Ctl({"--json", "label", "mug", "containment", "computed"});
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+
+  r = server_->Ctl({"--json", "label", "mug", "containment", "--poses", "0=1,999=0"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+  EXPECT_THAT(r.err, HasSubstr("pose index 999 is out of range"));
+
+  r = server_->Ctl({"label", "mug", "graspable", "any"});
+  EXPECT_EQ(r.exit_code, 2);  // refused by the CLI before any call
+  EXPECT_THAT(r.err, HasSubstr("unknown affordance 'graspable'"));
+
+  // Through the API: an affordance enum the server does not know, in a request that also
+  // carries a valid label; the valid one must not be stored either.
+  pb::LabelModelRequest request;
+  request.set_name("mug");
+  pb::AffordanceLabel* good = request.add_labels();
+  good->set_affordance(pb::ROLLABLE);
+  good->mutable_rules()->add_rules("side");
+  pb::AffordanceLabel* bad = request.add_labels();
+  bad->set_affordance(static_cast<pb::Affordance>(42));
+  bad->mutable_rules()->add_rules("any");
+  pb::LabelModelResponse response;
+  grpc::ClientContext context;
+  const grpc::Status status = Admin()->LabelModel(&context, request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("affordance 42"));
+
+  EXPECT_TRUE(Show("mug")["labels"].empty());
+}
+
+TEST_F(LearningCliTest, ImportTrainPredictVersionsAndRollback) {
+  json imported = Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  EXPECT_EQ(imported["labelled"].size(), 9u);
+  EXPECT_TRUE(imported["skipped"].empty());
+
+  json job = Json(Train());
+  EXPECT_EQ(job["state"], "succeeded") << job.dump();
+  EXPECT_EQ(job["classifier_version"], 1);
+  EXPECT_EQ(job["progress"], 1.0);
+
+  // A model added now is predicted by version 1: a mug 10% larger than the demo mug.
+  DemoModel mug = MakeDemoModels()[3];
+  ASSERT_EQ(mug.name, "mug");
+  for (Eigen::Vector3d& v : mug.mesh.vertices) v *= 1.1;
+  const std::string file = dir_ + "/big_mug.ply";
+  std::ofstream(file, std::ios::binary) << WritePlyBinary(mug.mesh);
+  Json(server_->Ctl({"--json", "model", "add", file}));
+  json big = Show("big_mug");
+  EXPECT_EQ(big["classifier_version"], 1);
+  EXPECT_TRUE(big["labels"].empty());
+  for (const json& pose : big["stable_poses"]) {
+    for (const char* name : {"rollable", "containment", "liquid-containment", "stackable-onto",
+                             "sittable"}) {
+      const json& a = pose["affordances"][name];
+      EXPECT_EQ(a["source"], "predicted") << name;
+      EXPECT_GE(a["confidence"].get<double>(), 0.0);
+      EXPECT_LE(a["confidence"].get<double>(), 1.0);
+      EXPECT_EQ(a["state"], a["predicted_state"]);
+    }
+    EXPECT_TRUE(pose["affordances"]["unstable"].contains("predicted_state"));
+  }
+  const int upright = PoseNear(big, 0, 0, 1);
+  EXPECT_EQ(big["stable_poses"][upright]["affordances"]["containment"]["state"], "available");
+  EXPECT_EQ(big["stable_poses"][upright]["affordances"]["sittable"]["state"], "absent");
+
+  // A second version (another seed) takes over; labelled models keep their labels' states.
+  job = Json(Train({"--seed", "7"}));
+  EXPECT_EQ(job["classifier_version"], 2);
+  EXPECT_EQ(Show("big_mug")["classifier_version"], 2);
+  json versions = Json(server_->Ctl({"--json", "classifiers", "list"}))["versions"];
+  ASSERT_EQ(versions.size(), 2u);
+  EXPECT_FALSE(versions[0]["serving"]);
+  EXPECT_TRUE(versions[1]["serving"]);
+  EXPECT_EQ(versions[1]["model_count"], 9);
+  EXPECT_EQ(versions[1]["params"]["seed"], 7);
+  EXPECT_EQ(versions[1]["metrics"].size(), 6u);  // the selected pair of each affordance
+  const json shown = Json(server_->Ctl({"--json", "classifiers", "show", "2"}));
+  EXPECT_EQ(shown["metrics"].size(), 6u * 2 * 2);  // affordances x descriptors x classifiers
+
+  json rolled = Json(server_->Ctl({"--json", "classifiers", "rollback", "1"}));
+  EXPECT_TRUE(rolled["serving"]);
+  EXPECT_EQ(Show("big_mug")["classifier_version"], 1);
+  EXPECT_EQ(Show("mug")["stable_poses"][0]["affordances"]["containment"]["source"], "label");
+
+  CommandResult r = server_->Ctl({"--json", "classifiers", "rollback", "99"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "NOT_FOUND");
+  EXPECT_EQ(Show("big_mug")["classifier_version"], 1);
+}
+
+TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
+  Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  // The full candidate set: a job of several seconds.
+  const json job = Json(server_->Ctl({"--json", "train"}));
+  ASSERT_EQ(job["state"], "queued");
+  auto admin = Admin();
+  int answered_while_running = 0, calls = 0;
+  pb::Job state;
+  for (int i = 0; i < 2000; ++i) {  // bounded: the job ends long before
+    grpc::ClientContext job_context;
+    pb::GetJobRequest get_job;
+    get_job.set_id(job["id"]);
+    ASSERT_TRUE(admin->GetJob(&job_context, get_job, &state).ok());
+    if (state.state() != pb::QUEUED && state.state() != pb::RUNNING) break;
+    grpc::ClientContext list_context;
+    pb::ListModelsResponse list;
+    ASSERT_TRUE(admin->ListModels(&list_context, pb::ListModelsRequest(), &list).ok());
+    EXPECT_EQ(list.models_size(), 9);
+    grpc::ClientContext get_context;
+    pb::GetModelRequest get;
+    get.set_name("chair");
+    pb::Model model;
+    ASSERT_TRUE(admin->GetModel(&get_context, get, &model).ok());
+    ++calls;
+    if (state.state() == pb::RUNNING) ++answered_while_running;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_EQ(state.state(), pb::SUCCEEDED) << state.message();
+  EXPECT_GE(answered_while_running, 5) << "list and get answered " << calls << " times in all";
+}
+
+TEST_F(LearningCliTest, CancelledJobsLeaveServingUntouched) {
+  Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  const json first = Json(server_->Ctl({"--json", "train"}));
+  const json second = Json(server_->Ctl({"--json", "train"}));
+  // The second waits behind the first: cancelled at once.
+  json cancelled = Json(server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())}));
+  EXPECT_EQ(cancelled["state"], "cancelled");
+  Json(server_->Ctl({"--json", "job", "cancel", std::to_string(first["id"].get<int>())}));
+  json state;
+  for (int i = 0; i < 600; ++i) {
+    state = Json(server_->Ctl({"--json", "jobs", std::to_string(first["id"].get<int>())}));
+    if (state["state"] != "running" && state["state"] != "queued") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(state["state"], "cancelled");
+  EXPECT_TRUE(Json(server_->Ctl({"--json", "classifiers", "list"}))["versions"].empty());
+  EXPECT_EQ(Show("mug")["classifier_version"], 0);
+  // Cancelling an ended job is refused.
+  CommandResult r = server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())});
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "FAILED_PRECONDITION");
+}
+
+TEST_F(LearningCliTest, TrainingWithoutLabelsFailsAndSaysWhy) {
+  CommandResult r = Train();
+  EXPECT_EQ(r.exit_code, 1);
+  const json job = json::parse(r.out);
+  EXPECT_EQ(job["state"], "failed");
+  EXPECT_THAT(job["message"].get<std::string>(), HasSubstr("no labelled models"));
+  r = server_->Ctl({"--json", "train", "--classifiers", "knn"});
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+  r = server_->Ctl({"--json", "train", "--folds", "1"});
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+}
+
+TEST_F(LearningCliTest, ARestartReloadsTheServingVersionAndFailsInterruptedJobs) {
+  Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  ASSERT_EQ(Json(Train())["classifier_version"], 1);
+  const json running = Json(server_->Ctl({"--json", "train"}));
+  for (int i = 0; i < 100; ++i) {
+    if (Json(server_->Ctl({"--json", "jobs", std::to_string(running["id"].get<int>())}))["state"] ==
+        "running") {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const std::string db = server_->db_path();
+  server_->Kill();
+  ServerProcess again(db);
+  ASSERT_TRUE(again.Start());
+  const json job = json::parse(again.Ctl({"--json", "jobs", std::to_string(running["id"].get<int>())}).out);
+  EXPECT_EQ(job["state"], "failed");
+  EXPECT_THAT(job["message"].get<std::string>(), HasSubstr("interrupted"));
+  const json mug = json::parse(again.Ctl({"--json", "model", "show", "mug"}).out);
+  EXPECT_EQ(mug["classifier_version"], 1);
+}
+
+TEST_F(LearningCliTest, InteractiveLabellingWalksThePoses) {
+  // The stool: sittable and stackable-onto only upright; unstable from geometry.
+  const json stool = Show("stool");
+  const int upright = PoseNear(stool, 0, 0, 1);
+  std::string answers = "sittable,5\n\nn\nn\n";  // has; unstable computed; neither in every pose
+  // Then per walked pose: sittable?, stackable-onto?
+  const int walked = std::min<int>(12, stool["stable_poses"].size());
+  double covered = 0;
+  int asked = 0;
+  for (const json& p : stool["stable_poses"]) {
+    if (asked > 0 && (covered >= 0.95 || asked >= walked)) break;
+    const bool up = p["index"] == upright;
+    answers += up ? "y\ny\n" : "n\nn\n";
+    covered += p["probability"].get<double>();
+    ++asked;
+  }
+  const std::string pictures = dir_ + "/pictures";
+  const CommandResult r =
+      server_->Ctl({"--json", "label", "stool", "--interactive", "--pictures", pictures}, 120,
+                   answers);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_TRUE(fs::exists(pictures + "/pose_0.png"));
+  const json out = json::parse(r.out.substr(r.out.find("{\n")));
+  EXPECT_EQ(out["labels"]["unstable"]["rules"], json::array({"computed"}));
+  EXPECT_EQ(out["labels"]["rollable"]["rules"], json::array({"never"}));
+  EXPECT_EQ(out["labels"]["sittable"]["per_pose"].get<std::string>()[upright], '1');
+  EXPECT_EQ(out["stable_poses"][upright]["affordances"]["sittable"]["state"], "available");
+  EXPECT_EQ(out["stable_poses"][upright]["affordances"]["stackable-onto"]["state"], "available");
+  const int other = upright == 0 ? 1 : 0;
+  EXPECT_EQ(out["stable_poses"][other]["affordances"]["sittable"]["state"], "hidden");
+
+  // Input that ends early changes nothing.
+  const CommandResult cut = server_->Ctl({"label", "chair", "--interactive"}, 60, "sittable\n");
+  EXPECT_EQ(cut.exit_code, 2);
+  EXPECT_TRUE(Show("chair")["labels"].empty());
+}
+
+TEST_F(LearningCliTest, ImportReportsEntriesWithoutModelsAndBadEntries) {
+  const std::string file = dir_ + "/labels.json";
+  std::ofstream(file) << R"({"tolerance_deg": 25, "models": {
+    "furniture/mug/mug.obj": {"up_axis": "+Z", "affordances": {"containment": "upright"}},
+    "x/unknown_thing.obj": {"up_axis": "+Z", "affordances": {"rollable": "any"}}}})";
+  json result = Json(server_->Ctl({"--json", "label", "import", file}));
+  EXPECT_EQ(result["labelled"], json::array({"mug"}));
+  ASSERT_EQ(result["skipped"].size(), 1u);
+  EXPECT_EQ(result["skipped"][0]["model"], "unknown_thing");
+
+  std::ofstream(file) << R"({"models": {
+    "a/bowl.ply": {"affordances": {"graspable": "any"}},
+    "a/can.ply": {"affordances": {"rollable": "sideways"}}}})";
+  const CommandResult bad = server_->Ctl({"--json", "label", "import", file});
+  EXPECT_EQ(bad.exit_code, 1);
+  result = json::parse(bad.out);
+  EXPECT_EQ(result["failed"].size(), 2u);
+  EXPECT_TRUE(Show("bowl")["labels"].empty());
+  EXPECT_TRUE(Show("can")["labels"].empty());
+}
+
+}  // namespace
+}  // namespace afford
