@@ -8,9 +8,9 @@
 // file name alternate train, test, train, ... (so a one-model category trains only).
 //
 // Usage: affordance_eval [--data DIR] [--folds K] [--seed S] [--png FILE] [--threads N]
-//                        [--replicate R]
-// --replicate R trains on R copies of the training models (each copy its own group) to time
-// training against the number of models; accuracy is then not meaningful.
+//                        [--timing N] [--classifiers svm,boost,rf] [--descriptors see,...]
+// --timing N trains on N models drawn in turn from all labelled ones (copies are separate
+// groups), prints the training time and stops: training time against the number of models.
 
 #include <algorithm>
 #include <atomic>
@@ -128,7 +128,7 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
               cv::Scalar(255, 255, 255));
   const std::vector<cv::Scalar> colours = {
       {180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214},
-      {189, 103, 148}, {75, 86, 140}, {127, 127, 127}};
+      {189, 103, 148}, {75, 86, 140}, {127, 127, 127}, {34, 189, 188}};
   cv::putText(img, "Test accuracy per affordance x descriptor (models not trained on)",
               {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
   const int group_w = (width - left - 20) / afford::kAffordanceCount;
@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
   std::string png;
   afford::TrainingOptions options;
   options.keep_all_candidates = true;
-  int threads = 2, replicate = 1;
+  int threads = 2, timing_models = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--data") data = argv[i + 1];
@@ -191,7 +191,18 @@ int main(int argc, char** argv) {
     if (flag == "--seed") options.seed = std::strtoull(argv[i + 1], nullptr, 10);
     if (flag == "--png") png = argv[i + 1];
     if (flag == "--threads") threads = options.threads = std::max(1, std::atoi(argv[i + 1]));
-    if (flag == "--replicate") replicate = std::max(1, std::atoi(argv[i + 1]));
+    if (flag == "--timing") timing_models = std::max(1, std::atoi(argv[i + 1]));
+    if (flag == "--classifiers" || flag == "--descriptors") {
+      std::stringstream list(argv[i + 1]);
+      std::vector<ClassifierKind> kinds;
+      std::vector<PoseDescriptor> descriptors;
+      for (std::string item; std::getline(list, item, ',');) {
+        if (flag == "--classifiers") kinds.push_back(*afford::ParseClassifierKind(item));
+        else descriptors.push_back(*afford::ParsePoseDescriptor(item));
+      }
+      if (flag == "--classifiers") options.classifiers = kinds;
+      else options.descriptors = descriptors;
+    }
   }
   std::ifstream label_file(data / "labels" / "affordances.json");
   if (!label_file) {
@@ -256,21 +267,31 @@ int main(int argc, char** argv) {
     (to_train ? train_models : test_models) += 1;
     for (const auto& p : m.poses) (to_train ? train : test).push_back(p);
   }
-  if (replicate > 1) {
-    const std::vector<afford::TrainingExample> base = train;
-    for (int r = 1; r < replicate; ++r) {
-      for (afford::TrainingExample e : base) {
-        e.group += 100000 * r;
-        train.push_back(std::move(e));
-      }
-    }
-    train_models *= replicate;
-  }
   std::printf("models: %d train (%zu poses), %d test (%zu poses), selected from %d stable "
               "poses; descriptors %.1f s on %d threads\n\n",
               train_models, train.size(), test_models, test.size(), poses, Seconds(t0, t1),
               threads);
 
+  if (timing_models > 0) {
+    std::vector<const LoadedModel*> usable;
+    for (const LoadedModel& m : models) {
+      if (m.error.empty()) usable.push_back(&m);
+    }
+    std::vector<afford::TrainingExample> set;
+    for (int i = 0; i < timing_models; ++i) {
+      for (afford::TrainingExample e : usable[i % usable.size()]->poses) {
+        e.group = i;
+        set.push_back(std::move(e));
+      }
+    }
+    options.keep_all_candidates = false;
+    const auto start = Clock::now();
+    auto trained = afford::TrainClassifiers(set, options);
+    if (!trained.ok()) return 1;
+    std::printf("| %d | %zu | %zu | %.1f |\n", timing_models, set.size(), trained->candidates.size(),
+                Seconds(start, Clock::now()));
+    return 0;
+  }
   int non_finite = 0;
   for (const auto* set : {&train, &test}) {
     for (const auto& e : *set) {

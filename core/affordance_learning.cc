@@ -63,9 +63,10 @@ std::vector<GridPoint> Grid(ClassifierKind kind, int blocks) {
       }
       break;
     case ClassifierKind::kBoost:
+      // OpenCV's boosting scans every feature at every split: the grid is kept small (it
+      // dominates training time on the 2048-value spin image).
       grid.push_back({0, 0, 100, 1, 0});
-      grid.push_back({0, 0, 100, 2, 0});
-      grid.push_back({0, 0, 50, 3, 0});
+      grid.push_back({0, 0, 50, 2, 0});
       break;
     case ClassifierKind::kRandomForest:
       grid.push_back({0, 0, 100, 8, 2});

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs, builds and starts affordd on its embedded default: a SQLite file at
 # ~/.local/share/affordd/models.db (or $AFFORDD_DB) seeded with procedural demo models.
-# Shows the models, then keeps serving until Ctrl-C.
+# Shows the models; on a database without classifiers, labels the demo models from
+# deploy/demo_labels.json and trains a first classifier version (about 20 s), then shows what the
+# mug affords in each stable pose. Keeps serving until Ctrl-C.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh
@@ -21,9 +23,18 @@ ADDR="$(head -1 "$LOG" | awk '{print $NF}')"
 echo
 echo "affordd is serving on $ADDR"
 echo
-./build/client/affordctl --server "$ADDR" model list
+CTL=(./build/client/affordctl --server "$ADDR")
+"${CTL[@]}" model list
 echo
-./build/client/affordctl --server "$ADDR" model show mug | head -12
+if [ -z "$("${CTL[@]}" classifiers list)" ]; then
+  echo "No classifiers yet: labelling the demo models and training a first version."
+  "${CTL[@]}" label import deploy/demo_labels.json
+  "${CTL[@]}" train --wait
+  echo
+fi
+"${CTL[@]}" classifiers list
+echo
+"${CTL[@]}" model show mug | head -30
 cat <<TOUR
 
 Try, in another terminal:
@@ -31,6 +42,10 @@ Try, in another terminal:
   ./build/client/affordctl --server $ADDR model show my_mesh
   ./build/client/affordctl --server $ADDR --json model show mug
   ./build/client/affordctl --server $ADDR model render mug --pose 0 --out mug.png
+  ./build/client/affordctl --server $ADDR label my_mesh containment upright
+  ./build/client/affordctl --server $ADDR label my_mesh --interactive
+  ./build/client/affordctl --server $ADDR train --wait
+  ./build/client/affordctl --server $ADDR label import ../shared/data/labels/affordances.json
 Stop the server with Ctrl-C.
 TOUR
 wait "$PID"

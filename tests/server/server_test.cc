@@ -6,6 +6,7 @@
 
 #include "core/mesh_io.h"
 #include "core/procedural_meshes.h"
+#include "server/affordance_learner.h"
 #include "server/config.h"
 #include "server/registration.h"
 #include "storage/model_store.h"
@@ -76,6 +77,111 @@ TEST(RegistrationTest, DemoModelsAreSeededOnce) {
   ASSERT_THAT((*store)->DeleteModel("mug"), IsOk());
   EXPECT_EQ(*SeedDemoModels(**store), 0);
   EXPECT_EQ(*(*store)->CountModels(), 8);
+}
+
+TEST(DescriptorCacheKeyTest, ChangesWithMeshPoseScaleAndParameters) {
+  storage::ModelRecord model;
+  model.mesh_sha256 = "abc";
+  model.scale_to_m = 1.0;
+  model.stable_poses.resize(2);
+  model.stable_poses[1].table_from_model(0, 3) = 0.1;
+  const PoseDescriptorOptions options;
+  const std::string key = DescriptorCacheKey(model, 0, PoseDescriptor::kNds3, options);
+  EXPECT_EQ(key, DescriptorCacheKey(model, 0, PoseDescriptor::kNds3, options));
+  EXPECT_NE(key, DescriptorCacheKey(model, 1, PoseDescriptor::kNds3, options));
+  EXPECT_NE(key, DescriptorCacheKey(model, 0, PoseDescriptor::kNds5, options));
+  PoseDescriptorOptions fewer = options;
+  fewer.sample_count = 1000;
+  EXPECT_NE(key, DescriptorCacheKey(model, 0, PoseDescriptor::kNds3, fewer));
+  storage::ModelRecord scaled = model;
+  scaled.scale_to_m = 0.01;
+  EXPECT_NE(key, DescriptorCacheKey(scaled, 0, PoseDescriptor::kNds3, options));
+  storage::ModelRecord other = model;
+  other.mesh_sha256 = "abd";
+  EXPECT_NE(key, DescriptorCacheKey(other, 0, PoseDescriptor::kNds3, options));
+}
+
+// Labels, one retrain, and what it leaves in the database: a serving version, cached
+// descriptors under the current parameters only, and predictions for a model added later.
+TEST(AffordanceLearnerTest, RetrainCachesDescriptorsServesAndPredictsNewModels) {
+  auto store = storage::OpenSqliteModelStore(":memory:");
+  ASSERT_THAT(store, IsOk());
+  ASSERT_THAT(SeedDemoModels(**store), IsOk());
+  AffordanceLearner learner(store->get());
+  ASSERT_THAT(learner.Start(), IsOk());
+  EXPECT_EQ(learner.Serving(), nullptr);
+  LabelChange containment;
+  containment.affordance = Affordance::kContainment;
+  containment.rules = {"upright"};
+  LabelChange sittable;
+  sittable.affordance = Affordance::kSittable;
+  sittable.rules = {"never"};
+  for (const char* name : {"mug", "bowl", "box", "chair"}) {
+    if (std::string(name) == "box" || std::string(name) == "chair") containment.rules = {"never"};
+    ASSERT_THAT(learner.Label(name, {containment, sittable}), IsOk());
+  }
+  RetrainOptions options;
+  options.training.descriptors = {PoseDescriptor::kNds3};
+  options.training.classifiers = {ClassifierKind::kSvm};
+  auto job = learner.StartRetrain(options);
+  ASSERT_THAT(job, IsOk());
+  EXPECT_EQ(job->state, "queued");
+  learner.WaitIdle();
+  auto done = (*store)->GetJob(job->id);
+  ASSERT_THAT(done, IsOk());
+  EXPECT_EQ(done->state, "succeeded") << done->message;
+  ASSERT_NE(learner.Serving(), nullptr);
+  EXPECT_EQ(learner.Serving()->version, 1);
+  EXPECT_TRUE(learner.Serving()->classifiers.Has(Affordance::kContainment));
+  EXPECT_FALSE(learner.Serving()->classifiers.Has(Affordance::kRollable));  // never labelled
+
+  const storage::ModelRecord mug = *(*store)->GetModel("mug", false);
+  ASSERT_TRUE(mug.prediction.has_value());
+  EXPECT_EQ(mug.prediction->available_probability.size(), mug.stable_poses.size() * 6);
+  EXPECT_THAT((*store)->GetCachedDescriptor(DescriptorCacheKey(mug, 0, PoseDescriptor::kNds3, {})),
+              IsOk());
+  PoseDescriptorOptions changed;
+  changed.seed = 99;
+  EXPECT_THAT((*store)->GetCachedDescriptor(DescriptorCacheKey(mug, 0, PoseDescriptor::kNds3, changed)),
+              StatusIs(absl::StatusCode::kNotFound));
+
+  // Registered after training: predicted on arrival, with its descriptors cached.
+  RegistrationRequest cup{"cup", "cup", "ply", WritePlyBinary(MakeCylinder(0.04, 0.1, 32))};
+  auto added = RegisterModel(**store, cup, {}, &learner);
+  ASSERT_THAT(added, IsOk());
+  ASSERT_TRUE(added->model.prediction.has_value());
+  EXPECT_EQ(added->model.prediction->classifier_version, 1);
+  EXPECT_THAT((*store)->GetCachedDescriptor(
+                  DescriptorCacheKey(added->model, 0, PoseDescriptor::kNds3, {})),
+              IsOk());
+}
+
+TEST(AffordanceLearnerTest, LabelChangesAreValidatedBeforeAnythingIsStored) {
+  auto store = storage::OpenSqliteModelStore(":memory:");
+  ASSERT_THAT(store, IsOk());
+  ASSERT_THAT(SeedDemoModels(**store), IsOk());
+  AffordanceLearner learner(store->get());
+  ASSERT_THAT(learner.Start(), IsOk());
+  LabelChange good;
+  good.affordance = Affordance::kRollable;
+  good.rules = {"side"};
+  LabelChange out_of_range;
+  out_of_range.affordance = Affordance::kContainment;
+  out_of_range.kind = LabelChange::Kind::kPerPose;
+  out_of_range.per_pose = {{0, PoseLabel::kAvailable}, {500, PoseLabel::kNotAvailable}};
+  EXPECT_THAT(learner.Label("can", {good, out_of_range}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "pose index 500 is out of range"));
+  LabelChange bad_axis = good;
+  bad_axis.affordance = Affordance::kSittable;
+  bad_axis.rules = {"never"};
+  bad_axis.up_axis = "+W";
+  EXPECT_THAT(learner.Label("can", {good, bad_axis}), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(learner.Label("can", {good, good}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "twice"));
+  EXPECT_THAT(learner.Label("nothing", {good}), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_TRUE((*store)->GetModel("can", false)->labels.empty());
+  EXPECT_THAT(learner.Cancel(12345), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(learner.Rollback(3), StatusIs(absl::StatusCode::kNotFound));
 }
 
 }  // namespace
