@@ -3,6 +3,7 @@ add_library(afford_core STATIC
   affordance_learning.cc
   affordances.cc
   convex_hull.cc
+  depth_frame.cc
   mass_properties.cc
   mesh.cc
   mesh_io.cc

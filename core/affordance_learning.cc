@@ -211,6 +211,7 @@ double ProbabilityAvailable(const AffordanceClassifier& c, const cv::Mat& row) {
 }
 
 struct Dataset {
+  uint64_t seed = 1;        // for the forests' random feature choice
   cv::Mat raw;              // all examples with a target, raw features
   std::vector<int> labels;  // 0 / 1
   std::vector<int64_t> groups;
@@ -242,6 +243,9 @@ absl::StatusOr<std::shared_ptr<AffordanceClassifier>> Fit(
   // Inverse class frequency: both classes weigh the same in total.
   const double w0 = n / (2.0 * (n - positives)), w1 = n / (2.0 * positives);
   try {
+    // Random forests draw from OpenCV's thread-local generator: seed it per fit, so results
+    // do not depend on which worker thread ran the candidate.
+    cv::theRNG().state = data.seed * 0x9e3779b97f4a7c15ULL + 1;
     c->model = MakeModel(kind, g, w0, w1);
     if (!c->model->train(cv::ml::TrainData::create(x, cv::ml::ROW_SAMPLE, y))) {
       return absl::InternalError(absl::StrCat("OpenCV ", ClassifierKindName(kind),
@@ -562,6 +566,7 @@ CandidateOutcome RunCandidate(const std::vector<TrainingExample>& examples,
     return out;
   }
   if (data->labels.empty()) return out;
+  data->seed = options.seed;
   std::vector<int64_t> distinct = data->groups;
   std::sort(distinct.begin(), distinct.end());
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());

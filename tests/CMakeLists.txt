@@ -11,8 +11,8 @@ endfunction()
 
 afford_test(core_test
   SOURCES core/mesh_io_test.cc core/stable_poses_test.cc core/affordances_test.cc
-          core/pose_descriptors_test.cc core/affordance_learning_test.cc
-  LIBS afford::core assimp::assimp)
+          core/pose_descriptors_test.cc core/affordance_learning_test.cc core/depth_frame_test.cc
+  LIBS afford::core assimp::assimp ${OpenCV_LIBS})
 
 afford_test(storage_test
   SOURCES storage/model_store_test.cc

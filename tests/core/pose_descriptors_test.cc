@@ -248,7 +248,9 @@ TEST(ShotTest, CylinderIsSymmetricInAzimuth) {
       for (int rad = 0; rad < 2; ++rad) {
         for (int cb = 0; cb < cos_bins; ++cb) {
           const float v = shot[((az * 2 + el) * 2 + rad) * cos_bins + cb];
-          if (el == 0) EXPECT_EQ(v, 0.0f);
+          if (el == 0) {
+            EXPECT_EQ(v, 0.0f);
+          }
           sector[az] += v;
         }
       }
