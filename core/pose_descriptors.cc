@@ -294,7 +294,8 @@ std::vector<float> RestingGeometry(const RestingModel& rest) {
   const double com_h = std::max(rest.com_height_m, 1e-9);
   const Eigen::Vector3d com(0, 0, rest.com_height_m);
   std::vector<float> rolling;
-  for (const Eigen::Vector3d& axis : {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()}) {
+  const Eigen::Vector3d axes[] = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
+  for (const Eigen::Vector3d& axis : axes) {
     for (double deg : {15.0, 30.0}) {
       double rise = 0;
       for (double sense : {-1.0, 1.0}) {

@@ -36,6 +36,12 @@ afford_test(realdata_test
   LIBS afford_test_server_process nlohmann_json::nlohmann_json)
 target_compile_definitions(realdata_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+afford_test(realscenes_test
+  SOURCES realdata/real_scenes_test.cc
+  LIBS afford::core ${PCL_LIBRARIES})
+target_include_directories(realscenes_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(realscenes_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 afford_test(server_test
   SOURCES server/server_test.cc
   LIBS afford::server)

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/testing/server_process.h"
+#include "tests/testing/shared_data.h"
 
 namespace afford {
 namespace {
@@ -20,10 +21,7 @@ using ::afford::testing::ServerProcess;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-fs::path DataDir() {
-  if (const char* env = std::getenv("AFFORD_SHARED_DATA"); env && *env) return env;
-  return fs::path(AFFORD_SOURCE_DIR) / ".." / "shared" / "data";
-}
+fs::path DataDir() { return afford::testing::SharedDataDir(); }
 
 // Columns of a simple CSV with a header row (no quoted commas in these manifests).
 std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& path) {

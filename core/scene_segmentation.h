@@ -1,0 +1,45 @@
+#pragma once
+// Table-top segmentation of an organised cloud (paper 000 §IV): the dominant plane (the
+// table), then the objects on it as Euclidean clusters of the points above it, inside the
+// table's outline.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/depth_frame.h"
+
+namespace afford {
+
+struct SegmentationOptions {
+  double plane_distance_m = 0.012;   // RANSAC inlier band of the table plane
+  int plane_iterations = 300;
+  int plane_sample_step_px = 3;      // RANSAC runs on every n-th pixel in x and y
+  double min_height_m = 0.008;       // object points start this far above the table
+  double max_height_m = 1.2;
+  double cluster_tolerance_m = 0.02;
+  int min_cluster_points = 250;
+  double outline_margin_m = 0.02;    // how far past the table's outline an object may reach
+  uint32_t seed = 1;                 // RANSAC's sampling
+};
+
+struct TablePlane {
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // unit, towards the camera
+  float offset_m = 0;  // normal . p + offset = 0 on the plane; positive: the camera's side
+  int inliers = 0;
+  float SignedDistance(const Eigen::Vector3f& p) const { return normal.dot(p) + offset_m; }
+};
+
+struct SceneSegmentation {
+  TablePlane plane;
+  // Per pixel: -1 no depth or unassigned, 0 table, k + 1 cluster k.
+  std::vector<int> labels;
+  std::vector<std::vector<int>> clusters;  // pixel indices, largest cluster first
+};
+
+// FAILED_PRECONDITION when no plane with at least 5% of the valid points is found.
+absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
+                                               const SegmentationOptions& options = {});
+
+}  // namespace afford
