@@ -15,6 +15,7 @@ add_library(afford_core STATIC
   scene_segmentation.cc
   stable_poses.cc
   surface_sampling.cc
+  view_recognition.cc
 )
 add_library(afford::core ALIAS afford_core)
 target_include_directories(afford_core PUBLIC ${PROJECT_SOURCE_DIR})
@@ -25,3 +26,5 @@ target_link_libraries(afford_core
 # PCL stays inside core's .cc files (compile time): its include path is private.
 target_include_directories(afford_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(afford_core PRIVATE ${PCL_DEFINITIONS})
+# Eigen's SSE loads inside PCL's templates trip GCC 12's -Warray-bounds (false positive).
+set_source_files_properties(view_recognition.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)

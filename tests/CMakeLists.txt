@@ -14,6 +14,10 @@ afford_test(core_test
           core/pose_descriptors_test.cc core/affordance_learning_test.cc core/depth_frame_test.cc
   LIBS afford::core assimp::assimp ${OpenCV_LIBS})
 
+afford_test(recognition_test
+  SOURCES core/view_recognition_test.cc
+  LIBS afford::core)
+
 afford_test(storage_test
   SOURCES storage/model_store_test.cc
   LIBS afford::storage SQLite::SQLite3)

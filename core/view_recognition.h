@@ -1,0 +1,97 @@
+#pragma once
+// Recognition with view-based global descriptors (paper 000 §IV-A): every model is rendered
+// from viewpoints on a tessellated sphere by the project's own rasteriser; each view's partial
+// cloud is described (CVFH, VFH or ESF) with its camera roll histogram (CRH). A scene cluster
+// is matched to its k nearest views, the last degree of freedom comes from the CRH, ICP refines,
+// and a verification score picks the hypothesis. PCL stays inside the .cc.
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "core/depth_frame.h"
+#include "core/mesh.h"
+#include "core/scene_segmentation.h"
+
+namespace afford {
+
+enum class ViewDescriptor { kCvfh, kVfh, kEsf };
+// "cvfh", "vfh", "esf".
+absl::StatusOr<ViewDescriptor> ParseViewDescriptor(const std::string& name);
+
+struct ViewOptions {
+  int sphere_subdivisions = 2;  // icosahedron vertices: 12 (0), 42 (1), 162 (2) viewpoints
+  double min_distance_m = 0.8;  // camera distance: at least this, and 2.5 bounding radii
+  double voxel_m = 0.004;       // views and clusters are downsampled to this grid
+  double normal_radius_m = 0.015;
+};
+
+// One rendered view: its points in the render camera's frame, and per descriptor kind the
+// histograms (CVFH gives one per smooth region) with the centroid and normal each belongs to,
+// and the CRH of each.
+struct ViewSignature {
+  std::vector<float> histogram;
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();
+  std::array<float, 90> roll_histogram{};
+};
+
+struct ModelView {
+  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Vector3f> points;  // camera frame, downsampled
+  std::array<std::vector<ViewSignature>, 3> signatures;  // by ViewDescriptor
+};
+
+struct ModelViews {
+  std::vector<ModelView> views;
+};
+
+absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const ViewOptions& options = {});
+
+struct RecognitionOptions {
+  ViewDescriptor descriptor = ViewDescriptor::kCvfh;
+  int k_neighbours = 5;
+  int icp_iterations = 25;
+  double inlier_distance_m = 0.008;
+  double min_score = 0.45;  // below this a cluster stays unrecognised
+  ViewOptions views;
+  std::optional<std::chrono::steady_clock::time_point> deadline;
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+struct ObjectHypothesis {
+  int model = -1;                // index into the models given
+  int cluster = -1;              // index into the segmentation's clusters
+  double score = 0;              // verification: F-score of scene and model inliers
+  double rmse_m = 0;
+  Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
+};
+
+struct RecognitionModel {
+  const ModelViews* views = nullptr;
+  // The model's stable poses' up vectors (model frame). When given, each cluster's best
+  // hypothesis is also tried set down in the nearest stable poses on the table plane (ICP
+  // again); a physically consistent pose wins unless it explains the cluster clearly worse.
+  std::vector<Eigen::Vector3d> stable_ups;
+};
+
+// One hypothesis per recognised cluster, best score first. DEADLINE_EXCEEDED or CANCELLED
+// when the options say so; INVALID_ARGUMENT when a model has no views.
+absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
+    const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+    const std::vector<RecognitionModel>& models, const RecognitionOptions& options);
+
+// The stable pose the recognised object rests in: the one whose up vector (model frame) is
+// closest to the table normal seen from the object, if within `max_angle_deg`.
+std::optional<int> MatchStablePose(const Eigen::Isometry3d& camera_from_object,
+                                   const Eigen::Vector3f& table_normal_in_camera,
+                                   const std::vector<Eigen::Vector3d>& stable_ups_in_model,
+                                   double max_angle_deg = 15.0);
+
+}  // namespace afford

@@ -1,0 +1,229 @@
+// Recognition on synthetic table-top scenes rendered by the project's rasteriser: exact ground
+// truth for model identity, pose and stable pose.
+
+#include "core/view_recognition.h"
+
+#include <cmath>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/mesh_io.h"
+#include "core/model_analysis.h"
+#include "core/procedural_meshes.h"
+#include "core/rasterizer.h"
+#include "core/scene_segmentation.h"
+#include "core/surface_sampling.h"
+
+namespace afford {
+namespace {
+
+struct PlacedModel {
+  int model;
+  int stable_pose;
+  double x, y, yaw;
+};
+
+struct Scene {
+  OrganizedCloud cloud;
+  Eigen::Isometry3d camera_from_world;
+  std::vector<Eigen::Isometry3d> camera_from_object;
+};
+
+Eigen::Isometry3d CameraLookingAtOrigin() {
+  // 0.9 m away, 50 degrees above the table, looking at the origin.
+  const Eigen::Vector3d eye(0, -0.6, 0.7), target(0, 0, 0);
+  const Eigen::Vector3d forward = (target - eye).normalized();
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d down = forward.cross(right);
+  Eigen::Matrix3d world_from_camera;
+  world_from_camera << right, down, forward;
+  Eigen::Isometry3d camera_from_world = Eigen::Isometry3d::Identity();
+  camera_from_world.linear() = world_from_camera.transpose();
+  camera_from_world.translation() = -(world_from_camera.transpose() * eye);
+  return camera_from_world;
+}
+
+Scene Render(const std::vector<TriangleMesh>& meshes, const std::vector<ModelAnalysis>& analyses,
+             const std::vector<PlacedModel>& placed) {
+  Scene scene;
+  scene.camera_from_world = CameraLookingAtOrigin();
+  PinholeCamera camera;
+  RenderBuffers buffers;
+  buffers.Reset(camera.width_px, camera.height_px);
+  RasterizeMesh(MakeBox({-0.6, -0.6, -0.03}, {0.6, 0.6, 0}), scene.camera_from_world, camera, 0,
+                buffers);
+  for (size_t i = 0; i < placed.size(); ++i) {
+    const PlacedModel& p = placed[i];
+    Eigen::Isometry3d world_from_table = Eigen::Isometry3d::Identity();
+    world_from_table.translation() = Eigen::Vector3d(p.x, p.y, 0);
+    world_from_table.linear() = Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Isometry3d camera_from_object =
+        scene.camera_from_world * world_from_table *
+        analyses[p.model].stable.poses[p.stable_pose].table_from_model;
+    scene.camera_from_object.push_back(camera_from_object);
+    RasterizeMesh(meshes[p.model], camera_from_object, camera, static_cast<int>(i) + 1, buffers);
+  }
+  scene.cloud.width_px = camera.width_px;
+  scene.cloud.height_px = camera.height_px;
+  for (int y = 0; y < camera.height_px; ++y) {
+    for (int x = 0; x < camera.width_px; ++x) {
+      const float z = buffers.depth_m[buffers.Index(x, y)];
+      scene.cloud.points.push_back(
+          z > 0 ? Eigen::Vector3f(static_cast<float>((x - camera.cx_px) / camera.fx_px * z),
+                                  static_cast<float>((y - camera.cy_px) / camera.fy_px * z), z)
+                : Eigen::Vector3f::Constant(NAN));
+    }
+  }
+  return scene;
+}
+
+// ADD-S: mean distance from each model point under the estimate to the closest model point
+// under the truth (symmetric objects have several right answers).
+double AddS(const TriangleMesh& mesh, const Eigen::Isometry3d& estimate,
+            const Eigen::Isometry3d& truth) {
+  const SurfaceSamples samples = SampleSurface(mesh, 500, 3);
+  double sum = 0;
+  for (const auto& p : samples.points) {
+    const Eigen::Vector3d a = estimate * p;
+    double best = 1e9;
+    for (const auto& q : samples.points) best = std::min(best, (a - truth * q).norm());
+    sum += best;
+  }
+  return sum / samples.points.size();
+}
+
+class ViewRecognitionTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    for (const DemoModel& demo : MakeDemoModels()) {
+      if (demo.name != "mug" && demo.name != "box" && demo.name != "bottle") continue;
+      names_.push_back(demo.name);
+      meshes_.push_back(demo.mesh);
+      ModelAnalysisOptions options;
+      options.import.format = "ply";
+      auto analysis = AnalyzeModel(WritePlyBinary(demo.mesh), options);
+      ASSERT_TRUE(analysis.ok());
+      meshes_.back() = analysis->imported.mesh;
+      analyses_.push_back(*analysis);
+      auto views = RenderModelViews(meshes_.back());
+      ASSERT_TRUE(views.ok()) << views.status();
+      views_.push_back(*views);
+    }
+  }
+  static std::vector<std::string> names_;
+  static std::vector<TriangleMesh> meshes_;
+  static std::vector<ModelAnalysis> analyses_;
+  static std::vector<ModelViews> views_;
+};
+std::vector<std::string> ViewRecognitionTest::names_;
+std::vector<TriangleMesh> ViewRecognitionTest::meshes_;
+std::vector<ModelAnalysis> ViewRecognitionTest::analyses_;
+std::vector<ModelViews> ViewRecognitionTest::views_;
+
+TEST_F(ViewRecognitionTest, ViewsCoverTheSphere) {
+  for (const ModelViews& v : views_) {
+    EXPECT_EQ(v.views.size(), 162u);
+    for (const ModelView& view : v.views) {
+      EXPECT_FALSE(view.signatures[static_cast<int>(ViewDescriptor::kVfh)].empty());
+      EXPECT_FALSE(view.signatures[static_cast<int>(ViewDescriptor::kCvfh)].empty());
+      EXPECT_EQ(view.signatures[static_cast<int>(ViewDescriptor::kEsf)][0].histogram.size(), 640u);
+    }
+  }
+}
+
+TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
+  // Models: 0 box, 1 mug, 2 bottle. The box on its most probable face, the mug upright (pose
+  // 2; its pose 0 lies on the handle side, where the roll about its axis is not recovered:
+  // see the README), the bottle in its most probable pose.
+  ASSERT_EQ(names_, (std::vector<std::string>{"box", "mug", "bottle"}));
+  const std::vector<PlacedModel> placed = {{0, 0, -0.2, 0.05, 0.4}, {1, 2, 0.0, 0.1, 1.0},
+                                           {2, 0, 0.22, 0.0, -0.3}};
+  const Scene scene = Render(meshes_, analyses_, placed);
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 3u);
+  std::vector<RecognitionModel> models;
+  for (size_t m = 0; m < views_.size(); ++m) {
+    RecognitionModel model{&views_[m], {}};
+    for (const auto& sp : analyses_[m].stable.poses) model.stable_ups.push_back(sp.up);
+    models.push_back(model);
+  }
+  for (ViewDescriptor d : {ViewDescriptor::kCvfh, ViewDescriptor::kVfh}) {
+    RecognitionOptions options;
+    options.descriptor = d;
+    auto found = RecognizeClusters(scene.cloud, *seg, models, options);
+    ASSERT_TRUE(found.ok()) << found.status();
+    ASSERT_EQ(found->size(), 3u) << "descriptor " << static_cast<int>(d);
+    for (const ObjectHypothesis& h : *found) {
+      // Which placed object is this cluster? The one whose true centre is nearest.
+      int truth = -1;
+      double nearest = 1e9;
+      Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+      for (int pixel : seg->clusters[h.cluster]) centre += scene.cloud.points[pixel];
+      centre /= static_cast<float>(seg->clusters[h.cluster].size());
+      for (size_t i = 0; i < placed.size(); ++i) {
+        const double dist = (scene.camera_from_object[i].translation().cast<float>() - centre).norm();
+        if (dist < nearest) {
+          nearest = dist;
+          truth = static_cast<int>(i);
+        }
+      }
+      const PlacedModel& p = placed[truth];
+      EXPECT_EQ(names_[h.model], names_[p.model]);
+      if (h.model != p.model) continue;
+      const double add_s = AddS(meshes_[p.model], h.camera_from_object, scene.camera_from_object[truth]);
+      EXPECT_LT(add_s, 0.01) << names_[p.model];
+      std::vector<Eigen::Vector3d> ups;
+      for (const auto& sp : analyses_[p.model].stable.poses) ups.push_back(sp.up);
+      const std::optional<int> pose = MatchStablePose(h.camera_from_object, seg->plane.normal, ups);
+      const Eigen::Vector3d seen_up =
+          (h.camera_from_object.linear().transpose() * seg->plane.normal.cast<double>()).normalized();
+      ASSERT_TRUE(pose.has_value()) << names_[p.model] << " up seen " << seen_up.transpose()
+                                    << " true " << ups[p.stable_pose].transpose() << " ups "
+                                    << [&] {
+                                         std::string all;
+                                         for (const auto& u : ups) {
+                                           all += std::to_string(std::atan2(u.y(), u.x()) * 180 / M_PI) +
+                                                  "/" + std::to_string(u.z()) + " ";
+                                         }
+                                         return all;
+                                       }();
+      // The same stable pose, or one the object's symmetry makes equivalent (a box on its top
+      // face is the box on its bottom face): same support area and centre-of-mass height.
+      const StablePose& found_pose = analyses_[p.model].stable.poses[*pose];
+      const StablePose& true_pose = analyses_[p.model].stable.poses[p.stable_pose];
+      EXPECT_NEAR(found_pose.support_area_m2, true_pose.support_area_m2, 1e-6) << names_[p.model];
+      EXPECT_NEAR(found_pose.com_height_m, true_pose.com_height_m, 1e-6) << names_[p.model];
+    }
+  }
+}
+
+TEST_F(ViewRecognitionTest, DeadlineAndCancelStopWork) {
+  const Scene scene = Render(meshes_, analyses_, {{0, 0, 0, 0, 0}});
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok());
+  std::vector<RecognitionModel> models = {{&views_[0], {}}};
+  RecognitionOptions options;
+  options.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  EXPECT_EQ(RecognizeClusters(scene.cloud, *seg, models, options).status().code(),
+            absl::StatusCode::kDeadlineExceeded);
+  std::atomic<bool> cancel{true};
+  options.deadline.reset();
+  options.cancel = &cancel;
+  EXPECT_EQ(RecognizeClusters(scene.cloud, *seg, models, options).status().code(),
+            absl::StatusCode::kCancelled);
+  EXPECT_EQ(ParseViewDescriptor("shot").status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(MatchStablePoseTest, NearestUpWithinTolerance) {
+  const std::vector<Eigen::Vector3d> ups = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}};
+  // Object frame = camera frame rotated; the table normal seen in the camera.
+  Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
+  EXPECT_EQ(MatchStablePose(camera_from_object, Eigen::Vector3f(0, 0, 1), ups), 0);
+  EXPECT_EQ(MatchStablePose(camera_from_object, Eigen::Vector3f(0.999f, 0, 0.04f), ups), 2);
+  EXPECT_FALSE(MatchStablePose(camera_from_object, Eigen::Vector3f(0.7f, 0.7f, 0), ups).has_value());
+}
+
+}  // namespace
+}  // namespace afford
