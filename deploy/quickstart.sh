@@ -34,7 +34,7 @@ if [ -z "$("${CTL[@]}" classifiers list)" ]; then
 fi
 "${CTL[@]}" classifiers list
 echo
-"${CTL[@]}" model show mug | head -30
+"${CTL[@]}" model show mug
 cat <<TOUR
 
 Try, in another terminal:
