@@ -447,12 +447,14 @@ absl::StatusOr<storage::JobRecord> AffordanceLearner::StartRetrain(const Retrain
     return absl::InvalidArgumentError("retrain needs at least one descriptor and one classifier");
   }
   ASSIGN_OR_RETURN(const int64_t id, store_->CreateJob("retrain", OptionsJson(options)));
+  // Read back before queueing: the caller gets the job as queued, whatever the worker does next.
+  ASSIGN_OR_RETURN(storage::JobRecord job, store_->GetJob(id));
   {
     std::lock_guard<std::mutex> lock(queue_mutex_);
     queue_.push_back({id, options});
   }
   queue_cv_.notify_all();
-  return store_->GetJob(id);
+  return job;
 }
 
 absl::StatusOr<storage::JobRecord> AffordanceLearner::Cancel(int64_t job_id) {
