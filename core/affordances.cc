@@ -27,17 +27,37 @@ struct PoseBelief {
   AffordanceSource source = AffordanceSource::kPredicted;
 };
 
-void StateFromBeliefs(const std::vector<PoseBelief>& beliefs, int pose,
-                      AffordanceState* state, double* confidence) {
-  double best_other = 0;
+// What every pose's state needs from the other poses, gathered in one pass: the two largest
+// availabilities (the best "other" pose of any pose is one of them) and the least sure
+// "not available".
+struct BeliefSummary {
+  double best = 0, second = 0;
+  int best_pose = -1;
   double min_not_available = 1;
   bool any_known = false;
+};
+
+BeliefSummary Summarise(const std::vector<PoseBelief>& beliefs) {
+  BeliefSummary s;
   for (size_t j = 0; j < beliefs.size(); ++j) {
     if (!beliefs[j].known) continue;
-    any_known = true;
-    min_not_available = std::min(min_not_available, 1 - beliefs[j].p_available);
-    if (static_cast<int>(j) != pose) best_other = std::max(best_other, beliefs[j].p_available);
+    s.any_known = true;
+    const double p = beliefs[j].p_available;
+    s.min_not_available = std::min(s.min_not_available, 1 - p);
+    if (s.best_pose < 0 || p > s.best) {
+      s.second = s.best_pose < 0 ? 0 : s.best;
+      s.best = p;
+      s.best_pose = static_cast<int>(j);
+    } else {
+      s.second = std::max(s.second, p);
+    }
   }
+  return s;
+}
+
+void StateFromBeliefs(const std::vector<PoseBelief>& beliefs, const BeliefSummary& summary,
+                      int pose, AffordanceState* state, double* confidence) {
+  const double best_other = summary.best_pose == pose ? summary.second : summary.best;
   const PoseBelief& here = beliefs[pose];
   if (here.known && here.p_available >= 0.5) {
     *state = AffordanceState::kAvailable;
@@ -47,7 +67,7 @@ void StateFromBeliefs(const std::vector<PoseBelief>& beliefs, int pose,
     *confidence = here.known ? (1 - here.p_available) * best_other : 0;
   } else {
     *state = AffordanceState::kAbsent;
-    *confidence = any_known && here.known ? min_not_available : 0;
+    *confidence = summary.any_known && here.known ? summary.min_not_available : 0;
   }
 }
 
@@ -170,21 +190,24 @@ std::vector<ResolvedAffordance> ResolveAffordance(const AffordanceEvidence& evid
       combined[i] = predicted[i];
     }
   }
+  const BeliefSummary combined_summary = Summarise(combined);
+  const BeliefSummary computed_summary = Summarise(computed);
+  const BeliefSummary predicted_summary = Summarise(predicted);
   std::vector<ResolvedAffordance> out(pose_count);
   for (int i = 0; i < pose_count; ++i) {
     ResolvedAffordance& r = out[i];
-    StateFromBeliefs(combined, i, &r.state, &r.confidence);
+    StateFromBeliefs(combined, combined_summary, i, &r.state, &r.confidence);
     r.source = combined[i].known ? combined[i].source : AffordanceSource::kPredicted;
     if (computed[i].known) {
       AffordanceState s;
       double c;
-      StateFromBeliefs(computed, i, &s, &c);
+      StateFromBeliefs(computed, computed_summary, i, &s, &c);
       r.computed_state = s;
     }
     if (predicted[i].known) {
       AffordanceState s;
       double c;
-      StateFromBeliefs(predicted, i, &s, &c);
+      StateFromBeliefs(predicted, predicted_summary, i, &s, &c);
       r.predicted_state = s;
       r.predicted_confidence = c;
     }

@@ -84,9 +84,17 @@ std::array<float, 90> RollHistogram(const Cloud::Ptr& cloud, const Normals::Ptr&
   return h;
 }
 
-// Every signature kind of one partial view (points in its camera frame).
-std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewOptions& options) {
+constexpr std::array<ViewDescriptor, 3> kAllViewDescriptors = {
+    ViewDescriptor::kCvfh, ViewDescriptor::kVfh, ViewDescriptor::kEsf};
+
+// The signatures of `kinds` of one partial view (points in its camera frame); the other
+// kinds stay empty.
+std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewOptions& options,
+                                                   const std::vector<ViewDescriptor>& kinds) {
   std::array<std::vector<ViewSignature>, 3> out;
+  auto wanted = [&](ViewDescriptor d) {
+    return std::find(kinds.begin(), kinds.end(), d) != kinds.end();
+  };
   Normals::Ptr normals;
   NormalsOf(cloud, normals, options.normal_radius_m);
   if (cloud->size() < 20) return out;
@@ -97,8 +105,15 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
   Eigen::Vector3f mean_normal = Eigen::Vector3f::Zero();
   for (const auto& n : *normals) mean_normal += Eigen::Vector3f(n.normal_x, n.normal_y, n.normal_z);
   if (mean_normal.norm() > 0) mean_normal.normalize();
+  // VFH and ESF describe the whole view: they share its centroid, normal and roll histogram.
+  ViewSignature whole;
+  whole.centroid = centroid;
+  whole.normal = mean_normal;
+  if (wanted(ViewDescriptor::kVfh) || wanted(ViewDescriptor::kEsf)) {
+    whole.roll_histogram = RollHistogram(cloud, normals, centroid);
+  }
 
-  {  // CVFH: one histogram per smooth region.
+  if (wanted(ViewDescriptor::kCvfh)) {  // one histogram per smooth region
     pcl::CVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> cvfh;
     cvfh.setInputCloud(cloud);
     cvfh.setInputNormals(normals);
@@ -123,7 +138,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       out[static_cast<int>(ViewDescriptor::kCvfh)].push_back(std::move(s));
     }
   }
-  {  // VFH: the whole view.
+  if (wanted(ViewDescriptor::kVfh)) {
     pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
     vfh.setInputCloud(cloud);
     vfh.setInputNormals(normals);
@@ -131,25 +146,19 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
     pcl::PointCloud<pcl::VFHSignature308> histogram;
     vfh.compute(histogram);
     if (!histogram.empty()) {
-      ViewSignature s;
+      ViewSignature s = whole;
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 308);
-      s.centroid = centroid;
-      s.normal = mean_normal;
-      s.roll_histogram = RollHistogram(cloud, normals, centroid);
       out[static_cast<int>(ViewDescriptor::kVfh)].push_back(std::move(s));
     }
   }
-  {  // ESF: shape functions of the whole view (no normals).
+  if (wanted(ViewDescriptor::kEsf)) {  // shape functions, no normals
     pcl::ESFEstimation<pcl::PointXYZ, pcl::ESFSignature640> esf;
     esf.setInputCloud(cloud);
     pcl::PointCloud<pcl::ESFSignature640> histogram;
     esf.compute(histogram);
     if (!histogram.empty()) {
-      ViewSignature s;
+      ViewSignature s = whole;
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 640);
-      s.centroid = centroid;
-      s.normal = mean_normal;
-      s.roll_histogram = RollHistogram(cloud, normals, centroid);
       out[static_cast<int>(ViewDescriptor::kEsf)].push_back(std::move(s));
     }
   }
@@ -252,7 +261,8 @@ absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const View
     Cloud::Ptr cloud = Downsample(ToCloud(points), options.voxel_m);
     view.points.reserve(cloud->size());
     for (const auto& p : *cloud) view.points.emplace_back(p.x, p.y, p.z);
-    view.signatures = Describe(cloud, options);
+    view.signatures = Describe(cloud, options, {kAllViewDescriptors.begin(),
+                                                kAllViewDescriptors.end()});
     out.views.push_back(std::move(view));
   }
   if (out.views.empty()) return absl::InvalidArgumentError("no view of the mesh had enough points");
@@ -283,13 +293,10 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     std::vector<Eigen::Vector3f> points;
     for (int pixel : segmentation.clusters[c]) points.push_back(cloud.points[pixel]);
     Cloud::Ptr scene = Downsample(ToCloud(points), options.views.voxel_m);
-    const auto scene_signatures = Describe(scene, options.views);
+    // Only the descriptor asked for: the cluster is described once per request.
+    const auto scene_signatures = Describe(scene, options.views, {options.descriptor});
     const std::vector<ViewSignature>& mine = scene_signatures[kind];
     if (mine.empty()) continue;
-    // Scene points with normals for CRH alignment.
-    Cloud::Ptr scene_xyz = scene;
-    Normals::Ptr scene_normals;
-    NormalsOf(scene_xyz, scene_normals, options.views.normal_radius_m);
 
     ObjectHypothesis best;
     Cloud::Ptr best_view;               // the best hypothesis's view points, in the scene
@@ -320,7 +327,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         std::copy(theirs.roll_histogram.begin(), theirs.roll_histogram.end(), crh_view[0].histogram);
         Cloud::Ptr view_cloud = ToCloud(view.points);
         pcl::CRHAlignment<pcl::PointXYZ, 90> alignment;
-        alignment.setInputAndTargetView(scene_xyz, view_cloud);
+        // Roll and centroids only: CRHAlignment keeps the views but aligns from the histograms.
+        alignment.setInputAndTargetView(scene, view_cloud);
         Eigen::Vector3f c_scene = mine[si].centroid, c_view = theirs.centroid;
         alignment.setInputAndTargetCentroids(c_scene, c_view);
         alignment.align(crh_scene, crh_view);

@@ -236,18 +236,19 @@ absl::StatusOr<std::vector<PoseFeatures>> AffordanceLearner::FeaturesFor(
   ASSIGN_OR_RETURN(const ImportedMesh mesh, ImportMesh(with_mesh.mesh_bytes, import));
   std::vector<storage::DescriptorCacheEntry> entries;
   for (size_t i = 0; i < poses.size(); ++i) {
-    std::vector<PoseDescriptor> todo;
+    std::vector<PoseDescriptor> uncached;
     for (const auto& [pose, d] : missing) {
-      if (pose == i) todo.push_back(d);
+      if (pose == i) uncached.push_back(d);
     }
-    if (todo.empty()) continue;
+    if (uncached.empty()) continue;
     ASSIGN_OR_RETURN(const std::vector<std::vector<float>> values,
                      ComputePoseDescriptors(mesh.mesh, model.center_of_mass,
-                                            model.stable_poses[poses[i]].table_from_model, todo,
+                                            model.stable_poses[poses[i]].table_from_model, uncached,
                                             descriptor_options_));
-    for (size_t k = 0; k < todo.size(); ++k) {
-      out[i][static_cast<int>(todo[k])] = values[k];
-      entries.push_back({DescriptorCacheKey(model, poses[i], todo[k], descriptor_options_), values[k]});
+    for (size_t k = 0; k < uncached.size(); ++k) {
+      out[i][static_cast<int>(uncached[k])] = values[k];
+      entries.push_back(
+          {DescriptorCacheKey(model, poses[i], uncached[k], descriptor_options_), values[k]});
     }
   }
   RETURN_IF_ERROR(store_->PutCachedDescriptors(model.id, entries));
