@@ -8,3 +8,10 @@ add_executable(affordctl affordctl.cc affordctl_common.cc affordctl_learning.cc)
 # OpenCV decodes the rendered pose pictures for the terminal (interactive labelling).
 target_link_libraries(affordctl PRIVATE afford::client nlohmann_json::nlohmann_json ${OpenCV_LIBS}
                       afford_warnings)
+
+# The robot-side CLI. PCL reads organised PCD clouds (only in frame_files.cc), OpenCV images.
+add_executable(afford afford.cc affordctl_common.cc frame_files.cc)
+target_link_libraries(afford PRIVATE afford::client nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+                      ${PCL_LIBRARIES} afford_warnings)
+target_include_directories(afford SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(afford PRIVATE ${PCL_DEFINITIONS})

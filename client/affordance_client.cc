@@ -13,6 +13,36 @@ AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(o
   args.SetMaxReceiveMessageSize(256 << 20);
   channel_ = grpc::CreateCustomChannel(options_.server, grpc::InsecureChannelCredentials(), args);
   admin_ = pb::ModelAdmin::NewStub(channel_);
+  perception_ = pb::Perception::NewStub(channel_);
+}
+
+grpc::Status AffordanceClient::Recognize(const pb::RecognizeRequest& request,
+                                         pb::RecognizeResponse* response, int deadline_ms) {
+  auto context = NewContext();
+  if (deadline_ms > 0) {
+    context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(deadline_ms));
+  }
+  return perception_->Recognize(context.get(), request, response);
+}
+
+grpc::Status AffordanceClient::RecognizeStream(
+    const std::function<bool(pb::RecognizeRequest*)>& next,
+    const std::function<bool(const pb::RecognizeResponse&)>& on_result) {
+  auto context = NewContext();
+  auto stream = perception_->RecognizeStream(context.get());
+  pb::RecognizeRequest request;
+  pb::RecognizeResponse response;
+  while (true) {
+    request.Clear();
+    if (!next(&request)) break;
+    if (!stream->Write(request)) break;  // the server ended the call: Finish says why
+    if (!stream->Read(&response)) break;
+    if (!on_result(response)) break;
+  }
+  stream->WritesDone();
+  while (stream->Read(&response)) {
+  }
+  return stream->Finish();
 }
 
 std::unique_ptr<grpc::ClientContext> AffordanceClient::NewContext() const {

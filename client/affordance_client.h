@@ -48,6 +48,16 @@ class AffordanceClient {
   grpc::Status GetClassifierVersion(int64_t version, affordance::v1::ClassifierVersion* out);
   grpc::Status RollbackClassifiers(int64_t version, affordance::v1::ClassifierVersion* out);
 
+  // Perception. `deadline_ms` > 0 replaces the client's per-call deadline (a robot wants an
+  // answer within a frame or two, not in minutes); the server stops work when it passes.
+  grpc::Status Recognize(const affordance::v1::RecognizeRequest& request,
+                         affordance::v1::RecognizeResponse* response, int deadline_ms = 0);
+  // Streams frames over one call, one in flight at a time: `next` fills the next request
+  // (false: no more), `on_result` sees each answer (false: stop early).
+  grpc::Status RecognizeStream(
+      const std::function<bool(affordance::v1::RecognizeRequest*)>& next,
+      const std::function<bool(const affordance::v1::RecognizeResponse&)>& on_result);
+
   // True when the server's health service answers SERVING within `timeout_s`.
   bool WaitUntilServing(int timeout_s);
 
@@ -56,6 +66,7 @@ class AffordanceClient {
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<affordance::v1::ModelAdmin::Stub> admin_;
+  std::unique_ptr<affordance::v1::Perception::Stub> perception_;
 };
 
 // "INVALID_ARGUMENT" for grpc::StatusCode::INVALID_ARGUMENT, and so on.

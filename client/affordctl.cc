@@ -20,6 +20,40 @@
 #include "client/cli_args.h"
 #include "client/mesh_manifest.h"
 
+namespace afford::ctl {
+const char kProgram[] = "affordctl";
+const char kUsage[] =
+    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
+    "\n"
+    "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
+    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
+    "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
+    "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
+    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
+    "  model list [--category C]\n"
+    "  model show NAME          stable poses: index, up, probability, tipping angle\n"
+    "  model rm NAME\n"
+    "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
+    "\n"
+    "  label NAME AFFORDANCE RULE[,RULE...] [--tolerance DEG] [--up AXIS]\n"
+    "      Labels every stable pose by a rule on its up vector: upright, upside_down, side, any,\n"
+    "      never, uncertain (left out of training), computed (unstable only: tipping angle).\n"
+    "  label NAME AFFORDANCE --poses 0=1,1=0,2=?   per pose: 1 available, 0 not, ? uncertain\n"
+    "  label NAME AFFORDANCE --clear               back to prediction\n"
+    "  label NAME --interactive [--all-poses] [--pictures DIR]\n"
+    "      Walks through the model's stable poses with a picture of each (the paper's tool).\n"
+    "  label import FILE        labels/affordances.json format; entries name models by file stem\n"
+    "  train [--folds K] [--seed S] [--descriptors see,nds3,...] [--classifiers svm,boost,rf]\n"
+    "        [--no-combined] [--pose-coverage P] [--max-poses N] [--wait]\n"
+    "      Starts a background retrain; --wait shows progress and waits for the result.\n"
+    "  jobs [ID]                list jobs, or show one\n"
+    "  job cancel ID\n"
+    "  classifiers list | show VERSION | rollback VERSION\n"
+    "\n"
+    "  AFFORDANCE: rollable, containment, liquid-containment, unstable, stackable-onto, sittable.\n"
+    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+}  // namespace afford::ctl
+
 namespace {
 
 namespace fs = std::filesystem;

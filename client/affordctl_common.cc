@@ -11,38 +11,29 @@ namespace afford::ctl {
 namespace fs = std::filesystem;
 using afford::client::StatusCodeName;
 
-const char kUsage[] =
-    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
-    "\n"
-    "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
-    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
-    "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
-    "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
-    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
-    "  model list [--category C]\n"
-    "  model show NAME          stable poses: index, up, probability, tipping angle\n"
-    "  model rm NAME\n"
-    "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
-    "\n"
-    "  label NAME AFFORDANCE RULE[,RULE...] [--tolerance DEG] [--up AXIS]\n"
-    "      Labels every stable pose by a rule on its up vector: upright, upside_down, side, any,\n"
-    "      never, uncertain (left out of training), computed (unstable only: tipping angle).\n"
-    "  label NAME AFFORDANCE --poses 0=1,1=0,2=?   per pose: 1 available, 0 not, ? uncertain\n"
-    "  label NAME AFFORDANCE --clear               back to prediction\n"
-    "  label NAME --interactive [--all-poses] [--pictures DIR]\n"
-    "      Walks through the model's stable poses with a picture of each (the paper's tool).\n"
-    "  label import FILE        labels/affordances.json format; entries name models by file stem\n"
-    "  train [--folds K] [--seed S] [--descriptors see,nds3,...] [--classifiers svm,boost,rf]\n"
-    "        [--no-combined] [--pose-coverage P] [--max-poses N] [--wait]\n"
-    "      Starts a background retrain; --wait shows progress and waits for the result.\n"
-    "  jobs [ID]                list jobs, or show one\n"
-    "  job cancel ID\n"
-    "  classifiers list | show VERSION | rollback VERSION\n"
-    "\n"
-    "  AFFORDANCE: rollable, containment, liquid-containment, unstable, stackable-onto, sittable.\n"
-    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
-
 json Vec(const pb::Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json MatrixJson(const pb::Transform& t) {
+  json matrix = json::array();
+  for (int r = 0; r < 4; ++r) {
+    json row = json::array();
+    for (int c = 0; c < 4; ++c) row.push_back(t.m_size() == 16 ? t.m(4 * r + c) : (r == c ? 1.0 : 0.0));
+    matrix.push_back(row);
+  }
+  return matrix;
+}
+
+json AffordanceValueJson(const pb::AffordanceValue& a) {
+  json value = {{"state", StateName(a.state())},
+                {"source", SourceName(a.source())},
+                {"confidence", a.confidence()}};
+  if (a.has_computed_state()) value["computed_state"] = StateName(a.computed_state());
+  if (a.has_predicted_state()) {
+    value["predicted_state"] = StateName(a.predicted_state());
+    value["predicted_confidence"] = a.predicted_confidence();
+  }
+  return value;
+}
 
 namespace {
 const char* const kAffordanceNames[] = {"rollable",       "containment", "liquid-containment",
@@ -133,27 +124,12 @@ json ModelJson(const pb::Model& m) {
   for (const std::string& w : m.warnings()) j["warnings"].push_back(w);
   j["stable_poses"] = json::array();
   for (const pb::StablePose& p : m.stable_poses()) {
-    json matrix = json::array();
-    for (int r = 0; r < 4; ++r) {
-      json row = json::array();
-      for (int c = 0; c < 4; ++c) {
-        row.push_back(p.table_from_model().m_size() == 16 ? p.table_from_model().m(4 * r + c) : 0.0);
-      }
-      matrix.push_back(row);
-    }
+    const json matrix = MatrixJson(p.table_from_model());
     json polygon = json::array();
     for (const pb::Vec3& v : p.support_polygon()) polygon.push_back(Vec(v));
     json affordances = json::object();
     for (const pb::AffordanceValue& a : p.affordances()) {
-      json value = {{"state", StateName(a.state())},
-                    {"source", SourceName(a.source())},
-                    {"confidence", a.confidence()}};
-      if (a.has_computed_state()) value["computed_state"] = StateName(a.computed_state());
-      if (a.has_predicted_state()) {
-        value["predicted_state"] = StateName(a.predicted_state());
-        value["predicted_confidence"] = a.predicted_confidence();
-      }
-      affordances[AffordanceName(a.affordance())] = value;
+      affordances[AffordanceName(a.affordance())] = AffordanceValueJson(a);
     }
     j["stable_poses"].push_back({{"index", p.index()},
                                  {"up", Vec(p.up())},
@@ -181,6 +157,7 @@ json ModelJson(const pb::Model& m) {
     j["labels"][AffordanceName(l.affordance())] = label;
   }
   j["classifier_version"] = m.classifier_version();
+  j["recognition_views"] = m.recognition_views();
   return j;
 }
 
@@ -190,14 +167,14 @@ json ErrorJson(const grpc::Status& status) {
 
 // Prints a failed call and returns the exit code 1.
 int Fail(const Cli& cli, const std::string& what, const grpc::Status& status) {
-  std::cerr << "affordctl: " << what << ": " << StatusCodeName(status.error_code()) << ": "
+  std::cerr << kProgram << ": " << what << ": " << StatusCodeName(status.error_code()) << ": "
             << status.error_message() << "\n";
   if (cli.json_output) std::cout << json{{"error", ErrorJson(status)}}.dump(2) << "\n";
   return 1;
 }
 
 int Usage(const std::string& message) {
-  std::cerr << "affordctl: " << message << "\n\n" << kUsage;
+  std::cerr << kProgram << ": " << message << "\n\n" << kUsage;
   return 2;
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// Shared by the affordctl commands: the parsed command line, error reporting, and the JSON
+// Shared by the command-line tools (affordctl, afford): the parsed command line, error reporting, and the JSON
 // shapes of models and jobs (documented in the README; scripts read them, keep them stable).
 
 #include <filesystem>
@@ -16,6 +16,8 @@ namespace afford::ctl {
 namespace pb = ::affordance::v1;
 using nlohmann::json;
 
+// Defined by each tool (affordctl, afford): its name for messages and its usage text.
+extern const char kProgram[];
 extern const char kUsage[];
 
 struct Cli {
@@ -26,6 +28,10 @@ struct Cli {
 };
 
 json Vec(const pb::Vec3& v);
+// A 4x4 row-major transform as rows of numbers.
+json MatrixJson(const pb::Transform& t);
+// {state, source, confidence[, computed_state][, predicted_state, predicted_confidence]}.
+json AffordanceValueJson(const pb::AffordanceValue& a);
 json SummaryJson(const pb::ModelSummary& s);
 // With stable_poses[].affordances{name: {state, source, confidence, ...}} and labels.
 json ModelJson(const pb::Model& m);

@@ -12,6 +12,7 @@ add_library(afford_core STATIC
   pose_render.cc
   procedural_meshes.cc
   rasterizer.cc
+  recognition_overlay.cc
   scene_segmentation.cc
   stable_poses.cc
   surface_sampling.cc

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <thread>
 
 #include <pcl/common/centroid.h>
 #include <pcl/features/crh.h>
@@ -89,14 +91,23 @@ constexpr std::array<ViewDescriptor, 3> kAllViewDescriptors = {
 
 // The signatures of `kinds` of one partial view (points in its camera frame); the other
 // kinds stay empty.
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewOptions& options,
-                                                   const std::vector<ViewDescriptor>& kinds) {
+                                                   const std::vector<ViewDescriptor>& kinds,
+                                                   ViewTimings* timings = nullptr) {
+  ViewTimings unused;
+  ViewTimings& t = timings != nullptr ? *timings : unused;
+  auto start = std::chrono::steady_clock::now();
   std::array<std::vector<ViewSignature>, 3> out;
   auto wanted = [&](ViewDescriptor d) {
     return std::find(kinds.begin(), kinds.end(), d) != kinds.end();
   };
   Normals::Ptr normals;
   NormalsOf(cloud, normals, options.normal_radius_m);
+  t.normals_s += SecondsSince(start);
   if (cloud->size() < 20) return out;
   pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
   Eigen::Vector4f c4;
@@ -110,10 +121,13 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
   whole.centroid = centroid;
   whole.normal = mean_normal;
   if (wanted(ViewDescriptor::kVfh) || wanted(ViewDescriptor::kEsf)) {
+    start = std::chrono::steady_clock::now();
     whole.roll_histogram = RollHistogram(cloud, normals, centroid);
+    t.crh_s += SecondsSince(start);
   }
 
   if (wanted(ViewDescriptor::kCvfh)) {  // one histogram per smooth region
+    start = std::chrono::steady_clock::now();
     pcl::CVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> cvfh;
     cvfh.setInputCloud(cloud);
     cvfh.setInputNormals(normals);
@@ -137,8 +151,10 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       s.roll_histogram = RollHistogram(cloud, normals, s.centroid);
       out[static_cast<int>(ViewDescriptor::kCvfh)].push_back(std::move(s));
     }
+    t.cvfh_s += SecondsSince(start);
   }
   if (wanted(ViewDescriptor::kVfh)) {
+    start = std::chrono::steady_clock::now();
     pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
     vfh.setInputCloud(cloud);
     vfh.setInputNormals(normals);
@@ -150,8 +166,10 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 308);
       out[static_cast<int>(ViewDescriptor::kVfh)].push_back(std::move(s));
     }
+    t.vfh_s += SecondsSince(start);
   }
   if (wanted(ViewDescriptor::kEsf)) {  // shape functions, no normals
+    start = std::chrono::steady_clock::now();
     pcl::ESFEstimation<pcl::PointXYZ, pcl::ESFSignature640> esf;
     esf.setInputCloud(cloud);
     pcl::PointCloud<pcl::ESFSignature640> histogram;
@@ -161,6 +179,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 640);
       out[static_cast<int>(ViewDescriptor::kEsf)].push_back(std::move(s));
     }
+    t.esf_s += SecondsSince(start);
   }
   return out;
 }
@@ -233,37 +252,196 @@ absl::StatusOr<ViewDescriptor> ParseViewDescriptor(const std::string& name) {
       absl::StrCat("unknown view descriptor '", name, "'; expected cvfh, vfh or esf"));
 }
 
-absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const ViewOptions& options) {
+std::string ViewOptionsKey(const ViewOptions& o) {
+  return absl::StrCat("views-v1 subdiv=", o.sphere_subdivisions, " dist=", o.min_distance_m,
+                      " voxel=", o.voxel_m, " normal=", o.normal_radius_m, " width=",
+                      o.render_width_px, " points=", o.max_view_points);
+}
+
+namespace {
+
+constexpr char kViewsMagic[4] = {'A', 'F', 'V', 'W'};
+constexpr uint32_t kViewsFormat = 1;
+
+template <typename T>
+void Put(std::string& out, const T& value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+template <typename T>
+void PutArray(std::string& out, const T* values, size_t count) {
+  out.append(reinterpret_cast<const char*>(values), sizeof(T) * count);
+}
+
+// Reads from a byte range, failing (not crashing) on truncation.
+class Reader {
+ public:
+  explicit Reader(std::string_view bytes) : bytes_(bytes) {}
+  template <typename T>
+  bool Get(T& value) { return GetArray(&value, 1); }
+  template <typename T>
+  bool GetArray(T* values, size_t count) {
+    const size_t size = sizeof(T) * count;
+    if (count > bytes_.size() || size > bytes_.size() - at_) return false;
+    std::memcpy(values, bytes_.data() + at_, size);
+    at_ += size;
+    return true;
+  }
+  bool AtEnd() const { return at_ == bytes_.size(); }
+
+ private:
+  std::string_view bytes_;
+  size_t at_ = 0;
+};
+
+}  // namespace
+
+std::string SerializeModelViews(const ModelViews& views) {
+  std::string out;
+  out.append(kViewsMagic, 4);
+  Put(out, kViewsFormat);
+  Put(out, static_cast<uint32_t>(views.views.size()));
+  for (const ModelView& v : views.views) {
+    PutArray(out, v.camera_from_model.matrix().data(), 16);
+    Put(out, static_cast<uint32_t>(v.points.size()));
+    for (const Eigen::Vector3f& p : v.points) PutArray(out, p.data(), 3);
+    for (const auto& kind : v.signatures) {
+      Put(out, static_cast<uint32_t>(kind.size()));
+      for (const ViewSignature& s : kind) {
+        Put(out, static_cast<uint32_t>(s.histogram.size()));
+        PutArray(out, s.histogram.data(), s.histogram.size());
+        PutArray(out, s.centroid.data(), 3);
+        PutArray(out, s.normal.data(), 3);
+        PutArray(out, s.roll_histogram.data(), s.roll_histogram.size());
+      }
+    }
+  }
+  return out;
+}
+
+absl::StatusOr<ModelViews> DeserializeModelViews(std::string_view bytes) {
+  auto corrupt = [](const char* what) {
+    return absl::DataLossError(absl::StrCat("stored model views are corrupt: ", what));
+  };
+  Reader in(bytes);
+  char magic[4];
+  uint32_t format = 0, count = 0;
+  if (!in.GetArray(magic, 4) || std::memcmp(magic, kViewsMagic, 4) != 0) return corrupt("no header");
+  if (!in.Get(format) || format != kViewsFormat) return corrupt("unknown format version");
+  if (!in.Get(count)) return corrupt("truncated");
+  ModelViews out;
+  for (uint32_t i = 0; i < count; ++i) {
+    ModelView v;
+    uint32_t points = 0;
+    if (!in.GetArray(v.camera_from_model.matrix().data(), 16) || !in.Get(points)) {
+      return corrupt("truncated view");
+    }
+    v.points.resize(points);
+    for (Eigen::Vector3f& p : v.points) {
+      if (!in.GetArray(p.data(), 3)) return corrupt("truncated points");
+    }
+    for (auto& kind : v.signatures) {
+      uint32_t signatures = 0;
+      if (!in.Get(signatures)) return corrupt("truncated signatures");
+      for (uint32_t k = 0; k < signatures; ++k) {
+        ViewSignature s;
+        uint32_t bins = 0;
+        if (!in.Get(bins) || bins > 4096) return corrupt("bad histogram");
+        s.histogram.resize(bins);
+        if (!in.GetArray(s.histogram.data(), bins) || !in.GetArray(s.centroid.data(), 3) ||
+            !in.GetArray(s.normal.data(), 3) ||
+            !in.GetArray(s.roll_histogram.data(), s.roll_histogram.size())) {
+          return corrupt("truncated signature");
+        }
+        kind.push_back(std::move(s));
+      }
+    }
+    out.views.push_back(std::move(v));
+  }
+  if (!in.AtEnd()) return corrupt("trailing bytes");
+  return out;
+}
+
+absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const ViewOptions& options,
+                                            ViewTimings* timings,
+                                            const std::function<bool()>& cancelled) {
   if (mesh.faces.empty()) return absl::InvalidArgumentError("mesh has no faces to render");
+  if (options.render_width_px < 64 || options.threads < 1) {
+    return absl::InvalidArgumentError("views need a render width of at least 64 px and a thread");
+  }
   const BoundingBox box = ComputeBoundingBox(mesh.vertices);
   const Eigen::Vector3d centre = (box.min + box.max) / 2;
   const double radius = box.Diagonal() / 2;
   const double distance = std::max(options.min_distance_m, 2.5 * radius);
   const TriangleMesh sphere = MakeIcosphere(1.0, options.sphere_subdivisions);
-  PinholeCamera camera;  // Kinect-like 640 x 480, f = 525
-  ModelViews out;
-  RenderBuffers buffers;
-  for (const Eigen::Vector3d& direction : sphere.vertices) {
-    ModelView view;
-    view.camera_from_model = LookAt(centre, direction.normalized(), distance);
-    buffers.Reset(camera.width_px, camera.height_px);
-    RasterizeMesh(mesh, view.camera_from_model, camera, 0, buffers);
-    std::vector<Eigen::Vector3f> points;
-    for (int y = 0; y < camera.height_px; ++y) {
-      for (int x = 0; x < camera.width_px; ++x) {
-        const float z = buffers.depth_m[buffers.Index(x, y)];
-        if (z <= 0) continue;
-        points.emplace_back(static_cast<float>((x - camera.cx_px) / camera.fx_px * z),
-                            static_cast<float>((y - camera.cy_px) / camera.fy_px * z), z);
+  PinholeCamera camera;  // a Kinect's field of view at the render size
+  const double scale = options.render_width_px / 640.0;
+  camera.width_px = options.render_width_px;
+  camera.height_px = static_cast<int>(std::lround(480 * scale));
+  camera.fx_px = camera.fy_px = 525 * scale;
+  camera.cx_px = (camera.width_px - 1) / 2.0;
+  camera.cy_px = (camera.height_px - 1) / 2.0;
+
+  std::vector<std::optional<ModelView>> rendered(sphere.vertices.size());
+  std::vector<ViewTimings> per_thread(options.threads);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> stop{false};
+  auto work = [&](int thread) {
+    ViewTimings& t = per_thread[thread];
+    RenderBuffers buffers;
+    for (size_t i = next++; i < sphere.vertices.size(); i = next++) {
+      if (stop || (cancelled && cancelled())) {
+        stop = true;
+        return;
       }
+      auto start = std::chrono::steady_clock::now();
+      ModelView view;
+      view.camera_from_model = LookAt(centre, sphere.vertices[i].normalized(), distance);
+      buffers.Reset(camera.width_px, camera.height_px);
+      RasterizeMesh(mesh, view.camera_from_model, camera, 0, buffers);
+      std::vector<Eigen::Vector3f> points;
+      for (int y = 0; y < camera.height_px; ++y) {
+        for (int x = 0; x < camera.width_px; ++x) {
+          const float z = buffers.depth_m[buffers.Index(x, y)];
+          if (z <= 0) continue;
+          points.emplace_back(static_cast<float>((x - camera.cx_px) / camera.fx_px * z),
+                              static_cast<float>((y - camera.cy_px) / camera.fy_px * z), z);
+        }
+      }
+      t.render_s += SecondsSince(start);
+      if (points.size() < 50) continue;
+      start = std::chrono::steady_clock::now();
+      Cloud::Ptr cloud = Downsample(ToCloud(points), options.voxel_m);
+      const size_t stride =
+          (cloud->size() + options.max_view_points - 1) / std::max(options.max_view_points, 1);
+      for (size_t p = 0; p < cloud->size(); p += std::max<size_t>(stride, 1)) {
+        view.points.emplace_back((*cloud)[p].x, (*cloud)[p].y, (*cloud)[p].z);
+      }
+      t.downsample_s += SecondsSince(start);
+      view.signatures = Describe(cloud, options, {kAllViewDescriptors.begin(),
+                                                  kAllViewDescriptors.end()}, &t);
+      rendered[i] = std::move(view);
     }
-    if (points.size() < 50) continue;
-    Cloud::Ptr cloud = Downsample(ToCloud(points), options.voxel_m);
-    view.points.reserve(cloud->size());
-    for (const auto& p : *cloud) view.points.emplace_back(p.x, p.y, p.z);
-    view.signatures = Describe(cloud, options, {kAllViewDescriptors.begin(),
-                                                kAllViewDescriptors.end()});
-    out.views.push_back(std::move(view));
+  };
+  std::vector<std::thread> workers;
+  for (int i = 1; i < options.threads; ++i) workers.emplace_back(work, i);
+  work(0);
+  for (std::thread& w : workers) w.join();
+  if (stop) return absl::CancelledError("view rendering cancelled");
+
+  ModelViews out;
+  for (auto& view : rendered) {
+    if (view) out.views.push_back(std::move(*view));
+  }
+  if (timings != nullptr) {
+    for (const ViewTimings& t : per_thread) {
+      timings->render_s += t.render_s;
+      timings->downsample_s += t.downsample_s;
+      timings->normals_s += t.normals_s;
+      timings->cvfh_s += t.cvfh_s;
+      timings->vfh_s += t.vfh_s;
+      timings->esf_s += t.esf_s;
+      timings->crh_s += t.crh_s;
+    }
   }
   if (out.views.empty()) return absl::InvalidArgumentError("no view of the mesh had enough points");
   return out;
@@ -279,7 +457,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     }
   }
   auto check_budget = [&]() -> absl::Status {
-    if (options.cancel != nullptr && options.cancel->load()) {
+    if (options.cancelled && options.cancelled()) {
       return absl::CancelledError("recognition cancelled");
     }
     if (options.deadline && std::chrono::steady_clock::now() > *options.deadline) {

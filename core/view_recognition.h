@@ -7,9 +7,11 @@
 
 #include <array>
 #include <atomic>
+#include <functional>
 #include <chrono>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -30,7 +32,17 @@ struct ViewOptions {
   double min_distance_m = 0.8;  // camera distance: at least this, and 2.5 bounding radii
   double voxel_m = 0.004;       // views and clusters are downsampled to this grid
   double normal_radius_m = 0.015;
+  // Views are rendered at this size with a Kinect's field of view (f = 525 at 640 px): at
+  // 320 px a pixel spans 3 mm at 0.8 m, finer than the voxel grid, at a quarter of the work.
+  int render_width_px = 320;
+  int threads = 2;  // views are rendered and described in parallel
+  // Each view keeps at most this many of its points (evenly strided) for ICP and verification.
+  int max_view_points = 1000;
 };
+
+// Names every option that changes the views (not `threads`) and the algorithm's version:
+// stored views made with another key are stale.
+std::string ViewOptionsKey(const ViewOptions& options);
 
 // One rendered view: its points in the render camera's frame, and per descriptor kind the
 // histograms (CVFH gives one per smooth region) with the centroid and normal each belongs to,
@@ -52,7 +64,20 @@ struct ModelViews {
   std::vector<ModelView> views;
 };
 
-absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const ViewOptions& options = {});
+// A compact little-endian binary form, for the database. DATA_LOSS for bytes that are not one.
+std::string SerializeModelViews(const ModelViews& views);
+absl::StatusOr<ModelViews> DeserializeModelViews(std::string_view bytes);
+
+// Where RenderModelViews spent its time (summed over threads), for the benchmarks.
+struct ViewTimings {
+  double render_s = 0, downsample_s = 0, normals_s = 0, cvfh_s = 0, vfh_s = 0, esf_s = 0,
+         crh_s = 0;
+};
+
+// CANCELLED as soon as `cancelled` (polled between views) says so.
+absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const ViewOptions& options = {},
+                                            ViewTimings* timings = nullptr,
+                                            const std::function<bool()>& cancelled = {});
 
 struct RecognitionOptions {
   ViewDescriptor descriptor = ViewDescriptor::kCvfh;
@@ -62,7 +87,7 @@ struct RecognitionOptions {
   double min_score = 0.45;  // below this a cluster stays unrecognised
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
-  const std::atomic<bool>* cancel = nullptr;
+  std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED
 };
 
 struct ObjectHypothesis {

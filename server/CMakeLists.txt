@@ -4,8 +4,10 @@ add_library(afford_server STATIC
   affordance_state.cc
   config.cc
   conversions.cc
+  recognition.cc
   registration.cc
   services.cc
+  view_catalog.cc
 )
 add_library(afford::server ALIAS afford_server)
 target_include_directories(afford_server PUBLIC ${PROJECT_SOURCE_DIR})

@@ -42,6 +42,11 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     int64_t v = 0;
     RETURN_IF_ERROR(parse_int(v));
     config.shutdown_grace_s = static_cast<int>(v);
+  } else if (key == "view_threads") {
+    int64_t v = 0;
+    RETURN_IF_ERROR(parse_int(v));
+    if (v > 64) return absl::InvalidArgumentError("'view_threads' is at most 64");
+    config.view_threads = static_cast<int>(v);
   } else {
     return absl::InvalidArgumentError(absl::StrCat("unknown setting '", key, "'"));
   }
@@ -85,12 +90,14 @@ absl::Status ApplyConfigText(const std::string& text, ServerConfig& config) {
 const char* ServerUsage() {
   return "usage: affordd [--config FILE] [--listen HOST:PORT] [--db PATH]\n"
          "               [--demo-models | --no-demo-models] [--max-mesh-mb N]\n"
-         "               [--max-message-mb N] [--shutdown-grace-s N]\n"
+         "               [--max-message-mb N] [--shutdown-grace-s N] [--view-threads N]\n"
          "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
          "             printed on the first line of output)\n"
          "  --db       SQLite model database (default $AFFORDD_DB, else\n"
          "             $XDG_DATA_HOME/affordd/models.db, else ~/.local/share/affordd/models.db)\n"
-         "  --no-demo-models  do not seed the procedural demo models into a new database\n";
+         "  --no-demo-models  do not seed the procedural demo models into a new database\n"
+         "  --view-threads    threads that render recognition views of new models in the\n"
+         "             background (default 2; 0: no views, Recognize finds nothing)\n";
 }
 
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args) {

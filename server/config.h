@@ -15,6 +15,7 @@ struct ServerConfig {
   int64_t max_mesh_mb = 512;                // largest mesh upload
   int64_t max_message_mb = 64;              // gRPC receive limit per message
   int shutdown_grace_s = 10;                // in-flight calls get this long on SIGTERM
+  int view_threads = 2;                     // recognition views in the background; 0: none
 };
 
 // $AFFORDD_DB if set, else $XDG_DATA_HOME/affordd/models.db, else
@@ -22,11 +23,12 @@ struct ServerConfig {
 std::string DefaultDatabasePath();
 
 // Applies "key = value" lines ('#' starts a comment). Keys are the flag names without dashes:
-// listen, db, demo_models (true/false), max_mesh_mb, max_message_mb, shutdown_grace_s.
+// listen, db, demo_models (true/false), max_mesh_mb, max_message_mb, shutdown_grace_s,
+// view_threads.
 absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 
 // Parses argv: --config FILE, --listen HOST:PORT, --db PATH, --demo-models / --no-demo-models,
-// --max-mesh-mb N, --max-message-mb N, --shutdown-grace-s N, --help. A config file is applied
+// --max-mesh-mb N, --max-message-mb N, --shutdown-grace-s N, --view-threads N, --help. A config file is applied
 // before the flags, wherever it appears. INVALID_ARGUMENT for unknown or malformed flags;
 // CANCELLED after printing --help.
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args);

@@ -45,7 +45,102 @@ affordance::v1::JobState JobStateToProto(const std::string& state) {
   return affordance::v1::JOB_STATE_UNSPECIFIED;
 }
 
+void SetAffordanceValue(Affordance affordance, const ResolvedAffordance& value,
+                        affordance::v1::AffordanceValue* out) {
+  out->set_affordance(ToProtoAffordance(affordance));
+  out->set_state(ToProto(value.state));
+  out->set_source(ToProto(value.source));
+  out->set_confidence(value.confidence);
+  if (value.computed_state) out->set_computed_state(ToProto(*value.computed_state));
+  if (value.predicted_state) out->set_predicted_state(ToProto(*value.predicted_state));
+  if (value.predicted_confidence) out->set_predicted_confidence(*value.predicted_confidence);
+}
+
 }  // namespace
+
+void SetTransform(const Eigen::Matrix4d& m, affordance::v1::Transform* out) {
+  out->clear_m();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) out->add_m(m(r, c));
+  }
+}
+
+absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request) {
+  if (!request.has_frame()) {
+    return absl::InvalidArgumentError("RecognizeRequest has no frame; expected a depth frame "
+                                      "with its size, encoding, intrinsics and data");
+  }
+  const affordance::v1::DepthFrame& f = request.frame();
+  FrameRequest out;
+  switch (f.encoding()) {
+    case affordance::v1::DEPTH_16UC1: out.frame.encoding = DepthEncoding::k16UC1; break;
+    case affordance::v1::DEPTH_32FC1: out.frame.encoding = DepthEncoding::k32FC1; break;
+    case affordance::v1::DEPTH_PNG16: out.frame.encoding = DepthEncoding::kPng16; break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "depth encoding ", static_cast<int>(f.encoding()),
+          " is not one of DEPTH_16UC1, DEPTH_32FC1, DEPTH_PNG16"));
+  }
+  out.frame.camera.width_px = f.width_px();
+  out.frame.camera.height_px = f.height_px();
+  out.frame.camera.fx_px = f.intrinsics().fx_px();
+  out.frame.camera.fy_px = f.intrinsics().fy_px();
+  out.frame.camera.cx_px = f.intrinsics().cx_px();
+  out.frame.camera.cy_px = f.intrinsics().cy_px();
+  out.frame.camera.distortion.assign(f.intrinsics().distortion().begin(),
+                                     f.intrinsics().distortion().end());
+  out.frame.depth_units_per_m = f.depth_units_per_m() == 0 ? 1000 : f.depth_units_per_m();
+  out.frame.data = f.data();
+  const affordance::v1::RecognizeOptions& o = request.options();
+  out.models.assign(o.models().begin(), o.models().end());
+  out.max_objects = o.max_objects();
+  absl::StatusOr<ViewDescriptor> descriptor = ParseViewDescriptor(o.view_descriptor());
+  if (!descriptor.ok()) return descriptor.status();
+  out.descriptor = *descriptor;
+  out.k_neighbours = o.k_neighbours() == 0 ? 5 : o.k_neighbours();
+  out.overlay = o.return_overlay();
+  out.rgb_png = f.rgb_png();
+  return out;
+}
+
+void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* response) {
+  if (result.plane) {
+    SetVec3(result.plane->normal.cast<double>(), response->mutable_support_plane()->mutable_normal());
+    response->mutable_support_plane()->set_offset_m(result.plane->offset_m);
+  }
+  response->set_clusters(result.clusters);
+  response->set_classifier_version(result.classifier_version);
+  for (const std::string& name : result.models_without_views) response->add_models_without_views(name);
+  for (const RecognizedModelObject& o : result.objects) {
+    affordance::v1::RecognizedObject* out = response->add_objects();
+    out->set_model(o.model);
+    out->set_model_id(o.model_id);
+    out->set_score(o.hypothesis.score);
+    out->set_rmse_m(o.hypothesis.rmse_m);
+    out->set_cluster_points(o.cluster_points);
+    SetTransform(o.hypothesis.camera_from_object.matrix(), out->mutable_camera_from_object());
+    out->set_has_stable_pose(o.stable_pose.has_value());
+    out->set_stable_pose(o.stable_pose.value_or(-1));
+    for (const ObjectAffordanceResult& a : o.affordances) {
+      affordance::v1::ObjectAffordance* oa = out->add_affordances();
+      SetAffordanceValue(a.affordance, a.value, oa->mutable_value());
+      oa->set_target_stable_pose(a.target_stable_pose);
+      if (a.target_stable_pose >= 0) {
+        Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+        m.topLeftCorner<3, 3>() = a.reorientation;
+        SetTransform(m, oa->mutable_reorientation());
+        oa->set_reorientation_angle_rad(a.reorientation_angle_rad);
+      }
+    }
+  }
+  affordance::v1::StageTimings* t = response->mutable_timings();
+  t->set_decode_ms(result.timings.decode_ms);
+  t->set_segment_ms(result.timings.segment_ms);
+  t->set_recognize_ms(result.timings.recognize_ms);
+  t->set_affordances_ms(result.timings.affordances_ms);
+  t->set_total_ms(result.timings.total_ms);
+  response->set_overlay_png(result.overlay_png);
+}
 
 void ToProto(const storage::ModelRecord& record, affordance::v1::ModelSummary* summary) {
   summary->set_id(record.id);
@@ -82,24 +177,14 @@ void ToProto(const storage::ModelRecord& record, affordance::v1::Model* model) {
     pose->set_stability_margin_m(p.stability_margin_m);
     pose->set_com_height_m(p.com_height_m);
     pose->set_support_area_m2(p.support_area_m2);
-    for (int r = 0; r < 4; ++r) {
-      for (int c = 0; c < 4; ++c) pose->mutable_table_from_model()->add_m(p.table_from_model(r, c));
-    }
+    SetTransform(p.table_from_model, pose->mutable_table_from_model());
     for (const Eigen::Vector3d& v : p.support_polygon) SetVec3(v, pose->add_support_polygon());
   }
   const std::vector<PoseAffordances> resolved = ResolveModelAffordances(record);
   for (size_t i = 0; i < resolved.size(); ++i) {
     affordance::v1::StablePose* pose = model->mutable_stable_poses(static_cast<int>(i));
     for (Affordance a : kAllAffordances) {
-      const ResolvedAffordance& r = resolved[i][static_cast<int>(a)];
-      affordance::v1::AffordanceValue* v = pose->add_affordances();
-      v->set_affordance(ToProtoAffordance(a));
-      v->set_state(ToProto(r.state));
-      v->set_source(ToProto(r.source));
-      v->set_confidence(r.confidence);
-      if (r.computed_state) v->set_computed_state(ToProto(*r.computed_state));
-      if (r.predicted_state) v->set_predicted_state(ToProto(*r.predicted_state));
-      if (r.predicted_confidence) v->set_predicted_confidence(*r.predicted_confidence);
+      SetAffordanceValue(a, resolved[i][static_cast<int>(a)], pose->add_affordances());
     }
   }
   for (const storage::AffordanceLabelRecord& l : record.labels) {

@@ -2,6 +2,8 @@
 // Storage records to the API's messages. Proto types stay in the server layer.
 
 #include "affordance/v1/affordance.pb.h"
+#include "absl/status/statusor.h"
+#include "server/recognition.h"
 #include "storage/model_store.h"
 
 namespace afford {
@@ -14,5 +16,13 @@ void ToProto(const storage::JobRecord& record, affordance::v1::Job* job);
 // `all_metrics`: every candidate; else the selected ones only.
 void ToProto(const storage::ClassifierVersionRecord& record, bool all_metrics,
              affordance::v1::ClassifierVersion* version);
+
+// A request's frame and options. INVALID_ARGUMENT for a missing frame, an unspecified
+// encoding or an unknown view descriptor. `request` must outlive the result (frame bytes).
+absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request);
+void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* response);
+
+// 4x4 row-major.
+void SetTransform(const Eigen::Matrix4d& m, affordance::v1::Transform* out);
 
 }  // namespace afford

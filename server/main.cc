@@ -66,10 +66,17 @@ int main(int argc, char** argv) {
     std::cerr << "affordd: serving classifier version " << serving->version << "\n";
   }
 
+  afford::ViewOptions view_options;
+  view_options.threads = config->view_threads;
+  afford::ViewCatalog catalog(store->get(), view_options);
+  if (absl::Status started = catalog.Start(); !started.ok()) {
+    std::cerr << "affordd: cannot load the recognition views: " << started << "\n";
+    return 1;
+  }
   afford::ServiceLimits limits;
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
-  afford::ModelAdminService admin(store->get(), &learner, limits);
-  afford::PerceptionService perception;
+  afford::ModelAdminService admin(store->get(), &learner, &catalog, limits);
+  afford::PerceptionService perception(store->get(), &catalog);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

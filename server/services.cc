@@ -22,7 +22,6 @@ grpc::Status NotYet(const char* method, const char* feature) {
                                            "this build: ", feature, " has not landed yet"));
 }
 
-constexpr char kRecognition[] = "recognition in depth frames";
 constexpr char kPartLabels[] = "part-affordance label rendering and pose refinement";
 
 }  // namespace
@@ -86,7 +85,9 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
             << result->model.face_count << " faces, " << result->model.stable_pose_count
             << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
             << " ms, store " << result->store_ms << " ms\n";
+  catalog_->ModelChanged(header.name());
   ToProto(result->model, response->mutable_model());
+  response->mutable_model()->set_recognition_views(catalog_->StateOf(header.name()));
   response->set_replaced(result->replaced);
   return grpc::Status::OK;
 }
@@ -104,13 +105,16 @@ grpc::Status ModelAdminService::GetModel(grpc::ServerContext*, const pb::GetMode
   absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
   ToProto(*model, response);
+  response->set_recognition_views(catalog_->StateOf(model->name));
   return grpc::Status::OK;
 }
 
 grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext*,
                                             const pb::DeleteModelRequest* request,
                                             pb::DeleteModelResponse*) {
-  return ToGrpcStatus(store_->DeleteModel(request->name()));
+  const absl::Status deleted = store_->DeleteModel(request->name());
+  if (deleted.ok()) catalog_->ModelChanged(request->name());
+  return ToGrpcStatus(deleted);
 }
 
 grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
@@ -298,13 +302,53 @@ grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status PerceptionService::Recognize(grpc::ServerContext*, const pb::RecognizeRequest*,
-                                          pb::RecognizeResponse*) {
-  return NotYet("Recognize", kRecognition);
+grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
+                                             const pb::RecognizeRequest& request,
+                                             pb::RecognizeResponse* response) {
+  if (request.options().return_part_labels()) {
+    return NotYet("Recognize with return_part_labels", kPartLabels);
+  }
+  absl::StatusOr<FrameRequest> frame = FromProto(request);
+  if (!frame.ok()) return ToGrpcStatus(frame.status());
+  // The client's deadline, on the steady clock the pipeline polls.
+  const auto deadline = context->deadline();
+  if (deadline != std::chrono::system_clock::time_point::max()) {
+    frame->deadline = std::chrono::steady_clock::now() +
+                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                          deadline - std::chrono::system_clock::now());
+  }
+  frame->cancelled = [context] { return context->IsCancelled(); };
+  absl::StatusOr<FrameResult> result = RecognizeFrame(*store_, *catalog_, *frame);
+  if (!result.ok()) return ToGrpcStatus(result.status());
+  ToProto(*result, response);
+  response->set_frame_id(request.frame_id());
+  return grpc::Status::OK;
 }
+
+grpc::Status PerceptionService::Recognize(grpc::ServerContext* context,
+                                          const pb::RecognizeRequest* request,
+                                          pb::RecognizeResponse* response) {
+  return RecognizeOne(context, *request, response);
+}
+
+// One frame at a time: the next is read only when the previous answer is written, so a robot
+// that sends faster than the server recognises is held back by gRPC's flow control, and
+// nothing queues up here.
 grpc::Status PerceptionService::RecognizeStream(
-    grpc::ServerContext*, grpc::ServerReaderWriter<pb::RecognizeResponse, pb::RecognizeRequest>*) {
-  return NotYet("RecognizeStream", kRecognition);
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<pb::RecognizeResponse, pb::RecognizeRequest>* stream) {
+  pb::RecognizeRequest request;
+  while (stream->Read(&request)) {
+    pb::RecognizeResponse response;
+    const grpc::Status status = RecognizeOne(context, request, &response);
+    if (!status.ok()) {
+      // A bad frame ends the stream with its status: the client learns which one (frame_id).
+      return grpc::Status(status.error_code(), absl::StrCat("frame ", request.frame_id(), ": ",
+                                                            status.error_message()));
+    }
+    if (!stream->Write(response)) break;  // the client went away
+  }
+  return grpc::Status::OK;
 }
 grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*, const pb::RenderLabelsRequest*,
                                              pb::RenderLabelsResponse*) {

@@ -7,6 +7,7 @@
 
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "server/affordance_learner.h"
+#include "server/view_catalog.h"
 #include "storage/model_store.h"
 
 namespace afford {
@@ -18,8 +19,9 @@ struct ServiceLimits {
 
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
  public:
-  ModelAdminService(storage::ModelStore* store, AffordanceLearner* learner, ServiceLimits limits)
-      : store_(store), learner_(learner), limits_(limits) {}
+  ModelAdminService(storage::ModelStore* store, AffordanceLearner* learner, ViewCatalog* catalog,
+                    ServiceLimits limits)
+      : store_(store), learner_(learner), catalog_(catalog), limits_(limits) {}
 
   grpc::Status AddModel(grpc::ServerContext* context,
                         grpc::ServerReader<affordance::v1::AddModelRequest>* reader,
@@ -59,13 +61,17 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
  private:
   storage::ModelStore* store_;
   AffordanceLearner* learner_;
+  ViewCatalog* catalog_;
   ServiceLimits limits_;
 };
 
-// Perception is declared in the API; every method answers UNIMPLEMENTED with a message that
-// says which issue brings it, until that lands.
+// Recognition in depth frames (server/recognition). RenderLabels and RefinePose answer
+// UNIMPLEMENTED, with a message that says so, until part affordances land.
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
+  PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog)
+      : store_(store), catalog_(catalog) {}
+
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
                          affordance::v1::RecognizeResponse* response) override;
@@ -79,6 +85,13 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   grpc::Status RefinePose(grpc::ServerContext* context,
                           const affordance::v1::RefinePoseRequest* request,
                           affordance::v1::RefinePoseResponse* response) override;
+
+ private:
+  grpc::Status RecognizeOne(grpc::ServerContext* context,
+                            const affordance::v1::RecognizeRequest& request,
+                            affordance::v1::RecognizeResponse* response);
+  storage::ModelStore* store_;
+  const ViewCatalog* catalog_;
 };
 
 }  // namespace afford

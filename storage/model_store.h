@@ -83,6 +83,14 @@ struct ModelRecord {
   std::vector<DescriptorCacheEntry> descriptors;  // stored by Add and Replace; never read back
 };
 
+// A model's rendered views for recognition, as core/view_recognition serialises them.
+struct ModelViewsRecord {
+  int64_t model_id = 0;
+  std::string params_key;  // the options they were made with; a different key is stale
+  std::string data;
+  double seconds = 0;
+};
+
 struct ClassifierVersionRecord {
   int64_t version = 0;  // assigned by the store, increasing
   std::string created_at;
@@ -146,6 +154,11 @@ class ModelStore {
   virtual absl::StatusOr<std::vector<float>> GetCachedDescriptor(const std::string& key) = 0;
   virtual absl::Status PutCachedDescriptors(int64_t model_id,
                                             const std::vector<DescriptorCacheEntry>& entries) = 0;
+
+  // Recognition views, one set per model (replaced by the next Put; dropped with the model or
+  // its mesh). NOT_FOUND when none was stored (or the model is gone, for Put).
+  virtual absl::Status PutModelViews(const ModelViewsRecord& views) = 0;
+  virtual absl::StatusOr<ModelViewsRecord> GetModelViews(int64_t model_id) = 0;
 
   // Classifier versions. AddClassifierVersion stores the version and its predictions (by
   // model id) and, with `serve`, makes it the serving version, in one transaction. Returns the

@@ -97,6 +97,16 @@ CREATE TABLE jobs (
   classifier_version INTEGER NOT NULL DEFAULT 0
 );
 )sql",
+      // 3: rendered and described views of each model, for recognition (core/view_recognition).
+      R"sql(
+CREATE TABLE model_views (
+  model_id INTEGER PRIMARY KEY REFERENCES models(id) ON DELETE CASCADE,
+  params_key TEXT NOT NULL,            -- the view options and algorithm version they were made with
+  data BLOB NOT NULL,                  -- SerializeModelViews()
+  seconds REAL NOT NULL,               -- how long rendering and describing took
+  created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
+);
+)sql",
   };
   return kMigrations;
 }

@@ -299,6 +299,37 @@ class SqliteModelStore final : public ModelStore {
     return txn.Commit();
   }
 
+  absl::Status PutModelViews(const ModelViewsRecord& views) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
+    ASSIGN_OR_RETURN(Statement exists, Statement::Prepare(db_, "SELECT 1 FROM models WHERE id = ?"));
+    exists.Bind(1, views.model_id);
+    ASSIGN_OR_RETURN(const bool found, exists.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no model with id ", views.model_id));
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
+        "INSERT OR REPLACE INTO model_views (model_id, params_key, data, seconds) "
+        "VALUES (?, ?, ?, ?)"));
+    s.Bind(1, views.model_id).Bind(2, views.params_key);
+    s.BindBlob(3, views.data.data(), views.data.size()).Bind(4, views.seconds);
+    RETURN_IF_ERROR(s.Run());
+    return txn.Commit();
+  }
+
+  absl::StatusOr<ModelViewsRecord> GetModelViews(int64_t model_id) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
+        db_, "SELECT params_key, data, seconds FROM model_views WHERE model_id = ?"));
+    s.Bind(1, model_id);
+    ASSIGN_OR_RETURN(const bool found, s.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no views stored for model ", model_id));
+    ModelViewsRecord out;
+    out.model_id = model_id;
+    out.params_key = s.Text(0);
+    out.data = s.Blob(1);
+    out.seconds = s.Double(2);
+    return out;
+  }
+
   absl::StatusOr<int64_t> AddClassifierVersion(
       const ClassifierVersionRecord& v,
       const std::vector<std::pair<int64_t, PredictionRecord>>& predictions, bool serve) override {

@@ -208,9 +208,8 @@ TEST_F(ViewRecognitionTest, DeadlineAndCancelStopWork) {
   options.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
   EXPECT_EQ(RecognizeClusters(scene.cloud, *seg, models, options).status().code(),
             absl::StatusCode::kDeadlineExceeded);
-  std::atomic<bool> cancel{true};
   options.deadline.reset();
-  options.cancel = &cancel;
+  options.cancelled = [] { return true; };
   EXPECT_EQ(RecognizeClusters(scene.cloud, *seg, models, options).status().code(),
             absl::StatusCode::kCancelled);
   EXPECT_EQ(ParseViewDescriptor("shot").status().code(), absl::StatusCode::kInvalidArgument);

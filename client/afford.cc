@@ -1,0 +1,304 @@
+// afford: the robot-side CLI of the affordance service. Sends depth frames to Recognize (one
+// frame) or RecognizeStream (a folder or list of frames) and prints what was found: each
+// object's model, pose, stable pose and affordances. `--json` output is documented in the
+// README and kept stable; messages go to stderr.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "client/affordance_client.h"
+#include "client/affordctl_common.h"
+#include "client/cli_args.h"
+#include "client/frame_files.h"
+
+namespace afford::ctl {
+const char kProgram[] = "afford";
+const char kUsage[] =
+    "usage: afford [--server HOST:PORT] [--json] COMMAND ...\n"
+    "\n"
+    "  recognize FRAME --fx F --fy F --cx C --cy C [--depth-scale S] [--rgb IMAGE]\n"
+    "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
+    "            [--deadline-ms MS] [--overlay OUT.png]\n"
+    "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
+    "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
+    "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
+    "      10000). --overlay writes the frame with each model drawn in its pose.\n"
+    "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
+    "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
+    "      and prints one line (or one JSON object per line) per frame with its timing.\n"
+    "\n"
+    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+}  // namespace afford::ctl
+
+namespace {
+
+namespace fs = std::filesystem;
+using afford::client::AffordanceClient;
+using namespace afford::ctl;  // NOLINT: the command helpers
+
+json RecognitionJson(const pb::RecognizeResponse& r) {
+  json j;
+  j["frame_id"] = r.frame_id();
+  if (r.has_support_plane()) {
+    j["support_plane"] = {{"normal", Vec(r.support_plane().normal())},
+                          {"offset_m", r.support_plane().offset_m()}};
+  } else {
+    j["support_plane"] = nullptr;
+  }
+  j["clusters"] = r.clusters();
+  j["classifier_version"] = r.classifier_version();
+  j["models_without_views"] = r.models_without_views();
+  j["timings_ms"] = {{"decode", r.timings().decode_ms()},
+                     {"segment", r.timings().segment_ms()},
+                     {"recognize", r.timings().recognize_ms()},
+                     {"affordances", r.timings().affordances_ms()},
+                     {"total", r.timings().total_ms()}};
+  j["objects"] = json::array();
+  for (const pb::RecognizedObject& o : r.objects()) {
+    json affordances = json::object();
+    for (const pb::ObjectAffordance& a : o.affordances()) {
+      json value = AffordanceValueJson(a.value());
+      if (a.target_stable_pose() >= 0) {
+        value["target_stable_pose"] = a.target_stable_pose();
+        value["reorientation"] = MatrixJson(a.reorientation());
+        value["reorientation_deg"] = a.reorientation_angle_rad() * 180 / M_PI;
+      }
+      affordances[AffordanceName(a.value().affordance())] = value;
+    }
+    j["objects"].push_back({{"model", o.model()},
+                            {"model_id", o.model_id()},
+                            {"score", o.score()},
+                            {"rmse_m", o.rmse_m()},
+                            {"cluster_points", o.cluster_points()},
+                            {"camera_from_object", MatrixJson(o.camera_from_object())},
+                            {"stable_pose", o.has_stable_pose() ? json(o.stable_pose()) : json()},
+                            {"affordances", affordances}});
+  }
+  return j;
+}
+
+void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse& r) {
+  std::printf("%s: %d object(s) of %d cluster(s), %.1f ms in the server\n", frame.c_str(),
+              r.objects_size(), r.clusters(), r.timings().total_ms());
+  if (!r.has_support_plane()) std::printf("  no table plane found\n");
+  for (const pb::RecognizedObject& o : r.objects()) {
+    const auto& m = o.camera_from_object().m();
+    std::printf("  %-16s score %.2f  at (%.3f, %.3f, %.3f) m  %s\n", o.model().c_str(), o.score(),
+                m.size() == 16 ? m[3] : 0.0, m.size() == 16 ? m[7] : 0.0,
+                m.size() == 16 ? m[11] : 0.0,
+                o.has_stable_pose() ? ("stable pose " + std::to_string(o.stable_pose())).c_str()
+                                    : "no stable pose");
+    std::string available, hidden;
+    for (const pb::ObjectAffordance& a : o.affordances()) {
+      const std::string name = AffordanceName(a.value().affordance());
+      if (a.value().state() == pb::AVAILABLE) available += " " + name;
+      if (a.value().state() == pb::HIDDEN) {
+        char turn[64];
+        std::snprintf(turn, sizeof(turn), " (turn %.0f deg to pose %d)",
+                      a.reorientation_angle_rad() * 180 / M_PI, a.target_stable_pose());
+        hidden += " " + name + turn;
+      }
+    }
+    std::printf("    available:%s\n", available.empty() ? " none" : available.c_str());
+    if (!hidden.empty()) std::printf("    hidden:%s\n", hidden.c_str());
+  }
+  if (r.models_without_views_size() > 0) {
+    std::printf("  %d model(s) not recognisable yet (views pending)\n", r.models_without_views_size());
+  }
+}
+
+bool ParseNumber(const Cli& cli, const std::string& name, std::optional<double>& out,
+                 std::string& error) {
+  if (!cli.args.Has(name)) return true;
+  try {
+    size_t used = 0;
+    const std::string text = cli.args.Get(name);
+    out = std::stod(text, &used);
+    if (used != text.size() || !std::isfinite(*out)) throw std::invalid_argument(text);
+  } catch (const std::exception&) {
+    error = "--" + name + " needs a number; got '" + cli.args.Get(name) + "'";
+    return false;
+  }
+  return true;
+}
+
+// Frame-file options and recognition options from the command line.
+bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::RecognizeOptions& o,
+                 int& deadline_ms, std::string& error) {
+  std::optional<double> scale, max_objects, k, deadline;
+  if (!ParseNumber(cli, "fx", files.fx_px, error) || !ParseNumber(cli, "fy", files.fy_px, error) ||
+      !ParseNumber(cli, "cx", files.cx_px, error) || !ParseNumber(cli, "cy", files.cy_px, error) ||
+      !ParseNumber(cli, "depth-scale", scale, error) ||
+      !ParseNumber(cli, "max-objects", max_objects, error) || !ParseNumber(cli, "k", k, error) ||
+      !ParseNumber(cli, "deadline-ms", deadline, error)) {
+    return false;
+  }
+  if (scale) files.depth_units_per_m = *scale;
+  files.rgb_path = cli.args.Get("rgb");
+  if (max_objects) o.set_max_objects(static_cast<int>(*max_objects));
+  if (k) o.set_k_neighbours(static_cast<int>(*k));
+  deadline_ms = deadline ? static_cast<int>(*deadline) : 0;
+  o.set_view_descriptor(cli.args.Get("descriptor"));
+  std::string models = cli.args.Get("models");
+  for (size_t start = 0; start < models.size();) {
+    const size_t comma = std::min(models.find(',', start), models.size());
+    if (comma > start) o.add_models(models.substr(start, comma - start));
+    start = comma + 1;
+  }
+  return true;
+}
+
+bool WriteBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+  return static_cast<bool>(out);
+}
+
+int Recognize(Cli& cli) {
+  if (cli.args.positional.size() != 2) return Usage("recognize takes one FRAME file");
+  afford::client::FrameFileOptions files;
+  pb::RecognizeRequest request;
+  int deadline_ms = 0;
+  std::string error;
+  if (!ReadOptions(cli, files, *request.mutable_options(), deadline_ms, error)) return Usage(error);
+  const std::string path = cli.args.positional[1];
+  if (!afford::client::LoadDepthFrame(path, files, request.mutable_frame(), &error)) {
+    std::cerr << "afford: " << error << "\n";
+    return 2;
+  }
+  const std::string overlay = cli.args.Get("overlay");
+  request.mutable_options()->set_return_overlay(!overlay.empty());
+  pb::RecognizeResponse response;
+  const auto start = std::chrono::steady_clock::now();
+  const grpc::Status status = cli.client->Recognize(request, &response, deadline_ms);
+  const double round_trip_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (!status.ok()) return Fail(cli, "recognize " + path, status);
+  if (!overlay.empty() && !WriteBytes(overlay, response.overlay_png())) {
+    std::cerr << "afford: cannot write " << overlay << "\n";
+    return 1;
+  }
+  if (cli.json_output) {
+    json j = RecognitionJson(response);
+    j["frame"] = path;
+    j["round_trip_ms"] = round_trip_ms;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    PrintRecognitionText(path, response);
+    std::printf("  round trip %.1f ms\n", round_trip_ms);
+  }
+  return 0;
+}
+
+std::vector<std::string> FramePaths(const std::vector<std::string>& args) {
+  std::vector<std::string> out;
+  for (const std::string& a : args) {
+    if (!fs::is_directory(a)) {
+      out.push_back(a);
+      continue;
+    }
+    std::vector<std::string> in_dir;
+    for (const auto& entry : fs::directory_iterator(a)) {
+      const std::string ext = ExtensionOf(entry.path());
+      if (entry.is_regular_file() && (ext == "png" || ext == "tif" || ext == "tiff" || ext == "pcd")) {
+        in_dir.push_back(entry.path().string());
+      }
+    }
+    std::sort(in_dir.begin(), in_dir.end());
+    out.insert(out.end(), in_dir.begin(), in_dir.end());
+  }
+  return out;
+}
+
+int Stream(Cli& cli) {
+  if (cli.args.positional.size() < 2) return Usage("stream takes FRAME files or folders");
+  afford::client::FrameFileOptions files;
+  pb::RecognizeOptions options;
+  int deadline_ms = 0;
+  std::string error;
+  if (!ReadOptions(cli, files, options, deadline_ms, error)) return Usage(error);
+  const std::string overlay_dir = cli.args.Get("overlay-dir");
+  options.set_return_overlay(!overlay_dir.empty());
+  if (!overlay_dir.empty()) fs::create_directories(overlay_dir);
+  const std::vector<std::string> paths =
+      FramePaths({cli.args.positional.begin() + 1, cli.args.positional.end()});
+  if (paths.empty()) return Usage("no frames found");
+  size_t next = 0;
+  bool load_failed = false;
+  std::vector<double> round_trips;
+  auto sent_at = std::chrono::steady_clock::now();
+  const grpc::Status status = cli.client->RecognizeStream(
+      [&](pb::RecognizeRequest* request) {
+        if (next >= paths.size()) return false;
+        if (!afford::client::LoadDepthFrame(paths[next], files, request->mutable_frame(), &error)) {
+          std::cerr << "afford: " << error << "\n";
+          load_failed = true;
+          return false;
+        }
+        *request->mutable_options() = options;
+        request->set_frame_id(static_cast<int64_t>(next));
+        ++next;
+        sent_at = std::chrono::steady_clock::now();
+        return true;
+      },
+      [&](const pb::RecognizeResponse& response) {
+        const double ms = std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - sent_at).count();
+        round_trips.push_back(ms);
+        const std::string& path = paths[static_cast<size_t>(response.frame_id())];
+        if (!overlay_dir.empty()) {
+          WriteBytes((fs::path(overlay_dir) / (fs::path(path).stem().string() + "-overlay.png")).string(),
+                     response.overlay_png());
+        }
+        if (cli.json_output) {
+          json j = RecognitionJson(response);
+          j["frame"] = path;
+          j["round_trip_ms"] = ms;
+          std::cout << j.dump() << "\n";
+        } else {
+          PrintRecognitionText(path, response);
+          std::printf("  round trip %.1f ms\n", ms);
+        }
+        return true;
+      });
+  if (!status.ok()) return Fail(cli, "stream", status);
+  if (load_failed) return 2;
+  std::vector<double> sorted = round_trips;
+  std::sort(sorted.begin(), sorted.end());
+  if (!sorted.empty()) {
+    std::fprintf(stderr, "afford: %zu frames, median round trip %.1f ms, max %.1f ms\n",
+                 sorted.size(), sorted[sorted.size() / 2], sorted.back());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Cli cli;
+  std::string error;
+  if (!afford::client::ParseCliArgs(argc, argv, {"json", "help"}, cli.args, error)) {
+    return Usage(error);
+  }
+  if (cli.args.Has("help") || cli.args.positional.empty()) {
+    std::cout << kUsage;
+    return cli.args.positional.empty() && !cli.args.Has("help") ? 2 : 0;
+  }
+  cli.json_output = cli.args.Has("json");
+  afford::client::ClientOptions options;
+  const char* env_server = std::getenv("AFFORD_SERVER");
+  options.server = cli.args.Get("server", env_server && *env_server ? env_server : options.server);
+  options.deadline_s = 60;
+  cli.client = std::make_unique<AffordanceClient>(options);
+  const std::string& command = cli.args.positional[0];
+  if (command == "recognize") return Recognize(cli);
+  if (command == "stream") return Stream(cli);
+  return Usage("unknown command '" + command + "'");
+}
