@@ -8,6 +8,7 @@ add_library(afford_core STATIC
   mesh.cc
   mesh_io.cc
   model_analysis.cc
+  point_alignment.cc
   pose_descriptors.cc
   pose_render.cc
   procedural_meshes.cc
@@ -16,6 +17,7 @@ add_library(afford_core STATIC
   scene_segmentation.cc
   stable_poses.cc
   surface_sampling.cc
+  synthetic_scene.cc
   view_recognition.cc
 )
 add_library(afford::core ALIAS afford_core)

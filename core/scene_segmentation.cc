@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 #include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
@@ -10,11 +11,10 @@
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/point_alignment.h"
 
 namespace afford {
 namespace {
@@ -106,7 +106,8 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   }
   out.plane = plane;
 
-  // The table's outline: convex hull of its inliers in plane coordinates.
+  // The table's outline: convex hull of its inliers in plane coordinates (on the RANSAC
+  // sample's grid: the hull of every inlier pixel is the same up to a pixel, at 9x the cost).
   const Eigen::Vector3f u = plane.normal.unitOrthogonal();
   const Eigen::Vector3f v = plane.normal.cross(u);
   std::vector<cv::Point2f> table_2d;
@@ -116,46 +117,78 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
       continue;
     }
     out.labels[i] = 0;
-    table_2d.emplace_back(u.dot(p), v.dot(p));
+    const int x = static_cast<int>(i % cloud.width_px), y = static_cast<int>(i / cloud.width_px);
+    if (x % step == 0 && y % step == 0) table_2d.emplace_back(u.dot(p), v.dot(p));
   }
   std::vector<cv::Point2f> outline;
   cv::convexHull(table_2d, outline);
 
-  pcl::PointCloud<pcl::PointXYZ>::Ptr above(new pcl::PointCloud<pcl::PointXYZ>);
-  std::vector<int> above_pixel;
+  // Points above the table, gathered into voxels of half the cluster tolerance:
+  // clustering and the outline test run on one point per voxel, not per pixel (a 640 x 480
+  // frame has tens of thousands of object pixels), and every pixel takes its voxel's cluster.
+  const float voxel = static_cast<float>(options.cluster_tolerance_m / 2);
+  std::unordered_map<uint64_t, int> voxel_of_key;
+  std::vector<int> voxel_of_pixel(pixels, -1);
+  std::vector<Eigen::Vector3f> above;  // one point per voxel
+  std::vector<int> voxel_pixels;  // pixels per voxel
+  auto key_of = [voxel](const Eigen::Vector3f& p) {
+    const auto cell = [voxel](float c) {
+      return static_cast<uint64_t>(static_cast<int64_t>(std::floor(c / voxel)) + (1 << 20)) &
+             0x1fffff;
+    };
+    return cell(p.x()) | (cell(p.y()) << 21) | (cell(p.z()) << 42);
+  };
   for (size_t i = 0; i < pixels; ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
     if (!std::isfinite(p.z())) continue;
     const float h = plane.SignedDistance(p);
     if (h < options.min_height_m || h > options.max_height_m) continue;
+    auto [it, added] = voxel_of_key.emplace(key_of(p), static_cast<int>(above.size()));
+    if (added) {
+      above.push_back(p);
+      voxel_pixels.push_back(0);
+    }
+    voxel_of_pixel[i] = it->second;
+    ++voxel_pixels[it->second];
+  }
+  // Voxels outside the table's outline (beyond the margin) are not on the table.
+  std::vector<Eigen::Vector3f> kept;
+  std::vector<int> kept_voxel;
+  for (size_t k = 0; k < above.size(); ++k) {
+    const Eigen::Vector3f& p = above[k];
     const double inside = cv::pointPolygonTest(outline, cv::Point2f(u.dot(p), v.dot(p)), true);
     if (inside < -options.outline_margin_m) continue;
-    above->push_back({p.x(), p.y(), p.z()});
-    above_pixel.push_back(static_cast<int>(i));
+    kept.push_back(p);
+    kept_voxel.push_back(static_cast<int>(k));
   }
-  if (above->empty()) return out;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  tree->setInputCloud(above);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> clustering;
-  clustering.setClusterTolerance(options.cluster_tolerance_m);
-  clustering.setMinClusterSize(options.min_cluster_points);
-  clustering.setMaxClusterSize(static_cast<int>(above->size()));
-  clustering.setSearchMethod(tree);
-  clustering.setInputCloud(above);
-  std::vector<pcl::PointIndices> clusters;
-  clustering.extract(clusters);
-  std::sort(clusters.begin(), clusters.end(), [](const auto& a, const auto& b) {
-    return a.indices.size() > b.indices.size();
+  if (kept.empty()) return out;
+  const std::vector<int> voxel_cluster =
+      ClusterByDistance(kept, static_cast<float>(options.cluster_tolerance_m));
+  const int cluster_count =
+      voxel_cluster.empty() ? 0 : *std::max_element(voxel_cluster.begin(), voxel_cluster.end()) + 1;
+  // Clusters of pixels, the small ones dropped, largest first.
+  std::vector<int> cluster_of_voxel(above.size(), -1);
+  std::vector<int> pixel_count(cluster_count, 0);
+  for (size_t j = 0; j < kept.size(); ++j) {
+    cluster_of_voxel[kept_voxel[j]] = voxel_cluster[j];
+    pixel_count[voxel_cluster[j]] += voxel_pixels[kept_voxel[j]];
+  }
+  std::vector<std::pair<int, int>> sizes;  // pixels, voxel cluster
+  for (int c = 0; c < cluster_count; ++c) {
+    if (pixel_count[c] >= options.min_cluster_points) sizes.emplace_back(pixel_count[c], c);
+  }
+  std::sort(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
   });
-  for (size_t k = 0; k < clusters.size(); ++k) {
-    std::vector<int> members;
-    members.reserve(clusters[k].indices.size());
-    for (int j : clusters[k].indices) {
-      members.push_back(above_pixel[j]);
-      out.labels[above_pixel[j]] = static_cast<int>(k) + 1;
-    }
-    std::sort(members.begin(), members.end());
-    out.clusters.push_back(std::move(members));
+  std::vector<int> rank_of_cluster(cluster_count, -1);
+  for (size_t r = 0; r < sizes.size(); ++r) rank_of_cluster[sizes[r].second] = static_cast<int>(r);
+  out.clusters.assign(sizes.size(), {});
+  for (size_t i = 0; i < pixels; ++i) {
+    if (voxel_of_pixel[i] < 0) continue;
+    const int c = cluster_of_voxel[voxel_of_pixel[i]];
+    if (c < 0 || rank_of_cluster[c] < 0) continue;
+    out.labels[i] = rank_of_cluster[c] + 1;
+    out.clusters[rank_of_cluster[c]].push_back(static_cast<int>(i));  // pixel order: sorted
   }
   return out;
 }

@@ -13,16 +13,15 @@
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/vfh.h>
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/recognition/crh_alignment.h>
-#include <pcl/registration/icp.h>
-#include <pcl/registration/transformation_estimation_2D.h>
 #include <pcl/search/kdtree.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/point_alignment.h"
 #include "core/procedural_meshes.h"
+#include "core/status_macros.h"
 #include "core/rasterizer.h"
 
 namespace afford {
@@ -213,34 +212,6 @@ struct Neighbour {
   int model, view, signature;
   double distance;
 };
-
-// F-score of the scene points explained by the model view and the view points explained by
-// the scene, within `inlier_m`.
-double VerificationScore(const Cloud::Ptr& scene, const Cloud::Ptr& model, double inlier_m,
-                         double* rmse) {
-  if (scene->empty() || model->empty()) return 0;
-  pcl::KdTreeFLANN<pcl::PointXYZ> scene_tree, model_tree;
-  scene_tree.setInputCloud(scene);
-  model_tree.setInputCloud(model);
-  std::vector<int> index(1);
-  std::vector<float> sq(1);
-  const float limit = static_cast<float>(inlier_m * inlier_m);
-  int scene_in = 0, model_in = 0;
-  double sum = 0;
-  for (const auto& p : *scene) {
-    if (model_tree.nearestKSearch(p, 1, index, sq) > 0 && sq[0] <= limit) {
-      ++scene_in;
-      sum += sq[0];
-    }
-  }
-  for (const auto& p : *model) {
-    if (scene_tree.nearestKSearch(p, 1, index, sq) > 0 && sq[0] <= limit) ++model_in;
-  }
-  *rmse = scene_in > 0 ? std::sqrt(sum / scene_in) : std::numeric_limits<double>::infinity();
-  const double precision = static_cast<double>(model_in) / model->size();
-  const double recall = static_cast<double>(scene_in) / scene->size();
-  return precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
-}
 
 }  // namespace
 
@@ -447,9 +418,49 @@ absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const View
   return out;
 }
 
+namespace {
+
+struct Candidate {
+  int model = -1, view = -1;
+  Eigen::Isometry3f scene_from_view = Eigen::Isometry3f::Identity();
+  double overlap = 0;
+};
+
+std::vector<Eigen::Vector3f> Transformed(const std::vector<Eigen::Vector3f>& points,
+                                         const Eigen::Isometry3f& t) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(points.size());
+  for (const Eigen::Vector3f& p : points) out.push_back(t * p);
+  return out;
+}
+
+// The roll-aligned poses of one neighbour view onto the cluster (view frame -> scene).
+std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignature& mine,
+                                              const ModelView& view, const ViewSignature& theirs) {
+  pcl::PointCloud<pcl::Histogram<90>> crh_scene(1, 1), crh_view(1, 1);
+  std::copy(mine.roll_histogram.begin(), mine.roll_histogram.end(), crh_scene[0].histogram);
+  std::copy(theirs.roll_histogram.begin(), theirs.roll_histogram.end(), crh_view[0].histogram);
+  pcl::CRHAlignment<pcl::PointXYZ, 90> alignment;
+  // CRHAlignment keeps the clouds but aligns from the histograms and centroids alone.
+  Cloud::Ptr view_cloud = ToCloud(view.points);
+  alignment.setInputAndTargetView(scene, view_cloud);
+  Eigen::Vector3f c_scene = mine.centroid, c_view = theirs.centroid;
+  alignment.setInputAndTargetCentroids(c_scene, c_view);
+  alignment.align(crh_scene, crh_view);
+  std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> rolls;
+  alignment.getTransforms(rolls);  // cluster -> view: inverted below
+  std::vector<Eigen::Isometry3f> out;
+  for (const Eigen::Matrix4f& r : rolls) out.emplace_back(Eigen::Matrix4f(r.inverse()));
+  if (out.empty()) out.push_back(Eigen::Isometry3f(Eigen::Translation3f(c_scene - c_view)));
+  return out;
+}
+
+}  // namespace
+
 absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-    const std::vector<RecognitionModel>& models, const RecognitionOptions& options) {
+    const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
+    RecognitionTimings* timings) {
   const int kind = static_cast<int>(options.descriptor);
   for (const RecognitionModel& m : models) {
     if (m.views == nullptr || m.views->views.empty()) {
@@ -465,29 +476,35 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     }
     return absl::OkStatus();
   };
-  std::vector<ObjectHypothesis> out;
-  for (size_t c = 0; c < segmentation.clusters.size(); ++c) {
-    if (absl::Status s = check_budget(); !s.ok()) return s;
+
+  // One cluster: describe, match, roll-align, keep the best overlaps, ICP, verify, set down.
+  auto recognise = [&](size_t c, RecognitionTimings& t) -> absl::StatusOr<std::optional<ObjectHypothesis>> {
+    RETURN_IF_ERROR(check_budget());
+    auto stage = std::chrono::steady_clock::now();
     std::vector<Eigen::Vector3f> points;
     for (int pixel : segmentation.clusters[c]) points.push_back(cloud.points[pixel]);
     Cloud::Ptr scene = Downsample(ToCloud(points), options.views.voxel_m);
+    std::vector<Eigen::Vector3f> scene_points;
+    scene_points.reserve(scene->size());
+    for (const auto& p : *scene) scene_points.emplace_back(p.x, p.y, p.z);
+    const NearestPoints scene_index(scene_points);
     // Only the descriptor asked for: the cluster is described once per request.
     const auto scene_signatures = Describe(scene, options.views, {options.descriptor});
     const std::vector<ViewSignature>& mine = scene_signatures[kind];
-    if (mine.empty()) continue;
+    t.describe_s += SecondsSince(stage);
+    if (mine.empty()) return std::optional<ObjectHypothesis>();
 
-    ObjectHypothesis best;
-    Cloud::Ptr best_view;               // the best hypothesis's view points, in the scene
-    Eigen::Matrix4f best_scene_from_view = Eigen::Matrix4f::Identity();
-    const ModelView* best_model_view = nullptr;
-    for (size_t si = 0; si < mine.size(); ++si) {
+    stage = std::chrono::steady_clock::now();
+    std::vector<Candidate> candidates;
+    const float overlap_sq = 0.015f * 0.015f;
+    for (const ViewSignature& signature : mine) {
       std::vector<Neighbour> neighbours;
       for (size_t m = 0; m < models.size(); ++m) {
         for (size_t v = 0; v < models[m].views->views.size(); ++v) {
           const auto& theirs = models[m].views->views[v].signatures[kind];
           for (size_t ti = 0; ti < theirs.size(); ++ti) {
             neighbours.push_back({static_cast<int>(m), static_cast<int>(v), static_cast<int>(ti),
-                                  L1(mine[si].histogram, theirs[ti].histogram)});
+                                  L1(signature.histogram, theirs[ti].histogram)});
           }
         }
       }
@@ -495,126 +512,132 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       std::partial_sort(neighbours.begin(), neighbours.begin() + k, neighbours.end(),
                         [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
       for (size_t n = 0; n < k; ++n) {
-        if (absl::Status s = check_budget(); !s.ok()) return s;
         const ModelView& view = models[neighbours[n].model].views->views[neighbours[n].view];
-        const ViewSignature& theirs = view.signatures[kind][neighbours[n].signature];
-        // Roll about the viewing axis from the CRHs; the view's centroid onto the cluster's.
-        pcl::PointCloud<pcl::Histogram<90>> crh_scene(1, 1), crh_view(1, 1);
-        std::copy(mine[si].roll_histogram.begin(), mine[si].roll_histogram.end(),
-                  crh_scene[0].histogram);
-        std::copy(theirs.roll_histogram.begin(), theirs.roll_histogram.end(), crh_view[0].histogram);
-        Cloud::Ptr view_cloud = ToCloud(view.points);
-        pcl::CRHAlignment<pcl::PointXYZ, 90> alignment;
-        // Roll and centroids only: CRHAlignment keeps the views but aligns from the histograms.
-        alignment.setInputAndTargetView(scene, view_cloud);
-        Eigen::Vector3f c_scene = mine[si].centroid, c_view = theirs.centroid;
-        alignment.setInputAndTargetCentroids(c_scene, c_view);
-        alignment.align(crh_scene, crh_view);
-        std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> rolls;
-        alignment.getTransforms(rolls);  // cluster -> view: inverted below
-        for (Eigen::Matrix4f& r : rolls) r = Eigen::Matrix4f(r.inverse());
-        if (rolls.empty()) {
-          Eigen::Matrix4f shift = Eigen::Matrix4f::Identity();
-          shift.topRightCorner<3, 1>() = c_scene - c_view;
-          rolls.push_back(shift);
-        }
-        for (const Eigen::Matrix4f& roll : rolls) {
-          Cloud::Ptr moved(new Cloud);
-          pcl::transformPointCloud(*view_cloud, *moved, roll);
-          pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-          icp.setInputSource(moved);
-          icp.setInputTarget(scene);
-          icp.setMaximumIterations(options.icp_iterations);
-          icp.setMaxCorrespondenceDistance(0.02);
-          icp.setTransformationEpsilon(1e-8);
-          Cloud aligned;
-          icp.align(aligned);
-          if (!icp.hasConverged()) continue;
-          const Eigen::Matrix4f scene_from_view = icp.getFinalTransformation() * roll;
-          Cloud::Ptr final_view(new Cloud);
-          pcl::transformPointCloud(*view_cloud, *final_view, scene_from_view);
-          double rmse = 0;
-          const double score = VerificationScore(scene, final_view, options.inlier_distance_m, &rmse);
-          if (score > best.score) {
-            best.score = score;
-            best.rmse_m = rmse;
-            best.model = neighbours[n].model;
-            best.cluster = static_cast<int>(c);
-            Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-            t.matrix() = scene_from_view.cast<double>();
-            best.camera_from_object = t * view.camera_from_model;
-            best_view = final_view;
-            best_scene_from_view = scene_from_view;
-            best_model_view = &view;
-          }
+        const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
+        for (const Eigen::Isometry3f& roll :
+             RollAlignments(scene, signature, view, view.signatures[kind][neighbours[n].signature])) {
+          Candidate candidate{neighbours[n].model, neighbours[n].view, roll, 0};
+          int near = 0;
+          for (const Eigen::Vector3f& p : probe) near += scene_index.Nearest(roll * p, overlap_sq, nullptr) >= 0;
+          candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
+          candidates.push_back(candidate);
         }
       }
     }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.overlap > b.overlap; });
+    if (static_cast<int>(candidates.size()) > options.max_icp_hypotheses) {
+      candidates.resize(options.max_icp_hypotheses);
+    }
+    t.match_s += SecondsSince(stage);
+
+    ObjectHypothesis best;
+    const Candidate* best_candidate = nullptr;
+    Eigen::Isometry3f best_scene_from_view = Eigen::Isometry3f::Identity();
+    IcpOptions icp;
+    icp.iterations = options.icp_iterations;
+    icp.max_distance_m = 0.02f;
+    for (const Candidate& candidate : candidates) {
+      RETURN_IF_ERROR(check_budget());
+      stage = std::chrono::steady_clock::now();
+      ++t.hypotheses;
+      const ModelView& view = models[candidate.model].views->views[candidate.view];
+      const IcpResult aligned =
+          AlignIcp(Subsample(view.points, options.icp_points), scene_index, candidate.scene_from_view, icp);
+      t.align_s += SecondsSince(stage);
+      if (!aligned.converged) continue;
+      stage = std::chrono::steady_clock::now();
+      const Verification v = VerifyAlignment(
+          scene_index, Transformed(view.points, aligned.target_from_source), options.inlier_distance_m);
+      t.verify_s += SecondsSince(stage);
+      if (v.score > best.score) {
+        best.score = v.score;
+        best.rmse_m = v.rmse_m;
+        best.model = candidate.model;
+        best.cluster = static_cast<int>(c);
+        best.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+        best_candidate = &candidate;
+        best_scene_from_view = aligned.target_from_source;
+      }
+    }
+
     // Objects on a table rest in stable poses: try the best hypothesis set down in the nearest
-    // ones (turned about the cluster's centroid so the pose's up meets the table normal).
-    if (best_view != nullptr && !models[best.model].stable_ups.empty()) {
+    // ones (turned about its centroid so the pose's up meets the table normal), refined by
+    // planar ICP so that it stays in the pose it was set down in (a round body would otherwise
+    // roll off it under ICP).
+    stage = std::chrono::steady_clock::now();
+    if (best_candidate != nullptr && !models[best.model].stable_ups.empty()) {
+      const ModelView& view = models[best.model].views->views[best_candidate->view];
+      const std::vector<Eigen::Vector3f> placed = Transformed(view.points, best_scene_from_view);
+      Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+      for (const auto& p : placed) pivot += p.cast<double>();
+      pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
       const Eigen::Vector3d normal = segmentation.plane.normal.cast<double>();
-      Eigen::Vector4f c4;
-      pcl::compute3DCentroid(*best_view, c4);
-      const Eigen::Vector3d pivot = c4.head<3>().cast<double>();
-      std::vector<std::pair<double, Eigen::Vector3d>> candidates;
+      std::vector<std::pair<double, Eigen::Vector3d>> turns;
       for (const Eigen::Vector3d& up : models[best.model].stable_ups) {
         const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
         const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
-        if (angle < 45.0 * M_PI / 180) candidates.emplace_back(angle, seen);
+        if (angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
       }
-      std::sort(candidates.begin(), candidates.end(),
+      std::sort(turns.begin(), turns.end(),
                 [](const auto& a, const auto& b) { return a.first < b.first; });
-      if (candidates.size() > 3) candidates.resize(3);
+      if (turns.size() > 3) turns.resize(3);
       const double physical_slack = 0.03;
-      // A frame with z along the table normal (origin at the camera).
-      Eigen::Matrix4f table_from_camera = Eigen::Matrix4f::Identity();
-      table_from_camera.topLeftCorner<3, 3>() =
-          Eigen::Quaternionf::FromTwoVectors(segmentation.plane.normal, Eigen::Vector3f::UnitZ())
-              .toRotationMatrix();
+      IcpOptions planar = icp;
+      planar.max_distance_m = 0.01f;
+      planar.plane_normal = segmentation.plane.normal;
+      const std::vector<Eigen::Vector3f> icp_points = Subsample(view.points, options.icp_points);
       ObjectHypothesis settled = best;
       settled.score = -1;
-      for (const auto& [angle, seen] : candidates) {
-        if (absl::Status s = check_budget(); !s.ok()) return s;
+      for (const auto& [angle, seen] : turns) {
+        RETURN_IF_ERROR(check_budget());
         Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
         turn.linear() = Eigen::Quaterniond::FromTwoVectors(seen, normal).toRotationMatrix();
         turn.translation() = pivot - turn.linear() * pivot;
-        // Refine in the table's frame with ICP restricted to the plane (x, y and yaw), so the
-        // object stays in the stable pose it was set down in (a round body would otherwise
-        // roll off it under ICP).
-        const Eigen::Matrix4f start = turn.matrix().cast<float>() * best_scene_from_view;
-        Cloud::Ptr view_cloud = ToCloud(best_model_view->points);
-        Cloud::Ptr moved(new Cloud), scene_on_table(new Cloud);
-        pcl::transformPointCloud(*view_cloud, *moved, table_from_camera * start);
-        pcl::transformPointCloud(*scene, *scene_on_table, table_from_camera);
-        pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-        icp.setTransformationEstimation(
-            pcl::make_shared<pcl::registration::TransformationEstimation2D<pcl::PointXYZ,
-                                                                           pcl::PointXYZ>>());
-        icp.setInputSource(moved);
-        icp.setInputTarget(scene_on_table);
-        icp.setMaximumIterations(options.icp_iterations);
-        icp.setMaxCorrespondenceDistance(0.01);
-        Cloud aligned;
-        icp.align(aligned);
-        if (!icp.hasConverged()) continue;
-        const Eigen::Matrix4f scene_from_view =
-            table_from_camera.inverse() * icp.getFinalTransformation() * table_from_camera * start;
-        Cloud::Ptr final_view(new Cloud);
-        pcl::transformPointCloud(*view_cloud, *final_view, scene_from_view);
-        double rmse = 0;
-        const double score = VerificationScore(scene, final_view, options.inlier_distance_m, &rmse);
-        if (score > settled.score) {
-          settled.score = score;
-          settled.rmse_m = rmse;
-          Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-          t.matrix() = scene_from_view.cast<double>();
-          settled.camera_from_object = t * best_model_view->camera_from_model;
+        const Eigen::Isometry3f start = turn.cast<float>() * best_scene_from_view;
+        const IcpResult aligned = AlignIcp(icp_points, scene_index, start, planar);
+        if (!aligned.converged) continue;
+        const Verification v = VerifyAlignment(
+            scene_index, Transformed(view.points, aligned.target_from_source), options.inlier_distance_m);
+        if (v.score > settled.score) {
+          settled.score = v.score;
+          settled.rmse_m = v.rmse_m;
+          settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
         }
       }
       if (settled.score >= best.score - physical_slack) best = settled;
     }
-    if (best.model >= 0 && best.score >= options.min_score) out.push_back(best);
+    t.set_down_s += SecondsSince(stage);
+    if (best.model >= 0 && best.score >= options.min_score) return std::optional<ObjectHypothesis>(best);
+    return std::optional<ObjectHypothesis>();
+  };
+
+  const size_t count = segmentation.clusters.size();
+  std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>> found(count, std::optional<ObjectHypothesis>());
+  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(count)));
+  std::vector<RecognitionTimings> per_thread(threads);
+  std::atomic<size_t> next{0};
+  auto work = [&](int thread) {
+    for (size_t c = next++; c < count; c = next++) found[c] = recognise(c, per_thread[thread]);
+  };
+  std::vector<std::thread> workers;
+  for (int i = 1; i < threads; ++i) workers.emplace_back(work, i);
+  work(0);
+  for (std::thread& w : workers) w.join();
+  if (timings != nullptr) {
+    for (const RecognitionTimings& t : per_thread) {
+      timings->describe_s += t.describe_s;
+      timings->match_s += t.match_s;
+      timings->align_s += t.align_s;
+      timings->verify_s += t.verify_s;
+      timings->set_down_s += t.set_down_s;
+      timings->hypotheses += t.hypotheses;
+    }
+  }
+  std::vector<ObjectHypothesis> out;
+  for (auto& f : found) {
+    if (!f.ok()) return f.status();
+    if (f->has_value()) out.push_back(**f);
   }
   std::sort(out.begin(), out.end(),
             [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });

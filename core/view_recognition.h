@@ -83,11 +83,16 @@ struct RecognitionOptions {
   ViewDescriptor descriptor = ViewDescriptor::kCvfh;
   int k_neighbours = 5;
   int icp_iterations = 25;
+  // Of the k neighbours' roll-aligned poses, only the best this many by a coarse overlap
+  // check go on to ICP and verification (ICP dominated recognition time).
+  int max_icp_hypotheses = 6;
+  int icp_points = 300;  // view points ICP uses (all are used for verification)
   double inlier_distance_m = 0.008;
   double min_score = 0.45;  // below this a cluster stays unrecognised
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED
+  int threads = 2;                   // clusters are recognised in parallel
 };
 
 struct ObjectHypothesis {
@@ -106,11 +111,18 @@ struct RecognitionModel {
   std::vector<Eigen::Vector3d> stable_ups;
 };
 
+// Where RecognizeClusters spent its time, in seconds.
+struct RecognitionTimings {
+  double describe_s = 0, match_s = 0, align_s = 0, verify_s = 0, set_down_s = 0;
+  int hypotheses = 0;  // ICP runs
+};
+
 // One hypothesis per recognised cluster, best score first. DEADLINE_EXCEEDED or CANCELLED
 // when the options say so; INVALID_ARGUMENT when a model has no views.
 absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-    const std::vector<RecognitionModel>& models, const RecognitionOptions& options);
+    const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
+    RecognitionTimings* timings = nullptr);
 
 // The stable pose the recognised object rests in: the one whose up vector (model frame) is
 // closest to the table normal seen from the object, if within `max_angle_deg`.

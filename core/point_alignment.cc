@@ -1,0 +1,194 @@
+#include "core/point_alignment.h"
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Dense>
+#include <nanoflann.hpp>
+
+namespace afford {
+
+// nanoflann reads the points through this adaptor.
+struct PointsAdaptor {
+  const std::vector<Eigen::Vector3f>* points;
+  size_t kdtree_get_point_count() const { return points->size(); }
+  float kdtree_get_pt(size_t i, size_t dim) const { return (*points)[i][static_cast<int>(dim)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const { return false; }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>,
+                                                 PointsAdaptor, 3, uint32_t>;
+
+struct NearestPoints::Index {
+  PointsAdaptor adaptor;
+  Tree tree;
+  explicit Index(const std::vector<Eigen::Vector3f>* points)
+      : adaptor{points}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
+};
+
+NearestPoints::NearestPoints(std::vector<Eigen::Vector3f> points) : points_(std::move(points)) {
+  if (!points_.empty()) index_ = std::make_unique<Index>(&points_);
+}
+
+NearestPoints::~NearestPoints() = default;
+
+int NearestPoints::Nearest(const Eigen::Vector3f& query, float max_sq, float* sq) const {
+  if (!index_) return -1;
+  uint32_t index = 0;
+  float distance = std::numeric_limits<float>::max();
+  nanoflann::KNNResultSet<float, uint32_t> result(1);
+  result.init(&index, &distance);
+  index_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  if (distance > max_sq) return -1;
+  if (sq != nullptr) *sq = distance;
+  return static_cast<int>(index);
+}
+
+void NearestPoints::WithinRadius(const Eigen::Vector3f& query, float radius_sq,
+                                 std::vector<int>& out) const {
+  out.clear();
+  if (!index_) return;
+  std::vector<std::pair<uint32_t, float>> matches;
+  index_->tree.radiusSearch(query.data(), radius_sq, matches, nanoflann::SearchParams(32, 0, false));
+  for (const auto& [index, distance] : matches) out.push_back(static_cast<int>(index));
+}
+
+std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m) {
+  std::vector<int> cluster(points.size(), -1);
+  const NearestPoints index(points);
+  const float radius_sq = tolerance_m * tolerance_m;
+  std::vector<int> frontier, near;
+  int clusters = 0;
+  for (size_t seed = 0; seed < points.size(); ++seed) {
+    if (cluster[seed] >= 0) continue;
+    cluster[seed] = clusters;
+    frontier.assign(1, static_cast<int>(seed));
+    while (!frontier.empty()) {
+      const int p = frontier.back();
+      frontier.pop_back();
+      index.WithinRadius(points[p], radius_sq, near);
+      for (int q : near) {
+        if (cluster[q] >= 0) continue;
+        cluster[q] = clusters;
+        frontier.push_back(q);
+      }
+    }
+    ++clusters;
+  }
+  return cluster;
+}
+
+std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& points, size_t max_points) {
+  if (points.size() <= max_points || max_points == 0) return points;
+  const size_t stride = (points.size() + max_points - 1) / max_points;
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(max_points);
+  for (size_t i = 0; i < points.size(); i += stride) out.push_back(points[i]);
+  return out;
+}
+
+namespace {
+
+// The rigid motion (rotation about `normal` and translation across it) that best maps `from`
+// onto `to`: 2-D Procrustes in a frame whose z is the normal.
+Eigen::Isometry3f PlanarFit(const std::vector<Eigen::Vector3f>& from,
+                            const std::vector<Eigen::Vector3f>& to, const Eigen::Vector3f& normal) {
+  const Eigen::Matrix3f plane_from_camera =
+      Eigen::Quaternionf::FromTwoVectors(normal, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  Eigen::Vector2f mean_from = Eigen::Vector2f::Zero(), mean_to = Eigen::Vector2f::Zero();
+  for (size_t i = 0; i < from.size(); ++i) {
+    mean_from += (plane_from_camera * from[i]).head<2>();
+    mean_to += (plane_from_camera * to[i]).head<2>();
+  }
+  mean_from /= static_cast<float>(from.size());
+  mean_to /= static_cast<float>(from.size());
+  double sxx = 0, sxy = 0;  // sum of dot and cross products of the centred pairs
+  for (size_t i = 0; i < from.size(); ++i) {
+    const Eigen::Vector2f a = (plane_from_camera * from[i]).head<2>() - mean_from;
+    const Eigen::Vector2f b = (plane_from_camera * to[i]).head<2>() - mean_to;
+    sxx += a.dot(b);
+    sxy += a.x() * b.y() - a.y() * b.x();
+  }
+  const float angle = static_cast<float>(std::atan2(sxy, sxx));
+  const Eigen::Matrix2f r = Eigen::Rotation2Df(angle).toRotationMatrix();
+  Eigen::Isometry3f in_plane = Eigen::Isometry3f::Identity();
+  in_plane.linear().topLeftCorner<2, 2>() = r;
+  in_plane.translation().head<2>() = mean_to - r * mean_from;
+  Eigen::Isometry3f to_plane = Eigen::Isometry3f::Identity();
+  to_plane.linear() = plane_from_camera;
+  return to_plane.inverse() * in_plane * to_plane;
+}
+
+}  // namespace
+
+IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoints& target,
+                   const Eigen::Isometry3f& start, const IcpOptions& options) {
+  IcpResult result;
+  result.target_from_source = start;
+  const float max_sq = options.max_distance_m * options.max_distance_m;
+  std::vector<Eigen::Vector3f> from, to;
+  from.reserve(source.size());
+  to.reserve(source.size());
+  for (int it = 0; it < options.iterations; ++it) {
+    from.clear();
+    to.clear();
+    for (const Eigen::Vector3f& p : source) {
+      const Eigen::Vector3f moved = result.target_from_source * p;
+      const int j = target.Nearest(moved, max_sq, nullptr);
+      if (j < 0) continue;
+      from.push_back(moved);
+      to.push_back(target.points()[j]);
+    }
+    result.iterations = it + 1;
+    result.correspondences = static_cast<int>(from.size());
+    if (from.size() < 3) {
+      result.converged = false;
+      return result;
+    }
+    Eigen::Isometry3f step = Eigen::Isometry3f::Identity();
+    if (options.plane_normal) {
+      step = PlanarFit(from, to, options.plane_normal->normalized());
+    } else {
+      const Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> a(from[0].data(), 3,
+                                                                        static_cast<Eigen::Index>(from.size()));
+      const Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> b(to[0].data(), 3,
+                                                                        static_cast<Eigen::Index>(to.size()));
+      step.matrix() = Eigen::umeyama(a, b, false);
+    }
+    result.target_from_source = step * result.target_from_source;
+    // How far the step moves a point at the correspondences' spread: small means done.
+    const double moved = (step.matrix() - Eigen::Matrix4f::Identity()).squaredNorm();
+    if (moved < options.epsilon) break;
+  }
+  result.converged = true;
+  return result;
+}
+
+Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen::Vector3f>& model,
+                             double inlier_m) {
+  Verification v;
+  if (scene.points().empty() || model.empty()) return v;
+  const float limit = static_cast<float>(inlier_m * inlier_m);
+  int model_in = 0;
+  for (const Eigen::Vector3f& p : model) {
+    if (scene.Nearest(p, limit, nullptr) >= 0) ++model_in;
+  }
+  const NearestPoints model_points(model);
+  int scene_in = 0;
+  double sum = 0;
+  for (const Eigen::Vector3f& p : scene.points()) {
+    float sq = 0;
+    if (model_points.Nearest(p, limit, &sq) >= 0) {
+      ++scene_in;
+      sum += sq;
+    }
+  }
+  v.rmse_m = scene_in > 0 ? std::sqrt(sum / scene_in) : std::numeric_limits<double>::infinity();
+  const double precision = static_cast<double>(model_in) / model.size();
+  const double recall = static_cast<double>(scene_in) / scene.points().size();
+  v.score = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
+  return v;
+}
+
+}  // namespace afford

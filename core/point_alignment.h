@@ -1,0 +1,71 @@
+#pragma once
+// Nearest-point queries, rigid ICP and a verification score for small clouds (an object's
+// cluster, a model view): the inner loop of recognition and pose refinement. A nanoflann
+// k-d tree answers a query in well under a microsecond, several times faster than PCL's FLANN
+// wrapper, which dominated recognition time when it was used here (README, "Speed").
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace afford {
+
+class NearestPoints {
+ public:
+  explicit NearestPoints(std::vector<Eigen::Vector3f> points);
+  ~NearestPoints();
+  NearestPoints(const NearestPoints&) = delete;
+  NearestPoints& operator=(const NearestPoints&) = delete;
+
+  // The nearest point's index, or -1 when none lies within sqrt(max_sq); `sq` gets its
+  // squared distance.
+  int Nearest(const Eigen::Vector3f& query, float max_sq, float* sq) const;
+  // Indices of every point within sqrt(radius_sq), unordered.
+  void WithinRadius(const Eigen::Vector3f& query, float radius_sq, std::vector<int>& out) const;
+  const std::vector<Eigen::Vector3f>& points() const { return points_; }
+
+ private:
+  struct Index;
+  std::vector<Eigen::Vector3f> points_;
+  std::unique_ptr<Index> index_;
+};
+
+struct IcpOptions {
+  int iterations = 30;
+  float max_distance_m = 0.02f;  // correspondences farther apart are ignored
+  double epsilon = 1e-7;         // stop when a step moves points less than this (metres, squared)
+  // Planar ICP: only rotation about this normal and translation across it (an object that
+  // rests on a table slides and turns on it, it does not tilt).
+  std::optional<Eigen::Vector3f> plane_normal;
+};
+
+struct IcpResult {
+  Eigen::Isometry3f target_from_source = Eigen::Isometry3f::Identity();
+  bool converged = false;  // at least 3 correspondences in the last step
+  int iterations = 0;
+  int correspondences = 0;
+};
+
+// Aligns `source` (its own frame) onto the target's points, starting from `start`.
+IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoints& target,
+                   const Eigen::Isometry3f& start, const IcpOptions& options);
+
+struct Verification {
+  double score = 0;    // F-score of scene points explained and model points explaining
+  double rmse_m = 0;   // of the explained scene points
+};
+
+// `model` points already in the scene frame.
+Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen::Vector3f>& model,
+                             double inlier_m);
+
+// Euclidean clustering: points closer than `tolerance_m` (directly or through others) share a
+// cluster. Returns each point's cluster, 0..clusters-1, numbered by first point.
+std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m);
+
+// Every n-th point, so that at most `max_points` remain.
+std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& points, size_t max_points);
+
+}  // namespace afford
