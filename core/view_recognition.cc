@@ -6,11 +6,10 @@
 #include <limits>
 #include <thread>
 
+#include <Eigen/Eigenvalues>
 #include <pcl/common/centroid.h>
 #include <pcl/features/crh.h>
-#include <pcl/features/cvfh.h>
 #include <pcl/features/esf.h>
-#include <pcl/features/normal_3d.h>
 #include <pcl/features/vfh.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
@@ -47,28 +46,77 @@ Cloud::Ptr Downsample(const Cloud::Ptr& cloud, double voxel_m) {
   return out;
 }
 
-// Normals towards the camera at the origin; points whose normal is undefined are dropped.
-void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m) {
-  normals.reset(new Normals);
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  estimation.setInputCloud(cloud);
-  estimation.setSearchMethod(tree);
-  estimation.setRadiusSearch(radius_m);
-  estimation.setViewPoint(0, 0, 0);
-  estimation.compute(*normals);
+// Normals towards the camera at the origin, by PCA over a radius (nanoflann: PCL's FLANN
+// search made this the slowest step of recognition); points with fewer than 3 neighbours are
+// dropped. `neighbours` gets the index the normals were found with.
+void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
+               std::unique_ptr<NearestPoints>& neighbours) {
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(cloud->size());
+  for (const auto& p : *cloud) points.emplace_back(p.x, p.y, p.z);
+  const NearestPoints index(points);
+  const float radius_sq = static_cast<float>(radius_m * radius_m);
   Cloud::Ptr kept(new Cloud);
-  Normals::Ptr kept_normals(new Normals);
-  for (size_t i = 0; i < cloud->size(); ++i) {
-    const pcl::Normal& n = (*normals)[i];
-    if (!std::isfinite(n.normal_x) || !std::isfinite(n.normal_y) || !std::isfinite(n.normal_z)) {
-      continue;
+  normals.reset(new Normals);
+  std::vector<int> near;
+  std::vector<Eigen::Vector3f> kept_points;
+  for (size_t i = 0; i < points.size(); ++i) {
+    index.WithinRadius(points[i], radius_sq, near);
+    if (near.size() < 3) continue;
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (int j : near) mean += points[j];
+    mean /= static_cast<float>(near.size());
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    for (int j : near) {
+      const Eigen::Vector3f d = points[j] - mean;
+      cov += d * d.transpose();
     }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> solver(cov);
+    Eigen::Vector3f n = solver.eigenvectors().col(0);
+    if (n.dot(-points[i]) < 0) n = -n;
+    const Eigen::Vector3f lambda = solver.eigenvalues();
+    const float sum = lambda.sum();
+    pcl::Normal normal;
+    normal.normal_x = n.x();
+    normal.normal_y = n.y();
+    normal.normal_z = n.z();
+    normal.curvature = sum > 0 ? lambda[0] / sum : 0;
+    normals->push_back(normal);
     kept->push_back((*cloud)[i]);
-    kept_normals->push_back(n);
+    kept_points.push_back(points[i]);
   }
   cloud = kept;
-  normals = kept_normals;
+  neighbours = std::make_unique<NearestPoints>(std::move(kept_points));
+}
+
+// CVFH's smooth regions (Aldoma et al. 2011, as PCL's CVFHEstimation finds them): points
+// joined through neighbours within `tolerance_m` whose normals differ by less than
+// `max_angle_rad`; regions of at least `min_points`.
+std::vector<std::vector<int>> SmoothRegions(const NearestPoints& points, const Normals& normals,
+                                            double tolerance_m, double max_angle_rad,
+                                            size_t min_points) {
+  const float radius_sq = static_cast<float>(tolerance_m * tolerance_m);
+  const float min_cos = static_cast<float>(std::cos(max_angle_rad));
+  std::vector<char> done(points.points().size(), 0);
+  std::vector<std::vector<int>> regions;
+  std::vector<int> near;
+  for (size_t seed = 0; seed < done.size(); ++seed) {
+    if (done[seed]) continue;
+    done[seed] = 1;
+    std::vector<int> region = {static_cast<int>(seed)};
+    for (size_t at = 0; at < region.size(); ++at) {
+      const int p = region[at];
+      const Eigen::Vector3f np = normals[p].getNormalVector3fMap();
+      points.WithinRadius(points.points()[p], radius_sq, near);
+      for (int q : near) {
+        if (done[q] || np.dot(normals[q].getNormalVector3fMap()) < min_cos) continue;
+        done[q] = 1;
+        region.push_back(q);
+      }
+    }
+    if (region.size() >= min_points) regions.push_back(std::move(region));
+  }
+  return regions;
 }
 
 std::array<float, 90> RollHistogram(const Cloud::Ptr& cloud, const Normals::Ptr& normals,
@@ -105,7 +153,8 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
     return std::find(kinds.begin(), kinds.end(), d) != kinds.end();
   };
   Normals::Ptr normals;
-  NormalsOf(cloud, normals, options.normal_radius_m);
+  std::unique_ptr<NearestPoints> neighbours;
+  NormalsOf(cloud, normals, options.normal_radius_m, neighbours);
   t.normals_s += SecondsSince(start);
   if (cloud->size() < 20) return out;
   pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
@@ -127,26 +176,40 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
 
   if (wanted(ViewDescriptor::kCvfh)) {  // one histogram per smooth region
     start = std::chrono::steady_clock::now();
-    pcl::CVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> cvfh;
-    cvfh.setInputCloud(cloud);
-    cvfh.setInputNormals(normals);
-    cvfh.setSearchMethod(tree);
-    cvfh.setEPSAngleThreshold(static_cast<float>(5.0 / 180 * M_PI));
-    cvfh.setCurvatureThreshold(1.0f);
-    cvfh.setClusterTolerance(static_cast<float>(options.voxel_m * 3));
-    cvfh.setMinPoints(30);
-    cvfh.setNormalizeBins(false);
-    cvfh.setRadiusNormals(static_cast<float>(options.normal_radius_m));
-    pcl::PointCloud<pcl::VFHSignature308> histograms;
-    cvfh.compute(histograms);
-    std::vector<Eigen::Vector3f, Eigen::aligned_allocator<Eigen::Vector3f>> centroids, region_normals;
-    cvfh.getCentroidClusters(centroids);
-    cvfh.getCentroidNormalClusters(region_normals);
-    for (size_t i = 0; i < histograms.size(); ++i) {
+    // As PCL's CVFHEstimation with a curvature threshold of 1 (every point) and the normals
+    // found above, without its second normal estimation: a VFH per region, seen from the
+    // region's centroid and mean normal, size component filled.
+    std::vector<std::vector<int>> regions = SmoothRegions(
+        *neighbours, *normals, options.voxel_m * 3, 5.0 / 180 * M_PI, 30);
+    std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> anchors;  // centroid, normal
+    for (const std::vector<int>& region : regions) {
+      Eigen::Vector3f c = Eigen::Vector3f::Zero(), n = Eigen::Vector3f::Zero();
+      for (int i : region) {
+        c += (*cloud)[i].getVector3fMap();
+        n += (*normals)[i].getNormalVector3fMap();
+      }
+      anchors.emplace_back(c / static_cast<float>(region.size()), n.normalized());
+    }
+    if (anchors.empty()) anchors.emplace_back(centroid, mean_normal);  // no smooth region
+    for (const auto& [region_centroid, region_normal] : anchors) {
+      pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
+      vfh.setInputCloud(cloud);
+      vfh.setInputNormals(normals);
+      vfh.setSearchMethod(tree);
+      vfh.setUseGivenNormal(true);
+      vfh.setUseGivenCentroid(true);
+      vfh.setNormalToUse(region_normal);
+      vfh.setCentroidToUse(region_centroid);
+      vfh.setNormalizeBins(false);
+      vfh.setNormalizeDistance(true);
+      vfh.setFillSizeComponent(true);
+      pcl::PointCloud<pcl::VFHSignature308> histogram;
+      vfh.compute(histogram);
+      if (histogram.empty()) continue;
       ViewSignature s;
-      s.histogram.assign(histograms[i].histogram, histograms[i].histogram + 308);
-      s.centroid = i < centroids.size() ? centroids[i] : centroid;
-      s.normal = i < region_normals.size() ? region_normals[i] : mean_normal;
+      s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 308);
+      s.centroid = region_centroid;
+      s.normal = region_normal;
       s.roll_histogram = RollHistogram(cloud, normals, s.centroid);
       out[static_cast<int>(ViewDescriptor::kCvfh)].push_back(std::move(s));
     }
@@ -224,7 +287,7 @@ absl::StatusOr<ViewDescriptor> ParseViewDescriptor(const std::string& name) {
 }
 
 std::string ViewOptionsKey(const ViewOptions& o) {
-  return absl::StrCat("views-v1 subdiv=", o.sphere_subdivisions, " dist=", o.min_distance_m,
+  return absl::StrCat("views-v2 subdiv=", o.sphere_subdivisions, " dist=", o.min_distance_m,
                       " voxel=", o.voxel_m, " normal=", o.normal_radius_m, " width=",
                       o.render_width_px, " points=", o.max_view_points);
 }
