@@ -26,11 +26,13 @@ add_library(afford_test_server_process STATIC testing/server_process.cc)
 target_include_directories(afford_test_server_process PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(afford_test_server_process PRIVATE
   AFFORD_AFFORDCTL_PATH="$<TARGET_FILE:affordctl>"
-  AFFORD_AFFORDD_PATH="$<TARGET_FILE:affordd>")
-add_dependencies(afford_test_server_process affordd affordctl)
+  AFFORD_AFFORDD_PATH="$<TARGET_FILE:affordd>"
+  AFFORD_AFFORD_PATH="$<TARGET_FILE:afford>")
+add_dependencies(afford_test_server_process affordd affordctl afford)
 
 afford_test(integration_test
   SOURCES integration/admin_cli_test.cc integration/learning_cli_test.cc
+          integration/recognition_cli_test.cc
   LIBS afford_test_server_process afford::core afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -199,6 +199,31 @@ TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
   }
 }
 
+TEST_F(ViewRecognitionTest, ViewsSurviveSerialisationExactly) {
+  const std::string bytes = SerializeModelViews(views_[1]);
+  auto back = DeserializeModelViews(bytes);
+  ASSERT_TRUE(back.ok()) << back.status();
+  ASSERT_EQ(back->views.size(), views_[1].views.size());
+  for (size_t v = 0; v < back->views.size(); ++v) {
+    const ModelView& a = views_[1].views[v];
+    const ModelView& b = back->views[v];
+    EXPECT_EQ(a.camera_from_model.matrix(), b.camera_from_model.matrix());
+    EXPECT_EQ(a.points, b.points);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(a.signatures[k].size(), b.signatures[k].size());
+      for (size_t s = 0; s < a.signatures[k].size(); ++s) {
+        EXPECT_EQ(a.signatures[k][s].histogram, b.signatures[k][s].histogram);
+        EXPECT_EQ(a.signatures[k][s].roll_histogram, b.signatures[k][s].roll_histogram);
+        EXPECT_EQ(a.signatures[k][s].centroid, b.signatures[k][s].centroid);
+      }
+    }
+  }
+  EXPECT_EQ(DeserializeModelViews(bytes.substr(0, bytes.size() - 3)).status().code(),
+            absl::StatusCode::kDataLoss);
+  EXPECT_EQ(DeserializeModelViews("not views").status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_EQ(DeserializeModelViews(bytes + "x").status().code(), absl::StatusCode::kDataLoss);
+}
+
 TEST_F(ViewRecognitionTest, DeadlineAndCancelStopWork) {
   const Scene scene = Render(meshes_, analyses_, {{0, 0, 0, 0, 0}});
   auto seg = SegmentScene(scene.cloud);

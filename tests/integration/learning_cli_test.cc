@@ -35,7 +35,8 @@ class LearningCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = afford::testing::MakeTempDir("afford_learning_");
-    server_ = std::make_unique<ServerProcess>();  // with the demo models
+    // With the demo models; no recognition views (they would compete with training for CPU).
+    server_ = std::make_unique<ServerProcess>("", std::vector<std::string>{"--view-threads", "0"});
     ASSERT_TRUE(server_->Start()) << "affordd did not start";
   }
   void TearDown() override {

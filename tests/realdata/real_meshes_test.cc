@@ -62,7 +62,7 @@ TEST_P(RealMeshesTest, EveryMeshRegistersAndCanStandUpright) {
   if (!fs::exists(folder / "manifest.csv")) {
     GTEST_SKIP() << "real data not found at " << folder << " (set AFFORD_SHARED_DATA)";
   }
-  ServerProcess server("", {"--no-demo-models"});
+  ServerProcess server("", {"--no-demo-models", "--view-threads", "0"});
   ASSERT_TRUE(server.Start());
   CommandResult r = server.Ctl({"--json", "--quiet", "model", "add", (folder / "manifest.csv").string()});
   const json batch = json::parse(r.out);

@@ -149,6 +149,29 @@ TEST_P(ModelStoreTest, ListFiltersByCategoryAndDeleteCascades) {
   EXPECT_THAT(store_->AddModel(MakeRecord("mug2", "h1")), IsOk());
 }
 
+TEST_P(ModelStoreTest, ViewsAreStoredReplacedAndDroppedWithTheMesh) {
+  auto id = store_->AddModel(MakeRecord("mug", "h1"));
+  ASSERT_THAT(id, IsOk());
+  EXPECT_THAT(store_->GetModelViews(*id), StatusIs(absl::StatusCode::kNotFound));
+  ModelViewsRecord views{*id, "key-1", std::string("\0\1\2views", 8), 1.5};
+  ASSERT_THAT(store_->PutModelViews(views), IsOk());
+  views.params_key = "key-2";
+  views.data = "second";
+  ASSERT_THAT(store_->PutModelViews(views), IsOk());
+  auto got = store_->GetModelViews(*id);
+  ASSERT_THAT(got, IsOk());
+  EXPECT_EQ(got->params_key, "key-2");
+  EXPECT_EQ(got->data, "second");
+  EXPECT_EQ(got->seconds, 1.5);
+  EXPECT_THAT(store_->PutModelViews({*id + 100, "k", "d", 0}), StatusIs(absl::StatusCode::kNotFound));
+  // A new mesh needs new views; a deleted model has none.
+  ASSERT_THAT(store_->ReplaceModel(MakeRecord("mug", "h2")), IsOk());
+  EXPECT_THAT(store_->GetModelViews(*id), StatusIs(absl::StatusCode::kNotFound));
+  ASSERT_THAT(store_->PutModelViews(views), IsOk());
+  ASSERT_THAT(store_->DeleteModel("mug"), IsOk());
+  EXPECT_THAT(store_->GetModelViews(*id), StatusIs(absl::StatusCode::kNotFound));
+}
+
 TEST_P(ModelStoreTest, SettingsAreUpserted) {
   EXPECT_THAT(store_->GetSetting("k"), StatusIs(absl::StatusCode::kNotFound));
   ASSERT_THAT(store_->PutSetting("k", "1"), IsOk());

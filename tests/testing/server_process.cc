@@ -26,6 +26,7 @@ std::vector<char*> CArgs(const std::vector<std::string>& argv) {
 }  // namespace
 
 std::string AffordctlPath() { return AFFORD_AFFORDCTL_PATH; }
+std::string AffordPath() { return AFFORD_AFFORD_PATH; }
 std::string AffordDPath() { return AFFORD_AFFORDD_PATH; }
 
 std::string MakeTempDir(const std::string& prefix) {
@@ -165,6 +166,12 @@ CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeo
   std::vector<std::string> argv = {AffordctlPath(), "--server", address_};
   argv.insert(argv.end(), args.begin(), args.end());
   return RunCommand(argv, timeout_s, stdin_text);
+}
+
+CommandResult ServerProcess::Afford(const std::vector<std::string>& args, int timeout_s) const {
+  std::vector<std::string> argv = {AffordPath(), "--server", address_};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return RunCommand(argv, timeout_s);
 }
 
 }  // namespace afford::testing

@@ -37,6 +37,8 @@ class ServerProcess {
   // affordctl --server ADDRESS args...
   CommandResult Ctl(const std::vector<std::string>& args, int timeout_s = 300,
                     const std::string& stdin_text = "") const;
+  // afford (the robot CLI) --server ADDRESS args...
+  CommandResult Afford(const std::vector<std::string>& args, int timeout_s = 300) const;
 
  private:
   std::string db_path_;
@@ -49,6 +51,7 @@ class ServerProcess {
 
 std::string AffordctlPath();
 std::string AffordDPath();
+std::string AffordPath();
 // A new empty temporary directory.
 std::string MakeTempDir(const std::string& prefix);
 

@@ -1,0 +1,321 @@
+// Recognition through the real affordd and the real afford CLI: models registered with
+// affordctl, their views made in the background, synthetic Kinect-like frames with exact
+// ground truth sent as 16-bit PNGs, answers checked against that truth; bad frames and options
+// through the C++ client library.
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "affordance/v1/affordance.grpc.pb.h"
+#include "core/mesh_io.h"
+#include "core/model_analysis.h"
+#include "core/procedural_meshes.h"
+#include "core/synthetic_scene.h"
+#include "tests/testing/server_process.h"
+
+namespace afford {
+namespace {
+
+using ::afford::testing::CommandResult;
+using ::afford::testing::ServerProcess;
+using ::testing::HasSubstr;
+using nlohmann::json;
+namespace fs = std::filesystem;
+namespace pb = ::affordance::v1;
+
+const std::string kDemoLabels = std::string(AFFORD_SOURCE_DIR) + "/deploy/demo_labels.json";
+const std::vector<std::string> kModels = {"box", "mug", "bottle", "can", "bowl", "ball"};
+const std::vector<std::string> kIntrinsics = {"--fx", "525", "--fy", "525", "--cx", "319.5",
+                                              "--cy", "239.5", "--depth-scale", "1000"};
+
+struct KnownModel {
+  std::string name;
+  TriangleMesh mesh;  // as the server imports it
+  StablePoseResult poses;
+};
+
+class RecognitionCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = afford::testing::MakeTempDir("afford_recognition_");
+    server_ = new ServerProcess("", {"--no-demo-models"});
+    ASSERT_TRUE(server_->Start());
+    for (const DemoModel& demo : MakeDemoModels()) {
+      if (std::find(kModels.begin(), kModels.end(), demo.name) == kModels.end()) continue;
+      const std::string ply = WritePlyBinary(demo.mesh);
+      const std::string path = dir_ + "/" + demo.name + ".ply";
+      std::ofstream(path, std::ios::binary) << ply;
+      const CommandResult added = server_->Ctl({"model", "add", path});
+      ASSERT_EQ(added.exit_code, 0) << added.err;
+      ModelAnalysisOptions options;
+      options.import.format = "ply";
+      auto analysis = AnalyzeModel(ply, options);
+      ASSERT_TRUE(analysis.ok());
+      models_.push_back({demo.name, analysis->imported.mesh, analysis->stable});
+    }
+    ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
+    // Views are made in the background after registration: wait for them (bounded).
+    for (const std::string& name : kModels) {
+      std::string state;
+      for (int i = 0; i < 600 && state != "ready"; ++i) {
+        const json shown = json::parse(server_->Ctl({"--json", "model", "show", name}).out);
+        state = shown["recognition_views"];
+        if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      }
+      ASSERT_EQ(state, "ready") << name;
+    }
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+    fs::remove_all(dir_);
+  }
+
+  static int ModelIndex(const std::string& name) {
+    for (size_t i = 0; i < models_.size(); ++i) {
+      if (models_[i].name == name) return static_cast<int>(i);
+    }
+    return -1;
+  }
+
+  // The most probable pose whose up (model frame) is within 20 degrees of `up`.
+  static int PoseWithUp(const std::string& name, const Eigen::Vector3d& up) {
+    const auto& poses = models_[ModelIndex(name)].poses.poses;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      if (poses[i].up.normalized().dot(up.normalized()) > std::cos(20 * M_PI / 180)) {
+        return static_cast<int>(i);
+      }
+    }
+    return -1;
+  }
+
+  static SyntheticScene WriteScene(const std::vector<PlacedObject>& placed, const std::string& path,
+                                   uint64_t seed) {
+    std::vector<SceneModel> scene_models;
+    for (const KnownModel& m : models_) scene_models.push_back({&m.mesh, &m.poses});
+    SceneOptions options;
+    options.seed = seed;
+    auto scene = RenderScene(scene_models, placed, options);
+    EXPECT_TRUE(scene.ok()) << scene.status();
+    auto png = EncodeDepthPng(scene->depth_mm, 640, 480);
+    EXPECT_TRUE(png.ok());
+    std::ofstream(path, std::ios::binary) << *png;
+    return *scene;
+  }
+
+  static std::string dir_;
+  static ServerProcess* server_;
+  static std::vector<KnownModel> models_;
+};
+std::string RecognitionCliTest::dir_;
+ServerProcess* RecognitionCliTest::server_ = nullptr;
+std::vector<KnownModel> RecognitionCliTest::models_;
+
+TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
+  const int mug = ModelIndex("mug"), bottle = ModelIndex("bottle"), box = ModelIndex("box");
+  const int mug_upright = PoseWithUp("mug", {0, 0, 1});
+  const int mug_upside_down = PoseWithUp("mug", {0, 0, -1});
+  const int bottle_lying = PoseWithUp("bottle", {1, 0, 0}) >= 0 ? PoseWithUp("bottle", {1, 0, 0})
+                                                                 : PoseWithUp("bottle", {0, 1, 0});
+  const int bottle_upright = PoseWithUp("bottle", {0, 0, 1});
+  ASSERT_GE(mug_upright, 0);
+  ASSERT_GE(mug_upside_down, 0);
+  ASSERT_GE(bottle_lying, 0);
+  ASSERT_GE(bottle_upright, 0);
+  const std::vector<PlacedObject> placed = {{box, 0, -0.22, 0.05, 0.4, 0},
+                                            {mug, mug_upright, 0.0, 0.12, 1.0, 0},
+                                            {bottle, bottle_lying, 0.2, -0.05, -0.3, 0}};
+  const std::string frame = dir_ + "/scene.png", overlay = dir_ + "/overlay.png";
+  const SyntheticScene scene = WriteScene(placed, frame, 7);
+
+  std::vector<std::string> args = {"--json", "recognize", frame, "--overlay", overlay};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const json answer = json::parse(r.out);
+  ASSERT_EQ(answer["objects"].size(), 3u) << answer.dump(1);
+  EXPECT_EQ(answer["clusters"], 3);
+  EXPECT_TRUE(answer["models_without_views"].empty());
+  // The table normal points at the camera, which looks down on it from 0.9 m.
+  EXPECT_GT(answer["support_plane"]["offset_m"].get<double>(), 0.6);
+
+  for (const json& object : answer["objects"]) {
+    Eigen::Matrix4d m;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
+    }
+    // Which placed object: the one whose true origin is nearest.
+    int truth = -1;
+    double nearest = 1e9;
+    for (size_t i = 0; i < placed.size(); ++i) {
+      const double d = (scene.camera_from_object[i].translation() - m.block<3, 1>(0, 3)).norm();
+      if (d < nearest) {
+        nearest = d;
+        truth = static_cast<int>(i);
+      }
+    }
+    const KnownModel& model = models_[placed[truth].model];
+    EXPECT_EQ(object["model"], model.name);
+    EXPECT_LT(nearest, 0.02) << model.name;
+    ASSERT_FALSE(object["stable_pose"].is_null()) << model.name;
+    // The found pose is the true one, or one that symmetry makes the same (a box's top and
+    // bottom face): same support area and centre-of-mass height.
+    const StablePose& found = model.poses.poses[object["stable_pose"].get<int>()];
+    const StablePose& true_pose = model.poses.poses[*placed[truth].stable_pose];
+    EXPECT_NEAR(found.support_area_m2, true_pose.support_area_m2, 1e-6) << model.name;
+    EXPECT_NEAR(found.com_height_m, true_pose.com_height_m, 1e-6) << model.name;
+
+    const json& a = object["affordances"];
+    ASSERT_EQ(a.size(), 6u);
+    if (model.name == "mug") {
+      EXPECT_EQ(a["containment"]["state"], "available");
+      EXPECT_EQ(a["containment"]["source"], "label");
+      EXPECT_EQ(a["liquid-containment"]["state"], "available");
+      EXPECT_EQ(a["rollable"]["state"], "absent");
+      // Stackable onto only upside down: hidden, and turning it over is the way there.
+      EXPECT_EQ(a["stackable-onto"]["state"], "hidden");
+      EXPECT_EQ(a["stackable-onto"]["target_stable_pose"], mug_upside_down);
+      EXPECT_NEAR(a["stackable-onto"]["reorientation_deg"].get<double>(), 180, 15);
+    } else if (model.name == "bottle") {
+      EXPECT_EQ(a["rollable"]["state"], "available");
+      EXPECT_EQ(a["containment"]["state"], "hidden");
+      EXPECT_EQ(a["containment"]["target_stable_pose"], bottle_upright);
+      EXPECT_NEAR(a["containment"]["reorientation_deg"].get<double>(), 90, 15);
+    } else {
+      EXPECT_EQ(a["stackable-onto"]["state"], "available");
+      EXPECT_EQ(a["containment"]["state"], "absent");
+    }
+  }
+  const cv::Mat picture = cv::imread(overlay, cv::IMREAD_COLOR);
+  ASSERT_FALSE(picture.empty());
+  EXPECT_EQ(picture.cols, 640);
+  EXPECT_EQ(picture.rows, 480);
+}
+
+TEST_F(RecognitionCliTest, StreamsAFolderOfFramesInOrder) {
+  const std::string frames = dir_ + "/stream";
+  fs::create_directories(frames);
+  const int can = ModelIndex("can"), bowl = ModelIndex("bowl");
+  WriteScene({{can, 0, -0.1, 0, 0.2, 0}}, frames + "/000-depth.png", 1);
+  WriteScene({{bowl, PoseWithUp("bowl", {0, 0, 1}), 0.1, 0.05, 0, 0}}, frames + "/001-depth.png", 2);
+  std::vector<std::string> args = {"--json", "stream", frames};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::vector<json> answers;
+  for (std::string line; std::getline(lines, line);) answers.push_back(json::parse(line));
+  ASSERT_EQ(answers.size(), 2u);
+  EXPECT_EQ(answers[0]["frame_id"], 0);
+  EXPECT_EQ(answers[1]["frame_id"], 1);
+  ASSERT_EQ(answers[0]["objects"].size(), 1u);
+  ASSERT_EQ(answers[1]["objects"].size(), 1u);
+  EXPECT_EQ(answers[0]["objects"][0]["model"], "can");
+  EXPECT_EQ(answers[1]["objects"][0]["model"], "bowl");
+  EXPECT_EQ(answers[1]["objects"][0]["affordances"]["liquid-containment"]["state"], "available");
+  EXPECT_THAT(r.err, HasSubstr("2 frames, median round trip"));
+}
+
+TEST_F(RecognitionCliTest, OptionsRestrictAndLimit) {
+  const int box = ModelIndex("box"), ball = ModelIndex("ball");
+  const std::string frame = dir_ + "/two.png";
+  WriteScene({{box, 0, -0.15, 0, 0.3, 0}, {ball, 0, 0.15, 0, 0, 0}}, frame, 3);
+  std::vector<std::string> args = {"--json", "recognize", frame, "--models", "ball,mug"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const json only_ball = json::parse(server_->Afford(args).out);
+  ASSERT_EQ(only_ball["objects"].size(), 1u) << only_ball.dump(1);
+  EXPECT_EQ(only_ball["objects"][0]["model"], "ball");
+  EXPECT_EQ(only_ball["clusters"], 2);
+  args = {"--json", "recognize", frame, "--max-objects", "1", "--descriptor", "vfh", "--k", "10"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const json one = json::parse(server_->Afford(args).out);
+  EXPECT_EQ(one["objects"].size(), 1u);
+}
+
+TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
+  auto stub = pb::Perception::NewStub(
+      grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  auto call = [&](const pb::RecognizeRequest& request, pb::RecognizeResponse* response) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    return stub->Recognize(&context, request, response);
+  };
+  pb::RecognizeRequest request;
+  pb::DepthFrame* frame = request.mutable_frame();
+  frame->set_width_px(640);
+  frame->set_height_px(480);
+  frame->set_encoding(pb::DEPTH_16UC1);
+  frame->mutable_intrinsics()->set_fx_px(525);
+  frame->mutable_intrinsics()->set_fy_px(525);
+  frame->mutable_intrinsics()->set_cx_px(319.5);
+  frame->mutable_intrinsics()->set_cy_px(239.5);
+  frame->set_data(std::string(640 * 480 * 2 - 1, '\x10'));
+  pb::RecognizeResponse response;
+  grpc::Status status = call(request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("expected 614400"));
+
+  frame->set_data(std::string(640 * 480 * 2, '\x10'));
+  frame->set_encoding(pb::DEPTH_ENCODING_UNSPECIFIED);
+  status = call(request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("DEPTH_16UC1"));
+
+  frame->set_encoding(pb::DEPTH_16UC1);
+  frame->mutable_intrinsics()->set_fx_px(0);
+  EXPECT_EQ(call(request, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  frame->mutable_intrinsics()->set_fx_px(525);
+
+  request.mutable_options()->add_models("no-such-model");
+  status = call(request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(status.error_message(), HasSubstr("no-such-model"));
+  request.mutable_options()->clear_models();
+
+  request.mutable_options()->set_k_neighbours(1000);
+  EXPECT_EQ(call(request, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  request.mutable_options()->set_k_neighbours(0);
+  request.mutable_options()->set_view_descriptor("shot");
+  EXPECT_EQ(call(request, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+
+  // A frame that is one flat plane: a table with nothing on it.
+  request.mutable_options()->set_view_descriptor("");
+  ASSERT_TRUE(call(request, &response).ok());
+  EXPECT_TRUE(response.has_support_plane());
+  EXPECT_EQ(response.objects_size(), 0);
+  EXPECT_EQ(response.clusters(), 0);
+
+  // The CLI refuses what is not a depth image before sending it.
+  const std::string colour = dir_ + "/colour.png";
+  cv::imwrite(colour, cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
+  std::vector<std::string> args = {"recognize", colour};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("not a depth image"));
+  const CommandResult no_intrinsics = server_->Afford({"recognize", dir_ + "/scene.png"});
+  EXPECT_EQ(no_intrinsics.exit_code, 2);
+  EXPECT_THAT(no_intrinsics.err, HasSubstr("--fx --fy --cx --cy"));
+}
+
+TEST_F(RecognitionCliTest, ADeadlineStopsTheCall) {
+  const std::string frame = dir_ + "/deadline.png";
+  WriteScene({{ModelIndex("box"), 0, 0, 0, 0, 0}}, frame, 4);
+  std::vector<std::string> args = {"recognize", frame, "--deadline-ms", "1"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("DEADLINE_EXCEEDED"));
+}
+
+}  // namespace
+}  // namespace afford
