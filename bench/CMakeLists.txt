@@ -4,3 +4,7 @@ target_link_libraries(registration_bench PRIVATE afford::core afford_warnings)
 add_executable(affordance_eval affordance_eval.cc)
 target_link_libraries(affordance_eval PRIVATE afford::core afford::client nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} afford_warnings)
+
+add_executable(recognition_eval recognition_eval.cc)
+target_link_libraries(recognition_eval PRIVATE afford::core afford::client nlohmann_json::nlohmann_json
+                      afford_warnings)

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Paper 000's Fig. 7 / Table I end to end: a fresh affordd on loopback, the six table-top demo
+# models registered with affordctl and labelled (deploy/demo_labels.json), the real meshes of
+# ../shared/data registered and labelled as a training set; then recognition_eval scores
+# synthetic frames twice: with the operator labels, and with the demo models' labels cleared so
+# that their affordances come from classifiers trained on the real meshes ("learned").
+# Usage: bench/recognition_eval.sh [SCENES] [DATA_DIR]; run after ./deploy/build.sh.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SCENES="${1:-40}"
+DATA="${2:-../shared/data}"
+WORK="$(mktemp -d)"
+trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
+./build/server/affordd --listen 127.0.0.1:0 --db "$WORK/models.db" --no-demo-models \
+  >"$WORK/out" 2>"$WORK/log" &
+PID=$!
+for _ in $(seq 1 100); do grep -q listening "$WORK/out" 2>/dev/null && break; sleep 0.1; done
+ADDR="$(head -1 "$WORK/out" | awk '{print $NF}')"
+CTL=(./build/client/affordctl --server "$ADDR" --quiet)
+./build/bench/recognition_eval write-models "$WORK/demo"
+"${CTL[@]}" model add "$WORK/demo" >/dev/null          # first: their views are made first
+"${CTL[@]}" label import deploy/demo_labels.json >/dev/null
+"${CTL[@]}" model add "$DATA/meshes/ycb/manifest.csv" >/dev/null
+"${CTL[@]}" model add "$DATA/meshes/furniture/manifest.csv" >/dev/null
+"${CTL[@]}" label import "$DATA/labels/affordances.json" >/dev/null
+MODELS=(box can ball mug bowl bottle)
+for m in "${MODELS[@]}"; do
+  for _ in $(seq 1 600); do
+    "${CTL[@]}" --json model show "$m" | grep -q '"recognition_views": "ready"' && break
+    sleep 0.5
+  done
+done
+echo "| labels | objects | recognised | stable pose | affordances (all) | affordances (non-hidden) | rotation err deg (median) | translation err mm | ADD-S mm | round trip ms |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
+./build/bench/recognition_eval run --server "$ADDR" --scenes "$SCENES" --label "operator" \
+  --json "$WORK/operator.json"
+for m in "${MODELS[@]}"; do
+  for a in rollable containment liquid-containment unstable stackable-onto sittable; do
+    "${CTL[@]}" label "$m" "$a" --clear >/dev/null
+  done
+done
+"${CTL[@]}" train --wait --descriptors nds3,geom,see --classifiers svm,rf >/dev/null
+./build/bench/recognition_eval run --server "$ADDR" --scenes "$SCENES" --label "learned" \
+  --json "$WORK/learned.json"
+cat "$WORK/operator.json" "$WORK/learned.json" > "${EVAL_JSON:-/dev/null}"
