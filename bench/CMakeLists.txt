@@ -8,3 +8,6 @@ target_link_libraries(affordance_eval PRIVATE afford::core afford::client nlohma
 add_executable(recognition_eval recognition_eval.cc)
 target_link_libraries(recognition_eval PRIVATE afford::core afford::client nlohmann_json::nlohmann_json
                       afford_warnings)
+
+add_executable(ppf_compare ppf_compare.cc)
+target_link_libraries(ppf_compare PRIVATE afford::core ${OpenCV_LIBS} opencv_surface_matching afford_warnings)

@@ -6,6 +6,9 @@
 //
 // Usage:
 //   recognition_eval write-models DIR          the demo models as PLY files, to register
+//   recognition_eval write-models DIR VARIANTS  ... and VARIANTS scaled copies (a big catalogue)
+//   recognition_eval speed --server ADDR [--frames N] [--clients C] [--objects 6]
+//       end-to-end latency (median, 90th percentile), the server's split by stage, throughput
 //   recognition_eval run --server ADDR [--scenes N] [--seed S] [--out DIR] [--json FILE]
 //                        [--descriptor cvfh] [--k 5] [--label LABEL]
 // `run` takes the ground-truth affordance states of every stable pose from the server
@@ -21,6 +24,9 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <atomic>
+#include <mutex>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -47,6 +53,9 @@ struct EvalModel {
   afford::TriangleMesh mesh;
   afford::StablePoseResult poses;
   std::vector<Eigen::Vector3d> samples;  // for ADD-S
+  // The bounding box's centre: symmetric objects (a ball, a box on either face) have many
+  // right rotations, and their origin moves with the rotation; their centre does not.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   // Ground truth per pose, per affordance: AVAILABLE, HIDDEN or ABSENT (from the server).
   std::vector<std::array<pb::AffordanceState, 6>> truth;
 };
@@ -65,6 +74,8 @@ std::vector<EvalModel> LoadModels() {
     m.mesh = analysis->imported.mesh;
     m.poses = analysis->stable;
     m.samples = afford::SampleSurface(m.mesh, 400, 5).points;
+    const afford::BoundingBox box = afford::ComputeBoundingBox(m.mesh.vertices);
+    m.centre = (box.min + box.max) / 2;
     out.push_back(std::move(m));
   }
   return out;
@@ -101,6 +112,91 @@ double Median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
+}
+
+pb::RecognizeRequest FrameRequest(const std::string& png, const afford::SceneOptions& options) {
+  pb::RecognizeRequest request;
+  pb::DepthFrame* frame = request.mutable_frame();
+  frame->set_width_px(options.camera.width_px);
+  frame->set_height_px(options.camera.height_px);
+  frame->set_encoding(pb::DEPTH_PNG16);
+  frame->set_depth_units_per_m(1000);
+  frame->set_data(png);
+  frame->mutable_intrinsics()->set_fx_px(options.camera.fx_px);
+  frame->mutable_intrinsics()->set_fy_px(options.camera.fy_px);
+  frame->mutable_intrinsics()->set_cx_px(options.camera.cx_px);
+  frame->mutable_intrinsics()->set_cy_px(options.camera.cy_px);
+  return request;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
+}
+
+// End-to-end latency and throughput: frames of 6 objects against every model in the server.
+int Speed(const std::map<std::string, std::string>& flags) {
+  auto flag = [&](const std::string& name, const std::string& fallback) {
+    auto it = flags.find(name);
+    return it == flags.end() ? fallback : it->second;
+  };
+  const int frames = std::stoi(flag("frames", "30"));
+  const int clients = std::stoi(flag("clients", "1"));
+  const int objects = std::stoi(flag("objects", "6"));
+  std::vector<EvalModel> models = LoadModels();
+  std::vector<afford::SceneModel> scene_models;
+  for (const EvalModel& m : models) scene_models.push_back({&m.mesh, &m.poses});
+  std::vector<pb::RecognizeRequest> requests;
+  for (int f = 0; f < frames; ++f) {
+    afford::SceneOptions options;
+    options.seed = 500 + f;
+    options.camera_distance_m = 1.1;
+    auto scene = afford::RenderScene(scene_models, afford::RandomLayout(scene_models, objects, 0, 500 + f),
+                                     options);
+    if (!scene.ok()) return 1;
+    requests.push_back(FrameRequest(*afford::EncodeDepthPng(scene->depth_mm, 640, 480), options));
+    requests.back().mutable_options()->set_view_descriptor(flag("descriptor", "cvfh"));
+  }
+  afford::client::ClientOptions client_options;
+  client_options.server = flag("server", "127.0.0.1:50051");
+  pb::ListModelsResponse listed;
+  afford::client::AffordanceClient(client_options).ListModels("", &listed);
+  std::mutex mutex;
+  std::vector<double> round_trip, decode, segment, recognise, affordances, total;
+  int found = 0;
+  std::atomic<int> next{0};
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::thread> threads;
+  for (int c = 0; c < clients; ++c) {
+    threads.emplace_back([&] {
+      afford::client::AffordanceClient client(client_options);
+      for (int i = next++; i < frames * std::max(1, clients); i = next++) {
+        pb::RecognizeResponse response;
+        const auto sent = std::chrono::steady_clock::now();
+        if (!client.Recognize(requests[i % frames], &response).ok()) continue;
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
+        std::lock_guard<std::mutex> lock(mutex);
+        round_trip.push_back(ms);
+        decode.push_back(response.timings().decode_ms());
+        segment.push_back(response.timings().segment_ms());
+        recognise.push_back(response.timings().recognize_ms());
+        affordances.push_back(response.timings().affordances_ms());
+        total.push_back(response.timings().total_ms());
+        found += response.objects_size();
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("| %d | %d | %zu | %.0f | %.0f | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f |\n",
+              listed.models_size(), clients, round_trip.size(), Median(round_trip),
+              Percentile(round_trip, 0.9), Median(decode), Median(segment), Median(recognise),
+              Median(affordances), Median(total), round_trip.size() / seconds,
+              static_cast<double>(found) / std::max<size_t>(round_trip.size(), 1));
+  return 0;
 }
 
 int Run(const std::map<std::string, std::string>& flags) {
@@ -149,6 +245,7 @@ int Run(const std::map<std::string, std::string>& flags) {
   Counter recognised, stable_pose, affordance_all, affordance_visible;
   std::vector<double> rotation_deg, translation_mm, add_s_mm, server_ms, round_trip_ms;
   std::array<Counter, 6> per_affordance;
+  std::map<std::string, Counter> per_model;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uniform(0, 1);
   for (int s = 0; s < scenes; ++s) {
@@ -202,14 +299,22 @@ int Run(const std::map<std::string, std::string>& flags) {
       int match = -1;
       double nearest = 0.03;
       for (int o = 0; o < response.objects_size(); ++o) {
-        const auto& t = response.objects(o).camera_from_object().m();
-        const double d = (true_pose.translation() - Eigen::Vector3d(t[3], t[7], t[11])).norm();
+        Eigen::Matrix4d t;
+        for (int r = 0; r < 16; ++r) t(r / 4, r % 4) = response.objects(o).camera_from_object().m(r);
+        const double d = (true_pose * m.centre - Eigen::Isometry3d(t) * m.centre).norm();
         if (!used[o] && response.objects(o).model() == m.name && d < nearest) {
           nearest = d;
           match = o;
         }
       }
       recognised.Add(match >= 0);
+      per_model[m.name].Add(match >= 0);
+      if (match < 0 && flags.count("verbose")) {
+        std::string found;
+        for (const auto& o : response.objects()) found += " " + o.model();
+        std::fprintf(stderr, "\nscene %d: missed %s (pose %d, %d px); found%s\n", s, m.name.c_str(),
+                     placed[i].stable_pose.value_or(-1), scene->visible_pixels[i], found.c_str());
+      }
       // Truth per affordance: the pose's states; out of every stable pose, what the model
       // affords somewhere is hidden.
       std::array<pb::AffordanceState, 6> truth_states{};
@@ -238,7 +343,7 @@ int Run(const std::map<std::string, std::string>& flags) {
         for (int c = 0; c < 4; ++c) m4(r, c) = object.camera_from_object().m(4 * r + c);
       }
       const Eigen::Isometry3d estimate(m4);
-      translation_mm.push_back(1000 * (estimate.translation() - true_pose.translation()).norm());
+      translation_mm.push_back(1000 * (estimate * m.centre - true_pose * m.centre).norm());
       rotation_deg.push_back(Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() *
                              180 / M_PI);
       add_s_mm.push_back(1000 * AddS(m, estimate, true_pose));
@@ -272,11 +377,12 @@ int Run(const std::map<std::string, std::string>& flags) {
                  {"affordance_accuracy_all", affordance_all.Rate()},
                  {"affordance_accuracy_non_hidden", affordance_visible.Rate()},
                  {"median_rotation_error_deg", Median(rotation_deg)},
-                 {"median_translation_error_mm", Median(translation_mm)},
+                 {"median_centre_error_mm", Median(translation_mm)},
                  {"median_add_s_mm", Median(add_s_mm)},
                  {"median_server_ms", Median(server_ms)},
                  {"median_round_trip_ms", Median(round_trip_ms)}};
   for (int a = 0; a < 6; ++a) result["affordance_accuracy"][kAffordances[a]] = per_affordance[a].Rate();
+  for (const auto& [name, counter] : per_model) result["recognition_rate_by_model"][name] = counter.Rate();
   std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %.1f | %.0f |\n", label.c_str(),
               recognised.total, recognised.Rate(), stable_pose.Rate(), affordance_all.Rate(),
               affordance_visible.Rate(), Median(rotation_deg), Median(translation_mm),
@@ -294,14 +400,32 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string command = argv[1];
-  if (command == "write-models" && argc == 3) {
+  if (command == "write-models" && (argc == 3 || argc == 4)) {
+    // With VARIANTS: that many more models, the demo models scaled by 0.7 .. 1.3 (a large
+    // catalogue of similar objects, for the speed benchmark).
     fs::create_directories(argv[2]);
-    for (const EvalModel& m : LoadModels()) {
-      std::ofstream(fs::path(argv[2]) / (m.name + ".ply"), std::ios::binary) << m.ply;
+    const int variants = argc == 4 ? std::stoi(argv[3]) : 0;
+    for (const afford::DemoModel& demo : afford::MakeDemoModels()) {
+      if (std::find(kModels.begin(), kModels.end(), demo.name) == kModels.end()) continue;
+      std::ofstream(fs::path(argv[2]) / (demo.name + ".ply"), std::ios::binary)
+          << afford::WritePlyBinary(demo.mesh);
+    }
+    const auto demos = afford::MakeDemoModels();
+    std::vector<afford::DemoModel> table_top;
+    for (const auto& d : demos) {
+      if (std::find(kModels.begin(), kModels.end(), d.name) != kModels.end()) table_top.push_back(d);
+    }
+    for (int v = 0; v < variants; ++v) {
+      afford::TriangleMesh mesh = table_top[v % table_top.size()].mesh;
+      const double scale = 0.7 + 0.6 * (v + 0.5) / variants;
+      for (Eigen::Vector3d& p : mesh.vertices) p *= scale;
+      char name[96];
+      std::snprintf(name, sizeof(name), "%s_v%03d.ply", table_top[v % table_top.size()].name.c_str(), v);
+      std::ofstream(fs::path(argv[2]) / name, std::ios::binary) << afford::WritePlyBinary(mesh);
     }
     return 0;
   }
-  if (command != "run") {
+  if (command != "run" && command != "speed") {
     std::fprintf(stderr, "recognition_eval: unknown command '%s'\n", command.c_str());
     return 2;
   }
@@ -314,5 +438,5 @@ int main(int argc, char** argv) {
     }
     flags[name.substr(2)] = argv[i + 1];
   }
-  return Run(flags);
+  return command == "speed" ? Speed(flags) : Run(flags);
 }

@@ -26,7 +26,8 @@ CTL=(./build/client/affordctl --server "$ADDR" --quiet)
 MODELS=(box can ball mug bowl bottle)
 for m in "${MODELS[@]}"; do
   for _ in $(seq 1 600); do
-    "${CTL[@]}" --json model show "$m" | grep -q '"recognition_views": "ready"' && break
+    shown="$("${CTL[@]}" --json model show "$m")"  # not piped into grep -q: pipefail
+    [[ "$shown" == *'"recognition_views": "ready"'* ]] && break
     sleep 0.5
   done
 done
