@@ -5,7 +5,8 @@
 // and whose ADD-S is under 1 cm. PPF gets the frame's points with the table removed (by the
 // service's own segmentation), which helps it.
 //
-// Usage: ppf_compare [--frames N] [--objects K]
+// Usage: ppf_compare [--frames N] [--objects K] [--catalogue M]
+// --catalogue M instead times recognition alone against 6, 20 and M models.
 
 #include <chrono>
 #include <cstdio>
@@ -81,11 +82,12 @@ int Found(const std::vector<Model>& models, const std::vector<afford::PlacedObje
 }  // namespace
 
 int main(int argc, char** argv) {
-  int frames = 10, objects = 4;
+  int frames = 10, objects = 4, catalogue = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--frames") frames = std::stoi(argv[i + 1]);
     if (flag == "--objects") objects = std::stoi(argv[i + 1]);
+    if (flag == "--catalogue") catalogue = std::stoi(argv[i + 1]);
   }
   std::vector<Model> models;
   double views_s = 0, ppf_train_s = 0;
@@ -105,6 +107,10 @@ int main(int argc, char** argv) {
     auto start = Clock::now();
     m.views = *afford::RenderModelViews(m.mesh);
     views_s += Ms(start) / 1000;
+    if (catalogue > 0) {  // recognition alone: no PPF models
+      models.push_back(std::move(m));
+      continue;
+    }
     start = Clock::now();
     const afford::SurfaceSamples dense = afford::SampleSurface(m.mesh, 4000, 9);
     m.ppf_points = cv::Mat(static_cast<int>(dense.points.size()), 6, CV_32F);
@@ -114,7 +120,7 @@ int main(int argc, char** argv) {
         m.ppf_points.at<float>(static_cast<int>(p), 3 + c) = static_cast<float>(dense.normals[p][c]);
       }
     }
-    m.ppf = std::make_unique<cv::ppf_match_3d::PPF3DDetector>(0.025, 0.05);
+    m.ppf = std::make_unique<cv::ppf_match_3d::PPF3DDetector>(0.05, 0.05);  // OpenCV's defaults
     m.ppf->trainModel(m.ppf_points);
     ppf_train_s += Ms(start) / 1000;
     models.push_back(std::move(m));
@@ -126,6 +132,28 @@ int main(int argc, char** argv) {
     afford::RecognitionModel r{&m.views, {}};
     for (const auto& p : m.poses.poses) r.stable_ups.push_back(p.up);
     recognition_models.push_back(r);
+  }
+  if (catalogue > 0) {
+    // How recognition time grows with the catalogue: the six models' views repeated until
+    // there are `catalogue` models (matching scans every view; ICP runs stay bounded).
+    for (int size : {static_cast<int>(recognition_models.size()), 20, catalogue}) {
+      std::vector<afford::RecognitionModel> many;
+      for (int i = 0; i < size; ++i) many.push_back(recognition_models[i % recognition_models.size()]);
+      double ms = 0;
+      for (int f = 0; f < frames; ++f) {
+        afford::SceneOptions options;
+        options.seed = 900 + f;
+        auto scene = afford::RenderScene(scene_models, afford::RandomLayout(scene_models, objects, 0, 900 + f),
+                                         options);
+        const afford::OrganizedCloud cloud = afford::BackProject(scene->depth, options.camera);
+        auto segmentation = afford::SegmentScene(cloud);
+        const auto start = Clock::now();
+        auto found = afford::RecognizeClusters(cloud, *segmentation, many, {});
+        ms += Ms(start);
+      }
+      std::printf("| %d | %d | %.0f |\n", size, objects, ms / frames);
+    }
+    return 0;
   }
   double ours_ms = 0, ppf_ms = 0;
   int ours_found = 0, ppf_found = 0, visible = 0;
@@ -179,9 +207,9 @@ int main(int argc, char** argv) {
     ppf_ms += Ms(start) + segment_ms;
     v = 0;
     ppf_found += Found(models, placed, *scene, ppf, &v);
-    std::fprintf(stderr, "\rframe %d/%d", f + 1, frames);
+    std::fprintf(stderr, "frame %d/%d: ours %d found, %.0f ms so far; PPF %d found, %.0f ms so far\n",
+                 f + 1, frames, ours_found, ours_ms, ppf_found, ppf_ms);
   }
-  std::fprintf(stderr, "\n");
   std::printf("| method | objects found | ms per frame | model preparation s (6 models) |\n");
   std::printf("|---|---|---|---|\n");
   std::printf("| views + CVFH (this service) | %d / %d (%.2f) | %.0f | %.1f |\n", ours_found, visible,
