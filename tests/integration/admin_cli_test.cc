@@ -257,11 +257,18 @@ TEST(GrpcSurfaceTest, HealthIsServingAndUnbuiltMethodsSayUnimplemented) {
 
   auto perception = affordance::v1::Perception::NewStub(channel);
   grpc::ClientContext context;
-  affordance::v1::RecognizeRequest request;
-  affordance::v1::RecognizeResponse response;
-  const grpc::Status status = perception->Recognize(&context, request, &response);
+  affordance::v1::RenderLabelsRequest request;
+  affordance::v1::RenderLabelsResponse response;
+  const grpc::Status status = perception->RenderLabels(&context, request, &response);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
   EXPECT_THAT(status.error_message(), HasSubstr("not implemented"));
+  // Recognize is built: a request without a frame says what it expects.
+  grpc::ClientContext recognize_context;
+  affordance::v1::RecognizeRequest recognize;
+  affordance::v1::RecognizeResponse recognized;
+  const grpc::Status refused = perception->Recognize(&recognize_context, recognize, &recognized);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.error_message(), HasSubstr("no frame"));
 
   // A stream that never sends a header is refused with a message saying what is expected.
   auto admin = affordance::v1::ModelAdmin::NewStub(channel);
