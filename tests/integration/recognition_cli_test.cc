@@ -302,7 +302,9 @@ TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
   const CommandResult r = server_->Afford(args);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("not a depth image"));
-  const CommandResult no_intrinsics = server_->Afford({"recognize", dir_ + "/scene.png"});
+  const std::string depth = dir_ + "/no_intrinsics.png";
+  WriteScene({{ModelIndex("box"), 0, 0, 0, 0, 0}}, depth, 5);
+  const CommandResult no_intrinsics = server_->Afford({"recognize", depth});
   EXPECT_EQ(no_intrinsics.exit_code, 2);
   EXPECT_THAT(no_intrinsics.err, HasSubstr("--fx --fy --cx --cy"));
 }

@@ -337,7 +337,7 @@ TEST_F(SqliteFileTest, ANewerSchemaIsRefused) {
               StatusIs(absl::StatusCode::kFailedPrecondition, "newer"));
 }
 
-TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 2); }
+TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 3); }
 
 }  // namespace
 }  // namespace afford::storage
