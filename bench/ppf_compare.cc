@@ -112,7 +112,8 @@ int main(int argc, char** argv) {
       continue;
     }
     start = Clock::now();
-    const afford::SurfaceSamples dense = afford::SampleSurface(m.mesh, 4000, 9);
+    // 600 points: training time grows steeply with the sample (0.4 s at 500, 24 s at 2000).
+    const afford::SurfaceSamples dense = afford::SampleSurface(m.mesh, 600, 9);
     m.ppf_points = cv::Mat(static_cast<int>(dense.points.size()), 6, CV_32F);
     for (size_t p = 0; p < dense.points.size(); ++p) {
       for (int c = 0; c < 3; ++c) {
