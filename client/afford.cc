@@ -293,8 +293,7 @@ int main(int argc, char** argv) {
   }
   cli.json_output = cli.args.Has("json");
   afford::client::ClientOptions options;
-  const char* env_server = std::getenv("AFFORD_SERVER");
-  options.server = cli.args.Get("server", env_server && *env_server ? env_server : options.server);
+  options.server = ServerAddress(cli);
   options.deadline_s = 60;
   cli.client = std::make_unique<AffordanceClient>(options);
   const std::string& command = cli.args.positional[0];

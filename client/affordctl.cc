@@ -321,8 +321,7 @@ int main(int argc, char** argv) {
   cli.json_output = cli.args.Has("json");
   cli.quiet = cli.args.Has("quiet");
   afford::client::ClientOptions options;
-  const char* env_server = std::getenv("AFFORD_SERVER");
-  options.server = cli.args.Get("server", env_server && *env_server ? env_server : options.server);
+  options.server = ServerAddress(cli);
   cli.client = std::make_unique<AffordanceClient>(options);
 
   const std::vector<std::string>& p = cli.args.positional;

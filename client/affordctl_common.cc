@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -171,6 +172,12 @@ int Fail(const Cli& cli, const std::string& what, const grpc::Status& status) {
             << status.error_message() << "\n";
   if (cli.json_output) std::cout << json{{"error", ErrorJson(status)}}.dump(2) << "\n";
   return 1;
+}
+
+std::string ServerAddress(const Cli& cli) {
+  const char* env_server = std::getenv("AFFORD_SERVER");
+  return cli.args.Get("server", env_server && *env_server ? env_server
+                                                          : afford::client::ClientOptions().server);
 }
 
 int Usage(const std::string& message) {

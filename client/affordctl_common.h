@@ -41,6 +41,8 @@ json ErrorJson(const grpc::Status& status);
 int Fail(const Cli& cli, const std::string& what, const grpc::Status& status);
 // Prints the message and the usage text, returns exit code 2.
 int Usage(const std::string& message);
+// --server, else $AFFORD_SERVER, else the client's default (127.0.0.1:50051).
+std::string ServerAddress(const Cli& cli);
 void PrintModelText(const pb::Model& m);
 bool ReadFile(const std::filesystem::path& path, std::string& out, std::string& error);
 std::string Lower(std::string s);

@@ -8,6 +8,7 @@ add_library(afford_core STATIC
   mesh.cc
   mesh_io.cc
   model_analysis.cc
+  png.cc
   point_alignment.cc
   pose_descriptors.cc
   pose_render.cc

@@ -5,10 +5,10 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/png.h"
 #include "core/rasterizer.h"
 
 namespace afford {
@@ -92,13 +92,7 @@ absl::StatusOr<std::string> RenderStablePosePng(const TriangleMesh& mesh, const 
     cv::putText(image, options.caption, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6,
                 cv::Scalar(40, 40, 40), 1, cv::LINE_AA);
   }
-  std::vector<uchar> png;
-  try {
-    if (!cv::imencode(".png", image, png)) return absl::InternalError("PNG encoding failed");
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat("PNG encoding failed: ", e.what()));
-  }
-  return std::string(png.begin(), png.end());
+  return EncodePng(image);
 }
 
 }  // namespace afford

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/png.h"
 #include "absl/strings/str_join.h"
 #include "core/rasterizer.h"
 
@@ -117,9 +118,7 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
         text("hidden: " + absl::StrJoin(objects[i].hidden, " "), cv::Scalar(40, 160, 255), line);
       }
     }
-    std::vector<uchar> png;
-    if (!cv::imencode(".png", image, png)) return absl::InternalError("PNG encoding failed");
-    return std::string(png.begin(), png.end());
+    return EncodePng(image);
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("overlay drawing failed: ", e.what()));
   }

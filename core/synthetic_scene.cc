@@ -4,9 +4,9 @@
 #include <cmath>
 #include <random>
 
-#include <opencv2/imgcodecs.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/png.h"
 #include "core/procedural_meshes.h"
 #include "core/rasterizer.h"
 
@@ -194,13 +194,7 @@ absl::StatusOr<std::string> EncodeDepthPng(const std::vector<uint16_t>& depth, i
     return absl::InvalidArgumentError("depth image size does not match its width and height");
   }
   const cv::Mat image(height, width, CV_16UC1, const_cast<uint16_t*>(depth.data()));
-  std::vector<uchar> png;
-  try {
-    if (!cv::imencode(".png", image, png)) return absl::InternalError("PNG encoding failed");
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat("PNG encoding failed: ", e.what()));
-  }
-  return std::string(png.begin(), png.end());
+  return EncodePng(image);
 }
 
 }  // namespace afford

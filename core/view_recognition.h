@@ -6,7 +6,6 @@
 // and a verification score picks the hypothesis. PCL stays inside the .cc.
 
 #include <array>
-#include <atomic>
 #include <functional>
 #include <chrono>
 #include <optional>

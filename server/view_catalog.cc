@@ -30,6 +30,17 @@ std::vector<Eigen::Vector3d> StableUps(const storage::ModelRecord& model) {
   return ups;
 }
 
+std::shared_ptr<const CatalogEntry> MakeEntry(const storage::ModelRecord& model, ModelViews views,
+                                              TriangleMesh mesh) {
+  auto entry = std::make_shared<CatalogEntry>();
+  entry->model_id = model.id;
+  entry->name = model.name;
+  entry->views = std::make_shared<const ModelViews>(std::move(views));
+  entry->mesh = std::make_shared<const TriangleMesh>(std::move(mesh));
+  entry->stable_ups = StableUps(model);
+  return entry;
+}
+
 }  // namespace
 
 ViewCatalog::ViewCatalog(storage::ModelStore* store, ViewOptions options)
@@ -56,13 +67,7 @@ absl::Status ViewCatalog::Start() {
       absl::StatusOr<ModelViews> views = DeserializeModelViews(stored->data);
       absl::StatusOr<TriangleMesh> mesh = ImportStoredMesh(*model);
       if (views.ok() && mesh.ok()) {
-        auto entry = std::make_shared<CatalogEntry>();
-        entry->model_id = model->id;
-        entry->name = model->name;
-        entry->views = std::make_shared<const ModelViews>(std::move(*views));
-        entry->mesh = std::make_shared<const TriangleMesh>(std::move(*mesh));
-        entry->stable_ups = StableUps(*model);
-        ready_[model->name] = std::move(entry);
+        ready_[model->name] = MakeEntry(*model, std::move(*views), std::move(*mesh));
         continue;
       }
       std::cerr << "affordd: views of '" << model->name << "' are unreadable ("
@@ -152,12 +157,8 @@ absl::Status ViewCatalog::MakeViews(const std::string& name) {
   if (absl::IsNotFound(stored)) return absl::OkStatus();  // deleted meanwhile
   if (!stored.ok()) return stored;
 
-  auto entry = std::make_shared<CatalogEntry>();
-  entry->model_id = model->id;
-  entry->name = model->name;
-  entry->views = std::make_shared<const ModelViews>(std::move(*views));
-  entry->mesh = std::make_shared<const TriangleMesh>(std::move(*mesh));
-  entry->stable_ups = StableUps(*model);
+  const std::shared_ptr<const CatalogEntry> entry =
+      MakeEntry(*model, std::move(*views), std::move(*mesh));
   {
     std::lock_guard<std::mutex> lock(mutex_);
     // Changed again while we worked: the queued run will make the current views.
