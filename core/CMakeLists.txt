@@ -5,9 +5,11 @@ add_library(afford_core STATIC
   convex_hull.cc
   depth_frame.cc
   mass_properties.cc
+  label_render.cc
   mesh.cc
   mesh_io.cc
   model_analysis.cc
+  part_labels.cc
   png.cc
   point_alignment.cc
   pose_descriptors.cc

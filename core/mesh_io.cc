@@ -1,6 +1,7 @@
 #include "core/mesh_io.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -239,16 +240,21 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   return out;
 }
 
-std::string WritePlyBinary(const TriangleMesh& mesh) {
+std::string WritePlyBinary(const TriangleMesh& mesh, std::string_view vertex_labels) {
+  const bool labelled = !vertex_labels.empty();
+  assert(!labelled || vertex_labels.size() == mesh.vertices.size());
   std::string out = absl::StrCat(
       "ply\nformat binary_little_endian 1.0\nelement vertex ", mesh.vertices.size(),
-      "\nproperty float x\nproperty float y\nproperty float z\nelement face ", mesh.faces.size(),
+      "\nproperty float x\nproperty float y\nproperty float z\n",
+      labelled ? "property uchar label\n" : "", "element face ", mesh.faces.size(),
       "\nproperty list uchar int vertex_indices\nend_header\n");
-  out.reserve(out.size() + mesh.vertices.size() * 12 + mesh.faces.size() * 13);
-  for (const Eigen::Vector3d& v : mesh.vertices) {
+  out.reserve(out.size() + mesh.vertices.size() * 13 + mesh.faces.size() * 13);
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = mesh.vertices[i];
     const float xyz[3] = {static_cast<float>(v.x()), static_cast<float>(v.y()),
                           static_cast<float>(v.z())};
     out.append(reinterpret_cast<const char*>(xyz), sizeof xyz);
+    if (labelled) out.push_back(vertex_labels[i]);
   }
   for (const Eigen::Vector3i& f : mesh.faces) {
     out.push_back(3);

@@ -38,7 +38,8 @@ const std::vector<std::string>& SupportedMeshFormats();
 // and absurd sizes. Polygons are triangulated; lines and points are skipped and reported.
 absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImportOptions& options);
 
-// Binary little-endian PLY with float vertices and int face indices.
-std::string WritePlyBinary(const TriangleMesh& mesh);
+// Binary little-endian PLY with float vertices and int face indices; with `vertex_labels`
+// (one byte per vertex) also a `uchar label` vertex property.
+std::string WritePlyBinary(const TriangleMesh& mesh, std::string_view vertex_labels = {});
 
 }  // namespace afford

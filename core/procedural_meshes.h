@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/mesh.h"
+#include "core/part_labels.h"
 
 namespace afford {
 
@@ -30,9 +31,14 @@ struct DemoModel {
   std::string name;
   std::string category;
   TriangleMesh mesh;
+  std::vector<PartLabel> part_labels;  // one per vertex; empty for models without parts
 };
 
-// box, can, ball, mug, bowl, bottle, chair, stool, table.
+// box, can, ball, mug, bowl, bottle, chair, stool, table, then the tools hammer, knife,
+// spoon, spatula. Mug, bowl, bottle, can and the tools carry part labels (paper 001): mug
+// handle Grasp, outside Wrap-grasp, inside Contain; hammer handle Grasp, head Pound; knife
+// blade Cut, handle Grasp; spoon bowl Scoop, handle Grasp; spatula blade Support, handle
+// Grasp.
 std::vector<DemoModel> MakeDemoModels();
 
 }  // namespace afford

@@ -18,6 +18,10 @@ afford_test(recognition_test
   SOURCES core/view_recognition_test.cc
   LIBS afford::core)
 
+afford_test(labels_test
+  SOURCES core/part_labels_test.cc
+  LIBS afford::core)
+
 afford_test(storage_test
   SOURCES storage/model_store_test.cc
   LIBS afford::storage SQLite::SQLite3)
