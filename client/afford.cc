@@ -25,14 +25,20 @@ const char kUsage[] =
     "\n"
     "  recognize FRAME --fx F --fy F --cx C --cy C [--depth-scale S] [--rgb IMAGE]\n"
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
-    "            [--deadline-ms MS] [--overlay OUT.png]\n"
+    "            [--deadline-ms MS] [--overlay OUT.png] [--labels OUT.png]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
     "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
     "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
-    "      10000). --overlay writes the frame with each model drawn in its pose.\n"
+    "      10000). --overlay writes the frame with each model drawn in its pose; --labels\n"
+    "      the part-label image (paper 001 palette) of the models in the poses found.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
+    "  labels POSES.json --fx F --fy F --cx C --cy C [--width W] [--height H] --out OUT.png\n"
+    "         [--index-out INDEX.png] [--points]\n"
+    "      The part-label image of posed models (POSES.json: the `objects` of recognize --json,\n"
+    "      or any {\"objects\": [{\"model\", \"camera_from_object\"}]}): rasterised, or with\n"
+    "      --points the paper's vertex projection drawn far to near.\n"
     "\n"
     "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
 }  // namespace afford::ctl
@@ -155,12 +161,6 @@ bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::Re
   return true;
 }
 
-bool WriteBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-  return static_cast<bool>(out);
-}
-
 int Recognize(Cli& cli) {
   if (cli.args.positional.size() != 2) return Usage("recognize takes one FRAME file");
   afford::client::FrameFileOptions files;
@@ -175,6 +175,8 @@ int Recognize(Cli& cli) {
   }
   const std::string overlay = cli.args.Get("overlay");
   request.mutable_options()->set_return_overlay(!overlay.empty());
+  const std::string labels = cli.args.Get("labels");
+  request.mutable_options()->set_return_part_labels(!labels.empty());
   pb::RecognizeResponse response;
   const auto start = std::chrono::steady_clock::now();
   const grpc::Status status = cli.client->Recognize(request, &response, deadline_ms);
@@ -185,6 +187,10 @@ int Recognize(Cli& cli) {
     std::cerr << "afford: cannot write " << overlay << "\n";
     return 1;
   }
+  if (!labels.empty() && !WriteBytes(labels, response.part_labels_png())) {
+    std::cerr << "afford: cannot write " << labels << "\n";
+    return 1;
+  }
   if (cli.json_output) {
     json j = RecognitionJson(response);
     j["frame"] = path;
@@ -193,6 +199,71 @@ int Recognize(Cli& cli) {
   } else {
     PrintRecognitionText(path, response);
     std::printf("  round trip %.1f ms\n", round_trip_ms);
+  }
+  return 0;
+}
+
+// Reads {"objects": [{"model": NAME, "camera_from_object": 4x4 rows}, ...]}: what
+// `recognize --json` prints, or poses written by hand or by `affordctl annotate`.
+bool ReadPosedModels(const std::string& path, google::protobuf::RepeatedPtrField<pb::PosedModel>* out,
+                     std::string& error) {
+  std::string text;
+  if (!ReadFile(path, text, error)) return false;
+  try {
+    const json j = json::parse(text);
+    for (const json& o : j.at("objects")) {
+      pb::PosedModel* posed = out->Add();
+      posed->set_model(o.at("model").get<std::string>());
+      const json& m = o.at("camera_from_object");
+      if (m.size() != 4) throw std::runtime_error("camera_from_object needs 4 rows");
+      for (const json& row : m) {
+        if (row.size() != 4) throw std::runtime_error("camera_from_object rows need 4 numbers");
+        for (const json& v : row) posed->mutable_camera_from_object()->add_m(v.get<double>());
+      }
+    }
+  } catch (const std::exception& e) {
+    error = "'" + path + "' is not a poses file ({\"objects\": [{\"model\", "
+            "\"camera_from_object\": 4x4 rows}]}): " + e.what();
+    return false;
+  }
+  return true;
+}
+
+int Labels(Cli& cli) {
+  if (cli.args.positional.size() != 2) return Usage("labels takes one POSES.json file");
+  if (!cli.args.Has("out")) return Usage("labels needs --out FILE.png");
+  pb::RenderLabelsRequest request;
+  std::string error;
+  if (!ReadPosedModels(cli.args.positional[1], request.mutable_models(), error)) {
+    std::cerr << "afford: " << error << "\n";
+    return 2;
+  }
+  std::optional<double> fx, fy, cx, cy, width, height;
+  if (!ParseNumber(cli, "fx", fx, error) || !ParseNumber(cli, "fy", fy, error) ||
+      !ParseNumber(cli, "cx", cx, error) || !ParseNumber(cli, "cy", cy, error) ||
+      !ParseNumber(cli, "width", width, error) || !ParseNumber(cli, "height", height, error)) {
+    return Usage(error);
+  }
+  if (!fx || !fy || !cx || !cy) return Usage("labels needs --fx --fy --cx --cy");
+  request.mutable_intrinsics()->set_fx_px(*fx);
+  request.mutable_intrinsics()->set_fy_px(*fy);
+  request.mutable_intrinsics()->set_cx_px(*cx);
+  request.mutable_intrinsics()->set_cy_px(*cy);
+  request.set_width_px(width ? static_cast<int>(*width) : 640);
+  request.set_height_px(height ? static_cast<int>(*height) : 480);
+  request.set_mode(cli.args.Has("points") ? pb::POINT_PROJECTION : pb::RASTERIZE);
+  pb::RenderLabelsResponse response;
+  const grpc::Status status = cli.client->RenderLabels(request, &response);
+  if (!status.ok()) return Fail(cli, "labels", status);
+  const std::string out = cli.args.Get("out"), index_out = cli.args.Get("index-out");
+  if (!WriteBytes(out, response.palette_png()) ||
+      (!index_out.empty() && !WriteBytes(index_out, response.index_png()))) {
+    std::cerr << "afford: cannot write the label images\n";
+    return 1;
+  }
+  if (cli.json_output) {
+    std::cout << json{{"out", out}, {"index_out", index_out},
+                      {"models", request.models_size()}}.dump(2) << "\n";
   }
   return 0;
 }
@@ -284,7 +355,7 @@ int Stream(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(argc, argv, {"json", "help"}, cli.args, error)) {
+  if (!afford::client::ParseCliArgs(argc, argv, {"json", "help", "points"}, cli.args, error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {
@@ -299,5 +370,6 @@ int main(int argc, char** argv) {
   const std::string& command = cli.args.positional[0];
   if (command == "recognize") return Recognize(cli);
   if (command == "stream") return Stream(cli);
+  if (command == "labels") return Labels(cli);
   return Usage("unknown command '" + command + "'");
 }

@@ -25,6 +25,16 @@ grpc::Status AffordanceClient::Recognize(const pb::RecognizeRequest& request,
   return perception_->Recognize(context.get(), request, response);
 }
 
+grpc::Status AffordanceClient::RenderLabels(const pb::RenderLabelsRequest& request,
+                                            pb::RenderLabelsResponse* response) {
+  return perception_->RenderLabels(NewContext().get(), request, response);
+}
+
+grpc::Status AffordanceClient::RefinePose(const pb::RefinePoseRequest& request,
+                                          pb::RefinePoseResponse* response) {
+  return perception_->RefinePose(NewContext().get(), request, response);
+}
+
 grpc::Status AffordanceClient::RecognizeStream(
     const std::function<bool(pb::RecognizeRequest*)>& next,
     const std::function<bool(const pb::RecognizeResponse&)>& on_result) {

@@ -58,6 +58,12 @@ class AffordanceClient {
       const std::function<bool(affordance::v1::RecognizeRequest*)>& next,
       const std::function<bool(const affordance::v1::RecognizeResponse&)>& on_result);
 
+  // Part-label images of posed models; refining a model's pose on a depth frame (ICP).
+  grpc::Status RenderLabels(const affordance::v1::RenderLabelsRequest& request,
+                            affordance::v1::RenderLabelsResponse* response);
+  grpc::Status RefinePose(const affordance::v1::RefinePoseRequest& request,
+                          affordance::v1::RefinePoseResponse* response);
+
   // True when the server's health service answers SERVING within `timeout_s`.
   bool WaitUntilServing(int timeout_s);
 

@@ -27,6 +27,7 @@ const char kUsage[] =
     "\n"
     "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
     "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
+    "            [--parts-property NAME | --parts-colours [--colour-tolerance N] | --parts-file F]\n"
     "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
     "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
     "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
@@ -34,6 +35,10 @@ const char kUsage[] =
     "  model show NAME          stable poses: index, up, probability, tipping angle\n"
     "  model rm NAME\n"
     "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
+    "  model parts NAME [--out FILE.png] [--pose K]\n"
+    "      Part labels per vertex (paper 001): counts, and a picture in the label palette.\n"
+    "  eval segmentation PRED_DIR GT_DIR [--tolerance N]\n"
+    "      IoU per part label and mean IoU (Background counts) over label PNGs matched by name.\n"
     "\n"
     "  label NAME AFFORDANCE RULE[,RULE...] [--tolerance DEG] [--up AXIS]\n"
     "      Labels every stable pose by a rule on its up vector: upright, upside_down, side, any,\n"
@@ -101,7 +106,7 @@ bool ApplyScaleAndUp(const Cli& cli, pb::MeshHeader& header, std::string& error)
     header.set_scale_to_m(units.at(u));
   }
   if (cli.args.Has("up")) header.set_up_axis(cli.args.Get("up"));
-  return true;
+  return ApplyPartLabelOptions(cli, header, error);
 }
 
 bool CollectAddJobs(const Cli& cli, const fs::path& target, std::vector<AddJob>& jobs,
@@ -289,9 +294,7 @@ int ModelRender(Cli& cli) {
   grpc::Status status = cli.client->RenderModel(request, &png);
   if (!status.ok()) return Fail(cli, "model render", status);
   const std::string out = cli.args.Get("out");
-  std::ofstream file(out, std::ios::binary);
-  file.write(png.data(), static_cast<std::streamsize>(png.size()));
-  if (!file) {
+  if (!WriteBytes(out, png)) {
     std::cerr << "affordctl: cannot write '" << out << "'\n";
     return 1;
   }
@@ -310,7 +313,7 @@ int main(int argc, char** argv) {
   std::string error;
   if (!afford::client::ParseCliArgs(argc, argv,
                                     {"json", "quiet", "replace", "help", "clear", "interactive",
-                                     "all-poses", "wait", "no-combined"},
+                                     "all-poses", "wait", "no-combined", "parts-colours"},
                                     cli.args, error)) {
     return Usage(error);
   }
@@ -331,7 +334,9 @@ int main(int argc, char** argv) {
     if (p[1] == "show") return ModelShow(cli);
     if (p[1] == "rm") return ModelRemove(cli);
     if (p[1] == "render") return ModelRender(cli);
+    if (p[1] == "parts") return ModelParts(cli);
   }
+  if (p[0] == "eval" && p.size() >= 2 && p[1] == "segmentation") return EvalSegmentation(cli);
   if (p[0] == "label") return Label(cli);
   if (p[0] == "train") return Train(cli);
   if (p[0] == "jobs") return Jobs(cli);

@@ -104,7 +104,14 @@ json SummaryJson(const pb::ModelSummary& s) {
           {"face_count", s.face_count()},
           {"stable_pose_count", s.stable_pose_count()},
           {"mesh_sha256", s.mesh_sha256()},
-          {"created_at", s.created_at()}};
+          {"created_at", s.created_at()},
+          {"has_part_labels", s.has_part_labels()}};
+}
+
+json PartCountsJson(const pb::Model& m) {
+  json counts = json::object();
+  for (const pb::PartLabelCount& c : m.part_labels()) counts[c.name()] = c.vertices();
+  return counts;
 }
 
 json ModelJson(const pb::Model& m) {
@@ -159,6 +166,7 @@ json ModelJson(const pb::Model& m) {
   }
   j["classifier_version"] = m.classifier_version();
   j["recognition_views"] = m.recognition_views();
+  j["part_labels"] = PartCountsJson(m);
   return j;
 }
 
@@ -201,6 +209,13 @@ void PrintModelText(const pb::Model& m) {
               mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
               mass.center_of_mass_method().c_str());
   for (const std::string& w : m.warnings()) std::printf("  warning: %s\n", w.c_str());
+  if (m.part_labels_size() > 0) {
+    std::printf("  part labels (vertices):");
+    for (const pb::PartLabelCount& c : m.part_labels()) {
+      if (c.vertices() > 0) std::printf(" %s %d", c.name().c_str(), c.vertices());
+    }
+    std::printf("\n");
+  }
   std::printf("  stable poses: %d\n", m.stable_poses_size());
   std::printf("  %5s  %-26s  %11s  %12s  %10s  %12s\n", "index", "up (model frame)", "probability",
               "tipping_deg", "margin_m", "com_height_m");
@@ -248,6 +263,12 @@ bool ReadFile(const fs::path& path, std::string& out, std::string& error) {
   buffer << in.rdbuf();
   out = buffer.str();
   return true;
+}
+
+bool WriteBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  return static_cast<bool>(out);
 }
 
 std::string Lower(std::string s) {

@@ -35,6 +35,8 @@ json AffordanceValueJson(const pb::AffordanceValue& a);
 json SummaryJson(const pb::ModelSummary& s);
 // With stable_poses[].affordances{name: {state, source, confidence, ...}} and labels.
 json ModelJson(const pb::Model& m);
+// {label name: vertices} over every label; {} for a model without part labels.
+json PartCountsJson(const pb::Model& m);
 json JobJson(const pb::Job& job);
 json ErrorJson(const grpc::Status& status);
 // Prints a failed call (and with --json an {"error": ...} object) and returns exit code 1.
@@ -45,6 +47,7 @@ int Usage(const std::string& message);
 std::string ServerAddress(const Cli& cli);
 void PrintModelText(const pb::Model& m);
 bool ReadFile(const std::filesystem::path& path, std::string& out, std::string& error);
+bool WriteBytes(const std::string& path, const std::string& bytes);
 std::string Lower(std::string s);
 std::string ExtensionOf(const std::filesystem::path& path);
 
@@ -63,5 +66,11 @@ int Train(Cli& cli);
 int Jobs(Cli& cli);
 int JobCancel(Cli& cli);
 int Classifiers(Cli& cli);
+
+// Part affordances (affordctl_parts.cc).
+int ModelParts(Cli& cli);
+int EvalSegmentation(Cli& cli);
+// Sets header.part_labels from --parts-property / --parts-colours / --parts-file.
+bool ApplyPartLabelOptions(const Cli& cli, pb::MeshHeader& header, std::string& error);
 
 }  // namespace afford::ctl

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/label_render.h"
 #include "core/png.h"
 #include "core/rasterizer.h"
 
@@ -84,6 +85,16 @@ absl::StatusOr<std::string> RenderStablePosePng(const TriangleMesh& mesh, const 
       // Open meshes show their back faces: light them as if they faced the camera.
       if (normal.dot(eye - posed.vertices[posed.faces[buffers.face[i]][0]]) < 0) normal = -normal;
       const double shade = 0.25 + 0.75 * std::max(0.0, normal.dot(light));
+      if (options.part_labels != nullptr) {
+        const Rgb c = PartLabelColour(LabelAtPixel(posed, *options.part_labels, world_from_camera,
+                                                   camera, x, y, buffers.depth_m[i],
+                                                   buffers.face[i]));
+        // Lighter shading than the plain model: the palette must stay recognisable.
+        const double s = 0.55 + 0.45 * shade;
+        pixel = cv::Vec3b(static_cast<uchar>(c.b * s), static_cast<uchar>(c.g * s),
+                          static_cast<uchar>(c.r * s));
+        continue;
+      }
       pixel = cv::Vec3b(static_cast<uchar>(230 * shade), static_cast<uchar>(160 * shade),
                         static_cast<uchar>(70 * shade));  // BGR: a steel blue
     }

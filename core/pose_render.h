@@ -2,9 +2,11 @@
 // Pictures for operators: a mesh resting in one of its stable poses on a table.
 
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/mesh.h"
+#include "core/part_labels.h"
 #include "core/stable_poses.h"
 
 namespace afford {
@@ -13,6 +15,8 @@ struct PoseRenderOptions {
   int width_px = 640;
   int height_px = 480;
   std::string caption;  // drawn in the top-left corner
+  // When set (one per vertex), the mesh is coloured by part label in the paper's palette.
+  const std::vector<PartLabel>* part_labels = nullptr;
 };
 
 // PNG bytes: the mesh in `pose`, lit from above, on a grey table with a grid of 10 cm squares,

@@ -301,7 +301,7 @@ std::vector<DemoModel> MakeDemoModels() {
   // Inner wall: below the outer wall's profile at the same radius.
   std::vector<PartLabel> bowl_labels = LabelEachVertex(bowl, [](const Eigen::Vector3d& v) {
     const double radius = std::hypot(v.x(), v.y());
-    if (radius < 0.034) return v.z() > 0.003 ? PartLabel::kContain : PartLabel::kNone;
+    if (radius < 0.034) return v.z() > 0.003 ? PartLabel::kContain : PartLabel::kWrapGrasp;
     const double a = std::asin(std::clamp((radius - 0.035) / 0.045, 0.0, 1.0));
     const double outer_z = 0.06 * (1 - std::cos(a));
     return v.z() > outer_z + 0.002 ? PartLabel::kContain : PartLabel::kWrapGrasp;

@@ -4,6 +4,8 @@ add_library(afford_server STATIC
   affordance_state.cc
   config.cc
   conversions.cc
+  label_images.cc
+  model_meshes.cc
   recognition.cc
   registration.cc
   services.cc

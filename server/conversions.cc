@@ -1,5 +1,8 @@
 #include "server/conversions.h"
 
+#include "core/part_labels.h"
+#include "core/status_macros.h"
+
 #include <nlohmann/json.hpp>
 
 #include "core/affordances.h"
@@ -58,11 +61,88 @@ void SetAffordanceValue(Affordance affordance, const ResolvedAffordance& value,
 
 }  // namespace
 
+absl::StatusOr<PartLabelSource> FromProto(const affordance::v1::PartLabelImport& import) {
+  PartLabelSource source;
+  switch (import.source_case()) {
+    case affordance::v1::PartLabelImport::kPlyProperty:
+      source.kind = PartLabelSource::Kind::kPlyProperty;
+      source.ply_property = import.ply_property();
+      if (source.ply_property.empty()) {
+        return absl::InvalidArgumentError("part_labels.ply_property names no property");
+      }
+      break;
+    case affordance::v1::PartLabelImport::kVertexColours:
+      source.kind = PartLabelSource::Kind::kVertexColours;
+      if (import.vertex_colours().has_tolerance()) {
+        source.colour_tolerance = import.vertex_colours().tolerance();
+      }
+      break;
+    case affordance::v1::PartLabelImport::kLabelFile:
+      source.kind = PartLabelSource::Kind::kLabelFile;
+      source.label_file = import.label_file();
+      break;
+    case affordance::v1::PartLabelImport::SOURCE_NOT_SET:
+      break;
+  }
+  return source;
+}
+
 void SetTransform(const Eigen::Matrix4d& m, affordance::v1::Transform* out) {
   out->clear_m();
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) out->add_m(m(r, c));
   }
+}
+
+absl::StatusOr<Eigen::Isometry3d> RigidFromProto(const affordance::v1::Transform& t,
+                                                 const std::string& what) {
+  if (t.m_size() != 16) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, " has ", t.m_size(), " values; expected 16 (a 4x4 row-major rigid transform)"));
+  }
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = t.m(i);
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  const double orthogonality = (r.transpose() * r - Eigen::Matrix3d::Identity()).norm();
+  if (!m.allFinite() || orthogonality > 1e-3 || r.determinant() < 0 ||
+      (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, " is not a rigid transform: expected a rotation (orthonormal, determinant +1) "
+              "and translation with last row 0 0 0 1"));
+  }
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
+  out.translation() = m.topRightCorner<3, 1>();
+  return out;
+}
+
+absl::StatusOr<LabelImageRequest> FromProto(const affordance::v1::RenderLabelsRequest& request) {
+  LabelImageRequest out;
+  out.camera.fx_px = request.intrinsics().fx_px();
+  out.camera.fy_px = request.intrinsics().fy_px();
+  out.camera.cx_px = request.intrinsics().cx_px();
+  out.camera.cy_px = request.intrinsics().cy_px();
+  out.camera.width_px = request.width_px();
+  out.camera.height_px = request.height_px();
+  switch (request.mode()) {
+    case affordance::v1::LABEL_RENDER_MODE_UNSPECIFIED:
+    case affordance::v1::RASTERIZE: out.mode = LabelRenderMode::kRasterize; break;
+    case affordance::v1::POINT_PROJECTION: out.mode = LabelRenderMode::kPointProjection; break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "label render mode ", static_cast<int>(request.mode()),
+          " is neither RASTERIZE nor POINT_PROJECTION"));
+  }
+  for (int i = 0; i < request.models_size(); ++i) {
+    const affordance::v1::PosedModel& m = request.models(i);
+    PosedModelName posed;
+    posed.model = m.model();
+    ASSIGN_OR_RETURN(posed.camera_from_object,
+                     RigidFromProto(m.camera_from_object(),
+                                    absl::StrCat("models[", i, "].camera_from_object")));
+    out.models.push_back(std::move(posed));
+  }
+  return out;
 }
 
 absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request) {
@@ -151,6 +231,7 @@ void ToProto(const storage::ModelRecord& record, affordance::v1::ModelSummary* s
   summary->set_stable_pose_count(record.stable_pose_count);
   summary->set_mesh_sha256(record.mesh_sha256);
   summary->set_created_at(record.created_at);
+  summary->set_has_part_labels(record.part_labelled_vertices > 0);
 }
 
 void ToProto(const storage::ModelRecord& record, affordance::v1::Model* model) {
@@ -185,6 +266,18 @@ void ToProto(const storage::ModelRecord& record, affordance::v1::Model* model) {
     affordance::v1::StablePose* pose = model->mutable_stable_poses(static_cast<int>(i));
     for (Affordance a : kAllAffordances) {
       SetAffordanceValue(a, resolved[i][static_cast<int>(a)], pose->add_affordances());
+    }
+  }
+  if (!record.part_labels.empty()) {
+    absl::StatusOr<std::vector<PartLabel>> parts = UnpackPartLabels(record.part_labels);
+    if (parts.ok()) {
+      const std::array<int, kPartLabelCount> counts = CountPartLabels(*parts);
+      for (int l = 0; l < kPartLabelCount; ++l) {
+        affordance::v1::PartLabelCount* count = model->add_part_labels();
+        count->set_label(static_cast<affordance::v1::PartAffordance>(l));
+        count->set_name(PartLabelName(static_cast<PartLabel>(l)));
+        count->set_vertices(counts[l]);
+      }
     }
   }
   for (const storage::AffordanceLabelRecord& l : record.labels) {

@@ -3,6 +3,8 @@
 
 #include "affordance/v1/affordance.pb.h"
 #include "absl/status/statusor.h"
+#include "core/part_labels.h"
+#include "server/label_images.h"
 #include "server/recognition.h"
 #include "storage/model_store.h"
 
@@ -21,6 +23,15 @@ void ToProto(const storage::ClassifierVersionRecord& record, bool all_metrics,
 // encoding or an unknown view descriptor. `request` must outlive the result (frame bytes).
 absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request);
 void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* response);
+
+// Where a mesh's part labels come from; INVALID_ARGUMENT for an empty property name.
+absl::StatusOr<PartLabelSource> FromProto(const affordance::v1::PartLabelImport& import);
+
+// A 4x4 row-major rigid transform; INVALID_ARGUMENT, naming `what`, for another size or a
+// matrix that is not a rotation and translation.
+absl::StatusOr<Eigen::Isometry3d> RigidFromProto(const affordance::v1::Transform& t,
+                                                 const std::string& what);
+absl::StatusOr<LabelImageRequest> FromProto(const affordance::v1::RenderLabelsRequest& request);
 
 // 4x4 row-major.
 void SetTransform(const Eigen::Matrix4d& m, affordance::v1::Transform* out);

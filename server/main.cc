@@ -75,8 +75,9 @@ int main(int argc, char** argv) {
   }
   afford::ServiceLimits limits;
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
-  afford::ModelAdminService admin(store->get(), &learner, &catalog, limits);
-  afford::PerceptionService perception(store->get(), &catalog);
+  afford::ModelMeshes meshes(store->get());
+  afford::ModelAdminService admin(store->get(), &learner, &catalog, &meshes, limits);
+  afford::PerceptionService perception(store->get(), &catalog, &meshes);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

@@ -41,6 +41,10 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   options.import.max_faces = limits.max_faces;
   const auto start = std::chrono::steady_clock::now();
   ASSIGN_OR_RETURN(const ModelAnalysis analysis, AnalyzeModel(request.mesh_bytes, options));
+  ASSIGN_OR_RETURN(const std::vector<PartLabel> part_labels,
+                   ImportPartLabels(request.mesh_bytes, options.import.format,
+                                    options.import.scale_to_m, analysis.imported.mesh,
+                                    request.part_labels));
   const auto analysed = std::chrono::steady_clock::now();
 
   storage::ModelRecord record;
@@ -64,6 +68,7 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   record.bbox_min = analysis.bounding_box.min;
   record.bbox_max = analysis.bounding_box.max;
   record.warnings = analysis.warnings;
+  record.part_labels = PackPartLabels(part_labels);
   for (size_t i = 0; i < analysis.stable.poses.size(); ++i) {
     const StablePose& pose = analysis.stable.poses[i];
     storage::StablePoseRecord p;
@@ -115,7 +120,12 @@ absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store) {
     request.name = demo.name;
     request.category = demo.category;
     request.format = "ply";
-    request.mesh_bytes = WritePlyBinary(demo.mesh);
+    if (demo.part_labels.empty()) {
+      request.mesh_bytes = WritePlyBinary(demo.mesh);
+    } else {
+      request.mesh_bytes = WriteLabelledPlyBinary(demo.mesh, demo.part_labels);
+      request.part_labels.kind = PartLabelSource::Kind::kPlyProperty;
+    }
     absl::StatusOr<RegistrationResult> result = RegisterModel(store, std::move(request));
     if (result.ok()) {
       ++added;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "core/part_labels.h"
 #include "core/stable_poses.h"
 #include "storage/model_store.h"
 
@@ -23,6 +24,7 @@ struct RegistrationRequest {
   double scale_to_m = 1.0;  // 0 is taken as 1
   std::string up_axis = "+Z";
   bool replace = false;
+  PartLabelSource part_labels;  // where the file's per-vertex part labels are; default none
 };
 
 struct RegistrationLimits {
@@ -37,7 +39,7 @@ struct RegistrationResult {
   double store_ms = 0;     // the database transaction
 };
 
-// INVALID_ARGUMENT for a bad name, axis or mesh (nothing stored); ALREADY_EXISTS for a taken
+// INVALID_ARGUMENT for a bad name, axis, mesh or part labels (nothing stored); ALREADY_EXISTS for a taken
 // name (unless `replace`) or an identical mesh registered under another name. With a
 // `learner` whose classifiers serve, the model's affordances are predicted and stored with it.
 absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,

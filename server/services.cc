@@ -9,6 +9,7 @@
 #include "core/status_macros.h"
 #include "server/conversions.h"
 #include "server/grpc_status.h"
+#include "server/label_images.h"
 #include "server/registration.h"
 
 namespace afford {
@@ -49,6 +50,9 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   request.scale_to_m = header.scale_to_m();
   request.up_axis = header.up_axis();
   request.replace = header.replace();
+  absl::StatusOr<PartLabelSource> part_labels = FromProto(header.part_labels());
+  if (!part_labels.ok()) return ToGrpcStatus(part_labels.status());
+  request.part_labels = *std::move(part_labels);
   if (header.total_bytes() > 0) request.mesh_bytes.reserve(header.total_bytes());
   while (reader->Read(&message)) {
     if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client cancelled");
@@ -120,7 +124,7 @@ grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext*,
 grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
                                             const pb::RenderModelRequest* request,
                                             pb::RenderModelResponse* response) {
-  absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), true);
+  absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
   const int pose_count = static_cast<int>(model->stable_poses.size());
   if (request->pose_index() < 0 || request->pose_index() >= pose_count) {
@@ -129,14 +133,13 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
                                      " stable poses (0..", pose_count - 1, "); pose ",
                                      request->pose_index(), " does not exist"));
   }
-  MeshImportOptions import;
-  import.format = model->mesh_format;
-  import.scale_to_m = model->scale_to_m;
-  absl::StatusOr<ImportedMesh> mesh = ImportMesh(model->mesh_bytes, import);
-  if (!mesh.ok()) {
-    return grpc::Status(grpc::StatusCode::DATA_LOSS,
-                        absl::StrCat("stored mesh of '", request->name(),
-                                     "' no longer imports: ", mesh.status().message()));
+  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = meshes_->Get(request->name());
+  if (!mesh.ok()) return ToGrpcStatus(mesh.status());
+  if (request->part_labels() && (*mesh)->part_labels.empty()) {
+    return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                        absl::StrCat("model '", request->name(),
+                                     "' has no part labels; register it with labels (a PLY "
+                                     "property, vertex colours or a label file)"));
   }
   const storage::StablePoseRecord& record = model->stable_poses[request->pose_index()];
   PoseRenderOptions options;
@@ -145,7 +148,9 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
   options.caption = absl::StrCat(request->name(), "  pose ", record.index, "/", pose_count,
                                  "  p=", absl::SixDigits(record.probability), "  tip=",
                                  absl::SixDigits(record.tipping_angle_rad * 180 / M_PI), " deg");
-  absl::StatusOr<std::string> png = RenderStablePosePng(mesh->mesh, ToStablePose(record), options);
+  if (request->part_labels()) options.part_labels = &(*mesh)->part_labels;
+  absl::StatusOr<std::string> png =
+      RenderStablePosePng((*mesh)->mesh, ToStablePose(record), options);
   if (!png.ok()) return ToGrpcStatus(png.status());
   response->set_png(std::move(*png));
   return grpc::Status::OK;
@@ -305,9 +310,6 @@ grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext*,
 grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
                                              const pb::RecognizeRequest& request,
                                              pb::RecognizeResponse* response) {
-  if (request.options().return_part_labels()) {
-    return NotYet("Recognize with return_part_labels", kPartLabels);
-  }
   absl::StatusOr<FrameRequest> frame = FromProto(request);
   if (!frame.ok()) return ToGrpcStatus(frame.status());
   // The client's deadline, on the steady clock the pipeline polls.
@@ -322,6 +324,23 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
   if (!result.ok()) return ToGrpcStatus(result.status());
   ToProto(*result, response);
   response->set_frame_id(request.frame_id());
+  if (request.options().return_part_labels()) {
+    // The frame's pinhole (label images ignore lens distortion), the poses found.
+    LabelImageRequest labels;
+    const CameraModel& c = frame->frame.camera;
+    labels.camera.width_px = c.width_px;
+    labels.camera.height_px = c.height_px;
+    labels.camera.fx_px = c.fx_px;
+    labels.camera.fy_px = c.fy_px;
+    labels.camera.cx_px = c.cx_px;
+    labels.camera.cy_px = c.cy_px;
+    for (const RecognizedModelObject& o : result->objects) {
+      labels.models.push_back({o.model, o.hypothesis.camera_from_object});
+    }
+    absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*meshes_, labels);
+    if (!images.ok()) return ToGrpcStatus(images.status());
+    response->set_part_labels_png(std::move(images->palette_png));
+  }
   return grpc::Status::OK;
 }
 
@@ -350,9 +369,16 @@ grpc::Status PerceptionService::RecognizeStream(
   }
   return grpc::Status::OK;
 }
-grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*, const pb::RenderLabelsRequest*,
-                                             pb::RenderLabelsResponse*) {
-  return NotYet("RenderLabels", kPartLabels);
+grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*,
+                                             const pb::RenderLabelsRequest* request,
+                                             pb::RenderLabelsResponse* response) {
+  absl::StatusOr<LabelImageRequest> render = FromProto(*request);
+  if (!render.ok()) return ToGrpcStatus(render.status());
+  absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*meshes_, *render);
+  if (!images.ok()) return ToGrpcStatus(images.status());
+  response->set_palette_png(std::move(images->palette_png));
+  response->set_index_png(std::move(images->index_png));
+  return grpc::Status::OK;
 }
 grpc::Status PerceptionService::RefinePose(grpc::ServerContext*, const pb::RefinePoseRequest*,
                                            pb::RefinePoseResponse*) {

@@ -7,6 +7,7 @@
 
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "server/affordance_learner.h"
+#include "server/model_meshes.h"
 #include "server/view_catalog.h"
 #include "storage/model_store.h"
 
@@ -20,8 +21,8 @@ struct ServiceLimits {
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
  public:
   ModelAdminService(storage::ModelStore* store, AffordanceLearner* learner, ViewCatalog* catalog,
-                    ServiceLimits limits)
-      : store_(store), learner_(learner), catalog_(catalog), limits_(limits) {}
+                    ModelMeshes* meshes, ServiceLimits limits)
+      : store_(store), learner_(learner), catalog_(catalog), meshes_(meshes), limits_(limits) {}
 
   grpc::Status AddModel(grpc::ServerContext* context,
                         grpc::ServerReader<affordance::v1::AddModelRequest>* reader,
@@ -62,15 +63,16 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   storage::ModelStore* store_;
   AffordanceLearner* learner_;
   ViewCatalog* catalog_;
+  ModelMeshes* meshes_;
   ServiceLimits limits_;
 };
 
-// Recognition in depth frames (server/recognition). RenderLabels and RefinePose answer
-// UNIMPLEMENTED, with a message that says so, until part affordances land.
+// Recognition in depth frames (server/recognition), part-label images (server/label_images)
+// and pose refinement.
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
-  PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog)
-      : store_(store), catalog_(catalog) {}
+  PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes)
+      : store_(store), catalog_(catalog), meshes_(meshes) {}
 
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
@@ -92,6 +94,7 @@ class PerceptionService final : public affordance::v1::Perception::Service {
                             affordance::v1::RecognizeResponse* response);
   storage::ModelStore* store_;
   const ViewCatalog* catalog_;
+  ModelMeshes* meshes_;
 };
 
 }  // namespace afford

@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
-#include "core/mesh_io.h"
+#include "server/model_meshes.h"
 
 namespace afford {
 namespace {
@@ -13,15 +13,6 @@ namespace {
 // Stored views are current when made with the same options from the same mesh.
 std::string ViewsKey(const std::string& options_key, const storage::ModelRecord& model) {
   return absl::StrCat(options_key, " mesh=", model.mesh_sha256, " scale=", model.scale_to_m);
-}
-
-absl::StatusOr<TriangleMesh> ImportStoredMesh(const storage::ModelRecord& model) {
-  MeshImportOptions import;
-  import.format = model.mesh_format;
-  import.scale_to_m = model.scale_to_m;
-  absl::StatusOr<ImportedMesh> mesh = ImportMesh(model.mesh_bytes, import);
-  if (!mesh.ok()) return mesh.status();
-  return std::move(mesh->mesh);
 }
 
 std::vector<Eigen::Vector3d> StableUps(const storage::ModelRecord& model) {

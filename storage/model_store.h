@@ -81,6 +81,10 @@ struct ModelRecord {
   // Add and Replace store it with the model; Get fills that of the serving version, if any.
   std::optional<PredictionRecord> prediction;
   std::vector<DescriptorCacheEntry> descriptors;  // stored by Add and Replace; never read back
+  // Part-affordance label per vertex of the imported mesh, one byte each (core/part_labels
+  // values); empty: none. Stored by Add and Replace, filled by Get.
+  std::string part_labels;
+  int part_labelled_vertices = 0;  // filled by List and Get: part_labels.size()
 };
 
 // A model's rendered views for recognition, as core/view_recognition serialises them.

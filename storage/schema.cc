@@ -107,6 +107,13 @@ CREATE TABLE model_views (
   created_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))
 );
 )sql",
+      // 4: part-affordance labels per vertex (paper 001), dropped with the model or its mesh.
+      R"sql(
+CREATE TABLE model_part_labels (
+  model_id INTEGER PRIMARY KEY REFERENCES models(id) ON DELETE CASCADE,
+  labels BLOB NOT NULL                 -- one byte per vertex of the imported mesh, 0..9
+);
+)sql",
   };
   return kMigrations;
 }

@@ -79,7 +79,8 @@ constexpr char kModelColumns[] =
     "up_axis, vertex_count, face_count, watertight, volume_m3, hull_volume_m3, surface_area_m2, "
     "com_x, com_y, com_z, com_method, bbox_min_x, bbox_min_y, bbox_min_z, bbox_max_x, "
     "bbox_max_y, bbox_max_z, warnings, "
-    "(SELECT count(*) FROM stable_poses p WHERE p.model_id = models.id)";
+    "(SELECT count(*) FROM stable_poses p WHERE p.model_id = models.id), "
+    "(SELECT length(labels) FROM model_part_labels l WHERE l.model_id = models.id)";
 
 ModelRecord ReadModelRow(const Statement& s) {
   ModelRecord m;
@@ -105,6 +106,7 @@ ModelRecord ReadModelRow(const Statement& s) {
   const std::string warnings = s.Text(25);
   if (!warnings.empty()) m.warnings = absl::StrSplit(warnings, '\n');
   m.stable_pose_count = static_cast<int>(s.Int(26));
+  m.part_labelled_vertices = static_cast<int>(s.Int(27));
   return m;
 }
 
@@ -173,7 +175,7 @@ class SqliteModelStore final : public ModelStore {
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no model named '", name, "'"));
     ModelRecord model = ReadModelRow(s);
-    if (with_mesh) model.mesh_bytes = s.Blob(27);
+    if (with_mesh) model.mesh_bytes = s.Blob(28);
 
     ASSIGN_OR_RETURN(Statement poses, Statement::Prepare(db_,
         "SELECT pose_index, up_x, up_y, up_z, probability, tipping_angle_rad, "
@@ -205,6 +207,11 @@ class SqliteModelStore final : public ModelStore {
       model.stable_poses.push_back(std::move(p));
     }
     ASSIGN_OR_RETURN(model.labels, ReadLabels(model.id));
+    ASSIGN_OR_RETURN(Statement parts, Statement::Prepare(
+        db_, "SELECT labels FROM model_part_labels WHERE model_id = ?"));
+    parts.Bind(1, model.id);
+    ASSIGN_OR_RETURN(const bool has_parts, parts.Step());
+    if (has_parts) model.part_labels = parts.Blob(0);
     ASSIGN_OR_RETURN(const int64_t serving, ServingLocked());
     if (serving > 0) {
       absl::StatusOr<PredictionRecord> prediction = PredictionLocked(model.id, serving);
@@ -558,6 +565,13 @@ class SqliteModelStore final : public ModelStore {
   // Stores what comes with a model record besides the model row and poses.
   absl::Status InsertModelExtras(int64_t id, const ModelRecord& model) {
     RETURN_IF_ERROR(InsertDescriptors(id, model.descriptors));
+    if (!model.part_labels.empty()) {
+      ASSIGN_OR_RETURN(Statement parts, Statement::Prepare(
+          db_, "INSERT INTO model_part_labels (model_id, labels) VALUES (?, ?)"));
+      parts.Bind(1, id);
+      parts.BindBlob(2, model.part_labels.data(), model.part_labels.size());
+      RETURN_IF_ERROR(parts.Run());
+    }
     if (model.prediction.has_value()) {
       RETURN_IF_ERROR(InsertPredictions(model.prediction->classifier_version,
                                         {{id, *model.prediction}}));

@@ -172,6 +172,24 @@ TEST_P(ModelStoreTest, ViewsAreStoredReplacedAndDroppedWithTheMesh) {
   EXPECT_THAT(store_->GetModelViews(*id), StatusIs(absl::StatusCode::kNotFound));
 }
 
+TEST_P(ModelStoreTest, PartLabelsAreStoredAndDroppedWithTheMesh) {
+  ModelRecord mug = MakeRecord("mug", "h1");
+  mug.part_labels = std::string("\x03\x03\x08\x01", 4);
+  ASSERT_THAT(store_->AddModel(mug), IsOk());
+  ASSERT_THAT(store_->AddModel(MakeRecord("plain", "h2")), IsOk());
+  absl::StatusOr<ModelRecord> got = store_->GetModel("mug", false);
+  ASSERT_THAT(got.status(), IsOk());
+  EXPECT_EQ(got->part_labels, mug.part_labels);
+  EXPECT_EQ(got->part_labelled_vertices, 4);
+  absl::StatusOr<std::vector<ModelRecord>> list = store_->ListModels("");
+  ASSERT_THAT(list.status(), IsOk());
+  ASSERT_EQ(list->size(), 2u);
+  EXPECT_EQ((*list)[0].part_labelled_vertices, 4);  // by name: mug, plain
+  EXPECT_EQ((*list)[1].part_labelled_vertices, 0);
+  ASSERT_THAT(store_->ReplaceModel(MakeRecord("mug", "h3")), IsOk());
+  EXPECT_EQ(store_->GetModel("mug", false)->part_labels, "");
+}
+
 TEST_P(ModelStoreTest, SettingsAreUpserted) {
   EXPECT_THAT(store_->GetSetting("k"), StatusIs(absl::StatusCode::kNotFound));
   ASSERT_THAT(store_->PutSetting("k", "1"), IsOk());
@@ -337,7 +355,7 @@ TEST_F(SqliteFileTest, ANewerSchemaIsRefused) {
               StatusIs(absl::StatusCode::kFailedPrecondition, "newer"));
 }
 
-TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 3); }
+TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 4); }
 
 }  // namespace
 }  // namespace afford::storage
