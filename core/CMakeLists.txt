@@ -2,6 +2,7 @@
 add_library(afford_core STATIC
   affordance_learning.cc
   affordances.cc
+  aruco_motion.cc
   convex_hull.cc
   depth_frame.cc
   mass_properties.cc
@@ -13,6 +14,7 @@ add_library(afford_core STATIC
   png.cc
   point_alignment.cc
   pose_descriptors.cc
+  pose_refinement.cc
   pose_render.cc
   procedural_meshes.cc
   rasterizer.cc
@@ -21,6 +23,7 @@ add_library(afford_core STATIC
   stable_poses.cc
   surface_sampling.cc
   synthetic_scene.cc
+  synthetic_sequence.cc
   view_recognition.cc
 )
 add_library(afford::core ALIAS afford_core)

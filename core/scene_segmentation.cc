@@ -1,5 +1,7 @@
 #include "core/scene_segmentation.h"
 
+#include "core/status_macros.h"
+
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
@@ -44,11 +46,8 @@ TablePlane FitPlane(const std::vector<Eigen::Vector3f>& points) {
 
 }  // namespace
 
-absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
-                                               const SegmentationOptions& options) {
-  const size_t pixels = cloud.points.size();
-  SceneSegmentation out;
-  out.labels.assign(pixels, -1);
+absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
+                                          const SegmentationOptions& options) {
   int valid = 0;
   pcl::PointCloud<pcl::PointXYZ>::Ptr sample(new pcl::PointCloud<pcl::PointXYZ>);
   const int step = std::max(1, options.plane_sample_step_px);
@@ -104,7 +103,17 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
         "the largest plane holds ", plane.inliers, " of ", valid,
         " valid points: no table-like supporting plane"));
   }
+  return plane;
+}
+
+absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
+                                               const SegmentationOptions& options) {
+  const size_t pixels = cloud.points.size();
+  SceneSegmentation out;
+  out.labels.assign(pixels, -1);
+  ASSIGN_OR_RETURN(const TablePlane plane, FindTablePlane(cloud, options));
   out.plane = plane;
+  const int step = std::max(1, options.plane_sample_step_px);
 
   // The table's outline: convex hull of its inliers in plane coordinates (on the RANSAC
   // sample's grid: the hull of every inlier pixel is the same up to a pixel, at 9x the cost).

@@ -38,6 +38,11 @@ struct SceneSegmentation {
   std::vector<std::vector<int>> clusters;  // pixel indices, largest cluster first
 };
 
+// The dominant plane: RANSAC on a pixel subsample, refitted by least squares on every
+// inlier. FAILED_PRECONDITION when no plane holds at least 5% of the valid points.
+absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
+                                          const SegmentationOptions& options = {});
+
 // FAILED_PRECONDITION when no plane with at least 5% of the valid points is found.
 absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
                                                const SegmentationOptions& options = {});

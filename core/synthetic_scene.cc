@@ -11,16 +11,9 @@
 #include "core/rasterizer.h"
 
 namespace afford {
-namespace {
 
-Eigen::Isometry3d CameraOnSphere(const SceneOptions& o) {
-  const Eigen::Vector3d eye =
-      o.look_at + o.camera_distance_m * Eigen::Vector3d(std::cos(o.camera_elevation_rad) *
-                                                            std::cos(o.camera_azimuth_rad),
-                                                        std::cos(o.camera_elevation_rad) *
-                                                            std::sin(o.camera_azimuth_rad),
-                                                        std::sin(o.camera_elevation_rad));
-  const Eigen::Vector3d forward = (o.look_at - eye).normalized();
+Eigen::Isometry3d CameraLookingAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  const Eigen::Vector3d forward = (target - eye).normalized();
   Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ());
   if (right.norm() < 1e-6) right = Eigen::Vector3d::UnitX();
   right.normalize();
@@ -31,6 +24,18 @@ Eigen::Isometry3d CameraOnSphere(const SceneOptions& o) {
   camera_from_world.linear() = world_from_camera.transpose();
   camera_from_world.translation() = -(world_from_camera.transpose() * eye);
   return camera_from_world;
+}
+
+namespace {
+
+Eigen::Isometry3d CameraOnSphere(const SceneOptions& o) {
+  const Eigen::Vector3d eye =
+      o.look_at + o.camera_distance_m * Eigen::Vector3d(std::cos(o.camera_elevation_rad) *
+                                                            std::cos(o.camera_azimuth_rad),
+                                                        std::cos(o.camera_elevation_rad) *
+                                                            std::sin(o.camera_azimuth_rad),
+                                                        std::sin(o.camera_elevation_rad));
+  return CameraLookingAt(eye, o.look_at);
 }
 
 // The object's pose on the table: its stable pose turned by yaw and moved, or that pose
@@ -53,7 +58,9 @@ Eigen::Isometry3d WorldFromObject(const TriangleMesh& mesh, const StablePoseResu
   return world_from_table * table_from_model;
 }
 
-void AddNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& depth) {
+}  // namespace
+
+void AddDepthNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& depth) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0, 1);
   std::uniform_real_distribution<double> uniform(0, 1);
@@ -84,8 +91,6 @@ void AddNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& depth) {
     }
   }
 }
-
-}  // namespace
 
 absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models,
                                            const std::vector<PlacedObject>& objects,
@@ -133,7 +138,7 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
       ++scene.visible_pixels[buffers.object[p]];
     }
   }
-  if (options.noise.enabled) AddNoise(options.noise, options.seed, scene.depth);
+  if (options.noise.enabled) AddDepthNoise(options.noise, options.seed, scene.depth);
   scene.depth_mm.assign(scene.depth.depth_m.size(), 0);
   for (size_t p = 0; p < scene.depth.depth_m.size(); ++p) {
     const float z = scene.depth.depth_m[p];

@@ -70,6 +70,12 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
 std::vector<PlacedObject> RandomLayout(const std::vector<SceneModel>& models, int count,
                                        double unstable_share, uint64_t seed);
 
+// A camera at `eye` looking at `target` with the world's +Z up in the image (OpenCV axes).
+Eigen::Isometry3d CameraLookingAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
+
+// The sensor noise of `noise` applied to a clean depth image, reproducibly for `seed`.
+void AddDepthNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& depth);
+
 // PNG bytes of a 16-bit depth image (the frame as a sensor driver writes it).
 absl::StatusOr<std::string> EncodeDepthPng(const std::vector<uint16_t>& depth, int width, int height);
 

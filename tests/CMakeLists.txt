@@ -19,7 +19,7 @@ afford_test(recognition_test
   LIBS afford::core)
 
 afford_test(labels_test
-  SOURCES core/part_labels_test.cc
+  SOURCES core/part_labels_test.cc core/annotation_test.cc
   LIBS afford::core)
 
 afford_test(storage_test
