@@ -4,10 +4,13 @@ add_library(afford::client ALIAS afford_client)
 target_include_directories(afford_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(afford_client PUBLIC afford::proto gRPC::grpc++ PRIVATE afford_warnings)
 
-add_executable(affordctl affordctl.cc affordctl_common.cc affordctl_learning.cc affordctl_parts.cc)
-# OpenCV decodes the rendered pose pictures for the terminal (interactive labelling).
+add_executable(affordctl affordctl.cc affordctl_common.cc affordctl_learning.cc affordctl_parts.cc
+               affordctl_annotate.cc frame_files.cc)
+# OpenCV decodes pictures (interactive labelling, label PNGs, overlays); PCL reads PCD frames.
 target_link_libraries(affordctl PRIVATE afford::client nlohmann_json::nlohmann_json ${OpenCV_LIBS}
-                      afford_warnings)
+                      ${PCL_LIBRARIES} afford_warnings)
+target_include_directories(affordctl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(affordctl PRIVATE ${PCL_DEFINITIONS})
 
 # The robot-side CLI. PCL reads organised PCD clouds (only in frame_files.cc), OpenCV images.
 add_executable(afford afford.cc affordctl_common.cc frame_files.cc)

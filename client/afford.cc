@@ -120,21 +120,6 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
   }
 }
 
-bool ParseNumber(const Cli& cli, const std::string& name, std::optional<double>& out,
-                 std::string& error) {
-  if (!cli.args.Has(name)) return true;
-  try {
-    size_t used = 0;
-    const std::string text = cli.args.Get(name);
-    out = std::stod(text, &used);
-    if (used != text.size() || !std::isfinite(*out)) throw std::invalid_argument(text);
-  } catch (const std::exception&) {
-    error = "--" + name + " needs a number; got '" + cli.args.Get(name) + "'";
-    return false;
-  }
-  return true;
-}
-
 // Frame-file options and recognition options from the command line.
 bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::RecognizeOptions& o,
                  int& deadline_ms, std::string& error) {
@@ -201,32 +186,6 @@ int Recognize(Cli& cli) {
     std::printf("  round trip %.1f ms\n", round_trip_ms);
   }
   return 0;
-}
-
-// Reads {"objects": [{"model": NAME, "camera_from_object": 4x4 rows}, ...]}: what
-// `recognize --json` prints, or poses written by hand or by `affordctl annotate`.
-bool ReadPosedModels(const std::string& path, google::protobuf::RepeatedPtrField<pb::PosedModel>* out,
-                     std::string& error) {
-  std::string text;
-  if (!ReadFile(path, text, error)) return false;
-  try {
-    const json j = json::parse(text);
-    for (const json& o : j.at("objects")) {
-      pb::PosedModel* posed = out->Add();
-      posed->set_model(o.at("model").get<std::string>());
-      const json& m = o.at("camera_from_object");
-      if (m.size() != 4) throw std::runtime_error("camera_from_object needs 4 rows");
-      for (const json& row : m) {
-        if (row.size() != 4) throw std::runtime_error("camera_from_object rows need 4 numbers");
-        for (const json& v : row) posed->mutable_camera_from_object()->add_m(v.get<double>());
-      }
-    }
-  } catch (const std::exception& e) {
-    error = "'" + path + "' is not a poses file ({\"objects\": [{\"model\", "
-            "\"camera_from_object\": 4x4 rows}]}): " + e.what();
-    return false;
-  }
-  return true;
 }
 
 int Labels(Cli& cli) {

@@ -35,13 +35,14 @@ grpc::Status AffordanceClient::RefinePose(const pb::RefinePoseRequest& request,
   return perception_->RefinePose(NewContext().get(), request, response);
 }
 
-grpc::Status AffordanceClient::RecognizeStream(
-    const std::function<bool(pb::RecognizeRequest*)>& next,
-    const std::function<bool(const pb::RecognizeResponse&)>& on_result) {
-  auto context = NewContext();
-  auto stream = perception_->RecognizeStream(context.get());
-  pb::RecognizeRequest request;
-  pb::RecognizeResponse response;
+namespace {
+
+// One request, then its answer, until `next` or `on_result` says stop or the server ends it.
+template <typename Request, typename Response, typename Stream>
+grpc::Status Lockstep(Stream& stream, const std::function<bool(Request*)>& next,
+                      const std::function<bool(const Response&)>& on_result) {
+  Request request;
+  Response response;
   while (true) {
     request.Clear();
     if (!next(&request)) break;
@@ -53,6 +54,24 @@ grpc::Status AffordanceClient::RecognizeStream(
   while (stream->Read(&response)) {
   }
   return stream->Finish();
+}
+
+}  // namespace
+
+grpc::Status AffordanceClient::RecognizeStream(
+    const std::function<bool(pb::RecognizeRequest*)>& next,
+    const std::function<bool(const pb::RecognizeResponse&)>& on_result) {
+  auto context = NewContext();
+  auto stream = perception_->RecognizeStream(context.get());
+  return Lockstep(stream, next, on_result);
+}
+
+grpc::Status AffordanceClient::AnnotateSequence(
+    const std::function<bool(pb::AnnotateFrameRequest*)>& next,
+    const std::function<bool(const pb::AnnotateFrameResponse&)>& on_result) {
+  auto context = NewContext();
+  auto stream = perception_->AnnotateSequence(context.get());
+  return Lockstep(stream, next, on_result);
 }
 
 std::unique_ptr<grpc::ClientContext> AffordanceClient::NewContext() const {

@@ -64,6 +64,12 @@ class AffordanceClient {
   grpc::Status RefinePose(const affordance::v1::RefinePoseRequest& request,
                           affordance::v1::RefinePoseResponse* response);
 
+  // Annotates a sequence over one call, one frame in flight: `next` fills the next request
+  // (the first with the setup; false: no more), `on_result` sees each answer (false: stop).
+  grpc::Status AnnotateSequence(
+      const std::function<bool(affordance::v1::AnnotateFrameRequest*)>& next,
+      const std::function<bool(const affordance::v1::AnnotateFrameResponse&)>& on_result);
+
   // True when the server's health service answers SERVING within `timeout_s`.
   bool WaitUntilServing(int timeout_s);
 

@@ -39,6 +39,17 @@ const char kUsage[] =
     "      Part labels per vertex (paper 001): counts, and a picture in the label palette.\n"
     "  eval segmentation PRED_DIR GT_DIR [--tolerance N]\n"
     "      IoU per part label and mean IoU (Background counts) over label PNGs matched by name.\n"
+    "  annotate first DEPTH.png --rgb COLOR.png --poses ROUGH.json --out POSES.json\n"
+    "          --fx F --fy F --cx C --cy C [--depth-scale S] [--no-icp]\n"
+    "          [--nudge NAME:dx,dy,dz,droll,dpitch,dyaw] [--overlay OUT.png]\n"
+    "      Refines rough first-frame poses by ICP on the depth (paper 001, 4.2), then the\n"
+    "      optional step (metres, degrees, camera frame); the overlay shows the labels on RGB.\n"
+    "  annotate sequence DIR --poses FIRST.json --marker-length M --out OUT_DIR\n"
+    "          --fx F --fy F --cx C --cy C [--depth-scale S] [--dictionary DICT_4X4_50]\n"
+    "          [--motion joint|mean|paper] [--refine] [--image-only-markers] [--points]\n"
+    "      Follows the camera by ArUco markers and writes a label image for every frame of\n"
+    "      DIR (rgb/ + depth/, or NAME-color.png + NAME-depth.png) into OUT_DIR: rgb/, depth/,\n"
+    "      labels/ (palette), label_index/, poses/NAME.json, annotation.json.\n"
     "\n"
     "  label NAME AFFORDANCE RULE[,RULE...] [--tolerance DEG] [--up AXIS]\n"
     "      Labels every stable pose by a rule on its up vector: upright, upside_down, side, any,\n"
@@ -313,7 +324,8 @@ int main(int argc, char** argv) {
   std::string error;
   if (!afford::client::ParseCliArgs(argc, argv,
                                     {"json", "quiet", "replace", "help", "clear", "interactive",
-                                     "all-poses", "wait", "no-combined", "parts-colours"},
+                                     "all-poses", "wait", "no-combined", "parts-colours", "no-icp", "refine", "image-only-markers",
+                                     "points"},
                                     cli.args, error)) {
     return Usage(error);
   }
@@ -325,6 +337,8 @@ int main(int argc, char** argv) {
   cli.quiet = cli.args.Has("quiet");
   afford::client::ClientOptions options;
   options.server = ServerAddress(cli);
+  // A recorded sequence of hundreds of frames streams over one call.
+  if (cli.args.positional[0] == "annotate") options.deadline_s = 6 * 3600;
   cli.client = std::make_unique<AffordanceClient>(options);
 
   const std::vector<std::string>& p = cli.args.positional;
@@ -337,6 +351,7 @@ int main(int argc, char** argv) {
     if (p[1] == "parts") return ModelParts(cli);
   }
   if (p[0] == "eval" && p.size() >= 2 && p[1] == "segmentation") return EvalSegmentation(cli);
+  if (p[0] == "annotate") return Annotate(cli);
   if (p[0] == "label") return Label(cli);
   if (p[0] == "train") return Train(cli);
   if (p[0] == "jobs") return Jobs(cli);

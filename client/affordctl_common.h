@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -48,6 +49,13 @@ std::string ServerAddress(const Cli& cli);
 void PrintModelText(const pb::Model& m);
 bool ReadFile(const std::filesystem::path& path, std::string& out, std::string& error);
 bool WriteBytes(const std::string& path, const std::string& bytes);
+// --NAME as a finite number into `out` (left unset when absent); false with `error` otherwise.
+bool ParseNumber(const Cli& cli, const std::string& name, std::optional<double>& out,
+                 std::string& error);
+// Reads {"objects": [{"model": NAME, "camera_from_object": 4x4 rows}, ...]}: what
+// `afford recognize --json` prints, or poses written by hand or by `affordctl annotate`.
+bool ReadPosedModels(const std::string& path,
+                     google::protobuf::RepeatedPtrField<pb::PosedModel>* out, std::string& error);
 std::string Lower(std::string s);
 std::string ExtensionOf(const std::filesystem::path& path);
 
@@ -70,6 +78,8 @@ int Classifiers(Cli& cli);
 // Part affordances (affordctl_parts.cc).
 int ModelParts(Cli& cli);
 int EvalSegmentation(Cli& cli);
+// annotate first | sequence (affordctl_annotate.cc).
+int Annotate(Cli& cli);
 // Sets header.part_labels from --parts-property / --parts-colours / --parts-file.
 bool ApplyPartLabelOptions(const Cli& cli, pb::MeshHeader& header, std::string& error);
 

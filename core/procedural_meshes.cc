@@ -260,7 +260,7 @@ LabelledMesh MakeKnife() {
 
 LabelledMesh MakeSpoon() {
   LabelledMesh spoon;
-  spoon.Add(Bar(0.0, 0.14, 0.007, 0.012, 0.017), PartLabel::kGrasp);
+  spoon.Add(Bar(0.0, 0.14, 0.007, 0.0, 0.005), PartLabel::kGrasp);
   // The bowl: a shallow dish, stretched along the handle.
   TriangleMesh bowl = MakeLathe({{0, 0}, {0.012, 0.001}, {0.02, 0.006}, {0.022, 0.017},
                                  {0.019, 0.017}, {0.017, 0.008}, {0.01, 0.0035}, {0, 0.0025}},

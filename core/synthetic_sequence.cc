@@ -2,12 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/label_render.h"
 #include "core/png.h"
 #include "core/procedural_meshes.h"
 #include "core/rasterizer.h"
@@ -39,6 +43,28 @@ PinholeCamera Pinhole(const CameraModel& c, int scale) {
 }
 
 }  // namespace
+
+SequenceSetup DemoToolTable(const std::vector<DemoModel>& demos) {
+  auto on_table = [](double x, double y, double yaw_deg) {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.translation() = Eigen::Vector3d(x, y, 0);
+    t.linear() = Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    return t;
+  };
+  // Spaced so that nothing intersects; the tools lie as they were built (flat, +Z up).
+  const std::vector<std::pair<std::string, Eigen::Isometry3d>> placed = {
+      {"mug", on_table(-0.12, -0.1, 20)},     {"hammer", on_table(-0.2, 0.12, 0)},
+      {"knife", on_table(-0.16, 0.03, -3)},   {"spoon", on_table(-0.02, -0.03, 3)},
+      {"spatula", on_table(-0.02, -0.13, 0)}, {"bowl", on_table(0.17, 0.13, 0)}};
+  SequenceSetup setup;
+  for (const auto& [name, pose] : placed) {
+    for (const DemoModel& d : demos) {
+      if (d.name == name) setup.objects.push_back({name, &d.mesh, &d.part_labels, pose});
+    }
+  }
+  setup.marker_centres = MarkerRing(12, 0.33);
+  return setup;
+}
 
 std::vector<std::pair<int, Eigen::Vector2d>> MarkerRing(int count, double radius_m) {
   std::vector<std::pair<int, Eigen::Vector2d>> out;
@@ -197,6 +223,65 @@ absl::StatusOr<SequenceFrame> SyntheticSequence::Render(const Eigen::Isometry3d&
     }
   }
   return frame;
+}
+
+absl::Status WriteSequenceFiles(const SyntheticSequence& sequence,
+                                const std::vector<Eigen::Isometry3d>& cameras,
+                                const std::string& dir, uint64_t seed,
+                                const std::function<void(int done)>& progress) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (const char* sub : {"rgb", "depth", "truth/labels"}) {
+    fs::create_directories(fs::path(dir) / sub, ec);
+    if (ec) return absl::InternalError(absl::StrCat("cannot create ", dir, "/", sub));
+  }
+  auto write = [](const fs::path& path, const std::string& bytes) {
+    std::ofstream out(path, std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    return out ? absl::OkStatus() : absl::InternalError(absl::StrCat("cannot write ", path.string()));
+  };
+  auto matrix_json = [](const Eigen::Isometry3d& t) {
+    std::string out = "[";
+    for (int r = 0; r < 4; ++r) {
+      absl::StrAppend(&out, r ? ", [" : "[");
+      for (int c = 0; c < 4; ++c) {
+        char number[32];
+        std::snprintf(number, sizeof number, "%.12g", t.matrix()(r, c));
+        absl::StrAppend(&out, c ? ", " : "", number);
+      }
+      absl::StrAppend(&out, "]");
+    }
+    return out + "]";
+  };
+  const SequenceSetup& setup = sequence.setup();
+  PinholeCamera camera = Pinhole(setup.camera, 1);
+  std::string camera_list = "{\"camera_from_world\": [\n";
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    ASSIGN_OR_RETURN(const SequenceFrame frame, sequence.Render(cameras[i], seed + i));
+    char name[32];
+    std::snprintf(name, sizeof name, "%06zu.png", i);
+    RETURN_IF_ERROR(write(fs::path(dir) / "rgb" / name, frame.rgb_png));
+    ASSIGN_OR_RETURN(const std::string depth_png,
+                     EncodeDepthPng(frame.depth_mm, setup.camera.width_px, setup.camera.height_px));
+    RETURN_IF_ERROR(write(fs::path(dir) / "depth" / name, depth_png));
+    std::vector<LabelledModel> models;
+    for (const SequenceObject& o : setup.objects) {
+      models.push_back({o.mesh, o.labels, cameras[i] * o.world_from_object});
+    }
+    ASSIGN_OR_RETURN(const std::string labels,
+                     EncodeLabelPalettePng(RenderLabelImage(models, camera, LabelRenderMode::kRasterize)));
+    RETURN_IF_ERROR(write(fs::path(dir) / "truth" / "labels" / name, labels));
+    absl::StrAppend(&camera_list, i ? ",\n" : "", "  ", matrix_json(cameras[i]));
+    if (progress) progress(static_cast<int>(i + 1));
+  }
+  RETURN_IF_ERROR(write(fs::path(dir) / "truth" / "cameras.json", camera_list + "\n]}\n"));
+  std::string poses = "{\"objects\": [\n";
+  for (size_t o = 0; o < setup.objects.size(); ++o) {
+    absl::StrAppend(&poses, o ? ",\n" : "", "  {\"model\": \"", setup.objects[o].model,
+                    "\", \"camera_from_object\": ",
+                    matrix_json(cameras.front() * setup.objects[o].world_from_object), "}");
+  }
+  return write(fs::path(dir) / "truth" / "first_poses.json", poses + "\n]}\n");
 }
 
 }  // namespace afford

@@ -5,6 +5,7 @@
 // Kinect noise model) and the true camera pose. For tests and the annotation benchmark.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -22,6 +23,7 @@
 namespace afford {
 
 struct SequenceObject {
+  std::string model;  // the registered model's name, for pose files
   const TriangleMesh* mesh = nullptr;
   const std::vector<PartLabel>* labels = nullptr;
   Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();  // table z = 0, +Z up
@@ -36,6 +38,11 @@ struct SequenceSetup {
   double table_half_size_m = 0.45;
   DepthNoiseModel noise;
 };
+
+// The demo tools and dishes (mug, hammer, knife, spoon, spatula, bowl, from MakeDemoModels(),
+// which must outlive the setup) on a table ringed by 12 markers of 5 cm: the scene of the
+// annotation tests, benchmark and README.
+SequenceSetup DemoToolTable(const std::vector<struct DemoModel>& demos);
 
 // `count` markers, ids 0.., evenly on a circle of `radius_m` around the table centre.
 std::vector<std::pair<int, Eigen::Vector2d>> MarkerRing(int count, double radius_m);
@@ -70,5 +77,15 @@ class SyntheticSequence {
   SequenceSetup setup_;
   std::shared_ptr<const Texture> texture_;
 };
+
+// Writes frames as a recorded sequence in `affordctl annotate sequence`'s input layout, with
+// the ground truth beside it: DIR/rgb/NNNNNN.png, DIR/depth/NNNNNN.png (16-bit, mm),
+// DIR/truth/labels/NNNNNN.png (palette, rasterised), DIR/truth/first_poses.json (every
+// object's camera_from_object in frame 0, the poses-file shape) and DIR/truth/cameras.json
+// (camera_from_world per frame). `progress` is called after each frame.
+absl::Status WriteSequenceFiles(const SyntheticSequence& sequence,
+                                const std::vector<Eigen::Isometry3d>& cameras,
+                                const std::string& dir, uint64_t seed,
+                                const std::function<void(int done)>& progress = nullptr);
 
 }  // namespace afford

@@ -2,6 +2,7 @@
 add_library(afford_server STATIC
   affordance_learner.cc
   affordance_state.cc
+  annotation.cc
   config.cc
   conversions.cc
   label_images.cc

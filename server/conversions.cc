@@ -145,6 +145,94 @@ absl::StatusOr<LabelImageRequest> FromProto(const affordance::v1::RenderLabelsRe
   return out;
 }
 
+absl::StatusOr<AnnotationConfig> FromProto(const affordance::v1::AnnotationSetup& setup) {
+  AnnotationConfig config;
+  for (int i = 0; i < setup.objects_size(); ++i) {
+    PosedModelName posed;
+    posed.model = setup.objects(i).model();
+    ASSIGN_OR_RETURN(posed.camera_from_object,
+                     RigidFromProto(setup.objects(i).camera_from_object(),
+                                    absl::StrCat("setup.objects[", i, "].camera_from_object")));
+    config.objects.push_back(std::move(posed));
+  }
+  if (!setup.marker_dictionary().empty()) config.markers.dictionary = setup.marker_dictionary();
+  if (!(setup.marker_length_m() > 0)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "setup.marker_length_m must be the printed markers' side in metres (> 0); got ",
+        setup.marker_length_m()));
+  }
+  RETURN_IF_ERROR(MarkerDictionaryId(config.markers.dictionary).status());
+  config.markers.marker_length_m = setup.marker_length_m();
+  switch (setup.motion()) {
+    case affordance::v1::CAMERA_MOTION_METHOD_UNSPECIFIED:
+    case affordance::v1::JOINT_PNP: config.motion = MotionAverage::kJointPnp; break;
+    case affordance::v1::ROTATION_MEAN: config.motion = MotionAverage::kRotationMean; break;
+    case affordance::v1::PAPER_EULER: config.motion = MotionAverage::kPaperEuler; break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat("camera motion method ",
+                                                     static_cast<int>(setup.motion()),
+                                                     " is not JOINT_PNP, ROTATION_MEAN or PAPER_EULER"));
+  }
+  config.refine_first_frame = setup.refine_first_frame();
+  config.image_only_markers = setup.image_only_markers();
+  config.mode = setup.mode() == affordance::v1::POINT_PROJECTION ? LabelRenderMode::kPointProjection
+                                                                 : LabelRenderMode::kRasterize;
+  return config;
+}
+
+void ToProto(const PoseRefinement& refined, affordance::v1::RefinePoseResponse* response) {
+  SetTransform(refined.camera_from_object.matrix(), response->mutable_camera_from_object());
+  response->set_fitness(refined.fitness);
+  response->set_rmse_m(refined.rmse_m);
+  response->set_converged(refined.converged);
+  response->set_model_points(refined.model_points);
+  response->set_scene_points(refined.scene_points);
+}
+
+void ToProto(const AnnotatedFrame& frame, affordance::v1::AnnotateFrameResponse* response) {
+  response->set_camera_found(frame.motion.has_value());
+  response->set_problem(frame.problem);
+  response->set_markers_seen(frame.markers_seen);
+  if (frame.motion) {
+    SetTransform(frame.motion->first_from_current.matrix(), response->mutable_first_from_current());
+    for (int id : frame.motion->markers_used) response->add_markers_used(id);
+    for (int id : frame.motion->markers_rejected) response->add_markers_rejected(id);
+    response->set_marker_spread_deg(frame.motion->spread_deg);
+  }
+  for (const PosedModelName& o : frame.objects) {
+    affordance::v1::PosedModel* posed = response->add_objects();
+    posed->set_model(o.model);
+    SetTransform(o.camera_from_object.matrix(), posed->mutable_camera_from_object());
+  }
+  response->set_palette_png(frame.labels.palette_png);
+  response->set_index_png(frame.labels.index_png);
+  for (const PoseRefinement& r : frame.refinements) ToProto(r, response->add_first_frame_refinement());
+}
+
+absl::StatusOr<EncodedDepthFrame> FromProto(const affordance::v1::DepthFrame& f) {
+  EncodedDepthFrame out;
+  switch (f.encoding()) {
+    case affordance::v1::DEPTH_16UC1: out.encoding = DepthEncoding::k16UC1; break;
+    case affordance::v1::DEPTH_32FC1: out.encoding = DepthEncoding::k32FC1; break;
+    case affordance::v1::DEPTH_PNG16: out.encoding = DepthEncoding::kPng16; break;
+    default:
+      return absl::InvalidArgumentError(absl::StrCat(
+          "depth encoding ", static_cast<int>(f.encoding()),
+          " is not one of DEPTH_16UC1, DEPTH_32FC1, DEPTH_PNG16"));
+  }
+  out.camera.width_px = f.width_px();
+  out.camera.height_px = f.height_px();
+  out.camera.fx_px = f.intrinsics().fx_px();
+  out.camera.fy_px = f.intrinsics().fy_px();
+  out.camera.cx_px = f.intrinsics().cx_px();
+  out.camera.cy_px = f.intrinsics().cy_px();
+  out.camera.distortion.assign(f.intrinsics().distortion().begin(),
+                               f.intrinsics().distortion().end());
+  out.depth_units_per_m = f.depth_units_per_m() == 0 ? 1000 : f.depth_units_per_m();
+  out.data = f.data();
+  return out;
+}
+
 absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request) {
   if (!request.has_frame()) {
     return absl::InvalidArgumentError("RecognizeRequest has no frame; expected a depth frame "
@@ -152,25 +240,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
   }
   const affordance::v1::DepthFrame& f = request.frame();
   FrameRequest out;
-  switch (f.encoding()) {
-    case affordance::v1::DEPTH_16UC1: out.frame.encoding = DepthEncoding::k16UC1; break;
-    case affordance::v1::DEPTH_32FC1: out.frame.encoding = DepthEncoding::k32FC1; break;
-    case affordance::v1::DEPTH_PNG16: out.frame.encoding = DepthEncoding::kPng16; break;
-    default:
-      return absl::InvalidArgumentError(absl::StrCat(
-          "depth encoding ", static_cast<int>(f.encoding()),
-          " is not one of DEPTH_16UC1, DEPTH_32FC1, DEPTH_PNG16"));
-  }
-  out.frame.camera.width_px = f.width_px();
-  out.frame.camera.height_px = f.height_px();
-  out.frame.camera.fx_px = f.intrinsics().fx_px();
-  out.frame.camera.fy_px = f.intrinsics().fy_px();
-  out.frame.camera.cx_px = f.intrinsics().cx_px();
-  out.frame.camera.cy_px = f.intrinsics().cy_px();
-  out.frame.camera.distortion.assign(f.intrinsics().distortion().begin(),
-                                     f.intrinsics().distortion().end());
-  out.frame.depth_units_per_m = f.depth_units_per_m() == 0 ? 1000 : f.depth_units_per_m();
-  out.frame.data = f.data();
+  ASSIGN_OR_RETURN(out.frame, FromProto(f));
   const affordance::v1::RecognizeOptions& o = request.options();
   out.models.assign(o.models().begin(), o.models().end());
   out.max_objects = o.max_objects();

@@ -4,6 +4,7 @@
 #include "affordance/v1/affordance.pb.h"
 #include "absl/status/statusor.h"
 #include "core/part_labels.h"
+#include "server/annotation.h"
 #include "server/label_images.h"
 #include "server/recognition.h"
 #include "storage/model_store.h"
@@ -19,6 +20,10 @@ void ToProto(const storage::JobRecord& record, affordance::v1::Job* job);
 void ToProto(const storage::ClassifierVersionRecord& record, bool all_metrics,
              affordance::v1::ClassifierVersion* version);
 
+// A depth frame's encoding, size, intrinsics and bytes (not yet decoded: DecodeDepthFrame
+// checks them). INVALID_ARGUMENT for an unspecified encoding. `f` must outlive the result.
+absl::StatusOr<EncodedDepthFrame> FromProto(const affordance::v1::DepthFrame& f);
+
 // A request's frame and options. INVALID_ARGUMENT for a missing frame, an unspecified
 // encoding or an unknown view descriptor. `request` must outlive the result (frame bytes).
 absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request);
@@ -32,6 +37,10 @@ absl::StatusOr<PartLabelSource> FromProto(const affordance::v1::PartLabelImport&
 absl::StatusOr<Eigen::Isometry3d> RigidFromProto(const affordance::v1::Transform& t,
                                                  const std::string& what);
 absl::StatusOr<LabelImageRequest> FromProto(const affordance::v1::RenderLabelsRequest& request);
+
+absl::StatusOr<AnnotationConfig> FromProto(const affordance::v1::AnnotationSetup& setup);
+void ToProto(const PoseRefinement& refined, affordance::v1::RefinePoseResponse* response);
+void ToProto(const AnnotatedFrame& frame, affordance::v1::AnnotateFrameResponse* response);
 
 // 4x4 row-major.
 void SetTransform(const Eigen::Matrix4d& m, affordance::v1::Transform* out);

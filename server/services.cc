@@ -9,6 +9,7 @@
 #include "core/status_macros.h"
 #include "server/conversions.h"
 #include "server/grpc_status.h"
+#include "server/annotation.h"
 #include "server/label_images.h"
 #include "server/registration.h"
 
@@ -16,14 +17,6 @@ namespace afford {
 namespace {
 
 namespace pb = ::affordance::v1;
-
-grpc::Status NotYet(const char* method, const char* feature) {
-  return grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
-                      absl::StrCat(method, " is declared in affordance.v1 but not implemented in "
-                                           "this build: ", feature, " has not landed yet"));
-}
-
-constexpr char kPartLabels[] = "part-affordance label rendering and pose refinement";
 
 }  // namespace
 
@@ -380,9 +373,72 @@ grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*,
   response->set_index_png(std::move(images->index_png));
   return grpc::Status::OK;
 }
-grpc::Status PerceptionService::RefinePose(grpc::ServerContext*, const pb::RefinePoseRequest*,
-                                           pb::RefinePoseResponse*) {
-  return NotYet("RefinePose", kPartLabels);
+grpc::Status PerceptionService::RefinePose(grpc::ServerContext*,
+                                           const pb::RefinePoseRequest* request,
+                                           pb::RefinePoseResponse* response) {
+  if (!request->has_frame() || !request->has_initial()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "RefinePose needs a depth frame and the initial pose of a model");
+  }
+  absl::StatusOr<EncodedDepthFrame> frame = FromProto(request->frame());
+  if (!frame.ok()) return ToGrpcStatus(frame.status());
+  absl::StatusOr<DepthImage> depth = DecodeDepthFrame(*frame);
+  if (!depth.ok()) return ToGrpcStatus(depth.status());
+  absl::StatusOr<Eigen::Isometry3d> initial =
+      RigidFromProto(request->initial().camera_from_object(), "initial.camera_from_object");
+  if (!initial.ok()) return ToGrpcStatus(initial.status());
+  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = meshes_->Get(request->initial().model());
+  if (!mesh.ok()) return ToGrpcStatus(mesh.status());
+  absl::StatusOr<PoseRefinement> refined =
+      RefineModelPose((*mesh)->mesh, *depth, frame->camera, *initial);
+  if (!refined.ok()) return ToGrpcStatus(refined.status());
+  ToProto(*refined, response);
+  return grpc::Status::OK;
+}
+
+// Like RecognizeStream, one frame in flight: the next is read when this one's answer is out.
+grpc::Status PerceptionService::AnnotateSequence(
+    grpc::ServerContext* context,
+    grpc::ServerReaderWriter<pb::AnnotateFrameResponse, pb::AnnotateFrameRequest>* stream) {
+  pb::AnnotateFrameRequest request;
+  if (!stream->Read(&request)) return grpc::Status::OK;
+  if (!request.has_setup()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        "the first AnnotateFrameRequest must carry the setup (objects, markers)");
+  }
+  absl::StatusOr<AnnotationConfig> config = FromProto(request.setup());
+  if (!config.ok()) return ToGrpcStatus(config.status());
+  auto frame_error = [&](const absl::Status& status) {
+    const grpc::Status g = ToGrpcStatus(status);
+    return grpc::Status(g.error_code(),
+                        absl::StrCat("frame ", request.frame_id(), ": ", g.error_message()));
+  };
+  absl::StatusOr<EncodedDepthFrame> frame = FromProto(request.frame());
+  if (!frame.ok()) return frame_error(frame.status());
+  AnnotatedFrame first;
+  absl::StatusOr<SequenceAnnotator> annotator = SequenceAnnotator::Start(
+      *meshes_, *std::move(config), *frame, request.frame().rgb_png(), &first);
+  if (!annotator.ok()) return frame_error(annotator.status());
+  pb::AnnotateFrameResponse response;
+  ToProto(first, &response);
+  response.set_frame_id(request.frame_id());
+  if (!stream->Write(response)) return grpc::Status::OK;
+  while (stream->Read(&request)) {
+    if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "cancelled");
+    if (request.has_setup()) {
+      return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                          "only the first AnnotateFrameRequest carries a setup");
+    }
+    frame = FromProto(request.frame());
+    if (!frame.ok()) return frame_error(frame.status());
+    absl::StatusOr<AnnotatedFrame> annotated = annotator->Next(*frame, request.frame().rgb_png());
+    if (!annotated.ok()) return frame_error(annotated.status());
+    response.Clear();
+    ToProto(*annotated, &response);
+    response.set_frame_id(request.frame_id());
+    if (!stream->Write(response)) break;
+  }
+  return grpc::Status::OK;
 }
 
 }  // namespace afford

@@ -87,6 +87,10 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   grpc::Status RefinePose(grpc::ServerContext* context,
                           const affordance::v1::RefinePoseRequest* request,
                           affordance::v1::RefinePoseResponse* response) override;
+  grpc::Status AnnotateSequence(
+      grpc::ServerContext* context,
+      grpc::ServerReaderWriter<affordance::v1::AnnotateFrameResponse,
+                               affordance::v1::AnnotateFrameRequest>* stream) override;
 
  private:
   grpc::Status RecognizeOne(grpc::ServerContext* context,

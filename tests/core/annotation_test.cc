@@ -20,34 +20,13 @@ namespace {
 using ::afford::testing::IsOk;
 using ::afford::testing::StatusIs;
 
-Eigen::Isometry3d OnTable(double x, double y, double yaw_deg) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.translation() = Eigen::Vector3d(x, y, 0);
-  t.linear() = Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return t;
-}
-
 // The labelled demo models on a table ringed by 12 markers, and a camera orbiting it.
 class AnnotationTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     demos_ = new std::vector<DemoModel>(MakeDemoModels());
-    auto demo = [](const std::string& name) -> const DemoModel& {
-      for (const DemoModel& d : *demos_) {
-        if (d.name == name) return d;
-      }
-      std::abort();
-    };
-    SequenceSetup setup;
-    const std::vector<std::pair<std::string, Eigen::Isometry3d>> placed = {
-        {"mug", OnTable(-0.12, -0.1, 20)},     {"hammer", OnTable(-0.2, 0.12, 0)},
-        {"knife", OnTable(-0.16, 0.03, -3)},   {"spoon", OnTable(-0.02, -0.03, 3)},
-        {"spatula", OnTable(-0.02, -0.13, 0)}, {"bowl", OnTable(0.17, 0.13, 0)}};
-    for (const auto& [name, pose] : placed) {
-      const DemoModel& d = demo(name);
-      setup.objects.push_back({&d.mesh, &d.part_labels, pose});
-    }
-    setup.marker_centres = MarkerRing(12, 0.33);
+    const SequenceSetup setup = DemoToolTable(*demos_);
+    ASSERT_EQ(setup.objects.size(), 6u);
     absl::StatusOr<SyntheticSequence> sequence = SyntheticSequence::Make(setup);
     ASSERT_THAT(sequence.status(), IsOk());
     sequence_ = new SyntheticSequence(*std::move(sequence));

@@ -235,15 +235,16 @@ TEST(DemoModelsTest, ANewDatabaseGetsTheDemoModelsOnce) {
   const json listed = json::parse(list.out);
   for (const json& m : listed["models"]) names.push_back(m["name"]);
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("ball", "bottle", "bowl", "box", "can",
-                                                     "chair", "mug", "stool", "table"));
+                                                     "chair", "mug", "stool", "table", "hammer",
+                                                     "knife", "spoon", "spatula"));
   ASSERT_EQ(server.Ctl({"model", "rm", "chair"}).exit_code, 0);
   server.Stop();
   ServerProcess again(server.db_path());
   ASSERT_TRUE(again.Start());
-  EXPECT_EQ(json::parse(again.Ctl({"--json", "model", "list"}).out)["models"].size(), 8u);
+  EXPECT_EQ(json::parse(again.Ctl({"--json", "model", "list"}).out)["models"].size(), 12u);
 }
 
-TEST(GrpcSurfaceTest, HealthIsServingAndUnbuiltMethodsSayUnimplemented) {
+TEST(GrpcSurfaceTest, HealthIsServingAndMalformedCallsSayWhatIsExpected) {
   ServerProcess server("", {"--no-demo-models"});
   ASSERT_TRUE(server.Start());
   auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
@@ -260,8 +261,25 @@ TEST(GrpcSurfaceTest, HealthIsServingAndUnbuiltMethodsSayUnimplemented) {
   affordance::v1::RenderLabelsRequest request;
   affordance::v1::RenderLabelsResponse response;
   const grpc::Status status = perception->RenderLabels(&context, request, &response);
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
-  EXPECT_THAT(status.error_message(), HasSubstr("not implemented"));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(), HasSubstr("camera intrinsics need fx_px > 0"));
+  grpc::ClientContext refine_context;
+  affordance::v1::RefinePoseRequest refine;
+  affordance::v1::RefinePoseResponse refined;
+  const grpc::Status no_frame = perception->RefinePose(&refine_context, refine, &refined);
+  EXPECT_EQ(no_frame.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(no_frame.error_message(), HasSubstr("needs a depth frame"));
+  grpc::ClientContext annotate_context;
+  auto annotate = perception->AnnotateSequence(&annotate_context);
+  affordance::v1::AnnotateFrameRequest frame_only;
+  frame_only.set_frame_id(1);
+  annotate->Write(frame_only);
+  annotate->WritesDone();
+  affordance::v1::AnnotateFrameResponse annotated;
+  EXPECT_FALSE(annotate->Read(&annotated));
+  const grpc::Status no_setup = annotate->Finish();
+  EXPECT_EQ(no_setup.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(no_setup.error_message(), HasSubstr("setup"));
   // Recognize is built: a request without a frame says what it expects.
   grpc::ClientContext recognize_context;
   affordance::v1::RecognizeRequest recognize;

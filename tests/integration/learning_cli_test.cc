@@ -241,7 +241,7 @@ TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
     grpc::ClientContext list_context;
     pb::ListModelsResponse list;
     ASSERT_TRUE(admin->ListModels(&list_context, pb::ListModelsRequest(), &list).ok());
-    EXPECT_EQ(list.models_size(), 9);
+    EXPECT_EQ(list.models_size(), 13);
     grpc::ClientContext get_context;
     pb::GetModelRequest get;
     get.set_name("chair");

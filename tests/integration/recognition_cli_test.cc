@@ -3,6 +3,7 @@
 // ground truth sent as 16-bit PNGs, answers checked against that truth; bad frames and options
 // through the C++ client library.
 
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "core/mesh_io.h"
 #include "core/model_analysis.h"
+#include "core/part_labels.h"
 #include "core/procedural_meshes.h"
 #include "core/synthetic_scene.h"
 #include "tests/testing/server_process.h"
@@ -51,10 +53,15 @@ class RecognitionCliTest : public ::testing::Test {
     ASSERT_TRUE(server_->Start());
     for (const DemoModel& demo : MakeDemoModels()) {
       if (std::find(kModels.begin(), kModels.end(), demo.name) == kModels.end()) continue;
-      const std::string ply = WritePlyBinary(demo.mesh);
+      // With their part labels, for the label image of a recognised frame.
+      const bool parts = !demo.part_labels.empty();
+      const std::string ply =
+          parts ? WriteLabelledPlyBinary(demo.mesh, demo.part_labels) : WritePlyBinary(demo.mesh);
       const std::string path = dir_ + "/" + demo.name + ".ply";
       std::ofstream(path, std::ios::binary) << ply;
-      const CommandResult added = server_->Ctl({"model", "add", path});
+      std::vector<std::string> add = {"model", "add", path};
+      if (parts) add.insert(add.end(), {"--parts-property", "label"});
+      const CommandResult added = server_->Ctl(add);
       ASSERT_EQ(added.exit_code, 0) << added.err;
       ModelAnalysisOptions options;
       options.import.format = "ply";
@@ -135,9 +142,11 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
                                             {mug, mug_upright, 0.0, 0.12, 1.0, 0},
                                             {bottle, bottle_lying, 0.2, -0.05, -0.3, 0}};
   const std::string frame = dir_ + "/scene.png", overlay = dir_ + "/overlay.png";
+  const std::string labels = dir_ + "/labels.png";
   const SyntheticScene scene = WriteScene(placed, frame, 7);
 
-  std::vector<std::string> args = {"--json", "recognize", frame, "--overlay", overlay};
+  std::vector<std::string> args = {"--json", "recognize", frame, "--overlay", overlay,
+                                   "--labels", labels};
   args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
   const CommandResult r = server_->Afford(args);
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
@@ -199,6 +208,36 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
   ASSERT_FALSE(picture.empty());
   EXPECT_EQ(picture.cols, 640);
   EXPECT_EQ(picture.rows, 480);
+
+  // The part-label image from the poses found: the mug's pixels carry the mug's parts, the
+  // (unlabelled) box's None, the table Background.
+  const cv::Mat label_image = cv::imread(labels, cv::IMREAD_COLOR);
+  ASSERT_EQ(label_image.cols, 640);
+  auto colour_at = [&](size_t pixel) {
+    const cv::Vec3b bgr = label_image.at<cv::Vec3b>(static_cast<int>(pixel / 640),
+                                                    static_cast<int>(pixel % 640));
+    return std::array<int, 3>{bgr[2], bgr[1], bgr[0]};
+  };
+  const std::array<int, 3> kContain = {255, 255, 0}, kGrasp = {0, 255, 0}, kWrap = {0, 0, 255},
+                           kNone = {255, 255, 255}, kBackground = {0, 0, 0};
+  int mug_pixels = 0, mug_parts = 0, box_pixels = 0, box_none = 0, table = 0, table_background = 0;
+  for (size_t p = 0; p < scene.object_index.size(); ++p) {
+    const std::array<int, 3> c = colour_at(p);
+    if (scene.object_index[p] == 1) {
+      ++mug_pixels;
+      mug_parts += c == kContain || c == kGrasp || c == kWrap;
+    } else if (scene.object_index[p] == 0) {
+      ++box_pixels;
+      box_none += c == kNone;
+    } else if (std::isfinite(scene.depth.depth_m[p])) {
+      ++table;
+      table_background += c == kBackground;
+    }
+  }
+  ASSERT_GT(mug_pixels, 1000);
+  EXPECT_GT(mug_parts, 0.9 * mug_pixels);
+  EXPECT_GT(box_none, 0.9 * box_pixels);
+  EXPECT_GT(table_background, 0.97 * table);
 }
 
 TEST_F(RecognitionCliTest, StreamsAFolderOfFramesInOrder) {

@@ -73,10 +73,10 @@ TEST(RegistrationTest, DemoModelsAreSeededOnce) {
   ASSERT_THAT(store, IsOk());
   auto first = SeedDemoModels(**store);
   ASSERT_THAT(first, IsOk());
-  EXPECT_EQ(*first, 9);
+  EXPECT_EQ(*first, 13);
   ASSERT_THAT((*store)->DeleteModel("mug"), IsOk());
   EXPECT_EQ(*SeedDemoModels(**store), 0);
-  EXPECT_EQ(*(*store)->CountModels(), 8);
+  EXPECT_EQ(*(*store)->CountModels(), 12);
 }
 
 TEST(DescriptorCacheKeyTest, ChangesWithMeshPoseScaleAndParameters) {
