@@ -11,3 +11,6 @@ target_link_libraries(recognition_eval PRIVATE afford::core afford::client nlohm
 
 add_executable(ppf_compare ppf_compare.cc)
 target_link_libraries(ppf_compare PRIVATE afford::core ${OpenCV_LIBS} opencv_surface_matching afford_warnings)
+
+add_executable(annotation_bench annotation_bench.cc)
+target_link_libraries(annotation_bench PRIVATE afford::core ${OpenCV_LIBS} afford_warnings)
