@@ -35,6 +35,10 @@ fi
 "${CTL[@]}" classifiers list
 echo
 "${CTL[@]}" model show mug
+echo
+echo "Part affordances (paper 001) of the demo knife, and the mug's as a picture:"
+"${CTL[@]}" model parts knife
+"${CTL[@]}" model parts mug --pose 1 --out mug_parts.png
 cat <<TOUR
 
 Try, in another terminal:
@@ -46,6 +50,11 @@ Try, in another terminal:
   ./build/client/affordctl --server $ADDR label my_mesh --interactive
   ./build/client/affordctl --server $ADDR train --wait
   ./build/client/affordctl --server $ADDR label import ../shared/data/labels/affordances.json
+  ./build/bench/annotation_bench write /tmp/seq --frames 30     # a synthetic marker sequence
+  ./build/client/affordctl --server $ADDR annotate sequence /tmp/seq \\
+      --poses /tmp/seq/truth/first_poses.json --marker-length 0.05 --out /tmp/dataset \\
+      --fx 525 --fy 525 --cx 319.5 --cy 239.5
+  ./build/client/affordctl eval segmentation /tmp/dataset/labels /tmp/seq/truth/labels
 Stop the server with Ctrl-C.
 TOUR
 wait "$PID"
