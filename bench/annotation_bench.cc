@@ -37,38 +37,6 @@ double Median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
-PinholeCamera Pinhole(const CameraModel& c) {
-  PinholeCamera p;
-  p.width_px = c.width_px;
-  p.height_px = c.height_px;
-  p.fx_px = c.fx_px;
-  p.fy_px = c.fy_px;
-  p.cx_px = c.cx_px;
-  p.cy_px = c.cy_px;
-  return p;
-}
-
-// Pooled mean IoU over labels present in either set, Background included (as eval does).
-struct IouCounter {
-  std::array<long, kPartLabelCount> inter{}, uni{};
-  void Add(const LabelImage& a, const LabelImage& b) {
-    for (size_t i = 0; i < a.labels.size(); ++i) {
-      const int x = static_cast<int>(a.labels[i]), y = static_cast<int>(b.labels[i]);
-      ++uni[x];
-      if (x == y) ++inter[x]; else ++uni[y];
-    }
-  }
-  double Mean() const {
-    double sum = 0;
-    int n = 0;
-    for (int l = 0; l < kPartLabelCount; ++l) {
-      if (uni[l] == 0) continue;
-      sum += static_cast<double>(inter[l]) / uni[l];
-      ++n;
-    }
-    return n ? sum / n : 0;
-  }
-};
 
 // Midpoint subdivision: every triangle into four; a new vertex takes its edge's first label.
 void Subdivide(TriangleMesh& mesh, std::vector<PartLabel>& labels) {
@@ -99,7 +67,7 @@ int Render(int frames) {
   SequenceSetup setup = DemoToolTable(demos);
   const std::vector<Eigen::Isometry3d> cameras =
       OrbitCameras(frames, 0.75, 50 * M_PI / 180, 65 * M_PI / 180, -M_PI / 2, M_PI);
-  const PinholeCamera camera = Pinhole(setup.camera);
+  const PinholeCamera camera = PinholeFromCamera(setup.camera);
   // Own copies of the meshes, subdivided level by level.
   std::vector<TriangleMesh> meshes;
   std::vector<std::vector<PartLabel>> labels;
@@ -117,7 +85,7 @@ int Render(int frames) {
     for (const TriangleMesh& m : meshes) vertices += m.vertices.size();
     std::vector<double> raster_ms, points_ms;
     long object_pixels = 0, empty = 0;
-    IouCounter iou;
+    LabelIou iou;
     for (const Eigen::Isometry3d& c : cameras) {
       std::vector<LabelledModel> models;
       for (size_t m = 0; m < meshes.size(); ++m) {
@@ -152,10 +120,10 @@ int Motion(int frames) {
   const SequenceSetup& setup = sequence->setup();
   const std::vector<Eigen::Isometry3d> cameras =
       OrbitCameras(frames, 0.75, 45 * M_PI / 180, 70 * M_PI / 180, -M_PI / 2, M_PI);
-  const PinholeCamera camera = Pinhole(setup.camera);
+  const PinholeCamera camera = PinholeFromCamera(setup.camera);
   struct Run {
     std::vector<double> deg, mm;
-    IouCounter iou;
+    LabelIou iou;
     int lost = 0;
   };
   std::map<std::pair<int, bool>, Run> runs;  // (method, image only)
@@ -243,7 +211,7 @@ int Picture(const std::string& path) {
   for (const SequenceObject& o : sequence->setup().objects) {
     models.push_back({o.mesh, o.labels, camera_from_world * o.world_from_object});
   }
-  const PinholeCamera camera = Pinhole(sequence->setup().camera);
+  const PinholeCamera camera = PinholeFromCamera(sequence->setup().camera);
   const cv::Mat rgb = cv::imdecode(std::vector<uchar>(frame->rgb_png.begin(), frame->rgb_png.end()),
                                    cv::IMREAD_COLOR);
   auto palette = [&](const LabelImage& image, bool blend) {

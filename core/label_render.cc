@@ -1,6 +1,7 @@
 #include "core/label_render.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include <opencv2/core.hpp>
@@ -108,6 +109,35 @@ LabelImage RenderLabelImage(const std::vector<LabelledModel>& models, const Pinh
                             LabelRenderMode mode) {
   return mode == LabelRenderMode::kRasterize ? Rasterize(models, camera)
                                              : ProjectPoints(models, camera);
+}
+
+void LabelIou::Add(const LabelImage& predicted, const LabelImage& truth) {
+  assert(predicted.labels.size() == truth.labels.size());
+  for (size_t i = 0; i < truth.labels.size(); ++i) {
+    const int p = static_cast<int>(predicted.labels[i]), t = static_cast<int>(truth.labels[i]);
+    ++union_[t];
+    if (p == t) {
+      ++intersection_[t];
+    } else {
+      ++union_[p];
+    }
+  }
+}
+
+double LabelIou::Of(PartLabel label) const {
+  const int l = static_cast<int>(label);
+  return union_[l] == 0 ? NAN : static_cast<double>(intersection_[l]) / union_[l];
+}
+
+double LabelIou::Mean() const {
+  double sum = 0;
+  int present = 0;
+  for (int l = 0; l < kPartLabelCount; ++l) {
+    if (union_[l] == 0) continue;
+    sum += Of(static_cast<PartLabel>(l));
+    ++present;
+  }
+  return present ? sum / present : NAN;
 }
 
 absl::StatusOr<std::string> EncodeLabelPalettePng(const LabelImage& image) {

@@ -4,6 +4,7 @@
 // near: holes where the mesh is coarser than the pixels) and triangle rasterisation with a
 // z-buffer (no holes).
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -41,6 +42,21 @@ LabelImage RenderLabelImage(const std::vector<LabelledModel>& models, const Pinh
 PartLabel LabelAtPixel(const TriangleMesh& mesh, const std::vector<PartLabel>& labels,
                        const Eigen::Isometry3d& object_from_camera, const PinholeCamera& camera,
                        int x, int y, float depth_m, int face);
+
+// Intersection over union per label, pixels pooled over every image pair added (paper 001
+// Table 3; `affordctl eval segmentation` counts the same way on PNG files).
+class LabelIou {
+ public:
+  // `predicted` and `truth` must have the same size.
+  void Add(const LabelImage& predicted, const LabelImage& truth);
+  // NaN for a label in neither set.
+  double Of(PartLabel label) const;
+  // Over the labels present in either set, Background included.
+  double Mean() const;
+
+ private:
+  std::array<int64_t, kPartLabelCount> intersection_{}, union_{};
+};
 
 // PNG in the paper's palette (RGB), and 8-bit grey PNG of label indices 0..9.
 absl::StatusOr<std::string> EncodeLabelPalettePng(const LabelImage& image);

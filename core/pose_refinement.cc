@@ -11,17 +11,6 @@
 namespace afford {
 namespace {
 
-PinholeCamera Pinhole(const CameraModel& c) {
-  PinholeCamera p;
-  p.width_px = c.width_px;
-  p.height_px = c.height_px;
-  p.fx_px = c.fx_px;
-  p.fy_px = c.fy_px;
-  p.cx_px = c.cx_px;
-  p.cy_px = c.cy_px;
-  return p;
-}
-
 struct VisibleSurface {
   std::vector<Eigen::Vector3f> points_in_object;
   int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // bounding box of the projection
@@ -64,7 +53,7 @@ absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh, const D
                                                const CameraModel& camera,
                                                const Eigen::Isometry3d& initial,
                                                const PoseRefinementOptions& options) {
-  const PinholeCamera pinhole = Pinhole(camera);
+  const PinholeCamera pinhole = PinholeFromCamera(camera);
   VisibleSurface visible = RenderVisible(mesh, pinhole, initial, options.max_model_points);
   if (visible.points_in_object.size() < 10) {
     return absl::InvalidArgumentError(

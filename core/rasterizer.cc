@@ -5,6 +5,17 @@
 
 namespace afford {
 
+PinholeCamera PinholeFromCamera(const CameraModel& c, int supersample) {
+  PinholeCamera p;
+  p.width_px = c.width_px * supersample;
+  p.height_px = c.height_px * supersample;
+  p.fx_px = c.fx_px * supersample;
+  p.fy_px = c.fy_px * supersample;
+  p.cx_px = c.cx_px * supersample + 0.5 * (supersample - 1);
+  p.cy_px = c.cy_px * supersample + 0.5 * (supersample - 1);
+  return p;
+}
+
 void RenderBuffers::Reset(int width, int height) {
   width_px = width;
   height_px = height;

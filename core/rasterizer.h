@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/depth_frame.h"
 #include "core/mesh.h"
 
 namespace afford {
@@ -16,6 +17,11 @@ struct PinholeCamera {
   int width_px = 640, height_px = 480;
   double near_m = 0.01;  // triangles with a corner nearer than this are skipped
 };
+
+// The pinhole part of a sensor's camera model (lens distortion is not rendered). With
+// `supersample` s, an s-times finer grid over the same image: pixel x covers fine pixels
+// s*x .. s*x + s - 1 (pixel centres are integers).
+PinholeCamera PinholeFromCamera(const CameraModel& camera, int supersample = 1);
 
 struct RenderBuffers {
   int width_px = 0, height_px = 0;

@@ -59,13 +59,9 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
     } else {
       image = ShadeDepth(depth);
     }
-    PinholeCamera pinhole;
+    PinholeCamera pinhole = PinholeFromCamera(camera);
     pinhole.width_px = depth.width_px;
     pinhole.height_px = depth.height_px;
-    pinhole.fx_px = camera.fx_px;
-    pinhole.fy_px = camera.fy_px;
-    pinhole.cx_px = camera.cx_px;
-    pinhole.cy_px = camera.cy_px;
     RenderBuffers buffers;
     buffers.Reset(pinhole.width_px, pinhole.height_px);
     for (size_t i = 0; i < objects.size(); ++i) {

@@ -97,13 +97,7 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
                                            const SceneOptions& options) {
   SyntheticScene scene;
   scene.camera_from_world = CameraOnSphere(options);
-  PinholeCamera camera;
-  camera.width_px = options.camera.width_px;
-  camera.height_px = options.camera.height_px;
-  camera.fx_px = options.camera.fx_px;
-  camera.fy_px = options.camera.fy_px;
-  camera.cx_px = options.camera.cx_px;
-  camera.cy_px = options.camera.cy_px;
+  const PinholeCamera camera = PinholeFromCamera(options.camera);
   RenderBuffers buffers;
   buffers.Reset(camera.width_px, camera.height_px);
   const double t = options.table_half_size_m;

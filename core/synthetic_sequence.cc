@@ -30,17 +30,6 @@ namespace {
 
 constexpr double kTexturePxPerM = 1600;  // 0.6 mm per texel: finer than any camera pixel here
 
-PinholeCamera Pinhole(const CameraModel& c, int scale) {
-  PinholeCamera p;
-  p.width_px = c.width_px * scale;
-  p.height_px = c.height_px * scale;
-  p.fx_px = c.fx_px * scale;
-  p.fy_px = c.fy_px * scale;
-  // Pixel centres are integers: pixel x at scale s covers s*x .. s*x + s - 1.
-  p.cx_px = c.cx_px * scale + 0.5 * (scale - 1);
-  p.cy_px = c.cy_px * scale + 0.5 * (scale - 1);
-  return p;
-}
 
 }  // namespace
 
@@ -146,7 +135,7 @@ absl::StatusOr<SequenceFrame> SyntheticSequence::Render(const Eigen::Isometry3d&
                                                         uint64_t seed) const {
   constexpr int kSuper = 2;
   const CameraModel& c = setup_.camera;
-  const PinholeCamera fine = Pinhole(c, kSuper);
+  const PinholeCamera fine = PinholeFromCamera(c, kSuper);
   SequenceFrame frame;
   frame.camera_from_world = camera_from_world;
 
@@ -197,7 +186,7 @@ absl::StatusOr<SequenceFrame> SyntheticSequence::Render(const Eigen::Isometry3d&
   ASSIGN_OR_RETURN(frame.rgb_png, EncodePng(small));
 
   // Depth at the camera's resolution: the table slab and the objects.
-  const PinholeCamera camera = Pinhole(c, 1);
+  const PinholeCamera camera = PinholeFromCamera(c);
   RenderBuffers depth_buffers;
   depth_buffers.Reset(camera.width_px, camera.height_px);
   const double half = setup_.table_half_size_m;
@@ -254,7 +243,7 @@ absl::Status WriteSequenceFiles(const SyntheticSequence& sequence,
     return out + "]";
   };
   const SequenceSetup& setup = sequence.setup();
-  PinholeCamera camera = Pinhole(setup.camera, 1);
+  PinholeCamera camera = PinholeFromCamera(setup.camera);
   std::string camera_list = "{\"camera_from_world\": [\n";
   for (size_t i = 0; i < cameras.size(); ++i) {
     ASSIGN_OR_RETURN(const SequenceFrame frame, sequence.Render(cameras[i], seed + i));

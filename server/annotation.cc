@@ -4,21 +4,6 @@
 #include "core/status_macros.h"
 
 namespace afford {
-namespace {
-
-PinholeCamera Pinhole(const CameraModel& c) {
-  PinholeCamera p;
-  p.width_px = c.width_px;
-  p.height_px = c.height_px;
-  p.fx_px = c.fx_px;
-  p.fy_px = c.fy_px;
-  p.cx_px = c.cx_px;
-  p.cy_px = c.cy_px;
-  return p;
-}
-
-}  // namespace
-
 absl::StatusOr<std::vector<MarkerPose>> SequenceAnnotator::Markers(const EncodedDepthFrame& frame,
                                                                    const std::string& rgb_png,
                                                                    DepthImage* depth) const {
@@ -38,7 +23,7 @@ absl::StatusOr<std::vector<MarkerPose>> SequenceAnnotator::Markers(const Encoded
 
 absl::Status SequenceAnnotator::Render(const CameraModel& camera, AnnotatedFrame& out) {
   LabelImageRequest request;
-  request.camera = Pinhole(camera);
+  request.camera = PinholeFromCamera(camera);
   request.models = out.objects;
   request.mode = config_.mode;
   ASSIGN_OR_RETURN(out.labels, RenderModelLabels(*meshes_, request));

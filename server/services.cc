@@ -320,13 +320,7 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
   if (request.options().return_part_labels()) {
     // The frame's pinhole (label images ignore lens distortion), the poses found.
     LabelImageRequest labels;
-    const CameraModel& c = frame->frame.camera;
-    labels.camera.width_px = c.width_px;
-    labels.camera.height_px = c.height_px;
-    labels.camera.fx_px = c.fx_px;
-    labels.camera.fy_px = c.fy_px;
-    labels.camera.cx_px = c.cx_px;
-    labels.camera.cy_px = c.cy_px;
+    labels.camera = PinholeFromCamera(frame->frame.camera);
     for (const RecognizedModelObject& o : result->objects) {
       labels.models.push_back({o.model, o.hypothesis.camera_from_object});
     }

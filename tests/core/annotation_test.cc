@@ -81,14 +81,7 @@ class AnnotationTest : public ::testing::Test {
       models.push_back({o.mesh, o.labels,
                         first_from_current.inverse() * (*cameras_)[0] * o.world_from_object});
     }
-    PinholeCamera camera;
-    camera.width_px = Camera().width_px;
-    camera.height_px = Camera().height_px;
-    camera.fx_px = Camera().fx_px;
-    camera.fy_px = Camera().fy_px;
-    camera.cx_px = Camera().cx_px;
-    camera.cy_px = Camera().cy_px;
-    return RenderLabelImage(models, camera, LabelRenderMode::kRasterize);
+    return RenderLabelImage(models, PinholeFromCamera(Camera()), LabelRenderMode::kRasterize);
   }
 
   static std::vector<DemoModel>* demos_;
@@ -101,28 +94,6 @@ std::vector<DemoModel>* AnnotationTest::demos_ = nullptr;
 SyntheticSequence* AnnotationTest::sequence_ = nullptr;
 std::vector<Eigen::Isometry3d>* AnnotationTest::cameras_ = nullptr;
 std::vector<SequenceFrame>* AnnotationTest::frames_ = nullptr;
-
-// Mean over labels present in either image of |A and B| / |A or B|, Background included.
-double MeanIou(const LabelImage& a, const LabelImage& b) {
-  std::array<long, kPartLabelCount> inter{}, uni{};
-  for (size_t i = 0; i < a.labels.size(); ++i) {
-    const int x = static_cast<int>(a.labels[i]), y = static_cast<int>(b.labels[i]);
-    ++uni[x];
-    if (x == y) {
-      ++inter[x];
-    } else {
-      ++uni[y];
-    }
-  }
-  double sum = 0;
-  int present = 0;
-  for (int l = 0; l < kPartLabelCount; ++l) {
-    if (uni[l] == 0) continue;
-    sum += static_cast<double>(inter[l]) / uni[l];
-    ++present;
-  }
-  return sum / present;
-}
 
 TEST_F(AnnotationTest, EveryMarkerIsFoundWhereItWasPrinted) {
   const std::vector<MarkerPose> markers = Markers(0);
@@ -175,7 +146,7 @@ TEST_F(AnnotationTest, CameraMotionFromMarkersMatchesTheTruth) {
 // the paper's Table 3 and `affordctl eval segmentation` count), aim 0.95.
 TEST_F(AnnotationTest, LabelImagesFromEstimatedMotionMatchThoseFromTheTruth) {
   const std::vector<MarkerPose> first = Markers(0);
-  LabelImage estimated_all, true_all;
+  LabelIou pooled;
   double worst_frame = 1;
   for (int i = 1; i < static_cast<int>(frames_->size()); ++i) {
     absl::StatusOr<CameraMotion> motion =
@@ -184,14 +155,13 @@ TEST_F(AnnotationTest, LabelImagesFromEstimatedMotionMatchThoseFromTheTruth) {
     ASSERT_THAT(motion.status(), IsOk());
     const LabelImage estimated = Labels(motion->first_from_current);
     const LabelImage truth = Labels(TrueFirstFromCurrent(i));
-    worst_frame = std::min(worst_frame, MeanIou(estimated, truth));
-    estimated_all.labels.insert(estimated_all.labels.end(), estimated.labels.begin(),
-                                estimated.labels.end());
-    true_all.labels.insert(true_all.labels.end(), truth.labels.begin(), truth.labels.end());
+    LabelIou frame;
+    frame.Add(estimated, truth);
+    worst_frame = std::min(worst_frame, frame.Mean());
+    pooled.Add(estimated, truth);
   }
-  const double pooled = MeanIou(estimated_all, true_all);
-  std::printf("mean IoU over the sequence %.4f, worst frame %.4f\n", pooled, worst_frame);
-  EXPECT_GE(pooled, 0.95);
+  std::printf("mean IoU over the sequence %.4f, worst frame %.4f\n", pooled.Mean(), worst_frame);
+  EXPECT_GE(pooled.Mean(), 0.95);
 }
 
 // Average distance between the model's vertices in two poses (ADD), millimetres.

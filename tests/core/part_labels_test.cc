@@ -210,3 +210,27 @@ TEST(LabelRenderTest, PointProjectionDrawsOnlyVerticesFarToNear) {
 
 }  // namespace
 }  // namespace afford
+
+namespace afford {
+namespace {
+
+TEST(LabelIouTest, PoolsPixelsAndCountsBackground) {
+  LabelImage truth, predicted;
+  truth.width_px = predicted.width_px = 4;
+  truth.height_px = predicted.height_px = 1;
+  truth.labels = {PartLabel::kBackground, PartLabel::kGrasp, PartLabel::kGrasp, PartLabel::kCut};
+  predicted.labels = {PartLabel::kBackground, PartLabel::kGrasp, PartLabel::kCut, PartLabel::kCut};
+  LabelIou iou;
+  iou.Add(predicted, truth);
+  EXPECT_DOUBLE_EQ(iou.Of(PartLabel::kBackground), 1.0);
+  EXPECT_DOUBLE_EQ(iou.Of(PartLabel::kGrasp), 0.5);  // 1 common of 2
+  EXPECT_DOUBLE_EQ(iou.Of(PartLabel::kCut), 0.5);
+  EXPECT_TRUE(std::isnan(iou.Of(PartLabel::kScoop)));
+  EXPECT_DOUBLE_EQ(iou.Mean(), 2.0 / 3.0);
+  iou.Add(truth, truth);  // pooled: Grasp 3 of 4, Cut 2 of 3
+  EXPECT_DOUBLE_EQ(iou.Of(PartLabel::kGrasp), 0.75);
+  EXPECT_DOUBLE_EQ(iou.Mean(), (1.0 + 0.75 + 2.0 / 3.0) / 3.0);
+}
+
+}  // namespace
+}  // namespace afford
