@@ -20,9 +20,9 @@ start=$(date +%s.%N)
 ./build/bench/annotation_bench write "$WORK/sequence" --frames "$FRAMES"
 echo "writing $FRAMES frames: $(echo "$(date +%s.%N) - $start" | bc) s"
 # The paper's way (markers from the image alone, per-component average), then this service's.
-for run in "paper --image-only-markers" "paper" "mean" "joint"; do
+for run in "paper --image-only-markers" "paper" "mean" "joint" "joint --refine-every-frame"; do
   read -r motion extra <<<"$run"
-  out="$WORK/out_${motion}${extra:+_image}"
+  out="$WORK/out_${motion}${extra//-/_}"
   start=$(date +%s.%N)
   # shellcheck disable=SC2086  # $extra is one optional flag
   ./build/client/affordctl --server "$ADDR" --quiet annotate sequence "$WORK/sequence" \

@@ -39,14 +39,16 @@ const char kUsage[] =
     "      Part labels per vertex (paper 001): counts, and a picture in the label palette.\n"
     "  eval segmentation PRED_DIR GT_DIR [--tolerance N]\n"
     "      IoU per part label and mean IoU (Background counts) over label PNGs matched by name.\n"
-    "  annotate first DEPTH.png --rgb COLOR.png --poses ROUGH.json --out POSES.json\n"
+    "  annotate first DEPTH.png --rgb COLOR.png --poses ROUGH.json|--place PLACES --out POSES.json\n"
     "          --fx F --fy F --cx C --cy C [--depth-scale S] [--no-icp]\n"
     "          [--nudge NAME:dx,dy,dz,droll,dpitch,dyaw] [--overlay OUT.png]\n"
     "      Refines rough first-frame poses by ICP on the depth (paper 001, 4.2), then the\n"
     "      optional step (metres, degrees, camera frame); the overlay shows the labels on RGB.\n"
+    "      PLACES: NAME:x,y,z,roll,pitch,yaw[;NAME:...], rough poses in the camera frame.\n"
     "  annotate sequence DIR --poses FIRST.json --marker-length M --out OUT_DIR\n"
     "          --fx F --fy F --cx C --cy C [--depth-scale S] [--dictionary DICT_4X4_50]\n"
-    "          [--motion joint|mean|paper] [--refine] [--image-only-markers] [--points]\n"
+    "          [--motion joint|mean|paper] [--refine] [--refine-every-frame]\n"
+    "          [--image-only-markers] [--points]\n"
     "      Follows the camera by ArUco markers and writes a label image for every frame of\n"
     "      DIR (rgb/ + depth/, or NAME-color.png + NAME-depth.png) into OUT_DIR: rgb/, depth/,\n"
     "      labels/ (palette), label_index/, poses/NAME.json, annotation.json.\n"
@@ -324,7 +326,7 @@ int main(int argc, char** argv) {
   std::string error;
   if (!afford::client::ParseCliArgs(argc, argv,
                                     {"json", "quiet", "replace", "help", "clear", "interactive",
-                                     "all-poses", "wait", "no-combined", "parts-colours", "no-icp", "refine", "image-only-markers",
+                                     "all-poses", "wait", "no-combined", "parts-colours", "no-icp", "refine", "image-only-markers", "refine-every-frame",
                                      "points"},
                                     cli.args, error)) {
     return Usage(error);

@@ -44,14 +44,13 @@ bool ReadIntrinsics(const Cli& cli, afford::client::FrameFileOptions& files, std
   return true;
 }
 
-// "NAME:dx,dy,dz,droll,dpitch,dyaw": metres and degrees, applied in the camera frame about the
-// object's origin (the paper's step move).
-bool ApplyNudge(const std::string& spec, google::protobuf::RepeatedPtrField<pb::PosedModel>& objects,
-                std::string& error) {
+// "NAME:dx,dy,dz,droll,dpitch,dyaw": metres and degrees. False with `error` otherwise.
+bool ParseStep(const std::string& spec, std::string& name, std::vector<double>& v,
+               std::string& error) {
   const size_t colon = spec.find(':');
-  std::vector<double> v;
+  v.clear();
   if (colon != std::string::npos) {
-    std::string rest = spec.substr(colon + 1);
+    const std::string rest = spec.substr(colon + 1);
     for (size_t start = 0; start <= rest.size();) {
       const size_t comma = std::min(rest.find(',', start), rest.size());
       try {
@@ -62,44 +61,41 @@ bool ApplyNudge(const std::string& spec, google::protobuf::RepeatedPtrField<pb::
       start = comma + 1;
     }
   }
-  if (colon == std::string::npos || v.size() != 6) {
-    error = "--nudge needs NAME:dx,dy,dz,droll,dpitch,dyaw (metres, degrees); got '" + spec + "'";
+  if (colon == std::string::npos || colon == 0 || v.size() != 6) {
+    error = "expected NAME:dx,dy,dz,droll,dpitch,dyaw (metres, degrees); got '" + spec + "'";
     return false;
   }
-  const std::string name = spec.substr(0, colon);
-  for (pb::PosedModel& p : objects) {
-    if (p.model() != name) continue;
-    auto* m = p.mutable_camera_from_object()->mutable_m();
-    double t[3] = {m->Get(3), m->Get(7), m->Get(11)};
-    double r[3][3];
+  name = spec.substr(0, colon);
+  return true;
+}
+
+// The paper's step move: turn by Rz(yaw) Ry(pitch) Rx(roll) about the object's origin, then
+// move, both in the camera frame.
+void StepPose(const std::vector<double>& v, pb::PosedModel& pose) {
+  auto* m = pose.mutable_camera_from_object()->mutable_m();
+  const double a = v[3] * M_PI / 180, b = v[4] * M_PI / 180, c = v[5] * M_PI / 180;
+  const double rx[3][3] = {{1, 0, 0}, {0, std::cos(a), -std::sin(a)}, {0, std::sin(a), std::cos(a)}};
+  const double ry[3][3] = {{std::cos(b), 0, std::sin(b)}, {0, 1, 0}, {-std::sin(b), 0, std::cos(b)}};
+  const double rz[3][3] = {{std::cos(c), -std::sin(c), 0}, {std::sin(c), std::cos(c), 0}, {0, 0, 1}};
+  auto mul = [](const double x[3][3], const double y[3][3], double out[3][3]) {
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) r[i][j] = m->Get(4 * i + j);
-    }
-    const double a = v[3] * M_PI / 180, b = v[4] * M_PI / 180, c = v[5] * M_PI / 180;
-    // Rz(yaw) Ry(pitch) Rx(roll)
-    const double rx[3][3] = {{1, 0, 0}, {0, std::cos(a), -std::sin(a)}, {0, std::sin(a), std::cos(a)}};
-    const double ry[3][3] = {{std::cos(b), 0, std::sin(b)}, {0, 1, 0}, {-std::sin(b), 0, std::cos(b)}};
-    const double rz[3][3] = {{std::cos(c), -std::sin(c), 0}, {std::sin(c), std::cos(c), 0}, {0, 0, 1}};
-    auto mul = [](const double x[3][3], const double y[3][3], double out[3][3]) {
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) {
-          out[i][j] = 0;
-          for (int k = 0; k < 3; ++k) out[i][j] += x[i][k] * y[k][j];
-        }
+      for (int j = 0; j < 3; ++j) {
+        out[i][j] = 0;
+        for (int k = 0; k < 3; ++k) out[i][j] += x[i][k] * y[k][j];
       }
-    };
-    double zy[3][3], step[3][3], rotated[3][3];
-    mul(rz, ry, zy);
-    mul(zy, rx, step);
-    mul(step, r, rotated);
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) m->Set(4 * i + j, rotated[i][j]);
-      m->Set(4 * i + 3, t[i] + v[i]);
     }
-    return true;
+  };
+  double r[3][3], zy[3][3], step[3][3], turned[3][3];
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r[i][j] = m->Get(4 * i + j);
   }
-  error = "--nudge names '" + name + "', which is not in the poses file";
-  return false;
+  mul(rz, ry, zy);
+  mul(zy, rx, step);
+  mul(step, r, turned);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m->Set(4 * i + j, turned[i][j]);
+    m->Set(4 * i + 3, m->Get(4 * i + 3) + v[i]);
+  }
 }
 
 // The label image over the colour image: what an annotator checks.
@@ -123,8 +119,9 @@ bool WriteOverlay(const std::string& rgb_png, const std::string& palette_png,
 
 int AnnotateFirst(Cli& cli) {
   if (cli.args.positional.size() != 3) return Usage("annotate first needs DEPTH.png");
-  if (!cli.args.Has("poses") || !cli.args.Has("out")) {
-    return Usage("annotate first needs --poses ROUGH.json and --out POSES.json");
+  if ((!cli.args.Has("poses") && !cli.args.Has("place")) || !cli.args.Has("out")) {
+    return Usage("annotate first needs --poses ROUGH.json or --place NAME:x,y,z,roll,pitch,yaw, "
+                 "and --out POSES.json");
   }
   afford::client::FrameFileOptions files;
   std::string error;
@@ -136,9 +133,23 @@ int AnnotateFirst(Cli& cli) {
     return 2;
   }
   google::protobuf::RepeatedPtrField<pb::PosedModel> objects;
-  if (!ReadPosedModels(cli.args.Get("poses"), &objects, error)) {
+  if (cli.args.Has("poses") && !ReadPosedModels(cli.args.Get("poses"), &objects, error)) {
     std::cerr << kProgram << ": " << error << "\n";
     return 2;
+  }
+  // Rough poses on the command line: each a step from the camera's origin.
+  const std::string place = cli.args.Get("place");
+  for (size_t start = 0; start < place.size();) {
+    const size_t end = std::min(place.find(';', start), place.size());
+    const std::string spec = place.substr(start, end - start);
+    std::string name;
+    std::vector<double> v;
+    if (!ParseStep(spec, name, v, error)) return Usage("--place: " + error);
+    pb::PosedModel* posed = objects.Add();
+    posed->set_model(name);
+    for (int i = 0; i < 16; ++i) posed->mutable_camera_from_object()->add_m(i % 5 == 0 ? 1 : 0);
+    StepPose(v, *posed);
+    start = end + 1;
   }
   json out_objects = json::array();
   for (pb::PosedModel& object : objects) {
@@ -161,7 +172,19 @@ int AnnotateFirst(Cli& cli) {
     }
     out_objects.push_back(entry);
   }
-  if (cli.args.Has("nudge") && !ApplyNudge(cli.args.Get("nudge"), objects, error)) return Usage(error);
+  if (cli.args.Has("nudge")) {
+    std::string name;
+    std::vector<double> v;
+    if (!ParseStep(cli.args.Get("nudge"), name, v, error)) return Usage("--nudge: " + error);
+    bool found = false;
+    for (pb::PosedModel& p : objects) {
+      if (p.model() == name) {
+        StepPose(v, p);
+        found = true;
+      }
+    }
+    if (!found) return Usage("--nudge names '" + name + "', which is not among the objects");
+  }
   json poses = {{"objects", json::array()}};
   for (int i = 0; i < objects.size(); ++i) {
     json p = PoseJson(objects[i]);
@@ -264,6 +287,7 @@ int AnnotateSequence(Cli& cli) {
   setup.set_motion(methods.at(motion));
   setup.set_refine_first_frame(cli.args.Has("refine"));
   setup.set_image_only_markers(cli.args.Has("image-only-markers"));
+  setup.set_refine_every_frame(cli.args.Has("refine-every-frame"));
   setup.set_mode(cli.args.Has("points") ? pb::POINT_PROJECTION : pb::RASTERIZE);
 
   const fs::path out = cli.args.Get("out");
@@ -309,6 +333,7 @@ int AnnotateSequence(Cli& cli) {
           pose["markers_used"] = r.markers_used();
           pose["markers_rejected"] = r.markers_rejected();
           pose["marker_spread_deg"] = r.marker_spread_deg();
+          if (setup.refine_every_frame()) pose["objects_refined"] = r.objects_refined();
           pose["objects"] = json::array();
           for (const pb::PosedModel& p : r.objects()) pose["objects"].push_back(PoseJson(p));
           if (!WriteBytes((out / "labels" / png).string(), r.palette_png()) ||

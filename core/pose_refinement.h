@@ -15,7 +15,8 @@
 namespace afford {
 
 struct PoseRefinementOptions {
-  // Correspondence distance per stage: start wide enough for the rough pose, end tight.
+  // Correspondence distance per stage: start wide enough for the rough pose, end tight. No
+  // stages: the initial pose is only scored (fitness, rmse).
   std::vector<float> stages_m = {0.025f, 0.012f, 0.006f, 0.004f};
   int iterations_per_stage = 50;
   int max_model_points = 3000;

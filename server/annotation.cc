@@ -96,6 +96,23 @@ absl::StatusOr<AnnotatedFrame> SequenceAnnotator::Next(const EncodedDepthFrame& 
   for (const PosedModelName& object : config_.objects) {
     out.objects.push_back({object.model, current_from_first * object.camera_from_object});
   }
+  if (config_.refine_every_frame) {
+    // Fitness of the motion's pose: zero ICP stages score it where it stands.
+    PoseRefinementOptions score_only;
+    score_only.stages_m.clear();
+    for (PosedModelName& object : out.objects) {
+      ASSIGN_OR_RETURN(std::shared_ptr<const StoredMesh> mesh, meshes_->Get(object.model));
+      const absl::StatusOr<PoseRefinement> before =
+          RefineModelPose(mesh->mesh, depth, camera_, object.camera_from_object, score_only);
+      if (!before.ok()) continue;  // out of view here: nothing to refine against
+      const absl::StatusOr<PoseRefinement> after =
+          RefineModelPose(mesh->mesh, depth, camera_, object.camera_from_object);
+      if (after.ok() && after->fitness > before->fitness) {
+        object.camera_from_object = after->camera_from_object;
+        ++out.objects_refined;
+      }
+    }
+  }
   RETURN_IF_ERROR(Render(camera_, out));
   return out;
 }

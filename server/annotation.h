@@ -25,6 +25,9 @@ struct AnnotationConfig {
   bool refine_first_frame = false;
   bool image_only_markers = false;
   LabelRenderMode mode = LabelRenderMode::kRasterize;
+  // ICP each object's pose on every later frame too (the paper's optional correction); the
+  // refined pose is kept where its fitness beats the pose from the motion alone.
+  bool refine_every_frame = false;
 };
 
 struct AnnotatedFrame {
@@ -34,6 +37,7 @@ struct AnnotatedFrame {
   std::vector<PosedModelName> objects;  // in this frame's camera
   LabelImagePngs labels;
   std::vector<PoseRefinement> refinements;  // first frame, with refine_first_frame
+  int objects_refined = 0;                  // later frames, with refine_every_frame
 };
 
 class SequenceAnnotator {

@@ -175,6 +175,7 @@ absl::StatusOr<AnnotationConfig> FromProto(const affordance::v1::AnnotationSetup
   }
   config.refine_first_frame = setup.refine_first_frame();
   config.image_only_markers = setup.image_only_markers();
+  config.refine_every_frame = setup.refine_every_frame();
   config.mode = setup.mode() == affordance::v1::POINT_PROJECTION ? LabelRenderMode::kPointProjection
                                                                  : LabelRenderMode::kRasterize;
   return config;
@@ -193,6 +194,7 @@ void ToProto(const AnnotatedFrame& frame, affordance::v1::AnnotateFrameResponse*
   response->set_camera_found(frame.motion.has_value());
   response->set_problem(frame.problem);
   response->set_markers_seen(frame.markers_seen);
+  response->set_objects_refined(frame.objects_refined);
   if (frame.motion) {
     SetTransform(frame.motion->first_from_current.matrix(), response->mutable_first_from_current());
     for (int id : frame.motion->markers_used) response->add_markers_used(id);

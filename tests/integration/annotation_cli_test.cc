@@ -191,6 +191,39 @@ TEST_F(AnnotationCliTest, IcpRefinesRoughFirstFramePoses) {
     EXPECT_GT(refined["objects"][i]["icp"]["fitness"].get<double>(), 0.9);
   }
   EXPECT_FALSE(cv::imread(Path("overlay.png")).empty());
+
+  // A rough pose on the command line instead: the hammer 1 cm off, its angles rounded.
+  const json& hammer = truth["objects"][1];
+  ASSERT_EQ(hammer["model"], "hammer");
+  const json& m = hammer["camera_from_object"];
+  auto at = [&](int r, int c) { return m[r][c].get<double>(); };
+  const double yaw = std::atan2(at(1, 0), at(0, 0)) * 180 / M_PI;
+  const double pitch = std::asin(-at(2, 0)) * 180 / M_PI;
+  const double roll = std::atan2(at(2, 1), at(2, 2)) * 180 / M_PI;
+  char place[160];
+  std::snprintf(place, sizeof place, "hammer:%.3f,%.3f,%.3f,%.0f,%.0f,%.0f", at(0, 3) + 0.01,
+                at(1, 3), at(2, 3), roll, pitch, yaw);
+  const json placed = Json(server_->Ctl(Concat(
+      {"--json", "annotate", "first", Sequence() + "/depth/000000.png", "--place", place, "--out",
+       Path("placed.json")},
+      CameraFlags())));
+  ASSERT_EQ(placed["objects"].size(), 1u);
+  const json& found = placed["objects"][0]["camera_from_object"];
+  double miss = 0;
+  for (int row = 0; row < 3; ++row) miss += std::pow(found[row][3].get<double>() - at(row, 3), 2);
+  EXPECT_LT(std::sqrt(miss), 0.003);
+
+  // A step move without ICP moves by exactly the step.
+  const json stepped = Json(server_->Ctl(Concat(
+      {"--json", "annotate", "first", Sequence() + "/depth/000000.png", "--poses",
+       Sequence() + "/truth/first_poses.json", "--no-icp", "--nudge", "knife:0.01,0,-0.002,0,0,0",
+       "--out", Path("stepped.json")},
+      CameraFlags())));
+  const json& knife_truth = truth["objects"][2]["camera_from_object"];
+  const json& knife_stepped = stepped["objects"][2]["camera_from_object"];
+  EXPECT_NEAR(knife_stepped[0][3].get<double>(), knife_truth[0][3].get<double>() + 0.01, 1e-9);
+  EXPECT_NEAR(knife_stepped[2][3].get<double>(), knife_truth[2][3].get<double>() - 0.002, 1e-9);
+  EXPECT_NEAR(knife_stepped[1][1].get<double>(), knife_truth[1][1].get<double>(), 1e-9);
 }
 
 TEST_F(AnnotationCliTest, ASequenceIsAnnotatedFromItsMarkers) {
@@ -214,6 +247,19 @@ TEST_F(AnnotationCliTest, ASequenceIsAnnotatedFromItsMarkers) {
       {"--json", "eval", "segmentation", Path("dataset/labels"), Sequence() + "/truth/labels"}));
   EXPECT_EQ(eval["images"], kFrames);
   EXPECT_GE(eval["mean_iou"].get<double>(), 0.95);
+
+  // With ICP on every frame too: still every frame, and as good.
+  const json refined = Json(server_->Ctl(Concat(
+      {"--json", "annotate", "sequence", Sequence(), "--poses",
+       Sequence() + "/truth/first_poses.json", "--marker-length", "0.05", "--refine-every-frame",
+       "--out", Path("dataset_icp")},
+      CameraFlags())));
+  EXPECT_EQ(refined["annotated"], kFrames);
+  std::ifstream refined_pose(Path("dataset_icp/poses/000003.json"));
+  EXPECT_TRUE(json::parse(refined_pose).contains("objects_refined"));
+  const json eval_icp = Json(server_->Ctl(
+      {"--json", "eval", "segmentation", Path("dataset_icp/labels"), Sequence() + "/truth/labels"}));
+  EXPECT_GE(eval_icp["mean_iou"].get<double>(), 0.95);
 }
 
 TEST_F(AnnotationCliTest, BadAnnotationInputGetsClearErrors) {
