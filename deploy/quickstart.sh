@@ -38,7 +38,8 @@ echo
 echo
 echo "Part affordances (paper 001) of the demo knife, and the mug's as a picture:"
 "${CTL[@]}" model parts knife
-"${CTL[@]}" model parts mug --pose 1 --out mug_parts.png
+PARTS_PNG="${TMPDIR:-/tmp}/mug_parts.png"
+"${CTL[@]}" model parts mug --pose 1 --out "$PARTS_PNG"
 cat <<TOUR
 
 Try, in another terminal:
