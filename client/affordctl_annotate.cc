@@ -15,6 +15,7 @@
 #include <iostream>
 #include <map>
 
+#include <Eigen/Geometry>
 #include <opencv2/imgcodecs.hpp>
 
 #include "client/affordctl_common.h"
@@ -73,29 +74,16 @@ bool ParseStep(const std::string& spec, std::string& name, std::vector<double>& 
 // move, both in the camera frame.
 void StepPose(const std::vector<double>& v, pb::PosedModel& pose) {
   auto* m = pose.mutable_camera_from_object()->mutable_m();
-  const double a = v[3] * M_PI / 180, b = v[4] * M_PI / 180, c = v[5] * M_PI / 180;
-  const double rx[3][3] = {{1, 0, 0}, {0, std::cos(a), -std::sin(a)}, {0, std::sin(a), std::cos(a)}};
-  const double ry[3][3] = {{std::cos(b), 0, std::sin(b)}, {0, 1, 0}, {-std::sin(b), 0, std::cos(b)}};
-  const double rz[3][3] = {{std::cos(c), -std::sin(c), 0}, {std::sin(c), std::cos(c), 0}, {0, 0, 1}};
-  auto mul = [](const double x[3][3], const double y[3][3], double out[3][3]) {
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) {
-        out[i][j] = 0;
-        for (int k = 0; k < 3; ++k) out[i][j] += x[i][k] * y[k][j];
-      }
-    }
-  };
-  double r[3][3], zy[3][3], step[3][3], turned[3][3];
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) r[i][j] = m->Get(4 * i + j);
-  }
-  mul(rz, ry, zy);
-  mul(zy, rx, step);
-  mul(step, r, turned);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) m->Set(4 * i + j, turned[i][j]);
-    m->Set(4 * i + 3, m->Get(4 * i + 3) + v[i]);
-  }
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> camera_from_object;
+  for (int i = 0; i < 16; ++i) camera_from_object.data()[i] = m->Get(i);
+  const Eigen::Matrix3d step =
+      (Eigen::AngleAxisd(v[5] * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(v[4] * M_PI / 180, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(v[3] * M_PI / 180, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  camera_from_object.topLeftCorner<3, 3>() = step * camera_from_object.topLeftCorner<3, 3>();
+  camera_from_object.topRightCorner<3, 1>() += Eigen::Vector3d(v[0], v[1], v[2]);
+  for (int i = 0; i < 16; ++i) m->Set(i, camera_from_object.data()[i]);
 }
 
 // The label image over the colour image: what an annotator checks.

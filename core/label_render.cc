@@ -54,12 +54,12 @@ LabelImage Rasterize(const std::vector<LabelledModel>& models, const PinholeCame
   std::vector<Eigen::Isometry3d> object_from_camera;
   for (const LabelledModel& m : models) object_from_camera.push_back(m.camera_from_object.inverse());
   LabelImage image = EmptyImage(camera);
+  const std::vector<PartLabel> none;
   for (int y = 0; y < camera.height_px; ++y) {
     for (int x = 0; x < camera.width_px; ++x) {
       const size_t i = buffers.Index(x, y);
       const int m = buffers.object[i];
       if (m < 0) continue;
-      const std::vector<PartLabel> none;
       image.labels[i] = LabelAtPixel(*models[m].mesh, models[m].labels ? *models[m].labels : none,
                                      object_from_camera[m], camera, x, y, buffers.depth_m[i],
                                      buffers.face[i]);

@@ -6,7 +6,6 @@
 
 #include "core/point_alignment.h"
 #include "core/rasterizer.h"
-#include "core/scene_segmentation.h"
 
 namespace afford {
 namespace {
@@ -49,10 +48,32 @@ VisibleSurface RenderVisible(const TriangleMesh& mesh, const PinholeCamera& came
 
 }  // namespace
 
+RefinementFrame PrepareRefinementFrame(const DepthImage& depth, const CameraModel& camera,
+                                       const PoseRefinementOptions& options) {
+  RefinementFrame frame;
+  frame.camera = camera;
+  frame.cloud = BackProject(depth, camera);
+  if (options.support_plane_band_m > 0) {
+    absl::StatusOr<TablePlane> found = FindTablePlane(frame.cloud);
+    if (found.ok()) frame.support_plane = *found;  // no table: nothing to leave out
+  }
+  return frame;
+}
+
 absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh, const DepthImage& depth,
                                                const CameraModel& camera,
                                                const Eigen::Isometry3d& initial,
                                                const PoseRefinementOptions& options) {
+  return RefineModelPose(mesh, PrepareRefinementFrame(depth, camera, options), initial, options);
+}
+
+absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh,
+                                               const RefinementFrame& frame,
+                                               const Eigen::Isometry3d& initial,
+                                               const PoseRefinementOptions& options) {
+  const CameraModel& camera = frame.camera;
+  const OrganizedCloud& cloud = frame.cloud;
+  const std::optional<TablePlane>& plane = frame.support_plane;
   const PinholeCamera pinhole = PinholeFromCamera(camera);
   VisibleSurface visible = RenderVisible(mesh, pinhole, initial, options.max_model_points);
   if (visible.points_in_object.size() < 10) {
@@ -61,12 +82,6 @@ absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh, const D
         "place it near its object first");
   }
   // The frame's points in a window around the model's projection and depth range.
-  const OrganizedCloud cloud = BackProject(depth, camera);
-  std::optional<TablePlane> plane;
-  if (options.support_plane_band_m > 0) {
-    absl::StatusOr<TablePlane> found = FindTablePlane(cloud);
-    if (found.ok()) plane = *found;  // no table: nothing to leave out
-  }
   const int m = options.window_margin_px;
   const float z_margin = options.stages_m.empty() ? 0.05f : 2 * options.stages_m.front() + 0.02f;
   std::vector<Eigen::Vector3f> scene;

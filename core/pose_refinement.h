@@ -4,6 +4,7 @@
 // current pose is aligned to the frame's points around it, coarse to fine, re-rendering the
 // visible surface between stages (what is visible changes as the pose does).
 
+#include <optional>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -11,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "core/depth_frame.h"
 #include "core/mesh.h"
+#include "core/scene_segmentation.h"
 
 namespace afford {
 
@@ -27,6 +29,17 @@ struct PoseRefinementOptions {
   double support_plane_band_m = 0.005;
 };
 
+// A frame made ready for refining any number of models on it: its points and, unless the
+// options keep the table, its dominant plane. Built once per frame (back-projection and the
+// plane fit cost more than one refinement).
+struct RefinementFrame {
+  CameraModel camera;
+  OrganizedCloud cloud;
+  std::optional<TablePlane> support_plane;  // none: no table found, or the band is 0
+};
+RefinementFrame PrepareRefinementFrame(const DepthImage& depth, const CameraModel& camera,
+                                       const PoseRefinementOptions& options = {});
+
 struct PoseRefinement {
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
   double fitness = 0;   // share of the model's visible points with a frame point within inlier_m
@@ -38,6 +51,11 @@ struct PoseRefinement {
 
 // INVALID_ARGUMENT when the model at `initial` is not in front of the camera or projects
 // outside the frame; FAILED_PRECONDITION when the frame has no depth around it.
+absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh,
+                                               const RefinementFrame& frame,
+                                               const Eigen::Isometry3d& initial,
+                                               const PoseRefinementOptions& options = {});
+// The same for one model: prepares the frame, then refines.
 absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh, const DepthImage& depth,
                                                const CameraModel& camera,
                                                const Eigen::Isometry3d& initial,

@@ -21,12 +21,13 @@ absl::StatusOr<std::vector<MarkerPose>> SequenceAnnotator::Markers(const Encoded
   return markers;
 }
 
-absl::Status SequenceAnnotator::Render(const CameraModel& camera, AnnotatedFrame& out) {
-  LabelImageRequest request;
-  request.camera = PinholeFromCamera(camera);
-  request.models = out.objects;
-  request.mode = config_.mode;
-  ASSIGN_OR_RETURN(out.labels, RenderModelLabels(*meshes_, request));
+absl::Status SequenceAnnotator::Render(const CameraModel& camera, AnnotatedFrame& out) const {
+  std::vector<LabelledModel> models;
+  for (size_t i = 0; i < out.objects.size(); ++i) {
+    models.push_back({&object_meshes_[i]->mesh, &object_meshes_[i]->part_labels,
+                      out.objects[i].camera_from_object});
+  }
+  ASSIGN_OR_RETURN(out.labels, RenderLabelPngs(models, PinholeFromCamera(camera), config_.mode));
   return absl::OkStatus();
 }
 
@@ -54,11 +55,16 @@ absl::StatusOr<SequenceAnnotator> SequenceAnnotator::Start(ModelMeshes& meshes,
   CameraMotion identity;
   for (const MarkerPose& m : annotator.first_markers_) identity.markers_used.push_back(m.id);
   out.motion = identity;
-  for (PosedModelName& object : annotator.config_.objects) {
+  for (const PosedModelName& object : annotator.config_.objects) {
     ASSIGN_OR_RETURN(std::shared_ptr<const StoredMesh> mesh, meshes.Get(object.model));
-    if (annotator.config_.refine_first_frame) {
-      ASSIGN_OR_RETURN(PoseRefinement refined,
-                       RefineModelPose(mesh->mesh, depth, frame.camera, object.camera_from_object));
+    annotator.object_meshes_.push_back(std::move(mesh));
+  }
+  if (annotator.config_.refine_first_frame) {
+    const RefinementFrame prepared = PrepareRefinementFrame(depth, frame.camera);
+    for (size_t i = 0; i < annotator.config_.objects.size(); ++i) {
+      PosedModelName& object = annotator.config_.objects[i];
+      ASSIGN_OR_RETURN(PoseRefinement refined, RefineModelPose(annotator.object_meshes_[i]->mesh,
+                                                               prepared, object.camera_from_object));
       object.camera_from_object = refined.camera_from_object;
       out.refinements.push_back(refined);
     }
@@ -100,13 +106,15 @@ absl::StatusOr<AnnotatedFrame> SequenceAnnotator::Next(const EncodedDepthFrame& 
     // Fitness of the motion's pose: zero ICP stages score it where it stands.
     PoseRefinementOptions score_only;
     score_only.stages_m.clear();
-    for (PosedModelName& object : out.objects) {
-      ASSIGN_OR_RETURN(std::shared_ptr<const StoredMesh> mesh, meshes_->Get(object.model));
+    const RefinementFrame prepared = PrepareRefinementFrame(depth, camera_);
+    for (size_t i = 0; i < out.objects.size(); ++i) {
+      PosedModelName& object = out.objects[i];
+      const TriangleMesh& mesh = object_meshes_[i]->mesh;
       const absl::StatusOr<PoseRefinement> before =
-          RefineModelPose(mesh->mesh, depth, camera_, object.camera_from_object, score_only);
+          RefineModelPose(mesh, prepared, object.camera_from_object, score_only);
       if (!before.ok()) continue;  // out of view here: nothing to refine against
       const absl::StatusOr<PoseRefinement> after =
-          RefineModelPose(mesh->mesh, depth, camera_, object.camera_from_object);
+          RefineModelPose(mesh, prepared, object.camera_from_object);
       if (after.ok() && after->fitness > before->fitness) {
         object.camera_from_object = after->camera_from_object;
         ++out.objects_refined;

@@ -60,10 +60,12 @@ class SequenceAnnotator {
   absl::StatusOr<std::vector<MarkerPose>> Markers(const EncodedDepthFrame& frame,
                                                   const std::string& rgb_png,
                                                   DepthImage* depth) const;
-  absl::Status Render(const CameraModel& camera, AnnotatedFrame& out);
+  absl::Status Render(const CameraModel& camera, AnnotatedFrame& out) const;
 
   ModelMeshes* meshes_;
   AnnotationConfig config_;
+  // Each object's mesh, looked up once for the whole sequence (config_.objects order).
+  std::vector<std::shared_ptr<const StoredMesh>> object_meshes_;
   CameraModel camera_;
   std::vector<MarkerPose> first_markers_;
 };

@@ -10,7 +10,18 @@ namespace afford {
 
 absl::StatusOr<LabelImagePngs> RenderModelLabels(ModelMeshes& meshes,
                                                  const LabelImageRequest& request) {
-  const PinholeCamera& camera = request.camera;
+  std::vector<std::shared_ptr<const StoredMesh>> held;
+  std::vector<LabelledModel> models;
+  for (const PosedModelName& posed : request.models) {
+    ASSIGN_OR_RETURN(std::shared_ptr<const StoredMesh> mesh, meshes.Get(posed.model));
+    models.push_back({&mesh->mesh, &mesh->part_labels, posed.camera_from_object});
+    held.push_back(std::move(mesh));
+  }
+  return RenderLabelPngs(models, request.camera, request.mode);
+}
+
+absl::StatusOr<LabelImagePngs> RenderLabelPngs(const std::vector<LabelledModel>& models,
+                                               const PinholeCamera& camera, LabelRenderMode mode) {
   if (!(camera.fx_px > 0) || !(camera.fy_px > 0) || !std::isfinite(camera.cx_px) ||
       !std::isfinite(camera.cy_px)) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -23,15 +34,8 @@ absl::StatusOr<LabelImagePngs> RenderModelLabels(ModelMeshes& meshes,
                                                    camera.height_px,
                                                    " is outside 1..4096 pixels per side"));
   }
-  std::vector<std::shared_ptr<const StoredMesh>> held;
-  std::vector<LabelledModel> models;
-  for (const PosedModelName& posed : request.models) {
-    ASSIGN_OR_RETURN(std::shared_ptr<const StoredMesh> mesh, meshes.Get(posed.model));
-    models.push_back({&mesh->mesh, &mesh->part_labels, posed.camera_from_object});
-    held.push_back(std::move(mesh));
-  }
   LabelImagePngs out;
-  out.image = RenderLabelImage(models, camera, request.mode);
+  out.image = RenderLabelImage(models, camera, mode);
   ASSIGN_OR_RETURN(out.palette_png, EncodeLabelPalettePng(out.image));
   ASSIGN_OR_RETURN(out.index_png, EncodeLabelIndexPng(out.image));
   return out;

@@ -35,4 +35,8 @@ struct LabelImagePngs {
 absl::StatusOr<LabelImagePngs> RenderModelLabels(ModelMeshes& meshes,
                                                  const LabelImageRequest& request);
 
+// The same for meshes the caller already holds (e.g. for every frame of a sequence).
+absl::StatusOr<LabelImagePngs> RenderLabelPngs(const std::vector<LabelledModel>& models,
+                                               const PinholeCamera& camera, LabelRenderMode mode);
+
 }  // namespace afford
