@@ -5,6 +5,7 @@ add_library(afford_core STATIC
   aruco_motion.cc
   convex_hull.cc
   depth_frame.cc
+  frame_verification.cc
   mass_properties.cc
   label_render.cc
   mesh.cc

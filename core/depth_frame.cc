@@ -144,6 +144,7 @@ OrganizedCloud BackProject(const DepthImage& depth, const CameraModel& camera) {
   OrganizedCloud cloud;
   cloud.width_px = depth.width_px;
   cloud.height_px = depth.height_px;
+  cloud.camera = camera;
   const size_t pixels = static_cast<size_t>(depth.width_px) * depth.height_px;
   cloud.points.assign(pixels, Eigen::Vector3f::Constant(kNoDepth));
   // Normalised image coordinates per pixel: (u - cx) / fx, or undistorted ones.

@@ -54,6 +54,8 @@ struct OrganizedCloud {
   int width_px = 0;
   int height_px = 0;
   std::vector<Eigen::Vector3f> points;
+  // The camera the frame was taken with; fx_px == 0 when unknown (a cloud read from a file).
+  CameraModel camera;
   const Eigen::Vector3f& At(int x, int y) const {
     return points[static_cast<size_t>(y) * width_px + x];
   }

@@ -18,7 +18,7 @@ struct SegmentationOptions {
   int plane_sample_step_px = 3;      // RANSAC runs on every n-th pixel in x and y
   double min_height_m = 0.008;       // object points start this far above the table
   double max_height_m = 1.2;
-  double cluster_tolerance_m = 0.02;
+  double cluster_tolerance_m = 0.015;  // objects closer than this stay one cluster
   int min_cluster_points = 250;
   double outline_margin_m = 0.02;    // how far past the table's outline an object may reach
   uint32_t seed = 1;                 // RANSAC's sampling

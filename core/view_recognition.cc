@@ -18,6 +18,7 @@
 #include <pcl/search/kdtree.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/frame_verification.h"
 #include "core/point_alignment.h"
 #include "core/procedural_meshes.h"
 #include "core/status_macros.h"
@@ -518,6 +519,49 @@ std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignat
   return out;
 }
 
+// Where each view's camera looks from (unit directions in the model frame) and the point all
+// of them look at: to find the view nearest to how the camera sees a placed model.
+struct ViewDirections {
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> directions;
+};
+
+ViewDirections DirectionsOf(const ModelViews& views) {
+  ViewDirections out;
+  std::vector<Eigen::Vector3d> eyes;
+  for (const ModelView& v : views.views) eyes.push_back(v.camera_from_model.inverse().translation());
+  // The viewpoints sit evenly on a sphere around the target: their mean is its centre.
+  for (const Eigen::Vector3d& eye : eyes) out.target += eye;
+  out.target /= static_cast<double>(std::max<size_t>(eyes.size(), 1));
+  for (const Eigen::Vector3d& eye : eyes) out.directions.push_back((eye - out.target).normalized());
+  return out;
+}
+
+// The view taken from nearest the direction the camera sees the model from at
+// `camera_from_object`.
+size_t NearestView(const ViewDirections& directions, const Eigen::Isometry3d& camera_from_object) {
+  const Eigen::Vector3d eye = camera_from_object.inverse().translation();
+  const Eigen::Vector3d towards_camera = (eye - directions.target).normalized();
+  size_t nearest = 0;
+  double best = -2;
+  for (size_t i = 0; i < directions.directions.size(); ++i) {
+    const double c = directions.directions[i].dot(towards_camera);
+    if (c > best) {
+      best = c;
+      nearest = i;
+    }
+  }
+  return nearest;
+}
+
+// The model's surface as the camera sees it with the model at `camera_from_object`: the points
+// of the nearest view, moved into the camera frame.
+std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views, const ViewDirections& directions,
+                                            const Eigen::Isometry3d& camera_from_object) {
+  const ModelView& view = views.views[NearestView(directions, camera_from_object)];
+  return Transformed(view.points, (camera_from_object * view.camera_from_model.inverse()).cast<float>());
+}
+
 }  // namespace
 
 absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
@@ -538,6 +582,22 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       return absl::DeadlineExceededError("recognition ran out of its deadline");
     }
     return absl::OkStatus();
+  };
+
+  std::vector<ViewDirections> directions;
+  for (const RecognitionModel& m : models) directions.push_back(DirectionsOf(*m.views));
+  // With the camera known, a hypothesis is checked against the frame (free space included);
+  // without it (a bare cloud), only against the cluster's points.
+  const bool in_frame = cloud.camera.fx_px > 0;
+  FrameVerificationOptions frame_check;
+  frame_check.inlier_m = options.inlier_distance_m;
+  auto verify = [&](int model, const NearestPoints& cluster, const Eigen::Isometry3d& camera_from_object,
+                    const std::vector<Eigen::Vector3f>& aligned_view) -> Verification {
+    if (!in_frame) return VerifyAlignment(cluster, aligned_view, options.inlier_distance_m);
+    const FrameVerification f = VerifyInFrame(
+        cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
+        frame_check);
+    return {f.score, f.rmse_m};
   };
 
   // One cluster: describe, match, roll-align, keep the best overlaps, ICP, verify, set down.
@@ -572,16 +632,41 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         }
       }
       const size_t k = std::min<size_t>(options.k_neighbours, neighbours.size());
-      std::partial_sort(neighbours.begin(), neighbours.begin() + k, neighbours.end(),
-                        [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
-      for (size_t n = 0; n < k; ++n) {
+      std::sort(neighbours.begin(), neighbours.end(),
+                [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
+      // The k nearest over all models, and each other model's nearest view: a similar model
+      // (a bottle's lower half looks like a can) can fill all k places, and the coarse overlap
+      // below, not the histogram distance, should decide between them.
+      std::vector<Neighbour> chosen(neighbours.begin(), neighbours.begin() + k);
+      std::vector<char> has_model(models.size(), 0);
+      for (const Neighbour& n : chosen) has_model[n.model] = 1;
+      for (size_t n = k; n < neighbours.size(); ++n) {
+        if (has_model[neighbours[n].model] ||
+            neighbours[n].distance > options.other_model_distance_ratio * neighbours[0].distance) {
+          continue;
+        }
+        has_model[neighbours[n].model] = 1;
+        chosen.push_back(neighbours[n]);
+      }
+      neighbours = std::move(chosen);
+      for (size_t n = 0; n < neighbours.size(); ++n) {
         const ModelView& view = models[neighbours[n].model].views->views[neighbours[n].view];
         const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
+        const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options.coarse_icp_points);
         for (const Eigen::Isometry3f& roll :
              RollAlignments(scene, signature, view, view.signatures[kind][neighbours[n].signature])) {
           Candidate candidate{neighbours[n].model, neighbours[n].view, roll, 0};
+          // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
+          // say, and a large or partly hidden object's right view overlaps little from there.
+          if (options.coarse_icp_iterations > 0) {
+            IcpOptions coarse;
+            coarse.iterations = options.coarse_icp_iterations;
+            coarse.max_distance_m = 0.03f;
+            const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
+            if (r.converged) candidate.scene_from_view = r.target_from_source;
+          }
           int near = 0;
-          for (const Eigen::Vector3f& p : probe) near += scene_index.Nearest(roll * p, overlap_sq, nullptr) >= 0;
+          for (const Eigen::Vector3f& p : probe) near += scene_index.Nearest(candidate.scene_from_view * p, overlap_sq, nullptr) >= 0;
           candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
           candidates.push_back(candidate);
         }
@@ -589,8 +674,21 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     }
     std::stable_sort(candidates.begin(), candidates.end(),
                      [](const Candidate& a, const Candidate& b) { return a.overlap > b.overlap; });
-    if (static_cast<int>(candidates.size()) > options.max_icp_hypotheses) {
-      candidates.resize(options.max_icp_hypotheses);
+    // Each model's best first, then the rest by overlap: the coarse overlap is taken before
+    // ICP and is too rough to let one model's views crowd out another's.
+    {
+      std::vector<char> model_seen(models.size(), 0);
+      std::vector<Candidate> firsts, rest;
+      for (const Candidate& a : candidates) {
+        if (!model_seen[a.model]) {
+          model_seen[a.model] = 1;
+          firsts.push_back(a);
+        } else {
+          rest.push_back(a);
+        }
+      }
+      firsts.insert(firsts.end(), rest.begin(), rest.end());
+      candidates = std::move(firsts);
     }
     t.match_s += SecondsSince(stage);
 
@@ -600,38 +698,46 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     IcpOptions icp;
     icp.iterations = options.icp_iterations;
     icp.max_distance_m = 0.02f;
-    for (const Candidate& candidate : candidates) {
-      RETURN_IF_ERROR(check_budget());
+    auto try_candidate = [&](const Candidate& candidate) {
       stage = std::chrono::steady_clock::now();
       ++t.hypotheses;
       const ModelView& view = models[candidate.model].views->views[candidate.view];
       const IcpResult aligned =
           AlignIcp(Subsample(view.points, options.icp_points), scene_index, candidate.scene_from_view, icp);
       t.align_s += SecondsSince(stage);
-      if (!aligned.converged) continue;
+      if (!aligned.converged) return;
       stage = std::chrono::steady_clock::now();
-      const Verification v = VerifyAlignment(
-          scene_index, Transformed(view.points, aligned.target_from_source), options.inlier_distance_m);
+      const Eigen::Isometry3d camera_from_object =
+          aligned.target_from_source.cast<double>() * view.camera_from_model;
+      const Verification v = verify(candidate.model, scene_index, camera_from_object,
+                                    Transformed(view.points, aligned.target_from_source));
       t.verify_s += SecondsSince(stage);
       if (v.score > best.score) {
         best.score = v.score;
         best.rmse_m = v.rmse_m;
         best.model = candidate.model;
         best.cluster = static_cast<int>(c);
-        best.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+        best.camera_from_object = camera_from_object;
         best_candidate = &candidate;
         best_scene_from_view = aligned.target_from_source;
       }
+    };
+    const size_t first_round = std::min<size_t>(options.max_icp_hypotheses, candidates.size());
+    for (size_t i = 0; i < first_round; ++i) {
+      RETURN_IF_ERROR(check_budget());
+      try_candidate(candidates[i]);
     }
 
     // Objects on a table rest in stable poses: try the best hypothesis set down in the nearest
     // ones (turned about its centroid so the pose's up meets the table normal), refined by
     // planar ICP so that it stays in the pose it was set down in (a round body would otherwise
     // roll off it under ICP).
+    // Turned about the table normal by half a turn as well: an elongated body lying on its side
+    // (a bottle) fits its near half either way round, and a mug's handle may be on either side.
     stage = std::chrono::steady_clock::now();
     if (best_candidate != nullptr && !models[best.model].stable_ups.empty()) {
-      const ModelView& view = models[best.model].views->views[best_candidate->view];
-      const std::vector<Eigen::Vector3f> placed = Transformed(view.points, best_scene_from_view);
+      const ModelView& matched = models[best.model].views->views[best_candidate->view];
+      const std::vector<Eigen::Vector3f> placed = Transformed(matched.points, best_scene_from_view);
       Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
       for (const auto& p : placed) pivot += p.cast<double>();
       pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
@@ -645,27 +751,42 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       std::sort(turns.begin(), turns.end(),
                 [](const auto& a, const auto& b) { return a.first < b.first; });
       if (turns.size() > 3) turns.resize(3);
+      std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
+      for (size_t i = 0; i < turns.size(); ++i) {
+        Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+        turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
+        turn.translation() = pivot - turn.linear() * pivot;
+        starts.push_back(turn * best.camera_from_object);
+        if (i == 0) {  // the nearest pose also the other way round
+          Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
+          half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
+          half.translation() = pivot - half.linear() * pivot;
+          starts.push_back(half * starts.back());
+        }
+      }
       const double physical_slack = 0.03;
       IcpOptions planar = icp;
       planar.max_distance_m = 0.01f;
       planar.plane_normal = segmentation.plane.normal;
-      const std::vector<Eigen::Vector3f> icp_points = Subsample(view.points, options.icp_points);
       ObjectHypothesis settled = best;
       settled.score = -1;
-      for (const auto& [angle, seen] : turns) {
+      for (const Eigen::Isometry3d& start : starts) {
         RETURN_IF_ERROR(check_budget());
-        Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
-        turn.linear() = Eigen::Quaterniond::FromTwoVectors(seen, normal).toRotationMatrix();
-        turn.translation() = pivot - turn.linear() * pivot;
-        const Eigen::Isometry3f start = turn.cast<float>() * best_scene_from_view;
-        const IcpResult aligned = AlignIcp(icp_points, scene_index, start, planar);
+        // ICP from the surface the camera would see in this pose, not the matched view's.
+        const ModelView& view =
+            models[best.model].views->views[NearestView(directions[best.model], start)];
+        const IcpResult aligned =
+            AlignIcp(Subsample(view.points, options.icp_points), scene_index,
+                     (start * view.camera_from_model.inverse()).cast<float>(), planar);
         if (!aligned.converged) continue;
-        const Verification v = VerifyAlignment(
-            scene_index, Transformed(view.points, aligned.target_from_source), options.inlier_distance_m);
-        if (v.score > settled.score) {
+        const Eigen::Isometry3d camera_from_object =
+            aligned.target_from_source.cast<double>() * view.camera_from_model;
+        const Verification v = verify(best.model, scene_index, camera_from_object,
+                                      Transformed(view.points, aligned.target_from_source));
+          if (v.score > settled.score) {
           settled.score = v.score;
           settled.rmse_m = v.rmse_m;
-          settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+          settled.camera_from_object = camera_from_object;
         }
       }
       if (settled.score >= best.score - physical_slack) best = settled;

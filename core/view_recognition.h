@@ -81,10 +81,18 @@ absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const View
 struct RecognitionOptions {
   ViewDescriptor descriptor = ViewDescriptor::kCvfh;
   int k_neighbours = 5;
+  // Besides the k nearest views, each other model's nearest view is a candidate too when its
+  // histogram distance is within this multiple of the nearest one's (by default always: a
+  // similar model, a can beside a bottle, must not be crowded out of the k).
+  double other_model_distance_ratio = 1e9;
   int icp_iterations = 25;
   // Of the k neighbours' roll-aligned poses, only the best this many by a coarse overlap
   // check go on to ICP and verification (ICP dominated recognition time).
   int max_icp_hypotheses = 6;
+  // Every candidate is moved by this many ICP steps on this many points before the overlap
+  // check ranks it.
+  int coarse_icp_iterations = 4;
+  int coarse_icp_points = 50;
   int icp_points = 300;  // view points ICP uses (all are used for verification)
   double inlier_distance_m = 0.008;
   double min_score = 0.45;  // below this a cluster stays unrecognised

@@ -64,17 +64,10 @@ Scene Render(const std::vector<TriangleMesh>& meshes, const std::vector<ModelAna
     scene.camera_from_object.push_back(camera_from_object);
     RasterizeMesh(meshes[p.model], camera_from_object, camera, static_cast<int>(i) + 1, buffers);
   }
-  scene.cloud.width_px = camera.width_px;
-  scene.cloud.height_px = camera.height_px;
-  for (int y = 0; y < camera.height_px; ++y) {
-    for (int x = 0; x < camera.width_px; ++x) {
-      const float z = buffers.depth_m[buffers.Index(x, y)];
-      scene.cloud.points.push_back(
-          z > 0 ? Eigen::Vector3f(static_cast<float>((x - camera.cx_px) / camera.fx_px * z),
-                                  static_cast<float>((y - camera.cy_px) / camera.fy_px * z), z)
-                : Eigen::Vector3f::Constant(NAN));
-    }
-  }
+  DepthImage depth{camera.width_px, camera.height_px, buffers.depth_m, 0};
+  for (float& z : depth.depth_m) z = z > 0 ? z : NAN;
+  scene.cloud = BackProject(depth, {camera.width_px, camera.height_px, camera.fx_px, camera.fy_px,
+                                    camera.cx_px, camera.cy_px, {}});
   return scene;
 }
 

@@ -1,0 +1,97 @@
+#include "core/frame_verification.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/calib3d.hpp>
+
+namespace afford {
+namespace {
+
+// Pixel coordinates of camera-frame points, with the camera's lens distortion when it has one.
+std::vector<Eigen::Vector2f> Project(const CameraModel& camera,
+                                     const std::vector<Eigen::Vector3f>& points) {
+  std::vector<Eigen::Vector2f> out(points.size());
+  if (camera.distortion.empty()) {
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3f& p = points[i];
+      out[i] = Eigen::Vector2f(static_cast<float>(camera.fx_px * p.x() / p.z() + camera.cx_px),
+                               static_cast<float>(camera.fy_px * p.y() / p.z() + camera.cy_px));
+    }
+    return out;
+  }
+  std::vector<cv::Point3f> in(points.size());
+  for (size_t i = 0; i < points.size(); ++i) in[i] = {points[i].x(), points[i].y(), points[i].z()};
+  std::vector<cv::Point2f> projected;
+  const cv::Matx33d k(camera.fx_px, 0, camera.cx_px, 0, camera.fy_px, camera.cy_px, 0, 0, 1);
+  cv::projectPoints(in, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, camera.distortion, projected);
+  for (size_t i = 0; i < points.size(); ++i) out[i] = {projected[i].x, projected[i].y};
+  return out;
+}
+
+}  // namespace
+
+FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
+                                const std::vector<Eigen::Vector3f>& visible_model,
+                                const FrameVerificationOptions& options) {
+  FrameVerification v;
+  if (cluster.points().empty() || visible_model.empty() || cloud.camera.fx_px <= 0) return v;
+  std::vector<Eigen::Vector3f> in_front;  // model points in front of the camera
+  for (const Eigen::Vector3f& p : visible_model) {
+    if (p.z() > 0.05f) in_front.push_back(p);
+  }
+  const std::vector<Eigen::Vector2f> pixels = Project(cloud.camera, in_front);
+  const int w = options.window_px;
+  for (size_t i = 0; i < in_front.size(); ++i) {
+    const int x = static_cast<int>(std::lround(pixels[i].x()));
+    const int y = static_cast<int>(std::lround(pixels[i].y()));
+    if (x < 0 || y < 0 || x >= cloud.width_px || y >= cloud.height_px) continue;
+    const float z = in_front[i].z();
+    const float tolerance = static_cast<float>(options.depth_tolerance_at_1m) * std::max(1.0f, z * z);
+    // Over the window: does any pixel see this depth, and did every pixel that has depth
+    // see past it?
+    bool seen = false, all_behind = true, any_depth = false;
+    for (int dy = -w; dy <= w && !seen; ++dy) {
+      for (int dx = -w; dx <= w; ++dx) {
+        const int xx = x + dx, yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= cloud.width_px || yy >= cloud.height_px) continue;
+        const float observed = cloud.At(xx, yy).z();
+        if (std::isnan(observed)) continue;
+        any_depth = true;
+        if (std::abs(observed - z) <= tolerance) {
+          seen = true;
+          break;
+        }
+        if (observed < z + tolerance) all_behind = false;
+      }
+    }
+    if (seen) {
+      ++v.supported;
+    } else if (any_depth && all_behind) {
+      ++v.violated;
+    } else if (any_depth) {
+      ++v.occluded;
+    }
+  }
+  const int judged = v.supported + v.violated;
+  v.precision = judged > 0 ? static_cast<double>(v.supported) / judged : 0;
+
+  const NearestPoints model(in_front);
+  const float limit = static_cast<float>(options.inlier_m * options.inlier_m);
+  int explained = 0;
+  double sum = 0;
+  for (const Eigen::Vector3f& p : cluster.points()) {
+    float sq = 0;
+    if (model.Nearest(p, limit, &sq) >= 0) {
+      ++explained;
+      sum += sq;
+    }
+  }
+  v.recall = static_cast<double>(explained) / cluster.points().size();
+  v.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
+  v.score = v.precision + v.recall > 0 ? 2 * v.precision * v.recall / (v.precision + v.recall) : 0;
+  return v;
+}
+
+}  // namespace afford

@@ -1,0 +1,133 @@
+// Verification against the frame: a model where the sensor saw it is supported, a model in
+// front of what the sensor saw violates free space, a model behind something nearer is
+// occluded and neither helps nor hurts. Exact frames from the rasteriser, no noise.
+
+#include "core/frame_verification.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/procedural_meshes.h"
+#include "core/rasterizer.h"
+#include "core/synthetic_scene.h"
+
+namespace afford {
+namespace {
+
+constexpr int kTable = 1, kBox = 2, kCan = 3;
+
+struct Frame {
+  OrganizedCloud cloud;
+  std::vector<int32_t> object;  // per pixel
+};
+
+Eigen::Isometry3d At(double x, double y) {
+  return Eigen::Isometry3d(Eigen::Translation3d(x, y, 0));
+}
+
+// The camera 0.9 m from the origin, 40 degrees above the table, looking along +y.
+Eigen::Isometry3d Camera() {
+  return CameraLookingAt(Eigen::Vector3d(0, -0.69, 0.58), Eigen::Vector3d(0, 0, 0));
+}
+
+const TriangleMesh& Can() {
+  static const TriangleMesh can = MakeCylinder(0.033, 0.12, 40);
+  return can;
+}
+
+Frame Render(const std::vector<std::pair<const TriangleMesh*, Eigen::Isometry3d>>& objects) {
+  const PinholeCamera camera;
+  RenderBuffers buffers;
+  buffers.Reset(camera.width_px, camera.height_px);
+  RasterizeMesh(MakeBox({-0.6, -0.6, -0.03}, {0.6, 0.6, 0}), Camera(), camera, kTable, buffers);
+  for (size_t i = 0; i < objects.size(); ++i) {
+    RasterizeMesh(*objects[i].first, Camera() * objects[i].second, camera,
+                  static_cast<int32_t>(kBox + i), buffers);
+  }
+  DepthImage depth{camera.width_px, camera.height_px, buffers.depth_m, 0};
+  for (float& z : depth.depth_m) z = z > 0 ? z : NAN;
+  Frame frame;
+  frame.cloud = BackProject(depth, {camera.width_px, camera.height_px, camera.fx_px, camera.fy_px,
+                                    camera.cx_px, camera.cy_px, {}});
+  frame.object = buffers.object;
+  return frame;
+}
+
+// The model's surface the camera sees when it stands alone at `world_from_model`.
+std::vector<Eigen::Vector3f> VisibleAlone(const TriangleMesh& mesh, const Eigen::Isometry3d& world_from_model) {
+  const Frame alone = Render({{&mesh, world_from_model}});
+  std::vector<Eigen::Vector3f> out;
+  for (size_t i = 0; i < alone.object.size(); i += 3) {
+    if (alone.object[i] == kBox) out.push_back(alone.cloud.points[i]);
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3f> PixelsOf(const Frame& frame, int32_t object) {
+  std::vector<Eigen::Vector3f> out;
+  for (size_t i = 0; i < frame.object.size(); ++i) {
+    if (frame.object[i] == object) out.push_back(frame.cloud.points[i]);
+  }
+  return out;
+}
+
+TEST(FrameVerificationTest, TheTruePoseIsSupportedAndExplainsTheCluster) {
+  const Frame frame = Render({{&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kBox));
+  const FrameVerification v = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)));
+  EXPECT_EQ(v.violated, 0);
+  EXPECT_GT(v.supported, 500);
+  EXPECT_DOUBLE_EQ(v.precision, 1.0);
+  EXPECT_GT(v.recall, 0.99);
+  EXPECT_LT(v.rmse_m, 0.003);
+}
+
+TEST(FrameVerificationTest, AModelWhereTheTableShowsViolatesFreeSpace) {
+  // A can seen where there is none, 10 cm to the side: the table shows behind it.
+  const Frame frame = Render({{&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kBox));
+  const FrameVerification v = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0.1, 0)));
+  EXPECT_GT(v.violated, 500);
+  EXPECT_LT(v.supported * 10, v.violated);  // only its bottom rim meets the table's depth
+  EXPECT_DOUBLE_EQ(v.recall, 0.0);
+  EXPECT_DOUBLE_EQ(v.score, 0.0);
+}
+
+TEST(FrameVerificationTest, ATallerModelOnAShortObjectViolatesAboveIt) {
+  // A 20 cm cylinder on the 12 cm can: its lower part is supported, its top stands where the
+  // table shows behind it (the can's top face lies inside it and is not explained either).
+  const TriangleMesh tall = MakeCylinder(0.033, 0.20, 40);
+  const Frame frame = Render({{&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kBox));
+  const FrameVerification right = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)));
+  const FrameVerification wrong = VerifyInFrame(frame.cloud, cluster, VisibleAlone(tall, At(0, 0)));
+  EXPECT_GT(wrong.violated, 100);
+  EXPECT_LT(wrong.precision, 0.8);
+  EXPECT_DOUBLE_EQ(right.precision, 1.0);
+  EXPECT_LT(wrong.score, right.score - 0.1);
+}
+
+TEST(FrameVerificationTest, APartlyHiddenModelIsNotPunishedForWhatIsHidden) {
+  // A box in front hides the can's lower part: those model points are occluded, not violated.
+  const TriangleMesh box = MakeBox({-0.08, -0.03, 0}, {0.08, 0.03, 0.08});
+  const Frame frame = Render({{&box, At(0, -0.12)}, {&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kCan));
+  const FrameVerification v = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)));
+  EXPECT_GT(v.occluded, 100);
+  EXPECT_EQ(v.violated, 0);
+  EXPECT_DOUBLE_EQ(v.precision, 1.0);
+  EXPECT_GT(v.score, 0.95);
+}
+
+TEST(FrameVerificationTest, NoCameraOrNoPointsScoresNothing) {
+  const Frame frame = Render({{&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kBox));
+  OrganizedCloud without_camera = frame.cloud;
+  without_camera.camera = {};
+  EXPECT_DOUBLE_EQ(VerifyInFrame(without_camera, cluster, VisibleAlone(Can(), At(0, 0))).score, 0.0);
+  EXPECT_DOUBLE_EQ(VerifyInFrame(frame.cloud, cluster, {}).score, 0.0);
+}
+
+}  // namespace
+}  // namespace afford
