@@ -257,10 +257,12 @@ int ModelList(Cli& cli) {
     std::cout << json{{"models", models}}.dump(2) << "\n";
     return 0;
   }
-  std::printf("%-28s %-12s %8s %8s %6s\n", "name", "category", "vertices", "faces", "poses");
+  std::printf("%-28s %-12s %8s %8s %6s  %s\n", "name", "category", "vertices", "faces", "poses",
+              "views");
   for (const pb::ModelSummary& s : response.models()) {
-    std::printf("%-28s %-12s %8d %8d %6d\n", s.name().c_str(), s.category().c_str(),
-                s.vertex_count(), s.face_count(), s.stable_pose_count());
+    std::printf("%-28s %-12s %8d %8d %6d  %s\n", s.name().c_str(), s.category().c_str(),
+                s.vertex_count(), s.face_count(), s.stable_pose_count(),
+                s.recognition_views().c_str());
   }
   return 0;
 }

@@ -105,7 +105,8 @@ json SummaryJson(const pb::ModelSummary& s) {
           {"stable_pose_count", s.stable_pose_count()},
           {"mesh_sha256", s.mesh_sha256()},
           {"created_at", s.created_at()},
-          {"has_part_labels", s.has_part_labels()}};
+          {"has_part_labels", s.has_part_labels()},
+          {"recognition_views", s.recognition_views()}};
 }
 
 json PartCountsJson(const pb::Model& m) {

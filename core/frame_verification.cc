@@ -79,16 +79,19 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
 
   const NearestPoints model(in_front);
   const float limit = static_cast<float>(options.inlier_m * options.inlier_m);
-  int explained = 0;
+  int explained = 0, asked = 0;
   double sum = 0;
-  for (const Eigen::Vector3f& p : cluster.points()) {
+  const std::vector<Eigen::Vector3f>& scene = cluster.points();
+  const size_t stride = std::max<size_t>(1, scene.size() / std::max(options.max_recall_points, 1));
+  for (size_t i = 0; i < scene.size(); i += stride) {
+    ++asked;
     float sq = 0;
-    if (model.Nearest(p, limit, &sq) >= 0) {
+    if (model.Nearest(scene[i], limit, &sq) >= 0) {
       ++explained;
       sum += sq;
     }
   }
-  v.recall = static_cast<double>(explained) / cluster.points().size();
+  v.recall = static_cast<double>(explained) / asked;
   v.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
   v.score = v.precision + v.recall > 0 ? 2 * v.precision * v.recall / (v.precision + v.recall) : 0;
   return v;

@@ -23,6 +23,7 @@ struct FrameVerificationOptions {
   // with the square of the depth, as a structured-light sensor's noise does.
   double depth_tolerance_at_1m = 0.01;
   int window_px = 1;  // the depth is compared over (2w + 1)^2 pixels: silhouettes are fuzzy
+  int max_recall_points = 800;  // recall is estimated on at most this many cluster points
 };
 
 struct FrameVerification {

@@ -49,9 +49,10 @@ Cloud::Ptr Downsample(const Cloud::Ptr& cloud, double voxel_m) {
 
 // Normals towards the camera at the origin, by PCA over a radius (nanoflann: PCL's FLANN
 // search made this the slowest step of recognition); points with fewer than 3 neighbours are
-// dropped. `neighbours` gets the index the normals were found with.
+// dropped. `near` gets each kept point's neighbours within the radius (kept indices), for the
+// smooth regions: one radius search per point serves both.
 void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
-               std::unique_ptr<NearestPoints>& neighbours) {
+               std::vector<std::vector<int>>& near) {
   std::vector<Eigen::Vector3f> points;
   points.reserve(cloud->size());
   for (const auto& p : *cloud) points.emplace_back(p.x, p.y, p.z);
@@ -59,16 +60,17 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
   const float radius_sq = static_cast<float>(radius_m * radius_m);
   Cloud::Ptr kept(new Cloud);
   normals.reset(new Normals);
-  std::vector<int> near;
-  std::vector<Eigen::Vector3f> kept_points;
+  std::vector<std::vector<int>> found(points.size());
+  std::vector<int> kept_index(points.size(), -1);
   for (size_t i = 0; i < points.size(); ++i) {
-    index.WithinRadius(points[i], radius_sq, near);
-    if (near.size() < 3) continue;
+    std::vector<int>& around = found[i];
+    index.WithinRadius(points[i], radius_sq, around);
+    if (around.size() < 3) continue;
     Eigen::Vector3f mean = Eigen::Vector3f::Zero();
-    for (int j : near) mean += points[j];
-    mean /= static_cast<float>(near.size());
+    for (int j : around) mean += points[j];
+    mean /= static_cast<float>(around.size());
     Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-    for (int j : near) {
+    for (int j : around) {
       const Eigen::Vector3f d = points[j] - mean;
       cov += d * d.transpose();
     }
@@ -82,25 +84,33 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
     normal.normal_y = n.y();
     normal.normal_z = n.z();
     normal.curvature = sum > 0 ? lambda[0] / sum : 0;
+    kept_index[i] = static_cast<int>(kept->size());
     normals->push_back(normal);
     kept->push_back((*cloud)[i]);
-    kept_points.push_back(points[i]);
+  }
+  near.assign(kept->size(), {});
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (kept_index[i] < 0) continue;
+    std::vector<int>& out = near[kept_index[i]];
+    for (int j : found[i]) {
+      if (kept_index[j] >= 0) out.push_back(kept_index[j]);
+    }
   }
   cloud = kept;
-  neighbours = std::make_unique<NearestPoints>(std::move(kept_points));
 }
 
 // CVFH's smooth regions (Aldoma et al. 2011, as PCL's CVFHEstimation finds them): points
 // joined through neighbours within `tolerance_m` whose normals differ by less than
-// `max_angle_rad`; regions of at least `min_points`.
-std::vector<std::vector<int>> SmoothRegions(const NearestPoints& points, const Normals& normals,
+// `max_angle_rad`; regions of at least `min_points`. `near`: each point's neighbours within
+// at least the tolerance.
+std::vector<std::vector<int>> SmoothRegions(const Cloud& cloud, const Normals& normals,
+                                            const std::vector<std::vector<int>>& near,
                                             double tolerance_m, double max_angle_rad,
                                             size_t min_points) {
   const float radius_sq = static_cast<float>(tolerance_m * tolerance_m);
   const float min_cos = static_cast<float>(std::cos(max_angle_rad));
-  std::vector<char> done(points.points().size(), 0);
+  std::vector<char> done(cloud.size(), 0);
   std::vector<std::vector<int>> regions;
-  std::vector<int> near;
   for (size_t seed = 0; seed < done.size(); ++seed) {
     if (done[seed]) continue;
     done[seed] = 1;
@@ -108,9 +118,12 @@ std::vector<std::vector<int>> SmoothRegions(const NearestPoints& points, const N
     for (size_t at = 0; at < region.size(); ++at) {
       const int p = region[at];
       const Eigen::Vector3f np = normals[p].getNormalVector3fMap();
-      points.WithinRadius(points.points()[p], radius_sq, near);
-      for (int q : near) {
-        if (done[q] || np.dot(normals[q].getNormalVector3fMap()) < min_cos) continue;
+      const Eigen::Vector3f xp = cloud[p].getVector3fMap();
+      for (int q : near[p]) {
+        if (done[q] || (cloud[q].getVector3fMap() - xp).squaredNorm() > radius_sq ||
+            np.dot(normals[q].getNormalVector3fMap()) < min_cos) {
+          continue;
+        }
         done[q] = 1;
         region.push_back(q);
       }
@@ -154,8 +167,8 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
     return std::find(kinds.begin(), kinds.end(), d) != kinds.end();
   };
   Normals::Ptr normals;
-  std::unique_ptr<NearestPoints> neighbours;
-  NormalsOf(cloud, normals, options.normal_radius_m, neighbours);
+  std::vector<std::vector<int>> near;
+  NormalsOf(cloud, normals, options.normal_radius_m, near);
   t.normals_s += SecondsSince(start);
   if (cloud->size() < 20) return out;
   pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
@@ -180,8 +193,11 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
     // As PCL's CVFHEstimation with a curvature threshold of 1 (every point) and the normals
     // found above, without its second normal estimation: a VFH per region, seen from the
     // region's centroid and mean normal, size component filled.
+    // The region tolerance (3 voxels) is within the normal radius, so the normals'
+    // neighbour lists hold every pair the regions need.
     std::vector<std::vector<int>> regions = SmoothRegions(
-        *neighbours, *normals, options.voxel_m * 3, 5.0 / 180 * M_PI, 30);
+        *cloud, *normals, near, std::min(options.voxel_m * 3, options.normal_radius_m),
+        5.0 / 180 * M_PI, 30);
     std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> anchors;  // centroid, normal
     for (const std::vector<int>& region : regions) {
       Eigen::Vector3f c = Eigen::Vector3f::Zero(), n = Eigen::Vector3f::Zero();
@@ -266,9 +282,18 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& target, const Eigen::Vector3d& d
   return camera_from_model;
 }
 
+// Eight partial sums, so that the compiler can vectorise the loop (one running sum is a
+// dependency chain it may not reorder): matching scans every view of every model.
 double L1(const std::vector<float>& a, const std::vector<float>& b) {
+  const size_t n = std::min(a.size(), b.size());
+  float partial[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    for (int j = 0; j < 8; ++j) partial[j] += std::abs(a[i + j] - b[i + j]);
+  }
   double d = 0;
-  for (size_t i = 0; i < a.size() && i < b.size(); ++i) d += std::abs(a[i] - b[i]);
+  for (; i < n; ++i) d += std::abs(a[i] - b[i]);
+  for (float p : partial) d += p;
   return d;
 }
 
@@ -632,21 +657,30 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         }
       }
       const size_t k = std::min<size_t>(options.k_neighbours, neighbours.size());
-      std::sort(neighbours.begin(), neighbours.end(),
-                [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; });
-      // The k nearest over all models, and each other model's nearest view: a similar model
-      // (a bottle's lower half looks like a can) can fill all k places, and the coarse overlap
-      // below, not the histogram distance, should decide between them.
+      auto nearer = [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; };
+      // Each model's nearest view, before the k nearest reorder the list.
+      std::vector<Neighbour> nearest_of_model(models.size(), {-1, -1, -1, 0});
+      for (const Neighbour& n : neighbours) {
+        Neighbour& best = nearest_of_model[n.model];
+        if (best.model < 0 || n.distance < best.distance) best = n;
+      }
+      std::partial_sort(neighbours.begin(), neighbours.begin() + k, neighbours.end(), nearer);
+      // The k nearest over all models, and the nearest views of a few other models: a similar
+      // model (a bottle's lower half looks like a can) can fill all k places, and the coarse
+      // overlap below, not the histogram distance, should decide between them.
       std::vector<Neighbour> chosen(neighbours.begin(), neighbours.begin() + k);
       std::vector<char> has_model(models.size(), 0);
       for (const Neighbour& n : chosen) has_model[n.model] = 1;
-      for (size_t n = k; n < neighbours.size(); ++n) {
-        if (has_model[neighbours[n].model] ||
-            neighbours[n].distance > options.other_model_distance_ratio * neighbours[0].distance) {
+      std::sort(nearest_of_model.begin(), nearest_of_model.end(), nearer);
+      int others = 0;
+      for (const Neighbour& n : nearest_of_model) {
+        if (others >= options.max_other_models) break;
+        if (n.model < 0 || has_model[n.model] ||
+            n.distance > options.other_model_distance_ratio * chosen[0].distance) {
           continue;
         }
-        has_model[neighbours[n].model] = 1;
-        chosen.push_back(neighbours[n]);
+        chosen.push_back(n);
+        ++others;
       }
       neighbours = std::move(chosen);
       for (size_t n = 0; n < neighbours.size(); ++n) {

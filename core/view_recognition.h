@@ -29,7 +29,7 @@ absl::StatusOr<ViewDescriptor> ParseViewDescriptor(const std::string& name);
 struct ViewOptions {
   int sphere_subdivisions = 2;  // icosahedron vertices: 12 (0), 42 (1), 162 (2) viewpoints
   double min_distance_m = 0.8;  // camera distance: at least this, and 2.5 bounding radii
-  double voxel_m = 0.004;       // views and clusters are downsampled to this grid
+  double voxel_m = 0.006;       // views and clusters are downsampled to this grid
   double normal_radius_m = 0.015;
   // Views are rendered at this size with a Kinect's field of view (f = 525 at 640 px): at
   // 320 px a pixel spans 3 mm at 0.8 m, finer than the voxel grid, at a quarter of the work.
@@ -81,11 +81,13 @@ absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const View
 struct RecognitionOptions {
   ViewDescriptor descriptor = ViewDescriptor::kCvfh;
   int k_neighbours = 5;
-  // Besides the k nearest views, each other model's nearest view is a candidate too when its
-  // histogram distance is within this multiple of the nearest one's (by default always: a
-  // similar model, a can beside a bottle, must not be crowded out of the k).
-  double other_model_distance_ratio = 1e9;
-  int icp_iterations = 25;
+  // Besides the k nearest views, the nearest view of up to `max_other_models` other models is
+  // a candidate too when its histogram distance is within this multiple of the nearest one's:
+  // a similar model (a can beside a bottle) must not be crowded out of the k, and the work
+  // per cluster must not grow with the catalogue.
+  double other_model_distance_ratio = 2.0;
+  int max_other_models = 4;
+  int icp_iterations = 20;
   // Of the k neighbours' roll-aligned poses, only the best this many by a coarse overlap
   // check go on to ICP and verification (ICP dominated recognition time).
   int max_icp_hypotheses = 6;
@@ -93,7 +95,7 @@ struct RecognitionOptions {
   // check ranks it.
   int coarse_icp_iterations = 4;
   int coarse_icp_points = 50;
-  int icp_points = 300;  // view points ICP uses (all are used for verification)
+  int icp_points = 200;  // view points ICP uses (all are used for verification)
   double inlier_distance_m = 0.008;
   double min_score = 0.45;  // below this a cluster stays unrecognised
   ViewOptions views;

@@ -93,7 +93,11 @@ grpc::Status ModelAdminService::ListModels(grpc::ServerContext*, const pb::ListM
                                            pb::ListModelsResponse* response) {
   absl::StatusOr<std::vector<storage::ModelRecord>> models = store_->ListModels(request->category());
   if (!models.ok()) return ToGrpcStatus(models.status());
-  for (const storage::ModelRecord& m : *models) ToProto(m, response->add_models());
+  for (const storage::ModelRecord& m : *models) {
+    pb::ModelSummary* summary = response->add_models();
+    ToProto(m, summary);
+    summary->set_recognition_views(catalog_->StateOf(m.name));
+  }
   return grpc::Status::OK;
 }
 

@@ -80,6 +80,10 @@ class RecognitionCliTest : public ::testing::Test {
       }
       ASSERT_EQ(state, "ready") << name;
     }
+    // The list says the same per model.
+    const json listed = json::parse(server_->Ctl({"--json", "model", "list"}).out);
+    ASSERT_EQ(listed["models"].size(), kModels.size());
+    for (const json& m : listed["models"]) EXPECT_EQ(m["recognition_views"], "ready") << m["name"];
   }
   static void TearDownTestSuite() {
     delete server_;
