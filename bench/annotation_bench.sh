@@ -10,11 +10,8 @@ cd "$(dirname "$0")/.."
 FRAMES="${1:-300}"
 WORK="$(mktemp -d)"
 trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-./build/server/affordd --listen 127.0.0.1:0 --db "$WORK/models.db" --view-threads 0 \
-  >"$WORK/out" 2>"$WORK/log" &
-PID=$!
-for _ in $(seq 1 100); do grep -q listening "$WORK/out" 2>/dev/null && break; sleep 0.1; done
-ADDR="$(head -1 "$WORK/out" | awk '{print $NF}')"
+source bench/start_affordd.sh
+start_affordd --view-threads 0
 CAMERA=(--fx 525 --fy 525 --cx 319.5 --cy 239.5)
 start=$(date +%s.%N)
 ./build/bench/annotation_bench write "$WORK/sequence" --frames "$FRAMES"

@@ -4,18 +4,17 @@
 # ../shared/data registered and labelled as a training set; then recognition_eval scores
 # synthetic frames twice: with the operator labels, and with the demo models' labels cleared so
 # that their affordances come from classifiers trained on the real meshes ("learned").
-# Usage: bench/recognition_eval.sh [SCENES] [DATA_DIR]; run after ./deploy/build.sh.
+# Usage: bench/recognition_eval.sh [SCENES] [DATA_DIR] [SEED]; run after ./deploy/build.sh.
+# The README's figures use seed 7: the recognition parameters were chosen on seeds 1 and 3.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SCENES="${1:-40}"
 DATA="${2:-../shared/data}"
+SEED="${3:-7}"
 WORK="$(mktemp -d)"
 trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-./build/server/affordd --listen 127.0.0.1:0 --db "$WORK/models.db" --no-demo-models \
-  >"$WORK/out" 2>"$WORK/log" &
-PID=$!
-for _ in $(seq 1 100); do grep -q listening "$WORK/out" 2>/dev/null && break; sleep 0.1; done
-ADDR="$(head -1 "$WORK/out" | awk '{print $NF}')"
+source bench/start_affordd.sh
+start_affordd --no-demo-models
 CTL=(./build/client/affordctl --server "$ADDR" --quiet)
 ./build/bench/recognition_eval write-models "$WORK/demo"
 "${CTL[@]}" model add "$WORK/demo" >/dev/null          # first: their views are made first
@@ -33,7 +32,7 @@ for m in "${MODELS[@]}"; do
 done
 echo "| labels | objects | recognised | stable pose | affordances (all) | affordances (non-hidden) | rotation err deg (median) | translation err mm | ADD-S mm | round trip ms |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
-./build/bench/recognition_eval run --server "$ADDR" --scenes "$SCENES" --label "operator" \
+./build/bench/recognition_eval run --server "$ADDR" --scenes "$SCENES" --seed "$SEED" --label "operator" \
   --json "$WORK/operator.json"
 for m in "${MODELS[@]}"; do
   for a in rollable containment liquid-containment unstable stackable-onto sittable; do
@@ -41,6 +40,6 @@ for m in "${MODELS[@]}"; do
   done
 done
 "${CTL[@]}" train --wait --descriptors nds3,geom,see --classifiers svm,rf >/dev/null
-./build/bench/recognition_eval run --server "$ADDR" --scenes "$SCENES" --label "learned" \
+./build/bench/recognition_eval run --server "$ADDR" --scenes "$SCENES" --seed "$SEED" --label "learned" \
   --json "$WORK/learned.json"
 cat "$WORK/operator.json" "$WORK/learned.json" > "${EVAL_JSON:-/dev/null}"

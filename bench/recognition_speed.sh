@@ -9,11 +9,8 @@ MODELS="${1:-20}"
 FRAMES="${2:-30}"
 WORK="$(mktemp -d)"
 trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-./build/server/affordd --listen 127.0.0.1:0 --db "$WORK/models.db" --no-demo-models \
-  >"$WORK/out" 2>"$WORK/log" &
-PID=$!
-for _ in $(seq 1 100); do grep -q listening "$WORK/out" 2>/dev/null && break; sleep 0.1; done
-ADDR="$(head -1 "$WORK/out" | awk '{print $NF}')"
+source bench/start_affordd.sh
+start_affordd --no-demo-models
 CTL=(./build/client/affordctl --server "$ADDR" --quiet)
 ./build/bench/recognition_eval write-models "$WORK/models" "$((MODELS - 6))"
 "${CTL[@]}" model add "$WORK/models" >/dev/null

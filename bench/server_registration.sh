@@ -7,11 +7,8 @@ cd "$(dirname "$0")/.."
 WORK="$(mktemp -d)"
 trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
 ./build/bench/registration_bench --repeats 1 --write "$WORK" >/dev/null
-./build/server/affordd --listen 127.0.0.1:0 --db "$WORK/models.db" --no-demo-models \
-  >"$WORK/out" 2>"$WORK/log" &
-PID=$!
-for _ in $(seq 1 100); do grep -q listening "$WORK/out" 2>/dev/null && break; sleep 0.1; done
-ADDR="$(head -1 "$WORK/out" | awk '{print $NF}')"
+source bench/start_affordd.sh
+start_affordd --no-demo-models
 echo "| mesh | file MB | wall ms (affordctl) | server: receive ms | analysis ms | store ms |"
 echo "|---|---|---|---|---|---|"
 for f in $(ls "$WORK"/*.ply | sort -t_ -k2 -n); do
