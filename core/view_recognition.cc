@@ -761,6 +761,18 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       RETURN_IF_ERROR(check_budget());
       try_candidate(candidates[i]);
     }
+    // A second round for the leading model: its next views by overlap (in the first round
+    // most models had one try, and one view's coarse pose can be wrong: a mug's handle).
+    if (best.model >= 0) {
+      const int leader = best.model;
+      int extra = 0;
+      for (size_t i = first_round; i < candidates.size() && extra < options.leader_hypotheses; ++i) {
+        if (candidates[i].model != leader) continue;
+        RETURN_IF_ERROR(check_budget());
+        try_candidate(candidates[i]);
+        ++extra;
+      }
+    }
 
     // Objects on a table rest in stable poses: try the best hypothesis set down in the nearest
     // ones (turned about its centroid so the pose's up meets the table normal), refined by

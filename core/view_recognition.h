@@ -88,9 +88,10 @@ struct RecognitionOptions {
   double other_model_distance_ratio = 2.0;
   int max_other_models = 4;
   int icp_iterations = 20;
-  // Of the k neighbours' roll-aligned poses, only the best this many by a coarse overlap
-  // check go on to ICP and verification (ICP dominated recognition time).
+  // Of the candidates' roll-aligned poses, this many go on to ICP and verification, ranked
+  // by a coarse overlap check with each model's best first (ICP dominated recognition time).
   int max_icp_hypotheses = 6;
+  int leader_hypotheses = 3;  // then this many more of the best model's candidates
   // Every candidate is moved by this many ICP steps on this many points before the overlap
   // check ranks it.
   int coarse_icp_iterations = 4;
@@ -107,7 +108,7 @@ struct RecognitionOptions {
 struct ObjectHypothesis {
   int model = -1;                // index into the models given
   int cluster = -1;              // index into the segmentation's clusters
-  double score = 0;              // verification: F-score of scene and model inliers
+  double score = 0;              // verification: see core/frame_verification.h
   double rmse_m = 0;
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
 };
