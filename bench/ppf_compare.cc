@@ -5,7 +5,7 @@
 // and whose ADD-S is under 1 cm. PPF gets the frame's points with the table removed (by the
 // service's own segmentation), which helps it.
 //
-// Usage: ppf_compare [--frames N] [--objects K] [--catalogue M]
+// Usage: ppf_compare [--frames N] [--objects K] [--scene-step S] [--catalogue M]
 // --catalogue M instead times recognition alone against 6, 20 and M models.
 
 #include <chrono>
@@ -83,11 +83,15 @@ int Found(const std::vector<Model>& models, const std::vector<afford::PlacedObje
 
 int main(int argc, char** argv) {
   int frames = 10, objects = 4, catalogue = 0;
+  // The share of the sampled scene points used as reference points: OpenCV's sample uses
+  // 1/40, which its author calls wrong (opencv_contrib#1079, "should be something like 0.5").
+  double scene_step = 0.2;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--frames") frames = std::stoi(argv[i + 1]);
     if (flag == "--objects") objects = std::stoi(argv[i + 1]);
     if (flag == "--catalogue") catalogue = std::stoi(argv[i + 1]);
+    if (flag == "--scene-step") scene_step = std::stod(argv[i + 1]);
   }
   std::vector<Model> models;
   double views_s = 0, ppf_train_s = 0;
@@ -193,7 +197,7 @@ int main(int argc, char** argv) {
     std::vector<Detection> ppf;
     for (size_t m = 0; m < models.size(); ++m) {
       std::vector<cv::ppf_match_3d::Pose3DPtr> results;
-      models[m].ppf->match(scene_with_normals, results, 1.0 / 40.0, 0.05);
+      models[m].ppf->match(scene_with_normals, results, scene_step, 0.05);
       if (results.size() > 3) results.resize(3);
       cv::ppf_match_3d::ICP icp(100, 0.005f, 2.5f, 8);
       icp.registerModelToScene(models[m].ppf_points, scene_with_normals, results);
