@@ -302,6 +302,57 @@ struct Neighbour {
   double distance;
 };
 
+struct SignatureMatches {
+  std::vector<Neighbour> nearest;           // the k nearest, nearest first
+  std::vector<Neighbour> nearest_of_model;  // each model's nearest, nearest first
+};
+
+// For each of a frame's cluster signatures, its k nearest catalogue signatures and each
+// model's nearest, in one pass over the catalogue: with hundreds of models the histograms
+// (about 120 MB for 200) are read once per frame (per thread), not once per signature, and no
+// list of every distance is kept.
+std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignature*>& mine,
+                                              const std::vector<RecognitionModel>& models, int kind,
+                                              size_t k) {
+  auto nearer = [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; };
+  std::vector<std::vector<Neighbour>> heaps(mine.size());  // max-heaps of the k nearest so far
+  std::vector<std::vector<Neighbour>> of_model(mine.size(),
+                                               std::vector<Neighbour>(models.size(), {-1, -1, -1, 0}));
+  for (size_t m = 0; m < models.size(); ++m) {
+    const std::vector<ModelView>& views = models[m].views->views;
+    for (size_t v = 0; v < views.size(); ++v) {
+      const std::vector<ViewSignature>& theirs = views[v].signatures[kind];
+      for (size_t ti = 0; ti < theirs.size(); ++ti) {
+        for (size_t s = 0; s < mine.size(); ++s) {
+          const Neighbour n{static_cast<int>(m), static_cast<int>(v), static_cast<int>(ti),
+                            L1(mine[s]->histogram, theirs[ti].histogram)};
+          Neighbour& best = of_model[s][m];
+          if (best.model < 0 || n.distance < best.distance) best = n;
+          std::vector<Neighbour>& heap = heaps[s];
+          if (heap.size() < k) {
+            heap.push_back(n);
+            std::push_heap(heap.begin(), heap.end(), nearer);
+          } else if (n.distance < heap.front().distance) {
+            std::pop_heap(heap.begin(), heap.end(), nearer);
+            heap.back() = n;
+            std::push_heap(heap.begin(), heap.end(), nearer);
+          }
+        }
+      }
+    }
+  }
+  std::vector<SignatureMatches> out(mine.size());
+  for (size_t s = 0; s < mine.size(); ++s) {
+    out[s].nearest = std::move(heaps[s]);
+    std::sort_heap(out[s].nearest.begin(), out[s].nearest.end(), nearer);
+    for (const Neighbour& n : of_model[s]) {
+      if (n.model >= 0) out[s].nearest_of_model.push_back(n);
+    }
+    std::sort(out[s].nearest_of_model.begin(), out[s].nearest_of_model.end(), nearer);
+  }
+  return out;
+}
+
 }  // namespace
 
 absl::StatusOr<ViewDescriptor> ParseViewDescriptor(const std::string& name) {
@@ -544,6 +595,19 @@ std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignat
   return out;
 }
 
+// Runs work(i, thread) for i in [0, count) on up to `threads` threads (this one included).
+void RunInParallel(size_t count, int threads, const std::function<void(size_t, int)>& work) {
+  const int used = std::max(1, std::min<int>(threads, static_cast<int>(count)));
+  std::atomic<size_t> next{0};
+  auto run = [&](int thread) {
+    for (size_t i = next++; i < count; i = next++) work(i, thread);
+  };
+  std::vector<std::thread> workers;
+  for (int t = 1; t < used; ++t) workers.emplace_back(run, t);
+  run(0);
+  for (std::thread& w : workers) w.join();
+}
+
 // Where each view's camera looks from (unit directions in the model frame) and the point all
 // of them look at: to find the view nearest to how the camera sees a placed model.
 struct ViewDirections {
@@ -625,64 +689,87 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     return {f.score, f.rmse_m};
   };
 
-  // One cluster: describe, match, roll-align, keep the best overlaps, ICP, verify, set down.
-  auto recognise = [&](size_t c, RecognitionTimings& t) -> absl::StatusOr<std::optional<ObjectHypothesis>> {
-    RETURN_IF_ERROR(check_budget());
-    auto stage = std::chrono::steady_clock::now();
+  // Three stages, each over two threads: every cluster described; all their signatures matched
+  // against the catalogue in one pass; then per cluster roll-align, keep the best overlaps,
+  // ICP, verify, set down.
+  const size_t count = segmentation.clusters.size();
+  const int threads = std::max(1, options.threads);
+  std::vector<RecognitionTimings> per_thread(threads);
+  struct DescribedCluster {
+    Cloud::Ptr scene;
+    std::unique_ptr<NearestPoints> index;
+    std::vector<ViewSignature> signatures;
+    size_t first_match = 0;  // where its signatures' matches start
+  };
+  std::vector<DescribedCluster> described(count);
+  RunInParallel(count, threads, [&](size_t c, int thread) {
+    const auto stage = std::chrono::steady_clock::now();
     std::vector<Eigen::Vector3f> points;
     for (int pixel : segmentation.clusters[c]) points.push_back(cloud.points[pixel]);
-    Cloud::Ptr scene = Downsample(ToCloud(points), options.views.voxel_m);
+    DescribedCluster& d = described[c];
+    d.scene = Downsample(ToCloud(points), options.views.voxel_m);
     std::vector<Eigen::Vector3f> scene_points;
-    scene_points.reserve(scene->size());
-    for (const auto& p : *scene) scene_points.emplace_back(p.x, p.y, p.z);
-    const NearestPoints scene_index(scene_points);
+    scene_points.reserve(d.scene->size());
+    for (const auto& p : *d.scene) scene_points.emplace_back(p.x, p.y, p.z);
+    d.index = std::make_unique<NearestPoints>(std::move(scene_points));
     // Only the descriptor asked for: the cluster is described once per request.
-    const auto scene_signatures = Describe(scene, options.views, {options.descriptor});
-    const std::vector<ViewSignature>& mine = scene_signatures[kind];
-    t.describe_s += SecondsSince(stage);
-    if (mine.empty()) return std::optional<ObjectHypothesis>();
+    d.signatures = std::move(Describe(d.scene, options.views, {options.descriptor})[kind]);
+    per_thread[thread].describe_s += SecondsSince(stage);
+  });
+  RETURN_IF_ERROR(check_budget());
+  auto stage = std::chrono::steady_clock::now();
+  std::vector<const ViewSignature*> all_signatures;
+  for (DescribedCluster& d : described) {
+    d.first_match = all_signatures.size();
+    for (const ViewSignature& signature : d.signatures) all_signatures.push_back(&signature);
+  }
+  std::vector<SignatureMatches> matches(all_signatures.size());
+  {
+    // Each thread matches a share of the signatures, reading the catalogue once.
+    const size_t share = (all_signatures.size() + threads - 1) / threads;
+    RunInParallel(static_cast<size_t>(threads), threads, [&](size_t part, int) {
+      const size_t begin = std::min(all_signatures.size(), part * share);
+      const size_t end = std::min(all_signatures.size(), begin + share);
+      if (begin == end) return;
+      std::vector<SignatureMatches> found = MatchSignatures(
+          {all_signatures.begin() + begin, all_signatures.begin() + end}, models, kind,
+          static_cast<size_t>(std::max(options.k_neighbours, 1)));
+      std::move(found.begin(), found.end(), matches.begin() + begin);
+    });
+  }
+  per_thread[0].match_s += SecondsSince(stage);
 
-    stage = std::chrono::steady_clock::now();
+  auto recognise = [&](size_t c, RecognitionTimings& t) -> absl::StatusOr<std::optional<ObjectHypothesis>> {
+    RETURN_IF_ERROR(check_budget());
+    const DescribedCluster& d = described[c];
+    const std::vector<ViewSignature>& mine = d.signatures;
+    if (mine.empty()) return std::optional<ObjectHypothesis>();
+    const Cloud::Ptr& scene = d.scene;
+    const NearestPoints& scene_index = *d.index;
+    auto stage = std::chrono::steady_clock::now();
     std::vector<Candidate> candidates;
     const float overlap_sq = 0.015f * 0.015f;
-    for (const ViewSignature& signature : mine) {
-      std::vector<Neighbour> neighbours;
-      for (size_t m = 0; m < models.size(); ++m) {
-        for (size_t v = 0; v < models[m].views->views.size(); ++v) {
-          const auto& theirs = models[m].views->views[v].signatures[kind];
-          for (size_t ti = 0; ti < theirs.size(); ++ti) {
-            neighbours.push_back({static_cast<int>(m), static_cast<int>(v), static_cast<int>(ti),
-                                  L1(signature.histogram, theirs[ti].histogram)});
-          }
-        }
-      }
-      const size_t k = std::min<size_t>(options.k_neighbours, neighbours.size());
-      auto nearer = [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; };
-      // Each model's nearest view, before the k nearest reorder the list.
-      std::vector<Neighbour> nearest_of_model(models.size(), {-1, -1, -1, 0});
-      for (const Neighbour& n : neighbours) {
-        Neighbour& best = nearest_of_model[n.model];
-        if (best.model < 0 || n.distance < best.distance) best = n;
-      }
-      std::partial_sort(neighbours.begin(), neighbours.begin() + k, neighbours.end(), nearer);
+    for (size_t si = 0; si < mine.size(); ++si) {
+      const ViewSignature& signature = mine[si];
+      const SignatureMatches& matched = matches[d.first_match + si];
+      if (matched.nearest.empty()) continue;
       // The k nearest over all models, and the nearest views of a few other models: a similar
       // model (a bottle's lower half looks like a can) can fill all k places, and the coarse
       // overlap below, not the histogram distance, should decide between them.
-      std::vector<Neighbour> chosen(neighbours.begin(), neighbours.begin() + k);
+      std::vector<Neighbour> chosen = matched.nearest;
       std::vector<char> has_model(models.size(), 0);
       for (const Neighbour& n : chosen) has_model[n.model] = 1;
-      std::sort(nearest_of_model.begin(), nearest_of_model.end(), nearer);
       int others = 0;
-      for (const Neighbour& n : nearest_of_model) {
+      for (const Neighbour& n : matched.nearest_of_model) {
         if (others >= options.max_other_models) break;
-        if (n.model < 0 || has_model[n.model] ||
+        if (has_model[n.model] ||
             n.distance > options.other_model_distance_ratio * chosen[0].distance) {
           continue;
         }
         chosen.push_back(n);
         ++others;
       }
-      neighbours = std::move(chosen);
+      std::vector<Neighbour> neighbours = std::move(chosen);
       for (size_t n = 0; n < neighbours.size(); ++n) {
         const ModelView& view = models[neighbours[n].model].views->views[neighbours[n].view];
         const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
@@ -842,18 +929,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     return std::optional<ObjectHypothesis>();
   };
 
-  const size_t count = segmentation.clusters.size();
   std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>> found(count, std::optional<ObjectHypothesis>());
-  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(count)));
-  std::vector<RecognitionTimings> per_thread(threads);
-  std::atomic<size_t> next{0};
-  auto work = [&](int thread) {
-    for (size_t c = next++; c < count; c = next++) found[c] = recognise(c, per_thread[thread]);
-  };
-  std::vector<std::thread> workers;
-  for (int i = 1; i < threads; ++i) workers.emplace_back(work, i);
-  work(0);
-  for (std::thread& w : workers) w.join();
+  RunInParallel(count, threads, [&](size_t c, int thread) { found[c] = recognise(c, per_thread[thread]); });
   if (timings != nullptr) {
     for (const RecognitionTimings& t : per_thread) {
       timings->describe_s += t.describe_s;
