@@ -1,6 +1,7 @@
 #include "core/view_recognition.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
