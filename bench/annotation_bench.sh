@@ -8,8 +8,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FRAMES="${1:-300}"
-WORK="$(mktemp -d)"
-trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
 source bench/start_affordd.sh
 start_affordd --view-threads 0
 CAMERA=(--fx 525 --fy 525 --cx 319.5 --cy 239.5)

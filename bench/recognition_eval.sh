@@ -11,11 +11,8 @@ cd "$(dirname "$0")/.."
 SCENES="${1:-40}"
 DATA="${2:-../shared/data}"
 SEED="${3:-7}"
-WORK="$(mktemp -d)"
-trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
 source bench/start_affordd.sh
 start_affordd --no-demo-models
-CTL=(./build/client/affordctl --server "$ADDR" --quiet)
 ./build/bench/recognition_eval write-models "$WORK/demo"
 "${CTL[@]}" model add "$WORK/demo" >/dev/null          # first: their views are made first
 "${CTL[@]}" label import deploy/demo_labels.json >/dev/null

@@ -7,11 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 MODELS="${1:-20}"
 FRAMES="${2:-30}"
-WORK="$(mktemp -d)"
-trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
 source bench/start_affordd.sh
 start_affordd --no-demo-models
-CTL=(./build/client/affordctl --server "$ADDR" --quiet)
 ./build/bench/recognition_eval write-models "$WORK/models" "$((MODELS - 6))"
 "${CTL[@]}" model add "$WORK/models" >/dev/null
 start=$(date +%s)

@@ -4,11 +4,9 @@
 # split (receive, analysis, store) from its log. Run after ./deploy/build.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-WORK="$(mktemp -d)"
-trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-./build/bench/registration_bench --repeats 1 --write "$WORK" >/dev/null
 source bench/start_affordd.sh
 start_affordd --no-demo-models
+./build/bench/registration_bench --repeats 1 --write "$WORK" >/dev/null
 echo "| mesh | file MB | wall ms (affordctl) | server: receive ms | analysis ms | store ms |"
 echo "|---|---|---|---|---|---|"
 for f in $(ls "$WORK"/*.ply | sort -t_ -k2 -n); do

@@ -283,6 +283,19 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& target, const Eigen::Vector3d& d
   return camera_from_model;
 }
 
+// Runs work(i, thread) for i in [0, count) on up to `threads` threads (this one included).
+void RunInParallel(size_t count, int threads, const std::function<void(size_t, int)>& work) {
+  const int used = std::max(1, std::min<int>(threads, static_cast<int>(count)));
+  std::atomic<size_t> next{0};
+  auto run = [&](int thread) {
+    for (size_t i = next++; i < count; i = next++) work(i, thread);
+  };
+  std::vector<std::thread> workers;
+  for (int t = 1; t < used; ++t) workers.emplace_back(run, t);
+  run(0);
+  for (std::thread& w : workers) w.join();
+}
+
 // Eight partial sums, so that the compiler can vectorise the loop (one running sum is a
 // dependency chain it may not reorder): matching scans every view of every model.
 double L1(const std::vector<float>& a, const std::vector<float>& b) {
@@ -495,49 +508,43 @@ absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const View
 
   std::vector<std::optional<ModelView>> rendered(sphere.vertices.size());
   std::vector<ViewTimings> per_thread(options.threads);
-  std::atomic<size_t> next{0};
+  std::vector<RenderBuffers> buffers_of_thread(options.threads);
   std::atomic<bool> stop{false};
-  auto work = [&](int thread) {
-    ViewTimings& t = per_thread[thread];
-    RenderBuffers buffers;
-    for (size_t i = next++; i < sphere.vertices.size(); i = next++) {
-      if (stop || (cancelled && cancelled())) {
-        stop = true;
-        return;
-      }
-      auto start = std::chrono::steady_clock::now();
-      ModelView view;
-      view.camera_from_model = LookAt(centre, sphere.vertices[i].normalized(), distance);
-      buffers.Reset(camera.width_px, camera.height_px);
-      RasterizeMesh(mesh, view.camera_from_model, camera, 0, buffers);
-      std::vector<Eigen::Vector3f> points;
-      for (int y = 0; y < camera.height_px; ++y) {
-        for (int x = 0; x < camera.width_px; ++x) {
-          const float z = buffers.depth_m[buffers.Index(x, y)];
-          if (z <= 0) continue;
-          points.emplace_back(static_cast<float>((x - camera.cx_px) / camera.fx_px * z),
-                              static_cast<float>((y - camera.cy_px) / camera.fy_px * z), z);
-        }
-      }
-      t.render_s += SecondsSince(start);
-      if (points.size() < 50) continue;
-      start = std::chrono::steady_clock::now();
-      Cloud::Ptr cloud = Downsample(ToCloud(points), options.voxel_m);
-      const size_t stride =
-          (cloud->size() + options.max_view_points - 1) / std::max(options.max_view_points, 1);
-      for (size_t p = 0; p < cloud->size(); p += std::max<size_t>(stride, 1)) {
-        view.points.emplace_back((*cloud)[p].x, (*cloud)[p].y, (*cloud)[p].z);
-      }
-      t.downsample_s += SecondsSince(start);
-      view.signatures = Describe(cloud, options, {kAllViewDescriptors.begin(),
-                                                  kAllViewDescriptors.end()}, &t);
-      rendered[i] = std::move(view);
+  RunInParallel(sphere.vertices.size(), options.threads, [&](size_t i, int thread) {
+    if (stop || (cancelled && cancelled())) {
+      stop = true;
+      return;
     }
-  };
-  std::vector<std::thread> workers;
-  for (int i = 1; i < options.threads; ++i) workers.emplace_back(work, i);
-  work(0);
-  for (std::thread& w : workers) w.join();
+    ViewTimings& t = per_thread[thread];
+    RenderBuffers& buffers = buffers_of_thread[thread];
+    auto start = std::chrono::steady_clock::now();
+    ModelView view;
+    view.camera_from_model = LookAt(centre, sphere.vertices[i].normalized(), distance);
+    buffers.Reset(camera.width_px, camera.height_px);
+    RasterizeMesh(mesh, view.camera_from_model, camera, 0, buffers);
+    std::vector<Eigen::Vector3f> points;
+    for (int y = 0; y < camera.height_px; ++y) {
+      for (int x = 0; x < camera.width_px; ++x) {
+        const float z = buffers.depth_m[buffers.Index(x, y)];
+        if (z <= 0) continue;
+        points.emplace_back(static_cast<float>((x - camera.cx_px) / camera.fx_px * z),
+                            static_cast<float>((y - camera.cy_px) / camera.fy_px * z), z);
+      }
+    }
+    t.render_s += SecondsSince(start);
+    if (points.size() < 50) return;
+    start = std::chrono::steady_clock::now();
+    Cloud::Ptr cloud = Downsample(ToCloud(points), options.voxel_m);
+    const size_t stride =
+        (cloud->size() + options.max_view_points - 1) / std::max(options.max_view_points, 1);
+    for (size_t p = 0; p < cloud->size(); p += std::max<size_t>(stride, 1)) {
+      view.points.emplace_back((*cloud)[p].x, (*cloud)[p].y, (*cloud)[p].z);
+    }
+    t.downsample_s += SecondsSince(start);
+    view.signatures = Describe(cloud, options, {kAllViewDescriptors.begin(),
+                                                kAllViewDescriptors.end()}, &t);
+    rendered[i] = std::move(view);
+  });
   if (stop) return absl::CancelledError("view rendering cancelled");
 
   ModelViews out;
@@ -594,19 +601,6 @@ std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignat
   for (const Eigen::Matrix4f& r : rolls) out.emplace_back(Eigen::Matrix4f(r.inverse()));
   if (out.empty()) out.push_back(Eigen::Isometry3f(Eigen::Translation3f(c_scene - c_view)));
   return out;
-}
-
-// Runs work(i, thread) for i in [0, count) on up to `threads` threads (this one included).
-void RunInParallel(size_t count, int threads, const std::function<void(size_t, int)>& work) {
-  const int used = std::max(1, std::min<int>(threads, static_cast<int>(count)));
-  std::atomic<size_t> next{0};
-  auto run = [&](int thread) {
-    for (size_t i = next++; i < count; i = next++) work(i, thread);
-  };
-  std::vector<std::thread> workers;
-  for (int t = 1; t < used; ++t) workers.emplace_back(run, t);
-  run(0);
-  for (std::thread& w : workers) w.join();
 }
 
 // Where each view's camera looks from (unit directions in the model frame) and the point all
@@ -681,9 +675,13 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   const bool in_frame = cloud.camera.fx_px > 0;
   FrameVerificationOptions frame_check;
   frame_check.inlier_m = options.inlier_distance_m;
-  auto verify = [&](int model, const NearestPoints& cluster, const Eigen::Isometry3d& camera_from_object,
-                    const std::vector<Eigen::Vector3f>& aligned_view) -> Verification {
-    if (!in_frame) return VerifyAlignment(cluster, aligned_view, options.inlier_distance_m);
+  // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
+  auto verify = [&](int model, const NearestPoints& cluster, const ModelView& view,
+                    const Eigen::Isometry3f& scene_from_view) -> Verification {
+    const Eigen::Isometry3d camera_from_object = scene_from_view.cast<double>() * view.camera_from_model;
+    if (!in_frame) {
+      return VerifyAlignment(cluster, Transformed(view.points, scene_from_view), options.inlier_distance_m);
+    }
     const FrameVerification f = VerifyInFrame(
         cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
         frame_check);
@@ -770,14 +768,13 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         chosen.push_back(n);
         ++others;
       }
-      std::vector<Neighbour> neighbours = std::move(chosen);
-      for (size_t n = 0; n < neighbours.size(); ++n) {
-        const ModelView& view = models[neighbours[n].model].views->views[neighbours[n].view];
+      for (const Neighbour& neighbour : chosen) {
+        const ModelView& view = models[neighbour.model].views->views[neighbour.view];
         const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
         const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options.coarse_icp_points);
         for (const Eigen::Isometry3f& roll :
-             RollAlignments(scene, signature, view, view.signatures[kind][neighbours[n].signature])) {
-          Candidate candidate{neighbours[n].model, neighbours[n].view, roll, 0};
+             RollAlignments(scene, signature, view, view.signatures[kind][neighbour.signature])) {
+          Candidate candidate{neighbour.model, neighbour.view, roll, 0};
           // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
           // say, and a large or partly hidden object's right view overlaps little from there.
           if (options.coarse_icp_iterations > 0) {
@@ -831,8 +828,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       stage = std::chrono::steady_clock::now();
       const Eigen::Isometry3d camera_from_object =
           aligned.target_from_source.cast<double>() * view.camera_from_model;
-      const Verification v = verify(candidate.model, scene_index, camera_from_object,
-                                    Transformed(view.points, aligned.target_from_source));
+      const Verification v = verify(candidate.model, scene_index, view, aligned.target_from_source);
       t.verify_s += SecondsSince(stage);
       if (v.score > best.score) {
         best.score = v.score;
@@ -915,9 +911,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         if (!aligned.converged) continue;
         const Eigen::Isometry3d camera_from_object =
             aligned.target_from_source.cast<double>() * view.camera_from_model;
-        const Verification v = verify(best.model, scene_index, camera_from_object,
-                                      Transformed(view.points, aligned.target_from_source));
-          if (v.score > settled.score) {
+        const Verification v = verify(best.model, scene_index, view, aligned.target_from_source);
+        if (v.score > settled.score) {
           settled.score = v.score;
           settled.rmse_m = v.rmse_m;
           settled.camera_from_object = camera_from_object;
