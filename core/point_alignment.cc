@@ -20,6 +20,22 @@ struct PointsAdaptor {
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>,
                                                  PointsAdaptor, 3, uint32_t>;
 
+// nanoflann's radius search writes (index, distance) pairs into a fresh vector per query;
+// this result set appends the indices straight to the caller's reused one.
+struct IndicesWithin {
+  float radius_sq;
+  std::vector<int>& indices;
+  void init() {}
+  void clear() { indices.clear(); }
+  size_t size() const { return indices.size(); }
+  bool full() const { return true; }
+  bool addPoint(float distance_sq, uint32_t index) {
+    if (distance_sq < radius_sq) indices.push_back(static_cast<int>(index));
+    return true;
+  }
+  float worstDist() const { return radius_sq; }
+};
+
 struct NearestPoints::Index {
   PointsAdaptor adaptor;
   Tree tree;
@@ -49,9 +65,8 @@ void NearestPoints::WithinRadius(const Eigen::Vector3f& query, float radius_sq,
                                  std::vector<int>& out) const {
   out.clear();
   if (!index_) return;
-  std::vector<std::pair<uint32_t, float>> matches;
-  index_->tree.radiusSearch(query.data(), radius_sq, matches, nanoflann::SearchParams(32, 0, false));
-  for (const auto& [index, distance] : matches) out.push_back(static_cast<int>(index));
+  IndicesWithin result{radius_sq, out};
+  index_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams(32, 0, false));
 }
 
 std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m) {

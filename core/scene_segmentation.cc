@@ -4,44 +4,66 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
+#include <random>
 
 #include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
-#include <pcl/ModelCoefficients.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/flat_id_set.h"
 #include "core/point_alignment.h"
 
 namespace afford {
 namespace {
 
-// Least-squares plane through points (PCA), normal towards the camera at the origin.
-TablePlane FitPlane(const std::vector<Eigen::Vector3f>& points) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& p : points) mean += p.cast<double>();
-  mean /= static_cast<double>(points.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : points) {
-    const Eigen::Vector3d d = p.cast<double>() - mean;
-    cov += d * d.transpose();
+// Sums of points and their outer products: a least-squares plane without keeping the points.
+struct PlaneMoments {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  int count = 0;
+
+  void Add(const Eigen::Vector3f& p) {
+    const Eigen::Vector3d q = p.cast<double>();
+    sum += q;
+    outer.selfadjointView<Eigen::Upper>().rankUpdate(q);
+    ++count;
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
-  Eigen::Vector3d n = solver.eigenvectors().col(0);
-  double offset = -n.dot(mean);
-  if (offset < 0) {
-    n = -n;
-    offset = -offset;
+
+  // PCA plane through the points, normal towards the camera at the origin.
+  TablePlane Fit() const {
+    const Eigen::Vector3d mean = sum / count;
+    const Eigen::Matrix3d cov =
+        Eigen::Matrix3d(outer.selfadjointView<Eigen::Upper>()) - count * mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+    Eigen::Vector3d n = solver.eigenvectors().col(0);
+    double offset = -n.dot(mean);
+    if (offset < 0) {
+      n = -n;
+      offset = -offset;
+    }
+    TablePlane plane;
+    plane.normal = n.cast<float>();
+    plane.offset_m = static_cast<float>(offset);
+    plane.inliers = count;
+    return plane;
   }
-  TablePlane plane;
-  plane.normal = n.cast<float>();
-  plane.offset_m = static_cast<float>(offset);
-  return plane;
+};
+
+// Plane through three points; false when they are (nearly) collinear.
+bool PlaneThrough(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c,
+                  TablePlane* plane) {
+  Eigen::Vector3f n = (b - a).cross(c - a);
+  const float norm = n.norm();
+  if (norm < 1e-9f) return false;
+  plane->normal = n / norm;
+  plane->offset_m = -plane->normal.dot(a);
+  return true;
+}
+
+int CountWithin(const std::vector<Eigen::Vector3f>& points, const TablePlane& plane, float band) {
+  int count = 0;
+  for (const Eigen::Vector3f& p : points) count += std::abs(plane.SignedDistance(p)) <= band;
+  return count;
 }
 
 }  // namespace
@@ -49,54 +71,64 @@ TablePlane FitPlane(const std::vector<Eigen::Vector3f>& points) {
 absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
                                           const SegmentationOptions& options) {
   int valid = 0;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr sample(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<Eigen::Vector3f> sample;  // the pixel grid's valid points
   const int step = std::max(1, options.plane_sample_step_px);
   for (int y = 0; y < cloud.height_px; ++y) {
     for (int x = 0; x < cloud.width_px; ++x) {
       const Eigen::Vector3f& p = cloud.At(x, y);
       if (!std::isfinite(p.z())) continue;
       ++valid;
-      if (x % step == 0 && y % step == 0) sample->push_back({p.x(), p.y(), p.z()});
+      if (x % step == 0 && y % step == 0) sample.push_back(p);
     }
   }
-  if (sample->size() < 10) {
+  if (sample.size() < 10) {
     return absl::FailedPreconditionError(
         absl::StrCat("only ", valid, " valid points: too few to find a supporting plane"));
   }
-  // RANSAC on the subsample, then a least-squares refit on every inlier of the full cloud.
-  pcl::SACSegmentation<pcl::PointXYZ> ransac;
-  ransac.setModelType(pcl::SACMODEL_PLANE);
-  ransac.setMethodType(pcl::SAC_RANSAC);
-  ransac.setDistanceThreshold(options.plane_distance_m);
-  ransac.setMaxIterations(options.plane_iterations);
-  ransac.setOptimizeCoefficients(false);
-  ransac.setInputCloud(sample);
-  srand(options.seed);  // PCL's RANSAC samples with rand()
-  pcl::PointIndices sample_inliers;
-  pcl::ModelCoefficients coefficients;
-  ransac.segment(sample_inliers, coefficients);
-  if (coefficients.values.size() != 4 || sample_inliers.indices.empty()) {
-    return absl::FailedPreconditionError("no supporting plane found in the frame");
-  }
-  TablePlane plane;
-  plane.normal = Eigen::Vector3f(coefficients.values[0], coefficients.values[1],
-                                 coefficients.values[2]);
-  plane.offset_m = coefficients.values[3] / plane.normal.norm();
-  plane.normal.normalize();
-  if (plane.offset_m < 0) {
-    plane.normal = -plane.normal;
-    plane.offset_m = -plane.offset_m;
-  }
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<Eigen::Vector3f> inliers;
-    for (const Eigen::Vector3f& p : cloud.points) {
-      if (std::isfinite(p.z()) && std::abs(plane.SignedDistance(p)) <= options.plane_distance_m) {
-        inliers.push_back(p);
-      }
+  // RANSAC. Each hypothesis is scored on a fixed subset of the sample (a plane holding a
+  // share w of the points is told from one holding w - 5% by 2000 points), and sampling stops
+  // once a better plane is unlikely: counting over every sample point for 300 hypotheses was
+  // two thirds of the segmentation time (PCL's SACSegmentation, 13 ms of 20 per frame).
+  std::mt19937 rng(options.seed);
+  std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
+  std::vector<Eigen::Vector3f> scoring;
+  const size_t scoring_stride = std::max<size_t>(1, sample.size() / 2000);
+  for (size_t i = 0; i < sample.size(); i += scoring_stride) scoring.push_back(sample[i]);
+  const float band = static_cast<float>(options.plane_distance_m);
+  TablePlane best;
+  int best_count = -1;
+  int needed = options.plane_iterations;
+  for (int iteration = 0; iteration < needed; ++iteration) {
+    TablePlane candidate;
+    if (!PlaneThrough(sample[pick(rng)], sample[pick(rng)], sample[pick(rng)], &candidate)) {
+      continue;
     }
-    if (inliers.size() < 3) break;
-    plane = FitPlane(inliers);
-    plane.inliers = static_cast<int>(inliers.size());
+    const int count = CountWithin(scoring, candidate, band);
+    if (count <= best_count) continue;
+    best_count = count;
+    best = candidate;
+    // Hypotheses for 99% confidence that three inliers were drawn at least once.
+    const double share = static_cast<double>(count) / scoring.size();
+    const double all_three = share * share * share;
+    if (all_three > 1e-9) {
+      const double enough = all_three >= 1 ? 1 : std::log(0.01) / std::log(1 - all_three);
+      needed = std::min(options.plane_iterations, std::max(iteration + 1, static_cast<int>(enough) + 1));
+    }
+  }
+  if (best_count <= 0) return absl::FailedPreconditionError("no supporting plane found in the frame");
+  // Least-squares refits: on the sample's inliers, then twice on every inlier pixel.
+  PlaneMoments on_sample;
+  for (const Eigen::Vector3f& p : sample) {
+    if (std::abs(best.SignedDistance(p)) <= band) on_sample.Add(p);
+  }
+  TablePlane plane = on_sample.count >= 3 ? on_sample.Fit() : best;
+  for (int pass = 0; pass < 2; ++pass) {
+    PlaneMoments inliers;
+    for (const Eigen::Vector3f& p : cloud.points) {
+      if (std::isfinite(p.z()) && std::abs(plane.SignedDistance(p)) <= band) inliers.Add(p);
+    }
+    if (inliers.count < 3) break;
+    plane = inliers.Fit();
   }
   if (plane.inliers < 0.05 * valid) {
     return absl::FailedPreconditionError(absl::StrCat(
@@ -115,31 +147,33 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   out.plane = plane;
   const int step = std::max(1, options.plane_sample_step_px);
 
-  // The table's outline: convex hull of its inliers in plane coordinates (on the RANSAC
-  // sample's grid: the hull of every inlier pixel is the same up to a pixel, at 9x the cost).
+  // The table's outline: convex hull of its inliers in plane coordinates (on every 6th pixel
+  // in x and y: the hull of every inlier pixel is the same up to a few pixels, well inside the
+  // outline margin). Points above the table, gathered into
+  // voxels of half the cluster tolerance: clustering and the outline test run on one point
+  // per voxel, not per pixel (a 640 x 480 frame has tens of thousands of object pixels), and
+  // every pixel takes its voxel's cluster.
   const Eigen::Vector3f u = plane.normal.unitOrthogonal();
   const Eigen::Vector3f v = plane.normal.cross(u);
+  const int hull_step = 2 * step;
   std::vector<cv::Point2f> table_2d;
+  std::vector<int> above_pixels;
   for (size_t i = 0; i < pixels; ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
-    if (!std::isfinite(p.z()) || std::abs(plane.SignedDistance(p)) > options.plane_distance_m) {
-      continue;
+    if (!std::isfinite(p.z())) continue;
+    const float h = plane.SignedDistance(p);
+    if (h >= options.min_height_m && h <= options.max_height_m) {
+      above_pixels.push_back(static_cast<int>(i));
     }
+    if (std::abs(h) > options.plane_distance_m) continue;
     out.labels[i] = 0;
     const int x = static_cast<int>(i % cloud.width_px), y = static_cast<int>(i / cloud.width_px);
-    if (x % step == 0 && y % step == 0) table_2d.emplace_back(u.dot(p), v.dot(p));
+    if (x % hull_step == 0 && y % hull_step == 0) table_2d.emplace_back(u.dot(p), v.dot(p));
   }
   std::vector<cv::Point2f> outline;
   cv::convexHull(table_2d, outline);
 
-  // Points above the table, gathered into voxels of half the cluster tolerance:
-  // clustering and the outline test run on one point per voxel, not per pixel (a 640 x 480
-  // frame has tens of thousands of object pixels), and every pixel takes its voxel's cluster.
   const float voxel = static_cast<float>(options.cluster_tolerance_m / 2);
-  std::unordered_map<uint64_t, int> voxel_of_key;
-  std::vector<int> voxel_of_pixel(pixels, -1);
-  std::vector<Eigen::Vector3f> above;  // one point per voxel
-  std::vector<int> voxel_pixels;  // pixels per voxel
   auto key_of = [voxel](const Eigen::Vector3f& p) {
     const auto cell = [voxel](float c) {
       return static_cast<uint64_t>(static_cast<int64_t>(std::floor(c / voxel)) + (1 << 20)) &
@@ -147,18 +181,23 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     };
     return cell(p.x()) | (cell(p.y()) << 21) | (cell(p.z()) << 42);
   };
-  for (size_t i = 0; i < pixels; ++i) {
+  FlatIdSet voxel_ids(above_pixels.size());  // std::unordered_map took 3 ms a frame here
+  std::vector<uint64_t> voxel_keys;
+  std::vector<int> voxel_of_pixel(pixels, -1);
+  std::vector<Eigen::Vector3f> above;  // one point per voxel
+  std::vector<int> voxel_pixels;  // pixels per voxel
+  for (const int i : above_pixels) {
     const Eigen::Vector3f& p = cloud.points[i];
-    if (!std::isfinite(p.z())) continue;
-    const float h = plane.SignedDistance(p);
-    if (h < options.min_height_m || h > options.max_height_m) continue;
-    auto [it, added] = voxel_of_key.emplace(key_of(p), static_cast<int>(above.size()));
-    if (added) {
+    const uint64_t key = key_of(p);
+    const int id = voxel_ids.FindOrInsert(HashMix(kHashSeed, key), static_cast<int>(above.size()),
+                                          [&](int other) { return voxel_keys[other] == key; });
+    if (id == static_cast<int>(above.size())) {
       above.push_back(p);
+      voxel_keys.push_back(key);
       voxel_pixels.push_back(0);
     }
-    voxel_of_pixel[i] = it->second;
-    ++voxel_pixels[it->second];
+    voxel_of_pixel[i] = id;
+    ++voxel_pixels[id];
   }
   // Voxels outside the table's outline (beyond the margin) are not on the table.
   std::vector<Eigen::Vector3f> kept;
