@@ -20,6 +20,24 @@ struct PointsAdaptor {
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>,
                                                  PointsAdaptor, 3, uint32_t>;
 
+// The nearest point within sqrt(max_sq): the search starts with that bound and so skips every
+// cell beyond it (nanoflann's KNNResultSet starts unbounded).
+struct NearestWithin {
+  float distance_sq;
+  int index = -1;
+  void init() {}
+  size_t size() const { return index >= 0 ? 1 : 0; }
+  bool full() const { return true; }
+  bool addPoint(float d, uint32_t i) {
+    if (d <= distance_sq) {
+      distance_sq = d;
+      index = static_cast<int>(i);
+    }
+    return true;
+  }
+  float worstDist() const { return distance_sq; }
+};
+
 // nanoflann's radius search writes (index, distance) pairs into a fresh vector per query;
 // this result set appends the indices straight to the caller's reused one.
 struct IndicesWithin {
@@ -51,14 +69,11 @@ NearestPoints::~NearestPoints() = default;
 
 int NearestPoints::Nearest(const Eigen::Vector3f& query, float max_sq, float* sq) const {
   if (!index_) return -1;
-  uint32_t index = 0;
-  float distance = std::numeric_limits<float>::max();
-  nanoflann::KNNResultSet<float, uint32_t> result(1);
-  result.init(&index, &distance);
+  NearestWithin result{max_sq};
   index_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
-  if (distance > max_sq) return -1;
-  if (sq != nullptr) *sq = distance;
-  return static_cast<int>(index);
+  if (result.index < 0) return -1;
+  if (sq != nullptr) *sq = result.distance_sq;
+  return result.index;
 }
 
 void NearestPoints::WithinRadius(const Eigen::Vector3f& query, float radius_sq,
