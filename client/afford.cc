@@ -82,6 +82,8 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                             {"model_id", o.model_id()},
                             {"score", o.score()},
                             {"rmse_m", o.rmse_m()},
+                            {"model_support", o.model_support()},
+                            {"cluster_explained", o.cluster_explained()},
                             {"cluster_points", o.cluster_points()},
                             {"camera_from_object", MatrixJson(o.camera_from_object())},
                             {"stable_pose", o.has_stable_pose() ? json(o.stable_pose()) : json()},

@@ -218,6 +218,8 @@ Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen
   const double precision = static_cast<double>(model_in) / model.size();
   const double recall = static_cast<double>(scene_in) / scene.points().size();
   v.score = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
+  v.precision = precision;
+  v.recall = recall;
   return v;
 }
 

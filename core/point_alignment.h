@@ -55,6 +55,8 @@ IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoin
 struct Verification {
   double score = 0;    // F-score of scene points explained and model points explaining
   double rmse_m = 0;   // of the explained scene points
+  double precision = 0;  // share of the model's points the scene confirms
+  double recall = 0;     // share of the scene's points the model explains
 };
 
 // `model` points already in the scene frame.

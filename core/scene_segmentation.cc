@@ -138,6 +138,72 @@ absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
   return plane;
 }
 
+std::vector<std::vector<int>> ClusterPixels(const OrganizedCloud& cloud, const std::vector<int>& pixels,
+                                            float tolerance_m, int min_pixels,
+                                            const std::function<bool(const Eigen::Vector3f&)>& keep) {
+  // Pixels gathered into voxels of half the tolerance: clustering (and `keep`) run on one
+  // point per voxel, not per pixel (a 640 x 480 frame has tens of thousands of object pixels),
+  // and every pixel takes its voxel's cluster.
+  const float voxel = tolerance_m / 2;
+  auto key_of = [voxel](const Eigen::Vector3f& p) {
+    const auto cell = [voxel](float c) {
+      return static_cast<uint64_t>(static_cast<int64_t>(std::floor(c / voxel)) + (1 << 20)) &
+             0x1fffff;
+    };
+    return cell(p.x()) | (cell(p.y()) << 21) | (cell(p.z()) << 42);
+  };
+  FlatIdSet voxel_ids(pixels.size());  // std::unordered_map took 3 ms a frame here
+  std::vector<uint64_t> voxel_keys;
+  std::vector<int> voxel_of(pixels.size());  // per entry of `pixels`
+  std::vector<Eigen::Vector3f> first;        // one point per voxel
+  std::vector<int> voxel_pixels;             // pixels per voxel
+  for (size_t n = 0; n < pixels.size(); ++n) {
+    const Eigen::Vector3f& p = cloud.points[pixels[n]];
+    const uint64_t key = key_of(p);
+    const int id = voxel_ids.FindOrInsert(HashMix(kHashSeed, key), static_cast<int>(first.size()),
+                                          [&](int other) { return voxel_keys[other] == key; });
+    if (id == static_cast<int>(first.size())) {
+      first.push_back(p);
+      voxel_keys.push_back(key);
+      voxel_pixels.push_back(0);
+    }
+    voxel_of[n] = id;
+    ++voxel_pixels[id];
+  }
+  std::vector<Eigen::Vector3f> kept;
+  std::vector<int> kept_voxel;
+  for (size_t k = 0; k < first.size(); ++k) {
+    if (keep && !keep(first[k])) continue;
+    kept.push_back(first[k]);
+    kept_voxel.push_back(static_cast<int>(k));
+  }
+  if (kept.empty()) return {};
+  const std::vector<int> voxel_cluster = ClusterByDistance(kept, tolerance_m);
+  const int cluster_count = *std::max_element(voxel_cluster.begin(), voxel_cluster.end()) + 1;
+  // Clusters of pixels, the small ones dropped, largest first.
+  std::vector<int> cluster_of_voxel(first.size(), -1);
+  std::vector<int> pixel_count(cluster_count, 0);
+  for (size_t j = 0; j < kept.size(); ++j) {
+    cluster_of_voxel[kept_voxel[j]] = voxel_cluster[j];
+    pixel_count[voxel_cluster[j]] += voxel_pixels[kept_voxel[j]];
+  }
+  std::vector<std::pair<int, int>> sizes;  // pixels, voxel cluster
+  for (int c = 0; c < cluster_count; ++c) {
+    if (pixel_count[c] >= min_pixels) sizes.emplace_back(pixel_count[c], c);
+  }
+  std::sort(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  std::vector<int> rank_of_cluster(cluster_count, -1);
+  for (size_t r = 0; r < sizes.size(); ++r) rank_of_cluster[sizes[r].second] = static_cast<int>(r);
+  std::vector<std::vector<int>> clusters(sizes.size());
+  for (size_t n = 0; n < pixels.size(); ++n) {
+    const int c = cluster_of_voxel[voxel_of[n]];
+    if (c >= 0 && rank_of_cluster[c] >= 0) clusters[rank_of_cluster[c]].push_back(pixels[n]);
+  }
+  return clusters;
+}
+
 absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
                                                const SegmentationOptions& options) {
   const size_t pixels = cloud.points.size();
@@ -149,10 +215,7 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
 
   // The table's outline: convex hull of its inliers in plane coordinates (on every 6th pixel
   // in x and y: the hull of every inlier pixel is the same up to a few pixels, well inside the
-  // outline margin). Points above the table, gathered into
-  // voxels of half the cluster tolerance: clustering and the outline test run on one point
-  // per voxel, not per pixel (a 640 x 480 frame has tens of thousands of object pixels), and
-  // every pixel takes its voxel's cluster.
+  // outline margin), and the points above the table.
   const Eigen::Vector3f u = plane.normal.unitOrthogonal();
   const Eigen::Vector3f v = plane.normal.cross(u);
   const int hull_step = 2 * step;
@@ -173,70 +236,15 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   std::vector<cv::Point2f> outline;
   cv::convexHull(table_2d, outline);
 
-  const float voxel = static_cast<float>(options.cluster_tolerance_m / 2);
-  auto key_of = [voxel](const Eigen::Vector3f& p) {
-    const auto cell = [voxel](float c) {
-      return static_cast<uint64_t>(static_cast<int64_t>(std::floor(c / voxel)) + (1 << 20)) &
-             0x1fffff;
-    };
-    return cell(p.x()) | (cell(p.y()) << 21) | (cell(p.z()) << 42);
-  };
-  FlatIdSet voxel_ids(above_pixels.size());  // std::unordered_map took 3 ms a frame here
-  std::vector<uint64_t> voxel_keys;
-  std::vector<int> voxel_of_pixel(pixels, -1);
-  std::vector<Eigen::Vector3f> above;  // one point per voxel
-  std::vector<int> voxel_pixels;  // pixels per voxel
-  for (const int i : above_pixels) {
-    const Eigen::Vector3f& p = cloud.points[i];
-    const uint64_t key = key_of(p);
-    const int id = voxel_ids.FindOrInsert(HashMix(kHashSeed, key), static_cast<int>(above.size()),
-                                          [&](int other) { return voxel_keys[other] == key; });
-    if (id == static_cast<int>(above.size())) {
-      above.push_back(p);
-      voxel_keys.push_back(key);
-      voxel_pixels.push_back(0);
-    }
-    voxel_of_pixel[i] = id;
-    ++voxel_pixels[id];
-  }
   // Voxels outside the table's outline (beyond the margin) are not on the table.
-  std::vector<Eigen::Vector3f> kept;
-  std::vector<int> kept_voxel;
-  for (size_t k = 0; k < above.size(); ++k) {
-    const Eigen::Vector3f& p = above[k];
-    const double inside = cv::pointPolygonTest(outline, cv::Point2f(u.dot(p), v.dot(p)), true);
-    if (inside < -options.outline_margin_m) continue;
-    kept.push_back(p);
-    kept_voxel.push_back(static_cast<int>(k));
-  }
-  if (kept.empty()) return out;
-  const std::vector<int> voxel_cluster =
-      ClusterByDistance(kept, static_cast<float>(options.cluster_tolerance_m));
-  const int cluster_count =
-      voxel_cluster.empty() ? 0 : *std::max_element(voxel_cluster.begin(), voxel_cluster.end()) + 1;
-  // Clusters of pixels, the small ones dropped, largest first.
-  std::vector<int> cluster_of_voxel(above.size(), -1);
-  std::vector<int> pixel_count(cluster_count, 0);
-  for (size_t j = 0; j < kept.size(); ++j) {
-    cluster_of_voxel[kept_voxel[j]] = voxel_cluster[j];
-    pixel_count[voxel_cluster[j]] += voxel_pixels[kept_voxel[j]];
-  }
-  std::vector<std::pair<int, int>> sizes;  // pixels, voxel cluster
-  for (int c = 0; c < cluster_count; ++c) {
-    if (pixel_count[c] >= options.min_cluster_points) sizes.emplace_back(pixel_count[c], c);
-  }
-  std::sort(sizes.begin(), sizes.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second < b.second;
-  });
-  std::vector<int> rank_of_cluster(cluster_count, -1);
-  for (size_t r = 0; r < sizes.size(); ++r) rank_of_cluster[sizes[r].second] = static_cast<int>(r);
-  out.clusters.assign(sizes.size(), {});
-  for (size_t i = 0; i < pixels; ++i) {
-    if (voxel_of_pixel[i] < 0) continue;
-    const int c = cluster_of_voxel[voxel_of_pixel[i]];
-    if (c < 0 || rank_of_cluster[c] < 0) continue;
-    out.labels[i] = rank_of_cluster[c] + 1;
-    out.clusters[rank_of_cluster[c]].push_back(static_cast<int>(i));  // pixel order: sorted
+  out.clusters = ClusterPixels(
+      cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points,
+      [&](const Eigen::Vector3f& p) {
+        return cv::pointPolygonTest(outline, cv::Point2f(u.dot(p), v.dot(p)), true) >=
+               -options.outline_margin_m;
+      });
+  for (size_t c = 0; c < out.clusters.size(); ++c) {
+    for (const int i : out.clusters[c]) out.labels[i] = static_cast<int>(c) + 1;
   }
   return out;
 }

@@ -3,6 +3,7 @@
 // table), then the objects on it as Euclidean clusters of the points above it, inside the
 // table's outline.
 
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -42,6 +43,13 @@ struct SceneSegmentation {
 // inlier. FAILED_PRECONDITION when no plane holds at least 5% of the valid points.
 absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
                                           const SegmentationOptions& options = {});
+
+// Euclidean clusters of the given pixels' points (closer than `tolerance_m` through each other),
+// computed on voxels of half the tolerance; `keep`, when given, drops voxels by their first
+// point. Clusters of at least `min_pixels` pixels, largest first, each in the given order.
+std::vector<std::vector<int>> ClusterPixels(const OrganizedCloud& cloud, const std::vector<int>& pixels,
+                                            float tolerance_m, int min_pixels,
+                                            const std::function<bool(const Eigen::Vector3f&)>& keep = {});
 
 // FAILED_PRECONDITION when no plane with at least 5% of the valid points is found.
 absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,

@@ -685,248 +685,332 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     const FrameVerification f = VerifyInFrame(
         cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
         frame_check);
-    return {f.score, f.rmse_m};
+    return {f.score, f.rmse_m, f.precision, f.recall};
   };
 
   // Three stages, each over two threads: every cluster described; all their signatures matched
   // against the catalogue in one pass; then per cluster roll-align, keep the best overlaps,
   // ICP, verify, set down.
-  const size_t count = segmentation.clusters.size();
   const int threads = std::max(1, options.threads);
   std::vector<RecognitionTimings> per_thread(threads);
-  struct DescribedCluster {
-    Cloud::Ptr scene;
-    std::unique_ptr<NearestPoints> index;
-    std::vector<ViewSignature> signatures;
-    size_t first_match = 0;  // where its signatures' matches start
-  };
-  std::vector<DescribedCluster> described(count);
-  RunInParallel(count, threads, [&](size_t c, int thread) {
-    const auto stage = std::chrono::steady_clock::now();
-    std::vector<Eigen::Vector3f> points;
-    for (int pixel : segmentation.clusters[c]) points.push_back(cloud.points[pixel]);
-    DescribedCluster& d = described[c];
-    d.scene = Downsample(ToCloud(points), options.views.voxel_m);
-    std::vector<Eigen::Vector3f> scene_points;
-    scene_points.reserve(d.scene->size());
-    for (const auto& p : *d.scene) scene_points.emplace_back(p.x, p.y, p.z);
-    d.index = std::make_unique<NearestPoints>(std::move(scene_points));
-    // Only the descriptor asked for: the cluster is described once per request.
-    d.signatures = std::move(Describe(d.scene, options.views, {options.descriptor})[kind]);
-    per_thread[thread].describe_s += SecondsSince(stage);
-  });
-  RETURN_IF_ERROR(check_budget());
-  auto stage = std::chrono::steady_clock::now();
-  std::vector<const ViewSignature*> all_signatures;
-  for (DescribedCluster& d : described) {
-    d.first_match = all_signatures.size();
-    for (const ViewSignature& signature : d.signatures) all_signatures.push_back(&signature);
-  }
-  std::vector<SignatureMatches> matches(all_signatures.size());
-  {
-    // Each thread matches a share of the signatures, reading the catalogue once.
-    const size_t share = (all_signatures.size() + threads - 1) / threads;
-    RunInParallel(static_cast<size_t>(threads), threads, [&](size_t part, int) {
-      const size_t begin = std::min(all_signatures.size(), part * share);
-      const size_t end = std::min(all_signatures.size(), begin + share);
-      if (begin == end) return;
-      std::vector<SignatureMatches> found = MatchSignatures(
-          {all_signatures.begin() + begin, all_signatures.begin() + end}, models, kind,
-          static_cast<size_t>(std::max(options.k_neighbours, 1)));
-      std::move(found.begin(), found.end(), matches.begin() + begin);
-    });
-  }
-  per_thread[0].match_s += SecondsSince(stage);
-
-  auto recognise = [&](size_t c, RecognitionTimings& t) -> absl::StatusOr<std::optional<ObjectHypothesis>> {
-    RETURN_IF_ERROR(check_budget());
-    const DescribedCluster& d = described[c];
-    const std::vector<ViewSignature>& mine = d.signatures;
-    if (mine.empty()) return std::optional<ObjectHypothesis>();
-    const Cloud::Ptr& scene = d.scene;
-    const NearestPoints& scene_index = *d.index;
-    auto stage = std::chrono::steady_clock::now();
-    std::vector<Candidate> candidates;
-    const float overlap_sq = 0.015f * 0.015f;
-    for (size_t si = 0; si < mine.size(); ++si) {
-      const ViewSignature& signature = mine[si];
-      const SignatureMatches& matched = matches[d.first_match + si];
-      if (matched.nearest.empty()) continue;
-      // The k nearest over all models, and the nearest views of a few other models: a similar
-      // model (a bottle's lower half looks like a can) can fill all k places, and the coarse
-      // overlap below, not the histogram distance, should decide between them.
-      std::vector<Neighbour> chosen = matched.nearest;
-      std::vector<char> has_model(models.size(), 0);
-      for (const Neighbour& n : chosen) has_model[n.model] = 1;
-      int others = 0;
-      for (const Neighbour& n : matched.nearest_of_model) {
-        if (others >= options.max_other_models) break;
-        if (has_model[n.model] ||
-            n.distance > options.other_model_distance_ratio * chosen[0].distance) {
-          continue;
-        }
-        chosen.push_back(n);
-        ++others;
-      }
-      for (const Neighbour& neighbour : chosen) {
-        const ModelView& view = models[neighbour.model].views->views[neighbour.view];
-        const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
-        const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options.coarse_icp_points);
-        for (const Eigen::Isometry3f& roll :
-             RollAlignments(scene, signature, view, view.signatures[kind][neighbour.signature])) {
-          Candidate candidate{neighbour.model, neighbour.view, roll, 0};
-          // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
-          // say, and a large or partly hidden object's right view overlaps little from there.
-          if (options.coarse_icp_iterations > 0) {
-            IcpOptions coarse;
-            coarse.iterations = options.coarse_icp_iterations;
-            coarse.max_distance_m = 0.03f;
-            const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
-            if (r.converged) candidate.scene_from_view = r.target_from_source;
-          }
-          int near = 0;
-          for (const Eigen::Vector3f& p : probe) near += scene_index.Nearest(candidate.scene_from_view * p, overlap_sq, nullptr) >= 0;
-          candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
-          candidates.push_back(candidate);
-        }
-      }
-    }
-    std::stable_sort(candidates.begin(), candidates.end(),
-                     [](const Candidate& a, const Candidate& b) { return a.overlap > b.overlap; });
-    // Each model's best first, then the rest by overlap: the coarse overlap is taken before
-    // ICP and is too rough to let one model's views crowd out another's.
-    {
-      std::vector<char> model_seen(models.size(), 0);
-      std::vector<Candidate> firsts, rest;
-      for (const Candidate& a : candidates) {
-        if (!model_seen[a.model]) {
-          model_seen[a.model] = 1;
-          firsts.push_back(a);
-        } else {
-          rest.push_back(a);
-        }
-      }
-      firsts.insert(firsts.end(), rest.begin(), rest.end());
-      candidates = std::move(firsts);
-    }
-    t.match_s += SecondsSince(stage);
-
-    ObjectHypothesis best;
-    const Candidate* best_candidate = nullptr;
-    Eigen::Isometry3f best_scene_from_view = Eigen::Isometry3f::Identity();
-    IcpOptions icp;
-    icp.iterations = options.icp_iterations;
-    icp.max_distance_m = 0.02f;
-    auto try_candidate = [&](const Candidate& candidate) {
-      stage = std::chrono::steady_clock::now();
-      ++t.hypotheses;
-      const ModelView& view = models[candidate.model].views->views[candidate.view];
-      const IcpResult aligned =
-          AlignIcp(Subsample(view.points, options.icp_points), scene_index, candidate.scene_from_view, icp);
-      t.align_s += SecondsSince(stage);
-      if (!aligned.converged) return;
-      stage = std::chrono::steady_clock::now();
-      const Eigen::Isometry3d camera_from_object =
-          aligned.target_from_source.cast<double>() * view.camera_from_model;
-      const Verification v = verify(candidate.model, scene_index, view, aligned.target_from_source);
-      t.verify_s += SecondsSince(stage);
-      if (v.score > best.score) {
-        best.score = v.score;
-        best.rmse_m = v.rmse_m;
-        best.model = candidate.model;
-        best.cluster = static_cast<int>(c);
-        best.camera_from_object = camera_from_object;
-        best_candidate = &candidate;
-        best_scene_from_view = aligned.target_from_source;
-      }
+  // One round over some clusters of pixels: each one's best hypothesis, whatever its score.
+  using RoundResult = std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>>;
+  auto run_round = [&](const std::vector<std::vector<int>>& clusters) -> RoundResult {
+    const size_t count = clusters.size();
+    struct DescribedCluster {
+      Cloud::Ptr scene;
+      std::unique_ptr<NearestPoints> index;
+      std::vector<ViewSignature> signatures;
+      size_t first_match = 0;  // where its signatures' matches start
     };
-    const size_t first_round = std::min<size_t>(options.max_icp_hypotheses, candidates.size());
-    for (size_t i = 0; i < first_round; ++i) {
-      RETURN_IF_ERROR(check_budget());
-      try_candidate(candidates[i]);
+    std::vector<DescribedCluster> described(count);
+    RunInParallel(count, threads, [&](size_t c, int thread) {
+      const auto stage = std::chrono::steady_clock::now();
+      std::vector<Eigen::Vector3f> points;
+      for (int pixel : clusters[c]) points.push_back(cloud.points[pixel]);
+      DescribedCluster& d = described[c];
+      d.scene = Downsample(ToCloud(points), options.views.voxel_m);
+      std::vector<Eigen::Vector3f> scene_points;
+      scene_points.reserve(d.scene->size());
+      for (const auto& p : *d.scene) scene_points.emplace_back(p.x, p.y, p.z);
+      d.index = std::make_unique<NearestPoints>(std::move(scene_points));
+      // Only the descriptor asked for: the cluster is described once per request.
+      d.signatures = std::move(Describe(d.scene, options.views, {options.descriptor})[kind]);
+      per_thread[thread].describe_s += SecondsSince(stage);
+    });
+    if (absl::Status budget = check_budget(); !budget.ok()) return RoundResult(count, budget);
+    auto stage = std::chrono::steady_clock::now();
+    std::vector<const ViewSignature*> all_signatures;
+    for (DescribedCluster& d : described) {
+      d.first_match = all_signatures.size();
+      for (const ViewSignature& signature : d.signatures) all_signatures.push_back(&signature);
     }
-    // A second round for the leading model: its next views by overlap (in the first round
-    // most models had one try, and one view's coarse pose can be wrong: a mug's handle).
-    if (best.model >= 0) {
-      const int leader = best.model;
-      int extra = 0;
-      for (size_t i = first_round; i < candidates.size() && extra < options.leader_hypotheses; ++i) {
-        if (candidates[i].model != leader) continue;
-        RETURN_IF_ERROR(check_budget());
-        try_candidate(candidates[i]);
-        ++extra;
-      }
+    std::vector<SignatureMatches> matches(all_signatures.size());
+    {
+      // Each thread matches a share of the signatures, reading the catalogue once.
+      const size_t share = (all_signatures.size() + threads - 1) / threads;
+      RunInParallel(static_cast<size_t>(threads), threads, [&](size_t part, int) {
+        const size_t begin = std::min(all_signatures.size(), part * share);
+        const size_t end = std::min(all_signatures.size(), begin + share);
+        if (begin == end) return;
+        std::vector<SignatureMatches> found = MatchSignatures(
+            {all_signatures.begin() + begin, all_signatures.begin() + end}, models, kind,
+            static_cast<size_t>(std::max(options.k_neighbours, 1)));
+        std::move(found.begin(), found.end(), matches.begin() + begin);
+      });
     }
+    per_thread[0].match_s += SecondsSince(stage);
 
-    // Objects on a table rest in stable poses: try the best hypothesis set down in the nearest
-    // ones (turned about its centroid so the pose's up meets the table normal), refined by
-    // planar ICP so that it stays in the pose it was set down in (a round body would otherwise
-    // roll off it under ICP).
-    // Turned about the table normal by half a turn as well: an elongated body lying on its side
-    // (a bottle) fits its near half either way round, and a mug's handle may be on either side.
-    stage = std::chrono::steady_clock::now();
-    if (best_candidate != nullptr && !models[best.model].stable_ups.empty()) {
-      const ModelView& matched = models[best.model].views->views[best_candidate->view];
-      const std::vector<Eigen::Vector3f> placed = Transformed(matched.points, best_scene_from_view);
-      Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
-      for (const auto& p : placed) pivot += p.cast<double>();
-      pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
-      const Eigen::Vector3d normal = segmentation.plane.normal.cast<double>();
-      std::vector<std::pair<double, Eigen::Vector3d>> turns;
-      for (const Eigen::Vector3d& up : models[best.model].stable_ups) {
-        const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
-        const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
-        if (angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
-      }
-      std::sort(turns.begin(), turns.end(),
-                [](const auto& a, const auto& b) { return a.first < b.first; });
-      if (turns.size() > 3) turns.resize(3);
-      std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
-      for (size_t i = 0; i < turns.size(); ++i) {
-        Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
-        turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
-        turn.translation() = pivot - turn.linear() * pivot;
-        starts.push_back(turn * best.camera_from_object);
-        if (i == 0) {  // the nearest pose also the other way round
-          Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
-          half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
-          half.translation() = pivot - half.linear() * pivot;
-          starts.push_back(half * starts.back());
+    auto recognise = [&](size_t c, RecognitionTimings& t) -> absl::StatusOr<std::optional<ObjectHypothesis>> {
+      RETURN_IF_ERROR(check_budget());
+      const DescribedCluster& d = described[c];
+      const std::vector<ViewSignature>& mine = d.signatures;
+      if (mine.empty()) return std::optional<ObjectHypothesis>();
+      const Cloud::Ptr& scene = d.scene;
+      const NearestPoints& scene_index = *d.index;
+      auto stage = std::chrono::steady_clock::now();
+      std::vector<Candidate> candidates;
+      const float overlap_sq = 0.015f * 0.015f;
+      for (size_t si = 0; si < mine.size(); ++si) {
+        const ViewSignature& signature = mine[si];
+        const SignatureMatches& matched = matches[d.first_match + si];
+        if (matched.nearest.empty()) continue;
+        // The k nearest over all models, and the nearest views of a few other models: a similar
+        // model (a bottle's lower half looks like a can) can fill all k places, and the coarse
+        // overlap below, not the histogram distance, should decide between them.
+        std::vector<Neighbour> chosen = matched.nearest;
+        std::vector<char> has_model(models.size(), 0);
+        for (const Neighbour& n : chosen) has_model[n.model] = 1;
+        int others = 0;
+        for (const Neighbour& n : matched.nearest_of_model) {
+          if (others >= options.max_other_models) break;
+          if (has_model[n.model] ||
+              n.distance > options.other_model_distance_ratio * chosen[0].distance) {
+            continue;
+          }
+          chosen.push_back(n);
+          ++others;
+        }
+        for (const Neighbour& neighbour : chosen) {
+          const ModelView& view = models[neighbour.model].views->views[neighbour.view];
+          const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
+          const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options.coarse_icp_points);
+          for (const Eigen::Isometry3f& roll :
+               RollAlignments(scene, signature, view, view.signatures[kind][neighbour.signature])) {
+            Candidate candidate{neighbour.model, neighbour.view, roll, 0};
+            // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
+            // say, and a large or partly hidden object's right view overlaps little from there.
+            if (options.coarse_icp_iterations > 0) {
+              IcpOptions coarse;
+              coarse.iterations = options.coarse_icp_iterations;
+              coarse.max_distance_m = 0.03f;
+              const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
+              if (r.converged) candidate.scene_from_view = r.target_from_source;
+            }
+            int near = 0;
+            for (const Eigen::Vector3f& p : probe) near += scene_index.Nearest(candidate.scene_from_view * p, overlap_sq, nullptr) >= 0;
+            candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
+            candidates.push_back(candidate);
+          }
         }
       }
-      const double physical_slack = 0.03;
-      IcpOptions planar = icp;
-      planar.max_distance_m = 0.01f;
-      planar.plane_normal = segmentation.plane.normal;
-      ObjectHypothesis settled = best;
-      settled.score = -1;
-      for (const Eigen::Isometry3d& start : starts) {
-        RETURN_IF_ERROR(check_budget());
-        // ICP from the surface the camera would see in this pose, not the matched view's.
-        const ModelView& view =
-            models[best.model].views->views[NearestView(directions[best.model], start)];
+      std::stable_sort(candidates.begin(), candidates.end(),
+                       [](const Candidate& a, const Candidate& b) { return a.overlap > b.overlap; });
+      // Each model's best first, then the rest by overlap: the coarse overlap is taken before
+      // ICP and is too rough to let one model's views crowd out another's.
+      {
+        std::vector<char> model_seen(models.size(), 0);
+        std::vector<Candidate> firsts, rest;
+        for (const Candidate& a : candidates) {
+          if (!model_seen[a.model]) {
+            model_seen[a.model] = 1;
+            firsts.push_back(a);
+          } else {
+            rest.push_back(a);
+          }
+        }
+        firsts.insert(firsts.end(), rest.begin(), rest.end());
+        candidates = std::move(firsts);
+      }
+      t.match_s += SecondsSince(stage);
+
+      ObjectHypothesis best;
+      const Candidate* best_candidate = nullptr;
+      Eigen::Isometry3f best_scene_from_view = Eigen::Isometry3f::Identity();
+      IcpOptions icp;
+      icp.iterations = options.icp_iterations;
+      icp.max_distance_m = 0.02f;
+      auto try_candidate = [&](const Candidate& candidate) {
+        stage = std::chrono::steady_clock::now();
+        ++t.hypotheses;
+        const ModelView& view = models[candidate.model].views->views[candidate.view];
         const IcpResult aligned =
-            AlignIcp(Subsample(view.points, options.icp_points), scene_index,
-                     (start * view.camera_from_model.inverse()).cast<float>(), planar);
-        if (!aligned.converged) continue;
+            AlignIcp(Subsample(view.points, options.icp_points), scene_index, candidate.scene_from_view, icp);
+        t.align_s += SecondsSince(stage);
+        if (!aligned.converged) return;
+        stage = std::chrono::steady_clock::now();
         const Eigen::Isometry3d camera_from_object =
             aligned.target_from_source.cast<double>() * view.camera_from_model;
-        const Verification v = verify(best.model, scene_index, view, aligned.target_from_source);
-        if (v.score > settled.score) {
-          settled.score = v.score;
-          settled.rmse_m = v.rmse_m;
-          settled.camera_from_object = camera_from_object;
+        const Verification v = verify(candidate.model, scene_index, view, aligned.target_from_source);
+        t.verify_s += SecondsSince(stage);
+        if (v.score > best.score) {
+          best.score = v.score;
+          best.rmse_m = v.rmse_m;
+          best.model_support = v.precision;
+          best.cluster_explained = v.recall;
+          best.model = candidate.model;
+          best.cluster = static_cast<int>(c);
+          best.camera_from_object = camera_from_object;
+          best_candidate = &candidate;
+          best_scene_from_view = aligned.target_from_source;
+        }
+      };
+      const size_t first_round = std::min<size_t>(options.max_icp_hypotheses, candidates.size());
+      for (size_t i = 0; i < first_round; ++i) {
+        RETURN_IF_ERROR(check_budget());
+        try_candidate(candidates[i]);
+      }
+      // A second round for the leading model: its next views by overlap (in the first round
+      // most models had one try, and one view's coarse pose can be wrong: a mug's handle).
+      if (best.model >= 0) {
+        const int leader = best.model;
+        int extra = 0;
+        for (size_t i = first_round; i < candidates.size() && extra < options.leader_hypotheses; ++i) {
+          if (candidates[i].model != leader) continue;
+          RETURN_IF_ERROR(check_budget());
+          try_candidate(candidates[i]);
+          ++extra;
         }
       }
-      if (settled.score >= best.score - physical_slack) best = settled;
-    }
-    t.set_down_s += SecondsSince(stage);
-    if (best.model >= 0 && best.score >= options.min_score) return std::optional<ObjectHypothesis>(best);
-    return std::optional<ObjectHypothesis>();
+
+      // Objects on a table rest in stable poses: try the best hypothesis set down in the nearest
+      // ones (turned about its centroid so the pose's up meets the table normal), refined by
+      // planar ICP so that it stays in the pose it was set down in (a round body would otherwise
+      // roll off it under ICP).
+      // Turned about the table normal by half a turn as well: an elongated body lying on its side
+      // (a bottle) fits its near half either way round, and a mug's handle may be on either side.
+      stage = std::chrono::steady_clock::now();
+      if (best_candidate != nullptr && !models[best.model].stable_ups.empty()) {
+        const ModelView& matched = models[best.model].views->views[best_candidate->view];
+        const std::vector<Eigen::Vector3f> placed = Transformed(matched.points, best_scene_from_view);
+        Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+        for (const auto& p : placed) pivot += p.cast<double>();
+        pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
+        const Eigen::Vector3d normal = segmentation.plane.normal.cast<double>();
+        std::vector<std::pair<double, Eigen::Vector3d>> turns;
+        for (const Eigen::Vector3d& up : models[best.model].stable_ups) {
+          const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
+          const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
+          if (angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
+        }
+        std::sort(turns.begin(), turns.end(),
+                  [](const auto& a, const auto& b) { return a.first < b.first; });
+        if (turns.size() > 3) turns.resize(3);
+        std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
+        for (size_t i = 0; i < turns.size(); ++i) {
+          Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+          turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
+          turn.translation() = pivot - turn.linear() * pivot;
+          starts.push_back(turn * best.camera_from_object);
+          if (i == 0) {  // the nearest pose also the other way round
+            Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
+            half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
+            half.translation() = pivot - half.linear() * pivot;
+            starts.push_back(half * starts.back());
+          }
+        }
+        const double physical_slack = 0.03;
+        IcpOptions planar = icp;
+        planar.max_distance_m = 0.01f;
+        planar.plane_normal = segmentation.plane.normal;
+        ObjectHypothesis settled = best;
+        settled.score = -1;
+        for (const Eigen::Isometry3d& start : starts) {
+          RETURN_IF_ERROR(check_budget());
+          // ICP from the surface the camera would see in this pose, not the matched view's.
+          const ModelView& view =
+              models[best.model].views->views[NearestView(directions[best.model], start)];
+          const IcpResult aligned =
+              AlignIcp(Subsample(view.points, options.icp_points), scene_index,
+                       (start * view.camera_from_model.inverse()).cast<float>(), planar);
+          if (!aligned.converged) continue;
+          const Eigen::Isometry3d camera_from_object =
+              aligned.target_from_source.cast<double>() * view.camera_from_model;
+          const Verification v = verify(best.model, scene_index, view, aligned.target_from_source);
+          if (v.score > settled.score) {
+            settled.score = v.score;
+            settled.rmse_m = v.rmse_m;
+            settled.model_support = v.precision;
+            settled.cluster_explained = v.recall;
+            settled.camera_from_object = camera_from_object;
+          }
+        }
+        if (settled.score >= best.score - physical_slack) best = settled;
+      }
+      t.set_down_s += SecondsSince(stage);
+      if (best.model >= 0) return std::optional<ObjectHypothesis>(best);
+      return std::optional<ObjectHypothesis>();
+    };
+
+    RoundResult found(count, std::optional<ObjectHypothesis>());
+    RunInParallel(count, threads, [&](size_t c, int thread) { found[c] = recognise(c, per_thread[thread]); });
+    return found;
   };
 
-  std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>> found(count, std::optional<ObjectHypothesis>());
-  RunInParallel(count, threads, [&](size_t c, int thread) { found[c] = recognise(c, per_thread[thread]); });
+  // Touching objects make one cluster, which the first object found explains only in part.
+  // When the frame supports that object well, the cluster's points it does not explain are
+  // clustered again and each part big enough is recognised in the next round; the first
+  // object is then judged on what is left of the cluster for it.
+  // Only objects that stand on the table are split off a cluster or out of one: otherwise a
+  // small model tiles a large unknown object (mugs along a box), and pieces of furniture
+  // far beyond the table are explained part by part.
+  std::vector<std::vector<Eigen::Vector3f>> model_samples(models.size());  // model frame, lazily
+  auto rests_on_table = [&](const ObjectHypothesis& h) {
+    std::vector<Eigen::Vector3f>& sample = model_samples[h.model];
+    if (sample.empty()) {
+      const std::vector<ModelView>& views = models[h.model].views->views;
+      const size_t step = std::max<size_t>(1, views.size() / 12);
+      for (size_t v = 0; v < views.size(); v += step) {
+        const std::vector<Eigen::Vector3f> points = Transformed(
+            Subsample(views[v].points, 60), views[v].camera_from_model.inverse().cast<float>());
+        sample.insert(sample.end(), points.begin(), points.end());
+      }
+    }
+    float lowest = std::numeric_limits<float>::max();
+    const Eigen::Isometry3f camera_from_object = h.camera_from_object.cast<float>();
+    for (const Eigen::Vector3f& p : sample) {
+      lowest = std::min(lowest, segmentation.plane.SignedDistance(camera_from_object * p));
+    }
+    return std::abs(lowest) <= options.split_resting_m;
+  };
+  std::vector<ObjectHypothesis> out;
+  std::vector<std::vector<int>> pending = segmentation.clusters;
+  std::vector<int> parent(pending.size());
+  for (size_t c = 0; c < parent.size(); ++c) parent[c] = static_cast<int>(c);
+  for (int round = 0; !pending.empty(); ++round) {
+    RoundResult found = run_round(pending);
+    std::vector<std::vector<int>> next;
+    std::vector<int> next_parent;
+    for (size_t c = 0; c < pending.size(); ++c) {
+      if (!found[c].ok()) return found[c].status();
+      if (!found[c]->has_value()) continue;
+      ObjectHypothesis h = **found[c];
+      h.cluster = parent[c];
+      h.cluster_pixels = static_cast<int>(pending[c].size());
+      if (h.model_support < options.min_model_support) continue;
+      if (round > 0 && !rests_on_table(h)) continue;
+      if (h.cluster_explained < options.split_below_explained && round < options.max_split_rounds &&
+          rests_on_table(h)) {
+        const ModelViews& views = *models[h.model].views;
+        const NearestPoints surface(VisibleSurface(views, directions[h.model], h.camera_from_object));
+        const float limit = static_cast<float>(1.5 * options.inlier_distance_m);
+        std::vector<int> unexplained;
+        for (const int pixel : pending[c]) {
+          if (surface.Nearest(cloud.points[pixel], limit * limit, nullptr) < 0) unexplained.push_back(pixel);
+        }
+        std::vector<std::vector<int>> parts =
+            ClusterPixels(cloud, unexplained, static_cast<float>(options.split_tolerance_m),
+                          options.split_min_pixels);
+        size_t claimed = 0;
+        for (std::vector<int>& part : parts) {
+          claimed += part.size();
+          next.push_back(std::move(part));
+          next_parent.push_back(parent[c]);
+        }
+        if (claimed > 0) {
+          const size_t own = pending[c].size() - claimed;
+          h.cluster_pixels = static_cast<int>(own);
+          h.cluster_explained = static_cast<double>(own - (unexplained.size() - claimed)) / own;
+          h.score = 2 * h.model_support * h.cluster_explained / (h.model_support + h.cluster_explained);
+        }
+      }
+      if (h.score >= options.min_score && h.cluster_explained >= options.min_cluster_explained) {
+        out.push_back(h);
+      }
+    }
+    pending = std::move(next);
+    parent = std::move(next_parent);
+  }
   if (timings != nullptr) {
     for (const RecognitionTimings& t : per_thread) {
       timings->describe_s += t.describe_s;
@@ -936,11 +1020,6 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       timings->set_down_s += t.set_down_s;
       timings->hypotheses += t.hypotheses;
     }
-  }
-  std::vector<ObjectHypothesis> out;
-  for (auto& f : found) {
-    if (!f.ok()) return f.status();
-    if (f->has_value()) out.push_back(**f);
   }
   std::sort(out.begin(), out.end(),
             [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });

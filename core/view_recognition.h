@@ -99,6 +99,21 @@ struct RecognitionOptions {
   int icp_points = 200;  // view points ICP uses (all are used for verification)
   double inlier_distance_m = 0.008;
   double min_score = 0.45;  // below this a cluster stays unrecognised
+  // And both halves of the score must hold on their own: an object that is not in the
+  // database gets some model fitted to it, which either the frame contradicts (a bottle where
+  // the table shows through: low support) or which covers only part of it (a bottle on a
+  // box: little of the cluster explained). On synthetic frames every correct answer clears
+  // both; on the real PoseCNN frames 6 of 7 wrong answers in frame 1 do not.
+  double min_model_support = 0.75;
+  double min_cluster_explained = 0.6;
+  // A well supported object explaining less of its cluster than this is split off it: the
+  // rest, clustered again (as the segmentation does: tolerance, minimum pixels), is
+  // recognised in a further round, at most this many.
+  double split_below_explained = 0.8;
+  int max_split_rounds = 2;
+  double split_tolerance_m = 0.015;
+  int split_min_pixels = 250;
+  double split_resting_m = 0.02;  // split and split-off objects reach down to the table this near
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED
@@ -110,6 +125,11 @@ struct ObjectHypothesis {
   int cluster = -1;              // index into the segmentation's clusters
   double score = 0;              // verification: see core/frame_verification.h
   double rmse_m = 0;
+  double model_support = 0;      // verification's precision: the model's surface the frame confirms
+  double cluster_explained = 0;  // verification's recall: the cluster's points the model explains
+  // Pixels of the cluster that are this object's: all of them, or what is left when other
+  // objects were split off it (see RecognitionOptions::split_below_explained).
+  int cluster_pixels = 0;
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
 };
 

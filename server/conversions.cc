@@ -269,6 +269,8 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_model_id(o.model_id);
     out->set_score(o.hypothesis.score);
     out->set_rmse_m(o.hypothesis.rmse_m);
+    out->set_model_support(o.hypothesis.model_support);
+    out->set_cluster_explained(o.hypothesis.cluster_explained);
     out->set_cluster_points(o.cluster_points);
     SetTransform(o.hypothesis.camera_from_object.matrix(), out->mutable_camera_from_object());
     out->set_has_stable_pose(o.stable_pose.has_value());

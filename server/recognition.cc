@@ -149,7 +149,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     object.model_id = record->id;
     object.model = record->name;
     object.hypothesis = h;
-    object.cluster_points = static_cast<int>(segmentation->clusters[h.cluster].size());
+    object.cluster_points = h.cluster_pixels;
     std::vector<Eigen::Vector3d> ups;
     for (const auto& pose : record->stable_poses) ups.push_back(pose.up);
     object.stable_pose = MatchStablePose(h.camera_from_object, segmentation->plane.normal, ups);

@@ -24,6 +24,12 @@ struct PlacedModel {
   double x, y, yaw;
 };
 
+// Models: 0 box, 1 mug, 2 bottle. The box on its most probable face, the mug upright (pose
+// 2; its pose 0 lies on the handle side, where the roll about its axis is not recovered: see
+// the README), the bottle in its most probable pose.
+const std::vector<PlacedModel> kBoxMugBottle = {
+    {0, 0, -0.2, 0.05, 0.4}, {1, 2, 0.0, 0.1, 1.0}, {2, 0, 0.22, 0.0, -0.3}};
+
 struct Scene {
   OrganizedCloud cloud;
   Eigen::Isometry3d camera_from_world;
@@ -104,6 +110,16 @@ class ViewRecognitionTest : public ::testing::Test {
       views_.push_back(*views);
     }
   }
+  // The given models' views and stable poses' ups, for RecognizeClusters.
+  static std::vector<RecognitionModel> RecognitionModels(const std::vector<int>& which) {
+    std::vector<RecognitionModel> models;
+    for (const int m : which) {
+      RecognitionModel model{&views_[m], {}};
+      for (const auto& sp : analyses_[m].stable.poses) model.stable_ups.push_back(sp.up);
+      models.push_back(model);
+    }
+    return models;
+  }
   static std::vector<std::string> names_;
   static std::vector<TriangleMesh> meshes_;
   static std::vector<ModelAnalysis> analyses_;
@@ -126,22 +142,13 @@ TEST_F(ViewRecognitionTest, ViewsCoverTheSphere) {
 }
 
 TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
-  // Models: 0 box, 1 mug, 2 bottle. The box on its most probable face, the mug upright (pose
-  // 2; its pose 0 lies on the handle side, where the roll about its axis is not recovered:
-  // see the README), the bottle in its most probable pose.
   ASSERT_EQ(names_, (std::vector<std::string>{"box", "mug", "bottle"}));
-  const std::vector<PlacedModel> placed = {{0, 0, -0.2, 0.05, 0.4}, {1, 2, 0.0, 0.1, 1.0},
-                                           {2, 0, 0.22, 0.0, -0.3}};
+  const std::vector<PlacedModel>& placed = kBoxMugBottle;
   const Scene scene = Render(meshes_, analyses_, placed);
   auto seg = SegmentScene(scene.cloud);
   ASSERT_TRUE(seg.ok()) << seg.status();
   ASSERT_EQ(seg->clusters.size(), 3u);
-  std::vector<RecognitionModel> models;
-  for (size_t m = 0; m < views_.size(); ++m) {
-    RecognitionModel model{&views_[m], {}};
-    for (const auto& sp : analyses_[m].stable.poses) model.stable_ups.push_back(sp.up);
-    models.push_back(model);
-  }
+  const std::vector<RecognitionModel> models = RecognitionModels({0, 1, 2});
   for (ViewDescriptor d : {ViewDescriptor::kCvfh, ViewDescriptor::kVfh}) {
     RecognitionOptions options;
     options.descriptor = d;
@@ -190,6 +197,72 @@ TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
       EXPECT_NEAR(found_pose.com_height_m, true_pose.com_height_m, 1e-6) << names_[p.model];
     }
   }
+}
+
+TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
+  // kBoxMugBottle, only the bottle registered: the box and the mug get a bottle
+  // fitted, which either the frame contradicts or which explains too little of them (and a
+  // bottle fitted to a part of the box hovers above the table: it is not split off).
+  const std::vector<PlacedModel>& placed = kBoxMugBottle;
+  const Scene scene = Render(meshes_, analyses_, placed);
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 3u);
+  auto found = RecognizeClusters(scene.cloud, *seg, RecognitionModels({2}), RecognitionOptions());
+  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_EQ(found->size(), 1u);
+  const ObjectHypothesis& h = (*found)[0];
+  EXPECT_LT((h.camera_from_object.translation() - scene.camera_from_object[2].translation()).norm(), 0.03);
+  // The score is the F-score of its two halves, both reported.
+  EXPECT_NEAR(h.score, 2 * h.model_support * h.cluster_explained / (h.model_support + h.cluster_explained), 1e-9);
+  EXPECT_GE(h.model_support, RecognitionOptions().min_model_support);
+  EXPECT_GE(h.cluster_explained, RecognitionOptions().min_cluster_explained);
+}
+
+TEST_F(ViewRecognitionTest, TouchingObjectsAreSplitOutOfOneCluster) {
+  // The bottle standing 3 mm from the box's side: one cluster. The first object found in it
+  // explains only its own part; the rest is recognised in a second round.
+  auto extent_x = [&](int model, int pose) {
+    double low = 1e9, high = -1e9;
+    for (const Eigen::Vector3d& v : meshes_[model].vertices) {
+      const double x = (analyses_[model].stable.poses[pose].table_from_model * v).x();
+      low = std::min(low, x);
+      high = std::max(high, x);
+    }
+    return std::make_pair(low, high);
+  };
+  const double box_x = -0.1;
+  const double bottle_x = box_x + extent_x(0, 0).second - extent_x(2, 0).first + 0.003;
+  const std::vector<PlacedModel> placed = {{0, 0, box_x, 0.05, 0}, {2, 0, bottle_x, 0.05, 0}};
+  const Scene scene = Render(meshes_, analyses_, placed);
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 1u);
+  const std::vector<RecognitionModel> models = RecognitionModels({0, 1, 2});
+  RecognitionOptions unsplit;
+  unsplit.max_split_rounds = 0;
+  auto one = RecognizeClusters(scene.cloud, *seg, models, unsplit);
+  ASSERT_TRUE(one.ok()) << one.status();
+  EXPECT_LE(one->size(), 1u);
+
+  auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions());
+  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_EQ(found->size(), 2u);
+  std::vector<bool> seen(placed.size(), false);
+  int pixels = 0;
+  for (const ObjectHypothesis& h : *found) {
+    EXPECT_EQ(h.cluster, 0);
+    pixels += h.cluster_pixels;
+    for (size_t i = 0; i < placed.size(); ++i) {
+      if (h.model == placed[i].model &&
+          (h.camera_from_object.translation() - scene.camera_from_object[i].translation()).norm() < 0.03) {
+        seen[i] = true;
+      }
+    }
+  }
+  EXPECT_TRUE(seen[0]) << "box";
+  EXPECT_TRUE(seen[1]) << "bottle";
+  EXPECT_LE(pixels, static_cast<int>(seg->clusters[0].size()));
 }
 
 TEST_F(ViewRecognitionTest, ViewsSurviveSerialisationExactly) {
