@@ -108,9 +108,11 @@ struct RecognitionOptions {
   double min_cluster_explained = 0.6;
   // A well supported object explaining less of its cluster than this is split off it: the
   // rest, clustered again (as the segmentation does: tolerance, minimum pixels), is
-  // recognised in a further round, at most this many.
+  // recognised in a further round, at most max_split_rounds. Off by default: it finds
+  // touching objects (PoseCNN frame 2), but a small model standing on the table can still
+  // tile a large unknown object (a mug on a box when only ball and mug are asked for).
   double split_below_explained = 0.8;
-  int max_split_rounds = 2;
+  int max_split_rounds = 0;
   double split_tolerance_m = 0.015;
   int split_min_pixels = 250;
   double split_resting_m = 0.02;  // split and split-off objects reach down to the table this near

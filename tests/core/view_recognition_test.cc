@@ -245,7 +245,9 @@ TEST_F(ViewRecognitionTest, TouchingObjectsAreSplitOutOfOneCluster) {
   ASSERT_TRUE(one.ok()) << one.status();
   EXPECT_LE(one->size(), 1u);
 
-  auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions());
+  RecognitionOptions split;
+  split.max_split_rounds = 2;
+  auto found = RecognizeClusters(scene.cloud, *seg, models, split);
   ASSERT_TRUE(found.ok()) << found.status();
   ASSERT_EQ(found->size(), 2u);
   std::vector<bool> seen(placed.size(), false);
