@@ -93,7 +93,7 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
   }
   v.recall = static_cast<double>(explained) / asked;
   v.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
-  v.score = v.precision + v.recall > 0 ? 2 * v.precision * v.recall / (v.precision + v.recall) : 0;
+  v.score = FScore(v.precision, v.recall);
   return v;
 }
 

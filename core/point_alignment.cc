@@ -217,7 +217,7 @@ Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen
   v.rmse_m = scene_in > 0 ? std::sqrt(sum / scene_in) : std::numeric_limits<double>::infinity();
   const double precision = static_cast<double>(model_in) / model.size();
   const double recall = static_cast<double>(scene_in) / scene.points().size();
-  v.score = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
+  v.score = FScore(precision, recall);
   v.precision = precision;
   v.recall = recall;
   return v;

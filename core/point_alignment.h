@@ -59,6 +59,11 @@ struct Verification {
   double recall = 0;     // share of the scene's points the model explains
 };
 
+// The F-score (harmonic mean) of a precision and a recall; 0 when both are.
+inline double FScore(double precision, double recall) {
+  return precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
+}
+
 // `model` points already in the scene frame.
 Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen::Vector3f>& model,
                              double inlier_m);

@@ -283,6 +283,14 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& target, const Eigen::Vector3d& d
   return camera_from_model;
 }
 
+// A hypothesis's score and its halves from its verification.
+void TakeVerification(const Verification& v, ObjectHypothesis& h) {
+  h.score = v.score;
+  h.rmse_m = v.rmse_m;
+  h.model_support = v.precision;
+  h.cluster_explained = v.recall;
+}
+
 // Runs work(i, thread) for i in [0, count) on up to `threads` threads (this one included).
 void RunInParallel(size_t count, int threads, const std::function<void(size_t, int)>& work) {
   const int used = std::max(1, std::min<int>(threads, static_cast<int>(count)));
@@ -834,10 +842,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         const Verification v = verify(candidate.model, scene_index, view, aligned.target_from_source);
         t.verify_s += SecondsSince(stage);
         if (v.score > best.score) {
-          best.score = v.score;
-          best.rmse_m = v.rmse_m;
-          best.model_support = v.precision;
-          best.cluster_explained = v.recall;
+          TakeVerification(v, best);
           best.model = candidate.model;
           best.cluster = static_cast<int>(c);
           best.camera_from_object = camera_from_object;
@@ -918,10 +923,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
               aligned.target_from_source.cast<double>() * view.camera_from_model;
           const Verification v = verify(best.model, scene_index, view, aligned.target_from_source);
           if (v.score > settled.score) {
-            settled.score = v.score;
-            settled.rmse_m = v.rmse_m;
-            settled.model_support = v.precision;
-            settled.cluster_explained = v.recall;
+            TakeVerification(v, settled);
             settled.camera_from_object = camera_from_object;
           }
         }
@@ -978,9 +980,11 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       h.cluster = parent[c];
       h.cluster_pixels = static_cast<int>(pending[c].size());
       if (h.model_support < options.min_model_support) continue;
-      if (round > 0 && !rests_on_table(h)) continue;
-      if (h.cluster_explained < options.split_below_explained && round < options.max_split_rounds &&
-          rests_on_table(h)) {
+      const bool wants_split =
+          h.cluster_explained < options.split_below_explained && round < options.max_split_rounds;
+      const bool on_table = (round > 0 || wants_split) && rests_on_table(h);
+      if (round > 0 && !on_table) continue;
+      if (wants_split && on_table) {
         const ModelViews& views = *models[h.model].views;
         const NearestPoints surface(VisibleSurface(views, directions[h.model], h.camera_from_object));
         const float limit = static_cast<float>(1.5 * options.inlier_distance_m);
@@ -1001,7 +1005,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
           const size_t own = pending[c].size() - claimed;
           h.cluster_pixels = static_cast<int>(own);
           h.cluster_explained = static_cast<double>(own - (unexplained.size() - claimed)) / own;
-          h.score = 2 * h.model_support * h.cluster_explained / (h.model_support + h.cluster_explained);
+          h.score = FScore(h.model_support, h.cluster_explained);
         }
       }
       if (h.score >= options.min_score && h.cluster_explained >= options.min_cluster_explained) {
