@@ -23,6 +23,7 @@ endif()
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
 
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(absl CONFIG REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)

@@ -7,6 +7,8 @@
 #include <limits>
 #include <thread>
 
+#include <omp.h>
+
 #include <Eigen/Eigenvalues>
 #include <pcl/common/centroid.h>
 #include <pcl/features/crh.h>
@@ -296,6 +298,9 @@ void RunInParallel(size_t count, int threads, const std::function<void(size_t, i
   const int used = std::max(1, std::min<int>(threads, static_cast<int>(count)));
   std::atomic<size_t> next{0};
   auto run = [&](int thread) {
+    // PCL's FFT in the roll histogram opens an OpenMP team for each 90-bin histogram; these
+    // threads already fill the cores, and the team's idle members spin (10% of a frame).
+    omp_set_num_threads(1);
     for (size_t i = next++; i < count; i = next++) work(i, thread);
   };
   std::vector<std::thread> workers;
