@@ -49,15 +49,14 @@ namespace fs = std::filesystem;
 using afford::client::AffordanceClient;
 using namespace afford::ctl;  // NOLINT: the command helpers
 
+json PlaneJson(const pb::Plane& plane) {
+  return {{"normal", Vec(plane.normal())}, {"offset_m", plane.offset_m()}};
+}
+
 json RecognitionJson(const pb::RecognizeResponse& r) {
   json j;
   j["frame_id"] = r.frame_id();
-  if (r.has_support_plane()) {
-    j["support_plane"] = {{"normal", Vec(r.support_plane().normal())},
-                          {"offset_m", r.support_plane().offset_m()}};
-  } else {
-    j["support_plane"] = nullptr;
-  }
+  j["support_plane"] = r.has_support_plane() ? PlaneJson(r.support_plane()) : json();
   j["clusters"] = r.clusters();
   j["classifier_version"] = r.classifier_version();
   j["models_without_views"] = r.models_without_views();
@@ -85,6 +84,7 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                             {"model_support", o.model_support()},
                             {"cluster_explained", o.cluster_explained()},
                             {"cluster_points", o.cluster_points()},
+                            {"support_plane", PlaneJson(o.support_plane())},
                             {"camera_from_object", MatrixJson(o.camera_from_object())},
                             {"stable_pose", o.has_stable_pose() ? json(o.stable_pose()) : json()},
                             {"affordances", affordances}});

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include <Eigen/Eigenvalues>
@@ -66,6 +67,157 @@ int CountWithin(const std::vector<Eigen::Vector3f>& points, const TablePlane& pl
   return count;
 }
 
+
+// RANSAC: the plane through three of `sample` that most of it lies within `band` of, among
+// those `admissible` accepts. Each hypothesis is scored on a fixed subset of the sample (a
+// plane holding a share w of the points is told from one holding w - 5% by 2000 points), and
+// sampling stops once a better plane is unlikely: counting over every sample point for 300
+// hypotheses was two thirds of the segmentation time (PCL's SACSegmentation, 13 ms of 20).
+std::optional<TablePlane> SamplePlane(const std::vector<Eigen::Vector3f>& sample, float band,
+                                      int max_iterations, std::mt19937& rng,
+                                      const std::function<bool(const TablePlane&)>& admissible = {}) {
+  if (sample.size() < 3) return std::nullopt;
+  std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
+  std::vector<Eigen::Vector3f> scoring;
+  const size_t scoring_stride = std::max<size_t>(1, sample.size() / 2000);
+  for (size_t i = 0; i < sample.size(); i += scoring_stride) scoring.push_back(sample[i]);
+  TablePlane best;
+  int best_count = 0;
+  int needed = max_iterations;
+  for (int iteration = 0; iteration < needed; ++iteration) {
+    TablePlane candidate;
+    if (!PlaneThrough(sample[pick(rng)], sample[pick(rng)], sample[pick(rng)], &candidate)) {
+      continue;
+    }
+    if (admissible && !admissible(candidate)) continue;
+    const int count = CountWithin(scoring, candidate, band);
+    if (count <= best_count) continue;
+    best_count = count;
+    best = candidate;
+    // Hypotheses for 99% confidence that three inliers were drawn at least once.
+    const double share = static_cast<double>(count) / scoring.size();
+    const double all_three = share * share * share;
+    if (all_three > 1e-9) {
+      const double enough = all_three >= 1 ? 1 : std::log(0.01) / std::log(1 - all_three);
+      needed = std::min(max_iterations, std::max(iteration + 1, static_cast<int>(enough) + 1));
+    }
+  }
+  if (best_count == 0) return std::nullopt;
+  return best;
+}
+
+// Least squares on the points within `band` of `plane` (the plane itself when fewer than 3).
+TablePlane Refit(const TablePlane& plane, const std::vector<Eigen::Vector3f>& points, float band) {
+  PlaneMoments inliers;
+  for (const Eigen::Vector3f& p : points) {
+    if (std::isfinite(p.z()) && std::abs(plane.SignedDistance(p)) <= band) inliers.Add(p);
+  }
+  return inliers.count >= 3 ? inliers.Fit() : plane;
+}
+
+// A plane's outline: the convex hull of points on it, in coordinates along the plane.
+struct PlaneOutline {
+  Eigen::Vector3f u, v;
+  std::vector<cv::Point2f> hull;
+
+  PlaneOutline(const TablePlane& plane, const std::vector<Eigen::Vector3f>& on_plane)
+      : u(plane.normal.unitOrthogonal()), v(plane.normal.cross(u)) {
+    std::vector<cv::Point2f> flat;
+    flat.reserve(on_plane.size());
+    for (const Eigen::Vector3f& p : on_plane) flat.emplace_back(u.dot(p), v.dot(p));
+    if (!flat.empty()) cv::convexHull(flat, hull);
+  }
+  double Area() const { return hull.size() < 3 ? 0 : cv::contourArea(hull); }
+  // Whether p lies over the outline or within `margin` of it.
+  bool Covers(const Eigen::Vector3f& p, double margin) const {
+    return hull.size() >= 3 &&
+           cv::pointPolygonTest(hull, cv::Point2f(u.dot(p), v.dot(p)), true) >= -margin;
+  }
+};
+
+// Pixels whose points stand between min_height and max_height above the plane.
+std::vector<int> PixelsAbove(const OrganizedCloud& cloud, const std::vector<int>& pixels,
+                             const TablePlane& plane, const SegmentationOptions& options) {
+  std::vector<int> above;
+  for (const int i : pixels) {
+    const float h = plane.SignedDistance(cloud.points[i]);
+    if (h >= options.min_height_m && h <= options.max_height_m) above.push_back(i);
+  }
+  return above;
+}
+
+// A raised surface inside one cluster (furniture standing on the table or floor) and the
+// clusters of the objects standing on it.
+struct RaisedSupport {
+  TablePlane plane;
+  std::vector<int> surface;                // its pixels
+  std::vector<std::vector<int>> clusters;  // objects on it, largest first (maybe none)
+};
+
+// The largest surface within the tilt limit among `pixels`, if its outline is large enough.
+std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud, const std::vector<int>& pixels,
+                                               const TablePlane& table, const SegmentationOptions& options,
+                                               uint32_t seed) {
+  // Cheap test first: the pixels' footprint on the table must be large enough to hold it.
+  std::vector<Eigen::Vector3f> sample;
+  const size_t stride = std::max<size_t>(1, pixels.size() / 4000);
+  for (size_t n = 0; n < pixels.size(); n += stride) sample.push_back(cloud.points[pixels[n]]);
+  const double min_area = options.raised_support_min_area_m2;
+  if (PlaneOutline(table, sample).Area() < min_area) return std::nullopt;
+
+  const float band = static_cast<float>(options.plane_distance_m);
+  const float min_cos = static_cast<float>(std::cos(options.raised_support_max_tilt_deg * M_PI / 180));
+  std::mt19937 rng(seed);
+  const std::optional<TablePlane> found = SamplePlane(
+      sample, band, options.plane_iterations, rng,
+      [&](const TablePlane& p) { return std::abs(p.normal.dot(table.normal)) >= min_cos; });
+  if (!found) return std::nullopt;
+  TablePlane plane = Refit(*found, sample, band);
+  std::vector<int> in_band;
+  for (const int i : pixels) {
+    if (std::abs(plane.SignedDistance(cloud.points[i])) <= band) in_band.push_back(i);
+  }
+  // One connected surface: other furniture at the same height is not part of it.
+  std::vector<std::vector<int>> patches = ClusterPixels(
+      cloud, in_band, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points);
+  if (patches.empty()) return std::nullopt;
+  RaisedSupport raised;
+  raised.surface = std::move(patches[0]);
+  std::vector<Eigen::Vector3f> on_surface;
+  for (const int i : raised.surface) on_surface.push_back(cloud.points[i]);
+  raised.plane = Refit(plane, on_surface, band);
+  if (raised.plane.normal.dot(table.normal) < min_cos) return std::nullopt;
+  const PlaneOutline outline(raised.plane, on_surface);
+  if (outline.Area() < min_area) return std::nullopt;
+  raised.clusters = ClusterPixels(
+      cloud, PixelsAbove(cloud, pixels, raised.plane, options),
+      static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points,
+      [&](const Eigen::Vector3f& p) { return outline.Covers(p, options.outline_margin_m); });
+  return raised;
+}
+
+// Up to three raised surfaces in one cluster (a desk and the seats of the chairs it touches),
+// largest first, each found among the pixels the previous ones did not take; those with
+// objects on them.
+std::vector<RaisedSupport> FindRaisedSupports(const OrganizedCloud& cloud, const std::vector<int>& cluster,
+                                              const TablePlane& table, const SegmentationOptions& options,
+                                              uint32_t seed) {
+  std::vector<RaisedSupport> supports;
+  std::vector<int> rest = cluster;
+  for (uint32_t k = 0; k < 3; ++k) {
+    std::optional<RaisedSupport> raised = FindRaisedSurface(cloud, rest, table, options, seed + 7919 * k);
+    if (!raised) break;
+    std::vector<char> taken(cloud.points.size(), 0);
+    for (const int i : raised->surface) taken[i] = 1;
+    for (const std::vector<int>& objects : raised->clusters) {
+      for (const int i : objects) taken[i] = 1;
+    }
+    rest.erase(std::remove_if(rest.begin(), rest.end(), [&](int i) { return taken[i] != 0; }), rest.end());
+    if (!raised->clusters.empty()) supports.push_back(std::move(*raised));
+  }
+  return supports;
+}
+
 }  // namespace
 
 absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
@@ -85,51 +237,13 @@ absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
     return absl::FailedPreconditionError(
         absl::StrCat("only ", valid, " valid points: too few to find a supporting plane"));
   }
-  // RANSAC. Each hypothesis is scored on a fixed subset of the sample (a plane holding a
-  // share w of the points is told from one holding w - 5% by 2000 points), and sampling stops
-  // once a better plane is unlikely: counting over every sample point for 300 hypotheses was
-  // two thirds of the segmentation time (PCL's SACSegmentation, 13 ms of 20 per frame).
   std::mt19937 rng(options.seed);
-  std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
-  std::vector<Eigen::Vector3f> scoring;
-  const size_t scoring_stride = std::max<size_t>(1, sample.size() / 2000);
-  for (size_t i = 0; i < sample.size(); i += scoring_stride) scoring.push_back(sample[i]);
+  const std::optional<TablePlane> best =
+      SamplePlane(sample, static_cast<float>(options.plane_distance_m), options.plane_iterations, rng);
+  if (!best) return absl::FailedPreconditionError("no supporting plane found in the frame");
   const float band = static_cast<float>(options.plane_distance_m);
-  TablePlane best;
-  int best_count = -1;
-  int needed = options.plane_iterations;
-  for (int iteration = 0; iteration < needed; ++iteration) {
-    TablePlane candidate;
-    if (!PlaneThrough(sample[pick(rng)], sample[pick(rng)], sample[pick(rng)], &candidate)) {
-      continue;
-    }
-    const int count = CountWithin(scoring, candidate, band);
-    if (count <= best_count) continue;
-    best_count = count;
-    best = candidate;
-    // Hypotheses for 99% confidence that three inliers were drawn at least once.
-    const double share = static_cast<double>(count) / scoring.size();
-    const double all_three = share * share * share;
-    if (all_three > 1e-9) {
-      const double enough = all_three >= 1 ? 1 : std::log(0.01) / std::log(1 - all_three);
-      needed = std::min(options.plane_iterations, std::max(iteration + 1, static_cast<int>(enough) + 1));
-    }
-  }
-  if (best_count <= 0) return absl::FailedPreconditionError("no supporting plane found in the frame");
-  // Least-squares refits: on the sample's inliers, then twice on every inlier pixel.
-  PlaneMoments on_sample;
-  for (const Eigen::Vector3f& p : sample) {
-    if (std::abs(best.SignedDistance(p)) <= band) on_sample.Add(p);
-  }
-  TablePlane plane = on_sample.count >= 3 ? on_sample.Fit() : best;
-  for (int pass = 0; pass < 2; ++pass) {
-    PlaneMoments inliers;
-    for (const Eigen::Vector3f& p : cloud.points) {
-      if (std::isfinite(p.z()) && std::abs(plane.SignedDistance(p)) <= band) inliers.Add(p);
-    }
-    if (inliers.count < 3) break;
-    plane = inliers.Fit();
-  }
+  TablePlane plane = Refit(*best, sample, band);
+  for (int pass = 0; pass < 2; ++pass) plane = Refit(plane, cloud.points, band);
   if (plane.inliers < 0.05 * valid) {
     return absl::FailedPreconditionError(absl::StrCat(
         "the largest plane holds ", plane.inliers, " of ", valid,
@@ -213,13 +327,11 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   out.plane = plane;
   const int step = std::max(1, options.plane_sample_step_px);
 
-  // The table's outline: convex hull of its inliers in plane coordinates (on every 6th pixel
-  // in x and y: the hull of every inlier pixel is the same up to a few pixels, well inside the
-  // outline margin), and the points above the table.
-  const Eigen::Vector3f u = plane.normal.unitOrthogonal();
-  const Eigen::Vector3f v = plane.normal.cross(u);
+  // The table's outline (from every 6th pixel in x and y: the hull of every inlier pixel is the
+  // same up to a few pixels, well inside the outline margin), and the points above the table,
+  // in one pass.
   const int hull_step = 2 * step;
-  std::vector<cv::Point2f> table_2d;
+  std::vector<Eigen::Vector3f> table_points;
   std::vector<int> above_pixels;
   for (size_t i = 0; i < pixels; ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
@@ -231,20 +343,50 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     if (std::abs(h) > options.plane_distance_m) continue;
     out.labels[i] = 0;
     const int x = static_cast<int>(i % cloud.width_px), y = static_cast<int>(i / cloud.width_px);
-    if (x % hull_step == 0 && y % hull_step == 0) table_2d.emplace_back(u.dot(p), v.dot(p));
+    if (x % hull_step == 0 && y % hull_step == 0) table_points.push_back(p);
   }
-  std::vector<cv::Point2f> outline;
-  cv::convexHull(table_2d, outline);
+  const PlaneOutline outline(plane, table_points);
 
-  // Voxels outside the table's outline (beyond the margin) are not on the table.
-  out.clusters = ClusterPixels(
-      cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points,
-      [&](const Eigen::Vector3f& p) {
-        return cv::pointPolygonTest(outline, cv::Point2f(u.dot(p), v.dot(p)), true) >=
-               -options.outline_margin_m;
-      });
-  for (size_t c = 0; c < out.clusters.size(); ++c) {
-    for (const int i : out.clusters[c]) out.labels[i] = static_cast<int>(c) + 1;
+  // Raised surfaces first, in clusters of the points well above the table whether inside its
+  // outline or not (seen from above, a desk reaches past the floor the camera sees round it).
+  // Such a cluster, furniture, gives way to the objects standing on its surfaces.
+  std::vector<std::pair<std::vector<int>, TablePlane>> clusters;
+  std::vector<char> furniture(pixels, 0);
+  {
+    std::vector<int> high_pixels;
+    for (const int i : above_pixels) {
+      if (plane.SignedDistance(cloud.points[i]) >= options.raised_support_min_height_m) high_pixels.push_back(i);
+    }
+    const std::vector<std::vector<int>> high = ClusterPixels(
+        cloud, high_pixels, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points);
+    for (size_t c = 0; c < high.size(); ++c) {
+      std::vector<RaisedSupport> raised = FindRaisedSupports(
+          cloud, high[c], plane, options, options.seed + 1 + static_cast<uint32_t>(c));
+      if (raised.empty()) continue;
+      for (const int i : high[c]) furniture[i] = 1;
+      for (RaisedSupport& support : raised) {
+        ++out.raised_supports;
+        for (const int i : support.surface) out.labels[i] = 0;
+        for (std::vector<int>& objects : support.clusters) clusters.emplace_back(std::move(objects), support.plane);
+      }
+    }
+  }
+  above_pixels.erase(std::remove_if(above_pixels.begin(), above_pixels.end(),
+                                    [&](int i) { return furniture[i] != 0; }),
+                     above_pixels.end());
+
+  // Then the objects on the table: voxels outside its outline (beyond the margin) are not on it.
+  for (std::vector<int>& objects : ClusterPixels(
+           cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points,
+           [&](const Eigen::Vector3f& p) { return outline.Covers(p, options.outline_margin_m); })) {
+    clusters.emplace_back(std::move(objects), plane);
+  }
+  std::stable_sort(clusters.begin(), clusters.end(),
+                   [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    for (const int i : clusters[c].first) out.labels[i] = static_cast<int>(c) + 1;
+    out.clusters.push_back(std::move(clusters[c].first));
+    out.cluster_supports.push_back(clusters[c].second);
   }
   return out;
 }

@@ -22,6 +22,12 @@ struct SegmentationOptions {
   double cluster_tolerance_m = 0.015;  // objects closer than this stay one cluster
   int min_cluster_points = 250;
   double outline_margin_m = 0.02;    // how far past the table's outline an object may reach
+  // A raised surface (a chair's desk, a shelf) inside a cluster: a plane within this tilt of the
+  // table's, whose outline covers at least this area (more than any table-top object's face)
+  // and which has objects of its own on it.
+  double raised_support_min_area_m2 = 0.06;
+  double raised_support_min_height_m = 0.1;  // above the table
+  double raised_support_max_tilt_deg = 15;
   uint32_t seed = 1;                 // RANSAC's sampling
 };
 
@@ -33,10 +39,18 @@ struct TablePlane {
 };
 
 struct SceneSegmentation {
-  TablePlane plane;
-  // Per pixel: -1 no depth or unassigned, 0 table, k + 1 cluster k.
+  TablePlane plane;  // the dominant plane
+  // Per pixel: -1 no depth or unassigned, 0 a supporting surface, k + 1 cluster k.
   std::vector<int> labels;
   std::vector<std::vector<int>> clusters;  // pixel indices, largest cluster first
+  // The surface each cluster stands on: `plane`, or a raised one found inside furniture
+  // standing on it. Clusters past the end of this list stand on `plane`.
+  std::vector<TablePlane> cluster_supports;
+  int raised_supports = 0;  // how many raised surfaces carry clusters
+
+  const TablePlane& SupportOf(size_t cluster) const {
+    return cluster < cluster_supports.size() ? cluster_supports[cluster] : plane;
+  }
 };
 
 // The dominant plane: RANSAC on a pixel subsample, refitted by least squares on every
@@ -51,6 +65,9 @@ std::vector<std::vector<int>> ClusterPixels(const OrganizedCloud& cloud, const s
                                             float tolerance_m, int min_pixels,
                                             const std::function<bool(const Eigen::Vector3f&)>& keep = {});
 
+// The table, the clusters above it inside its outline, and the clusters standing on raised
+// surfaces found inside large clusters (one level: the floor is often the dominant plane, and
+// the objects stand on a desk above it).
 // FAILED_PRECONDITION when no plane with at least 5% of the valid points is found.
 absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
                                                const SegmentationOptions& options = {});

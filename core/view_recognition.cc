@@ -708,7 +708,9 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   std::vector<RecognitionTimings> per_thread(threads);
   // One round over some clusters of pixels: each one's best hypothesis, whatever its score.
   using RoundResult = std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>>;
-  auto run_round = [&](const std::vector<std::vector<int>>& clusters) -> RoundResult {
+  // `owners[c]`: the segmentation's cluster that clusters[c] is (part of).
+  auto run_round = [&](const std::vector<std::vector<int>>& clusters,
+                       const std::vector<int>& owners) -> RoundResult {
     const size_t count = clusters.size();
     struct DescribedCluster {
       Cloud::Ptr scene;
@@ -761,6 +763,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       if (mine.empty()) return std::optional<ObjectHypothesis>();
       const Cloud::Ptr& scene = d.scene;
       const NearestPoints& scene_index = *d.index;
+      const TablePlane& support = segmentation.SupportOf(owners[c]);
       auto stage = std::chrono::steady_clock::now();
       std::vector<Candidate> candidates;
       const float overlap_sq = 0.015f * 0.015f;
@@ -886,7 +889,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
         for (const auto& p : placed) pivot += p.cast<double>();
         pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
-        const Eigen::Vector3d normal = segmentation.plane.normal.cast<double>();
+        const Eigen::Vector3d normal = support.normal.cast<double>();
         std::vector<std::pair<double, Eigen::Vector3d>> turns;
         for (const Eigen::Vector3d& up : models[best.model].stable_ups) {
           const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
@@ -912,7 +915,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         const double physical_slack = 0.03;
         IcpOptions planar = icp;
         planar.max_distance_m = 0.01f;
-        planar.plane_normal = segmentation.plane.normal;
+        planar.plane_normal = support.normal;
         ObjectHypothesis settled = best;
         settled.score = -1;
         for (const Eigen::Isometry3d& start : starts) {
@@ -963,10 +966,11 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         sample.insert(sample.end(), points.begin(), points.end());
       }
     }
+    const TablePlane& support = segmentation.SupportOf(h.cluster);
     float lowest = std::numeric_limits<float>::max();
     const Eigen::Isometry3f camera_from_object = h.camera_from_object.cast<float>();
     for (const Eigen::Vector3f& p : sample) {
-      lowest = std::min(lowest, segmentation.plane.SignedDistance(camera_from_object * p));
+      lowest = std::min(lowest, support.SignedDistance(camera_from_object * p));
     }
     return std::abs(lowest) <= options.split_resting_m;
   };
@@ -975,7 +979,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   std::vector<int> parent(pending.size());
   for (size_t c = 0; c < parent.size(); ++c) parent[c] = static_cast<int>(c);
   for (int round = 0; !pending.empty(); ++round) {
-    RoundResult found = run_round(pending);
+    RoundResult found = run_round(pending, parent);
     std::vector<std::vector<int>> next;
     std::vector<int> next_parent;
     for (size_t c = 0; c < pending.size(); ++c) {

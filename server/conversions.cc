@@ -59,6 +59,11 @@ void SetAffordanceValue(Affordance affordance, const ResolvedAffordance& value,
   if (value.predicted_confidence) out->set_predicted_confidence(*value.predicted_confidence);
 }
 
+void SetPlane(const TablePlane& plane, affordance::v1::Plane* out) {
+  SetVec3(plane.normal.cast<double>(), out->mutable_normal());
+  out->set_offset_m(plane.offset_m);
+}
+
 }  // namespace
 
 absl::StatusOr<PartLabelSource> FromProto(const affordance::v1::PartLabelImport& import) {
@@ -256,10 +261,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
 }
 
 void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* response) {
-  if (result.plane) {
-    SetVec3(result.plane->normal.cast<double>(), response->mutable_support_plane()->mutable_normal());
-    response->mutable_support_plane()->set_offset_m(result.plane->offset_m);
-  }
+  if (result.plane) SetPlane(*result.plane, response->mutable_support_plane());
   response->set_clusters(result.clusters);
   response->set_classifier_version(result.classifier_version);
   for (const std::string& name : result.models_without_views) response->add_models_without_views(name);
@@ -272,6 +274,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_model_support(o.hypothesis.model_support);
     out->set_cluster_explained(o.hypothesis.cluster_explained);
     out->set_cluster_points(o.cluster_points);
+    SetPlane(o.support, out->mutable_support_plane());
     SetTransform(o.hypothesis.camera_from_object.matrix(), out->mutable_camera_from_object());
     out->set_has_stable_pose(o.stable_pose.has_value());
     out->set_stable_pose(o.stable_pose.value_or(-1));

@@ -136,7 +136,6 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   result.timings.recognize_ms = MsSince(stage);
 
   stage = std::chrono::steady_clock::now();
-  const Eigen::Vector3d normal = segmentation->plane.normal.cast<double>();
   for (const ObjectHypothesis& h : hypotheses) {
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {
       break;
@@ -150,11 +149,12 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     object.model = record->name;
     object.hypothesis = h;
     object.cluster_points = h.cluster_pixels;
+    object.support = segmentation->SupportOf(h.cluster);
     std::vector<Eigen::Vector3d> ups;
     for (const auto& pose : record->stable_poses) ups.push_back(pose.up);
-    object.stable_pose = MatchStablePose(h.camera_from_object, segmentation->plane.normal, ups);
-    object.affordances =
-        AffordancesInPose(*record, h.camera_from_object.linear(), normal, object.stable_pose);
+    object.stable_pose = MatchStablePose(h.camera_from_object, object.support.normal, ups);
+    object.affordances = AffordancesInPose(*record, h.camera_from_object.linear(),
+                                           object.support.normal.cast<double>(), object.stable_pose);
     if (record->prediction) result.classifier_version = record->prediction->classifier_version;
     result.objects.push_back(std::move(object));
   }

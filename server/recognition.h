@@ -49,6 +49,7 @@ struct RecognizedModelObject {
   std::string model;
   ObjectHypothesis hypothesis;
   int cluster_points = 0;
+  TablePlane support;  // the surface it stands on (stable pose and affordances are judged on it)
   std::optional<int> stable_pose;
   std::vector<ObjectAffordanceResult> affordances;  // kAllAffordances order
 };

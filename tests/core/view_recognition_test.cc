@@ -50,15 +50,29 @@ Eigen::Isometry3d CameraLookingAtOrigin() {
   return camera_from_world;
 }
 
+// A table whose top is z = 0 in the world.
+std::vector<TriangleMesh> Table() { return {MakeBox({-0.6, -0.6, -0.03}, {0.6, 0.6, 0})}; }
+
+// A small desk whose top is z = 0, on a post standing on a floor 0.72 m below: the floor is
+// the dominant plane (as in PoseCNN frames 3 and 4, objects on a chair's writing desk).
+std::vector<TriangleMesh> DeskOnTheFloor() {
+  // (The floor ends before the camera: the rasteriser drops triangles reaching behind it.)
+  return {MakeBox({-2.5, -0.5, -0.75}, {2.5, 2.5, -0.72}), MakeBox({-0.05, -0.05, -0.72}, {0.05, 0.05, -0.03}),
+          MakeBox({-0.33, -0.15, -0.03}, {0.33, 0.25, 0})};
+}
+
+// The placed models set down at z = 0 in their stable poses among `surroundings` (world frame).
 Scene Render(const std::vector<TriangleMesh>& meshes, const std::vector<ModelAnalysis>& analyses,
-             const std::vector<PlacedModel>& placed) {
+             const std::vector<PlacedModel>& placed,
+             const std::vector<TriangleMesh>& surroundings = Table()) {
   Scene scene;
   scene.camera_from_world = CameraLookingAtOrigin();
   PinholeCamera camera;
   RenderBuffers buffers;
   buffers.Reset(camera.width_px, camera.height_px);
-  RasterizeMesh(MakeBox({-0.6, -0.6, -0.03}, {0.6, 0.6, 0}), scene.camera_from_world, camera, 0,
-                buffers);
+  for (const TriangleMesh& mesh : surroundings) {
+    RasterizeMesh(mesh, scene.camera_from_world, camera, 0, buffers);
+  }
   for (size_t i = 0; i < placed.size(); ++i) {
     const PlacedModel& p = placed[i];
     Eigen::Isometry3d world_from_table = Eigen::Isometry3d::Identity();
@@ -197,6 +211,50 @@ TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
       EXPECT_NEAR(found_pose.com_height_m, true_pose.com_height_m, 1e-6) << names_[p.model];
     }
   }
+}
+
+TEST_F(ViewRecognitionTest, ObjectsOnARaisedDeskAboveTheFloorAreFound) {
+  const std::vector<PlacedModel>& placed = kBoxMugBottle;
+  const Scene scene = Render(meshes_, analyses_, placed, DeskOnTheFloor());
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  // The floor is the dominant plane; the desk top (the world origin) is 0.72 m above it.
+  const Eigen::Vector3f desk_centre = scene.camera_from_world.translation().cast<float>();
+  EXPECT_NEAR(seg->plane.SignedDistance(desk_centre), 0.72, 0.01);
+  EXPECT_EQ(seg->raised_supports, 1);
+  // The three objects stand on the desk, its post on the floor.
+  ASSERT_EQ(seg->clusters.size(), 4u);
+  int on_desk = 0;
+  for (size_t c = 0; c < seg->clusters.size(); ++c) {
+    const float desk_height = seg->SupportOf(c).SignedDistance(desk_centre);
+    if (std::abs(desk_height) < 0.005) {
+      ++on_desk;
+    } else {
+      EXPECT_NEAR(desk_height, 0.72, 0.01) << "cluster " << c << " stands on neither";
+    }
+  }
+  EXPECT_EQ(on_desk, 3);
+  auto found = RecognizeClusters(scene.cloud, *seg, RecognitionModels({0, 1, 2}), {});
+  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_EQ(found->size(), 3u);
+  std::vector<int> models_found;
+  for (const ObjectHypothesis& h : *found) {
+    models_found.push_back(h.model);
+    // Set down on the desk, each in the stable pose it was placed in (up to symmetry); the
+    // i-th object placed is model i.
+    const PlacedModel& p = placed[h.model];
+    std::vector<Eigen::Vector3d> ups;
+    for (const auto& sp : analyses_[p.model].stable.poses) ups.push_back(sp.up);
+    const std::optional<int> pose =
+        MatchStablePose(h.camera_from_object, seg->SupportOf(h.cluster).normal, ups);
+    ASSERT_TRUE(pose.has_value()) << names_[h.model];
+    EXPECT_NEAR(analyses_[p.model].stable.poses[*pose].com_height_m,
+                analyses_[p.model].stable.poses[p.stable_pose].com_height_m, 1e-6)
+        << names_[h.model];
+    EXPECT_LT(AddS(meshes_[p.model], h.camera_from_object, scene.camera_from_object[h.model]), 0.01)
+        << names_[h.model];
+  }
+  EXPECT_THAT(models_found, ::testing::UnorderedElementsAre(0, 1, 2));
 }
 
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -51,6 +52,16 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
     delete server_;
     server_ = nullptr;
   }
+  // `afford recognize` on frame `index` with the PoseCNN camera, the overlay written to `overlay`.
+  static CommandResult Recognize(int index, const std::string& overlay) {
+    const fs::path dir = data_ / "scenes" / "posecnn";
+    char stem[16];
+    std::snprintf(stem, sizeof(stem), "%06d", index);
+    return server_->Afford(
+        {"--json", "recognize", (dir / (std::string(stem) + "-depth.png")).string(), "--fx", "1066.778",
+         "--fy", "1067.487", "--cx", "312.9869", "--cy", "241.3109", "--depth-scale", "10000", "--rgb",
+         (dir / (std::string(stem) + "-color.png")).string(), "--overlay", overlay});
+  }
   static fs::path data_;
   static ServerProcess* server_;
 };
@@ -59,14 +70,9 @@ ServerProcess* PoseCnnFramesTest::server_ = nullptr;
 
 TEST_P(PoseCnnFramesTest, TablePlaneClustersAndAnswersFromRegisteredModels) {
   if (server_ == nullptr) GTEST_SKIP() << "no " << data_ / "scenes/posecnn";
-  const fs::path dir = data_ / "scenes" / "posecnn";
-  char stem[16];
-  std::snprintf(stem, sizeof(stem), "%06d", GetParam());
-  const std::string overlay = (fs::temp_directory_path() / (std::string(stem) + "-overlay.png")).string();
-  const CommandResult r = server_->Afford(
-      {"--json", "recognize", (dir / (std::string(stem) + "-depth.png")).string(), "--fx", "1066.778",
-       "--fy", "1067.487", "--cx", "312.9869", "--cy", "241.3109", "--depth-scale", "10000", "--rgb",
-       (dir / (std::string(stem) + "-color.png")).string(), "--overlay", overlay});
+  const std::string overlay =
+      (fs::temp_directory_path() / (std::to_string(GetParam()) + "-overlay.png")).string();
+  const CommandResult r = Recognize(GetParam(), overlay);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json answer = json::parse(r.out);
   ASSERT_FALSE(answer["support_plane"].is_null());
@@ -88,6 +94,49 @@ TEST_P(PoseCnnFramesTest, TablePlaneClustersAndAnswersFromRegisteredModels) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Frames, PoseCnnFramesTest, ::testing::Values(1, 2, 3, 4, 5));
+
+// In frames 3 and 4 the objects stand on a chair's writing desk and the floor is the dominant
+// plane. Where each object is, is read off the colour images (its box in pixels).
+struct SeenObject {
+  std::string model;
+  int min_x, max_x, min_y, max_y;  // the object's box in the colour image
+  std::string available, not_available;  // an affordance it has in the pose it stands in, and one it has not
+};
+
+class ChairDeskFramesTest : public PoseCnnFramesTest {};
+
+TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
+  if (server_ == nullptr) GTEST_SKIP() << "no " << data_ / "scenes/posecnn";
+  const std::map<int, std::vector<SeenObject>> seen = {
+      {3, {{"ycb_bowl", 335, 535, 260, 410, "liquid-containment", "rollable"},         // upright
+           {"YcbTomatoSoupCan", 180, 278, 298, 452, "stackable-onto", "rollable"}}},  // upright
+      {4, {{"ycb_pitcher", 240, 450, 75, 345, "liquid-containment", "rollable"},
+           {"YcbMustardBottle", 338, 441, 243, 445, "unstable", "rollable"}}}};
+  const CommandResult r = Recognize(GetParam(), (fs::temp_directory_path() / "desk-overlay.png").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json answer = json::parse(r.out);
+  const double floor_offset = answer["support_plane"]["offset_m"];
+  for (const SeenObject& object : seen.at(GetParam())) {
+    const json* found = nullptr;
+    for (const json& o : answer["objects"]) {
+      const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
+                   z = o["camera_from_object"][2][3];
+      const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
+      if (o["model"] == object.model && u >= object.min_x && u <= object.max_x && v >= object.min_y &&
+          v <= object.max_y) {
+        found = &o;
+      }
+    }
+    ASSERT_NE(found, nullptr) << object.model << " not found in frame " << GetParam() << ": " << r.out;
+    // It stands on the desk, 0.6-0.7 m above the floor.
+    EXPECT_GT(floor_offset - (*found)["support_plane"]["offset_m"].get<double>(), 0.4) << object.model;
+    EXPECT_FALSE((*found)["stable_pose"].is_null()) << object.model;
+    EXPECT_EQ((*found)["affordances"][object.available]["state"], "available") << object.model;
+    EXPECT_NE((*found)["affordances"][object.not_available]["state"], "available") << object.model;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Frames, ChairDeskFramesTest, ::testing::Values(3, 4));
 
 }  // namespace
 }  // namespace afford
