@@ -357,8 +357,9 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     for (const int i : above_pixels) {
       if (plane.SignedDistance(cloud.points[i]) >= options.raised_support_min_height_m) high_pixels.push_back(i);
     }
+    // Coarser than object clusters (furniture is large): twice the tolerance, an eighth of the voxels.
     const std::vector<std::vector<int>> high = ClusterPixels(
-        cloud, high_pixels, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points);
+        cloud, high_pixels, static_cast<float>(2 * options.cluster_tolerance_m), 4 * options.min_cluster_points);
     for (size_t c = 0; c < high.size(); ++c) {
       std::vector<RaisedSupport> raised = FindRaisedSupports(
           cloud, high[c], plane, options, options.seed + 1 + static_cast<uint32_t>(c));
