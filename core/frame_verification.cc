@@ -34,7 +34,8 @@ std::vector<Eigen::Vector2f> Project(const CameraModel& camera,
 
 FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
                                 const std::vector<Eigen::Vector3f>& visible_model,
-                                const FrameVerificationOptions& options) {
+                                const FrameVerificationOptions& options,
+                                const SupportSurface* support) {
   FrameVerification v;
   if (cluster.points().empty() || visible_model.empty() || cloud.camera.fx_px <= 0) return v;
   std::vector<Eigen::Vector3f> in_front;  // model points in front of the camera
@@ -51,7 +52,16 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
     const float tolerance = static_cast<float>(options.depth_tolerance_at_1m) * std::max(1.0f, z * z);
     // Over the window: does any pixel see this depth, and did every pixel that has depth
     // see past it?
-    bool seen = false, all_behind = true, any_depth = false;
+    const float height =
+        support != nullptr ? support->normal.dot(in_front[i]) + support->offset_m : 0.0f;
+    // Inside the surface it stands on: the surface hides it from the camera, but no object can
+    // be there.
+    if (support != nullptr && height < -support->min_height_m) {
+      ++v.violated;
+      continue;
+    }
+    const bool above_support = support != nullptr && height > support->min_height_m;
+    bool seen = false, seen_on_support = false, all_behind = true, any_depth = false;
     for (int dy = -w; dy <= w && !seen; ++dy) {
       for (int dx = -w; dx <= w; ++dx) {
         const int xx = x + dx, yy = y + dy;
@@ -60,6 +70,11 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
         if (std::isnan(observed)) continue;
         any_depth = true;
         if (std::abs(observed - z) <= tolerance) {
+          const size_t pixel = static_cast<size_t>(yy) * cloud.width_px + xx;
+          if (above_support && (*support->pixels)[pixel] != 0) {
+            seen_on_support = true;
+            continue;
+          }
           seen = true;
           break;
         }
@@ -68,13 +83,15 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
     }
     if (seen) {
       ++v.supported;
+    } else if (seen_on_support) {
+      ++v.on_support;
     } else if (any_depth && all_behind) {
       ++v.violated;
     } else if (any_depth) {
       ++v.occluded;
     }
   }
-  const int judged = v.supported + v.violated;
+  const int judged = v.supported + v.violated + v.on_support;
   v.precision = judged > 0 ? static_cast<double>(v.supported) / judged : 0;
 
   const NearestPoints model(in_front);

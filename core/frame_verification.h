@@ -32,12 +32,26 @@ struct FrameVerification {
   double recall = 0;     // cluster points explained / cluster points
   double rmse_m = 0;     // of the explained cluster points
   int supported = 0, violated = 0, occluded = 0;
+  int on_support = 0;  // seen only where the frame shows a supporting surface
 };
 
 // `visible_model`: the model's surface seen from the camera, in the camera frame. `cluster`:
 // the object's points. The cloud's camera must be known (fx_px > 0).
+// The surface the object stands on. A model point more than `min_height_m` below it violates
+// it (the surface hides such a point from the camera, but nothing can be there), and one more
+// than that above it which the frame sees only on a supporting surface counts against the
+// model too: a model half sunk in the floor is otherwise confirmed or hidden by the floor (at
+// 2 m the depth tolerance is 4 cm). The object's own lowest points are judged as before.
+struct SupportSurface {
+  const std::vector<uint8_t>* pixels = nullptr;  // per pixel: non-zero on a supporting surface
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // towards the camera
+  float offset_m = 0;                                 // normal . p + offset = 0 on it
+  float min_height_m = 0.02f;
+};
+
 FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
                                 const std::vector<Eigen::Vector3f>& visible_model,
-                                const FrameVerificationOptions& options = {});
+                                const FrameVerificationOptions& options = {},
+                                const SupportSurface* support = nullptr);
 
 }  // namespace afford

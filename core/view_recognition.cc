@@ -688,16 +688,23 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   const bool in_frame = cloud.camera.fx_px > 0;
   FrameVerificationOptions frame_check;
   frame_check.inlier_m = options.inlier_distance_m;
+  std::vector<uint8_t> support_pixels(segmentation.labels.size());
+  for (size_t i = 0; i < support_pixels.size(); ++i) support_pixels[i] = segmentation.labels[i] == 0;
   // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
-  auto verify = [&](int model, const NearestPoints& cluster, const ModelView& view,
+  auto verify = [&](int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
                     const Eigen::Isometry3f& scene_from_view) -> Verification {
     const Eigen::Isometry3d camera_from_object = scene_from_view.cast<double>() * view.camera_from_model;
     if (!in_frame) {
       return VerifyAlignment(cluster, Transformed(view.points, scene_from_view), options.inlier_distance_m);
     }
+    SupportSurface support;
+    support.pixels = &support_pixels;
+    support.normal = plane.normal;
+    support.offset_m = plane.offset_m;
+    const bool labelled = support_pixels.size() == cloud.points.size();
     const FrameVerification f = VerifyInFrame(
         cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
-        frame_check);
+        frame_check, labelled ? &support : nullptr);
     return {f.score, f.rmse_m, f.precision, f.recall};
   };
 
@@ -847,7 +854,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         stage = std::chrono::steady_clock::now();
         const Eigen::Isometry3d camera_from_object =
             aligned.target_from_source.cast<double>() * view.camera_from_model;
-        const Verification v = verify(candidate.model, scene_index, view, aligned.target_from_source);
+        const Verification v = verify(candidate.model, scene_index, support, view, aligned.target_from_source);
         t.verify_s += SecondsSince(stage);
         if (v.score > best.score) {
           TakeVerification(v, best);
@@ -929,7 +936,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
           if (!aligned.converged) continue;
           const Eigen::Isometry3d camera_from_object =
               aligned.target_from_source.cast<double>() * view.camera_from_model;
-          const Verification v = verify(best.model, scene_index, view, aligned.target_from_source);
+          const Verification v = verify(best.model, scene_index, support, view, aligned.target_from_source);
           if (v.score > settled.score) {
             TakeVerification(v, settled);
             settled.camera_from_object = camera_from_object;

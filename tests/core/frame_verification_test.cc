@@ -120,6 +120,42 @@ TEST(FrameVerificationTest, APartlyHiddenModelIsNotPunishedForWhatIsHidden) {
   EXPECT_GT(v.score, 0.95);
 }
 
+TEST(FrameVerificationTest, AModelSunkIntoTheTableViolatesIt) {
+  // A 20 cm cylinder sunk 8 cm into the table, its top where the 12 cm can's is: the table
+  // hides its lower part, which only the support check finds impossible.
+  const Frame frame = Render({{&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kBox));
+  std::vector<uint8_t> table_pixels(frame.object.size());
+  for (size_t i = 0; i < table_pixels.size(); ++i) table_pixels[i] = frame.object[i] == kTable;
+  SupportSurface table;
+  table.pixels = &table_pixels;
+  table.normal = (Camera().linear() * Eigen::Vector3d::UnitZ()).cast<float>();
+  table.offset_m = -table.normal.dot(Camera().translation().cast<float>());
+  // The sunk model's surface as the camera would see it with no table in the way.
+  const TriangleMesh tall = MakeCylinder(0.033, 0.20, 40);
+  const PinholeCamera camera;
+  RenderBuffers buffers;
+  buffers.Reset(camera.width_px, camera.height_px);
+  RasterizeMesh(tall, Camera() * Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.08)), camera, kBox, buffers);
+  std::vector<Eigen::Vector3f> sunk;
+  for (size_t i = 0; i < buffers.object.size(); i += 3) {
+    if (buffers.object[i] != kBox) continue;
+    const float z = buffers.depth_m[i];
+    const float x = static_cast<float>(i % camera.width_px), y = static_cast<float>(i / camera.width_px);
+    sunk.emplace_back((x - camera.cx_px) * z / camera.fx_px, (y - camera.cy_px) * z / camera.fy_px, z);
+  }
+  const FrameVerification unchecked = VerifyInFrame(frame.cloud, cluster, sunk);
+  const FrameVerification checked = VerifyInFrame(frame.cloud, cluster, sunk, {}, &table);
+  EXPECT_DOUBLE_EQ(unchecked.precision, 1.0);  // what is below the table is merely hidden
+  EXPECT_GT(checked.violated, 100);
+  EXPECT_LT(checked.precision, 0.85);  // 6 of its 20 cm are more than 2 cm under the table
+  // The true pose loses nothing by the check.
+  const FrameVerification right = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)), {}, &table);
+  EXPECT_EQ(right.violated, 0);
+  EXPECT_EQ(right.on_support, 0);
+  EXPECT_DOUBLE_EQ(right.precision, 1.0);
+}
+
 TEST(FrameVerificationTest, NoCameraOrNoPointsScoresNothing) {
   const Frame frame = Render({{&Can(), At(0, 0)}});
   const NearestPoints cluster(PixelsOf(frame, kBox));
