@@ -981,24 +981,55 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     }
     return std::abs(lowest) <= options.split_resting_m;
   };
-  std::vector<ObjectHypothesis> out;
+  // Objects cut by the image border are not split, nor split off: part of them is not judged,
+  // and furniture at the border was tiled with small models.
+  auto seen_whole = [&](const ObjectHypothesis& h) {
+    if (!in_frame) return true;
+    const std::vector<Eigen::Vector3f> surface =
+        VisibleSurface(*models[h.model].views, directions[h.model], h.camera_from_object);
+    size_t inside = 0;
+    const CameraModel& camera = cloud.camera;
+    for (const Eigen::Vector3f& p : surface) {
+      if (p.z() <= 0) continue;
+      const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
+      inside += x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
+    }
+    return static_cast<double>(inside) >= 0.95 * static_cast<double>(surface.size());
+  };
+  // Every cluster and part recognised, with the part it was split off (-1: a whole cluster).
+  // A split is credited to the object it was split from only when the part split off is an
+  // object too: a model explaining part of an unknown object (a mug on a box's face) is not
+  // judged on that part alone.
+  struct Piece {
+    ObjectHypothesis h;
+    int parent = -1;
+    size_t pixels = 0;
+    double explained = 0;  // pixels the object explains
+    size_t taken_by_parts = 0;  // pixels of parts split off that were accepted as objects
+  };
+  std::vector<Piece> pieces;
   std::vector<std::vector<int>> pending = segmentation.clusters;
-  std::vector<int> parent(pending.size());
-  for (size_t c = 0; c < parent.size(); ++c) parent[c] = static_cast<int>(c);
+  std::vector<int> owner(pending.size());  // the segmentation's cluster
+  for (size_t c = 0; c < owner.size(); ++c) owner[c] = static_cast<int>(c);
+  std::vector<int> parent_piece(pending.size(), -1);
   for (int round = 0; !pending.empty(); ++round) {
-    RoundResult found = run_round(pending, parent);
+    RoundResult found = run_round(pending, owner);
     std::vector<std::vector<int>> next;
-    std::vector<int> next_parent;
+    std::vector<int> next_owner, next_parent;
     for (size_t c = 0; c < pending.size(); ++c) {
       if (!found[c].ok()) return found[c].status();
       if (!found[c]->has_value()) continue;
-      ObjectHypothesis h = **found[c];
-      h.cluster = parent[c];
-      h.cluster_pixels = static_cast<int>(pending[c].size());
+      Piece piece;
+      piece.h = **found[c];
+      piece.h.cluster = owner[c];
+      piece.parent = parent_piece[c];
+      piece.pixels = pending[c].size();
+      piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
+      const ObjectHypothesis& h = piece.h;
       if (h.model_support < options.min_model_support) continue;
       const bool wants_split =
           h.cluster_explained < options.split_below_explained && round < options.max_split_rounds;
-      const bool on_table = (round > 0 || wants_split) && rests_on_table(h);
+      const bool on_table = (round > 0 || wants_split) && rests_on_table(h) && seen_whole(h);
       if (round > 0 && !on_table) continue;
       if (wants_split && on_table) {
         const ModelViews& views = *models[h.model].views;
@@ -1008,28 +1039,36 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         for (const int pixel : pending[c]) {
           if (surface.Nearest(cloud.points[pixel], limit * limit, nullptr) < 0) unexplained.push_back(pixel);
         }
-        std::vector<std::vector<int>> parts =
-            ClusterPixels(cloud, unexplained, static_cast<float>(options.split_tolerance_m),
-                          options.split_min_pixels);
-        size_t claimed = 0;
-        for (std::vector<int>& part : parts) {
-          claimed += part.size();
+        piece.explained = static_cast<double>(piece.pixels - unexplained.size());
+        for (std::vector<int>& part :
+             ClusterPixels(cloud, unexplained, static_cast<float>(options.split_tolerance_m),
+                           options.split_min_pixels)) {
           next.push_back(std::move(part));
-          next_parent.push_back(parent[c]);
-        }
-        if (claimed > 0) {
-          const size_t own = pending[c].size() - claimed;
-          h.cluster_pixels = static_cast<int>(own);
-          h.cluster_explained = static_cast<double>(own - (unexplained.size() - claimed)) / own;
-          h.score = FScore(h.model_support, h.cluster_explained);
+          next_owner.push_back(owner[c]);
+          next_parent.push_back(static_cast<int>(pieces.size()));
         }
       }
-      if (h.score >= options.min_score && h.cluster_explained >= options.min_cluster_explained) {
-        out.push_back(h);
-      }
+      pieces.push_back(std::move(piece));
     }
     pending = std::move(next);
-    parent = std::move(next_parent);
+    owner = std::move(next_owner);
+    parent_piece = std::move(next_parent);
+  }
+  // Parts come after what they were split from: decided last first, each object is judged on
+  // its cluster less the parts accepted as objects.
+  std::vector<ObjectHypothesis> out;
+  for (size_t i = pieces.size(); i-- > 0;) {
+    Piece& piece = pieces[i];
+    ObjectHypothesis& h = piece.h;
+    if (piece.taken_by_parts > 0) {
+      const size_t own = piece.pixels - piece.taken_by_parts;
+      h.cluster_explained = std::min(1.0, piece.explained / static_cast<double>(own));
+      h.score = FScore(h.model_support, h.cluster_explained);
+    }
+    h.cluster_pixels = static_cast<int>(piece.pixels - piece.taken_by_parts);
+    if (h.score < options.min_score || h.cluster_explained < options.min_cluster_explained) continue;
+    if (piece.parent >= 0) pieces[piece.parent].taken_by_parts += piece.pixels;
+    out.push_back(h);
   }
   if (timings != nullptr) {
     for (const RecognitionTimings& t : per_thread) {

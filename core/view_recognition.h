@@ -108,11 +108,11 @@ struct RecognitionOptions {
   double min_cluster_explained = 0.6;
   // A well supported object explaining less of its cluster than this is split off it: the
   // rest, clustered again (as the segmentation does: tolerance, minimum pixels), is
-  // recognised in a further round, at most max_split_rounds. Off by default: it finds
-  // touching objects (PoseCNN frame 2), but a small model standing on the table can still
-  // tile a large unknown object (a mug on a box when only ball and mug are asked for).
+  // recognised in a further round, at most max_split_rounds. The object is then judged on
+  // its cluster less the parts recognised as objects themselves, so that a model explaining
+  // part of an unknown object (a mug on a box's face) gains nothing from the split.
   double split_below_explained = 0.8;
-  int max_split_rounds = 0;
+  int max_split_rounds = 2;
   double split_tolerance_m = 0.015;
   int split_min_pixels = 250;
   double split_resting_m = 0.02;  // split and split-off objects reach down to the table this near

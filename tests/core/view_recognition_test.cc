@@ -325,6 +325,28 @@ TEST_F(ViewRecognitionTest, TouchingObjectsAreSplitOutOfOneCluster) {
   EXPECT_LE(pixels, static_cast<int>(seg->clusters[0].size()));
 }
 
+TEST_F(ViewRecognitionTest, AModelExplainingPartOfAnUnknownObjectGainsNothingFromASplit) {
+  // Only the mug is asked for; the box is not. A mug fits part of the box's face (with no bar
+  // on how much of the cluster it explains, it is the answer), and splitting would leave it
+  // judged on that part alone; but the rest is no object, so the mug is judged on the whole.
+  const Scene scene = Render(meshes_, analyses_, {{0, 0, 0.0, 0.05, 0.3}});
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 1u);
+  const std::vector<RecognitionModel> mug_only = RecognitionModels({1});
+  RecognitionOptions no_bar;
+  no_bar.min_cluster_explained = 0;
+  no_bar.min_score = 0;
+  auto fitted = RecognizeClusters(scene.cloud, *seg, mug_only, no_bar);
+  ASSERT_TRUE(fitted.ok()) << fitted.status();
+  ASSERT_EQ(fitted->size(), 1u);
+  EXPECT_LT((*fitted)[0].cluster_explained, 0.6);
+  EXPECT_GE((*fitted)[0].model_support, RecognitionOptions().min_model_support);  // so a split is tried
+  auto found = RecognizeClusters(scene.cloud, *seg, mug_only, {});
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_TRUE(found->empty()) << "a mug explaining " << (*found)[0].cluster_explained;
+}
+
 TEST_F(ViewRecognitionTest, ViewsSurviveSerialisationExactly) {
   const std::string bytes = SerializeModelViews(views_[1]);
   auto back = DeserializeModelViews(bytes);
