@@ -67,7 +67,6 @@ int CountWithin(const std::vector<Eigen::Vector3f>& points, const TablePlane& pl
   return count;
 }
 
-
 // RANSAC: the plane through three of `sample` that most of it lies within `band` of, among
 // those `admissible` accepts. Each hypothesis is scored on a fixed subset of the sample (a
 // plane holding a share w of the points is told from one holding w - 5% by 2000 points), and

@@ -988,7 +988,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     const std::vector<Eigen::Vector3f> surface =
         VisibleSurface(*models[h.model].views, directions[h.model], h.camera_from_object);
     size_t inside = 0;
-    const CameraModel& camera = cloud.camera;
+    const CameraModel& camera = cloud.camera;  // lens distortion ignored: a border test
     for (const Eigen::Vector3f& p : surface) {
       if (p.z() <= 0) continue;
       const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
