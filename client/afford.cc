@@ -98,11 +98,21 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
   if (!r.has_support_plane()) std::printf("  no table plane found\n");
   for (const pb::RecognizedObject& o : r.objects()) {
     const auto& m = o.camera_from_object().m();
-    std::printf("  %-16s score %.2f  at (%.3f, %.3f, %.3f) m  %s\n", o.model().c_str(), o.score(),
+    // Standing on a raised surface (a desk above the floor): how high above the dominant
+    // plane, for planes near parallel (offsets differ by the height).
+    std::string raised;
+    const double height = r.support_plane().offset_m() - o.support_plane().offset_m();
+    if (r.has_support_plane() && o.has_support_plane() && std::abs(height) > 0.05) {
+      char text[64];
+      std::snprintf(text, sizeof(text), "  on a surface %.2f m above the dominant plane", height);
+      raised = text;
+    }
+    std::printf("  %-16s score %.2f  at (%.3f, %.3f, %.3f) m  %s%s\n", o.model().c_str(), o.score(),
                 m.size() == 16 ? m[3] : 0.0, m.size() == 16 ? m[7] : 0.0,
                 m.size() == 16 ? m[11] : 0.0,
                 o.has_stable_pose() ? ("stable pose " + std::to_string(o.stable_pose())).c_str()
-                                    : "no stable pose");
+                                    : "no stable pose",
+                raised.c_str());
     std::string available, hidden;
     for (const pb::ObjectAffordance& a : o.affordances()) {
       const std::string name = AffordanceName(a.value().affordance());
