@@ -203,10 +203,10 @@ std::vector<RaisedSupport> FindRaisedSupports(const OrganizedCloud& cloud, const
                                               uint32_t seed) {
   std::vector<RaisedSupport> supports;
   std::vector<int> rest = cluster;
+  std::vector<char> taken(cloud.points.size(), 0);
   for (uint32_t k = 0; k < 3; ++k) {
     std::optional<RaisedSupport> raised = FindRaisedSurface(cloud, rest, table, options, seed + 7919 * k);
     if (!raised) break;
-    std::vector<char> taken(cloud.points.size(), 0);
     for (const int i : raised->surface) taken[i] = 1;
     for (const std::vector<int>& objects : raised->clusters) {
       for (const int i : objects) taken[i] = 1;

@@ -688,7 +688,9 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   const bool in_frame = cloud.camera.fx_px > 0;
   FrameVerificationOptions frame_check;
   frame_check.inlier_m = options.inlier_distance_m;
-  std::vector<uint8_t> support_pixels(segmentation.labels.size());
+  // Per pixel: on a supporting surface (segmentations made by hand may carry no labels).
+  const bool labelled = in_frame && segmentation.labels.size() == cloud.points.size();
+  std::vector<uint8_t> support_pixels(labelled ? segmentation.labels.size() : 0);
   for (size_t i = 0; i < support_pixels.size(); ++i) support_pixels[i] = segmentation.labels[i] == 0;
   // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
   auto verify = [&](int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
@@ -701,7 +703,6 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     support.pixels = &support_pixels;
     support.normal = plane.normal;
     support.offset_m = plane.offset_m;
-    const bool labelled = support_pixels.size() == cloud.points.size();
     const FrameVerification f = VerifyInFrame(
         cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
         frame_check, labelled ? &support : nullptr);
@@ -983,10 +984,9 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   };
   // Objects cut by the image border are not split, nor split off: part of them is not judged,
   // and furniture at the border was tiled with small models.
-  auto seen_whole = [&](const ObjectHypothesis& h) {
+  // `surface`: the model's surface seen from the camera.
+  auto seen_whole = [&](const std::vector<Eigen::Vector3f>& surface) {
     if (!in_frame) return true;
-    const std::vector<Eigen::Vector3f> surface =
-        VisibleSurface(*models[h.model].views, directions[h.model], h.camera_from_object);
     size_t inside = 0;
     const CameraModel& camera = cloud.camera;  // lens distortion ignored: a border test
     for (const Eigen::Vector3f& p : surface) {
@@ -1029,11 +1029,18 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       if (h.model_support < options.min_model_support) continue;
       const bool wants_split =
           h.cluster_explained < options.split_below_explained && round < options.max_split_rounds;
-      const bool on_table = (round > 0 || wants_split) && rests_on_table(h) && seen_whole(h);
+      std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
+      bool on_table = false;
+      if (round > 0 || wants_split) {
+        on_table = rests_on_table(h);
+        if (on_table) {
+          seen = VisibleSurface(*models[h.model].views, directions[h.model], h.camera_from_object);
+          on_table = seen_whole(seen);
+        }
+      }
       if (round > 0 && !on_table) continue;
       if (wants_split && on_table) {
-        const ModelViews& views = *models[h.model].views;
-        const NearestPoints surface(VisibleSurface(views, directions[h.model], h.camera_from_object));
+        const NearestPoints surface(std::move(seen));
         const float limit = static_cast<float>(1.5 * options.inlier_distance_m);
         std::vector<int> unexplained;
         for (const int pixel : pending[c]) {
