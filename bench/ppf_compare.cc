@@ -95,6 +95,7 @@ int Found(const std::vector<Model>& models, const std::vector<afford::PlacedObje
 }
 
 struct PpfSettings {
+  bool run = true;  // false: this service's pipeline alone
   // The share of the sampled scene points used as reference points: OpenCV's sample uses
   // 1/40, which its author calls wrong (opencv_contrib#1079, "should be something like 0.5").
   double scene_step = 0.2;
@@ -367,12 +368,14 @@ int RunRealFrames(const std::vector<Model>& models, const fs::path& dir, const P
     ours_found += FoundInRealFrame(models, cloud, f, ours, &s, &ours_unmatched);
     seen += s;
 
-    start = Clock::now();
-    const std::vector<Detection> ppf = PpfOnFrame(models, cloud, *segmentation, ppf_settings);
-    ppf_ms += Ms(start) + segment_ms;
-    s = 0;
-    ppf_found += FoundInRealFrame(models, cloud, f, ppf, &s, &ppf_unmatched);
-    ppf_answers += static_cast<int>(ppf.size());
+    if (ppf_settings.run) {
+      start = Clock::now();
+      const std::vector<Detection> ppf = PpfOnFrame(models, cloud, *segmentation, ppf_settings);
+      ppf_ms += Ms(start) + segment_ms;
+      s = 0;
+      ppf_found += FoundInRealFrame(models, cloud, f, ppf, &s, &ppf_unmatched);
+      ppf_answers += static_cast<int>(ppf.size());
+    }
     std::fprintf(stderr, "frame %d/%d: ours %d found, %.0f ms so far; PPF %d found, %.0f ms so far\n", f, frames,
                  ours_found, ours_ms, ppf_found, ppf_ms);
   }
@@ -405,6 +408,7 @@ int main(int argc, char** argv) {
     if (flag == "--flip-normals") ppf_settings.flip_normals = std::stoi(argv[i + 1]) != 0;
     if (flag == "--our-icp") ppf_settings.our_icp = std::stoi(argv[i + 1]) != 0;
     if (flag == "--best-per-cluster") ppf_settings.best_per_cluster = std::stoi(argv[i + 1]) != 0;
+    if (flag == "--ppf") ppf_settings.run = std::stoi(argv[i + 1]) != 0;
     if (flag == "--per-cluster") ppf_settings.per_cluster = std::stoi(argv[i + 1]) != 0;
     if (flag == "--real") real_dir = argv[i + 1];
     if (flag == "--poses") ppf_settings.poses_per_model = std::stoi(argv[i + 1]);

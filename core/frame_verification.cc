@@ -35,7 +35,7 @@ std::vector<Eigen::Vector2f> Project(const CameraModel& camera,
 FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
                                 const std::vector<Eigen::Vector3f>& visible_model,
                                 const FrameVerificationOptions& options,
-                                const SupportSurface* support) {
+                                const SupportSurface* support, const OwnPixels* own) {
   FrameVerification v;
   if (cluster.points().empty() || visible_model.empty() || cloud.camera.fx_px <= 0) return v;
   std::vector<Eigen::Vector3f> in_front;  // model points in front of the camera
@@ -61,7 +61,7 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
       continue;
     }
     const bool above_support = support != nullptr && height > support->min_height_m;
-    bool seen = false, seen_on_support = false, all_behind = true, any_depth = false;
+    bool seen = false, seen_on_support = false, seen_elsewhere = false, all_behind = true, any_depth = false;
     for (int dy = -w; dy <= w && !seen; ++dy) {
       for (int dx = -w; dx <= w; ++dx) {
         const int xx = x + dx, yy = y + dy;
@@ -71,8 +71,14 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
         any_depth = true;
         if (std::abs(observed - z) <= tolerance) {
           const size_t pixel = static_cast<size_t>(yy) * cloud.width_px + xx;
-          if (above_support && (*support->pixels)[pixel] != 0) {
+          const bool on_support_pixel = support != nullptr && (*support->pixels)[pixel] != 0;
+          if (on_support_pixel && above_support) {
             seen_on_support = true;
+            continue;
+          }
+          // The object's lowest points are seen on the surface it stands on.
+          if (!on_support_pixel && own != nullptr && (*own->piece_of)[pixel] != own->piece) {
+            seen_elsewhere = true;
             continue;
           }
           seen = true;
@@ -85,13 +91,15 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
       ++v.supported;
     } else if (seen_on_support) {
       ++v.on_support;
+    } else if (seen_elsewhere) {
+      ++v.elsewhere;
     } else if (any_depth && all_behind) {
       ++v.violated;
     } else if (any_depth) {
       ++v.occluded;
     }
   }
-  const int judged = v.supported + v.violated + v.on_support;
+  const int judged = v.supported + v.violated + v.on_support + v.elsewhere;
   v.precision = judged > 0 ? static_cast<double>(v.supported) / judged : 0;
 
   const NearestPoints model(in_front);

@@ -33,6 +33,7 @@ struct FrameVerification {
   double rmse_m = 0;     // of the explained cluster points
   int supported = 0, violated = 0, occluded = 0;
   int on_support = 0;  // seen only where the frame shows a supporting surface
+  int elsewhere = 0;   // seen only on pixels that are not the object's (see OwnPixels)
 };
 
 // `visible_model`: the model's surface seen from the camera, in the camera frame. `cluster`:
@@ -49,9 +50,18 @@ struct SupportSurface {
   float min_height_m = 0.02f;
 };
 
+// Which pixels are the object's. A model point whose depth the frame sees only on pixels that
+// are not (another object, an unclustered surface) counts against the model: at 2 m the depth
+// tolerance is 4 cm, and a small model laid on a fragment of furniture was otherwise confirmed
+// by the furniture around the fragment.
+struct OwnPixels {
+  const std::vector<int>* piece_of = nullptr;  // per pixel: the piece it belongs to, or -1
+  int piece = -1;                              // the object's
+};
+
 FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
                                 const std::vector<Eigen::Vector3f>& visible_model,
                                 const FrameVerificationOptions& options = {},
-                                const SupportSurface* support = nullptr);
+                                const SupportSurface* support = nullptr, const OwnPixels* own = nullptr);
 
 }  // namespace afford

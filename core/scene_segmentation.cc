@@ -375,10 +375,18 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
                                     [&](int i) { return furniture[i] != 0; }),
                      above_pixels.end());
 
-  // Then the objects on the table: voxels outside its outline (beyond the margin) are not on it.
-  for (std::vector<int>& objects : ClusterPixels(
-           cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points,
-           [&](const Eigen::Vector3f& p) { return outline.Covers(p, options.outline_margin_m); })) {
+  // Then the objects on the table: a cluster most of whose points are outside its outline
+  // (beyond the margin) is not on it. Decided per cluster, not per point: an object near the
+  // table's visible edge reaches past the outline towards the camera (a ball lost 40% of its
+  // points), and background cut along the outline left fragments that small models fitted.
+  for (std::vector<int>& objects : ClusterPixels(cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m),
+                                                 options.min_cluster_points)) {
+    const size_t stride = std::max<size_t>(1, objects.size() / 200);  // 200 points decide
+    size_t covered = 0, asked = 0;
+    for (size_t n = 0; n < objects.size(); n += stride, ++asked) {
+      covered += outline.Covers(cloud.points[objects[n]], options.outline_margin_m);
+    }
+    if (2 * covered <= asked) continue;
     clusters.emplace_back(std::move(objects), plane);
   }
   std::stable_sort(clusters.begin(), clusters.end(),

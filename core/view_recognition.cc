@@ -693,8 +693,9 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   std::vector<uint8_t> support_pixels(labelled ? segmentation.labels.size() : 0);
   for (size_t i = 0; i < support_pixels.size(); ++i) support_pixels[i] = segmentation.labels[i] == 0;
   // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
+  // `own`: which pixels are the cluster's.
   auto verify = [&](int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
-                    const Eigen::Isometry3f& scene_from_view) -> Verification {
+                    const Eigen::Isometry3f& scene_from_view, const OwnPixels& own) -> Verification {
     const Eigen::Isometry3d camera_from_object = scene_from_view.cast<double>() * view.camera_from_model;
     if (!in_frame) {
       return VerifyAlignment(cluster, Transformed(view.points, scene_from_view), options.inlier_distance_m);
@@ -705,7 +706,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     support.offset_m = plane.offset_m;
     const FrameVerification f = VerifyInFrame(
         cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
-        frame_check, labelled ? &support : nullptr);
+        frame_check, labelled ? &support : nullptr, own.piece_of != nullptr ? &own : nullptr);
     return {f.score, f.rmse_m, f.precision, f.recall};
   };
 
@@ -720,6 +721,10 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   auto run_round = [&](const std::vector<std::vector<int>>& clusters,
                        const std::vector<int>& owners) -> RoundResult {
     const size_t count = clusters.size();
+    std::vector<int> piece_of(in_frame ? cloud.points.size() : 0, -1);  // per pixel: its cluster here
+    for (size_t c = 0; c < count && in_frame; ++c) {
+      for (const int pixel : clusters[c]) piece_of[pixel] = static_cast<int>(c);
+    }
     struct DescribedCluster {
       Cloud::Ptr scene;
       std::unique_ptr<NearestPoints> index;
@@ -771,6 +776,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       if (mine.empty()) return std::optional<ObjectHypothesis>();
       const Cloud::Ptr& scene = d.scene;
       const NearestPoints& scene_index = *d.index;
+      const OwnPixels own{in_frame ? &piece_of : nullptr, static_cast<int>(c)};
       const TablePlane& support = segmentation.SupportOf(owners[c]);
       auto stage = std::chrono::steady_clock::now();
       std::vector<Candidate> candidates;
@@ -855,7 +861,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
         stage = std::chrono::steady_clock::now();
         const Eigen::Isometry3d camera_from_object =
             aligned.target_from_source.cast<double>() * view.camera_from_model;
-        const Verification v = verify(candidate.model, scene_index, support, view, aligned.target_from_source);
+        const Verification v = verify(candidate.model, scene_index, support, view, aligned.target_from_source, own);
         t.verify_s += SecondsSince(stage);
         if (v.score > best.score) {
           TakeVerification(v, best);
@@ -937,7 +943,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
           if (!aligned.converged) continue;
           const Eigen::Isometry3d camera_from_object =
               aligned.target_from_source.cast<double>() * view.camera_from_model;
-          const Verification v = verify(best.model, scene_index, support, view, aligned.target_from_source);
+          const Verification v = verify(best.model, scene_index, support, view, aligned.target_from_source, own);
           if (v.score > settled.score) {
             TakeVerification(v, settled);
             settled.camera_from_object = camera_from_object;

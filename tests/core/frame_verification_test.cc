@@ -156,6 +156,58 @@ TEST(FrameVerificationTest, AModelSunkIntoTheTableViolatesIt) {
   EXPECT_DOUBLE_EQ(right.precision, 1.0);
 }
 
+TEST(FrameVerificationTest, AModelConfirmedOnlyBySurfaceAroundItsClusterIsNot) {
+  // A fragment of a larger surface (a 30 x 30 pixel patch of a box's face) as the cluster, and
+  // a model lying on the face over 60 x 60 pixels: the frame sees all of it, but three quarters
+  // only on pixels that are not the cluster's.
+  const TriangleMesh box = MakeBox({-0.15, -0.05, 0}, {0.15, 0.05, 0.2});
+  const Frame frame = Render({{&box, At(0, 0)}});
+  const PinholeCamera camera;
+  const Eigen::Vector3d centre = Camera() * Eigen::Vector3d(0, -0.05, 0.1);  // on the front face
+  const int u = static_cast<int>(camera.fx_px * centre.x() / centre.z() + camera.cx_px);
+  const int v = static_cast<int>(camera.fy_px * centre.y() / centre.z() + camera.cy_px);
+  std::vector<int> piece_of(frame.object.size(), -1);
+  std::vector<Eigen::Vector3f> fragment, model;
+  for (int y = v - 30; y < v + 30; ++y) {
+    for (int x = u - 30; x < u + 30; ++x) {
+      const size_t i = static_cast<size_t>(y) * camera.width_px + x;
+      ASSERT_EQ(frame.object[i], kBox);
+      if (std::abs(x - u) < 15 && std::abs(y - v) < 15) {
+        piece_of[i] = 0;
+        fragment.push_back(frame.cloud.points[i]);
+      }
+      if ((x + y) % 3 == 0) model.push_back(frame.cloud.points[i]);
+    }
+  }
+  const NearestPoints cluster(fragment);
+  const OwnPixels own{&piece_of, 0};
+  const FrameVerification unchecked = VerifyInFrame(frame.cloud, cluster, model);
+  const FrameVerification checked = VerifyInFrame(frame.cloud, cluster, model, {}, nullptr, &own);
+  EXPECT_DOUBLE_EQ(unchecked.precision, 1.0);
+  EXPECT_EQ(checked.supported + checked.elsewhere, unchecked.supported);
+  EXPECT_GT(checked.elsewhere, 2 * checked.supported);
+  EXPECT_LT(checked.precision, 0.35);  // 16^2 / 60^2 = 0.07 seen on the patch and its 1-pixel rim, and more
+  // A can on the table, its pixels its own: nothing of it is elsewhere, its bottom rim is seen
+  // on the table it stands on.
+  const Frame can_frame = Render({{&Can(), At(0, 0)}});
+  std::vector<int> can_pixels(can_frame.object.size(), -1);
+  std::vector<uint8_t> table_pixels(can_frame.object.size());
+  for (size_t i = 0; i < can_pixels.size(); ++i) {
+    if (can_frame.object[i] == kBox) can_pixels[i] = 0;
+    table_pixels[i] = can_frame.object[i] == kTable;
+  }
+  SupportSurface table;
+  table.pixels = &table_pixels;
+  table.normal = (Camera().linear() * Eigen::Vector3d::UnitZ()).cast<float>();
+  table.offset_m = -table.normal.dot(Camera().translation().cast<float>());
+  const OwnPixels can_own{&can_pixels, 0};
+  const FrameVerification right = VerifyInFrame(can_frame.cloud, NearestPoints(PixelsOf(can_frame, kBox)),
+                                                VisibleAlone(Can(), At(0, 0)), {}, &table, &can_own);
+  EXPECT_EQ(right.elsewhere, 0);
+  EXPECT_EQ(right.violated, 0);
+  EXPECT_DOUBLE_EQ(right.precision, 1.0);
+}
+
 TEST(FrameVerificationTest, NoCameraOrNoPointsScoresNothing) {
   const Frame frame = Render({{&Can(), At(0, 0)}});
   const NearestPoints cluster(PixelsOf(frame, kBox));

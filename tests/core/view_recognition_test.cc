@@ -257,6 +257,40 @@ TEST_F(ViewRecognitionTest, ObjectsOnARaisedDeskAboveTheFloorAreFound) {
   EXPECT_THAT(models_found, ::testing::UnorderedElementsAre(0, 1, 2));
 }
 
+TEST(SceneSegmentationTest, AnObjectReachingPastTheTablesEdgeKeepsAllItsPoints) {
+  // A 14 cm ball resting 3 cm inside the table's front edge, reaching 4 cm past it towards the
+  // camera (its front is outside the table's outline), and a board hung behind the table above its
+  // height (a shelf; one reaching down through the table's plane would widen the outline, whose
+  // points are all those near the plane): the ball is one cluster with every pixel of it, the
+  // board no cluster.
+  const Eigen::Isometry3d camera_from_world = CameraLookingAtOrigin();
+  PinholeCamera camera;
+  RenderBuffers buffers;
+  buffers.Reset(camera.width_px, camera.height_px);
+  constexpr int kBallId = 1, kBoardId = 2;
+  RasterizeMesh(MakeBox({-0.6, -0.3, -0.03}, {0.6, 0.6, 0}), camera_from_world, camera, 0, buffers);
+  RasterizeMesh(MakeIcosphere(0.07, 3), camera_from_world * Eigen::Translation3d(0, -0.27, 0.07), camera, kBallId,
+                buffers);
+  RasterizeMesh(MakeBox({-0.3, 0.66, 0.015}, {0.3, 0.7, 0.3}), camera_from_world, camera, kBoardId, buffers);
+  DepthImage depth{camera.width_px, camera.height_px, buffers.depth_m, 0};
+  for (float& z : depth.depth_m) z = z > 0 ? z : NAN;
+  const OrganizedCloud cloud =
+      BackProject(depth, {camera.width_px, camera.height_px, camera.fx_px, camera.fy_px, camera.cx_px, camera.cy_px, {}});
+  auto seg = SegmentScene(cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 1u);
+  size_t ball_pixels = 0, board_pixels = 0, ball_in_cluster = 0;
+  for (size_t i = 0; i < buffers.object.size(); ++i) {
+    ball_pixels += buffers.object[i] == kBallId;
+    board_pixels += buffers.object[i] == kBoardId;
+  }
+  for (const int i : seg->clusters[0]) ball_in_cluster += buffers.object[i] == kBallId;
+  EXPECT_GT(board_pixels, 5000u);
+  EXPECT_EQ(ball_in_cluster, seg->clusters[0].size());
+  // All but its bottom, within the table's tolerance.
+  EXPECT_GT(ball_in_cluster, ball_pixels * 98 / 100);
+}
+
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
   // kBoxMugBottle, only the bottle registered: the box and the mug get a bottle
   // fitted, which either the frame contradicts or which explains too little of them (and a
