@@ -7,10 +7,11 @@
 //   no true poses, so a detection of the right model whose centre projects into the object's
 //   box in the colour image (read off by eye, kPoseCnnObjects) and lies within 10 cm of the
 //   depth measured there finds it; orientation is not judged.
-// PPF gets the frame's points off the table (by the service's own segmentation), which helps
-// it, or each cluster (--per-cluster 1).
+// PPF gets each cluster of the service's own segmentation and answers its best-voted pose per
+// cluster (default), or all points off the table and its best poses per model
+// (--per-cluster 0). --ppf 0 runs this service alone.
 //
-// Usage: ppf_compare [--frames N] [--objects K] [--real DATA_DIR] [--per-cluster 0|1]
+// Usage: ppf_compare [--frames N] [--objects K] [--real DATA_DIR] [--ppf 0|1] [--per-cluster 0|1]
 //   [--best-per-cluster 0|1] [--icp-levels L] [--our-icp 0|1] [--scene-step S]
 //   [--scene-distance D] [--normal-neighbours K] [--flip-normals 0|1] [--poses P] (PpfSettings)
 // --catalogue M instead times recognition alone against 6, 20 and M models.
