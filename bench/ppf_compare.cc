@@ -18,6 +18,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -149,7 +150,7 @@ Eigen::Isometry3d RefineWithOurIcp(const Model& model, const std::vector<cv::Poi
 
 // The best poses of every model in a set of points, by PPF voting and then OpenCV's ICP.
 std::vector<Detection> PpfDetect(const std::vector<Model>& models, std::vector<cv::Point3f> points,
-                                 const PpfSettings& settings, int only_model = -1) {
+                                 const PpfSettings& settings) {
   std::vector<Detection> out;
   if (points.size() < 10) return out;
   cv::Mat scene_points(static_cast<int>(points.size()), 3, CV_32F, points.data());
@@ -166,7 +167,6 @@ std::vector<Detection> PpfDetect(const std::vector<Model>& models, std::vector<c
   }
   const double scene_extent_m = std::max(1e-3f, (high - low).maxCoeff());
   for (size_t m = 0; m < models.size(); ++m) {
-    if (only_model >= 0 && static_cast<int>(m) != only_model) continue;
     std::vector<cv::ppf_match_3d::Pose3DPtr> results;
     const double scene_distance =
         std::min(1.0, settings.scene_distance_of_model * models[m].diameter_m / scene_extent_m);
@@ -270,6 +270,10 @@ absl::StatusOr<Model> PrepareModel(const std::string& name, const std::string& b
 
 std::string ReadFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "cannot read %s\n", path.c_str());
+    std::exit(1);
+  }
   std::stringstream bytes;
   bytes << in.rdbuf();
   return bytes.str();
@@ -330,14 +334,20 @@ int FoundInRealFrame(const std::vector<Model>& models, const afford::OrganizedCl
   return found;
 }
 
-int RunRealFrames(const std::vector<Model>& models, const fs::path& dir, const PpfSettings& ppf_settings,
-                  double views_s, double ppf_train_s) {
-  std::vector<afford::RecognitionModel> recognition_models;
+// The models as RecognizeClusters takes them: views and stable poses' ups.
+std::vector<afford::RecognitionModel> RecognitionModelsOf(const std::vector<Model>& models) {
+  std::vector<afford::RecognitionModel> out;
   for (const Model& m : models) {
     afford::RecognitionModel r{&m.views, {}};
     for (const auto& p : m.poses.poses) r.stable_ups.push_back(p.up);
-    recognition_models.push_back(r);
+    out.push_back(r);
   }
+  return out;
+}
+
+int RunRealFrames(const std::vector<Model>& models, const fs::path& dir, const PpfSettings& ppf_settings,
+                  double views_s, double ppf_train_s) {
+  const std::vector<afford::RecognitionModel> recognition_models = RecognitionModelsOf(models);
   double ours_ms = 0, ppf_ms = 0;
   int ours_found = 0, ppf_found = 0, seen = 0, ours_unmatched = 0, ppf_unmatched = 0, ppf_answers = 0;
   const int frames = 5;
@@ -440,13 +450,8 @@ int main(int argc, char** argv) {
     models.push_back(std::move(*model));
   }
   std::vector<afford::SceneModel> scene_models;
-  std::vector<afford::RecognitionModel> recognition_models;
-  for (const Model& m : models) {
-    scene_models.push_back({&m.mesh, &m.poses});
-    afford::RecognitionModel r{&m.views, {}};
-    for (const auto& p : m.poses.poses) r.stable_ups.push_back(p.up);
-    recognition_models.push_back(r);
-  }
+  for (const Model& m : models) scene_models.push_back({&m.mesh, &m.poses});
+  const std::vector<afford::RecognitionModel> recognition_models = RecognitionModelsOf(models);
   if (catalogue > 0) {
     // How recognition time grows with the catalogue: the six models' views repeated until
     // there are `catalogue` models (matching scans every view; ICP runs stay bounded).

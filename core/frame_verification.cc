@@ -76,7 +76,8 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
             seen_on_support = true;
             continue;
           }
-          // The object's lowest points are seen on the surface it stands on.
+          // Not the object's pixel. (On the surface it stands on, within min_height_m of it, a
+          // point is the object's lowest and counts as seen.)
           if (!on_support_pixel && own != nullptr && (*own->piece_of)[pixel] != own->piece) {
             seen_elsewhere = true;
             continue;
