@@ -661,365 +661,431 @@ std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views, const ViewD
 
 }  // namespace
 
-absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
-    const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-    const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
-    RecognitionTimings* timings) {
-  const int kind = static_cast<int>(options.descriptor);
-  for (const RecognitionModel& m : models) {
-    if (m.views == nullptr || m.views->views.empty()) {
-      return absl::InvalidArgumentError("a model given for recognition has no rendered views");
-    }
-  }
-  auto check_budget = [&]() -> absl::Status {
-    if (options.cancelled && options.cancelled()) {
-      return absl::CancelledError("recognition cancelled");
-    }
-    if (options.deadline && std::chrono::steady_clock::now() > *options.deadline) {
-      return absl::DeadlineExceededError("recognition ran out of its deadline");
-    }
-    return absl::OkStatus();
-  };
+namespace {
 
-  std::vector<ViewDirections> directions;
-  for (const RecognitionModel& m : models) directions.push_back(DirectionsOf(*m.views));
-  // With the camera known, a hypothesis is checked against the frame (free space included);
-  // without it (a bare cloud), only against the cluster's points.
-  const bool in_frame = cloud.camera.fx_px > 0;
-  FrameVerificationOptions frame_check;
-  frame_check.inlier_m = options.inlier_distance_m;
-  // Per pixel: on a supporting surface (segmentations made by hand may carry no labels).
-  const bool labelled = in_frame && segmentation.labels.size() == cloud.points.size();
-  std::vector<uint8_t> support_pixels(labelled ? segmentation.labels.size() : 0);
-  for (size_t i = 0; i < support_pixels.size(); ++i) support_pixels[i] = segmentation.labels[i] == 0;
-  // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
-  // `own`: which pixels are the cluster's.
-  auto verify = [&](int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
-                    const Eigen::Isometry3f& scene_from_view, const OwnPixels& own) -> Verification {
-    const Eigen::Isometry3d camera_from_object = scene_from_view.cast<double>() * view.camera_from_model;
-    if (!in_frame) {
-      return VerifyAlignment(cluster, Transformed(view.points, scene_from_view), options.inlier_distance_m);
-    }
-    SupportSurface support;
-    support.pixels = &support_pixels;
-    support.normal = plane.normal;
-    support.offset_m = plane.offset_m;
-    const FrameVerification f = VerifyInFrame(
-        cloud, cluster, VisibleSurface(*models[model].views, directions[model], camera_from_object),
-        frame_check, labelled ? &support : nullptr, own.piece_of != nullptr ? &own : nullptr);
-    return {f.score, f.rmse_m, f.precision, f.recall};
-  };
+// One frame's recognition (RecognizeClusters). Clusters are recognised in rounds: a cluster
+// that its object explains only in part (touching objects) is split, and the parts go to the
+// next round. Each round has three stages, each over the threads: every cluster described;
+// all their signatures matched against the catalogue in one pass; then per cluster
+// roll-align, keep the best overlaps, ICP, verify, set down.
+class FrameRecognition {
+ public:
+  FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+                   const std::vector<RecognitionModel>& models, const RecognitionOptions& options);
 
-  // Three stages, each over two threads: every cluster described; all their signatures matched
-  // against the catalogue in one pass; then per cluster roll-align, keep the best overlaps,
-  // ICP, verify, set down.
-  const int threads = std::max(1, options.threads);
-  std::vector<RecognitionTimings> per_thread(threads);
-  // One round over some clusters of pixels: each one's best hypothesis, whatever its score.
+  // One hypothesis per recognised cluster or part, best score first.
+  absl::StatusOr<std::vector<ObjectHypothesis>> Run();
+  void AddTimings(RecognitionTimings& out) const;
+
+ private:
+  struct DescribedCluster {
+    Cloud::Ptr scene;  // downsampled
+    std::unique_ptr<NearestPoints> index;
+    std::vector<ViewSignature> signatures;
+    size_t first_match = 0;  // where its signatures' matches start in Round::matches
+  };
+  // One round's clusters of pixels; `owners[c]`: the segmentation's cluster that clusters[c]
+  // is (part of).
+  struct Round {
+    const std::vector<std::vector<int>>& clusters;
+    const std::vector<int>& owners;
+    std::vector<int> piece_of;  // per pixel: its cluster in this round (when in the frame)
+    std::vector<DescribedCluster> described;
+    std::vector<SignatureMatches> matches;
+  };
+  // Per cluster of a round: its best hypothesis, whatever its score.
   using RoundResult = std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>>;
-  // `owners[c]`: the segmentation's cluster that clusters[c] is (part of).
-  auto run_round = [&](const std::vector<std::vector<int>>& clusters,
-                       const std::vector<int>& owners) -> RoundResult {
-    const size_t count = clusters.size();
-    std::vector<int> piece_of(in_frame ? cloud.points.size() : 0, -1);  // per pixel: its cluster here
-    for (size_t c = 0; c < count && in_frame; ++c) {
-      for (const int pixel : clusters[c]) piece_of[pixel] = static_cast<int>(c);
-    }
-    struct DescribedCluster {
-      Cloud::Ptr scene;
-      std::unique_ptr<NearestPoints> index;
-      std::vector<ViewSignature> signatures;
-      size_t first_match = 0;  // where its signatures' matches start
-    };
-    std::vector<DescribedCluster> described(count);
-    RunInParallel(count, threads, [&](size_t c, int thread) {
-      const auto stage = std::chrono::steady_clock::now();
-      std::vector<Eigen::Vector3f> points;
-      for (int pixel : clusters[c]) points.push_back(cloud.points[pixel]);
-      DescribedCluster& d = described[c];
-      d.scene = Downsample(ToCloud(points), options.views.voxel_m);
-      std::vector<Eigen::Vector3f> scene_points;
-      scene_points.reserve(d.scene->size());
-      for (const auto& p : *d.scene) scene_points.emplace_back(p.x, p.y, p.z);
-      d.index = std::make_unique<NearestPoints>(std::move(scene_points));
-      // Only the descriptor asked for: the cluster is described once per request.
-      d.signatures = std::move(Describe(d.scene, options.views, {options.descriptor})[kind]);
-      per_thread[thread].describe_s += SecondsSince(stage);
-    });
-    if (absl::Status budget = check_budget(); !budget.ok()) return RoundResult(count, budget);
-    auto stage = std::chrono::steady_clock::now();
-    std::vector<const ViewSignature*> all_signatures;
-    for (DescribedCluster& d : described) {
-      d.first_match = all_signatures.size();
-      for (const ViewSignature& signature : d.signatures) all_signatures.push_back(&signature);
-    }
-    std::vector<SignatureMatches> matches(all_signatures.size());
-    {
-      // Each thread matches a share of the signatures, reading the catalogue once.
-      const size_t share = (all_signatures.size() + threads - 1) / threads;
-      RunInParallel(static_cast<size_t>(threads), threads, [&](size_t part, int) {
-        const size_t begin = std::min(all_signatures.size(), part * share);
-        const size_t end = std::min(all_signatures.size(), begin + share);
-        if (begin == end) return;
-        std::vector<SignatureMatches> found = MatchSignatures(
-            {all_signatures.begin() + begin, all_signatures.begin() + end}, models, kind,
-            static_cast<size_t>(std::max(options.k_neighbours, 1)));
-        std::move(found.begin(), found.end(), matches.begin() + begin);
-      });
-    }
-    per_thread[0].match_s += SecondsSince(stage);
-
-    auto recognise = [&](size_t c, RecognitionTimings& t) -> absl::StatusOr<std::optional<ObjectHypothesis>> {
-      RETURN_IF_ERROR(check_budget());
-      const DescribedCluster& d = described[c];
-      const std::vector<ViewSignature>& mine = d.signatures;
-      if (mine.empty()) return std::optional<ObjectHypothesis>();
-      const Cloud::Ptr& scene = d.scene;
-      const NearestPoints& scene_index = *d.index;
-      const OwnPixels own{in_frame ? &piece_of : nullptr, static_cast<int>(c)};
-      const TablePlane& support = segmentation.SupportOf(owners[c]);
-      auto stage = std::chrono::steady_clock::now();
-      std::vector<Candidate> candidates;
-      const float overlap_sq = 0.015f * 0.015f;
-      for (size_t si = 0; si < mine.size(); ++si) {
-        const ViewSignature& signature = mine[si];
-        const SignatureMatches& matched = matches[d.first_match + si];
-        if (matched.nearest.empty()) continue;
-        // The k nearest over all models, and the nearest views of a few other models: a similar
-        // model (a bottle's lower half looks like a can) can fill all k places, and the coarse
-        // overlap below, not the histogram distance, should decide between them.
-        std::vector<Neighbour> chosen = matched.nearest;
-        std::vector<char> has_model(models.size(), 0);
-        for (const Neighbour& n : chosen) has_model[n.model] = 1;
-        int others = 0;
-        for (const Neighbour& n : matched.nearest_of_model) {
-          if (others >= options.max_other_models) break;
-          if (has_model[n.model] ||
-              n.distance > options.other_model_distance_ratio * chosen[0].distance) {
-            continue;
-          }
-          chosen.push_back(n);
-          ++others;
-        }
-        for (const Neighbour& neighbour : chosen) {
-          const ModelView& view = models[neighbour.model].views->views[neighbour.view];
-          const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
-          const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options.coarse_icp_points);
-          for (const Eigen::Isometry3f& roll :
-               RollAlignments(scene, signature, view, view.signatures[kind][neighbour.signature])) {
-            Candidate candidate{neighbour.model, neighbour.view, roll, 0};
-            // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
-            // say, and a large or partly hidden object's right view overlaps little from there.
-            if (options.coarse_icp_iterations > 0) {
-              IcpOptions coarse;
-              coarse.iterations = options.coarse_icp_iterations;
-              coarse.max_distance_m = 0.03f;
-              const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
-              if (r.converged) candidate.scene_from_view = r.target_from_source;
-            }
-            int near = 0;
-            for (const Eigen::Vector3f& p : probe) near += scene_index.Nearest(candidate.scene_from_view * p, overlap_sq, nullptr) >= 0;
-            candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
-            candidates.push_back(candidate);
-          }
-        }
-      }
-      std::stable_sort(candidates.begin(), candidates.end(),
-                       [](const Candidate& a, const Candidate& b) { return a.overlap > b.overlap; });
-      // Each model's best first, then the rest by overlap: the coarse overlap is taken before
-      // ICP and is too rough to let one model's views crowd out another's.
-      {
-        std::vector<char> model_seen(models.size(), 0);
-        std::vector<Candidate> firsts, rest;
-        for (const Candidate& a : candidates) {
-          if (!model_seen[a.model]) {
-            model_seen[a.model] = 1;
-            firsts.push_back(a);
-          } else {
-            rest.push_back(a);
-          }
-        }
-        firsts.insert(firsts.end(), rest.begin(), rest.end());
-        candidates = std::move(firsts);
-      }
-      t.match_s += SecondsSince(stage);
-
-      ObjectHypothesis best;
-      const Candidate* best_candidate = nullptr;
-      Eigen::Isometry3f best_scene_from_view = Eigen::Isometry3f::Identity();
-      IcpOptions icp;
-      icp.iterations = options.icp_iterations;
-      icp.max_distance_m = 0.02f;
-      auto try_candidate = [&](const Candidate& candidate) {
-        stage = std::chrono::steady_clock::now();
-        ++t.hypotheses;
-        const ModelView& view = models[candidate.model].views->views[candidate.view];
-        const IcpResult aligned =
-            AlignIcp(Subsample(view.points, options.icp_points), scene_index, candidate.scene_from_view, icp);
-        t.align_s += SecondsSince(stage);
-        if (!aligned.converged) return;
-        stage = std::chrono::steady_clock::now();
-        const Eigen::Isometry3d camera_from_object =
-            aligned.target_from_source.cast<double>() * view.camera_from_model;
-        const Verification v = verify(candidate.model, scene_index, support, view, aligned.target_from_source, own);
-        t.verify_s += SecondsSince(stage);
-        if (v.score > best.score) {
-          TakeVerification(v, best);
-          best.model = candidate.model;
-          best.cluster = static_cast<int>(c);
-          best.camera_from_object = camera_from_object;
-          best_candidate = &candidate;
-          best_scene_from_view = aligned.target_from_source;
-        }
-      };
-      const size_t first_round = std::min<size_t>(options.max_icp_hypotheses, candidates.size());
-      for (size_t i = 0; i < first_round; ++i) {
-        RETURN_IF_ERROR(check_budget());
-        try_candidate(candidates[i]);
-      }
-      // A second round for the leading model: its next views by overlap (in the first round
-      // most models had one try, and one view's coarse pose can be wrong: a mug's handle).
-      if (best.model >= 0) {
-        const int leader = best.model;
-        int extra = 0;
-        for (size_t i = first_round; i < candidates.size() && extra < options.leader_hypotheses; ++i) {
-          if (candidates[i].model != leader) continue;
-          RETURN_IF_ERROR(check_budget());
-          try_candidate(candidates[i]);
-          ++extra;
-        }
-      }
-
-      // Objects on a table rest in stable poses: try the best hypothesis set down in the nearest
-      // ones (turned about its centroid so the pose's up meets the table normal), refined by
-      // planar ICP so that it stays in the pose it was set down in (a round body would otherwise
-      // roll off it under ICP).
-      // Turned about the table normal by half a turn as well: an elongated body lying on its side
-      // (a bottle) fits its near half either way round, and a mug's handle may be on either side.
-      stage = std::chrono::steady_clock::now();
-      if (best_candidate != nullptr && !models[best.model].stable_ups.empty()) {
-        const ModelView& matched = models[best.model].views->views[best_candidate->view];
-        const std::vector<Eigen::Vector3f> placed = Transformed(matched.points, best_scene_from_view);
-        Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
-        for (const auto& p : placed) pivot += p.cast<double>();
-        pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
-        const Eigen::Vector3d normal = support.normal.cast<double>();
-        std::vector<std::pair<double, Eigen::Vector3d>> turns;
-        for (const Eigen::Vector3d& up : models[best.model].stable_ups) {
-          const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
-          const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
-          if (angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
-        }
-        std::sort(turns.begin(), turns.end(),
-                  [](const auto& a, const auto& b) { return a.first < b.first; });
-        if (turns.size() > 3) turns.resize(3);
-        std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
-        for (size_t i = 0; i < turns.size(); ++i) {
-          Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
-          turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
-          turn.translation() = pivot - turn.linear() * pivot;
-          starts.push_back(turn * best.camera_from_object);
-          if (i == 0) {  // the nearest pose also the other way round
-            Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
-            half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
-            half.translation() = pivot - half.linear() * pivot;
-            starts.push_back(half * starts.back());
-          }
-        }
-        const double physical_slack = 0.03;
-        IcpOptions planar = icp;
-        planar.max_distance_m = 0.01f;
-        planar.plane_normal = support.normal;
-        ObjectHypothesis settled = best;
-        settled.score = -1;
-        for (const Eigen::Isometry3d& start : starts) {
-          RETURN_IF_ERROR(check_budget());
-          // ICP from the surface the camera would see in this pose, not the matched view's.
-          const ModelView& view =
-              models[best.model].views->views[NearestView(directions[best.model], start)];
-          const IcpResult aligned =
-              AlignIcp(Subsample(view.points, options.icp_points), scene_index,
-                       (start * view.camera_from_model.inverse()).cast<float>(), planar);
-          if (!aligned.converged) continue;
-          const Eigen::Isometry3d camera_from_object =
-              aligned.target_from_source.cast<double>() * view.camera_from_model;
-          const Verification v = verify(best.model, scene_index, support, view, aligned.target_from_source, own);
-          if (v.score > settled.score) {
-            TakeVerification(v, settled);
-            settled.camera_from_object = camera_from_object;
-          }
-        }
-        if (settled.score >= best.score - physical_slack) best = settled;
-      }
-      t.set_down_s += SecondsSince(stage);
-      if (best.model >= 0) return std::optional<ObjectHypothesis>(best);
-      return std::optional<ObjectHypothesis>();
-    };
-
-    RoundResult found(count, std::optional<ObjectHypothesis>());
-    RunInParallel(count, threads, [&](size_t c, int thread) { found[c] = recognise(c, per_thread[thread]); });
-    return found;
-  };
-
-  // Touching objects make one cluster, which the first object found explains only in part.
-  // When the frame supports that object well, the cluster's points it does not explain are
-  // clustered again and each part big enough is recognised in the next round; the first
-  // object is then judged on what is left of the cluster for it.
-  // Only objects that stand on the table are split off a cluster or out of one: otherwise a
-  // small model tiles a large unknown object (mugs along a box), and pieces of furniture
-  // far beyond the table are explained part by part.
-  std::vector<std::vector<Eigen::Vector3f>> model_samples(models.size());  // model frame, lazily
-  auto rests_on_table = [&](const ObjectHypothesis& h) {
-    std::vector<Eigen::Vector3f>& sample = model_samples[h.model];
-    if (sample.empty()) {
-      const std::vector<ModelView>& views = models[h.model].views->views;
-      const size_t step = std::max<size_t>(1, views.size() / 12);
-      for (size_t v = 0; v < views.size(); v += step) {
-        const std::vector<Eigen::Vector3f> points = Transformed(
-            Subsample(views[v].points, 60), views[v].camera_from_model.inverse().cast<float>());
-        sample.insert(sample.end(), points.begin(), points.end());
-      }
-    }
-    const TablePlane& support = segmentation.SupportOf(h.cluster);
-    float lowest = std::numeric_limits<float>::max();
-    const Eigen::Isometry3f camera_from_object = h.camera_from_object.cast<float>();
-    for (const Eigen::Vector3f& p : sample) {
-      lowest = std::min(lowest, support.SignedDistance(camera_from_object * p));
-    }
-    return std::abs(lowest) <= options.split_resting_m;
-  };
-  // Objects cut by the image border are not split, nor split off: part of them is not judged,
-  // and furniture at the border was tiled with small models.
-  // `surface`: the model's surface seen from the camera.
-  auto seen_whole = [&](const std::vector<Eigen::Vector3f>& surface) {
-    if (!in_frame) return true;
-    size_t inside = 0;
-    const CameraModel& camera = cloud.camera;  // lens distortion ignored: a border test
-    for (const Eigen::Vector3f& p : surface) {
-      if (p.z() <= 0) continue;
-      const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
-      inside += x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
-    }
-    return static_cast<double>(inside) >= 0.95 * static_cast<double>(surface.size());
-  };
-  // Every cluster and part recognised, with the part it was split off (-1: a whole cluster).
-  // A split is credited to the object it was split from only when the part split off is an
+  // A cluster or part recognised, with the part it was split off (-1: a whole cluster). A
+  // split is credited to the object it was split from only when the part split off is an
   // object too: a model explaining part of an unknown object (a mug on a box's face) is not
   // judged on that part alone.
   struct Piece {
     ObjectHypothesis h;
     int parent = -1;
     size_t pixels = 0;
-    double explained = 0;  // pixels the object explains
+    double explained = 0;       // pixels the object explains
     size_t taken_by_parts = 0;  // pixels of parts split off that were accepted as objects
   };
+
+  absl::Status CheckBudget() const;
+  RoundResult RecogniseRound(const std::vector<std::vector<int>>& clusters, const std::vector<int>& owners);
+  void DescribeClusters(Round& round);
+  void MatchClusters(Round& round);
+  absl::StatusOr<std::optional<ObjectHypothesis>> RecogniseCluster(const Round& round, size_t c,
+                                                                   RecognitionTimings& t) const;
+  // The candidate poses of a cluster, each model's best by coarse overlap first.
+  std::vector<Candidate> RankedCandidates(const Round& round, size_t c) const;
+  // `best` set down in the nearest stable poses of its model, if one fits as well.
+  absl::Status SetDown(const DescribedCluster& d, const TablePlane& support, const OwnPixels& own,
+                       size_t best_view, const Eigen::Isometry3f& best_scene_from_view,
+                       ObjectHypothesis& best) const;
+  // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
+  Verification Verify(int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
+                      const Eigen::Isometry3f& scene_from_view, const OwnPixels& own) const;
+  bool RestsOnTable(const ObjectHypothesis& h);
+  bool SeenWhole(const std::vector<Eigen::Vector3f>& surface) const;
+
+  const OrganizedCloud& cloud_;
+  const SceneSegmentation& segmentation_;
+  const std::vector<RecognitionModel>& models_;
+  const RecognitionOptions& options_;
+  const int kind_;
+  const int threads_;
+  // With the camera known, a hypothesis is checked against the frame (free space included);
+  // without it (a bare cloud), only against the cluster's points.
+  const bool in_frame_;
+  // Segmentations made by hand may carry no per-pixel labels.
+  const bool labelled_;
+  std::vector<uint8_t> support_pixels_;  // per pixel: on a supporting surface
+  std::vector<ViewDirections> directions_;
+  FrameVerificationOptions frame_check_;
+  std::vector<RecognitionTimings> per_thread_;
+  std::vector<std::vector<Eigen::Vector3f>> model_samples_;  // model frame, made when needed
+};
+
+FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+                                   const std::vector<RecognitionModel>& models,
+                                   const RecognitionOptions& options)
+    : cloud_(cloud),
+      segmentation_(segmentation),
+      models_(models),
+      options_(options),
+      kind_(static_cast<int>(options.descriptor)),
+      threads_(std::max(1, options.threads)),
+      in_frame_(cloud.camera.fx_px > 0),
+      labelled_(in_frame_ && segmentation.labels.size() == cloud.points.size()),
+      support_pixels_(labelled_ ? segmentation.labels.size() : 0),
+      per_thread_(threads_),
+      model_samples_(models.size()) {
+  for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
+  for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
+  frame_check_.inlier_m = options.inlier_distance_m;
+}
+
+absl::Status FrameRecognition::CheckBudget() const {
+  if (options_.cancelled && options_.cancelled()) return absl::CancelledError("recognition cancelled");
+  if (options_.deadline && std::chrono::steady_clock::now() > *options_.deadline) {
+    return absl::DeadlineExceededError("recognition ran out of its deadline");
+  }
+  return absl::OkStatus();
+}
+
+Verification FrameRecognition::Verify(int model, const NearestPoints& cluster, const TablePlane& plane,
+                                      const ModelView& view, const Eigen::Isometry3f& scene_from_view,
+                                      const OwnPixels& own) const {
+  const Eigen::Isometry3d camera_from_object = scene_from_view.cast<double>() * view.camera_from_model;
+  if (!in_frame_) {
+    return VerifyAlignment(cluster, Transformed(view.points, scene_from_view), options_.inlier_distance_m);
+  }
+  SupportSurface support;
+  support.pixels = &support_pixels_;
+  support.normal = plane.normal;
+  support.offset_m = plane.offset_m;
+  const FrameVerification f = VerifyInFrame(
+      cloud_, cluster, VisibleSurface(*models_[model].views, directions_[model], camera_from_object),
+      frame_check_, labelled_ ? &support : nullptr, own.piece_of != nullptr ? &own : nullptr);
+  return {f.score, f.rmse_m, f.precision, f.recall};
+}
+
+FrameRecognition::RoundResult FrameRecognition::RecogniseRound(const std::vector<std::vector<int>>& clusters,
+                                                               const std::vector<int>& owners) {
+  Round round{clusters, owners, {}, {}, {}};
+  if (in_frame_) {
+    round.piece_of.assign(cloud_.points.size(), -1);
+    for (size_t c = 0; c < clusters.size(); ++c) {
+      for (const int pixel : clusters[c]) round.piece_of[pixel] = static_cast<int>(c);
+    }
+  }
+  DescribeClusters(round);
+  if (absl::Status budget = CheckBudget(); !budget.ok()) return RoundResult(clusters.size(), budget);
+  MatchClusters(round);
+  RoundResult found(clusters.size(), std::optional<ObjectHypothesis>());
+  RunInParallel(clusters.size(), threads_,
+                [&](size_t c, int thread) { found[c] = RecogniseCluster(round, c, per_thread_[thread]); });
+  return found;
+}
+
+void FrameRecognition::DescribeClusters(Round& round) {
+  round.described.resize(round.clusters.size());
+  RunInParallel(round.clusters.size(), threads_, [&](size_t c, int thread) {
+    const auto stage = std::chrono::steady_clock::now();
+    std::vector<Eigen::Vector3f> points;
+    for (int pixel : round.clusters[c]) points.push_back(cloud_.points[pixel]);
+    DescribedCluster& d = round.described[c];
+    d.scene = Downsample(ToCloud(points), options_.views.voxel_m);
+    std::vector<Eigen::Vector3f> scene_points;
+    scene_points.reserve(d.scene->size());
+    for (const auto& p : *d.scene) scene_points.emplace_back(p.x, p.y, p.z);
+    d.index = std::make_unique<NearestPoints>(std::move(scene_points));
+    // Only the descriptor asked for: the cluster is described once per request.
+    d.signatures = std::move(Describe(d.scene, options_.views, {options_.descriptor})[kind_]);
+    per_thread_[thread].describe_s += SecondsSince(stage);
+  });
+}
+
+void FrameRecognition::MatchClusters(Round& round) {
+  const auto stage = std::chrono::steady_clock::now();
+  std::vector<const ViewSignature*> all_signatures;
+  for (DescribedCluster& d : round.described) {
+    d.first_match = all_signatures.size();
+    for (const ViewSignature& signature : d.signatures) all_signatures.push_back(&signature);
+  }
+  round.matches.resize(all_signatures.size());
+  // Each thread matches a share of the signatures, reading the catalogue once.
+  const size_t share = (all_signatures.size() + threads_ - 1) / threads_;
+  RunInParallel(static_cast<size_t>(threads_), threads_, [&](size_t part, int) {
+    const size_t begin = std::min(all_signatures.size(), part * share);
+    const size_t end = std::min(all_signatures.size(), begin + share);
+    if (begin == end) return;
+    std::vector<SignatureMatches> found =
+        MatchSignatures({all_signatures.begin() + begin, all_signatures.begin() + end}, models_, kind_,
+                        static_cast<size_t>(std::max(options_.k_neighbours, 1)));
+    std::move(found.begin(), found.end(), round.matches.begin() + begin);
+  });
+  per_thread_[0].match_s += SecondsSince(stage);
+}
+
+std::vector<Candidate> FrameRecognition::RankedCandidates(const Round& round, size_t c) const {
+  const DescribedCluster& d = round.described[c];
+  const NearestPoints& scene_index = *d.index;
+  std::vector<Candidate> candidates;
+  const float overlap_sq = 0.015f * 0.015f;
+  for (size_t si = 0; si < d.signatures.size(); ++si) {
+    const ViewSignature& signature = d.signatures[si];
+    const SignatureMatches& matched = round.matches[d.first_match + si];
+    if (matched.nearest.empty()) continue;
+    // The k nearest over all models, and the nearest views of a few other models: a similar
+    // model (a bottle's lower half looks like a can) can fill all k places, and the coarse
+    // overlap below, not the histogram distance, should decide between them.
+    std::vector<Neighbour> chosen = matched.nearest;
+    std::vector<char> has_model(models_.size(), 0);
+    for (const Neighbour& n : chosen) has_model[n.model] = 1;
+    int others = 0;
+    for (const Neighbour& n : matched.nearest_of_model) {
+      if (others >= options_.max_other_models) break;
+      if (has_model[n.model] || n.distance > options_.other_model_distance_ratio * chosen[0].distance) {
+        continue;
+      }
+      chosen.push_back(n);
+      ++others;
+    }
+    for (const Neighbour& neighbour : chosen) {
+      const ModelView& view = models_[neighbour.model].views->views[neighbour.view];
+      const std::vector<Eigen::Vector3f> probe = Subsample(view.points, 100);
+      const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options_.coarse_icp_points);
+      for (const Eigen::Isometry3f& roll :
+           RollAlignments(d.scene, signature, view, view.signatures[kind_][neighbour.signature])) {
+        Candidate candidate{neighbour.model, neighbour.view, roll, 0};
+        // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
+        // say, and a large or partly hidden object's right view overlaps little from there.
+        if (options_.coarse_icp_iterations > 0) {
+          IcpOptions coarse;
+          coarse.iterations = options_.coarse_icp_iterations;
+          coarse.max_distance_m = 0.03f;
+          const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
+          if (r.converged) candidate.scene_from_view = r.target_from_source;
+        }
+        int near = 0;
+        for (const Eigen::Vector3f& p : probe) {
+          near += scene_index.Nearest(candidate.scene_from_view * p, overlap_sq, nullptr) >= 0;
+        }
+        candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
+        candidates.push_back(candidate);
+      }
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.overlap > b.overlap; });
+  // Each model's best first, then the rest by overlap: the coarse overlap is taken before ICP
+  // and is too rough to let one model's views crowd out another's.
+  std::vector<char> model_seen(models_.size(), 0);
+  std::vector<Candidate> firsts, rest;
+  for (const Candidate& a : candidates) {
+    if (!model_seen[a.model]) {
+      model_seen[a.model] = 1;
+      firsts.push_back(a);
+    } else {
+      rest.push_back(a);
+    }
+  }
+  firsts.insert(firsts.end(), rest.begin(), rest.end());
+  return firsts;
+}
+
+absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecogniseCluster(const Round& round, size_t c,
+                                                                                  RecognitionTimings& t) const {
+  RETURN_IF_ERROR(CheckBudget());
+  const DescribedCluster& d = round.described[c];
+  if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
+  const NearestPoints& scene_index = *d.index;
+  const OwnPixels own{in_frame_ ? &round.piece_of : nullptr, static_cast<int>(c)};
+  const TablePlane& support = segmentation_.SupportOf(round.owners[c]);
+  auto stage = std::chrono::steady_clock::now();
+  const std::vector<Candidate> candidates = RankedCandidates(round, c);
+  t.match_s += SecondsSince(stage);
+
+  ObjectHypothesis best;
+  const Candidate* best_candidate = nullptr;
+  Eigen::Isometry3f best_scene_from_view = Eigen::Isometry3f::Identity();
+  IcpOptions icp;
+  icp.iterations = options_.icp_iterations;
+  icp.max_distance_m = 0.02f;
+  auto try_candidate = [&](const Candidate& candidate) {
+    stage = std::chrono::steady_clock::now();
+    ++t.hypotheses;
+    const ModelView& view = models_[candidate.model].views->views[candidate.view];
+    const IcpResult aligned =
+        AlignIcp(Subsample(view.points, options_.icp_points), scene_index, candidate.scene_from_view, icp);
+    t.align_s += SecondsSince(stage);
+    if (!aligned.converged) return;
+    stage = std::chrono::steady_clock::now();
+    const Verification v = Verify(candidate.model, scene_index, support, view, aligned.target_from_source, own);
+    t.verify_s += SecondsSince(stage);
+    if (v.score > best.score) {
+      TakeVerification(v, best);
+      best.model = candidate.model;
+      best.cluster = static_cast<int>(c);
+      best.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+      best_candidate = &candidate;
+      best_scene_from_view = aligned.target_from_source;
+    }
+  };
+  const size_t first_round = std::min<size_t>(options_.max_icp_hypotheses, candidates.size());
+  for (size_t i = 0; i < first_round; ++i) {
+    RETURN_IF_ERROR(CheckBudget());
+    try_candidate(candidates[i]);
+  }
+  // A second round for the leading model: its next views by overlap (in the first round most
+  // models had one try, and one view's coarse pose can be wrong: a mug's handle).
+  if (best.model >= 0) {
+    const int leader = best.model;
+    int extra = 0;
+    for (size_t i = first_round; i < candidates.size() && extra < options_.leader_hypotheses; ++i) {
+      if (candidates[i].model != leader) continue;
+      RETURN_IF_ERROR(CheckBudget());
+      try_candidate(candidates[i]);
+      ++extra;
+    }
+  }
+  stage = std::chrono::steady_clock::now();
+  if (best_candidate != nullptr && !models_[best.model].stable_ups.empty()) {
+    RETURN_IF_ERROR(SetDown(d, support, own, best_candidate->view, best_scene_from_view, best));
+  }
+  t.set_down_s += SecondsSince(stage);
+  if (best.model >= 0) return std::optional<ObjectHypothesis>(best);
+  return std::optional<ObjectHypothesis>();
+}
+
+// Objects on a table rest in stable poses: the best hypothesis is tried set down in the
+// nearest ones (turned about its centroid so the pose's up meets the table normal), refined by
+// planar ICP so that it stays in the pose it was set down in (a round body would otherwise
+// roll off it under ICP). Turned about the table normal by half a turn as well: an elongated
+// body lying on its side (a bottle) fits its near half either way round, and a mug's handle
+// may be on either side.
+absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePlane& support,
+                                       const OwnPixels& own, size_t best_view,
+                                       const Eigen::Isometry3f& best_scene_from_view,
+                                       ObjectHypothesis& best) const {
+  const RecognitionModel& model = models_[best.model];
+  const std::vector<Eigen::Vector3f> placed =
+      Transformed(model.views->views[best_view].points, best_scene_from_view);
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  for (const auto& p : placed) pivot += p.cast<double>();
+  pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
+  const Eigen::Vector3d normal = support.normal.cast<double>();
+  std::vector<std::pair<double, Eigen::Vector3d>> turns;
+  for (const Eigen::Vector3d& up : model.stable_ups) {
+    const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
+    const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
+    if (angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
+  }
+  std::sort(turns.begin(), turns.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (turns.size() > 3) turns.resize(3);
+  std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
+  for (size_t i = 0; i < turns.size(); ++i) {
+    Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+    turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
+    turn.translation() = pivot - turn.linear() * pivot;
+    starts.push_back(turn * best.camera_from_object);
+    if (i == 0) {  // the nearest pose also the other way round
+      Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
+      half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
+      half.translation() = pivot - half.linear() * pivot;
+      starts.push_back(half * starts.back());
+    }
+  }
+  const double physical_slack = 0.03;
+  IcpOptions planar;
+  planar.iterations = options_.icp_iterations;
+  planar.max_distance_m = 0.01f;
+  planar.plane_normal = support.normal;
+  ObjectHypothesis settled = best;
+  settled.score = -1;
+  for (const Eigen::Isometry3d& start : starts) {
+    RETURN_IF_ERROR(CheckBudget());
+    // ICP from the surface the camera would see in this pose, not the matched view's.
+    const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
+    const IcpResult aligned = AlignIcp(Subsample(view.points, options_.icp_points), *d.index,
+                                       (start * view.camera_from_model.inverse()).cast<float>(), planar);
+    if (!aligned.converged) continue;
+    const Verification v = Verify(best.model, *d.index, support, view, aligned.target_from_source, own);
+    if (v.score > settled.score) {
+      TakeVerification(v, settled);
+      settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+    }
+  }
+  if (settled.score >= best.score - physical_slack) best = settled;
+  return absl::OkStatus();
+}
+
+// Only objects that stand on the table are split off a cluster or out of one: otherwise a
+// small model tiles a large unknown object (mugs along a box), and pieces of furniture far
+// beyond the table are explained part by part.
+bool FrameRecognition::RestsOnTable(const ObjectHypothesis& h) {
+  std::vector<Eigen::Vector3f>& sample = model_samples_[h.model];
+  if (sample.empty()) {
+    const std::vector<ModelView>& views = models_[h.model].views->views;
+    const size_t step = std::max<size_t>(1, views.size() / 12);
+    for (size_t v = 0; v < views.size(); v += step) {
+      const std::vector<Eigen::Vector3f> points =
+          Transformed(Subsample(views[v].points, 60), views[v].camera_from_model.inverse().cast<float>());
+      sample.insert(sample.end(), points.begin(), points.end());
+    }
+  }
+  const TablePlane& support = segmentation_.SupportOf(h.cluster);
+  float lowest = std::numeric_limits<float>::max();
+  const Eigen::Isometry3f camera_from_object = h.camera_from_object.cast<float>();
+  for (const Eigen::Vector3f& p : sample) lowest = std::min(lowest, support.SignedDistance(camera_from_object * p));
+  return std::abs(lowest) <= options_.split_resting_m;
+}
+
+// Objects cut by the image border are not split, nor split off: part of them is not judged,
+// and furniture at the border was tiled with small models. `surface`: the model's surface
+// seen from the camera.
+bool FrameRecognition::SeenWhole(const std::vector<Eigen::Vector3f>& surface) const {
+  if (!in_frame_) return true;
+  size_t inside = 0;
+  const CameraModel& camera = cloud_.camera;  // lens distortion ignored: a border test
+  for (const Eigen::Vector3f& p : surface) {
+    if (p.z() <= 0) continue;
+    const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
+    inside += x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
+  }
+  return static_cast<double>(inside) >= 0.95 * static_cast<double>(surface.size());
+}
+
+// Touching objects make one cluster, which the first object found explains only in part. When
+// the frame supports that object well, the cluster's points it does not explain are clustered
+// again and each part big enough is recognised in the next round; the first object is then
+// judged on what is left of the cluster for it.
+absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
   std::vector<Piece> pieces;
-  std::vector<std::vector<int>> pending = segmentation.clusters;
+  std::vector<std::vector<int>> pending = segmentation_.clusters;
   std::vector<int> owner(pending.size());  // the segmentation's cluster
   for (size_t c = 0; c < owner.size(); ++c) owner[c] = static_cast<int>(c);
   std::vector<int> parent_piece(pending.size(), -1);
   for (int round = 0; !pending.empty(); ++round) {
-    RoundResult found = run_round(pending, owner);
+    RoundResult found = RecogniseRound(pending, owner);
     std::vector<std::vector<int>> next;
     std::vector<int> next_owner, next_parent;
     for (size_t c = 0; c < pending.size(); ++c) {
@@ -1032,30 +1098,29 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       piece.pixels = pending[c].size();
       piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
       const ObjectHypothesis& h = piece.h;
-      if (h.model_support < options.min_model_support) continue;
+      if (h.model_support < options_.min_model_support) continue;
       const bool wants_split =
-          h.cluster_explained < options.split_below_explained && round < options.max_split_rounds;
+          h.cluster_explained < options_.split_below_explained && round < options_.max_split_rounds;
       std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
       bool on_table = false;
       if (round > 0 || wants_split) {
-        on_table = rests_on_table(h);
+        on_table = RestsOnTable(h);
         if (on_table) {
-          seen = VisibleSurface(*models[h.model].views, directions[h.model], h.camera_from_object);
-          on_table = seen_whole(seen);
+          seen = VisibleSurface(*models_[h.model].views, directions_[h.model], h.camera_from_object);
+          on_table = SeenWhole(seen);
         }
       }
       if (round > 0 && !on_table) continue;
       if (wants_split && on_table) {
         const NearestPoints surface(std::move(seen));
-        const float limit = static_cast<float>(1.5 * options.inlier_distance_m);
+        const float limit = static_cast<float>(1.5 * options_.inlier_distance_m);
         std::vector<int> unexplained;
         for (const int pixel : pending[c]) {
-          if (surface.Nearest(cloud.points[pixel], limit * limit, nullptr) < 0) unexplained.push_back(pixel);
+          if (surface.Nearest(cloud_.points[pixel], limit * limit, nullptr) < 0) unexplained.push_back(pixel);
         }
         piece.explained = static_cast<double>(piece.pixels - unexplained.size());
-        for (std::vector<int>& part :
-             ClusterPixels(cloud, unexplained, static_cast<float>(options.split_tolerance_m),
-                           options.split_min_pixels)) {
+        for (std::vector<int>& part : ClusterPixels(cloud_, unexplained, static_cast<float>(options_.split_tolerance_m),
+                                                    options_.split_min_pixels)) {
           next.push_back(std::move(part));
           next_owner.push_back(owner[c]);
           next_parent.push_back(static_cast<int>(pieces.size()));
@@ -1079,23 +1144,41 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
       h.score = FScore(h.model_support, h.cluster_explained);
     }
     h.cluster_pixels = static_cast<int>(piece.pixels - piece.taken_by_parts);
-    if (h.score < options.min_score || h.cluster_explained < options.min_cluster_explained) continue;
+    if (h.score < options_.min_score || h.cluster_explained < options_.min_cluster_explained) continue;
     if (piece.parent >= 0) pieces[piece.parent].taken_by_parts += piece.pixels;
     out.push_back(h);
-  }
-  if (timings != nullptr) {
-    for (const RecognitionTimings& t : per_thread) {
-      timings->describe_s += t.describe_s;
-      timings->match_s += t.match_s;
-      timings->align_s += t.align_s;
-      timings->verify_s += t.verify_s;
-      timings->set_down_s += t.set_down_s;
-      timings->hypotheses += t.hypotheses;
-    }
   }
   std::sort(out.begin(), out.end(),
             [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });
   return out;
+}
+
+void FrameRecognition::AddTimings(RecognitionTimings& out) const {
+  for (const RecognitionTimings& t : per_thread_) {
+    out.describe_s += t.describe_s;
+    out.match_s += t.match_s;
+    out.align_s += t.align_s;
+    out.verify_s += t.verify_s;
+    out.set_down_s += t.set_down_s;
+    out.hypotheses += t.hypotheses;
+  }
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
+    const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+    const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
+    RecognitionTimings* timings) {
+  for (const RecognitionModel& m : models) {
+    if (m.views == nullptr || m.views->views.empty()) {
+      return absl::InvalidArgumentError("a model given for recognition has no rendered views");
+    }
+  }
+  FrameRecognition recognition(cloud, segmentation, models, options);
+  absl::StatusOr<std::vector<ObjectHypothesis>> found = recognition.Run();
+  if (timings != nullptr) recognition.AddTimings(*timings);
+  return found;
 }
 
 std::optional<int> MatchStablePose(const Eigen::Isometry3d& camera_from_object,
