@@ -59,9 +59,30 @@ struct ModelView {
   std::array<std::vector<ViewSignature>, 3> signatures;  // by ViewDescriptor
 };
 
+inline constexpr size_t kPooledBins = 8;
+
+// Histograms pooled: sums of consecutive blocks of kPooledBins bins. The L1 distance of two
+// pooled histograms is a lower bound of theirs, with which matching skips most of the
+// catalogue without computing its distances.
+std::vector<float> PoolHistogram(const std::vector<float>& histogram);
+
+// Every signature of one descriptor kind of a model's views, pooled, one row after the other
+// in view and signature order: what matching reads for every signature of the catalogue.
+struct PooledSignatures {
+  size_t bins = 0;    // of every histogram of the kind
+  size_t blocks = 0;  // per row: their pooled size
+  std::vector<float> rows;
+  std::vector<std::pair<uint32_t, uint32_t>> owners;  // per row: (view, signature)
+};
+
 struct ModelViews {
   std::vector<ModelView> views;
+  // Made from the views by IndexModelViews (RenderModelViews and DeserializeModelViews call it;
+  // not stored). Matching pools the signatures itself when the index is missing or stale.
+  std::array<PooledSignatures, 3> pooled;  // by ViewDescriptor
 };
+
+void IndexModelViews(ModelViews& views);
 
 // A compact little-endian binary form, for the database. DATA_LOSS for bytes that are not one.
 std::string SerializeModelViews(const ModelViews& views);
@@ -142,6 +163,28 @@ struct RecognitionModel {
   // again); a physically consistent pose wins unless it explains the cluster clearly worse.
   std::vector<Eigen::Vector3d> stable_ups;
 };
+
+// A catalogue signature near a frame's: models[model].views->views[view].signatures[kind][signature].
+struct Neighbour {
+  int model, view, signature;
+  double distance;  // L1 between the histograms
+};
+
+struct SignatureMatches {
+  std::vector<Neighbour> nearest;  // the k nearest, nearest first
+  // The `models_listed` models with the nearest views, each with its nearest view, nearest
+  // first; only those within `model_distance_ratio` times the nearest distance of all.
+  std::vector<Neighbour> nearest_of_model;
+};
+
+// For each of a frame's signatures (of descriptor `kind`), its k nearest catalogue signatures
+// and nearest models, in one pass over the catalogue. Exact (ties in any order): the same
+// answers as comparing every histogram, but a catalogue signature whose pooled distance
+// already rules it out is skipped, and a distance is given up once it passes what could still
+// count.
+std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignature*>& mine,
+                                              const std::vector<RecognitionModel>& models, int kind,
+                                              size_t k, size_t models_listed, double model_distance_ratio);
 
 // Where RecognizeClusters spent its time, in seconds.
 struct RecognitionTimings {
