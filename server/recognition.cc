@@ -24,6 +24,14 @@ absl::Status SelectModels(storage::ModelStore& store, const ViewCatalog& catalog
                           std::vector<std::string>& without_views) {
   std::map<std::string, std::shared_ptr<const CatalogEntry>> ready;
   for (auto& entry : catalog.Ready()) ready[entry->name] = entry;
+  if (names.empty()) {
+    // Every model: the catalogue knows them all (listing the store took 10 ms a frame at 200).
+    if (std::optional<std::vector<std::string>> not_ready = catalog.NotReady()) {
+      for (auto& [name, entry] : ready) selected.push_back(entry);
+      without_views = std::move(*not_ready);
+      return absl::OkStatus();
+    }
+  }
   std::vector<std::string> wanted = names;
   if (wanted.empty()) {
     ASSIGN_OR_RETURN(const std::vector<storage::ModelRecord> all, store.ListModels(""));

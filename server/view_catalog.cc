@@ -90,6 +90,17 @@ std::vector<std::shared_ptr<const CatalogEntry>> ViewCatalog::Ready() const {
   return out;
 }
 
+std::optional<std::vector<std::string>> ViewCatalog::NotReady() const {
+  if (options_.threads == 0) return std::nullopt;
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> out(queue_.begin(), queue_.end());
+  if (!working_on_.empty()) out.push_back(working_on_);
+  for (const auto& [name, why] : failed_) out.push_back(name);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 std::string ViewCatalog::StateOf(const std::string& name) const {
   if (options_.threads == 0) return "off";
   std::lock_guard<std::mutex> lock(mutex_);

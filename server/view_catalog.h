@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -46,6 +47,10 @@ class ViewCatalog {
 
   // Ready models, by name. Shared snapshots: a model replaced meanwhile stays valid here.
   std::vector<std::shared_ptr<const CatalogEntry>> Ready() const;
+
+  // Models queued, being made or failed, by name; with views off (`threads` 0), nullopt: the
+  // catalogue then knows no models.
+  std::optional<std::vector<std::string>> NotReady() const;
 
   // "ready", "pending", "failed: <why>" or "off"; "pending" also for a name never seen.
   std::string StateOf(const std::string& name) const;

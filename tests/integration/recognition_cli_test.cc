@@ -284,6 +284,35 @@ TEST_F(RecognitionCliTest, OptionsRestrictAndLimit) {
   EXPECT_EQ(one["objects"].size(), 1u);
 }
 
+// A model whose views cannot be made (a 5 mm speck shows too few points from every viewpoint)
+// is not matched, and the answer names it, asked for or not.
+TEST_F(RecognitionCliTest, AModelWithoutViewsIsNamedInTheAnswer) {
+  const std::string speck = dir_ + "/speck.obj";
+  std::ofstream(speck) << "v 0 0 0\nv 0.005 0 0\nv 0 0.005 0\nv 0.005 0.005 0\n"
+                          "v 0 0 0.005\nv 0.005 0 0.005\nv 0 0.005 0.005\nv 0.005 0.005 0.005\n"
+                          "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  ASSERT_EQ(server_->Ctl({"model", "add", speck}).exit_code, 0);
+  std::string state;
+  for (int i = 0; i < 300 && state.rfind("failed", 0) != 0; ++i) {
+    state = json::parse(server_->Ctl({"--json", "model", "show", "speck"}).out)["recognition_views"];
+    if (state.rfind("failed", 0) != 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_THAT(state, HasSubstr("failed: no view of the mesh had enough points"));
+  const int ball = ModelIndex("ball");
+  const std::string frame = dir_ + "/ball.png";
+  WriteScene({{ball, 0, 0, 0, 0, 0}}, frame, 5);
+  for (const std::vector<std::string>& restrict : {std::vector<std::string>{},
+                                                   std::vector<std::string>{"--models", "ball,speck"}}) {
+    std::vector<std::string> args = {"--json", "recognize", frame};
+    args.insert(args.end(), restrict.begin(), restrict.end());
+    args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+    const json answer = json::parse(server_->Afford(args).out);
+    EXPECT_EQ(answer["models_without_views"], json::array({"speck"})) << answer.dump(1);
+    ASSERT_EQ(answer["objects"].size(), 1u) << answer.dump(1);
+    EXPECT_EQ(answer["objects"][0]["model"], "ball");
+  }
+}
+
 TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
   auto stub = pb::Perception::NewStub(
       grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
