@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <thread>
 
 #include <omp.h>
@@ -828,7 +829,11 @@ class FrameRecognition {
   // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
   Verification Verify(int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
                       const Eigen::Isometry3f& scene_from_view, const OwnPixels& own) const;
-  bool RestsOnTable(const ObjectHypothesis& h);
+  // The lowest point of the model at `camera_from_object` over `support` (negative: below).
+  float LowestOver(const TablePlane& support, int model, const Eigen::Isometry3d& camera_from_object) const;
+  float LowestOverSupport(const ObjectHypothesis& h) const {
+    return LowestOver(segmentation_.SupportOf(h.cluster), h.model, h.camera_from_object);
+  }
   bool SeenWhole(const std::vector<Eigen::Vector3f>& surface) const;
 
   const OrganizedCloud& cloud_;
@@ -846,7 +851,9 @@ class FrameRecognition {
   std::vector<ViewDirections> directions_;
   FrameVerificationOptions frame_check_;
   std::vector<RecognitionTimings> per_thread_;
-  std::vector<std::vector<Eigen::Vector3f>> model_samples_;  // model frame, made when needed
+  // Points of each model's surface (model frame), made when first needed, by any thread.
+  mutable std::vector<std::vector<Eigen::Vector3f>> model_samples_;
+  mutable std::vector<std::once_flag> sampled_;
 };
 
 FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
@@ -862,7 +869,8 @@ FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegme
       labelled_(in_frame_ && segmentation.labels.size() == cloud.points.size()),
       support_pixels_(labelled_ ? segmentation.labels.size() : 0),
       per_thread_(threads_),
-      model_samples_(models.size()) {
+      model_samples_(models.size()),
+      sampled_(models.size()) {
   for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.inlier_distance_m;
@@ -1101,11 +1109,15 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   for (const auto& p : placed) pivot += p.cast<double>();
   pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
   const Eigen::Vector3d normal = support.normal.cast<double>();
+  // A pose sunk into the table is wrong however well it fits (a mug tilted by 50 degrees
+  // explains its visible side): then the nearest stable poses are tried however far, set onto
+  // the table, and the physical one wins if it is one.
+  const bool sunk = LowestOver(support, best.model, best.camera_from_object) < -options_.max_sink_m;
   std::vector<std::pair<double, Eigen::Vector3d>> turns;
   for (const Eigen::Vector3d& up : model.stable_ups) {
     const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
     const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
-    if (angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
+    if (sunk || angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
   }
   std::sort(turns.begin(), turns.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   if (turns.size() > 3) turns.resize(3);
@@ -1115,6 +1127,10 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
     turn.translation() = pivot - turn.linear() * pivot;
     starts.push_back(turn * best.camera_from_object);
+    if (sunk) {  // onto the table: planar ICP does not move across it
+      const float lowest = LowestOver(support, best.model, starts.back());
+      starts.back().pretranslate(-static_cast<double>(lowest) * normal);
+    }
     if (i == 0) {  // the nearest pose also the other way round
       Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
       half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
@@ -1142,29 +1158,28 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
       settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
     }
   }
-  if (settled.score >= best.score - physical_slack) best = settled;
+  const bool settled_physical = settled.score >= 0 &&
+      LowestOver(support, best.model, settled.camera_from_object) >= -options_.max_sink_m;
+  if (settled.score >= best.score - physical_slack || (sunk && settled_physical)) best = settled;
   return absl::OkStatus();
 }
 
-// Only objects that stand on the table are split off a cluster or out of one: otherwise a
-// small model tiles a large unknown object (mugs along a box), and pieces of furniture far
-// beyond the table are explained part by part.
-bool FrameRecognition::RestsOnTable(const ObjectHypothesis& h) {
-  std::vector<Eigen::Vector3f>& sample = model_samples_[h.model];
-  if (sample.empty()) {
-    const std::vector<ModelView>& views = models_[h.model].views->views;
+float FrameRecognition::LowestOver(const TablePlane& support, int model,
+                                   const Eigen::Isometry3d& camera_from_object) const {
+  std::vector<Eigen::Vector3f>& sample = model_samples_[model];
+  std::call_once(sampled_[model], [&] {
+    const std::vector<ModelView>& views = models_[model].views->views;
     const size_t step = std::max<size_t>(1, views.size() / 12);
     for (size_t v = 0; v < views.size(); v += step) {
       const std::vector<Eigen::Vector3f> points =
           Transformed(Subsample(views[v].points, 60), views[v].camera_from_model.inverse().cast<float>());
       sample.insert(sample.end(), points.begin(), points.end());
     }
-  }
-  const TablePlane& support = segmentation_.SupportOf(h.cluster);
+  });
   float lowest = std::numeric_limits<float>::max();
-  const Eigen::Isometry3f camera_from_object = h.camera_from_object.cast<float>();
-  for (const Eigen::Vector3f& p : sample) lowest = std::min(lowest, support.SignedDistance(camera_from_object * p));
-  return std::abs(lowest) <= options_.split_resting_m;
+  const Eigen::Isometry3f placed = camera_from_object.cast<float>();
+  for (const Eigen::Vector3f& p : sample) lowest = std::min(lowest, support.SignedDistance(placed * p));
+  return lowest;
 }
 
 // Objects cut by the image border are not split, nor split off: part of them is not judged,
@@ -1209,10 +1224,15 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
       if (h.model_support < options_.min_model_support) continue;
       const bool wants_split =
           h.cluster_explained < options_.split_below_explained && round < options_.max_split_rounds;
+      const float lowest = LowestOverSupport(h);
+      if (lowest < -options_.max_sink_m) continue;
+      // Only objects that stand on the table are split off a cluster or out of one: otherwise
+      // a small model tiles a large unknown object (mugs along a box), and pieces of furniture
+      // far beyond the table are explained part by part.
       std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
       bool on_table = false;
       if (round > 0 || wants_split) {
-        on_table = RestsOnTable(h);
+        on_table = std::abs(lowest) <= options_.split_resting_m;
         if (on_table) {
           seen = VisibleSurface(*models_[h.model].views, directions_[h.model], h.camera_from_object);
           on_table = SeenWhole(seen);

@@ -137,6 +137,11 @@ struct RecognitionOptions {
   double split_tolerance_m = 0.015;
   int split_min_pixels = 250;
   double split_resting_m = 0.02;  // split and split-off objects reach down to the table this near
+  // No answer reaches further than this below its support plane: a pose sunk into the table
+  // is wrong, and a model fitted to furniture beyond the table (a chair's leg on the floor,
+  // seen past the table's edge) reaches far below it. Above it is allowed: an object may
+  // stand on another.
+  double max_sink_m = 0.02;
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED

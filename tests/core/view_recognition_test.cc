@@ -293,6 +293,38 @@ TEST(SceneSegmentationTest, AnObjectReachingPastTheTablesEdgeKeepsAllItsPoints) 
   EXPECT_GT(ball_in_cluster, ball_pixels * 98 / 100);
 }
 
+// A pose sunk into the table is not answered: the mug stands 4 cm deep in a table whose top is
+// raised to z = 4 cm, so that only its upper part shows. A mug fits that part well with its
+// bottom below the table; set onto the table, it sticks out where the frame shows free space.
+TEST_F(ViewRecognitionTest, APoseSunkIntoTheTableIsNotAnswered) {
+  const double sunk_m = 0.04;
+  const Scene scene = Render(meshes_, analyses_, {{1, 2, 0.0, 0.1, 1.0}},
+                             {MakeBox({-0.6, -0.6, -0.03}, {0.6, 0.6, sunk_m})});
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 1u);
+  const std::vector<RecognitionModel> models = RecognitionModels({1});
+  RecognitionOptions unchecked;
+  unchecked.max_sink_m = 1.0;
+  auto fitted = RecognizeClusters(scene.cloud, *seg, models, unchecked);
+  ASSERT_TRUE(fitted.ok()) << fitted.status();
+  ASSERT_EQ(fitted->size(), 1u) << "without the check the sunk mug is answered";
+  const Eigen::Vector3d up = seg->plane.normal.cast<double>();
+  const double bottom_below_table =
+      up.dot(scene.camera_from_object[0].translation() - (*fitted)[0].camera_from_object.translation());
+  EXPECT_LT(std::abs(bottom_below_table), 0.01) << "it fits the mug where it truly is";
+  auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_TRUE(found->empty()) << "score " << (*found)[0].score;
+  // On the table, not in it, the same mug is answered.
+  const Scene resting = Render(meshes_, analyses_, {{1, 2, 0.0, 0.1, 1.0}});
+  auto resting_seg = SegmentScene(resting.cloud);
+  ASSERT_TRUE(resting_seg.ok());
+  auto resting_found = RecognizeClusters(resting.cloud, *resting_seg, models, RecognitionOptions{});
+  ASSERT_TRUE(resting_found.ok());
+  EXPECT_EQ(resting_found->size(), 1u);
+}
+
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
   // kBoxMugBottle, only the bottle registered: the box and the mug get a bottle
   // fitted, which either the frame contradicts or which explains too little of them (and a
