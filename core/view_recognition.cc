@@ -401,6 +401,7 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
                                               size_t k, size_t models_listed, double model_distance_ratio) {
   auto nearer = [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; };
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
+  if (models_listed == 0) model_distance_ratio = 0;  // no model listed: only the k nearest count
   struct Query {
     std::vector<float> pooled;
     std::vector<Neighbour> heap;  // max-heap of the k nearest so far
@@ -415,7 +416,7 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
     most_blocks = std::max(most_blocks, queries[s].pooled.size());
   }
   auto list_model = [&](Query& q) {
-    if (q.of_model.model < 0) return;
+    if (q.of_model.model < 0 || models_listed == 0) return;
     if (q.listed.size() < models_listed || q.of_model.distance < q.listed.back().distance) {
       if (q.listed.size() == models_listed) q.listed.pop_back();
       q.listed.insert(std::upper_bound(q.listed.begin(), q.listed.end(), q.of_model, nearer), q.of_model);
@@ -441,7 +442,9 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
         // among the listed models, within the ratio of the nearest of all.
         const double for_heap = q.heap.size() < k ? kInfinity : q.heap.front().distance;
         double for_model = std::min(q.of_model.distance, model_distance_ratio * q.nearest);
-        if (q.listed.size() >= models_listed) for_model = std::min(for_model, q.listed.back().distance);
+        if (!q.listed.empty() && q.listed.size() >= models_listed) {
+          for_model = std::min(for_model, q.listed.back().distance);
+        }
         const double bound = std::max(for_heap, for_model) * (1 + 1e-5) + 1e-5;
         // Pooled rows are comparable when the histograms have the same size.
         const size_t blocks = a.size() == index->bins ? index->blocks : 0;
@@ -482,10 +485,6 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
   }
   return out;
 }
-
-namespace {
-
-}  // namespace
 
 absl::StatusOr<ViewDescriptor> ParseViewDescriptor(const std::string& name) {
   if (name == "cvfh" || name.empty()) return ViewDescriptor::kCvfh;

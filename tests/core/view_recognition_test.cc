@@ -502,13 +502,14 @@ TEST(MatchSignaturesTest, SameNeighboursAsComparingEveryHistogram) {
   }
   std::vector<const ViewSignature*> mine;
   for (const ViewSignature& q : queries) mine.push_back(&q);
-  // As recognition asks (k = 5, 4 other models, within twice the nearest distance), and with
-  // a ratio that lets every model in, so that the list's length is what limits it.
+  // As recognition asks (k = 5, 4 other models, within twice the nearest distance), with a
+  // ratio that lets every model in, so that the list's length is what limits it, and with no
+  // model listed (only the k nearest asked for).
   struct Asked {
     size_t k, models_listed;
     double ratio;
   };
-  for (const Asked& asked : {Asked{5, 9, 2.0}, Asked{3, 6, 100.0}}) {
+  for (const Asked& asked : {Asked{5, 9, 2.0}, Asked{3, 6, 100.0}, Asked{4, 0, 2.0}}) {
     const size_t k = asked.k, models_listed = asked.models_listed;
     const double ratio = asked.ratio;
     const std::vector<SignatureMatches> matched = MatchSignatures(mine, models, kind, k, models_listed, ratio);
