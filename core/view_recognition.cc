@@ -453,7 +453,8 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
           theirs = &model.views[index->owners[row].first].signatures[kind][index->owners[row].second].histogram;
         }
         const size_t n = std::min(a.size(), theirs->size());
-        std::fill(rest.begin(), rest.end(), 0.0f);
+        if (blocks == 0) std::fill(rest.begin(), rest.end(), 0.0f);  // no bound from the rows
+        rest[blocks] = 0.0f;
         for (size_t b = blocks; b-- > 0;) rest[b] = rest[b + 1] + std::abs(q.pooled[b] - pooled[b]);
         const double distance = BoundedL1(a.data(), theirs->data(), n, rest.data(), bound);
         if (distance > bound) continue;

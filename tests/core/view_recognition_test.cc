@@ -310,9 +310,9 @@ TEST_F(ViewRecognitionTest, APoseSunkIntoTheTableIsNotAnswered) {
   ASSERT_TRUE(fitted.ok()) << fitted.status();
   ASSERT_EQ(fitted->size(), 1u) << "without the check the sunk mug is answered";
   const Eigen::Vector3d up = seg->plane.normal.cast<double>();
-  const double bottom_below_table =
+  const double height_error =
       up.dot(scene.camera_from_object[0].translation() - (*fitted)[0].camera_from_object.translation());
-  EXPECT_LT(std::abs(bottom_below_table), 0.01) << "it fits the mug where it truly is";
+  EXPECT_LT(std::abs(height_error), 0.01) << "it fits the mug where it truly is, sunk";
   auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
   ASSERT_TRUE(found.ok()) << found.status();
   EXPECT_TRUE(found->empty()) << "score " << (*found)[0].score;
