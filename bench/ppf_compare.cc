@@ -330,16 +330,28 @@ int FoundInRealFrame(const std::vector<Model>& models, const afford::OrganizedCl
     }
     found += hit;
   }
-  for (const bool m : matched) *unmatched += !m;
+  for (size_t d = 0; d < detections.size(); ++d) {
+    if (matched[d]) continue;
+    ++*unmatched;
+    // Named, with where it is, so that the README can say what the wrong answers are.
+    const Model& m = models[detections[d].model];
+    const Eigen::Vector3d c = detections[d].camera_from_object * m.centre;
+    std::fprintf(stderr, "frame %d: %s at pixel (%.0f, %.0f), %.2f m matches no object\n", frame,
+                 m.name.c_str(), cloud.camera.fx_px * c.x() / c.z() + cloud.camera.cx_px,
+                 cloud.camera.fy_px * c.y() / c.z() + cloud.camera.cy_px, c.z());
+  }
   return found;
 }
 
-// The models as RecognizeClusters takes them: views and stable poses' ups.
+// The models as RecognizeClusters takes them: views and stable poses' ups and probabilities.
 std::vector<afford::RecognitionModel> RecognitionModelsOf(const std::vector<Model>& models) {
   std::vector<afford::RecognitionModel> out;
   for (const Model& m : models) {
     afford::RecognitionModel r{&m.views, {}};
-    for (const auto& p : m.poses.poses) r.stable_ups.push_back(p.up);
+    for (const auto& p : m.poses.poses) {
+      r.stable_ups.push_back(p.up);
+      r.stable_probabilities.push_back(p.probability);
+    }
     out.push_back(r);
   }
   return out;

@@ -310,8 +310,23 @@ int Run(const std::map<std::string, std::string>& flags) {
       recognised.Add(match >= 0);
       per_model[m.name].Add(match >= 0);
       if (match < 0 && flags.count("verbose")) {
+        // What was answered, and for answers of the same model how far off they were: a miss
+        // by 4 cm is a wrong pose, a miss by 20 cm another object taken for this one.
         std::string found;
-        for (const auto& o : response.objects()) found += " " + o.model();
+        for (const auto& o : response.objects()) {
+          found += " " + o.model();
+          if (o.model() != m.name) continue;
+          Eigen::Matrix4d t;
+          for (int r = 0; r < 16; ++r) t(r / 4, r % 4) = o.camera_from_object().m(r);
+          const Eigen::Isometry3d estimate(t);
+          char off[96];
+          std::snprintf(off, sizeof(off), "(%.0f mm, %.0f deg, ADD-S %.0f mm)",
+                        1000 * (true_pose * m.centre - estimate * m.centre).norm(),
+                        Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() *
+                            180 / M_PI,
+                        1000 * AddS(m, estimate, true_pose));
+          found += off;
+        }
         std::fprintf(stderr, "\nscene %d: missed %s (pose %d, %d px); found%s\n", s, m.name.c_str(),
                      placed[i].stable_pose.value_or(-1), scene->visible_pixels[i], found.c_str());
       }

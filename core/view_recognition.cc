@@ -702,6 +702,12 @@ std::vector<Eigen::Vector3f> Transformed(const std::vector<Eigen::Vector3f>& poi
   return out;
 }
 
+Eigen::Vector3d Centroid(const std::vector<Eigen::Vector3f>& points) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : points) sum += p.cast<double>();
+  return points.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(points.size()));
+}
+
 // The roll-aligned poses of one neighbour view onto the cluster (view frame -> scene).
 std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignature& mine,
                                               const ModelView& view, const ViewSignature& theirs) {
@@ -1095,9 +1101,9 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecogniseClust
 // Objects on a table rest in stable poses: the best hypothesis is tried set down in the
 // nearest ones (turned about its centroid so the pose's up meets the table normal), refined by
 // planar ICP so that it stays in the pose it was set down in (a round body would otherwise
-// roll off it under ICP). Turned about the table normal by half a turn as well: an elongated
-// body lying on its side (a bottle) fits its near half either way round, and a mug's handle
-// may be on either side.
+// roll off it under ICP). The nearest is also turned about the table normal: an elongated body
+// lying on its side (a bottle) fits its near half either way round, and a mug's handle may be
+// on any side. A hypothesis that is not confident is tried in every probable pose too.
 absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePlane& support,
                                        const OwnPixels& own, size_t best_view,
                                        const Eigen::Isometry3f& best_scene_from_view,
@@ -1105,37 +1111,70 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   const RecognitionModel& model = models_[best.model];
   const std::vector<Eigen::Vector3f> placed =
       Transformed(model.views->views[best_view].points, best_scene_from_view);
-  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
-  for (const auto& p : placed) pivot += p.cast<double>();
-  pivot /= static_cast<double>(std::max<size_t>(placed.size(), 1));
+  const Eigen::Vector3d pivot = Centroid(placed);
+  const Eigen::Vector3d cluster_centroid = Centroid(d.index->points());
   const Eigen::Vector3d normal = support.normal.cast<double>();
   // A pose sunk into the table is wrong however well it fits (a mug tilted by 50 degrees
   // explains its visible side): then the nearest stable poses are tried however far, set onto
   // the table, and the physical one wins if it is one.
   const bool sunk = LowestOver(support, best.model, best.camera_from_object) < -options_.max_sink_m;
-  std::vector<std::pair<double, Eigen::Vector3d>> turns;
-  for (const Eigen::Vector3d& up : model.stable_ups) {
-    const Eigen::Vector3d seen = best.camera_from_object.linear() * up.normalized();
+  const bool confident = best.score >= options_.confident_score;
+  struct Pose {
+    double angle;          // between its up and the table normal, at the best hypothesis
+    Eigen::Vector3d seen;  // its up in the camera frame, at the best hypothesis
+    bool near = false;     // one of the three nearest: set down from where the best is
+    bool turned = false;   // tried turned about the normal too
+  };
+  std::vector<Pose> poses;
+  for (size_t i = 0; i < model.stable_ups.size(); ++i) {
+    const Eigen::Vector3d seen = best.camera_from_object.linear() * model.stable_ups[i].normalized();
     const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
-    if (sunk || angle < 45.0 * M_PI / 180) turns.emplace_back(angle, seen);
+    const bool probable = !confident && i < model.stable_probabilities.size() &&
+                          model.stable_probabilities[i] >= options_.probable_pose_share;
+    poses.push_back({angle, seen, sunk || angle < 45.0 * M_PI / 180, probable});
   }
-  std::sort(turns.begin(), turns.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  if (turns.size() > 3) turns.resize(3);
-  std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
-  for (size_t i = 0; i < turns.size(); ++i) {
+  std::stable_sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) {
+    return a.near != b.near ? a.near : a.angle < b.angle;
+  });
+  for (size_t i = 0; i < poses.size(); ++i) {
+    poses[i].near = poses[i].near && i < 3;
+    poses[i].turned = poses[i].turned || (i == 0 && poses[i].near);
+  }
+  // Turned about a pivot on the seen side, the model's seen surface leaves the cluster: it is
+  // slid back along the table until the two centroids meet.
+  auto centred = [&](Eigen::Isometry3d start) {
+    const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
+    Eigen::Vector3d shift =
+        cluster_centroid - Centroid(Transformed(view.points, (start * view.camera_from_model.inverse()).cast<float>()));
+    shift -= shift.dot(normal) * normal;
+    start.pretranslate(shift);
+    return start;
+  };
+  // Where planar ICP starts from. A pose tried only because the best is not confident must
+  // beat the best outright: on real frames it otherwise fitted a mug to a chair.
+  struct Start {
+    Eigen::Isometry3d camera_from_object;
+    bool far;
+  };
+  std::vector<Start> starts;
+  for (const Pose& pose : poses) {
+    if (!pose.near && !pose.turned) continue;
     Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
-    turn.linear() = Eigen::Quaterniond::FromTwoVectors(turns[i].second, normal).toRotationMatrix();
+    turn.linear() = Eigen::Quaterniond::FromTwoVectors(pose.seen, normal).toRotationMatrix();
     turn.translation() = pivot - turn.linear() * pivot;
-    starts.push_back(turn * best.camera_from_object);
-    if (sunk) {  // onto the table: planar ICP does not move across it
-      const float lowest = LowestOver(support, best.model, starts.back());
-      starts.back().pretranslate(-static_cast<double>(lowest) * normal);
+    Eigen::Isometry3d start = turn * best.camera_from_object;
+    // Far turns onto the table: planar ICP does not move across it.
+    if (sunk || !pose.near) {
+      start.pretranslate(-static_cast<double>(LowestOver(support, best.model, start)) * normal);
     }
-    if (i == 0) {  // the nearest pose also the other way round
-      Eigen::Isometry3d half = Eigen::Isometry3d::Identity();
-      half.linear() = Eigen::AngleAxisd(M_PI, normal).toRotationMatrix();
-      half.translation() = pivot - half.linear() * pivot;
-      starts.push_back(half * starts.back());
+    if (!pose.near) start = centred(start);
+    starts.push_back({start, !pose.near});
+    if (!pose.turned) continue;
+    for (int k = 1; k < options_.set_down_turns; ++k) {  // turned about the normal
+      Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
+      about.linear() = Eigen::AngleAxisd(2 * M_PI * k / options_.set_down_turns, normal).toRotationMatrix();
+      about.translation() = pivot - about.linear() * pivot;
+      starts.push_back({centred(about * start), !pose.near});
     }
   }
   const double physical_slack = 0.03;
@@ -1145,14 +1184,16 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   planar.plane_normal = support.normal;
   ObjectHypothesis settled = best;
   settled.score = -1;
-  for (const Eigen::Isometry3d& start : starts) {
+  for (const Start& start : starts) {
     RETURN_IF_ERROR(CheckBudget());
     // ICP from the surface the camera would see in this pose, not the matched view's.
-    const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
-    const IcpResult aligned = AlignIcp(Subsample(view.points, options_.icp_points), *d.index,
-                                       (start * view.camera_from_model.inverse()).cast<float>(), planar);
+    const ModelView& view = model.views->views[NearestView(directions_[best.model], start.camera_from_object)];
+    const IcpResult aligned =
+        AlignIcp(Subsample(view.points, options_.icp_points), *d.index,
+                 (start.camera_from_object * view.camera_from_model.inverse()).cast<float>(), planar);
     if (!aligned.converged) continue;
     const Verification v = Verify(best.model, *d.index, support, view, aligned.target_from_source, own);
+    if (start.far && v.score <= best.score) continue;
     if (v.score > settled.score) {
       TakeVerification(v, settled);
       settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;

@@ -142,6 +142,14 @@ struct RecognitionOptions {
   // seen past the table's edge) reaches far below it. Above it is allowed: an object may
   // stand on another.
   double max_sink_m = 0.02;
+  // The best hypothesis set down in its nearest stable pose is also tried turned about the
+  // table normal, in this many steps of a full turn: a mug's handle or a bottle's neck may be
+  // on any side. Below `confident_score` every stable pose at least `probable_pose_share`
+  // probable is tried the same way: a mug lying on its side is matched to the mirror pose
+  // (handle up instead of down) and no turn of it reaches the right one.
+  int set_down_turns = 4;
+  double confident_score = 0.95;
+  double probable_pose_share = 0.05;
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED
@@ -167,6 +175,7 @@ struct RecognitionModel {
   // hypothesis is also tried set down in the nearest stable poses on the table plane (ICP
   // again); a physically consistent pose wins unless it explains the cluster clearly worse.
   std::vector<Eigen::Vector3d> stable_ups;
+  std::vector<double> stable_probabilities;  // per stable pose, as stable_ups (may be empty)
 };
 
 // A catalogue signature near a frame's: models[model].views->views[view].signatures[kind][signature].

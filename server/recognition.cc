@@ -129,7 +129,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   stage = std::chrono::steady_clock::now();
   std::vector<RecognitionModel> recognition_models;
   for (const auto& entry : models) {
-    recognition_models.push_back({entry->views.get(), entry->stable_ups});
+    recognition_models.push_back({entry->views.get(), entry->stable_ups, entry->stable_probabilities});
   }
   std::vector<ObjectHypothesis> hypotheses;
   if (!recognition_models.empty()) {

@@ -29,6 +29,9 @@ std::shared_ptr<const CatalogEntry> MakeEntry(const storage::ModelRecord& model,
   entry->views = std::make_shared<const ModelViews>(std::move(views));
   entry->mesh = std::make_shared<const TriangleMesh>(std::move(mesh));
   entry->stable_ups = StableUps(model);
+  for (const storage::StablePoseRecord& pose : model.stable_poses) {
+    entry->stable_probabilities.push_back(pose.probability);
+  }
   return entry;
 }
 

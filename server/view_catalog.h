@@ -29,6 +29,7 @@ struct CatalogEntry {
   std::shared_ptr<const ModelViews> views;
   std::shared_ptr<const TriangleMesh> mesh;  // model frame, metres (for pictures)
   std::vector<Eigen::Vector3d> stable_ups;  // model frame, by pose index
+  std::vector<double> stable_probabilities;  // by pose index
 };
 
 class ViewCatalog {

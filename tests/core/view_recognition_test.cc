@@ -27,8 +27,8 @@ struct PlacedModel {
 };
 
 // Models: 0 box, 1 mug, 2 bottle. The box on its most probable face, the mug upright (pose
-// 2; its pose 0 lies on the handle side, where the roll about its axis is not recovered: see
-// the README), the bottle in its most probable pose.
+// 2; lying on its side, poses 0 and 1, has a test of its own), the bottle in its most
+// probable pose.
 const std::vector<PlacedModel> kBoxMugBottle = {
     {0, 0, -0.2, 0.05, 0.4}, {1, 2, 0.0, 0.1, 1.0}, {2, 0, 0.22, 0.0, -0.3}};
 
@@ -126,12 +126,15 @@ class ViewRecognitionTest : public ::testing::Test {
       views_.push_back(*views);
     }
   }
-  // The given models' views and stable poses' ups, for RecognizeClusters.
+  // The given models' views and stable poses' ups and probabilities, for RecognizeClusters.
   static std::vector<RecognitionModel> RecognitionModels(const std::vector<int>& which) {
     std::vector<RecognitionModel> models;
     for (const int m : which) {
       RecognitionModel model{&views_[m], {}};
-      for (const auto& sp : analyses_[m].stable.poses) model.stable_ups.push_back(sp.up);
+      for (const auto& sp : analyses_[m].stable.poses) {
+        model.stable_ups.push_back(sp.up);
+        model.stable_probabilities.push_back(sp.probability);
+      }
       models.push_back(model);
     }
     return models;
@@ -323,6 +326,45 @@ TEST_F(ViewRecognitionTest, APoseSunkIntoTheTableIsNotAnswered) {
   auto resting_found = RecognizeClusters(resting.cloud, *resting_seg, models, RecognitionOptions{});
   ASSERT_TRUE(resting_found.ok());
   EXPECT_EQ(resting_found->size(), 1u);
+}
+
+// A mug lying on its side rests on its handle's left or right (poses 0 and 1, mirror images),
+// and from most sides the two fit its visible side alike: the best view's pose is often the
+// mirror, or the right pose turned by half a turn. Setting it down tries every probable pose
+// at four turns about the table normal, and the frame tells them apart.
+TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhereItIs) {
+  const std::vector<RecognitionModel> models = RecognitionModels({1});
+  const TriangleMesh& mug = meshes_[1];
+  const BoundingBox box = ComputeBoundingBox(mug.vertices);
+  const Eigen::Vector3d centre = (box.min + box.max) / 2;  // off the body's axis: the handle
+  std::vector<Eigen::Vector3d> ups;
+  for (const auto& sp : analyses_[1].stable.poses) ups.push_back(sp.up);
+  int right = 0, tried = 0;
+  for (const int pose : {0, 1}) {
+    for (const double yaw : {0.0, 1.2, 2.4, 3.6, 4.8}) {
+      const Scene scene = Render(meshes_, analyses_, {{1, pose, 0.0, 0.05, yaw}});
+      auto seg = SegmentScene(scene.cloud);
+      ASSERT_TRUE(seg.ok()) << seg.status();
+      ASSERT_EQ(seg->clusters.size(), 1u);
+      auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
+      ASSERT_TRUE(found.ok()) << found.status();
+      ++tried;
+      if (found->size() != 1) {
+        ADD_FAILURE() << "pose " << pose << " yaw " << yaw << ": not found";
+        continue;
+      }
+      const ObjectHypothesis& h = (*found)[0];
+      const double centre_error_m = (h.camera_from_object * centre - scene.camera_from_object[0] * centre).norm();
+      // Poses 0 and 1 are also the same body with its opening to the left or to the right:
+      // seen square to its axis a mug lying down shows neither end, and either pose is right.
+      const std::optional<int> found_pose = MatchStablePose(h.camera_from_object, seg->plane.normal, ups);
+      const bool ok = centre_error_m < 0.01 && (found_pose == 0 || found_pose == 1);
+      EXPECT_TRUE(ok) << "pose " << pose << " yaw " << yaw << ": found in pose " << found_pose.value_or(-1)
+                      << ", centre " << 1000 * centre_error_m << " mm off";
+      right += ok;
+    }
+  }
+  EXPECT_EQ(right, tried);
 }
 
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
