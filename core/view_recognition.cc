@@ -1123,7 +1123,7 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     double angle;          // between its up and the table normal, at the best hypothesis
     Eigen::Vector3d seen;  // its up in the camera frame, at the best hypothesis
     bool near = false;     // one of the three nearest: set down from where the best is
-    bool turned = false;   // tried turned about the normal too
+    bool turned = false;   // tried turned about the normal too (the nearest; probable ones)
   };
   std::vector<Pose> poses;
   for (size_t i = 0; i < model.stable_ups.size(); ++i) {
@@ -1150,13 +1150,7 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     start.pretranslate(shift);
     return start;
   };
-  // Where planar ICP starts from. A pose tried only because the best is not confident must
-  // beat the best outright: on real frames it otherwise fitted a mug to a chair.
-  struct Start {
-    Eigen::Isometry3d camera_from_object;
-    bool far;
-  };
-  std::vector<Start> starts;
+  std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
   for (const Pose& pose : poses) {
     if (!pose.near && !pose.turned) continue;
     Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
@@ -1168,13 +1162,13 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
       start.pretranslate(-static_cast<double>(LowestOver(support, best.model, start)) * normal);
     }
     if (!pose.near) start = centred(start);
-    starts.push_back({start, !pose.near});
+    starts.push_back(start);
     if (!pose.turned) continue;
     for (int k = 1; k < options_.set_down_turns; ++k) {  // turned about the normal
       Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
       about.linear() = Eigen::AngleAxisd(2 * M_PI * k / options_.set_down_turns, normal).toRotationMatrix();
       about.translation() = pivot - about.linear() * pivot;
-      starts.push_back({centred(about * start), !pose.near});
+      starts.push_back(centred(about * start));
     }
   }
   const double physical_slack = 0.03;
@@ -1184,16 +1178,14 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   planar.plane_normal = support.normal;
   ObjectHypothesis settled = best;
   settled.score = -1;
-  for (const Start& start : starts) {
+  for (const Eigen::Isometry3d& start : starts) {
     RETURN_IF_ERROR(CheckBudget());
     // ICP from the surface the camera would see in this pose, not the matched view's.
-    const ModelView& view = model.views->views[NearestView(directions_[best.model], start.camera_from_object)];
-    const IcpResult aligned =
-        AlignIcp(Subsample(view.points, options_.icp_points), *d.index,
-                 (start.camera_from_object * view.camera_from_model.inverse()).cast<float>(), planar);
+    const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
+    const IcpResult aligned = AlignIcp(Subsample(view.points, options_.icp_points), *d.index,
+                                       (start * view.camera_from_model.inverse()).cast<float>(), planar);
     if (!aligned.converged) continue;
     const Verification v = Verify(best.model, *d.index, support, view, aligned.target_from_source, own);
-    if (start.far && v.score <= best.score) continue;
     if (v.score > settled.score) {
       TakeVerification(v, settled);
       settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;

@@ -146,7 +146,7 @@ struct RecognitionOptions {
   // table normal, in this many steps of a full turn: a mug's handle or a bottle's neck may be
   // on any side. Below `confident_score` every stable pose at least `probable_pose_share`
   // probable is tried the same way: a mug lying on its side is matched to the mirror pose
-  // (handle up instead of down) and no turn of it reaches the right one.
+  // (resting on the other side of its handle) and no turn of it reaches the right one.
   int set_down_turns = 4;
   double confident_score = 0.95;
   double probable_pose_share = 0.05;
