@@ -328,10 +328,11 @@ TEST_F(ViewRecognitionTest, APoseSunkIntoTheTableIsNotAnswered) {
   EXPECT_EQ(resting_found->size(), 1u);
 }
 
-// A mug lying on its side rests on its handle's left or right (poses 0 and 1, mirror images),
-// and from most sides the two fit its visible side alike: the best view's pose is often the
-// mirror, or the right pose turned by half a turn. Setting it down tries every probable pose
-// at four turns about the table normal, and the frame tells them apart.
+// A mug lying on its side rests on its handle's left or right (poses 0 and 1), and from most
+// sides the two fit its visible side alike: the best view's pose was often the other one, or
+// the right one turned by half a turn, with the handle 4 cm from where it is (1 of these 10
+// before the set-down search). Setting it down at four turns about the table normal, and in
+// every probable pose when the best is not confident, puts the handle where it is.
 TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhereItIs) {
   const std::vector<RecognitionModel> models = RecognitionModels({1});
   const TriangleMesh& mug = meshes_[1];
@@ -339,7 +340,6 @@ TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhere
   const Eigen::Vector3d centre = (box.min + box.max) / 2;  // off the body's axis: the handle
   std::vector<Eigen::Vector3d> ups;
   for (const auto& sp : analyses_[1].stable.poses) ups.push_back(sp.up);
-  int right = 0, tried = 0;
   for (const int pose : {0, 1}) {
     for (const double yaw : {0.0, 1.2, 2.4, 3.6, 4.8}) {
       const Scene scene = Render(meshes_, analyses_, {{1, pose, 0.0, 0.05, yaw}});
@@ -348,7 +348,6 @@ TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhere
       ASSERT_EQ(seg->clusters.size(), 1u);
       auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
       ASSERT_TRUE(found.ok()) << found.status();
-      ++tried;
       if (found->size() != 1) {
         ADD_FAILURE() << "pose " << pose << " yaw " << yaw << ": not found";
         continue;
@@ -358,13 +357,11 @@ TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhere
       // Poses 0 and 1 are also the same body with its opening to the left or to the right:
       // seen square to its axis a mug lying down shows neither end, and either pose is right.
       const std::optional<int> found_pose = MatchStablePose(h.camera_from_object, seg->plane.normal, ups);
-      const bool ok = centre_error_m < 0.01 && (found_pose == 0 || found_pose == 1);
-      EXPECT_TRUE(ok) << "pose " << pose << " yaw " << yaw << ": found in pose " << found_pose.value_or(-1)
-                      << ", centre " << 1000 * centre_error_m << " mm off";
-      right += ok;
+      EXPECT_TRUE(centre_error_m < 0.01 && (found_pose == 0 || found_pose == 1))
+          << "pose " << pose << " yaw " << yaw << ": found in pose " << found_pose.value_or(-1) << ", centre "
+          << 1000 * centre_error_m << " mm off";
     }
   }
-  EXPECT_EQ(right, tried);
 }
 
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
