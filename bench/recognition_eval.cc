@@ -10,7 +10,8 @@
 //   recognition_eval speed --server ADDR [--frames N] [--clients C] [--objects 6]
 //       end-to-end latency (median, 90th percentile), the server's split by stage, throughput
 //   recognition_eval run --server ADDR [--scenes N] [--seed S] [--out DIR] [--json FILE]
-//                        [--descriptor cvfh] [--k 5] [--label LABEL]
+//                        [--descriptor cvfh] [--k 5] [--label LABEL] [--verbose 1]
+//       --verbose 1: each missed object, and how far off the answers of its model were
 // `run` takes the ground-truth affordance states of every stable pose from the server
 // (GetModel: operator labels, geometry), so run it once with the models labelled (affordances
 // "with operator labels") and once with their labels cleared and classifiers trained on other
