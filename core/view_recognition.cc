@@ -1144,8 +1144,7 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   // slid back along the table until the two centroids meet.
   auto centred = [&](Eigen::Isometry3d start) {
     const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
-    Eigen::Vector3d shift =
-        cluster_centroid - Centroid(Transformed(view.points, (start * view.camera_from_model.inverse()).cast<float>()));
+    Eigen::Vector3d shift = cluster_centroid - start * view.camera_from_model.inverse() * Centroid(view.points);
     shift -= shift.dot(normal) * normal;
     start.pretranslate(shift);
     return start;
