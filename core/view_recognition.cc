@@ -1118,7 +1118,10 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   // explains its visible side): then the nearest stable poses are tried however far, set onto
   // the table, and the physical one wins if it is one.
   const bool sunk = LowestOver(support, best.model, best.camera_from_object) < -options_.max_sink_m;
-  const bool confident = best.score >= options_.confident_score;
+  // Sunk, it is not trusted either: the three nearest poses may all be rare ones (a lying mug
+  // fitted with its hidden handle down into the table is nearest to the tilted poses on its
+  // rim), so the probable ones are tried too.
+  const bool confident = !sunk && best.score >= options_.confident_score;
   struct Pose {
     double angle;          // between its up and the table normal, at the best hypothesis
     Eigen::Vector3d seen;  // its up in the camera frame, at the best hypothesis
