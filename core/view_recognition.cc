@@ -857,9 +857,16 @@ class FrameRecognition {
   std::vector<ViewDirections> directions_;
   FrameVerificationOptions frame_check_;
   std::vector<RecognitionTimings> per_thread_;
-  // Points of each model's surface (model frame), made when first needed, by any thread.
-  mutable std::vector<std::vector<Eigen::Vector3f>> model_samples_;
-  mutable std::vector<std::once_flag> sampled_;
+  // Points of each model's surface (model frame) and their principal axes, made when first
+  // needed, by any thread.
+  struct ModelShape {
+    std::vector<Eigen::Vector3f> samples;
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // columns
+  };
+  const ModelShape& ShapeOf(int model) const;
+  mutable std::vector<ModelShape> shapes_;
+  mutable std::vector<std::once_flag> shaped_;
 };
 
 FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
@@ -875,8 +882,8 @@ FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegme
       labelled_(in_frame_ && segmentation.labels.size() == cloud.points.size()),
       support_pixels_(labelled_ ? segmentation.labels.size() : 0),
       per_thread_(threads_),
-      model_samples_(models.size()),
-      sampled_(models.size()) {
+      shapes_(models.size()),
+      shaped_(models.size()) {
   for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.inlier_distance_m;
@@ -1193,27 +1200,74 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
       settled.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
     }
   }
+  // Sunk though it fits: often a hidden part goes into the table (a tilted mug seen well, its
+  // handle turned down behind it). Turned about the model's principal axes through its centre
+  // the seen surface mostly stays where it is; free ICP from there, kept only if it stays out of
+  // the table, and only if clearly better than a stable pose (the handle, hidden, may be
+  // anywhere that does not sink: resting on it is what a lying mug does).
+  ObjectHypothesis turned = settled;
+  if (sunk) {
+    const ModelShape& shape = ShapeOf(best.model);
+    IcpOptions free_icp;
+    free_icp.iterations = options_.icp_iterations;
+    free_icp.max_distance_m = 0.01f;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int k = 1; k < options_.sunk_turns; ++k) {
+        RETURN_IF_ERROR(CheckBudget());
+        Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
+        about.linear() = Eigen::AngleAxisd(2 * M_PI * k / options_.sunk_turns, shape.axes.col(axis)).toRotationMatrix();
+        about.translation() = shape.centroid - about.linear() * shape.centroid;
+        const Eigen::Isometry3d start = best.camera_from_object * about;
+        const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
+        const IcpResult aligned = AlignIcp(Subsample(view.points, options_.icp_points), *d.index,
+                                           (start * view.camera_from_model.inverse()).cast<float>(), free_icp);
+        if (!aligned.converged) continue;
+        const Eigen::Isometry3d camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+        if (LowestOver(support, best.model, camera_from_object) < -options_.max_sink_m) continue;
+        const Verification v = Verify(best.model, *d.index, support, view, aligned.target_from_source, own);
+        if (v.score > turned.score) {
+          TakeVerification(v, turned);
+          turned.camera_from_object = camera_from_object;
+        }
+      }
+    }
+  }
+  if (turned.score > settled.score + physical_slack) settled = turned;
   const bool settled_physical = settled.score >= 0 &&
       LowestOver(support, best.model, settled.camera_from_object) >= -options_.max_sink_m;
   if (settled.score >= best.score - physical_slack || (sunk && settled_physical)) best = settled;
   return absl::OkStatus();
 }
 
-float FrameRecognition::LowestOver(const TablePlane& support, int model,
-                                   const Eigen::Isometry3d& camera_from_object) const {
-  std::vector<Eigen::Vector3f>& sample = model_samples_[model];
-  std::call_once(sampled_[model], [&] {
+const FrameRecognition::ModelShape& FrameRecognition::ShapeOf(int model) const {
+  ModelShape& shape = shapes_[model];
+  std::call_once(shaped_[model], [&] {
     const std::vector<ModelView>& views = models_[model].views->views;
     const size_t step = std::max<size_t>(1, views.size() / 12);
     for (size_t v = 0; v < views.size(); v += step) {
       const std::vector<Eigen::Vector3f> points =
           Transformed(Subsample(views[v].points, 60), views[v].camera_from_model.inverse().cast<float>());
-      sample.insert(sample.end(), points.begin(), points.end());
+      shape.samples.insert(shape.samples.end(), points.begin(), points.end());
     }
+    if (shape.samples.empty()) return;
+    shape.centroid = Centroid(shape.samples);
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const Eigen::Vector3f& p : shape.samples) {
+      const Eigen::Vector3d q = p.cast<double>() - shape.centroid;
+      scatter += q * q.transpose();
+    }
+    shape.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
   });
+  return shape;
+}
+
+float FrameRecognition::LowestOver(const TablePlane& support, int model,
+                                   const Eigen::Isometry3d& camera_from_object) const {
   float lowest = std::numeric_limits<float>::max();
   const Eigen::Isometry3f placed = camera_from_object.cast<float>();
-  for (const Eigen::Vector3f& p : sample) lowest = std::min(lowest, support.SignedDistance(placed * p));
+  for (const Eigen::Vector3f& p : ShapeOf(model).samples) {
+    lowest = std::min(lowest, support.SignedDistance(placed * p));
+  }
   return lowest;
 }
 

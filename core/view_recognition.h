@@ -150,6 +150,9 @@ struct RecognitionOptions {
   int set_down_turns = 4;
   double confident_score = 0.95;
   double probable_pose_share = 0.05;
+  // A sunk best hypothesis is also tried turned about each of the model's principal axes, in
+  // this many steps of a full turn (a hidden handle turned down into the table).
+  int sunk_turns = 6;
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED

@@ -22,8 +22,9 @@ namespace {
 
 struct PlacedModel {
   int model;
-  int stable_pose;
+  int stable_pose;  // -1: resting as table_from_model says
   double x, y, yaw;
+  Eigen::Isometry3d table_from_model = Eigen::Isometry3d::Identity();
 };
 
 // Models: 0 box, 1 mug, 2 bottle. The box on its most probable face, the mug upright (pose
@@ -82,7 +83,7 @@ Scene Render(const std::vector<TriangleMesh>& meshes, const std::vector<ModelAna
     world_from_table.linear() = Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const Eigen::Isometry3d camera_from_object =
         scene.camera_from_world * world_from_table *
-        analyses[p.model].stable.poses[p.stable_pose].table_from_model;
+        (p.stable_pose >= 0 ? analyses[p.model].stable.poses[p.stable_pose].table_from_model : p.table_from_model);
     scene.camera_from_object.push_back(camera_from_object);
     RasterizeMesh(meshes[p.model], camera_from_object, camera, static_cast<int>(i) + 1, buffers);
   }
@@ -362,6 +363,47 @@ TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhere
           << 1000 * centre_error_m << " mm off";
     }
   }
+}
+
+// A mug leaning out of every stable pose with its handle turned away: from the camera the
+// body alone is seen. In the evaluation (seed 6) the best view's pose of such a mug put the
+// hidden handle down into the table, and the set-down into a stable pose then lost it; these
+// six leaning mugs were found by the code before too (which view matches decides), so this
+// guards the answer (within 3 cm), not that path.
+TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
+  const std::vector<RecognitionModel> models = RecognitionModels({1});
+  const TriangleMesh& mug = meshes_[1];
+  const BoundingBox box = ComputeBoundingBox(mug.vertices);
+  const Eigen::Vector3d centre = (box.min + box.max) / 2;  // off the body's axis: the handle
+  int found_right = 0, tried = 0;
+  for (const double lean_deg : {25.0, 40.0}) {
+    for (const double yaw : {1.2, 1.57, 1.9}) {  // the handle (+x) turned away from the camera
+      PlacedModel placed{1, -1, 0.0, 0.05, yaw};
+      // Leaning towards the camera about the model's x axis, lowest point on the table.
+      placed.table_from_model.linear() = Eigen::AngleAxisd(lean_deg * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      double lowest = 1e9;
+      for (const Eigen::Vector3d& v : mug.vertices) lowest = std::min(lowest, (placed.table_from_model * v).z());
+      placed.table_from_model.pretranslate(Eigen::Vector3d(0, 0, -lowest));
+      const Scene scene = Render(meshes_, analyses_, {placed});
+      auto seg = SegmentScene(scene.cloud);
+      ASSERT_TRUE(seg.ok()) << seg.status();
+      ASSERT_EQ(seg->clusters.size(), 1u);
+      auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
+      ASSERT_TRUE(found.ok()) << found.status();
+      ++tried;
+      if (found->size() != 1) {
+        ADD_FAILURE() << "lean " << lean_deg << " yaw " << yaw << ": not found";
+        continue;
+      }
+      const double centre_error_m =
+          ((*found)[0].camera_from_object * centre - scene.camera_from_object[0] * centre).norm();
+      // The hidden handle may turn a little either way unseen: within 3 cm (the evaluation's
+      // match), where one sunk into the table was 4-5 cm off.
+      EXPECT_LT(centre_error_m, 0.03) << "lean " << lean_deg << " yaw " << yaw;
+      found_right += centre_error_m < 0.03;
+    }
+  }
+  EXPECT_EQ(found_right, tried);
 }
 
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
