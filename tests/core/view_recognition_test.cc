@@ -375,7 +375,6 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
   const TriangleMesh& mug = meshes_[1];
   const BoundingBox box = ComputeBoundingBox(mug.vertices);
   const Eigen::Vector3d centre = (box.min + box.max) / 2;  // off the body's axis: the handle
-  int found_right = 0, tried = 0;
   for (const double lean_deg : {25.0, 40.0}) {
     for (const double yaw : {1.2, 1.57, 1.9}) {  // the handle (+x) turned away from the camera
       PlacedModel placed{1, -1, 0.0, 0.05, yaw};
@@ -390,7 +389,6 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
       ASSERT_EQ(seg->clusters.size(), 1u);
       auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
       ASSERT_TRUE(found.ok()) << found.status();
-      ++tried;
       if (found->size() != 1) {
         ADD_FAILURE() << "lean " << lean_deg << " yaw " << yaw << ": not found";
         continue;
@@ -400,10 +398,8 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
       // The hidden handle may turn a little either way unseen: within 3 cm (the evaluation's
       // match), where one sunk into the table was 4-5 cm off.
       EXPECT_LT(centre_error_m, 0.03) << "lean " << lean_deg << " yaw " << yaw;
-      found_right += centre_error_m < 0.03;
     }
   }
-  EXPECT_EQ(found_right, tried);
 }
 
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
