@@ -131,7 +131,7 @@ class ViewRecognitionTest : public ::testing::Test {
   static std::vector<RecognitionModel> RecognitionModels(const std::vector<int>& which) {
     std::vector<RecognitionModel> models;
     for (const int m : which) {
-      RecognitionModel model{&views_[m], {}};
+      RecognitionModel model{&views_[m], {}, {}};
       for (const auto& sp : analyses_[m].stable.poses) {
         model.stable_ups.push_back(sp.up);
         model.stable_probabilities.push_back(sp.probability);
@@ -521,7 +521,7 @@ TEST_F(ViewRecognitionTest, DeadlineAndCancelStopWork) {
   const Scene scene = Render(meshes_, analyses_, {{0, 0, 0, 0, 0}});
   auto seg = SegmentScene(scene.cloud);
   ASSERT_TRUE(seg.ok());
-  std::vector<RecognitionModel> models = {{&views_[0], {}}};
+  std::vector<RecognitionModel> models = {{&views_[0], {}, {}}};
   RecognitionOptions options;
   options.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
   EXPECT_EQ(RecognizeClusters(scene.cloud, *seg, models, options).status().code(),
@@ -563,7 +563,7 @@ TEST(MatchSignaturesTest, SameNeighboursAsComparingEveryHistogram) {
     if (m % 2 == 0) IndexModelViews(catalogue[m]);
   }
   std::vector<RecognitionModel> models;
-  for (const ModelViews& views : catalogue) models.push_back({&views, {}});
+  for (const ModelViews& views : catalogue) models.push_back({&views, {}, {}});
   // Queries near catalogue signatures (noisy copies: the bounds are tight there) and far ones.
   std::vector<ViewSignature> queries;
   std::normal_distribution<float> noise(0.0f, 0.4f);
