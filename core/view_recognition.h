@@ -177,8 +177,8 @@ struct RecognitionModel {
   // The model's stable poses' up vectors (model frame). When given, each cluster's best
   // hypothesis is also tried set down in the nearest stable poses on the table plane (ICP
   // again); a physically consistent pose wins unless it explains the cluster clearly worse.
-  std::vector<Eigen::Vector3d> stable_ups;
-  std::vector<double> stable_probabilities;  // per stable pose, as stable_ups (may be empty)
+  std::vector<Eigen::Vector3d> stable_ups{};
+  std::vector<double> stable_probabilities{};  // per stable pose, as stable_ups (may be empty)
 };
 
 // A catalogue signature near a frame's: models[model].views->views[view].signatures[kind][signature].

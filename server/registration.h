@@ -24,7 +24,7 @@ struct RegistrationRequest {
   double scale_to_m = 1.0;  // 0 is taken as 1
   std::string up_axis = "+Z";
   bool replace = false;
-  PartLabelSource part_labels;  // where the file's per-vertex part labels are; default none
+  PartLabelSource part_labels{};  // where the file's per-vertex part labels are; default none
 };
 
 struct RegistrationLimits {
