@@ -140,6 +140,27 @@ class ViewRecognitionTest : public ::testing::Test {
     }
     return models;
   }
+  // One model placed alone on the table: rendered, segmented into one cluster, recognised.
+  struct Alone {
+    Scene scene;
+    SceneSegmentation segmentation;
+    std::vector<ObjectHypothesis> found;
+  };
+  static void RecogniseAlone(const PlacedModel& placed, const std::vector<RecognitionModel>& models, Alone& out) {
+    out.scene = Render(meshes_, analyses_, {placed});
+    auto seg = SegmentScene(out.scene.cloud);
+    ASSERT_TRUE(seg.ok()) << seg.status();
+    ASSERT_EQ(seg->clusters.size(), 1u);
+    out.segmentation = *std::move(seg);
+    auto found = RecognizeClusters(out.scene.cloud, out.segmentation, models, RecognitionOptions{});
+    ASSERT_TRUE(found.ok()) << found.status();
+    out.found = *std::move(found);
+  }
+  // The mug's bounding-box centre: off the body's axis, it moves with the handle.
+  static Eigen::Vector3d MugCentre() {
+    const BoundingBox box = ComputeBoundingBox(meshes_[1].vertices);
+    return (box.min + box.max) / 2;
+  }
   static std::vector<std::string> names_;
   static std::vector<TriangleMesh> meshes_;
   static std::vector<ModelAnalysis> analyses_;
@@ -336,28 +357,23 @@ TEST_F(ViewRecognitionTest, APoseSunkIntoTheTableIsNotAnswered) {
 // every probable pose when the best is not confident, puts the handle where it is.
 TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhereItIs) {
   const std::vector<RecognitionModel> models = RecognitionModels({1});
-  const TriangleMesh& mug = meshes_[1];
-  const BoundingBox box = ComputeBoundingBox(mug.vertices);
-  const Eigen::Vector3d centre = (box.min + box.max) / 2;  // off the body's axis: the handle
+  const Eigen::Vector3d centre = MugCentre();
   std::vector<Eigen::Vector3d> ups;
   for (const auto& sp : analyses_[1].stable.poses) ups.push_back(sp.up);
   for (const int pose : {0, 1}) {
     for (const double yaw : {0.0, 1.2, 2.4, 3.6, 4.8}) {
-      const Scene scene = Render(meshes_, analyses_, {{1, pose, 0.0, 0.05, yaw}});
-      auto seg = SegmentScene(scene.cloud);
-      ASSERT_TRUE(seg.ok()) << seg.status();
-      ASSERT_EQ(seg->clusters.size(), 1u);
-      auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
-      ASSERT_TRUE(found.ok()) << found.status();
-      if (found->size() != 1) {
+      Alone alone;
+      ASSERT_NO_FATAL_FAILURE(RecogniseAlone({1, pose, 0.0, 0.05, yaw}, models, alone));
+      if (alone.found.size() != 1) {
         ADD_FAILURE() << "pose " << pose << " yaw " << yaw << ": not found";
         continue;
       }
-      const ObjectHypothesis& h = (*found)[0];
-      const double centre_error_m = (h.camera_from_object * centre - scene.camera_from_object[0] * centre).norm();
+      const ObjectHypothesis& h = alone.found[0];
+      const double centre_error_m =
+          (h.camera_from_object * centre - alone.scene.camera_from_object[0] * centre).norm();
       // Poses 0 and 1 are also the same body with its opening to the left or to the right:
       // seen square to its axis a mug lying down shows neither end, and either pose is right.
-      const std::optional<int> found_pose = MatchStablePose(h.camera_from_object, seg->plane.normal, ups);
+      const std::optional<int> found_pose = MatchStablePose(h.camera_from_object, alone.segmentation.plane.normal, ups);
       EXPECT_TRUE(centre_error_m < 0.01 && (found_pose == 0 || found_pose == 1))
           << "pose " << pose << " yaw " << yaw << ": found in pose " << found_pose.value_or(-1) << ", centre "
           << 1000 * centre_error_m << " mm off";
@@ -373,8 +389,7 @@ TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhere
 TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
   const std::vector<RecognitionModel> models = RecognitionModels({1});
   const TriangleMesh& mug = meshes_[1];
-  const BoundingBox box = ComputeBoundingBox(mug.vertices);
-  const Eigen::Vector3d centre = (box.min + box.max) / 2;  // off the body's axis: the handle
+  const Eigen::Vector3d centre = MugCentre();
   for (const double lean_deg : {25.0, 40.0}) {
     for (const double yaw : {1.2, 1.57, 1.9}) {  // the handle (+x) turned away from the camera
       PlacedModel placed{1, -1, 0.0, 0.05, yaw};
@@ -383,18 +398,14 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
       double lowest = 1e9;
       for (const Eigen::Vector3d& v : mug.vertices) lowest = std::min(lowest, (placed.table_from_model * v).z());
       placed.table_from_model.pretranslate(Eigen::Vector3d(0, 0, -lowest));
-      const Scene scene = Render(meshes_, analyses_, {placed});
-      auto seg = SegmentScene(scene.cloud);
-      ASSERT_TRUE(seg.ok()) << seg.status();
-      ASSERT_EQ(seg->clusters.size(), 1u);
-      auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
-      ASSERT_TRUE(found.ok()) << found.status();
-      if (found->size() != 1) {
+      Alone alone;
+      ASSERT_NO_FATAL_FAILURE(RecogniseAlone(placed, models, alone));
+      if (alone.found.size() != 1) {
         ADD_FAILURE() << "lean " << lean_deg << " yaw " << yaw << ": not found";
         continue;
       }
       const double centre_error_m =
-          ((*found)[0].camera_from_object * centre - scene.camera_from_object[0] * centre).norm();
+          (alone.found[0].camera_from_object * centre - alone.scene.camera_from_object[0] * centre).norm();
       // The hidden handle may turn a little either way unseen: within 3 cm (the evaluation's
       // match), where one sunk into the table was 4-5 cm off.
       EXPECT_LT(centre_error_m, 0.03) << "lean " << lean_deg << " yaw " << yaw;
