@@ -4,8 +4,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <mutex>
+#include <numeric>
 #include <thread>
 
 #include <omp.h>
@@ -776,6 +778,40 @@ std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views, const ViewD
 
 namespace {
 
+// The stable poses worth searching (SearchStablePoses): a round body's rest on its side is
+// split into many poses (a can's side into 40 of 2% each), so poses whose ups are within 20
+// degrees of a neighbour's are grouped, and the most probable pose of each group at least
+// `min_share` probable stands for it; most probable groups first.
+std::vector<size_t> SearchedPoses(const RecognitionModel& model, double min_share) {
+  const size_t n = std::min(model.stable_ups.size(), model.stable_probabilities.size());
+  std::vector<Eigen::Vector3d> ups(n);
+  for (size_t i = 0; i < n; ++i) ups[i] = model.stable_ups[i].normalized();
+  std::vector<size_t> group(n);
+  std::iota(group.begin(), group.end(), size_t{0});
+  std::function<size_t(size_t)> root = [&](size_t i) { return group[i] == i ? i : group[i] = root(group[i]); };
+  const double near_cos = std::cos(20.0 * M_PI / 180);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      if (ups[i].dot(ups[j]) >= near_cos) group[root(j)] = root(i);
+    }
+  }
+  std::vector<double> share(n, 0.0);
+  std::vector<size_t> likeliest(n, n);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t g = root(i);
+    share[g] += model.stable_probabilities[i];
+    if (likeliest[g] == n || model.stable_probabilities[i] > model.stable_probabilities[likeliest[g]]) likeliest[g] = i;
+  }
+  std::vector<size_t> groups;
+  for (size_t g = 0; g < n; ++g) {
+    if (likeliest[g] < n && share[g] >= min_share) groups.push_back(g);
+  }
+  std::stable_sort(groups.begin(), groups.end(), [&](size_t a, size_t b) { return share[a] > share[b]; });
+  std::vector<size_t> poses;
+  for (const size_t g : groups) poses.push_back(likeliest[g]);
+  return poses;
+}
+
 // One frame's recognition (RecognizeClusters). Clusters are recognised in rounds: a cluster
 // that its object explains only in part (touching objects) is split, and the parts go to the
 // next round. Each round has three stages, each over the threads: every cluster described;
@@ -832,15 +868,29 @@ class FrameRecognition {
   absl::Status SetDown(const DescribedCluster& d, const TablePlane& support, const OwnPixels& own,
                        size_t best_view, const Eigen::Isometry3f& best_scene_from_view,
                        ObjectHypothesis& best) const;
+  // A cluster without a confident answer searched in the probable stable poses of the models
+  // among its candidates; `best` replaced if a pose found scores higher.
+  absl::Status SearchStablePoses(const DescribedCluster& d, const TablePlane& support, const OwnPixels& own,
+                                 const std::vector<Candidate>& candidates, ObjectHypothesis& best) const;
   // `view` moved by `scene_from_view` is the aligned view, checked when the camera is unknown.
   Verification Verify(int model, const NearestPoints& cluster, const TablePlane& plane, const ModelView& view,
                       const Eigen::Isometry3f& scene_from_view, const OwnPixels& own) const;
+  // `start` slid along the table (normal) until its seen surface's centroid is over the cluster's.
+  Eigen::Isometry3d CentredOver(int model, const Eigen::Vector3d& cluster_centroid, const Eigen::Vector3d& normal,
+                                Eigen::Isometry3d start) const;
   // The lowest point of the model at `camera_from_object` over `support` (negative: below).
   float LowestOver(const TablePlane& support, int model, const Eigen::Isometry3d& camera_from_object) const;
   float LowestOverSupport(const ObjectHypothesis& h) const {
     return LowestOver(segmentation_.SupportOf(h.cluster), h.model, h.camera_from_object);
   }
   bool SeenWhole(const std::vector<Eigen::Vector3f>& surface) const;
+  bool InImage(const Eigen::Vector3f& point_in_camera) const;  // false when the camera is unknown
+  // Up to `max_points` of the view's points (for ICP or an overlap check from `scene_from_view`):
+  // those the camera would see inside the image (the cluster has nothing beyond its border).
+  // None when less than half of them are: a pose mostly out of sight is not judged (of
+  // clutter or furniture cut by the border some model can be made to fit what is seen).
+  std::vector<Eigen::Vector3f> PointsInImage(const ModelView& view, const Eigen::Isometry3f& scene_from_view,
+                                             size_t max_points) const;
 
   const OrganizedCloud& cloud_;
   const SceneSegmentation& segmentation_;
@@ -867,6 +917,9 @@ class FrameRecognition {
   const ModelShape& ShapeOf(int model) const;
   mutable std::vector<ModelShape> shapes_;
   mutable std::vector<std::once_flag> shaped_;
+  const std::vector<size_t>& SearchedPosesOf(int model) const;  // SearchedPoses, made when first needed
+  mutable std::vector<std::vector<size_t>> searched_poses_;
+  mutable std::vector<std::once_flag> poses_grouped_;
 };
 
 FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
@@ -883,7 +936,9 @@ FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegme
       support_pixels_(labelled_ ? segmentation.labels.size() : 0),
       per_thread_(threads_),
       shapes_(models.size()),
-      shaped_(models.size()) {
+      shaped_(models.size()),
+      searched_poses_(models.size()),
+      poses_grouped_(models.size()) {
   for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.inlier_distance_m;
@@ -1101,6 +1156,12 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecogniseClust
     RETURN_IF_ERROR(SetDown(d, support, own, best_candidate->view, best_scene_from_view, best));
   }
   t.set_down_s += SecondsSince(stage);
+  if (best.score < options_.confident_score && options_.search_turns > 0) {
+    stage = std::chrono::steady_clock::now();
+    RETURN_IF_ERROR(SearchStablePoses(d, support, own, candidates, best));
+    if (best.model >= 0) best.cluster = static_cast<int>(c);
+    t.search_s += SecondsSince(stage);
+  }
   if (best.model >= 0) return std::optional<ObjectHypothesis>(best);
   return std::optional<ObjectHypothesis>();
 }
@@ -1150,14 +1211,8 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     poses[i].near = poses[i].near && i < 3;
     poses[i].turned = poses[i].turned || (i == 0 && poses[i].near);
   }
-  // Turned about a pivot on the seen side, the model's seen surface leaves the cluster: it is
-  // slid back along the table until the two centroids meet.
-  auto centred = [&](Eigen::Isometry3d start) {
-    const ModelView& view = model.views->views[NearestView(directions_[best.model], start)];
-    Eigen::Vector3d shift = cluster_centroid - start * view.camera_from_model.inverse() * Centroid(view.points);
-    shift -= shift.dot(normal) * normal;
-    start.pretranslate(shift);
-    return start;
+  auto centred = [&](const Eigen::Isometry3d& start) {
+    return CentredOver(best.model, cluster_centroid, normal, start);
   };
   std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
   for (const Pose& pose : poses) {
@@ -1239,6 +1294,111 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   return absl::OkStatus();
 }
 
+// The candidates' views come from the descriptors' k nearest, and those can all miss the
+// object's side: a lying mug seen from its handle's side matches the can's and the bottle's
+// views, and ICP from a view 30 degrees off stops short of the true pose, which then scores
+// 0.97-1.0 where the answer scored 0.75-0.93. So an unconfident cluster is searched in the
+// stable poses themselves: each probable pose of each candidate model, stood on the table under
+// the cluster, turned about the normal in `search_turns` steps, a few coarse planar ICP steps,
+// and the model's best by overlap refined and verified.
+absl::Status FrameRecognition::SearchStablePoses(const DescribedCluster& d, const TablePlane& support,
+                                                 const OwnPixels& own, const std::vector<Candidate>& candidates,
+                                                 ObjectHypothesis& best) const {
+  const Eigen::Vector3d cluster_centroid = Centroid(d.index->points());
+  const Eigen::Vector3d normal = support.normal.cast<double>();
+  const float overlap_sq = 0.015f * 0.015f;
+  std::vector<char> searched(models_.size(), 0);
+  int models_searched = 0;
+  IcpOptions coarse;
+  coarse.iterations = options_.coarse_icp_iterations;
+  coarse.max_distance_m = 0.03f;
+  coarse.plane_normal = support.normal;
+  IcpOptions planar;
+  planar.iterations = options_.icp_iterations;
+  planar.max_distance_m = 0.02f;
+  planar.plane_normal = support.normal;
+  for (const Candidate& candidate : candidates) {
+    const int m = candidate.model;
+    if (searched[m] || models_searched >= options_.search_models) continue;
+    searched[m] = 1;
+    ++models_searched;
+    const RecognitionModel& model = models_[m];
+    const ModelShape& shape = ShapeOf(m);
+    struct Start {
+      double overlap;
+      Eigen::Isometry3d camera_from_object;
+    };
+    std::vector<Start> starts;
+    for (const size_t i : SearchedPosesOf(m)) {
+      RETURN_IF_ERROR(CheckBudget());
+      const Eigen::Matrix3d upright =
+          Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal).toRotationMatrix();
+      for (int k = 0; k < options_.search_turns; ++k) {
+        Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+        start.linear() = Eigen::AngleAxisd(2 * M_PI * k / options_.search_turns, normal).toRotationMatrix() * upright;
+        start.translation() = cluster_centroid - start.linear() * shape.centroid;
+        start.pretranslate(-static_cast<double>(LowestOver(support, m, start)) * normal);
+        start = CentredOver(m, cluster_centroid, normal, start);
+        const ModelView& view = model.views->views[NearestView(directions_[m], start)];
+        const Eigen::Isometry3f scene_from_view = (start * view.camera_from_model.inverse()).cast<float>();
+        const IcpResult moved =
+            AlignIcp(PointsInImage(view, scene_from_view, options_.coarse_icp_points), *d.index, scene_from_view, coarse);
+        if (!moved.converged) continue;
+        int near = 0;
+        const std::vector<Eigen::Vector3f> probe = PointsInImage(view, moved.target_from_source, 100);
+        if (probe.empty()) continue;
+        for (const Eigen::Vector3f& p : probe) {
+          near += d.index->Nearest(moved.target_from_source * p, overlap_sq, nullptr) >= 0;
+        }
+        starts.push_back({static_cast<double>(near) / std::max<size_t>(probe.size(), 1),
+                          moved.target_from_source.cast<double>() * view.camera_from_model});
+      }
+    }
+    const size_t refined = std::min<size_t>(starts.size(), static_cast<size_t>(std::max(options_.search_refined, 0)));
+    std::partial_sort(starts.begin(), starts.begin() + refined, starts.end(),
+                      [](const Start& a, const Start& b) { return a.overlap > b.overlap; });
+    for (size_t i = 0; i < refined; ++i) {
+      RETURN_IF_ERROR(CheckBudget());
+      const ModelView& view = model.views->views[NearestView(directions_[m], starts[i].camera_from_object)];
+      const Eigen::Isometry3f scene_from_view = (starts[i].camera_from_object * view.camera_from_model.inverse()).cast<float>();
+      const IcpResult aligned =
+          AlignIcp(PointsInImage(view, scene_from_view, options_.icp_points), *d.index, scene_from_view, planar);
+      if (!aligned.converged) continue;
+      const Verification v = Verify(m, *d.index, support, view, aligned.target_from_source, own);
+      if (v.score > best.score && v.score >= options_.search_min_score) {
+        TakeVerification(v, best);
+        best.model = m;
+        best.camera_from_object = aligned.target_from_source.cast<double>() * view.camera_from_model;
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Turned about a pivot on the seen side, the model's seen surface leaves the cluster: it is
+// slid back along the table until the two centroids meet. Only the surface inside the image
+// counts: of an object cut by the image border the cluster holds only the part in it (and as
+// the slide moves the cut, it is repeated a few times).
+Eigen::Isometry3d FrameRecognition::CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
+                                                const Eigen::Vector3d& normal, Eigen::Isometry3d start) const {
+  for (int slide = 0; slide < 4; ++slide) {
+    const ModelView& view = models_[model].views->views[NearestView(directions_[model], start)];
+    const std::vector<Eigen::Vector3f> surface =
+        Transformed(view.points, (start * view.camera_from_model.inverse()).cast<float>());
+    std::vector<Eigen::Vector3f> in_image;
+    for (const Eigen::Vector3f& p : surface) {
+      if (InImage(p)) in_image.push_back(p);
+    }
+    // Hardly any of it inside (a start far off): the whole surface, as nothing better is known.
+    const bool cut = in_image.size() >= 10 && in_image.size() < surface.size();
+    Eigen::Vector3d shift = cluster_centroid - Centroid(cut ? in_image : surface);
+    shift -= shift.dot(normal) * normal;
+    start.pretranslate(shift);
+    if (!cut || shift.norm() < 0.002) break;
+  }
+  return start;
+}
+
 const FrameRecognition::ModelShape& FrameRecognition::ShapeOf(int model) const {
   ModelShape& shape = shapes_[model];
   std::call_once(shaped_[model], [&] {
@@ -1261,6 +1421,13 @@ const FrameRecognition::ModelShape& FrameRecognition::ShapeOf(int model) const {
   return shape;
 }
 
+const std::vector<size_t>& FrameRecognition::SearchedPosesOf(int model) const {
+  std::call_once(poses_grouped_[model], [&] {
+    searched_poses_[model] = SearchedPoses(models_[model], options_.probable_pose_share);
+  });
+  return searched_poses_[model];
+}
+
 float FrameRecognition::LowestOver(const TablePlane& support, int model,
                                    const Eigen::Isometry3d& camera_from_object) const {
   float lowest = std::numeric_limits<float>::max();
@@ -1271,18 +1438,33 @@ float FrameRecognition::LowestOver(const TablePlane& support, int model,
   return lowest;
 }
 
+bool FrameRecognition::InImage(const Eigen::Vector3f& p) const {
+  if (!in_frame_ || p.z() <= 0) return false;
+  const CameraModel& camera = cloud_.camera;  // lens distortion ignored: a border test
+  const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
+  return x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
+}
+
+std::vector<Eigen::Vector3f> FrameRecognition::PointsInImage(const ModelView& view,
+                                                             const Eigen::Isometry3f& scene_from_view,
+                                                             size_t max_points) const {
+  std::vector<Eigen::Vector3f> source = Subsample(view.points, max_points);
+  if (!in_frame_) return source;
+  std::vector<Eigen::Vector3f> inside;
+  for (const Eigen::Vector3f& p : source) {
+    if (InImage(scene_from_view * p)) inside.push_back(p);
+  }
+  if (2 * inside.size() < source.size()) inside.clear();
+  return inside;
+}
+
 // Objects cut by the image border are not split, nor split off: part of them is not judged,
 // and furniture at the border was tiled with small models. `surface`: the model's surface
 // seen from the camera.
 bool FrameRecognition::SeenWhole(const std::vector<Eigen::Vector3f>& surface) const {
   if (!in_frame_) return true;
   size_t inside = 0;
-  const CameraModel& camera = cloud_.camera;  // lens distortion ignored: a border test
-  for (const Eigen::Vector3f& p : surface) {
-    if (p.z() <= 0) continue;
-    const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
-    inside += x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
-  }
+  for (const Eigen::Vector3f& p : surface) inside += InImage(p);
   return static_cast<double>(inside) >= 0.95 * static_cast<double>(surface.size());
 }
 
@@ -1377,6 +1559,7 @@ void FrameRecognition::AddTimings(RecognitionTimings& out) const {
     out.align_s += t.align_s;
     out.verify_s += t.verify_s;
     out.set_down_s += t.set_down_s;
+    out.search_s += t.search_s;
     out.hypotheses += t.hypotheses;
   }
 }

@@ -153,6 +153,15 @@ struct RecognitionOptions {
   // A sunk best hypothesis is also tried turned about each of the model's principal axes, in
   // this many steps of a full turn (a hidden handle turned down into the table).
   int sunk_turns = 6;
+  // Below `confident_score` a cluster is also searched in the probable stable poses of up to
+  // `search_models` of its candidates' models, each turned about the table normal in
+  // `search_turns` steps; each model's `search_refined` best by coarse overlap are refined.
+  // 0 turns: no search. An answer it finds must score `search_min_score`: with this many
+  // starts some model can be made to fit part of an unknown object (a mug on a box's face).
+  int search_turns = 12;
+  int search_models = 4;
+  int search_refined = 2;
+  double search_min_score = 0.8;
   ViewOptions views;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED
@@ -205,7 +214,7 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
 
 // Where RecognizeClusters spent its time, in seconds.
 struct RecognitionTimings {
-  double describe_s = 0, match_s = 0, align_s = 0, verify_s = 0, set_down_s = 0;
+  double describe_s = 0, match_s = 0, align_s = 0, verify_s = 0, set_down_s = 0, search_s = 0;
   int hypotheses = 0;  // ICP runs
 };
 

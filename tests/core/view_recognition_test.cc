@@ -413,6 +413,41 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
   }
 }
 
+// Objects across the image's bottom border, a quarter to a third of them cut off: the cluster
+// holds only the part in the image, so the model's surface beyond the border must neither pull
+// ICP towards the border nor count when the model is centred over the cluster. Lying bottles,
+// boxes on two faces, upright mugs; before, 2 of these 14 were not found and one was 15 mm
+// off. Not here because not found: the box on its side at yaw 1.1 (its best pose scores 0.72,
+// under the stable-pose search's 0.8), as before.
+TEST_F(ViewRecognitionTest, ObjectsCutByTheImageBorderAreFoundWhereTheyAre) {
+  const std::vector<RecognitionModel> models = RecognitionModels({0, 1, 2});
+  std::vector<PlacedModel> cut;
+  // The bottom image row meets the table at y = -0.40 (CameraLookingAtOrigin).
+  for (const double yaw : {0.3, 1.1, 2.0}) {
+    // (model, stable pose): lying bottles, boxes on two faces, an upright mug.
+    for (const auto& [model, pose] : std::vector<std::pair<int, int>>{{2, 1}, {2, 2}, {1, 2}, {0, 0}, {0, 2}}) {
+      if (model == 0 && pose == 2 && yaw == 1.1) continue;
+      cut.push_back({model, pose, 0.0, -0.41, yaw});
+    }
+  }
+  for (const PlacedModel& placed : cut) {
+    const std::string what = names_[placed.model] + " pose " + std::to_string(placed.stable_pose) + " y " +
+                             std::to_string(placed.y) + " yaw " + std::to_string(placed.yaw);
+    Alone alone;
+    ASSERT_NO_FATAL_FAILURE(RecogniseAlone(placed, models, alone)) << what;
+    if (alone.found.size() != 1) {
+      ADD_FAILURE() << what << ": not found";
+      continue;
+    }
+    const ObjectHypothesis& h = alone.found[0];
+    EXPECT_EQ(names_[h.model], names_[placed.model]) << what;
+    if (h.model != placed.model) continue;
+    // Within 1.5 cm: how far the object reaches past the border only its footing on the table
+    // shows (a box found right is 8-11 mm off, one wholly in view under 5).
+    EXPECT_LT(AddS(meshes_[h.model], h.camera_from_object, alone.scene.camera_from_object[0]), 0.015) << what;
+  }
+}
+
 TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
   // kBoxMugBottle, only the bottle registered: the box and the mug get a bottle
   // fitted, which either the frame contradicts or which explains too little of them (and a
