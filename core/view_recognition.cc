@@ -1156,7 +1156,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecogniseClust
     RETURN_IF_ERROR(SetDown(d, support, own, best_candidate->view, best_scene_from_view, best));
   }
   t.set_down_s += SecondsSince(stage);
-  if (best.score < options_.confident_score && options_.search_turns > 0) {
+  if (best.score < options_.search_below_score && options_.search_turns > 0) {
     stage = std::chrono::steady_clock::now();
     RETURN_IF_ERROR(SearchStablePoses(d, support, own, candidates, best));
     if (best.model >= 0) best.cluster = static_cast<int>(c);

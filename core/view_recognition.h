@@ -153,11 +153,12 @@ struct RecognitionOptions {
   // A sunk best hypothesis is also tried turned about each of the model's principal axes, in
   // this many steps of a full turn (a hidden handle turned down into the table).
   int sunk_turns = 6;
-  // Below `confident_score` a cluster is also searched in the probable stable poses of up to
-  // `search_models` of its candidates' models, each turned about the table normal in
+  // Below `search_below_score` a cluster is also searched in the probable stable poses of up
+  // to `search_models` of its candidates' models, each turned about the table normal in
   // `search_turns` steps; each model's `search_refined` best by coarse overlap are refined.
   // 0 turns: no search. An answer it finds must score `search_min_score`: with this many
   // starts some model can be made to fit part of an unknown object (a mug on a box's face).
+  double search_below_score = 0.9;
   int search_turns = 12;
   int search_models = 4;
   int search_refined = 2;
