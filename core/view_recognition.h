@@ -160,7 +160,7 @@ struct RecognitionOptions {
   // starts some model can be made to fit part of an unknown object (a mug on a box's face).
   double search_below_score = 0.9;
   int search_turns = 12;
-  int search_models = 4;
+  int search_models = 2;
   int search_refined = 2;
   double search_min_score = 0.8;
   ViewOptions views;
