@@ -711,6 +711,16 @@ Eigen::Vector3d Centroid(const std::vector<Eigen::Vector3f>& points) {
 }
 
 // The roll-aligned poses of one neighbour view onto the cluster (view frame -> scene).
+// The coarse overlap that ranks candidate poses: the share of `probe` (view points) that
+// lands within 1.5 cm of the cluster when moved by `scene_from_view`.
+double Overlap(const std::vector<Eigen::Vector3f>& probe, const Eigen::Isometry3f& scene_from_view,
+               const NearestPoints& cluster) {
+  const float within_sq = 0.015f * 0.015f;
+  int near = 0;
+  for (const Eigen::Vector3f& p : probe) near += cluster.Nearest(scene_from_view * p, within_sq, nullptr) >= 0;
+  return static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
+}
+
 std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignature& mine,
                                               const ModelView& view, const ViewSignature& theirs) {
   pcl::PointCloud<pcl::Histogram<90>> crh_scene(1, 1), crh_view(1, 1);
@@ -1033,7 +1043,6 @@ std::vector<Candidate> FrameRecognition::RankedCandidates(const Round& round, si
   const DescribedCluster& d = round.described[c];
   const NearestPoints& scene_index = *d.index;
   std::vector<Candidate> candidates;
-  const float overlap_sq = 0.015f * 0.015f;
   for (size_t si = 0; si < d.signatures.size(); ++si) {
     const ViewSignature& signature = d.signatures[si];
     const SignatureMatches& matched = round.matches[d.first_match + si];
@@ -1069,11 +1078,7 @@ std::vector<Candidate> FrameRecognition::RankedCandidates(const Round& round, si
           const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
           if (r.converged) candidate.scene_from_view = r.target_from_source;
         }
-        int near = 0;
-        for (const Eigen::Vector3f& p : probe) {
-          near += scene_index.Nearest(candidate.scene_from_view * p, overlap_sq, nullptr) >= 0;
-        }
-        candidate.overlap = static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
+        candidate.overlap = Overlap(probe, candidate.scene_from_view, scene_index);
         candidates.push_back(candidate);
       }
     }
@@ -1306,7 +1311,6 @@ absl::Status FrameRecognition::SearchStablePoses(const DescribedCluster& d, cons
                                                  ObjectHypothesis& best) const {
   const Eigen::Vector3d cluster_centroid = Centroid(d.index->points());
   const Eigen::Vector3d normal = support.normal.cast<double>();
-  const float overlap_sq = 0.015f * 0.015f;
   std::vector<char> searched(models_.size(), 0);
   int models_searched = 0;
   IcpOptions coarse;
@@ -1344,13 +1348,9 @@ absl::Status FrameRecognition::SearchStablePoses(const DescribedCluster& d, cons
         const IcpResult moved =
             AlignIcp(PointsInImage(view, scene_from_view, options_.coarse_icp_points), *d.index, scene_from_view, coarse);
         if (!moved.converged) continue;
-        int near = 0;
         const std::vector<Eigen::Vector3f> probe = PointsInImage(view, moved.target_from_source, 100);
         if (probe.empty()) continue;
-        for (const Eigen::Vector3f& p : probe) {
-          near += d.index->Nearest(moved.target_from_source * p, overlap_sq, nullptr) >= 0;
-        }
-        starts.push_back({static_cast<double>(near) / std::max<size_t>(probe.size(), 1),
+        starts.push_back({Overlap(probe, moved.target_from_source, *d.index),
                           moved.target_from_source.cast<double>() * view.camera_from_model});
       }
     }
