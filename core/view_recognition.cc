@@ -792,36 +792,6 @@ namespace {
 // split into many poses (a can's side into 40 of 2% each), so poses whose ups are within 20
 // degrees of a neighbour's are grouped, and the most probable pose of each group at least
 // `min_share` probable stands for it; most probable groups first.
-std::vector<size_t> SearchedPoses(const RecognitionModel& model, double min_share) {
-  const size_t n = std::min(model.stable_ups.size(), model.stable_probabilities.size());
-  std::vector<Eigen::Vector3d> ups(n);
-  for (size_t i = 0; i < n; ++i) ups[i] = model.stable_ups[i].normalized();
-  std::vector<size_t> group(n);
-  std::iota(group.begin(), group.end(), size_t{0});
-  std::function<size_t(size_t)> root = [&](size_t i) { return group[i] == i ? i : group[i] = root(group[i]); };
-  const double near_cos = std::cos(20.0 * M_PI / 180);
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t j = i + 1; j < n; ++j) {
-      if (ups[i].dot(ups[j]) >= near_cos) group[root(j)] = root(i);
-    }
-  }
-  std::vector<double> share(n, 0.0);
-  std::vector<size_t> likeliest(n, n);
-  for (size_t i = 0; i < n; ++i) {
-    const size_t g = root(i);
-    share[g] += model.stable_probabilities[i];
-    if (likeliest[g] == n || model.stable_probabilities[i] > model.stable_probabilities[likeliest[g]]) likeliest[g] = i;
-  }
-  std::vector<size_t> groups;
-  for (size_t g = 0; g < n; ++g) {
-    if (likeliest[g] < n && share[g] >= min_share) groups.push_back(g);
-  }
-  std::stable_sort(groups.begin(), groups.end(), [&](size_t a, size_t b) { return share[a] > share[b]; });
-  std::vector<size_t> poses;
-  for (const size_t g : groups) poses.push_back(likeliest[g]);
-  return poses;
-}
-
 // One frame's recognition (RecognizeClusters). Clusters are recognised in rounds: a cluster
 // that its object explains only in part (touching objects) is split, and the parts go to the
 // next round. Each round has three stages, each over the threads: every cluster described;
@@ -927,7 +897,9 @@ class FrameRecognition {
   const ModelShape& ShapeOf(int model) const;
   mutable std::vector<ModelShape> shapes_;
   mutable std::vector<std::once_flag> shaped_;
-  const std::vector<size_t>& SearchedPosesOf(int model) const;  // SearchedPoses, made when first needed
+  // The likeliest pose of each stable-pose group with at least probable_pose_share, made when
+  // first needed.
+  const std::vector<size_t>& SearchedPosesOf(int model) const;
   mutable std::vector<std::vector<size_t>> searched_poses_;
   mutable std::vector<std::once_flag> poses_grouped_;
 };
@@ -1423,7 +1395,13 @@ const FrameRecognition::ModelShape& FrameRecognition::ShapeOf(int model) const {
 
 const std::vector<size_t>& FrameRecognition::SearchedPosesOf(int model) const {
   std::call_once(poses_grouped_[model], [&] {
-    searched_poses_[model] = SearchedPoses(models_[model], options_.probable_pose_share);
+    const RecognitionModel& m = models_[model];
+    const std::vector<StablePoseGroup> grouped =
+        m.stable_pose_groups ? std::vector<StablePoseGroup>()
+                             : GroupStablePoses(m.stable_ups, m.stable_probabilities);
+    for (const StablePoseGroup& group : m.stable_pose_groups ? *m.stable_pose_groups : grouped) {
+      if (group.share >= options_.probable_pose_share) searched_poses_[model].push_back(group.likeliest);
+    }
   });
   return searched_poses_[model];
 }
@@ -1579,6 +1557,37 @@ absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
   absl::StatusOr<std::vector<ObjectHypothesis>> found = recognition.Run();
   if (timings != nullptr) recognition.AddTimings(*timings);
   return found;
+}
+
+std::vector<StablePoseGroup> GroupStablePoses(const std::vector<Eigen::Vector3d>& stable_ups,
+                                              const std::vector<double>& probabilities) {
+  const size_t n = std::min(stable_ups.size(), probabilities.size());
+  std::vector<Eigen::Vector3d> ups(n);
+  for (size_t i = 0; i < n; ++i) ups[i] = stable_ups[i].normalized();
+  std::vector<size_t> group(n);
+  std::iota(group.begin(), group.end(), size_t{0});
+  std::function<size_t(size_t)> root = [&](size_t i) { return group[i] == i ? i : group[i] = root(group[i]); };
+  const double near_cos = std::cos(20.0 * M_PI / 180);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      if (ups[i].dot(ups[j]) >= near_cos) group[root(j)] = root(i);
+    }
+  }
+  std::vector<StablePoseGroup> groups(n);
+  std::vector<char> used(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    StablePoseGroup& g = groups[root(i)];
+    g.share += probabilities[i];
+    if (!used[root(i)] || probabilities[i] > probabilities[g.likeliest]) g.likeliest = i;
+    used[root(i)] = 1;
+  }
+  std::vector<StablePoseGroup> out;
+  for (size_t g = 0; g < n; ++g) {
+    if (used[g]) out.push_back(groups[g]);
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const StablePoseGroup& a, const StablePoseGroup& b) { return a.share > b.share; });
+  return out;
 }
 
 std::optional<int> MatchStablePose(const Eigen::Isometry3d& camera_from_object,

@@ -8,6 +8,7 @@
 #include <array>
 #include <functional>
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -182,6 +183,18 @@ struct ObjectHypothesis {
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
 };
 
+// Stable poses whose ups lie within 20 degrees of each other (linked through others), as one:
+// a can's side is 40 poses of 2% each, and a search over single poses never tried a lying can.
+struct StablePoseGroup {
+  size_t likeliest = 0;  // the member pose with the highest probability
+  double share = 0;      // the members' probabilities summed
+};
+
+// The groups of the poses given, largest share first. Quadratic in the poses (a ball has 1280):
+// made once per model by a catalogue, not per frame.
+std::vector<StablePoseGroup> GroupStablePoses(const std::vector<Eigen::Vector3d>& ups,
+                                              const std::vector<double>& probabilities);
+
 struct RecognitionModel {
   const ModelViews* views = nullptr;
   // The model's stable poses' up vectors (model frame). When given, each cluster's best
@@ -189,6 +202,8 @@ struct RecognitionModel {
   // again); a physically consistent pose wins unless it explains the cluster clearly worse.
   std::vector<Eigen::Vector3d> stable_ups{};
   std::vector<double> stable_probabilities{};  // per stable pose, as stable_ups (may be empty)
+  // GroupStablePoses of the two above; when not given, grouped in each frame that needs it.
+  std::shared_ptr<const std::vector<StablePoseGroup>> stable_pose_groups{};
 };
 
 // A catalogue signature near a frame's: models[model].views->views[view].signatures[kind][signature].

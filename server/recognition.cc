@@ -129,7 +129,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   stage = std::chrono::steady_clock::now();
   std::vector<RecognitionModel> recognition_models;
   for (const auto& entry : models) {
-    recognition_models.push_back({entry->views.get(), entry->stable_ups, entry->stable_probabilities});
+    recognition_models.push_back(
+        {entry->views.get(), entry->stable_ups, entry->stable_probabilities, entry->stable_pose_groups});
   }
   std::vector<ObjectHypothesis> hypotheses;
   if (!recognition_models.empty()) {

@@ -32,6 +32,8 @@ std::shared_ptr<const CatalogEntry> MakeEntry(const storage::ModelRecord& model,
   for (const storage::StablePoseRecord& pose : model.stable_poses) {
     entry->stable_probabilities.push_back(pose.probability);
   }
+  entry->stable_pose_groups = std::make_shared<const std::vector<StablePoseGroup>>(
+      GroupStablePoses(entry->stable_ups, entry->stable_probabilities));
   return entry;
 }
 

@@ -30,6 +30,7 @@ struct CatalogEntry {
   std::shared_ptr<const TriangleMesh> mesh;  // model frame, metres (for pictures)
   std::vector<Eigen::Vector3d> stable_ups;  // model frame, by pose index
   std::vector<double> stable_probabilities;  // by pose index
+  std::shared_ptr<const std::vector<StablePoseGroup>> stable_pose_groups;  // of the two above
 };
 
 class ViewCatalog {
