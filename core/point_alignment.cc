@@ -1,5 +1,6 @@
 #include "core/point_alignment.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -38,6 +39,31 @@ struct NearestWithin {
   float worstDist() const { return distance_sq; }
 };
 
+// The kFew nearest within sqrt(max_sq), nearest first (AlignIcp reuses them).
+struct FewNearestWithin {
+  static constexpr int kFew = NearestPoints::kFew;
+  float sqs[kFew];
+  uint32_t indices[kFew];
+  int count = 0;
+  explicit FewNearestWithin(float max_sq) { std::fill(sqs, sqs + kFew, max_sq); }
+  void init() {}
+  size_t size() const { return static_cast<size_t>(count); }
+  bool full() const { return true; }
+  bool addPoint(float d, uint32_t index) {
+    if (!(d < sqs[kFew - 1])) return true;
+    int at = std::min(count, kFew - 1);
+    for (; at > 0 && sqs[at - 1] > d; --at) {
+      sqs[at] = sqs[at - 1];
+      indices[at] = indices[at - 1];
+    }
+    sqs[at] = d;
+    indices[at] = index;
+    count = std::min(count + 1, kFew);
+    return true;
+  }
+  float worstDist() const { return sqs[kFew - 1]; }
+};
+
 // nanoflann's radius search writes (index, distance) pairs into a fresh vector per query;
 // this result set appends the indices straight to the caller's reused one.
 struct IndicesWithin {
@@ -74,6 +100,20 @@ int NearestPoints::Nearest(const Eigen::Vector3f& query, float max_sq, float* sq
   if (result.index < 0) return -1;
   if (sq != nullptr) *sq = result.distance_sq;
   return result.index;
+}
+
+int NearestPoints::NearestFew(const Eigen::Vector3f& query, float max_sq, int* indices, float* sqs,
+                              float* beyond_sq) const {
+  *beyond_sq = max_sq;
+  if (!index_) return 0;
+  FewNearestWithin result(max_sq);
+  index_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  for (int i = 0; i < result.count; ++i) {
+    indices[i] = static_cast<int>(result.indices[i]);
+    sqs[i] = result.sqs[i];
+  }
+  *beyond_sq = result.sqs[kFew - 1];
+  return result.count;
 }
 
 void NearestPoints::WithinRadius(const Eigen::Vector3f& query, float radius_sq,
@@ -160,12 +200,46 @@ IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoin
   std::vector<Eigen::Vector3f> from, to;
   from.reserve(source.size());
   to.reserve(source.size());
+  // Late steps move a point little, and one that moved less than half the gap between its
+  // nearest and its kFew-th nearest target point since it was asked for still has its nearest
+  // among the few found then (triangle inequality): they are compared, the tree is not asked,
+  // and the correspondences are the same.
+  constexpr int kFew = NearestPoints::kFew;
+  struct Asked {
+    Eigen::Vector3f at;
+    int count = 0;
+    int nearest[kFew];
+    float keeps_within = -1;  // half the gap, less a margin for rounding; <= 0: ask again
+  };
+  std::vector<Asked> asked(source.size());
+  // The few cost more to find than the nearest: over 4 steps (the coarse alignments) asking
+  // for the nearest each time is cheaper (a callgrind count of recognition).
+  const bool reuse = options.iterations > 4;
   for (int it = 0; it < options.iterations; ++it) {
     from.clear();
     to.clear();
-    for (const Eigen::Vector3f& p : source) {
-      const Eigen::Vector3f moved = result.target_from_source * p;
-      const int j = target.Nearest(moved, max_sq, nullptr);
+    for (size_t i = 0; i < source.size(); ++i) {
+      const Eigen::Vector3f moved = result.target_from_source * source[i];
+      Asked& a = asked[i];
+      int j = -1;
+      if (a.keeps_within > 0 && (moved - a.at).squaredNorm() < a.keeps_within * a.keeps_within) {
+        float best_sq = max_sq;  // within the maximum distance only, as Nearest
+        for (int f = 0; f < a.count; ++f) {
+          const float sq = (moved - target.points()[a.nearest[f]]).squaredNorm();
+          if (sq < best_sq) {
+            best_sq = sq;
+            j = a.nearest[f];
+          }
+        }
+      } else if (!reuse) {
+        j = target.Nearest(moved, max_sq, nullptr);
+      } else {
+        float sqs[kFew], beyond_sq = 0;
+        a.at = moved;
+        a.count = target.NearestFew(moved, max_sq, a.nearest, sqs, &beyond_sq);
+        a.keeps_within = a.count > 0 ? (std::sqrt(beyond_sq) - std::sqrt(sqs[0])) / 2 - 1e-6f : -1;
+        if (a.count > 0) j = a.nearest[0];
+      }
       if (j < 0) continue;
       from.push_back(moved);
       to.push_back(target.points()[j]);

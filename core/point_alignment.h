@@ -22,6 +22,11 @@ class NearestPoints {
   // The nearest point's index, or -1 when none lies within sqrt(max_sq); `sq` gets its
   // squared distance.
   int Nearest(const Eigen::Vector3f& query, float max_sq, float* sq) const;
+  // The up to kFew nearest points within sqrt(max_sq), nearest first, into `indices` and
+  // `sqs` (squared distances); returns how many. `beyond_sq` gets a squared distance that every
+  // other point lies at least as far as: the last one's when kFew were found, else max_sq.
+  static constexpr int kFew = 4;
+  int NearestFew(const Eigen::Vector3f& query, float max_sq, int* indices, float* sqs, float* beyond_sq) const;
   // Indices of every point within sqrt(radius_sq), unordered.
   void WithinRadius(const Eigen::Vector3f& query, float radius_sq, std::vector<int>& out) const;
   const std::vector<Eigen::Vector3f>& points() const { return points_; }

@@ -15,7 +15,7 @@ afford_test(core_test
   LIBS afford::core assimp::assimp ${OpenCV_LIBS})
 
 afford_test(recognition_test
-  SOURCES core/view_recognition_test.cc core/frame_verification_test.cc
+  SOURCES core/view_recognition_test.cc core/frame_verification_test.cc core/point_alignment_test.cc
   LIBS afford::core)
 
 afford_test(labels_test
