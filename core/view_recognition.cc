@@ -784,14 +784,6 @@ std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views, const ViewD
   return Transformed(view.points, (camera_from_object * view.camera_from_model.inverse()).cast<float>());
 }
 
-}  // namespace
-
-namespace {
-
-// The stable poses worth searching (SearchStablePoses): a round body's rest on its side is
-// split into many poses (a can's side into 40 of 2% each), so poses whose ups are within 20
-// degrees of a neighbour's are grouped, and the most probable pose of each group at least
-// `min_share` probable stands for it; most probable groups first.
 // One frame's recognition (RecognizeClusters). Clusters are recognised in rounds: a cluster
 // that its object explains only in part (touching objects) is split, and the parts go to the
 // next round. Each round has three stages, each over the threads: every cluster described;
@@ -897,8 +889,9 @@ class FrameRecognition {
   const ModelShape& ShapeOf(int model) const;
   mutable std::vector<ModelShape> shapes_;
   mutable std::vector<std::once_flag> shaped_;
-  // The likeliest pose of each stable-pose group with at least probable_pose_share, made when
-  // first needed.
+  // The stable poses worth searching (SearchStablePoses): the likeliest pose of each group
+  // (GroupStablePoses) at least probable_pose_share probable, largest first; made when first
+  // needed.
   const std::vector<size_t>& SearchedPosesOf(int model) const;
   mutable std::vector<std::vector<size_t>> searched_poses_;
   mutable std::vector<std::once_flag> poses_grouped_;
