@@ -68,9 +68,10 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
   normals.reset(new Normals);
   std::vector<std::vector<int>> found(points.size());
   std::vector<int> kept_index(points.size(), -1);
+  std::vector<int> around;  // reused: one allocation per point's list, not one per doubling
   for (size_t i = 0; i < points.size(); ++i) {
-    std::vector<int>& around = found[i];
     index.WithinRadius(points[i], radius_sq, around);
+    found[i].assign(around.begin(), around.end());
     if (around.size() < 3) continue;
     Eigen::Vector3f mean = Eigen::Vector3f::Zero();
     for (int j : around) mean += points[j];
@@ -98,6 +99,7 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
   for (size_t i = 0; i < points.size(); ++i) {
     if (kept_index[i] < 0) continue;
     std::vector<int>& out = near[kept_index[i]];
+    out.reserve(found[i].size());
     for (int j : found[i]) {
       if (kept_index[j] >= 0) out.push_back(kept_index[j]);
     }
