@@ -211,18 +211,20 @@ IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoin
     int nearest[kFew];
     float keeps_within = -1;  // half the gap, less a margin for rounding; <= 0: ask again
   };
-  std::vector<Asked> asked(source.size());
   // The few cost more to find than the nearest: over 4 steps (the coarse alignments) asking
   // for the nearest each time is cheaper (a callgrind count of recognition).
   const bool reuse = options.iterations > 4;
+  std::vector<Asked> asked(reuse ? source.size() : 0);
   for (int it = 0; it < options.iterations; ++it) {
     from.clear();
     to.clear();
     for (size_t i = 0; i < source.size(); ++i) {
       const Eigen::Vector3f moved = result.target_from_source * source[i];
-      Asked& a = asked[i];
       int j = -1;
-      if (a.keeps_within > 0 && (moved - a.at).squaredNorm() < a.keeps_within * a.keeps_within) {
+      if (!reuse) {
+        j = target.Nearest(moved, max_sq, nullptr);
+      } else if (Asked& a = asked[i];
+                 a.keeps_within > 0 && (moved - a.at).squaredNorm() < a.keeps_within * a.keeps_within) {
         float best_sq = max_sq;  // within the maximum distance only, as Nearest
         for (int f = 0; f < a.count; ++f) {
           const float sq = (moved - target.points()[a.nearest[f]]).squaredNorm();
@@ -231,8 +233,6 @@ IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoin
             j = a.nearest[f];
           }
         }
-      } else if (!reuse) {
-        j = target.Nearest(moved, max_sq, nullptr);
       } else {
         float sqs[kFew], beyond_sq = 0;
         a.at = moved;

@@ -1391,9 +1391,8 @@ const FrameRecognition::ModelShape& FrameRecognition::ShapeOf(int model) const {
 const std::vector<size_t>& FrameRecognition::SearchedPosesOf(int model) const {
   std::call_once(poses_grouped_[model], [&] {
     const RecognitionModel& m = models_[model];
-    const std::vector<StablePoseGroup> grouped =
-        m.stable_pose_groups ? std::vector<StablePoseGroup>()
-                             : GroupStablePoses(m.stable_ups, m.stable_probabilities);
+    std::vector<StablePoseGroup> grouped;  // only when the catalogue did not group them
+    if (!m.stable_pose_groups) grouped = GroupStablePoses(m.stable_ups, m.stable_probabilities);
     for (const StablePoseGroup& group : m.stable_pose_groups ? *m.stable_pose_groups : grouped) {
       if (group.share >= options_.probable_pose_share) searched_poses_[model].push_back(group.likeliest);
     }
