@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <Eigen/Dense>
@@ -124,11 +125,109 @@ void NearestPoints::WithinRadius(const Eigen::Vector3f& query, float radius_sq,
   index_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams(32, 0, false));
 }
 
+namespace {
+
+// The squared distance as nanoflann's L2_Simple_Adaptor sums it (x, then y, then z), so that a
+// pair is within a radius here exactly when the k-d tree's radius query says so.
+float SquaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  float sum = 0;
+  for (int d = 0; d < 3; ++d) {
+    const float diff = a[d] - b[d];
+    sum += diff * diff;
+  }
+  return sum;
+}
+
+}  // namespace
+
+NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, float radius_sq) {
+  NeighbourLists lists;
+  const size_t n = points.size();
+  lists.start.assign(n + 1, 0);
+  if (n == 0) return lists;
+  // Cells of the radius's size: every neighbour lies in the point's cell or one of the 26
+  // around it. Keys order the cells by z, then y, then x.
+  constexpr int64_t kSpan = int64_t{1} << 20;  // cells per axis
+  Eigen::Vector3f low = points[0], high = points[0];
+  for (const Eigen::Vector3f& p : points) {
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  }
+  // Larger cells only when the points spread over more than kSpan radii (or the radius is 0).
+  const float cell = std::max({std::sqrt(radius_sq), (high - low).maxCoeff() / (kSpan - 4),
+                               std::numeric_limits<float>::min()});
+  auto coordinate = [&](const Eigen::Vector3f& p, int d) {
+    return static_cast<int64_t>(std::floor((p[d] - low[d]) / cell));
+  };
+  auto key_of = [&](int64_t x, int64_t y, int64_t z) { return (z * kSpan + y) * kSpan + x; };
+  std::vector<std::pair<int64_t, int>> keyed(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f& p = points[i];
+    keyed[i] = {key_of(coordinate(p, 0) + 1, coordinate(p, 1) + 1, coordinate(p, 2) + 1),
+                static_cast<int>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int64_t> cell_keys;
+  std::vector<size_t> cell_begin;  // into keyed
+  for (size_t i = 0; i < n; ++i) {
+    if (i == 0 || keyed[i].first != keyed[i - 1].first) {
+      cell_keys.push_back(keyed[i].first);
+      cell_begin.push_back(i);
+    }
+  }
+  cell_begin.push_back(n);
+  // The pairs (i, j) within the radius, each way, and (i, i).
+  std::vector<std::pair<int, int>> pairs;
+  pairs.reserve(n * 16);
+  for (size_t c = 0; c < cell_keys.size(); ++c) {
+    for (size_t a = cell_begin[c]; a < cell_begin[c + 1]; ++a) {
+      const int i = keyed[a].second;
+      pairs.emplace_back(i, i);
+      for (size_t b = a + 1; b < cell_begin[c + 1]; ++b) {
+        const int j = keyed[b].second;
+        if (SquaredDistance(points[i], points[j]) < radius_sq) {
+          pairs.emplace_back(i, j);
+          pairs.emplace_back(j, i);
+        }
+      }
+    }
+    // The 13 cells after this one in key order among its 26 neighbours: each pair of cells once.
+    for (int64_t dz = 0; dz <= 1; ++dz) {
+      for (int64_t dy = (dz == 0 ? 0 : -1); dy <= 1; ++dy) {
+        for (int64_t dx = (dz == 0 && dy == 0 ? 1 : -1); dx <= 1; ++dx) {
+          const int64_t other_key = cell_keys[c] + key_of(dx, dy, dz);
+          const auto found = std::lower_bound(cell_keys.begin() + c + 1, cell_keys.end(), other_key);
+          if (found == cell_keys.end() || *found != other_key) continue;
+          const size_t o = static_cast<size_t>(found - cell_keys.begin());
+          for (size_t a = cell_begin[c]; a < cell_begin[c + 1]; ++a) {
+            const int i = keyed[a].second;
+            for (size_t b = cell_begin[o]; b < cell_begin[o + 1]; ++b) {
+              const int j = keyed[b].second;
+              if (SquaredDistance(points[i], points[j]) < radius_sq) {
+                pairs.emplace_back(i, j);
+                pairs.emplace_back(j, i);
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  for (const auto& [i, j] : pairs) ++lists.start[i + 1];
+  for (size_t i = 0; i < n; ++i) lists.start[i + 1] += lists.start[i];
+  lists.indices.resize(pairs.size());
+  std::vector<int> filled(lists.start.begin(), lists.start.end() - 1);
+  for (const auto& [i, j] : pairs) lists.indices[filled[i]++] = j;
+  for (size_t i = 0; i < n; ++i) {
+    std::sort(lists.indices.begin() + lists.start[i], lists.indices.begin() + lists.start[i + 1]);
+  }
+  return lists;
+}
+
 std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m) {
   std::vector<int> cluster(points.size(), -1);
-  const NearestPoints index(points);
-  const float radius_sq = tolerance_m * tolerance_m;
-  std::vector<int> frontier, near;
+  const NeighbourLists near = NeighboursWithin(points, tolerance_m * tolerance_m);
+  std::vector<int> frontier;
   int clusters = 0;
   for (size_t seed = 0; seed < points.size(); ++seed) {
     if (cluster[seed] >= 0) continue;
@@ -137,8 +236,8 @@ std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, f
     while (!frontier.empty()) {
       const int p = frontier.back();
       frontier.pop_back();
-      index.WithinRadius(points[p], radius_sq, near);
-      for (int q : near) {
+      for (const int* q_at = near.begin(p); q_at != near.end(p); ++q_at) {
+        const int q = *q_at;
         if (cluster[q] >= 0) continue;
         cluster[q] = clusters;
         frontier.push_back(q);

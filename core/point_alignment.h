@@ -73,6 +73,22 @@ inline double FScore(double precision, double recall) {
 Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen::Vector3f>& model,
                              double inlier_m);
 
+// Every point's neighbours closer than sqrt(radius_sq), itself included, in index order: the
+// neighbours of point i are indices[start[i]] .. indices[start[i + 1] - 1].
+struct NeighbourLists {
+  std::vector<int> start;
+  std::vector<int> indices;
+  size_t size() const { return start.empty() ? 0 : start.size() - 1; }
+  const int* begin(size_t i) const { return indices.data() + start[i]; }
+  const int* end(size_t i) const { return indices.data() + start[i + 1]; }
+  size_t count(size_t i) const { return static_cast<size_t>(start[i + 1] - start[i]); }
+};
+
+// All the pairs at once, on a grid of radius-sized cells where each pair of neighbouring cells
+// is compared once: several times faster than a radius query per point (normals, clustering).
+// The distances are computed as the k-d tree computes them, so the lists hold the same points.
+NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, float radius_sq);
+
 // Euclidean clustering: points closer than `tolerance_m` (directly or through others) share a
 // cluster. Returns each point's cluster, 0..clusters-1, numbered by first point.
 std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m);

@@ -21,7 +21,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/recognition/crh_alignment.h>
-#include <pcl/search/kdtree.h>
+#include <pcl/search/brute_force.h>
 
 #include "absl/strings/str_cat.h"
 #include "core/frame_verification.h"
@@ -53,32 +53,25 @@ Cloud::Ptr Downsample(const Cloud::Ptr& cloud, double voxel_m) {
   return out;
 }
 
-// Normals towards the camera at the origin, by PCA over a radius (nanoflann: PCL's FLANN
-// search made this the slowest step of recognition); points with fewer than 3 neighbours are
-// dropped. `near` gets each kept point's neighbours within the radius (kept indices), for the
-// smooth regions: one radius search per point serves both.
-void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
-               std::vector<std::vector<int>>& near) {
+// Normals towards the camera at the origin, by PCA over a radius; points with fewer than 3
+// neighbours are dropped. `near` gets each kept point's neighbours within the radius (kept
+// indices), for the smooth regions: one neighbour search serves both.
+void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m, NeighbourLists& near) {
   std::vector<Eigen::Vector3f> points;
   points.reserve(cloud->size());
   for (const auto& p : *cloud) points.emplace_back(p.x, p.y, p.z);
-  const NearestPoints index(points);
-  const float radius_sq = static_cast<float>(radius_m * radius_m);
+  const NeighbourLists found = NeighboursWithin(points, static_cast<float>(radius_m * radius_m));
   Cloud::Ptr kept(new Cloud);
   normals.reset(new Normals);
-  std::vector<std::vector<int>> found(points.size());
   std::vector<int> kept_index(points.size(), -1);
-  std::vector<int> around;  // reused: one allocation per point's list, not one per doubling
   for (size_t i = 0; i < points.size(); ++i) {
-    index.WithinRadius(points[i], radius_sq, around);
-    found[i].assign(around.begin(), around.end());
-    if (around.size() < 3) continue;
+    if (found.count(i) < 3) continue;
     Eigen::Vector3f mean = Eigen::Vector3f::Zero();
-    for (int j : around) mean += points[j];
-    mean /= static_cast<float>(around.size());
+    for (const int* j = found.begin(i); j != found.end(i); ++j) mean += points[*j];
+    mean /= static_cast<float>(found.count(i));
     Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
-    for (int j : around) {
-      const Eigen::Vector3f d = points[j] - mean;
+    for (const int* j = found.begin(i); j != found.end(i); ++j) {
+      const Eigen::Vector3f d = points[*j] - mean;
       cov += d * d.transpose();
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> solver(cov);
@@ -95,14 +88,15 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
     normals->push_back(normal);
     kept->push_back((*cloud)[i]);
   }
-  near.assign(kept->size(), {});
+  // The kept points' lists in kept indices (still in index order: kept keeps the order).
+  near.start.assign(1, 0);
+  near.indices.clear();
   for (size_t i = 0; i < points.size(); ++i) {
     if (kept_index[i] < 0) continue;
-    std::vector<int>& out = near[kept_index[i]];
-    out.reserve(found[i].size());
-    for (int j : found[i]) {
-      if (kept_index[j] >= 0) out.push_back(kept_index[j]);
+    for (const int* j = found.begin(i); j != found.end(i); ++j) {
+      if (kept_index[*j] >= 0) near.indices.push_back(kept_index[*j]);
     }
+    near.start.push_back(static_cast<int>(near.indices.size()));
   }
   cloud = kept;
 }
@@ -112,7 +106,7 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m,
 // `max_angle_rad`; regions of at least `min_points`. `near`: each point's neighbours within
 // at least the tolerance.
 std::vector<std::vector<int>> SmoothRegions(const Cloud& cloud, const Normals& normals,
-                                            const std::vector<std::vector<int>>& near,
+                                            const NeighbourLists& near,
                                             double tolerance_m, double max_angle_rad,
                                             size_t min_points) {
   const float radius_sq = static_cast<float>(tolerance_m * tolerance_m);
@@ -127,7 +121,8 @@ std::vector<std::vector<int>> SmoothRegions(const Cloud& cloud, const Normals& n
       const int p = region[at];
       const Eigen::Vector3f np = normals[p].getNormalVector3fMap();
       const Eigen::Vector3f xp = cloud[p].getVector3fMap();
-      for (int q : near[p]) {
+      for (const int* q_at = near.begin(p); q_at != near.end(p); ++q_at) {
+        const int q = *q_at;
         if (done[q] || (cloud[q].getVector3fMap() - xp).squaredNorm() > radius_sq ||
             np.dot(normals[q].getNormalVector3fMap()) < min_cos) {
           continue;
@@ -142,8 +137,10 @@ std::vector<std::vector<int>> SmoothRegions(const Cloud& cloud, const Normals& n
 }
 
 std::array<float, 90> RollHistogram(const Cloud::Ptr& cloud, const Normals::Ptr& normals,
-                                    const Eigen::Vector3f& centroid) {
+                                    const Eigen::Vector3f& centroid,
+                                    const pcl::search::Search<pcl::PointXYZ>::Ptr& no_search) {
   pcl::CRHEstimation<pcl::PointXYZ, pcl::Normal, pcl::Histogram<90>> crh;
+  crh.setSearchMethod(no_search);
   crh.setInputCloud(cloud);
   crh.setInputNormals(normals);
   Eigen::Vector4f c(centroid.x(), centroid.y(), centroid.z(), 1);
@@ -175,11 +172,14 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
     return std::find(kinds.begin(), kinds.end(), d) != kinds.end();
   };
   Normals::Ptr normals;
-  std::vector<std::vector<int>> near;
+  NeighbourLists near;
   NormalsOf(cloud, normals, options.normal_radius_m, near);
   t.normals_s += SecondsSince(start);
   if (cloud->size() < 20) return out;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  // VFH and CRH take every point and never search, but PCL's features index their cloud for
+  // the search they are given, or build a k-d tree when given none (9% of recognition's
+  // instructions): brute force is given, which only keeps the cloud.
+  const auto tree = std::make_shared<pcl::search::BruteForce<pcl::PointXYZ>>();
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*cloud, c4);
   const Eigen::Vector3f centroid = c4.head<3>();
@@ -192,7 +192,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
   whole.normal = mean_normal;
   if (wanted(ViewDescriptor::kVfh) || wanted(ViewDescriptor::kEsf)) {
     start = std::chrono::steady_clock::now();
-    whole.roll_histogram = RollHistogram(cloud, normals, centroid);
+    whole.roll_histogram = RollHistogram(cloud, normals, centroid, tree);
     t.crh_s += SecondsSince(start);
   }
 
@@ -235,7 +235,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 308);
       s.centroid = region_centroid;
       s.normal = region_normal;
-      s.roll_histogram = RollHistogram(cloud, normals, s.centroid);
+      s.roll_histogram = RollHistogram(cloud, normals, s.centroid, tree);
       out[static_cast<int>(ViewDescriptor::kCvfh)].push_back(std::move(s));
     }
     t.cvfh_s += SecondsSince(start);

@@ -10,6 +10,45 @@
 namespace afford {
 namespace {
 
+// NeighboursWithin against the k-d tree's radius query: the same points, in index order.
+void ExpectSameAsRadiusQueries(const std::vector<Eigen::Vector3f>& points, float radius) {
+  const NearestPoints index(points);
+  const NeighbourLists lists = NeighboursWithin(points, radius * radius);
+  ASSERT_EQ(lists.size(), points.size());
+  std::vector<int> around;
+  for (size_t i = 0; i < points.size(); ++i) {
+    index.WithinRadius(points[i], radius * radius, around);
+    std::sort(around.begin(), around.end());
+    EXPECT_EQ(std::vector<int>(lists.begin(i), lists.end(i)), around) << "point " << i;
+  }
+}
+
+TEST(NeighboursWithinTest, HoldsWhatRadiusQueriesFind) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
+  std::vector<Eigen::Vector3f> points(800);
+  for (Eigen::Vector3f& p : points) p = {uniform(rng), uniform(rng), 0.5f + uniform(rng)};
+  ExpectSameAsRadiusQueries(points, 0.02f);
+  // Points on a grid of the radius's spacing: pairs right at the radius are not neighbours.
+  std::vector<Eigen::Vector3f> grid;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) grid.emplace_back(-0.015f * i, 0.015f * j, 1.0f);
+  }
+  ExpectSameAsRadiusQueries(grid, 0.015f);
+  const NeighbourLists lists = NeighboursWithin(grid, 0.015f * 0.015f);
+  EXPECT_EQ(lists.count(0), 1u);  // only itself
+  EXPECT_EQ(NeighboursWithin(grid, 0.0151f * 0.0151f).count(0), 3u);
+}
+
+TEST(NeighboursWithinTest, PointsSpreadFarBeyondTheCellsAndEmptyInput) {
+  // Two groups 100 km apart with a radius of 1 mm: the cells are made larger, not wrapped.
+  std::vector<Eigen::Vector3f> points = {{0, 0, 0}, {0.0005f, 0, 0}, {1e5f, 0, 0}, {1e5f, 0, 0.0005f}};
+  const NeighbourLists lists = NeighboursWithin(points, 0.001f * 0.001f);
+  EXPECT_EQ(std::vector<int>(lists.begin(0), lists.end(0)), (std::vector<int>{0, 1}));
+  EXPECT_EQ(std::vector<int>(lists.begin(3), lists.end(3)), (std::vector<int>{2, 3}));
+  EXPECT_EQ(NeighboursWithin({}, 1.0f).size(), 0u);
+}
+
 // Points 5 mm apart on a patch 20 cm across with two bumps of different sizes: a surface
 // that holds all six degrees of freedom, as an object's does.
 std::vector<Eigen::Vector3f> BumpyPatch() {
