@@ -259,6 +259,29 @@ std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& point
 
 namespace {
 
+// The rigid motion that best maps `from` onto `to` in the least-squares sense (Umeyama 1991
+// without scale): Eigen::umeyama on dynamic-size maps spent most of its time allocating and in
+// general matrix products, 6% of recognition's instructions; this sums the 3 x 3 moments.
+Eigen::Isometry3f RigidFit(const std::vector<Eigen::Vector3f>& from, const std::vector<Eigen::Vector3f>& to) {
+  Eigen::Vector3f mean_from = Eigen::Vector3f::Zero(), mean_to = Eigen::Vector3f::Zero();
+  for (size_t i = 0; i < from.size(); ++i) {
+    mean_from += from[i];
+    mean_to += to[i];
+  }
+  mean_from /= static_cast<float>(from.size());
+  mean_to /= static_cast<float>(from.size());
+  Eigen::Matrix3f covariance = Eigen::Matrix3f::Zero();  // to against from, both centred
+  for (size_t i = 0; i < from.size(); ++i) covariance += (to[i] - mean_to) * (from[i] - mean_from).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3f> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Vector3f sign = Eigen::Vector3f::Ones();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) sign.z() = -1;  // no reflection
+  const Eigen::Matrix3f rotation = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
+  Eigen::Isometry3f fit = Eigen::Isometry3f::Identity();
+  fit.linear() = rotation;
+  fit.translation() = mean_to - rotation * mean_from;
+  return fit;
+}
+
 // The rigid motion (rotation about `normal` and translation across it) that best maps `from`
 // onto `to`: 2-D Procrustes in a frame whose z is the normal.
 Eigen::Isometry3f PlanarFit(const std::vector<Eigen::Vector3f>& from,
@@ -353,11 +376,7 @@ IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoin
     if (options.plane_normal) {
       step = PlanarFit(from, to, options.plane_normal->normalized());
     } else {
-      const Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> a(from[0].data(), 3,
-                                                                        static_cast<Eigen::Index>(from.size()));
-      const Eigen::Map<const Eigen::Matrix<float, 3, Eigen::Dynamic>> b(to[0].data(), 3,
-                                                                        static_cast<Eigen::Index>(to.size()));
-      step.matrix() = Eigen::umeyama(a, b, false);
+      step = RigidFit(from, to);
     }
     result.target_from_source = step * result.target_from_source;
     // How far the step moves a point at the correspondences' spread: small means done.
