@@ -314,6 +314,15 @@ void RunInParallel(size_t count, int threads, const std::function<void(size_t, i
   for (std::thread& w : workers) w.join();
 }
 
+// The clusters' indices, most pixels first (ties in index order).
+std::vector<size_t> LargestFirst(const std::vector<std::vector<int>>& clusters) {
+  std::vector<size_t> order(clusters.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return clusters[a].size() > clusters[b].size(); });
+  return order;
+}
+
 // The L1 distance of two histograms of `n` bins, in eight partial sums so that the compiler can
 // vectorise the loop (one running sum is a dependency chain it may not reorder): matching
 // scans the catalogue. Given up, with a result above `bound`, once the sum so far and
@@ -959,14 +968,20 @@ FrameRecognition::RoundResult FrameRecognition::RecogniseRound(const std::vector
   if (absl::Status budget = CheckBudget(); !budget.ok()) return RoundResult(clusters.size(), budget);
   MatchClusters(round);
   RoundResult found(clusters.size(), std::optional<ObjectHypothesis>());
-  RunInParallel(clusters.size(), threads_,
-                [&](size_t c, int thread) { found[c] = RecogniseCluster(round, c, per_thread_[thread]); });
+  // Largest first: the threads take the next cluster as they finish, and a large cluster
+  // taken last would leave the other thread idle (the work grows with the cluster's points).
+  const std::vector<size_t> order = LargestFirst(clusters);
+  RunInParallel(clusters.size(), threads_, [&](size_t i, int thread) {
+    found[order[i]] = RecogniseCluster(round, order[i], per_thread_[thread]);
+  });
   return found;
 }
 
 void FrameRecognition::DescribeClusters(Round& round) {
   round.described.resize(round.clusters.size());
-  RunInParallel(round.clusters.size(), threads_, [&](size_t c, int thread) {
+  const std::vector<size_t> order = LargestFirst(round.clusters);
+  RunInParallel(round.clusters.size(), threads_, [&](size_t i, int thread) {
+    const size_t c = order[i];
     const auto stage = std::chrono::steady_clock::now();
     std::vector<Eigen::Vector3f> points;
     for (int pixel : round.clusters[c]) points.push_back(cloud_.points[pixel]);
