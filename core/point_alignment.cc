@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numeric>
 
 #include <Eigen/Dense>
 #include <nanoflann.hpp>
@@ -140,13 +141,16 @@ float SquaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
 
 }  // namespace
 
-NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, float radius_sq) {
-  NeighbourLists lists;
+namespace {
+
+// Calls pair(i, j) once for every two points closer than sqrt(radius_sq), on a grid of
+// radius-sized cells where each two neighbouring cells are compared once.
+template <class Pair>
+void ForEachPairWithin(const std::vector<Eigen::Vector3f>& points, float radius_sq, Pair&& pair) {
   const size_t n = points.size();
-  lists.start.assign(n + 1, 0);
-  if (n == 0) return lists;
-  // Cells of the radius's size: every neighbour lies in the point's cell or one of the 26
-  // around it. Keys order the cells by z, then y, then x.
+  if (n == 0) return;
+  // Every neighbour lies in the point's cell or one of the 26 around it. Keys order the cells
+  // by z, then y, then x.
   constexpr int64_t kSpan = int64_t{1} << 20;  // cells per axis
   Eigen::Vector3f low = points[0], high = points[0];
   for (const Eigen::Vector3f& p : points) {
@@ -156,15 +160,14 @@ NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, floa
   // Larger cells only when the points spread over more than kSpan radii (or the radius is 0).
   const float cell = std::max({std::sqrt(radius_sq), (high - low).maxCoeff() / (kSpan - 4),
                                std::numeric_limits<float>::min()});
-  auto coordinate = [&](const Eigen::Vector3f& p, int d) {
-    return static_cast<int64_t>(std::floor((p[d] - low[d]) / cell));
-  };
   auto key_of = [&](int64_t x, int64_t y, int64_t z) { return (z * kSpan + y) * kSpan + x; };
+  auto coordinate = [&](const Eigen::Vector3f& p, int d) {
+    return static_cast<int64_t>(std::floor((p[d] - low[d]) / cell)) + 1;  // from 1: x - 1 >= 0
+  };
   std::vector<std::pair<int64_t, int>> keyed(n);
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3f& p = points[i];
-    keyed[i] = {key_of(coordinate(p, 0) + 1, coordinate(p, 1) + 1, coordinate(p, 2) + 1),
-                static_cast<int>(i)};
+    keyed[i] = {key_of(coordinate(p, 0), coordinate(p, 1), coordinate(p, 2)), static_cast<int>(i)};
   }
   std::sort(keyed.begin(), keyed.end());
   std::vector<int64_t> cell_keys;
@@ -176,22 +179,18 @@ NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, floa
     }
   }
   cell_begin.push_back(n);
-  // The pairs (i, j) within the radius, each way, and (i, i).
-  std::vector<std::pair<int, int>> pairs;
-  pairs.reserve(n * 16);
-  for (size_t c = 0; c < cell_keys.size(); ++c) {
-    for (size_t a = cell_begin[c]; a < cell_begin[c + 1]; ++a) {
+  auto compare = [&](size_t a_begin, size_t a_end, size_t b_begin, size_t b_end, bool same) {
+    for (size_t a = a_begin; a < a_end; ++a) {
       const int i = keyed[a].second;
-      pairs.emplace_back(i, i);
-      for (size_t b = a + 1; b < cell_begin[c + 1]; ++b) {
+      for (size_t b = same ? a + 1 : b_begin; b < b_end; ++b) {
         const int j = keyed[b].second;
-        if (SquaredDistance(points[i], points[j]) < radius_sq) {
-          pairs.emplace_back(i, j);
-          pairs.emplace_back(j, i);
-        }
+        if (SquaredDistance(points[i], points[j]) < radius_sq) pair(i, j);
       }
     }
-    // The 13 cells after this one in key order among its 26 neighbours: each pair of cells once.
+  };
+  for (size_t c = 0; c < cell_keys.size(); ++c) {
+    compare(cell_begin[c], cell_begin[c + 1], cell_begin[c], cell_begin[c + 1], true);
+    // The 13 of its 26 neighbours that come after it in key order: each two cells once.
     for (int64_t dz = 0; dz <= 1; ++dz) {
       for (int64_t dy = (dz == 0 ? 0 : -1); dy <= 1; ++dy) {
         for (int64_t dx = (dz == 0 && dy == 0 ? 1 : -1); dx <= 1; ++dx) {
@@ -199,24 +198,31 @@ NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, floa
           const auto found = std::lower_bound(cell_keys.begin() + c + 1, cell_keys.end(), other_key);
           if (found == cell_keys.end() || *found != other_key) continue;
           const size_t o = static_cast<size_t>(found - cell_keys.begin());
-          for (size_t a = cell_begin[c]; a < cell_begin[c + 1]; ++a) {
-            const int i = keyed[a].second;
-            for (size_t b = cell_begin[o]; b < cell_begin[o + 1]; ++b) {
-              const int j = keyed[b].second;
-              if (SquaredDistance(points[i], points[j]) < radius_sq) {
-                pairs.emplace_back(i, j);
-                pairs.emplace_back(j, i);
-              }
-            }
-          }
+          compare(cell_begin[c], cell_begin[c + 1], cell_begin[o], cell_begin[o + 1], false);
         }
       }
     }
   }
+}
+
+}  // namespace
+
+NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, float radius_sq) {
+  const size_t n = points.size();
+  NeighbourLists lists;
+  lists.start.assign(n + 1, 0);
+  std::vector<std::pair<int, int>> pairs;  // each way
+  pairs.reserve(n * 32);
+  ForEachPairWithin(points, radius_sq, [&](int i, int j) {
+    pairs.emplace_back(i, j);
+    pairs.emplace_back(j, i);
+  });
+  for (size_t i = 0; i < n; ++i) ++lists.start[i + 1];  // itself
   for (const auto& [i, j] : pairs) ++lists.start[i + 1];
   for (size_t i = 0; i < n; ++i) lists.start[i + 1] += lists.start[i];
-  lists.indices.resize(pairs.size());
+  lists.indices.resize(pairs.size() + n);
   std::vector<int> filled(lists.start.begin(), lists.start.end() - 1);
+  for (size_t i = 0; i < n; ++i) lists.indices[filled[i]++] = static_cast<int>(i);
   for (const auto& [i, j] : pairs) lists.indices[filled[i]++] = j;
   for (size_t i = 0; i < n; ++i) {
     std::sort(lists.indices.begin() + lists.start[i], lists.indices.begin() + lists.start[i + 1]);
@@ -225,25 +231,22 @@ NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, floa
 }
 
 std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m) {
+  // Union-find over the pairs within the tolerance, then clusters numbered by first point.
+  std::vector<int> parent(points.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto root = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  ForEachPairWithin(points, tolerance_m * tolerance_m, [&](int i, int j) {
+    const int a = root(i), b = root(j);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  });
   std::vector<int> cluster(points.size(), -1);
-  const NeighbourLists near = NeighboursWithin(points, tolerance_m * tolerance_m);
-  std::vector<int> frontier;
   int clusters = 0;
-  for (size_t seed = 0; seed < points.size(); ++seed) {
-    if (cluster[seed] >= 0) continue;
-    cluster[seed] = clusters;
-    frontier.assign(1, static_cast<int>(seed));
-    while (!frontier.empty()) {
-      const int p = frontier.back();
-      frontier.pop_back();
-      for (const int* q_at = near.begin(p); q_at != near.end(p); ++q_at) {
-        const int q = *q_at;
-        if (cluster[q] >= 0) continue;
-        cluster[q] = clusters;
-        frontier.push_back(q);
-      }
-    }
-    ++clusters;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const int r = root(static_cast<int>(i));
+    cluster[i] = cluster[r] >= 0 ? cluster[r] : (cluster[r] = clusters++);
   }
   return cluster;
 }

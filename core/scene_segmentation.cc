@@ -23,10 +23,17 @@ struct PlaneMoments {
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   int count = 0;
 
+  // The upper triangle by hand: Eigen's rankUpdate on a 3 x 3 is a general kernel, and this
+  // runs for every inlier of every refit (16% of the segmentation's time).
   void Add(const Eigen::Vector3f& p) {
-    const Eigen::Vector3d q = p.cast<double>();
-    sum += q;
-    outer.selfadjointView<Eigen::Upper>().rankUpdate(q);
+    const double x = p.x(), y = p.y(), z = p.z();
+    sum += Eigen::Vector3d(x, y, z);
+    outer(0, 0) += x * x;
+    outer(0, 1) += x * y;
+    outer(0, 2) += x * z;
+    outer(1, 1) += y * y;
+    outer(1, 2) += y * z;
+    outer(2, 2) += z * z;
     ++count;
   }
 

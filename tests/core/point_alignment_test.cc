@@ -49,6 +49,38 @@ TEST(NeighboursWithinTest, PointsSpreadFarBeyondTheCellsAndEmptyInput) {
   EXPECT_EQ(NeighboursWithin({}, 1.0f).size(), 0u);
 }
 
+TEST(ClusterByDistanceTest, ClustersAreTheConnectedGroupsNumberedByFirstPoint) {
+  // Random points in three blobs and between them: against a brute-force flood fill.
+  std::mt19937 rng(9);
+  std::normal_distribution<float> spread(0.0f, 0.02f);
+  std::uniform_int_distribution<int> blob(0, 2);
+  const Eigen::Vector3f centres[3] = {{0, 0, 1}, {0.3f, 0, 1}, {0, 0.3f, 1.2f}};
+  std::vector<Eigen::Vector3f> points(600);
+  for (Eigen::Vector3f& p : points) p = centres[blob(rng)] + Eigen::Vector3f(spread(rng), spread(rng), spread(rng));
+  const float tolerance = 0.012f;
+  std::vector<int> expected(points.size(), -1);
+  int clusters = 0;
+  for (size_t seed = 0; seed < points.size(); ++seed) {
+    if (expected[seed] >= 0) continue;
+    std::vector<size_t> frontier = {seed};
+    expected[seed] = clusters;
+    while (!frontier.empty()) {
+      const size_t p = frontier.back();
+      frontier.pop_back();
+      for (size_t q = 0; q < points.size(); ++q) {
+        if (expected[q] < 0 && (points[q] - points[p]).squaredNorm() < tolerance * tolerance) {
+          expected[q] = clusters;
+          frontier.push_back(q);
+        }
+      }
+    }
+    ++clusters;
+  }
+  EXPECT_EQ(ClusterByDistance(points, tolerance), expected);
+  EXPECT_GT(clusters, 3);  // the outliers make clusters of their own
+  EXPECT_LT(clusters, 300);
+}
+
 // Points 5 mm apart on a patch 20 cm across with two bumps of different sizes: a surface
 // that holds all six degrees of freedom, as an object's does.
 std::vector<Eigen::Vector3f> BumpyPatch() {
