@@ -403,6 +403,65 @@ bool Indexes(const PooledSignatures& index, const ModelViews& views, int kind) {
 
 void IndexModelViews(ModelViews& views) {
   for (int kind = 0; kind < 3; ++kind) views.pooled[kind] = PoolSignatures(views, kind);
+  views.round = FindRoundAxes(views.views);
+}
+
+bool RoundAxes::About(const Eigen::Vector3d& direction) const {
+  if (Everywhere()) return true;
+  const Eigen::Vector3d d = direction.normalized();
+  for (const Eigen::Vector3d& axis : axes) {
+    if (std::abs(axis.dot(d)) > std::cos(3.0 * M_PI / 180)) return true;
+  }
+  return false;
+}
+
+RoundAxes FindRoundAxes(const std::vector<ModelView>& views, double tolerance_m) {
+  RoundAxes round;
+  // The views' points in the model frame: every side, seen from 162 directions, densely.
+  std::vector<Eigen::Vector3f> surface;
+  for (const ModelView& view : views) {
+    const Eigen::Isometry3f model_from_camera = view.camera_from_model.inverse().cast<float>();
+    for (const Eigen::Vector3f& p : Subsample(view.points, 100)) surface.push_back(model_from_camera * p);
+  }
+  if (surface.size() < 100) return round;
+  for (const Eigen::Vector3f& p : surface) round.centre += p.cast<double>();
+  round.centre /= static_cast<double>(surface.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3f& p : surface) {
+    const Eigen::Vector3d q = p.cast<double>() - round.centre;
+    scatter += q * q.transpose();
+  }
+  const Eigen::Matrix3d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
+  const NearestPoints index(surface);
+  const std::vector<Eigen::Vector3f> sample = Subsample(surface, 600);
+  // The points are only so dense (a large model's views are subsampled more): a turned point
+  // may land up to the gap between points from the nearest, so the gaps widen the tolerance.
+  std::vector<float> gaps;
+  for (const Eigen::Vector3f& p : sample) {
+    int indices[NearestPoints::kFew];
+    float sqs[NearestPoints::kFew], beyond_sq = 0;
+    if (index.NearestFew(p, 0.05f * 0.05f, indices, sqs, &beyond_sq) >= 2) gaps.push_back(std::sqrt(sqs[1]));
+  }
+  if (gaps.empty()) return round;
+  std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
+  const float limit = static_cast<float>(tolerance_m) + 1.5f * gaps[gaps.size() / 2];
+  const float limit_sq = limit * limit;
+  const Eigen::Vector3f centre = round.centre.cast<float>();
+  for (int a = 0; a < 3; ++a) {
+    bool round_about = true;
+    for (const double degrees : {25.0, 90.0, 155.0}) {
+      const Eigen::Matrix3f turn =
+          Eigen::AngleAxisf(static_cast<float>(degrees * M_PI / 180), axes.col(a).cast<float>()).toRotationMatrix();
+      size_t off = 0;
+      for (const Eigen::Vector3f& p : sample) off += index.Nearest(centre + turn * (p - centre), limit_sq, nullptr) < 0;
+      if (off > sample.size() / 100) {
+        round_about = false;
+        break;
+      }
+    }
+    if (round_about) round.axes.push_back(axes.col(a));
+  }
+  return round;
 }
 
 // The catalogue is read model by model, so a model's nearest view is known when its last view
@@ -1178,6 +1237,7 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
   // rim), so the probable ones are tried too.
   const bool confident = !sunk && best.score >= options_.confident_score;
   struct Pose {
+    size_t index;
     double angle;          // between its up and the table normal, at the best hypothesis
     Eigen::Vector3d seen;  // its up in the camera frame, at the best hypothesis
     bool near = false;     // one of the three nearest: set down from where the best is
@@ -1189,7 +1249,7 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
     const bool probable = !confident && i < model.stable_probabilities.size() &&
                           model.stable_probabilities[i] >= options_.probable_pose_share;
-    poses.push_back({angle, seen, sunk || angle < 45.0 * M_PI / 180, probable});
+    poses.push_back({i, angle, seen, sunk || angle < 45.0 * M_PI / 180, probable});
   }
   std::stable_sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) {
     return a.near != b.near ? a.near : a.angle < b.angle;
@@ -1202,8 +1262,19 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     return CentredOver(best.model, cluster_centroid, normal, start);
   };
   std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
+  const RoundAxes& round = model.views->round;
+  std::vector<double> heights_started;  // of the round axis along the started poses' ups
   for (const Pose& pose : poses) {
     if (!pose.near && !pose.turned) continue;
+    // Poses whose ups lie alike about a round axis (a can's sides) set it down alike.
+    if (round.axes.size() == 1) {
+      const double height = round.axes[0].dot(model.stable_ups[pose.index].normalized());
+      if (std::any_of(heights_started.begin(), heights_started.end(),
+                      [&](double h) { return std::abs(h - height) < 0.05; })) {
+        continue;
+      }
+      heights_started.push_back(height);
+    }
     Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
     turn.linear() = Eigen::Quaterniond::FromTwoVectors(pose.seen, normal).toRotationMatrix();
     turn.translation() = pivot - turn.linear() * pivot;
@@ -1214,6 +1285,14 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     }
     if (!pose.near) start = centred(start);
     starts.push_back(start);
+    // A ball set down in any pose, a can turned about its axis, show the same surface again:
+    // instead of the turns, one more start centred over the cluster (ICP from there finds
+    // a slightly better fit now and then).
+    if (round.Everywhere() || (pose.turned && round.About(model.stable_ups[pose.index]))) {
+      starts.push_back(centred(start));
+      if (round.Everywhere()) break;
+      continue;
+    }
     if (!pose.turned) continue;
     for (int k = 1; k < options_.set_down_turns; ++k) {  // turned about the normal
       Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
@@ -1254,6 +1333,7 @@ absl::Status FrameRecognition::SetDown(const DescribedCluster& d, const TablePla
     free_icp.iterations = options_.icp_iterations;
     free_icp.max_distance_m = 0.01f;
     for (int axis = 0; axis < 3; ++axis) {
+      if (model.views->round.About(shape.axes.col(axis))) continue;
       for (int k = 1; k < options_.sunk_turns; ++k) {
         RETURN_IF_ERROR(CheckBudget());
         Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
@@ -1315,11 +1395,14 @@ absl::Status FrameRecognition::SearchStablePoses(const DescribedCluster& d, cons
       Eigen::Isometry3d camera_from_object;
     };
     std::vector<Start> starts;
+    const RoundAxes& round = model.views->round;
     for (const size_t i : SearchedPosesOf(m)) {
       RETURN_IF_ERROR(CheckBudget());
+      if (round.Everywhere() && i != SearchedPosesOf(m).front()) break;  // every pose the same
       const Eigen::Matrix3d upright =
           Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal).toRotationMatrix();
-      for (int k = 0; k < options_.search_turns; ++k) {
+      const int turns = round.About(model.stable_ups[i]) ? 1 : options_.search_turns;
+      for (int k = 0; k < turns; ++k) {
         Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
         start.linear() = Eigen::AngleAxisd(2 * M_PI * k / options_.search_turns, normal).toRotationMatrix() * upright;
         start.translation() = cluster_centroid - start.linear() * shape.centroid;

@@ -76,11 +76,30 @@ struct PooledSignatures {
   std::vector<std::pair<uint32_t, uint32_t>> owners;  // per row: (view, signature)
 };
 
+// The axes (model frame, through `centre`) about which a model is round: turned about one by
+// any angle, it covers itself (a can, a bottle, a bowl about their axes; a ball about every
+// axis). A turn about such an axis gives the same surface, so recognition does not try it.
+struct RoundAxes {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> axes;  // unit
+  // Round about two axes is round about every one: a ball.
+  bool Everywhere() const { return axes.size() >= 2; }
+  // Whether turning about `direction` (model frame, through the centre) changes nothing.
+  bool About(const Eigen::Vector3d& direction) const;
+};
+
+// Tried about each principal axis of the views' points: each of three turns (by 25, 90 and 155
+// degrees: no polygon's symmetry has them all) must bring 99% of a sample of the points within
+// `tolerance_m` (plus 1.5 times the points' median gap) of the points. A mug's handle, a box's
+// corners, fail.
+RoundAxes FindRoundAxes(const std::vector<ModelView>& views, double tolerance_m = 0.003);
+
 struct ModelViews {
   std::vector<ModelView> views;
   // Made from the views by IndexModelViews (RenderModelViews and DeserializeModelViews call it;
   // not stored). Matching pools the signatures itself when the index is missing or stale.
   std::array<PooledSignatures, 3> pooled;  // by ViewDescriptor
+  RoundAxes round;                         // none when not indexed
 };
 
 void IndexModelViews(ModelViews& views);

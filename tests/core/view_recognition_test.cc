@@ -563,6 +563,36 @@ TEST_F(ViewRecognitionTest, ViewsSurviveSerialisationExactly) {
   EXPECT_EQ(DeserializeModelViews(bytes + "x").status().code(), absl::StatusCode::kDataLoss);
 }
 
+TEST_F(ViewRecognitionTest, RoundAxesAreTheBottlesAxisAndNoneOfTheBoxOrMug) {
+  ASSERT_EQ(names_, (std::vector<std::string>{"box", "mug", "bottle"}));
+  EXPECT_TRUE(views_[0].round.axes.empty());
+  EXPECT_TRUE(views_[1].round.axes.empty());  // the handle
+  const RoundAxes& bottle = views_[2].round;
+  ASSERT_EQ(bottle.axes.size(), 1u);
+  EXPECT_GT(std::abs(bottle.axes[0].z()), 0.999);  // the procedural bottle stands along z
+  EXPECT_TRUE(bottle.About(Eigen::Vector3d(0, 0.02, -1)));
+  EXPECT_FALSE(bottle.About(Eigen::Vector3d(0, 0.1, -1)));
+  EXPECT_FALSE(bottle.About(Eigen::Vector3d::UnitX()));
+  EXPECT_FALSE(bottle.Everywhere());
+  EXPECT_LT(std::hypot(bottle.centre.x(), bottle.centre.y()), 0.001);  // on the axis
+  // Loaded views are indexed the same way.
+  auto loaded = DeserializeModelViews(SerializeModelViews(views_[2]));
+  ASSERT_TRUE(loaded.ok());
+  EXPECT_EQ(loaded->round.axes, bottle.axes);
+}
+
+TEST(RoundAxesTest, ABallIsRoundAboutEveryAxis) {
+  for (const DemoModel& demo : MakeDemoModels()) {
+    if (demo.name != "ball") continue;
+    auto views = RenderModelViews(demo.mesh);
+    ASSERT_TRUE(views.ok()) << views.status();
+    EXPECT_TRUE(views->round.Everywhere());
+    EXPECT_TRUE(views->round.About(Eigen::Vector3d(0.3, -0.5, 0.8)));
+    return;
+  }
+  FAIL() << "no ball among the demo models";
+}
+
 TEST_F(ViewRecognitionTest, DeadlineAndCancelStopWork) {
   const Scene scene = Render(meshes_, analyses_, {{0, 0, 0, 0, 0}});
   auto seg = SegmentScene(scene.cloud);
