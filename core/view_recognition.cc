@@ -74,10 +74,13 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m, Neighb
       const Eigen::Vector3f d = points[*j] - mean;
       cov += d * d.transpose();
     }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> solver(cov);
-    Eigen::Vector3f n = solver.eigenvectors().col(0);
+    // The closed form in double: as exact as the iterative solver in float, at half its
+    // instructions (it runs for every point of every cluster and view).
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+    solver.computeDirect(cov.cast<double>());
+    Eigen::Vector3f n = solver.eigenvectors().col(0).cast<float>();
     if (n.dot(-points[i]) < 0) n = -n;
-    const Eigen::Vector3f lambda = solver.eigenvalues();
+    const Eigen::Vector3f lambda = solver.eigenvalues().cast<float>();
     const float sum = lambda.sum();
     pcl::Normal normal;
     normal.normal_x = n.x();
