@@ -139,10 +139,6 @@ float SquaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
   return sum;
 }
 
-}  // namespace
-
-namespace {
-
 // Calls pair(i, j) once for every two points closer than sqrt(radius_sq), on a grid of
 // radius-sized cells where each two neighbouring cells are compared once.
 template <class Pair>

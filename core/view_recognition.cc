@@ -182,7 +182,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
   // VFH and CRH take every point and never search, but PCL's features index their cloud for
   // the search they are given, or build a k-d tree when given none (9% of recognition's
   // instructions): brute force is given, which only keeps the cloud.
-  const auto tree = std::make_shared<pcl::search::BruteForce<pcl::PointXYZ>>();
+  const auto no_search = std::make_shared<pcl::search::BruteForce<pcl::PointXYZ>>();
   Eigen::Vector4f c4;
   pcl::compute3DCentroid(*cloud, c4);
   const Eigen::Vector3f centroid = c4.head<3>();
@@ -195,7 +195,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
   whole.normal = mean_normal;
   if (wanted(ViewDescriptor::kVfh) || wanted(ViewDescriptor::kEsf)) {
     start = std::chrono::steady_clock::now();
-    whole.roll_histogram = RollHistogram(cloud, normals, centroid, tree);
+    whole.roll_histogram = RollHistogram(cloud, normals, centroid, no_search);
     t.crh_s += SecondsSince(start);
   }
 
@@ -223,7 +223,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
       vfh.setInputCloud(cloud);
       vfh.setInputNormals(normals);
-      vfh.setSearchMethod(tree);
+      vfh.setSearchMethod(no_search);
       vfh.setUseGivenNormal(true);
       vfh.setUseGivenCentroid(true);
       vfh.setNormalToUse(region_normal);
@@ -238,7 +238,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 308);
       s.centroid = region_centroid;
       s.normal = region_normal;
-      s.roll_histogram = RollHistogram(cloud, normals, s.centroid, tree);
+      s.roll_histogram = RollHistogram(cloud, normals, s.centroid, no_search);
       out[static_cast<int>(ViewDescriptor::kCvfh)].push_back(std::move(s));
     }
     t.cvfh_s += SecondsSince(start);
@@ -248,7 +248,7 @@ std::array<std::vector<ViewSignature>, 3> Describe(Cloud::Ptr cloud, const ViewO
     pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
     vfh.setInputCloud(cloud);
     vfh.setInputNormals(normals);
-    vfh.setSearchMethod(tree);
+    vfh.setSearchMethod(no_search);
     pcl::PointCloud<pcl::VFHSignature308> histogram;
     vfh.compute(histogram);
     if (!histogram.empty()) {
