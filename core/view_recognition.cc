@@ -1399,9 +1399,10 @@ absl::Status FrameRecognition::SearchStablePoses(const DescribedCluster& d, cons
     };
     std::vector<Start> starts;
     const RoundAxes& round = model.views->round;
-    for (const size_t i : SearchedPosesOf(m)) {
+    const std::vector<size_t>& searched_poses = SearchedPosesOf(m);
+    for (const size_t i : searched_poses) {
       RETURN_IF_ERROR(CheckBudget());
-      if (round.Everywhere() && i != SearchedPosesOf(m).front()) break;  // every pose the same
+      if (round.Everywhere() && i != searched_poses.front()) break;  // every pose the same
       const Eigen::Matrix3d upright =
           Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal).toRotationMatrix();
       const int turns = round.About(model.stable_ups[i]) ? 1 : options_.search_turns;
