@@ -31,7 +31,7 @@ add_library(afford::core ALIAS afford_core)
 target_include_directories(afford_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(afford_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
-  PRIVATE afford_warnings assimp::assimp PkgConfig::QHULL ${OpenCV_LIBS} OpenSSL::Crypto
+  PRIVATE afford_warnings assimp::assimp PkgConfig::QHULL PkgConfig::DEFLATE ${OpenCV_LIBS} OpenSSL::Crypto
           OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
 # PCL stays inside core's .cc files (compile time): its include path is private.
 target_include_directories(afford_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

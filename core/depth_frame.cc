@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/png.h"
 
 namespace afford {
 namespace {
@@ -102,6 +103,22 @@ absl::StatusOr<DepthImage> DecodeDepthFrame(const EncodedDepthFrame& frame) {
       break;
     }
     case DepthEncoding::kPng16: {
+      // The usual kind read fast; any other left to OpenCV, which reads (and names) them all.
+      absl::StatusOr<std::optional<Gray16Image>> fast = DecodeGray16Png(frame.data, kMaxFrameSidePx);
+      if (!fast.ok()) {
+        return absl::InvalidArgumentError(absl::StrCat("depth frame of ", frame.data.size(),
+                                                       " bytes is not a PNG image (", fast.status().message(),
+                                                       "); expected a 16-bit single-channel PNG"));
+      }
+      if (fast->has_value()) {
+        const Gray16Image& image = **fast;
+        if (image.width_px != c.width_px || image.height_px != c.height_px) {
+          return absl::InvalidArgumentError(absl::StrCat("depth PNG is ", image.width_px, "x", image.height_px,
+                                                         "; the request says ", c.width_px, "x", c.height_px));
+        }
+        store16(image.pixels.data());
+        break;
+      }
       cv::Mat png;
       try {
         png = cv::imdecode(cv::Mat(1, static_cast<int>(frame.data.size()), CV_8U,

@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libabsl-dev
-  libeigen3-dev libpcl-dev libqhull-dev libopencv-dev libopencv-contrib-dev
+  libeigen3-dev libpcl-dev libqhull-dev libdeflate-dev libopencv-dev libopencv-contrib-dev
   libassimp-dev libnanoflann-dev libsqlite3-dev sqlite3 libssl-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev
 )

@@ -12,7 +12,8 @@ endfunction()
 afford_test(core_test
   SOURCES core/mesh_io_test.cc core/stable_poses_test.cc core/affordances_test.cc
           core/pose_descriptors_test.cc core/affordance_learning_test.cc core/depth_frame_test.cc
-  LIBS afford::core assimp::assimp ${OpenCV_LIBS})
+          core/png_test.cc
+  LIBS afford::core assimp::assimp ${OpenCV_LIBS} PkgConfig::DEFLATE)
 
 afford_test(recognition_test
   SOURCES core/view_recognition_test.cc core/frame_verification_test.cc core/point_alignment_test.cc

@@ -97,16 +97,6 @@ std::vector<Eigen::Vector3f> BumpyPatch() {
   return points;
 }
 
-// The points more than 3 cm inside the patch's edge: moved by less than that, each still has its
-// counterpart in the moved patch (at the edge, ICP would pull it inwards).
-std::vector<Eigen::Vector3f> Interior(const std::vector<Eigen::Vector3f>& patch) {
-  std::vector<Eigen::Vector3f> inside;
-  for (const Eigen::Vector3f& p : patch) {
-    if (std::abs(p.x()) < 0.07f && std::abs(p.y()) < 0.07f) inside.push_back(p);
-  }
-  return inside;
-}
-
 TEST(NearestPointsTest, NearestFewAreTheClosestInOrderAndBoundTheRest) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
