@@ -30,7 +30,54 @@ std::vector<Eigen::Vector2f> Project(const CameraModel& camera,
   return out;
 }
 
+// Model points in front of the camera (the others cannot be projected).
+std::vector<Eigen::Vector3f> InFront(const std::vector<Eigen::Vector3f>& visible_model) {
+  std::vector<Eigen::Vector3f> in_front;
+  for (const Eigen::Vector3f& p : visible_model) {
+    if (p.z() > 0.05f) in_front.push_back(p);
+  }
+  return in_front;
+}
+
+struct Recall {
+  double share = 0;
+  double rmse_m = 0;  // of the explained points; only when asked
+};
+
+// The share of the cluster's points (every stride-th, at most about max_recall_points) that a
+// model point explains.
+Recall RecallOf(const NearestPoints& cluster, const NearestPoints& model, const FrameVerificationOptions& options,
+                bool with_rmse) {
+  const float limit = static_cast<float>(options.inlier_m * options.inlier_m);
+  int explained = 0, asked = 0;
+  double sum = 0;
+  const std::vector<Eigen::Vector3f>& scene = cluster.points();
+  const size_t stride = std::max<size_t>(1, scene.size() / std::max(options.max_recall_points, 1));
+  for (size_t i = 0; i < scene.size(); i += stride) {
+    ++asked;
+    if (!with_rmse) {
+      explained += model.AnyWithin(scene[i], limit);
+      continue;
+    }
+    float sq = 0;
+    if (model.Nearest(scene[i], limit, &sq) >= 0) {
+      ++explained;
+      sum += sq;
+    }
+  }
+  Recall r;
+  r.share = asked > 0 ? static_cast<double>(explained) / asked : 0;
+  if (with_rmse) r.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
+  return r;
+}
+
 }  // namespace
+
+double ExplainedRmse(const NearestPoints& cluster, const std::vector<Eigen::Vector3f>& visible_model,
+                     const FrameVerificationOptions& options) {
+  if (cluster.points().empty() || visible_model.empty()) return 0;  // as VerifyInFrame
+  return RecallOf(cluster, NearestPoints(InFront(visible_model)), options, true).rmse_m;
+}
 
 FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
                                 const std::vector<Eigen::Vector3f>& visible_model,
@@ -38,10 +85,7 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
                                 const SupportSurface* support, const OwnPixels* own) {
   FrameVerification v;
   if (cluster.points().empty() || visible_model.empty() || cloud.camera.fx_px <= 0) return v;
-  std::vector<Eigen::Vector3f> in_front;  // model points in front of the camera
-  for (const Eigen::Vector3f& p : visible_model) {
-    if (p.z() > 0.05f) in_front.push_back(p);
-  }
+  const std::vector<Eigen::Vector3f> in_front = InFront(visible_model);
   const std::vector<Eigen::Vector2f> pixels = Project(cloud.camera, in_front);
   const int w = options.window_px;
   for (size_t i = 0; i < in_front.size(); ++i) {
@@ -103,22 +147,9 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
   const int judged = v.supported + v.violated + v.on_support + v.elsewhere;
   v.precision = judged > 0 ? static_cast<double>(v.supported) / judged : 0;
 
-  const NearestPoints model(in_front);
-  const float limit = static_cast<float>(options.inlier_m * options.inlier_m);
-  int explained = 0, asked = 0;
-  double sum = 0;
-  const std::vector<Eigen::Vector3f>& scene = cluster.points();
-  const size_t stride = std::max<size_t>(1, scene.size() / std::max(options.max_recall_points, 1));
-  for (size_t i = 0; i < scene.size(); i += stride) {
-    ++asked;
-    float sq = 0;
-    if (model.Nearest(scene[i], limit, &sq) >= 0) {
-      ++explained;
-      sum += sq;
-    }
-  }
-  v.recall = static_cast<double>(explained) / asked;
-  v.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
+  const Recall recall = RecallOf(cluster, NearestPoints(in_front), options, options.rmse);
+  v.recall = recall.share;
+  v.rmse_m = recall.rmse_m;
   v.score = FScore(v.precision, v.recall);
   return v;
 }

@@ -24,6 +24,10 @@ struct FrameVerificationOptions {
   double depth_tolerance_at_1m = 0.01;
   int window_px = 1;  // the depth is compared over (2w + 1)^2 pixels: silhouettes are fuzzy
   int max_recall_points = 800;  // recall is estimated on at most this many cluster points
+  // False: rmse_m is left 0, and the explained points are only counted, each query stopping at
+  // the first model point within inlier_m (recognition verifies many poses and measures only
+  // its answers' rmse, with ExplainedRmse).
+  bool rmse = true;
 };
 
 struct FrameVerification {
@@ -63,5 +67,10 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
                                 const std::vector<Eigen::Vector3f>& visible_model,
                                 const FrameVerificationOptions& options = {},
                                 const SupportSurface* support = nullptr, const OwnPixels* own = nullptr);
+
+// VerifyInFrame's rmse_m (with options.rmse) alone: the RMS distance from the cluster points
+// it asks that a visible model point explains to their nearest one.
+double ExplainedRmse(const NearestPoints& cluster, const std::vector<Eigen::Vector3f>& visible_model,
+                     const FrameVerificationOptions& options = {});
 
 }  // namespace afford

@@ -41,6 +41,20 @@ struct NearestWithin {
   float worstDist() const { return distance_sq; }
 };
 
+// Any point within sqrt(max_sq): the first one found stops the search (false from addPoint).
+struct FirstWithin {
+  float max_sq;
+  bool found = false;
+  void init() {}
+  size_t size() const { return found ? 1 : 0; }
+  bool full() const { return true; }
+  bool addPoint(float, uint32_t) {
+    found = true;  // nanoflann offers only points nearer than worstDist()
+    return false;
+  }
+  float worstDist() const { return max_sq; }
+};
+
 // The kFew nearest within sqrt(max_sq), nearest first (AlignIcp reuses them).
 struct FewNearestWithin {
   static constexpr int kFew = NearestPoints::kFew;
@@ -102,6 +116,13 @@ int NearestPoints::Nearest(const Eigen::Vector3f& query, float max_sq, float* sq
   if (result.index < 0) return -1;
   if (sq != nullptr) *sq = result.distance_sq;
   return result.index;
+}
+
+bool NearestPoints::AnyWithin(const Eigen::Vector3f& query, float max_sq) const {
+  if (!index_) return false;
+  FirstWithin result{max_sq};
+  index_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  return result.found;
 }
 
 int NearestPoints::NearestFew(const Eigen::Vector3f& query, float max_sq, int* indices, float* sqs,
@@ -393,7 +414,7 @@ Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen
   const float limit = static_cast<float>(inlier_m * inlier_m);
   int model_in = 0;
   for (const Eigen::Vector3f& p : model) {
-    if (scene.Nearest(p, limit, nullptr) >= 0) ++model_in;
+    if (scene.AnyWithin(p, limit)) ++model_in;
   }
   const NearestPoints model_points(model);
   int scene_in = 0;

@@ -22,6 +22,9 @@ class NearestPoints {
   // The nearest point's index, or -1 when none lies within sqrt(max_sq); `sq` gets its
   // squared distance.
   int Nearest(const Eigen::Vector3f& query, float max_sq, float* sq) const;
+  // Whether any point lies within sqrt(max_sq) (as Nearest(...) >= 0), stopping at the first
+  // one found: a count of explained points needs no distances.
+  bool AnyWithin(const Eigen::Vector3f& query, float max_sq) const;
   // The up to kFew nearest points within sqrt(max_sq), nearest first, into `indices` and
   // `sqs` (squared distances); returns how many. `beyond_sq` gets a squared distance that every
   // other point lies at least as far as: the last one's when kFew were found, else max_sq.

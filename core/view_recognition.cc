@@ -456,7 +456,7 @@ RoundAxes FindRoundAxes(const std::vector<ModelView>& views, double tolerance_m)
       const Eigen::Matrix3f turn =
           Eigen::AngleAxisf(static_cast<float>(degrees * M_PI / 180), axes.col(a).cast<float>()).toRotationMatrix();
       size_t off = 0;
-      for (const Eigen::Vector3f& p : sample) off += index.Nearest(centre + turn * (p - centre), limit_sq, nullptr) < 0;
+      for (const Eigen::Vector3f& p : sample) off += !index.AnyWithin(centre + turn * (p - centre), limit_sq);
       if (off > sample.size() / 100) {
         round_about = false;
         break;
@@ -790,7 +790,7 @@ double Overlap(const std::vector<Eigen::Vector3f>& probe, const Eigen::Isometry3
                const NearestPoints& cluster) {
   const float within_sq = 0.015f * 0.015f;
   int near = 0;
-  for (const Eigen::Vector3f& p : probe) near += cluster.Nearest(scene_from_view * p, within_sq, nullptr) >= 0;
+  for (const Eigen::Vector3f& p : probe) near += cluster.AnyWithin(scene_from_view * p, within_sq);
   return static_cast<double>(near) / std::max<size_t>(probe.size(), 1);
 }
 
@@ -990,6 +990,7 @@ FrameRecognition::FrameRecognition(const OrganizedCloud& cloud, const SceneSegme
   for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.inlier_distance_m;
+  frame_check_.rmse = false;  // measured for the answers only (RecogniseCluster)
 }
 
 absl::Status FrameRecognition::CheckBudget() const {
@@ -1211,8 +1212,15 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecogniseClust
     if (best.model >= 0) best.cluster = static_cast<int>(c);
     t.search_s += SecondsSince(stage);
   }
-  if (best.model >= 0) return std::optional<ObjectHypothesis>(best);
-  return std::optional<ObjectHypothesis>();
+  if (best.model < 0) return std::optional<ObjectHypothesis>();
+  if (in_frame_) {  // as its verification would have measured it
+    stage = std::chrono::steady_clock::now();
+    best.rmse_m = ExplainedRmse(
+        scene_index, VisibleSurface(*models_[best.model].views, directions_[best.model], best.camera_from_object),
+        frame_check_);
+    t.verify_s += SecondsSince(stage);
+  }
+  return std::optional<ObjectHypothesis>(best);
 }
 
 // Objects on a table rest in stable poses: the best hypothesis is tried set down in the
@@ -1589,7 +1597,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
         const float limit = static_cast<float>(1.5 * options_.inlier_distance_m);
         std::vector<int> unexplained;
         for (const int pixel : pending[c]) {
-          if (surface.Nearest(cloud_.points[pixel], limit * limit, nullptr) < 0) unexplained.push_back(pixel);
+          if (!surface.AnyWithin(cloud_.points[pixel], limit * limit)) unexplained.push_back(pixel);
         }
         piece.explained = static_cast<double>(piece.pixels - unexplained.size());
         for (std::vector<int>& part : ClusterPixels(cloud_, unexplained, static_cast<float>(options_.split_tolerance_m),

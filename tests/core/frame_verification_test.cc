@@ -208,6 +208,25 @@ TEST(FrameVerificationTest, AModelConfirmedOnlyBySurfaceAroundItsClusterIsNot) {
   EXPECT_DOUBLE_EQ(right.precision, 1.0);
 }
 
+TEST(FrameVerificationTest, CountingWithoutRmseGivesTheSameScoreAndExplainedRmseTheRmse) {
+  // A can 14 mm off its true place: some cluster points are explained, some not.
+  const Frame frame = Render({{&Can(), At(0, 0)}});
+  const NearestPoints cluster(PixelsOf(frame, kBox));
+  const std::vector<Eigen::Vector3f> model = VisibleAlone(Can(), At(0.012, 0.008));
+  FrameVerificationOptions counting;
+  counting.rmse = false;
+  const FrameVerification measured = VerifyInFrame(frame.cloud, cluster, model);
+  const FrameVerification counted = VerifyInFrame(frame.cloud, cluster, model, counting);
+  ASSERT_GT(measured.recall, 0.3);
+  ASSERT_LT(measured.recall, 0.99);
+  EXPECT_EQ(counted.recall, measured.recall);
+  EXPECT_EQ(counted.score, measured.score);
+  EXPECT_EQ(counted.rmse_m, 0.0);
+  EXPECT_GT(measured.rmse_m, 0.002);
+  EXPECT_EQ(ExplainedRmse(cluster, model), measured.rmse_m);
+  EXPECT_EQ(ExplainedRmse(cluster, {}), 0.0);
+}
+
 TEST(FrameVerificationTest, NoCameraOrNoPointsScoresNothing) {
   const Frame frame = Render({{&Can(), At(0, 0)}});
   const NearestPoints cluster(PixelsOf(frame, kBox));

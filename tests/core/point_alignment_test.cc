@@ -97,6 +97,28 @@ std::vector<Eigen::Vector3f> BumpyPatch() {
   return points;
 }
 
+TEST(NearestPointsTest, AnyWithinSaysWhetherNearestFindsOne) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
+  std::vector<Eigen::Vector3f> points(400);
+  for (Eigen::Vector3f& p : points) p = {uniform(rng), uniform(rng), uniform(rng)};
+  const NearestPoints index(points);
+  int found = 0;
+  for (int q = 0; q < 2000; ++q) {
+    const Eigen::Vector3f query(uniform(rng), uniform(rng), uniform(rng));
+    const float max_sq = 0.012f * 0.012f;
+    const bool any = index.AnyWithin(query, max_sq);
+    ASSERT_EQ(any, index.Nearest(query, max_sq, nullptr) >= 0) << q;
+    found += any;
+  }
+  EXPECT_GT(found, 100);   // both answers occur
+  EXPECT_LT(found, 1900);
+  // A point exactly at the limit is not within it, as for Nearest.
+  const float at_sq = (points[0] - Eigen::Vector3f(points[0].x() + 0.5f, points[0].y(), points[0].z())).squaredNorm();
+  EXPECT_FALSE(NearestPoints({points[0]}).AnyWithin(points[0] + Eigen::Vector3f(0.5f, 0, 0), at_sq));
+  EXPECT_FALSE(NearestPoints({}).AnyWithin(points[0], 1.0f));
+}
+
 TEST(NearestPointsTest, NearestFewAreTheClosestInOrderAndBoundTheRest) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
