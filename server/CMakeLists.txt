@@ -7,6 +7,7 @@ add_library(afford_server STATIC
   conversions.cc
   label_images.cc
   model_meshes.cc
+  model_records.cc
   recognition.cc
   registration.cc
   services.cc

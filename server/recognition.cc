@@ -98,7 +98,7 @@ std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord
 }
 
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
-                                           const FrameRequest& request) {
+                                           ModelRecords& records, const FrameRequest& request) {
   const auto start = std::chrono::steady_clock::now();
   if (request.k_neighbours < 1 || request.k_neighbours > 100) {
     return absl::InvalidArgumentError(
@@ -150,9 +150,10 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       break;
     }
     const CatalogEntry& entry = *models[h.model];
-    absl::StatusOr<storage::ModelRecord> record = store.GetModel(entry.name, false);
-    if (absl::IsNotFound(record.status())) continue;  // deleted since the snapshot
-    if (!record.ok()) return record.status();
+    absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> found = records.Get(entry.name);
+    if (absl::IsNotFound(found.status())) continue;  // deleted since the snapshot
+    if (!found.ok()) return found.status();
+    const storage::ModelRecord* record = found->get();
     RecognizedModelObject object;
     object.model_id = record->id;
     object.model = record->name;

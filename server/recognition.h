@@ -17,6 +17,7 @@
 #include "core/depth_frame.h"
 #include "core/scene_segmentation.h"
 #include "core/view_recognition.h"
+#include "server/model_records.h"
 #include "server/view_catalog.h"
 #include "storage/model_store.h"
 
@@ -71,7 +72,7 @@ struct FrameResult {
 // INVALID_ARGUMENT for a malformed frame or options (the message says what was expected),
 // NOT_FOUND for an unknown model name, DEADLINE_EXCEEDED / CANCELLED when the request says so.
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
-                                           const FrameRequest& request);
+                                           ModelRecords& records, const FrameRequest& request);
 
 // The affordances of a model lying with `up_in_model` (the table normal in the model frame)
 // in `stable_pose` (or none): states from the pose, hidden ones with their nearest available

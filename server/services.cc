@@ -317,7 +317,7 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
                           deadline - std::chrono::system_clock::now());
   }
   frame->cancelled = [context] { return context->IsCancelled(); };
-  absl::StatusOr<FrameResult> result = RecognizeFrame(*store_, *catalog_, *frame);
+  absl::StatusOr<FrameResult> result = RecognizeFrame(*store_, *catalog_, records_, *frame);
   if (!result.ok()) return ToGrpcStatus(result.status());
   ToProto(*result, response);
   response->set_frame_id(request.frame_id());

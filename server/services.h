@@ -8,6 +8,7 @@
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "server/affordance_learner.h"
 #include "server/model_meshes.h"
+#include "server/model_records.h"
 #include "server/view_catalog.h"
 #include "storage/model_store.h"
 
@@ -72,7 +73,7 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
   PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes)
-      : store_(store), catalog_(catalog), meshes_(meshes) {}
+      : store_(store), catalog_(catalog), meshes_(meshes), records_(store) {}
 
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
@@ -99,6 +100,7 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   storage::ModelStore* store_;
   const ViewCatalog* catalog_;
   ModelMeshes* meshes_;
+  ModelRecords records_;  // of the recognised models, until the database changes
 };
 
 }  // namespace afford

@@ -143,6 +143,10 @@ class ModelStore {
 
   virtual absl::StatusOr<int64_t> CountModels() = 0;
 
+  // A number that changes whenever anything was written to the database, through this store
+  // or any other connection: what was read stays current while it stays the same.
+  virtual absl::StatusOr<int64_t> Revision() = 0;
+
   // A small key-value table for database-wide facts (e.g. that the demo models were seeded).
   // NOT_FOUND for a key never set.
   virtual absl::StatusOr<std::string> GetSetting(const std::string& key) = 0;

@@ -255,6 +255,16 @@ class SqliteModelStore final : public ModelStore {
     return row ? s.Int(0) : 0;
   }
 
+  absl::StatusOr<int64_t> Revision() override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // data_version moves with every commit of another connection, total_changes with every
+    // row this one wrote (never 2^40 of them).
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, "PRAGMA data_version"));
+    ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) return absl::InternalError("PRAGMA data_version gave no row");
+    return (s.Int(0) << 40) + sqlite3_total_changes64(db_);
+  }
+
   absl::StatusOr<std::string> GetSetting(const std::string& key) override {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, "SELECT value FROM settings WHERE key = ?"));

@@ -8,6 +8,7 @@
 #include "core/procedural_meshes.h"
 #include "server/affordance_learner.h"
 #include "server/config.h"
+#include "server/model_records.h"
 #include "server/registration.h"
 #include "storage/model_store.h"
 #include "tests/testing/status_matchers.h"
@@ -154,6 +155,26 @@ TEST(AffordanceLearnerTest, RetrainCachesDescriptorsServesAndPredictsNewModels) 
   EXPECT_THAT((*store)->GetCachedDescriptor(
                   DescriptorCacheKey(added->model, 0, PoseDescriptor::kNds3, {})),
               IsOk());
+}
+
+TEST(ModelRecordsTest, KeepsRecordsUntilTheDatabaseChanges) {
+  auto store = storage::OpenSqliteModelStore(":memory:");
+  ASSERT_THAT(store, IsOk());
+  ASSERT_THAT(SeedDemoModels(**store), IsOk());
+  ModelRecords records(store->get());
+  const absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> can = records.Get("can");
+  ASSERT_THAT(can, IsOk());
+  EXPECT_EQ((*can)->name, "can");
+  EXPECT_EQ((*can)->stable_poses.size(), (*store)->GetModel("can", false)->stable_poses.size());
+  EXPECT_EQ(records.Get("can")->get(), can->get());  // kept, not read again
+  const size_t labels = (*can)->labels.size();
+  ASSERT_THAT((*store)->UpdateLabels("can", {{"sittable", {"never"}, 20.0, "+Z", ""}}, {}), IsOk());
+  const absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> relabelled = records.Get("can");
+  ASSERT_THAT(relabelled, IsOk());
+  EXPECT_NE(relabelled->get(), can->get());
+  EXPECT_EQ((*relabelled)->labels.size(), (*store)->GetModel("can", false)->labels.size());
+  EXPECT_EQ((*can)->labels.size(), labels);  // the old snapshot stays as it was
+  EXPECT_THAT(records.Get("no such model"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(AffordanceLearnerTest, LabelChangesAreValidatedBeforeAnythingIsStored) {

@@ -108,6 +108,28 @@ TEST_P(ModelStoreTest, AddThenGetReturnsEveryField) {
   EXPECT_TRUE(without_mesh->mesh_bytes.empty());
 }
 
+TEST_P(ModelStoreTest, RevisionMovesWithEveryWriteAndOnlyThen) {
+  ASSERT_THAT(store_->AddModel(MakeRecord("mug", "h1")), IsOk());
+  const absl::StatusOr<int64_t> first = store_->Revision();
+  ASSERT_THAT(first, IsOk());
+  ASSERT_THAT(store_->GetModel("mug", false), IsOk());
+  ASSERT_THAT(store_->ListModels(""), IsOk());
+  EXPECT_EQ(*store_->Revision(), *first);  // reads change nothing
+  ASSERT_THAT(store_->UpdateLabels("mug", {{"containment", {"upright"}, 20.0, "+Y", ""}}, {}), IsOk());
+  const int64_t labelled = *store_->Revision();
+  EXPECT_NE(labelled, *first);
+  ASSERT_THAT(store_->PutSetting("k", "v"), IsOk());
+  EXPECT_NE(*store_->Revision(), labelled);
+  if (!GetParam()) return;  // another connection needs a file
+  const int64_t before = *store_->Revision();
+  {
+    auto other = OpenSqliteModelStore(path_);
+    ASSERT_THAT(other, IsOk());
+    ASSERT_THAT((*other)->DeleteModel("mug"), IsOk());
+  }
+  EXPECT_NE(*store_->Revision(), before);  // a write by another connection
+}
+
 TEST_P(ModelStoreTest, DuplicatesAreRejectedAndChangeNothing) {
   ASSERT_THAT(store_->AddModel(MakeRecord("a", "h1")), IsOk());
   EXPECT_THAT(store_->AddModel(MakeRecord("a", "h2")),
