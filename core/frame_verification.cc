@@ -44,8 +44,8 @@ struct Recall {
   double rmse_m = 0;  // of the explained points; only when asked
 };
 
-// The share of the cluster's points (every stride-th, at most about max_recall_points) that a
-// model point explains.
+// The share of the cluster's points that a model point explains, asked of every stride-th
+// (max_recall_points up to twice that: the stride is rounded down).
 Recall RecallOf(const NearestPoints& cluster, const NearestPoints& model, const FrameVerificationOptions& options,
                 bool with_rmse) {
   const float limit = static_cast<float>(options.inlier_m * options.inlier_m);

@@ -113,7 +113,14 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
     at += 12 + length;
   }
   const size_t line_bytes = static_cast<size_t>(image.width_px) * 2;
-  std::vector<unsigned char> filtered((line_bytes + 1) * image.height_px);
+  const size_t filtered_bytes = (line_bytes + 1) * image.height_px;
+  // Deflate expands at most 1032 times: a header claiming more than the data can hold is
+  // refused before the image is allocated.
+  if (filtered_bytes / 1032 > compressed.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("PNG image data of ", compressed.size(), " bytes cannot hold ",
+                                                   image.width_px, "x", image.height_px, " 16-bit pixels"));
+  }
+  std::vector<unsigned char> filtered(filtered_bytes);
   const std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> inflater(
       libdeflate_alloc_decompressor(), libdeflate_free_decompressor);
   if (inflater == nullptr) return absl::ResourceExhaustedError("no memory for a PNG inflater");

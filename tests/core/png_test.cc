@@ -178,6 +178,13 @@ TEST(DecodeGray16PngTest, BrokenBytesSayWhatIsWrong) {
   fixed += lying.substr(8 + 12 + 13);  // the hand-made PNG's chunks after its header
   EXPECT_THAT(DecodeGray16Png(fixed, kMaxSide),
               StatusIs(absl::StatusCode::kInvalidArgument, "does not inflate to 40x20 16-bit pixels"));
+  std::string claims_more("\x89PNG\r\n\x1a\n", 8);
+  PutChunk(claims_more, "IHDR", Header(4000, 4000, 16, 0, 0));
+  PutChunk(claims_more, "IDAT", std::string(20, 'x'));
+  PutChunk(claims_more, "IEND", "");
+  EXPECT_THAT(DecodeGray16Png(claims_more, kMaxSide),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "PNG image data of 20 bytes cannot hold 4000x4000 16-bit pixels"));
   std::string huge("\x89PNG\r\n\x1a\n", 8);
   PutChunk(huge, "IHDR", Header(9000, 2, 16, 0, 0));
   EXPECT_THAT(DecodeGray16Png(huge, kMaxSide),
