@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <opencv2/calib3d.hpp>
 
@@ -85,7 +86,7 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
                                 const SupportSurface* support, const OwnPixels* own) {
   FrameVerification v;
   if (cluster.points().empty() || visible_model.empty() || cloud.camera.fx_px <= 0) return v;
-  const std::vector<Eigen::Vector3f> in_front = InFront(visible_model);
+  std::vector<Eigen::Vector3f> in_front = InFront(visible_model);
   const std::vector<Eigen::Vector2f> pixels = Project(cloud.camera, in_front);
   const int w = options.window_px;
   for (size_t i = 0; i < in_front.size(); ++i) {
@@ -147,7 +148,7 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
   const int judged = v.supported + v.violated + v.on_support + v.elsewhere;
   v.precision = judged > 0 ? static_cast<double>(v.supported) / judged : 0;
 
-  const Recall recall = RecallOf(cluster, NearestPoints(in_front), options, options.rmse);
+  const Recall recall = RecallOf(cluster, NearestPoints(std::move(in_front)), options, options.rmse);
   v.recall = recall.share;
   v.rmse_m = recall.rmse_m;
   v.score = FScore(v.precision, v.recall);

@@ -97,11 +97,18 @@ std::vector<Eigen::Vector3f> BumpyPatch() {
   return points;
 }
 
+// `n` points drawn uniformly in a 20 cm cube about the origin.
+std::vector<Eigen::Vector3f> InCube(size_t n, std::mt19937& rng) {
+  std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
+  std::vector<Eigen::Vector3f> points(n);
+  for (Eigen::Vector3f& p : points) p = {uniform(rng), uniform(rng), uniform(rng)};
+  return points;
+}
+
 TEST(NearestPointsTest, AnyWithinSaysWhetherNearestFindsOne) {
   std::mt19937 rng(4);
   std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
-  std::vector<Eigen::Vector3f> points(400);
-  for (Eigen::Vector3f& p : points) p = {uniform(rng), uniform(rng), uniform(rng)};
+  const std::vector<Eigen::Vector3f> points = InCube(400, rng);
   const NearestPoints index(points);
   int found = 0;
   for (int q = 0; q < 2000; ++q) {
@@ -122,8 +129,7 @@ TEST(NearestPointsTest, AnyWithinSaysWhetherNearestFindsOne) {
 TEST(NearestPointsTest, NearestFewAreTheClosestInOrderAndBoundTheRest) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> uniform(-0.1f, 0.1f);
-  std::vector<Eigen::Vector3f> points(500);
-  for (Eigen::Vector3f& p : points) p = {uniform(rng), uniform(rng), uniform(rng)};
+  const std::vector<Eigen::Vector3f> points = InCube(500, rng);
   const NearestPoints index(points);
   const float max_sq = 0.03f * 0.03f;
   int found_all = 0, found_some = 0;
