@@ -13,6 +13,7 @@ option(AFFORD_BUILD_BENCH "Build the benchmarks" ON)
 set(AFFORD_SANITIZE "" CACHE STRING "Sanitizer to build with: address, undefined or thread")
 
 include(cmake/warnings.cmake)
+include(cmake/afford_library.cmake)
 if(AFFORD_SANITIZE)
   add_compile_options(-fsanitize=${AFFORD_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${AFFORD_SANITIZE})
@@ -41,7 +42,9 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search sample_consens
 
 add_subdirectory(proto)
 add_subdirectory(core)
+add_subdirectory(sim)
 add_subdirectory(storage)
+add_subdirectory(service)
 add_subdirectory(server)
 add_subdirectory(client)
 

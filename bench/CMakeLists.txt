@@ -1,16 +1,16 @@
 add_executable(registration_bench registration_bench.cc)
-target_link_libraries(registration_bench PRIVATE afford::core afford_warnings)
+target_link_libraries(registration_bench PRIVATE afford::core afford::sim afford_warnings)
 
 add_executable(affordance_eval affordance_eval.cc)
-target_link_libraries(affordance_eval PRIVATE afford::core afford::client nlohmann_json::nlohmann_json
+target_link_libraries(affordance_eval PRIVATE afford::core afford::sim afford::client nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} afford_warnings)
 
 add_executable(recognition_eval recognition_eval.cc)
-target_link_libraries(recognition_eval PRIVATE afford::core afford::client nlohmann_json::nlohmann_json
+target_link_libraries(recognition_eval PRIVATE afford::core afford::sim afford::client nlohmann_json::nlohmann_json
                       afford_warnings)
 
 add_executable(ppf_compare ppf_compare.cc)
-target_link_libraries(ppf_compare PRIVATE afford::core ${OpenCV_LIBS} opencv_surface_matching afford_warnings)
+target_link_libraries(ppf_compare PRIVATE afford::core afford::sim ${OpenCV_LIBS} opencv_surface_matching afford_warnings)
 
 add_executable(annotation_bench annotation_bench.cc)
-target_link_libraries(annotation_bench PRIVATE afford::core ${OpenCV_LIBS} afford_warnings)
+target_link_libraries(annotation_bench PRIVATE afford::core afford::sim ${OpenCV_LIBS} afford_warnings)

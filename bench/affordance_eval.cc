@@ -29,10 +29,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "client/mesh_manifest.h"
-#include "core/affordance_learning.h"
-#include "core/affordances.h"
-#include "core/model_analysis.h"
-#include "core/pose_descriptors.h"
+#include "core/affordance/affordance_learning.h"
+#include "core/affordance/affordances.h"
+#include "core/stable_poses/model_analysis.h"
+#include "core/affordance/pose_descriptors.h"
 
 namespace fs = std::filesystem;
 using afford::Affordance;

@@ -20,10 +20,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "core/aruco_motion.h"
-#include "core/label_render.h"
-#include "core/procedural_meshes.h"
-#include "core/synthetic_sequence.h"
+#include "core/parts/aruco_motion.h"
+#include "core/render/label_render.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
+#include "sim/synthetic_sequence.h"
 
 namespace afford {
 namespace {
@@ -67,7 +68,7 @@ int Render(int frames) {
   SequenceSetup setup = DemoToolTable(demos);
   const std::vector<Eigen::Isometry3d> cameras =
       OrbitCameras(frames, 0.75, 50 * M_PI / 180, 65 * M_PI / 180, -M_PI / 2, M_PI);
-  const PinholeCamera camera = PinholeFromCamera(setup.camera);
+  const CameraModel camera = setup.camera;
   // Own copies of the meshes, subdivided level by level.
   std::vector<TriangleMesh> meshes;
   std::vector<std::vector<PartLabel>> labels;
@@ -120,7 +121,7 @@ int Motion(int frames) {
   const SequenceSetup& setup = sequence->setup();
   const std::vector<Eigen::Isometry3d> cameras =
       OrbitCameras(frames, 0.75, 45 * M_PI / 180, 70 * M_PI / 180, -M_PI / 2, M_PI);
-  const PinholeCamera camera = PinholeFromCamera(setup.camera);
+  const CameraModel camera = setup.camera;
   struct Run {
     std::vector<double> deg, mm;
     LabelIou iou;
@@ -211,7 +212,7 @@ int Picture(const std::string& path) {
   for (const SequenceObject& o : sequence->setup().objects) {
     models.push_back({o.mesh, o.labels, camera_from_world * o.world_from_object});
   }
-  const PinholeCamera camera = PinholeFromCamera(sequence->setup().camera);
+  const CameraModel camera = sequence->setup().camera;
   const cv::Mat rgb = cv::imdecode(std::vector<uchar>(frame->rgb_png.begin(), frame->rgb_png.end()),
                                    cv::IMREAD_COLOR);
   auto palette = [&](const LabelImage& image, bool blend) {

@@ -29,15 +29,17 @@
 #include <opencv2/surface_matching.hpp>
 #include <opencv2/surface_matching/ppf_helpers.hpp>
 
-#include "core/depth_frame.h"
-#include "core/mesh_io.h"
-#include "core/model_analysis.h"
-#include "core/point_alignment.h"
-#include "core/procedural_meshes.h"
-#include "core/scene_segmentation.h"
-#include "core/surface_sampling.h"
-#include "core/synthetic_scene.h"
-#include "core/view_recognition.h"
+#include "core/frames/depth_frame.h"
+#include "core/geometry/mesh_io.h"
+#include "core/stable_poses/model_analysis.h"
+#include "core/geometry/nearest_points.h"
+#include "core/recognition/icp.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
+#include "core/recognition/segmentation.h"
+#include "core/geometry/surface_sampling.h"
+#include "sim/synthetic_scene.h"
+#include "core/recognition/frame_recognition.h"
 
 namespace {
 

@@ -32,11 +32,12 @@
 #include <nlohmann/json.hpp>
 
 #include "client/affordance_client.h"
-#include "core/mesh_io.h"
-#include "core/model_analysis.h"
-#include "core/procedural_meshes.h"
-#include "core/surface_sampling.h"
-#include "core/synthetic_scene.h"
+#include "core/geometry/mesh_io.h"
+#include "core/stable_poses/model_analysis.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
+#include "core/geometry/surface_sampling.h"
+#include "sim/synthetic_scene.h"
 
 namespace fs = std::filesystem;
 namespace pb = ::affordance::v1;

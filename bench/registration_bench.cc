@@ -13,12 +13,12 @@
 #include <random>
 #include <string>
 
-#include "core/convex_hull.h"
-#include "core/mass_properties.h"
-#include "core/mesh_io.h"
-#include "core/model_analysis.h"
-#include "core/procedural_meshes.h"
-#include "core/stable_poses.h"
+#include "core/geometry/convex_hull.h"
+#include "core/geometry/mass_properties.h"
+#include "core/geometry/mesh_io.h"
+#include "core/stable_poses/model_analysis.h"
+#include "core/geometry/primitives.h"
+#include "core/stable_poses/stable_poses.h"
 
 namespace {
 

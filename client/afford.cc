@@ -1,7 +1,7 @@
 // afford: the robot-side CLI of the affordance service. Sends depth frames to Recognize (one
 // frame) or RecognizeStream (a folder or list of frames) and prints what was found: each
 // object's model, pose, stable pose and affordances. `--json` output is documented in the
-// README and kept stable; messages go to stderr.
+// docs/cli.md and kept stable; messages go to stderr.
 
 #include <algorithm>
 #include <chrono>

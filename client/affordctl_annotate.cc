@@ -3,7 +3,7 @@
 //     it by ICP on the depth (RefinePose), fine-tune by steps (--nudge), check the overlay.
 //   annotate sequence: the first frame's poses, the camera motion from ArUco markers and a
 //     label image for every frame of a recorded sequence (AnnotateSequence), written as a
-//     dataset (layout in the README).
+//     dataset (layout in docs/part_affordances.md).
 
 #include <unistd.h>
 

@@ -1,6 +1,6 @@
 #pragma once
 // Shared by the command-line tools (affordctl, afford): the parsed command line, error reporting, and the JSON
-// shapes of models and jobs (documented in the README; scripts read them, keep them stable).
+// shapes of models and jobs (documented in docs/cli.md; scripts read them, keep them stable).
 
 #include <filesystem>
 #include <memory>

@@ -1,40 +1,16 @@
-# The perception and learning pipeline. Knows nothing of gRPC or SQLite.
-add_library(afford_core STATIC
-  affordance_learning.cc
-  affordances.cc
-  aruco_motion.cc
-  convex_hull.cc
-  depth_frame.cc
-  frame_verification.cc
-  mass_properties.cc
-  label_render.cc
-  mesh.cc
-  mesh_io.cc
-  model_analysis.cc
-  part_labels.cc
-  png.cc
-  point_alignment.cc
-  pose_descriptors.cc
-  pose_refinement.cc
-  pose_render.cc
-  procedural_meshes.cc
-  rasterizer.cc
-  recognition_overlay.cc
-  scene_segmentation.cc
-  stable_poses.cc
-  surface_sampling.cc
-  synthetic_scene.cc
-  synthetic_sequence.cc
-  view_recognition.cc
-)
+# The perception and learning pipeline, one library per folder. Knows nothing of gRPC or
+# SQLite. Each folder may use only the ones above it in this list.
+add_subdirectory(base)
+add_subdirectory(geometry)
+add_subdirectory(frames)
+add_subdirectory(stable_poses)
+add_subdirectory(render)
+add_subdirectory(affordance)
+add_subdirectory(recognition)
+add_subdirectory(parts)
+
+# Everything of core, for link lines that want all of it (tests, benches).
+add_library(afford_core INTERFACE)
 add_library(afford::core ALIAS afford_core)
-target_include_directories(afford_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(afford_core
-  PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings
-  PRIVATE afford_warnings assimp::assimp PkgConfig::QHULL PkgConfig::DEFLATE ${OpenCV_LIBS} OpenSSL::Crypto
-          OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
-# PCL stays inside core's .cc files (compile time): its include path is private.
-target_include_directories(afford_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(afford_core PRIVATE ${PCL_DEFINITIONS})
-# Eigen's SSE loads inside PCL's templates trip GCC 12's -Warray-bounds (false positive).
-set_source_files_properties(view_recognition.cc PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+target_link_libraries(afford_core INTERFACE afford::base afford::geometry afford::frames
+  afford::render afford::stable_poses afford::affordance afford::recognition afford::parts)

@@ -1,12 +1,12 @@
 #include "server/conversions.h"
 
-#include "core/part_labels.h"
-#include "core/status_macros.h"
+#include "core/geometry/part_labels.h"
+#include "core/base/status_macros.h"
 
 #include <nlohmann/json.hpp>
 
-#include "core/affordances.h"
-#include "server/affordance_state.h"
+#include "core/affordance/affordances.h"
+#include "service/affordance_state.h"
 
 namespace afford {
 namespace {

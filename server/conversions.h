@@ -3,10 +3,11 @@
 
 #include "affordance/v1/affordance.pb.h"
 #include "absl/status/statusor.h"
-#include "core/part_labels.h"
-#include "server/annotation.h"
-#include "server/label_images.h"
-#include "server/recognition.h"
+#include "core/geometry/part_labels.h"
+#include "core/parts/part_label_import.h"
+#include "service/annotation.h"
+#include "service/label_images.h"
+#include "service/recognition.h"
 #include "storage/model_store.h"
 
 namespace afford {

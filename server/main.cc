@@ -15,9 +15,9 @@
 
 #include "grpc/health/v1/health.pb.h"
 #include "server/config.h"
-#include "server/registration.h"
+#include "service/registration.h"
 #include "server/services.h"
-#include "server/affordance_learner.h"
+#include "service/affordance_learner.h"
 #include "storage/model_store.h"
 
 int main(int argc, char** argv) {

@@ -4,14 +4,14 @@
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
-#include "core/mesh_io.h"
-#include "core/pose_render.h"
-#include "core/status_macros.h"
+#include "core/geometry/mesh_io.h"
+#include "core/render/pose_render.h"
+#include "core/base/status_macros.h"
 #include "server/conversions.h"
 #include "server/grpc_status.h"
-#include "server/annotation.h"
-#include "server/label_images.h"
-#include "server/registration.h"
+#include "service/annotation.h"
+#include "service/label_images.h"
+#include "service/registration.h"
 
 namespace afford {
 namespace {
@@ -324,7 +324,7 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
   if (request.options().return_part_labels()) {
     // The frame's pinhole (label images ignore lens distortion), the poses found.
     LabelImageRequest labels;
-    labels.camera = PinholeFromCamera(frame->frame.camera);
+    labels.camera = frame->frame.camera;
     for (const RecognizedModelObject& o : result->objects) {
       labels.models.push_back({o.model, o.hypothesis.camera_from_object});
     }

@@ -6,10 +6,10 @@
 #include <memory>
 
 #include "affordance/v1/affordance.grpc.pb.h"
-#include "server/affordance_learner.h"
-#include "server/model_meshes.h"
-#include "server/model_records.h"
-#include "server/view_catalog.h"
+#include "service/affordance_learner.h"
+#include "service/model_meshes.h"
+#include "service/model_records.h"
+#include "service/view_catalog.h"
 #include "storage/model_store.h"
 
 namespace afford {

@@ -7,5 +7,5 @@ add_library(afford_storage STATIC
 add_library(afford::storage ALIAS afford_storage)
 target_include_directories(afford_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(afford_storage
-  PUBLIC afford::core Eigen3::Eigen absl::status absl::statusor
+  PUBLIC afford::base Eigen3::Eigen absl::status absl::statusor
   PRIVATE afford_warnings SQLite::SQLite3 absl::strings)

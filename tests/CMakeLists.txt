@@ -9,19 +9,32 @@ function(afford_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-afford_test(core_test
-  SOURCES core/mesh_io_test.cc core/stable_poses_test.cc core/affordances_test.cc
-          core/pose_descriptors_test.cc core/affordance_learning_test.cc core/depth_frame_test.cc
-          core/png_test.cc
-  LIBS afford::core assimp::assimp ${OpenCV_LIBS} PkgConfig::DEFLATE)
+# Unit suites, one per library, mirroring the folders.
+afford_test(geometry_test
+  SOURCES core/geometry/camera_test.cc core/geometry/mesh_io_test.cc core/geometry/nearest_points_test.cc
+  LIBS afford::geometry afford::sim assimp::assimp)
+
+afford_test(frames_test
+  SOURCES core/frames/depth_frame_test.cc core/frames/png_test.cc
+  LIBS afford::frames ${OpenCV_LIBS} PkgConfig::DEFLATE)
+
+afford_test(stable_poses_test
+  SOURCES core/stable_poses/pose_groups_test.cc core/stable_poses/stable_poses_test.cc
+  LIBS afford::stable_poses afford::sim)
+
+afford_test(affordance_test
+  SOURCES core/affordance/affordances_test.cc core/affordance/pose_descriptors_test.cc
+          core/affordance/affordance_learning_test.cc
+  LIBS afford::affordance afford::sim)
 
 afford_test(recognition_test
-  SOURCES core/view_recognition_test.cc core/frame_verification_test.cc core/point_alignment_test.cc
-  LIBS afford::core)
+  SOURCES core/recognition/frame_recognition_test.cc core/recognition/icp_test.cc
+          core/recognition/matching_test.cc core/recognition/verification_test.cc
+  LIBS afford::recognition afford::sim)
 
-afford_test(labels_test
-  SOURCES core/part_labels_test.cc core/annotation_test.cc
-  LIBS afford::core)
+afford_test(parts_test
+  SOURCES core/parts/part_labels_test.cc core/parts/annotation_test.cc
+  LIBS afford::parts afford::sim)
 
 afford_test(storage_test
   SOURCES storage/model_store_test.cc
@@ -38,7 +51,7 @@ add_dependencies(afford_test_server_process affordd affordctl afford)
 afford_test(integration_test
   SOURCES integration/admin_cli_test.cc integration/learning_cli_test.cc
           integration/recognition_cli_test.cc integration/annotation_cli_test.cc
-  LIBS afford_test_server_process afford::core afford::proto afford_health_proto
+  LIBS afford_test_server_process afford::core afford::sim afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -49,9 +62,13 @@ target_compile_definitions(realdata_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SO
 
 afford_test(realscenes_test
   SOURCES realdata/real_scenes_test.cc
-  LIBS afford::core ${PCL_LIBRARIES})
+  LIBS afford::recognition ${PCL_LIBRARIES})
 target_include_directories(realscenes_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(realscenes_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+afford_test(service_test
+  SOURCES service/service_test.cc
+  LIBS afford::service afford::sim)
 
 afford_test(server_test
   SOURCES server/server_test.cc
@@ -59,6 +76,7 @@ afford_test(server_test
 
 find_package(Bullet REQUIRED)
 afford_test(physics_test
-  SOURCES core/physics_drop_test.cc
-  LIBS afford::core ${BULLET_LIBRARIES})
+  SOURCES core/stable_poses/physics_drop_test.cc
+  LIBS afford::stable_poses afford::sim ${BULLET_LIBRARIES})
 target_include_directories(physics_test PRIVATE ${BULLET_INCLUDE_DIRS})
+

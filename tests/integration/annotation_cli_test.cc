@@ -10,8 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/procedural_meshes.h"
-#include "core/synthetic_sequence.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
+#include "sim/synthetic_sequence.h"
 #include "tests/testing/server_process.h"
 
 namespace afford {

@@ -12,8 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "affordance/v1/affordance.grpc.pb.h"
-#include "core/mesh_io.h"
-#include "core/procedural_meshes.h"
+#include "core/geometry/mesh_io.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
 #include "tests/testing/server_process.h"
 
 namespace afford {

@@ -17,11 +17,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "affordance/v1/affordance.grpc.pb.h"
-#include "core/mesh_io.h"
-#include "core/model_analysis.h"
-#include "core/part_labels.h"
-#include "core/procedural_meshes.h"
-#include "core/synthetic_scene.h"
+#include "core/geometry/mesh_io.h"
+#include "core/stable_poses/model_analysis.h"
+#include "core/geometry/part_labels.h"
+#include "core/parts/part_label_import.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
+#include "sim/synthetic_scene.h"
 #include "tests/testing/server_process.h"
 
 namespace afford {

@@ -11,8 +11,8 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
-#include "core/depth_frame.h"
-#include "core/scene_segmentation.h"
+#include "core/frames/depth_frame.h"
+#include "core/recognition/segmentation.h"
 #include "tests/testing/shared_data.h"
 
 namespace afford {

@@ -10,6 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "storage/schema.h"
 #include "tests/testing/status_matchers.h"
 
 namespace afford::storage {
@@ -377,7 +378,40 @@ TEST_F(SqliteFileTest, ANewerSchemaIsRefused) {
               StatusIs(absl::StatusCode::kFailedPrecondition, "newer"));
 }
 
-TEST(SchemaTest, VersionCountsMigrations) { EXPECT_EQ(CurrentSchemaVersion(), 4); }
+// A database left at any earlier version (each migration applied by hand, as an older build
+// did) opens at the current version, with every table of the current schema usable.
+TEST_F(SqliteFileTest, EveryOlderVersionMigratesToTheCurrentOne) {
+  const std::vector<std::string>& migrations = SchemaMigrations();
+  ASSERT_EQ(CurrentSchemaVersion(), static_cast<int>(migrations.size()));
+  for (size_t version = 0; version < migrations.size(); ++version) {
+    SCOPED_TRACE(version);
+    Remove();
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    for (size_t m = 0; m < version; ++m) {
+      ASSERT_EQ(sqlite3_exec(db, migrations[m].c_str(), nullptr, nullptr, nullptr), SQLITE_OK) << m;
+    }
+    const std::string set = "PRAGMA user_version = " + std::to_string(version);
+    ASSERT_EQ(sqlite3_exec(db, set.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+    auto store = OpenSqliteModelStore(path_);
+    ASSERT_THAT(store, IsOk());
+    EXPECT_THAT((*store)->ListModels(""), IsOk());
+    EXPECT_THAT((*store)->ListClassifierVersions(), IsOk());
+    store->reset();
+    ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+    int reached = -1;
+    sqlite3_exec(
+        db, "PRAGMA user_version",
+        [](void* out, int, char** values, char**) {
+          *static_cast<int*>(out) = std::atoi(values[0]);
+          return 0;
+        },
+        &reached, nullptr);
+    sqlite3_close(db);
+    EXPECT_EQ(reached, CurrentSchemaVersion());
+  }
+}
 
 }  // namespace
 }  // namespace afford::storage

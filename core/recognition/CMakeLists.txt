@@ -1,0 +1,26 @@
+# Recognition of modelled objects in depth frames (paper 000 §IV), one file per stage:
+#   segmentation       the support plane and the clusters above it
+#   view_descriptors   CVFH / VFH / ESF signatures of a partial view
+#   model_views        a model's rendered views, stored and indexed
+#   matching           a cluster's signatures against the catalogue
+#   coarse_alignment   roll-aligned candidate poses ranked by overlap
+#   icp                rigid and planar ICP
+#   verification       a pose against the frame (free space, support) or a cloud
+#   set_down           the best pose set down in stable poses
+#   pose_search        an unsure cluster searched in stable poses
+#   symmetry           the axes a model is round about
+#   frame_context      the frame and the steps the stages share (refine and verify)
+#   frame_recognition  the whole, in rounds that split touching objects
+afford_library(recognition
+  SOURCES coarse_alignment.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
+          model_views.cc parallel.cc pose_search.cc segmentation.cc set_down.cc symmetry.cc
+          verification.cc view_descriptors.cc
+  PUBLIC afford::frames afford::render afford::stable_poses
+  PRIVATE opencv_core opencv_calib3d OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
+# PCL stays inside the .cc files (and the folder's internal pcl_cloud.h): its include path is
+# private.
+target_include_directories(afford_recognition SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(afford_recognition PRIVATE ${PCL_DEFINITIONS})
+# Eigen's SSE loads inside PCL's templates trip GCC 12's -Warray-bounds (false positive).
+set_source_files_properties(view_descriptors.cc coarse_alignment.cc PROPERTIES COMPILE_OPTIONS
+                            -Wno-array-bounds)

@@ -1,0 +1,208 @@
+#include "core/recognition/frame_context.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/base/stopwatch.h"
+#include "core/geometry/point_sets.h"
+#include "core/stable_poses/pose_groups.h"
+
+namespace afford::recognition_internal {
+
+void TakeVerification(const Verification& v, ObjectHypothesis& h) {
+  h.score = v.score;
+  h.rmse_m = v.rmse_m;
+  h.model_support = v.precision;
+  h.cluster_explained = v.recall;
+}
+
+FrameContext::FrameContext(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+                           const std::vector<RecognitionModel>& models, const RecognitionOptions& options)
+    : cloud_(cloud),
+      segmentation_(segmentation),
+      models_(models),
+      options_(options),
+      kind_(static_cast<int>(options.matching.descriptor)),
+      in_frame_(cloud.camera.fx_px > 0),
+      labelled_(in_frame_ && segmentation.labels.size() == cloud.points.size()),
+      support_pixels_(labelled_ ? segmentation.labels.size() : 0),
+      shapes_(models.size()),
+      shaped_(models.size()),
+      searched_poses_(models.size()),
+      poses_grouped_(models.size()) {
+  for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
+  for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
+  frame_check_.inlier_m = options.acceptance.inlier_distance_m;
+  frame_check_.rmse = false;  // measured for the answers only
+}
+
+absl::Status FrameContext::CheckBudget() const {
+  if (options_.cancelled && options_.cancelled()) return absl::CancelledError("recognition cancelled");
+  if (options_.deadline && std::chrono::steady_clock::now() > *options_.deadline) {
+    return absl::DeadlineExceededError("recognition ran out of its deadline");
+  }
+  return absl::OkStatus();
+}
+
+Verification FrameContext::Verify(int model, const ClusterInFrame& cluster, const ModelView& view,
+                                  const Eigen::Isometry3f& camera_from_view) const {
+  const Eigen::Isometry3d camera_from_object = camera_from_view.cast<double>() * view.view_from_model;
+  if (!in_frame_) {
+    return VerifyAlignment(cluster.points, Transformed(view.points, camera_from_view),
+                           options_.acceptance.inlier_distance_m);
+  }
+  SupportSurface support;
+  support.pixels = &support_pixels_;
+  support.normal = cluster.support.normal;
+  support.offset_m = cluster.support.offset_m;
+  const FrameVerification f =
+      VerifyInFrame(cloud_, cluster.points, VisibleSurface(*models_[model].views, directions_[model], camera_from_object),
+                    frame_check_, labelled_ ? &support : nullptr,
+                    cluster.own.piece_of != nullptr ? &cluster.own : nullptr);
+  return {f.score, f.rmse_m, f.precision, f.recall};
+}
+
+std::optional<Refined> FrameContext::RefineAndVerify(int model, const ClusterInFrame& cluster,
+                                                     const ModelView& view,
+                                                     const Eigen::Isometry3f& camera_from_view,
+                                                     const IcpOptions& icp, IcpSource source,
+                                                     const std::function<bool(const Eigen::Isometry3d&)>& keep,
+                                                     RecognitionTimings* timings) const {
+  auto stage = std::chrono::steady_clock::now();
+  const size_t points = static_cast<size_t>(options_.refinement.icp_points);
+  const IcpResult aligned =
+      AlignIcp(source == IcpSource::kInImage ? PointsInImage(view, camera_from_view, points)
+                                             : Subsample(view.points, points),
+               cluster.points, camera_from_view, icp);
+  if (timings != nullptr) timings->align_s += SecondsSince(stage);
+  if (!aligned.converged) return std::nullopt;
+  Refined refined;
+  refined.camera_from_view = aligned.target_from_source;
+  refined.camera_from_object = aligned.target_from_source.cast<double>() * view.view_from_model;
+  if (keep && !keep(refined.camera_from_object)) return std::nullopt;
+  stage = std::chrono::steady_clock::now();
+  refined.verification = Verify(model, cluster, view, refined.camera_from_view);
+  if (timings != nullptr) timings->verify_s += SecondsSince(stage);
+  return refined;
+}
+
+std::optional<Refined> FrameContext::RefineAndVerifyPose(int model, const ClusterInFrame& cluster,
+                                                         const Eigen::Isometry3d& camera_from_object,
+                                                         const IcpOptions& icp, IcpSource source,
+                                                         const std::function<bool(const Eigen::Isometry3d&)>& keep) const {
+  const ModelView& view = SeenView(model, camera_from_object);
+  return RefineAndVerify(model, cluster, view, (camera_from_object * view.view_from_model.inverse()).cast<float>(),
+                         icp, source, keep);
+}
+
+const ModelView& FrameContext::SeenView(int model, const Eigen::Isometry3d& camera_from_object) const {
+  return models_[model].views->views[NearestView(directions_[model], camera_from_object)];
+}
+
+std::vector<Eigen::Vector3f> FrameContext::SeenSurface(int model, const Eigen::Isometry3d& camera_from_object) const {
+  return VisibleSurface(*models_[model].views, directions_[model], camera_from_object);
+}
+
+// Turned about a pivot on the seen side, the model's seen surface leaves the cluster: it is
+// slid back along the support until the two centroids meet. Only the surface inside the image
+// counts: of an object cut by the image border the cluster holds only the part in it (and as
+// the slide moves the cut, it is repeated a few times).
+Eigen::Isometry3d FrameContext::CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
+                                            const Eigen::Vector3d& normal, Eigen::Isometry3d start) const {
+  constexpr int kSlides = 4;
+  constexpr double kCloseEnoughM = 0.002;
+  constexpr size_t kFewestInImage = 10;  // fewer: the whole surface, as nothing better is known
+  for (int slide = 0; slide < kSlides; ++slide) {
+    const ModelView& view = SeenView(model, start);
+    const std::vector<Eigen::Vector3f> surface =
+        Transformed(view.points, (start * view.view_from_model.inverse()).cast<float>());
+    std::vector<Eigen::Vector3f> in_image;
+    for (const Eigen::Vector3f& p : surface) {
+      if (InImage(p)) in_image.push_back(p);
+    }
+    const bool cut = in_image.size() >= kFewestInImage && in_image.size() < surface.size();
+    Eigen::Vector3d shift = cluster_centroid - Centroid(cut ? in_image : surface);
+    shift -= shift.dot(normal) * normal;
+    start.pretranslate(shift);
+    if (!cut || shift.norm() < kCloseEnoughM) break;
+  }
+  return start;
+}
+
+const ModelShape& FrameContext::ShapeOf(int model) const {
+  ModelShape& shape = shapes_[model];
+  std::call_once(shaped_[model], [&] {
+    // Every twelfth view or so, 60 points of each: enough to find how low a pose reaches.
+    const std::vector<ModelView>& views = models_[model].views->views;
+    const size_t step = std::max<size_t>(1, views.size() / 12);
+    for (size_t v = 0; v < views.size(); v += step) {
+      const std::vector<Eigen::Vector3f> points =
+          Transformed(Subsample(views[v].points, 60), views[v].view_from_model.inverse().cast<float>());
+      shape.samples.insert(shape.samples.end(), points.begin(), points.end());
+    }
+    if (shape.samples.empty()) return;
+    shape.centroid = Centroid(shape.samples);
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const Eigen::Vector3f& p : shape.samples) {
+      const Eigen::Vector3d q = p.cast<double>() - shape.centroid;
+      scatter += q * q.transpose();
+    }
+    shape.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
+  });
+  return shape;
+}
+
+const std::vector<size_t>& FrameContext::SearchedPosesOf(int model) const {
+  std::call_once(poses_grouped_[model], [&] {
+    const RecognitionModel& m = models_[model];
+    std::vector<StablePoseGroup> grouped;  // only when the catalogue did not group them
+    if (!m.stable_pose_groups) grouped = GroupStablePoses(m.stable_ups, m.stable_probabilities);
+    for (const StablePoseGroup& group : m.stable_pose_groups ? *m.stable_pose_groups : grouped) {
+      if (group.share >= options_.set_down.probable_pose_share) searched_poses_[model].push_back(group.likeliest);
+    }
+  });
+  return searched_poses_[model];
+}
+
+float FrameContext::LowestOver(const TablePlane& support, int model,
+                               const Eigen::Isometry3d& camera_from_object) const {
+  float lowest = std::numeric_limits<float>::max();
+  const Eigen::Isometry3f placed = camera_from_object.cast<float>();
+  for (const Eigen::Vector3f& p : ShapeOf(model).samples) {
+    lowest = std::min(lowest, support.SignedDistance(placed * p));
+  }
+  return lowest;
+}
+
+bool FrameContext::InImage(const Eigen::Vector3f& p) const {
+  if (!in_frame_ || p.z() <= 0) return false;
+  const CameraModel& camera = cloud_.camera;  // lens distortion ignored: a border test
+  const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
+  return x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
+}
+
+std::vector<Eigen::Vector3f> FrameContext::PointsInImage(const ModelView& view,
+                                                         const Eigen::Isometry3f& camera_from_view,
+                                                         size_t max_points) const {
+  std::vector<Eigen::Vector3f> source = Subsample(view.points, max_points);
+  if (!in_frame_) return source;
+  std::vector<Eigen::Vector3f> inside;
+  for (const Eigen::Vector3f& p : source) {
+    if (InImage(camera_from_view * p)) inside.push_back(p);
+  }
+  if (2 * inside.size() < source.size()) inside.clear();
+  return inside;
+}
+
+bool FrameContext::SeenWhole(const std::vector<Eigen::Vector3f>& surface) const {
+  if (!in_frame_) return true;
+  size_t inside = 0;
+  for (const Eigen::Vector3f& p : surface) inside += InImage(p);
+  return static_cast<double>(inside) >= options_.split.seen_whole_share * static_cast<double>(surface.size());
+}
+
+}  // namespace afford::recognition_internal

@@ -1,0 +1,144 @@
+#pragma once
+// Internal to core/recognition: one frame as every stage sees it, and the steps they share:
+// refine a pose by ICP and verify it against the frame, find the view the camera sees a posed
+// model from, slide a pose over its cluster, measure how low a pose reaches.
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/status.h"
+#include "core/frames/depth_frame.h"
+#include "core/geometry/nearest_points.h"
+#include "core/recognition/frame_recognition.h"
+#include "core/recognition/icp.h"
+#include "core/recognition/model_views.h"
+#include "core/recognition/recognition_options.h"
+#include "core/recognition/segmentation.h"
+#include "core/recognition/verification.h"
+
+namespace afford::recognition_internal {
+
+// A cluster as described for matching: its downsampled points, indexed, and its signatures.
+struct DescribedCluster {
+  std::unique_ptr<NearestPoints> index;
+  std::vector<ViewSignature> signatures;
+  size_t first_match = 0;  // where its signatures' matches start in the round's matches
+};
+
+// What a stage needs of the cluster it works on.
+struct ClusterInFrame {
+  const NearestPoints& points;  // downsampled
+  const TablePlane& support;    // the surface it stands on
+  OwnPixels own;                // which pixels are its own (none without a camera)
+};
+
+// A hypothesis's score and its halves from its verification.
+void TakeVerification(const Verification& v, ObjectHypothesis& h);
+
+// Which of a view's points ICP moves: up to RefinementOptions::icp_points of them, or only
+// those the camera would see inside the image (FrameContext::PointsInImage).
+enum class IcpSource { kSubsampled, kInImage };
+
+// A refined pose: `camera_from_view` moves the view's points, `camera_from_object` the model.
+struct Refined {
+  Eigen::Isometry3f camera_from_view = Eigen::Isometry3f::Identity();
+  Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
+  Verification verification;
+};
+
+// Points of a model's surface (model frame) and their principal axes.
+struct ModelShape {
+  std::vector<Eigen::Vector3f> samples;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // columns
+};
+
+// Thread-safe: every method is const, and what is made when first needed is made once.
+class FrameContext {
+ public:
+  FrameContext(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+               const std::vector<RecognitionModel>& models, const RecognitionOptions& options);
+
+  const OrganizedCloud& cloud() const { return cloud_; }
+  const SceneSegmentation& segmentation() const { return segmentation_; }
+  const std::vector<RecognitionModel>& models() const { return models_; }
+  const RecognitionOptions& options() const { return options_; }
+  int kind() const { return kind_; }  // the descriptor's index
+  // With the camera known, a hypothesis is checked against the frame (free space included);
+  // without it (a bare cloud), only against the cluster's points.
+  bool in_frame() const { return in_frame_; }
+  const FrameVerificationOptions& frame_check() const { return frame_check_; }
+
+  // CANCELLED or DEADLINE_EXCEEDED when the options say so.
+  absl::Status CheckBudget() const;
+
+  // `view` moved by `camera_from_view`, verified against the cluster in the frame.
+  Verification Verify(int model, const ClusterInFrame& cluster, const ModelView& view,
+                      const Eigen::Isometry3f& camera_from_view) const;
+
+  // ICP of `view`'s points from `camera_from_view` onto the cluster, then verification. None
+  // when ICP does not converge, or when `keep` (given) refuses the refined model pose before it
+  // is verified. `timings` (given) gets the ICP and verification times.
+  std::optional<Refined> RefineAndVerify(int model, const ClusterInFrame& cluster, const ModelView& view,
+                                         const Eigen::Isometry3f& camera_from_view, const IcpOptions& icp,
+                                         IcpSource source,
+                                         const std::function<bool(const Eigen::Isometry3d&)>& keep = {},
+                                         RecognitionTimings* timings = nullptr) const;
+  // The same from a model pose, with the view the camera sees it from.
+  std::optional<Refined> RefineAndVerifyPose(int model, const ClusterInFrame& cluster,
+                                             const Eigen::Isometry3d& camera_from_object,
+                                             const IcpOptions& icp, IcpSource source,
+                                             const std::function<bool(const Eigen::Isometry3d&)>& keep = {}) const;
+
+  // The view the camera sees the model from at `camera_from_object`, and its surface so.
+  const ModelView& SeenView(int model, const Eigen::Isometry3d& camera_from_object) const;
+  std::vector<Eigen::Vector3f> SeenSurface(int model, const Eigen::Isometry3d& camera_from_object) const;
+
+  // `start` slid along the support (normal) until its seen surface's centroid is over the
+  // cluster's.
+  Eigen::Isometry3d CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
+                                const Eigen::Vector3d& normal, Eigen::Isometry3d start) const;
+  // The lowest point of the model at `camera_from_object` over `support` (negative: below).
+  float LowestOver(const TablePlane& support, int model, const Eigen::Isometry3d& camera_from_object) const;
+  // Whether at least SplitOptions::seen_whole_share of `surface` (seen from the camera) lies
+  // inside the image; true without a camera.
+  bool SeenWhole(const std::vector<Eigen::Vector3f>& surface) const;
+  bool InImage(const Eigen::Vector3f& point_in_camera) const;  // false when the camera is unknown
+  // Up to `max_points` of the view's points (for ICP or an overlap check from
+  // `camera_from_view`): those the camera would see inside the image (the cluster has nothing
+  // beyond its border). None when less than half of them are: a pose mostly out of sight is
+  // not judged (of clutter or furniture cut by the border some model can be made to fit what
+  // is seen).
+  std::vector<Eigen::Vector3f> PointsInImage(const ModelView& view, const Eigen::Isometry3f& camera_from_view,
+                                             size_t max_points) const;
+
+  // Made when first needed, by any thread: the model's surface samples and principal axes; the
+  // stable poses worth searching (the likeliest pose of each group at least
+  // SetDownOptions::probable_pose_share probable, largest first).
+  const ModelShape& ShapeOf(int model) const;
+  const std::vector<size_t>& SearchedPosesOf(int model) const;
+
+ private:
+  const OrganizedCloud& cloud_;
+  const SceneSegmentation& segmentation_;
+  const std::vector<RecognitionModel>& models_;
+  const RecognitionOptions& options_;
+  const int kind_;
+  const bool in_frame_;
+  // Segmentations made by hand may carry no per-pixel labels.
+  const bool labelled_;
+  std::vector<uint8_t> support_pixels_;  // per pixel: on a supporting surface
+  std::vector<ViewDirections> directions_;
+  FrameVerificationOptions frame_check_;
+  mutable std::vector<ModelShape> shapes_;
+  mutable std::vector<std::once_flag> shaped_;
+  mutable std::vector<std::vector<size_t>> searched_poses_;
+  mutable std::vector<std::once_flag> poses_grouped_;
+};
+
+}  // namespace afford::recognition_internal

@@ -1,0 +1,338 @@
+#include "core/recognition/frame_recognition.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <optional>
+
+#include "core/base/status_macros.h"
+#include "core/base/stopwatch.h"
+#include "core/recognition/coarse_alignment.h"
+#include "core/recognition/frame_context.h"
+#include "core/recognition/matching.h"
+#include "core/recognition/parallel.h"
+#include "core/recognition/pose_search.h"
+#include "core/recognition/set_down.h"
+#include "core/recognition/view_descriptors.h"
+
+namespace afford {
+
+void RecognitionTimings::Add(const RecognitionTimings& t) {
+  describe_s += t.describe_s;
+  match_s += t.match_s;
+  align_s += t.align_s;
+  verify_s += t.verify_s;
+  set_down_s += t.set_down_s;
+  search_s += t.search_s;
+  hypotheses += t.hypotheses;
+}
+
+namespace recognition_internal {
+namespace {
+
+// The clusters' indices, most pixels first (ties in index order).
+std::vector<size_t> LargestFirst(const std::vector<std::vector<int>>& clusters) {
+  std::vector<size_t> order(clusters.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return clusters[a].size() > clusters[b].size(); });
+  return order;
+}
+
+// One frame's recognition (RecognizeClusters). Clusters are recognised in rounds: a cluster
+// that its object explains only in part (touching objects) is split, and the parts go to the
+// next pass. Each pass has three stages, each over the threads: every cluster described;
+// all their signatures matched against the catalogue in one pass; then per cluster
+// roll-align, keep the best overlaps, ICP, verify, set down.
+class FrameRecognition {
+ public:
+  FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+                   const std::vector<RecognitionModel>& models, const RecognitionOptions& options)
+      : frame_(cloud, segmentation, models, options),
+        threads_(std::max(1, options.threads)),
+        per_thread_(threads_) {}
+
+  // One hypothesis per recognised cluster or part, best score first.
+  absl::StatusOr<std::vector<ObjectHypothesis>> Run();
+  void AddTimings(RecognitionTimings& out) const {
+    for (const RecognitionTimings& t : per_thread_) out.Add(t);
+  }
+
+ private:
+  // One round's clusters of pixels; `owners[c]`: the segmentation's cluster that clusters[c]
+  // is (part of).
+  struct Pass {
+    const std::vector<std::vector<int>>& clusters;
+    const std::vector<int>& owners;
+    std::vector<int> piece_of;  // per pixel: its cluster in this pass (when in the frame)
+    std::vector<DescribedCluster> described;
+    std::vector<SignatureMatches> matches;
+  };
+  // Per cluster of a round: its best hypothesis, whatever its score.
+  using PassResult = std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>>;
+  // A cluster or part recognised, with the part it was split off (-1: a whole cluster). A
+  // split is credited to the object it was split from only when the part split off is an
+  // object too: a model explaining part of an unknown object (a mug on a box's face) is not
+  // judged on that part alone.
+  struct Piece {
+    ObjectHypothesis h;
+    int parent = -1;
+    size_t pixels = 0;
+    double explained = 0;       // pixels the object explains
+    size_t taken_by_parts = 0;  // pixels of parts split off that were accepted as objects
+  };
+
+  PassResult RecognizePass(const std::vector<std::vector<int>>& clusters, const std::vector<int>& owners);
+  void DescribeClusters(Pass& pass);
+  void MatchClusters(Pass& pass);
+  // The candidates of one cluster through ICP and verification, the best set down and, when
+  // unsure, searched in stable poses.
+  absl::StatusOr<std::optional<ObjectHypothesis>> RecognizeCluster(const Pass& pass, size_t c,
+                                                                   RecognitionTimings& t) const;
+
+  FrameContext frame_;
+  const int threads_;
+  std::vector<RecognitionTimings> per_thread_;
+};
+
+FrameRecognition::PassResult FrameRecognition::RecognizePass(const std::vector<std::vector<int>>& clusters,
+                                                               const std::vector<int>& owners) {
+  Pass pass{clusters, owners, {}, {}, {}};
+  if (frame_.in_frame()) {
+    pass.piece_of.assign(frame_.cloud().points.size(), -1);
+    for (size_t c = 0; c < clusters.size(); ++c) {
+      for (const int pixel : clusters[c]) pass.piece_of[pixel] = static_cast<int>(c);
+    }
+  }
+  DescribeClusters(pass);
+  if (absl::Status budget = frame_.CheckBudget(); !budget.ok()) return PassResult(clusters.size(), budget);
+  MatchClusters(pass);
+  PassResult found(clusters.size(), std::optional<ObjectHypothesis>());
+  // Largest first: the threads take the next cluster as they finish, and a large cluster
+  // taken last would leave the other thread idle (the work grows with the cluster's points).
+  const std::vector<size_t> order = LargestFirst(clusters);
+  RunInParallel(clusters.size(), threads_, [&](size_t i, int thread) {
+    found[order[i]] = RecognizeCluster(pass, order[i], per_thread_[thread]);
+  });
+  return found;
+}
+
+void FrameRecognition::DescribeClusters(Pass& pass) {
+  const RecognitionOptions& options = frame_.options();
+  pass.described.resize(pass.clusters.size());
+  const std::vector<size_t> order = LargestFirst(pass.clusters);
+  RunInParallel(pass.clusters.size(), threads_, [&](size_t i, int thread) {
+    const size_t c = order[i];
+    const auto stage = std::chrono::steady_clock::now();
+    std::vector<Eigen::Vector3f> points;
+    for (int pixel : pass.clusters[c]) points.push_back(frame_.cloud().points[pixel]);
+    DescribedCluster& d = pass.described[c];
+    std::vector<Eigen::Vector3f> scene_points = DownsampleToVoxels(points, options.views.voxel_m);
+    // Only the descriptor asked for: the cluster is described once per request.
+    d.signatures = std::move(DescribeView(scene_points, options.views.voxel_m, options.views.normal_radius_m,
+                                          {options.matching.descriptor})[frame_.kind()]);
+    d.index = std::make_unique<NearestPoints>(std::move(scene_points));
+    per_thread_[thread].describe_s += SecondsSince(stage);
+  });
+}
+
+void FrameRecognition::MatchClusters(Pass& pass) {
+  const MatchingOptions& matching = frame_.options().matching;
+  const auto stage = std::chrono::steady_clock::now();
+  std::vector<const ViewSignature*> all_signatures;
+  for (DescribedCluster& d : pass.described) {
+    d.first_match = all_signatures.size();
+    for (const ViewSignature& signature : d.signatures) all_signatures.push_back(&signature);
+  }
+  pass.matches.resize(all_signatures.size());
+  // Each thread matches a share of the signatures, reading the catalogue once.
+  const size_t share = (all_signatures.size() + threads_ - 1) / threads_;
+  RunInParallel(static_cast<size_t>(threads_), threads_, [&](size_t part, int) {
+    const size_t begin = std::min(all_signatures.size(), part * share);
+    const size_t end = std::min(all_signatures.size(), begin + share);
+    if (begin == end) return;
+    std::vector<SignatureMatches> found =
+        MatchSignatures({all_signatures.begin() + begin, all_signatures.begin() + end}, frame_.models(),
+                        frame_.kind(), static_cast<size_t>(std::max(matching.k_neighbours, 1)),
+                        static_cast<size_t>(std::max(matching.k_neighbours, 1) + std::max(matching.max_other_models, 0)),
+                        matching.max_other_models > 0 ? matching.other_model_distance_ratio : 0.0);
+    std::move(found.begin(), found.end(), pass.matches.begin() + begin);
+  });
+  per_thread_[0].match_s += SecondsSince(stage);
+}
+
+absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeCluster(const Pass& pass, size_t c,
+                                                                                  RecognitionTimings& t) const {
+  const RecognitionOptions& options = frame_.options();
+  RETURN_IF_ERROR(frame_.CheckBudget());
+  const DescribedCluster& d = pass.described[c];
+  if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
+  const ClusterInFrame cluster{*d.index, frame_.segmentation().SupportOf(pass.owners[c]),
+                               OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)}};
+  auto stage = std::chrono::steady_clock::now();
+  const std::vector<Candidate> candidates = RankCandidates(frame_, d, pass.matches);
+  t.match_s += SecondsSince(stage);
+
+  ObjectHypothesis best;
+  const Candidate* best_candidate = nullptr;
+  Eigen::Isometry3f best_camera_from_view = Eigen::Isometry3f::Identity();
+  IcpOptions icp;
+  icp.iterations = options.refinement.icp_iterations;
+  icp.max_distance_m = options.refinement.icp_max_distance_m;
+  auto try_candidate = [&](const Candidate& candidate) {
+    ++t.hypotheses;
+    const ModelView& view = frame_.models()[candidate.model].views->views[candidate.view];
+    const std::optional<Refined> r = frame_.RefineAndVerify(candidate.model, cluster, view, candidate.camera_from_view,
+                                                            icp, IcpSource::kSubsampled, {}, &t);
+    if (r && r->verification.score > best.score) {
+      TakeVerification(r->verification, best);
+      best.model = candidate.model;
+      best.cluster = static_cast<int>(c);
+      best.camera_from_object = r->camera_from_object;
+      best_candidate = &candidate;
+      best_camera_from_view = r->camera_from_view;
+    }
+  };
+  const size_t first_round = std::min<size_t>(options.candidates.max_icp_hypotheses, candidates.size());
+  for (size_t i = 0; i < first_round; ++i) {
+    RETURN_IF_ERROR(frame_.CheckBudget());
+    try_candidate(candidates[i]);
+  }
+  // A second try for the leading model: its next views by overlap (in the first try most
+  // models had one try, and one view's coarse pose can be wrong: a mug's handle).
+  if (best.model >= 0) {
+    const int leader = best.model;
+    int extra = 0;
+    for (size_t i = first_round; i < candidates.size() && extra < options.candidates.leader_hypotheses; ++i) {
+      if (candidates[i].model != leader) continue;
+      RETURN_IF_ERROR(frame_.CheckBudget());
+      try_candidate(candidates[i]);
+      ++extra;
+    }
+  }
+  stage = std::chrono::steady_clock::now();
+  if (best_candidate != nullptr && !frame_.models()[best.model].stable_ups.empty()) {
+    RETURN_IF_ERROR(SetDown(frame_, cluster, best_candidate->view, best_camera_from_view, best));
+  }
+  t.set_down_s += SecondsSince(stage);
+  if (best.score < options.search.below_score && options.search.turns > 0) {
+    stage = std::chrono::steady_clock::now();
+    RETURN_IF_ERROR(SearchStablePoses(frame_, cluster, candidates, best));
+    if (best.model >= 0) best.cluster = static_cast<int>(c);
+    t.search_s += SecondsSince(stage);
+  }
+  if (best.model < 0) return std::optional<ObjectHypothesis>();
+  if (frame_.in_frame()) {  // as its verification would have measured it
+    stage = std::chrono::steady_clock::now();
+    best.rmse_m = ExplainedRmse(*d.index, frame_.SeenSurface(best.model, best.camera_from_object), frame_.frame_check());
+    t.verify_s += SecondsSince(stage);
+  }
+  return std::optional<ObjectHypothesis>(best);
+}
+
+// Touching objects make one cluster, which the first object found explains only in part. When
+// the frame supports that object well, the cluster's points it does not explain are clustered
+// again and each part big enough is recognised in the next pass; the first object is then
+// judged on what is left of the cluster for it.
+absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
+  const AcceptanceOptions& acceptance = frame_.options().acceptance;
+  const SplitOptions& split = frame_.options().split;
+  std::vector<Piece> pieces;
+  std::vector<std::vector<int>> pending = frame_.segmentation().clusters;
+  std::vector<int> owner(pending.size());  // the segmentation's cluster
+  for (size_t c = 0; c < owner.size(); ++c) owner[c] = static_cast<int>(c);
+  std::vector<int> parent_piece(pending.size(), -1);
+  for (int pass = 0; !pending.empty(); ++pass) {
+    PassResult found = RecognizePass(pending, owner);
+    std::vector<std::vector<int>> next;
+    std::vector<int> next_owner, next_parent;
+    for (size_t c = 0; c < pending.size(); ++c) {
+      if (!found[c].ok()) return found[c].status();
+      if (!found[c]->has_value()) continue;
+      Piece piece;
+      piece.h = **found[c];
+      piece.h.cluster = owner[c];
+      piece.parent = parent_piece[c];
+      piece.pixels = pending[c].size();
+      piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
+      const ObjectHypothesis& h = piece.h;
+      if (h.model_support < acceptance.min_model_support) continue;
+      const bool wants_split =
+          h.cluster_explained < split.below_explained && pass < split.max_passes;
+      const float lowest = frame_.LowestOver(frame_.segmentation().SupportOf(h.cluster), h.model, h.camera_from_object);
+      if (lowest < -acceptance.max_sink_m) continue;
+      // Only objects that stand on the table are split off a cluster or out of one: otherwise
+      // a small model tiles a large unknown object (mugs along a box), and pieces of furniture
+      // far beyond the table are explained part by part.
+      std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
+      bool on_table = false;
+      if (pass > 0 || wants_split) {
+        on_table = std::abs(lowest) <= split.resting_m;
+        if (on_table) {
+          seen = frame_.SeenSurface(h.model, h.camera_from_object);
+          on_table = frame_.SeenWhole(seen);
+        }
+      }
+      if (pass > 0 && !on_table) continue;
+      if (wants_split && on_table) {
+        const NearestPoints surface(std::move(seen));
+        const float limit = static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m);
+        std::vector<int> unexplained;
+        for (const int pixel : pending[c]) {
+          if (!surface.AnyWithin(frame_.cloud().points[pixel], limit * limit)) unexplained.push_back(pixel);
+        }
+        piece.explained = static_cast<double>(piece.pixels - unexplained.size());
+        for (std::vector<int>& part :
+             ClusterPixels(frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m), split.min_pixels)) {
+          next.push_back(std::move(part));
+          next_owner.push_back(owner[c]);
+          next_parent.push_back(static_cast<int>(pieces.size()));
+        }
+      }
+      pieces.push_back(std::move(piece));
+    }
+    pending = std::move(next);
+    owner = std::move(next_owner);
+    parent_piece = std::move(next_parent);
+  }
+  // Parts come after what they were split from: decided last first, each object is judged on
+  // its cluster less the parts accepted as objects.
+  std::vector<ObjectHypothesis> out;
+  for (size_t i = pieces.size(); i-- > 0;) {
+    Piece& piece = pieces[i];
+    ObjectHypothesis& h = piece.h;
+    if (piece.taken_by_parts > 0) {
+      const size_t own = piece.pixels - piece.taken_by_parts;
+      h.cluster_explained = std::min(1.0, piece.explained / static_cast<double>(own));
+      h.score = FScore(h.model_support, h.cluster_explained);
+    }
+    h.cluster_pixels = static_cast<int>(piece.pixels - piece.taken_by_parts);
+    if (h.score < acceptance.min_score || h.cluster_explained < acceptance.min_cluster_explained) continue;
+    if (piece.parent >= 0) pieces[piece.parent].taken_by_parts += piece.pixels;
+    out.push_back(h);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });
+  return out;
+}
+
+}  // namespace
+}  // namespace recognition_internal
+
+absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
+    const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+    const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
+    RecognitionTimings* timings) {
+  for (const RecognitionModel& m : models) {
+    if (m.views == nullptr || m.views->views.empty()) {
+      return absl::InvalidArgumentError("a model given for recognition has no rendered views");
+    }
+  }
+  recognition_internal::FrameRecognition recognition(cloud, segmentation, models, options);
+  absl::StatusOr<std::vector<ObjectHypothesis>> found = recognition.Run();
+  if (timings != nullptr) recognition.AddTimings(*timings);
+  return found;
+}
+
+}  // namespace afford

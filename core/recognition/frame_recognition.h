@@ -1,0 +1,46 @@
+#pragma once
+// Recognition of a frame's clusters (paper 000 §IV): each cluster described, matched to the k
+// nearest model views, the last degree of freedom from the roll histogram, ICP, verification
+// against the frame, set down in a stable pose, searched in stable poses when unsure; touching
+// objects split. One file per stage in this folder; this is the whole.
+
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "core/frames/depth_frame.h"
+#include "core/recognition/model_views.h"
+#include "core/recognition/recognition_options.h"
+#include "core/recognition/segmentation.h"
+
+namespace afford {
+
+struct ObjectHypothesis {
+  int model = -1;                // index into the models given
+  int cluster = -1;              // index into the segmentation's clusters
+  double score = 0;              // verification: see verification.h
+  double rmse_m = 0;
+  double model_support = 0;      // verification's precision: the model's surface the frame confirms
+  double cluster_explained = 0;  // verification's recall: the cluster's points the model explains
+  // Pixels of the cluster that are this object's: all of them, or what is left when other
+  // objects were split off it (see SplitOptions).
+  int cluster_pixels = 0;
+  Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
+};
+
+// Where RecognizeClusters spent its time, in seconds (summed over threads).
+struct RecognitionTimings {
+  double describe_s = 0, match_s = 0, align_s = 0, verify_s = 0, set_down_s = 0, search_s = 0;
+  int hypotheses = 0;  // ICP runs
+  void Add(const RecognitionTimings& other);
+};
+
+// One hypothesis per recognised cluster, best score first. DEADLINE_EXCEEDED or CANCELLED
+// when the options say so; INVALID_ARGUMENT when a model has no views.
+absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
+    const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+    const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
+    RecognitionTimings* timings = nullptr);
+
+}  // namespace afford

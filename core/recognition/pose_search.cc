@@ -1,0 +1,95 @@
+#include "core/recognition/pose_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include "core/base/status_macros.h"
+#include "core/geometry/point_sets.h"
+#include "core/recognition/icp.h"
+
+namespace afford::recognition_internal {
+
+// The candidates' views come from the descriptors' k nearest, and those can all miss the
+// object's side: a lying mug seen from its handle's side matches the can's and the bottle's
+// views, and ICP from a view 30 degrees off stops short of the true pose, which then scores
+// 0.97-1.0 where the answer scored 0.75-0.93. So an unconfident cluster is searched in the
+// stable poses themselves: each probable pose of each candidate model, stood on the table under
+// the cluster, turned about the normal in `search_turns` steps, a few coarse planar ICP steps,
+// and the model's best by overlap refined and verified.
+absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& cluster,
+                               const std::vector<Candidate>& candidates, ObjectHypothesis& best) {
+  const RecognitionOptions& options = frame.options();
+  const PoseSearchOptions& search = options.search;
+  const TablePlane& support = cluster.support;
+  const std::vector<RecognitionModel>& models = frame.models();
+  const Eigen::Vector3d cluster_centroid = Centroid(cluster.points.points());
+  const Eigen::Vector3d normal = support.normal.cast<double>();
+  std::vector<char> searched(models.size(), 0);
+  int models_searched = 0;
+  IcpOptions coarse;
+  coarse.iterations = options.candidates.coarse_icp_iterations;
+  coarse.max_distance_m = options.candidates.coarse_icp_max_distance_m;
+  coarse.plane_normal = support.normal;
+  const size_t coarse_points = static_cast<size_t>(options.candidates.coarse_icp_points);
+  const size_t overlap_points = static_cast<size_t>(options.candidates.overlap_points);
+  IcpOptions planar;
+  planar.iterations = options.refinement.icp_iterations;
+  planar.max_distance_m = options.refinement.icp_max_distance_m;
+  planar.plane_normal = support.normal;
+  for (const Candidate& candidate : candidates) {
+    const int m = candidate.model;
+    if (searched[m] || models_searched >= search.models) continue;
+    searched[m] = 1;
+    ++models_searched;
+    const RecognitionModel& model = models[m];
+    const ModelShape& shape = frame.ShapeOf(m);
+    struct Start {
+      double overlap;
+      Eigen::Isometry3d camera_from_object;
+    };
+    std::vector<Start> starts;
+    const RoundAxes& round = model.views->round;
+    const std::vector<size_t>& searched_poses = frame.SearchedPosesOf(m);
+    for (const size_t i : searched_poses) {
+      RETURN_IF_ERROR(frame.CheckBudget());
+      if (round.Everywhere() && i != searched_poses.front()) break;  // every pose the same
+      const Eigen::Matrix3d upright =
+          Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal).toRotationMatrix();
+      const int turns = round.About(model.stable_ups[i]) ? 1 : search.turns;
+      for (int k = 0; k < turns; ++k) {
+        Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+        start.linear() = Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
+        start.translation() = cluster_centroid - start.linear() * shape.centroid;
+        start.pretranslate(-static_cast<double>(frame.LowestOver(support, m, start)) * normal);
+        start = frame.CentredOver(m, cluster_centroid, normal, start);
+        const ModelView& view = frame.SeenView(m, start);
+        const Eigen::Isometry3f camera_from_view = (start * view.view_from_model.inverse()).cast<float>();
+        const IcpResult moved = AlignIcp(frame.PointsInImage(view, camera_from_view, coarse_points),
+                                         cluster.points, camera_from_view, coarse);
+        if (!moved.converged) continue;
+        const std::vector<Eigen::Vector3f> probe = frame.PointsInImage(view, moved.target_from_source, overlap_points);
+        if (probe.empty()) continue;
+        starts.push_back({Overlap(probe, moved.target_from_source, cluster.points, options.candidates.overlap_distance_m),
+                          moved.target_from_source.cast<double>() * view.view_from_model});
+      }
+    }
+    const size_t refined = std::min<size_t>(starts.size(), static_cast<size_t>(std::max(search.refined, 0)));
+    std::partial_sort(starts.begin(), starts.begin() + refined, starts.end(),
+                      [](const Start& a, const Start& b) { return a.overlap > b.overlap; });
+    for (size_t i = 0; i < refined; ++i) {
+      RETURN_IF_ERROR(frame.CheckBudget());
+      const std::optional<Refined> r =
+          frame.RefineAndVerifyPose(m, cluster, starts[i].camera_from_object, planar, IcpSource::kInImage);
+      if (r && r->verification.score > best.score && r->verification.score >= search.min_score) {
+        TakeVerification(r->verification, best);
+        best.model = m;
+        best.camera_from_object = r->camera_from_object;
+      }
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace afford::recognition_internal

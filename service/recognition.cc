@@ -1,0 +1,163 @@
+#include "service/recognition.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "absl/strings/str_cat.h"
+#include "core/render/recognition_overlay.h"
+#include "core/base/status_macros.h"
+#include "service/affordance_state.h"
+
+namespace afford {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+// The ready models the request may match, and the asked-for ones that have no views yet.
+absl::Status SelectModels(storage::ModelStore& store, const ViewCatalog& catalog,
+                          const std::vector<std::string>& names,
+                          std::vector<std::shared_ptr<const CatalogEntry>>& selected,
+                          std::vector<std::string>& without_views) {
+  std::map<std::string, std::shared_ptr<const CatalogEntry>> ready;
+  for (auto& entry : catalog.Ready()) ready[entry->name] = entry;
+  if (names.empty()) {
+    // Every model: the catalogue knows them all (listing the store in every frame is slow).
+    if (std::optional<std::vector<std::string>> not_ready = catalog.NotReady()) {
+      for (auto& [name, entry] : ready) selected.push_back(entry);
+      without_views = std::move(*not_ready);
+      return absl::OkStatus();
+    }
+  }
+  std::vector<std::string> wanted = names;
+  if (wanted.empty()) {
+    ASSIGN_OR_RETURN(const std::vector<storage::ModelRecord> all, store.ListModels(""));
+    for (const storage::ModelRecord& m : all) wanted.push_back(m.name);
+  }
+  std::sort(wanted.begin(), wanted.end());
+  wanted.erase(std::unique(wanted.begin(), wanted.end()), wanted.end());
+  for (const std::string& name : wanted) {
+    if (auto it = ready.find(name); it != ready.end()) {
+      selected.push_back(it->second);
+      continue;
+    }
+    if (!names.empty()) {  // an unknown name is the caller's mistake
+      absl::StatusOr<storage::ModelRecord> model = store.GetModel(name, false);
+      if (!model.ok()) return model.status();
+    }
+    without_views.push_back(name);
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord& model,
+                                                      const Eigen::Matrix3d& frame_from_model,
+                                                      const Eigen::Vector3d& up_in_frame,
+                                                      std::optional<int> stable_pose) {
+  std::vector<Eigen::Vector3d> ups;
+  for (const storage::StablePoseRecord& pose : model.stable_poses) ups.push_back(pose.up);
+  return afford::AffordancesInPose(ResolveModelAffordances(model), ups, frame_from_model, up_in_frame,
+                                   stable_pose);
+}
+
+absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
+                                           ModelRecords& records, const FrameRequest& request) {
+  const auto start = std::chrono::steady_clock::now();
+  if (request.k_neighbours < 1 || request.k_neighbours > 100) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("k_neighbours is ", request.k_neighbours, "; expected 1..100 (0: 5)"));
+  }
+  if (request.max_objects < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_objects is ", request.max_objects, "; expected 0 (no limit) or more"));
+  }
+  ASSIGN_OR_RETURN(const DepthImage depth, DecodeDepthFrame(request.frame));
+  const OrganizedCloud cloud = BackProject(depth, request.frame.camera);
+  FrameResult result;
+  std::vector<std::shared_ptr<const CatalogEntry>> models;
+  RETURN_IF_ERROR(SelectModels(store, catalog, request.models, models, result.models_without_views));
+  result.timings.decode_ms = MsSince(start);
+
+  auto stage = std::chrono::steady_clock::now();
+  absl::StatusOr<SceneSegmentation> segmentation = SegmentScene(cloud);
+  result.timings.segment_ms = MsSince(stage);
+  if (absl::IsFailedPrecondition(segmentation.status())) {  // no table: nothing rests on one
+    result.timings.total_ms = MsSince(start);
+    return result;
+  }
+  if (!segmentation.ok()) return segmentation.status();
+  result.plane = segmentation->plane;
+  result.clusters = static_cast<int>(segmentation->clusters.size());
+
+  stage = std::chrono::steady_clock::now();
+  std::vector<RecognitionModel> recognition_models;
+  for (const auto& entry : models) {
+    recognition_models.push_back(
+        {entry->views.get(), entry->stable_ups, entry->stable_probabilities, entry->stable_pose_groups});
+  }
+  std::vector<ObjectHypothesis> hypotheses;
+  if (!recognition_models.empty()) {
+    RecognitionOptions options;
+    options.matching.descriptor = request.descriptor;
+    options.matching.k_neighbours = request.k_neighbours;
+    options.deadline = request.deadline;
+    options.cancelled = request.cancelled;
+    ASSIGN_OR_RETURN(hypotheses,
+                     RecognizeClusters(cloud, *segmentation, recognition_models, options));
+  }
+  result.timings.recognize_ms = MsSince(stage);
+
+  stage = std::chrono::steady_clock::now();
+  for (const ObjectHypothesis& h : hypotheses) {
+    if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {
+      break;
+    }
+    const CatalogEntry& entry = *models[h.model];
+    absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> found = records.Get(entry.name);
+    if (absl::IsNotFound(found.status())) continue;  // deleted since the snapshot
+    if (!found.ok()) return found.status();
+    const storage::ModelRecord* record = found->get();
+    RecognizedModelObject object;
+    object.model_id = record->id;
+    object.model = record->name;
+    object.hypothesis = h;
+    object.cluster_points = h.cluster_pixels;
+    object.support = segmentation->SupportOf(h.cluster);
+    std::vector<Eigen::Vector3d> ups;
+    for (const auto& pose : record->stable_poses) ups.push_back(pose.up);
+    object.stable_pose = MatchStablePose(h.camera_from_object, object.support.normal, ups);
+    object.affordances = AffordancesInPose(*record, h.camera_from_object.linear(),
+                                           object.support.normal.cast<double>(), object.stable_pose);
+    if (record->prediction) result.classifier_version = record->prediction->classifier_version;
+    result.objects.push_back(std::move(object));
+  }
+  result.timings.affordances_ms = MsSince(stage);
+  if (request.overlay) {
+    std::map<std::string, const CatalogEntry*> by_name;
+    for (const auto& entry : models) by_name[entry->name] = entry.get();
+    std::vector<OverlayObject> drawn;
+    for (const RecognizedModelObject& o : result.objects) {
+      OverlayObject d;
+      d.mesh = by_name.at(o.model)->mesh.get();
+      d.camera_from_object = o.hypothesis.camera_from_object;
+      d.title = absl::StrCat(o.model, "  ", absl::SixDigits(o.hypothesis.score), "  ",
+                             o.stable_pose ? absl::StrCat("pose ", *o.stable_pose) : "no stable pose");
+      for (const ObjectAffordanceResult& a : o.affordances) {
+        if (a.value.state == AffordanceState::kAvailable) d.available.push_back(AffordanceName(a.affordance));
+        if (a.value.state == AffordanceState::kHidden) d.hidden.push_back(AffordanceName(a.affordance));
+      }
+      drawn.push_back(std::move(d));
+    }
+    ASSIGN_OR_RETURN(result.overlay_png,
+                     RenderRecognitionOverlay(depth, request.frame.camera, request.rgb_png, drawn));
+  }
+  result.timings.total_ms = MsSince(start);
+  return result;
+}
+
+}  // namespace afford

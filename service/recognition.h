@@ -1,0 +1,75 @@
+#pragma once
+// One depth frame through the recognition pipeline (paper 000 §IV): decode and check, table
+// plane and clusters, view-based recognition against the ready models, the stable pose each
+// object rests in, and its affordances there — with, for each hidden one, the rotation that
+// would make it available. Transport-free: the gRPC service, benchmarks and tests share it.
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "core/affordance/affordances.h"
+#include "core/affordance/reorientation.h"
+#include "core/frames/depth_frame.h"
+#include "core/recognition/segmentation.h"
+#include "core/recognition/frame_recognition.h"
+#include "service/model_records.h"
+#include "service/view_catalog.h"
+#include "storage/model_store.h"
+
+namespace afford {
+
+struct FrameRequest {
+  EncodedDepthFrame frame;
+  std::vector<std::string> models;  // empty: every model
+  int max_objects = 0;              // 0: no limit
+  ViewDescriptor descriptor = ViewDescriptor::kCvfh;
+  int k_neighbours = 5;
+  std::optional<std::chrono::steady_clock::time_point> deadline;
+  std::function<bool()> cancelled;
+  bool overlay = false;   // draw FrameResult::overlay_png
+  std::string rgb_png;    // optional colour image of the frame, for the overlay
+};
+
+struct RecognizedModelObject {
+  int64_t model_id = 0;
+  std::string model;
+  ObjectHypothesis hypothesis;
+  int cluster_points = 0;
+  TablePlane support;  // the surface it stands on (stable pose and affordances are judged on it)
+  std::optional<int> stable_pose;
+  std::vector<ObjectAffordanceResult> affordances;  // kAllAffordances order
+};
+
+struct FrameTimings {
+  double decode_ms = 0, segment_ms = 0, recognize_ms = 0, affordances_ms = 0, total_ms = 0;
+};
+
+struct FrameResult {
+  std::optional<TablePlane> plane;  // none found: no objects either
+  int clusters = 0;
+  std::vector<RecognizedModelObject> objects;
+  std::vector<std::string> models_without_views;
+  int64_t classifier_version = 0;  // whose predictions the affordances use; 0: none
+  FrameTimings timings;
+  std::string overlay_png;
+};
+
+// INVALID_ARGUMENT for a malformed frame or options (the message says what was expected),
+// NOT_FOUND for an unknown model name, DEADLINE_EXCEEDED / CANCELLED when the request says so.
+absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
+                                           ModelRecords& records, const FrameRequest& request);
+
+// AffordancesInPose (core/affordance/reorientation.h) of a stored model: its labels, the
+// serving version's predictions and its stable poses.
+std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord& model,
+                                                      const Eigen::Matrix3d& frame_from_model,
+                                                      const Eigen::Vector3d& up_in_frame,
+                                                      std::optional<int> stable_pose);
+
+}  // namespace afford

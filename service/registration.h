@@ -1,0 +1,61 @@
+#pragma once
+// Registering a mesh: analyse it (core), then store it with its stable poses (storage) in one
+// transaction. Transport-free, so the gRPC service, the demo seeding and tests share it.
+
+#include <functional>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "core/geometry/part_labels.h"
+#include "core/parts/part_label_import.h"
+#include "core/stable_poses/stable_poses.h"
+#include "storage/model_store.h"
+
+namespace afford {
+class AffordanceLearner;
+}
+
+namespace afford {
+
+struct RegistrationRequest {
+  std::string name;
+  std::string category;
+  std::string format;       // file extension
+  std::string mesh_bytes;
+  double scale_to_m = 1.0;  // 0 is taken as 1
+  std::string up_axis = "+Z";
+  bool replace = false;
+  PartLabelSource part_labels{};  // where the file's per-vertex part labels are; default none
+};
+
+struct RegistrationLimits {
+  size_t max_faces = 20'000'000;
+};
+
+struct RegistrationResult {
+  storage::ModelRecord model;  // as stored, without mesh bytes
+  bool replaced = false;
+  double analysis_ms = 0;  // import, checks, mass properties, hull, stable poses
+  double predict_ms = 0;   // pose descriptors and classifiers (0 with none serving)
+  double store_ms = 0;     // the database transaction
+};
+
+// INVALID_ARGUMENT for a bad name, axis, mesh or part labels (nothing stored); ALREADY_EXISTS for a taken
+// name (unless `replace`) or an identical mesh registered under another name. With a
+// `learner` whose classifiers serve, the model's affordances are predicted and stored with it.
+absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
+                                                 RegistrationRequest request,
+                                                 const RegistrationLimits& limits = {},
+                                                 const AffordanceLearner* learner = nullptr);
+
+// Names are what scripts and file stems use: 1..128 of letters, digits, '_', '-', '.'.
+absl::Status ValidateModelName(const std::string& name);
+
+// Registers the procedural demo models once per database (a setting records it), so that a
+// user who deletes them does not get them back on restart. Returns how many were added.
+absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store);
+
+// Rebuilds a stable pose from its stored record (for rendering).
+StablePose ToStablePose(const storage::StablePoseRecord& record);
+
+}  // namespace afford

@@ -1,0 +1,207 @@
+#include "core/geometry/mesh_io.h"
+
+#include <assimp/Exporter.hpp>
+#include <assimp/scene.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/geometry/mass_properties.h"
+#include "core/stable_poses/model_analysis.h"
+#include "core/geometry/primitives.h"
+#include "sim/demo_models.h"
+#include "tests/testing/status_matchers.h"
+
+namespace afford {
+namespace {
+
+using ::afford::testing::IsOk;
+using ::afford::testing::StatusIs;
+using ::testing::HasSubstr;
+
+constexpr char kCubeObj[] =
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+    "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+
+MeshImportOptions Obj(double scale = 0.1) {
+  MeshImportOptions o;
+  o.format = "obj";
+  o.scale_to_m = scale;
+  return o;
+}
+
+TEST(MeshIoTest, ObjQuadsAreTriangulatedAndScaled) {
+  auto mesh = ImportMesh(kCubeObj, Obj());
+  ASSERT_THAT(mesh, IsOk());
+  EXPECT_EQ(mesh->mesh.faces.size(), 12u);
+  EXPECT_EQ(mesh->mesh.vertices.size(), 8u);
+  EXPECT_NEAR(ComputeBoundingBox(mesh->mesh.vertices).Extent().x(), 0.1, 1e-12);
+  const MassProperties mass = ComputeMassProperties(mesh->mesh);
+  EXPECT_TRUE(mass.watertight);
+  EXPECT_NEAR(mass.volume_m3, 1e-3, 1e-12);
+  EXPECT_NEAR((mass.center_of_mass - Eigen::Vector3d(0.05, 0.05, 0.05)).norm(), 0, 1e-12);
+  EXPECT_EQ(mass.center_of_mass_method, "solid");
+}
+
+TEST(MeshIoTest, PlyRoundTrip) {
+  const TriangleMesh cylinder = MakeCylinder(0.05, 0.1, 32);
+  MeshImportOptions o;
+  o.format = "ply";
+  auto mesh = ImportMesh(WritePlyBinary(cylinder), o);
+  ASSERT_THAT(mesh, IsOk());
+  EXPECT_EQ(mesh->mesh.faces.size(), cylinder.faces.size());
+  EXPECT_EQ(mesh->mesh.vertices.size(), cylinder.vertices.size());
+  EXPECT_TRUE(IsWatertight(mesh->mesh));
+}
+
+TEST(MeshIoTest, StlAndOffAreRead) {
+  const std::string stl =
+      "solid t\nfacet normal 0 0 -1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 1 0 0\n"
+      "endloop\nendfacet\nfacet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+      "vertex 0 0 1\nendloop\nendfacet\nfacet normal -1 0 0\nouter loop\nvertex 0 0 0\n"
+      "vertex 0 0 1\nvertex 0 1 0\nendloop\nendfacet\nfacet normal 1 1 1\nouter loop\n"
+      "vertex 1 0 0\nvertex 0 1 0\nvertex 0 0 1\nendloop\nendfacet\nendsolid t\n";
+  MeshImportOptions o;
+  o.format = "stl";
+  auto from_stl = ImportMesh(stl, o);
+  ASSERT_THAT(from_stl, IsOk());
+  EXPECT_EQ(from_stl->mesh.faces.size(), 4u);
+  EXPECT_EQ(from_stl->mesh.vertices.size(), 4u);  // STL repeats corners: welded
+  EXPECT_TRUE(IsWatertight(from_stl->mesh));
+
+  const std::string off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  o.format = "off";
+  auto from_off = ImportMesh(off, o);
+  ASSERT_THAT(from_off, IsOk());
+  EXPECT_EQ(from_off->mesh.faces.size(), 4u);
+}
+
+// A GLB written by assimp's own exporter, read back through ImportMesh.
+TEST(MeshIoTest, GlbIsRead) {
+  const TriangleMesh box = MakeBox({0, 0, 0}, {0.2, 0.1, 0.05});
+  aiScene scene;
+  scene.mRootNode = new aiNode();
+  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mNumMaterials = 1;
+  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mNumMeshes = 1;
+  scene.mRootNode->mMeshes = new unsigned[1]{0};
+  scene.mRootNode->mNumMeshes = 1;
+  aiMesh* mesh = scene.mMeshes[0];
+  mesh->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  mesh->mNumVertices = static_cast<unsigned>(box.vertices.size());
+  mesh->mVertices = new aiVector3D[mesh->mNumVertices];
+  for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+    mesh->mVertices[i] = aiVector3D(box.vertices[i].x(), box.vertices[i].y(), box.vertices[i].z());
+  }
+  mesh->mNumFaces = static_cast<unsigned>(box.faces.size());
+  mesh->mFaces = new aiFace[mesh->mNumFaces];
+  for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+    mesh->mFaces[f].mNumIndices = 3;
+    mesh->mFaces[f].mIndices = new unsigned[3];
+    for (int c = 0; c < 3; ++c) mesh->mFaces[f].mIndices[c] = box.faces[f][c];
+  }
+  Assimp::Exporter exporter;
+  const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, "glb2");
+  ASSERT_NE(blob, nullptr) << exporter.GetErrorString();
+  MeshImportOptions o;
+  o.format = "glb";
+  auto read = ImportMesh(std::string(static_cast<const char*>(blob->data), blob->size), o);
+  ASSERT_THAT(read, IsOk());
+  EXPECT_EQ(read->mesh.faces.size(), 12u);
+  EXPECT_TRUE(IsWatertight(read->mesh));
+  EXPECT_NEAR(ComputeMassProperties(read->mesh).volume_m3, 0.001, 1e-9);
+}
+
+TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
+  EXPECT_THAT(ImportMesh("", Obj()), StatusIs(absl::StatusCode::kInvalidArgument, "empty"));
+  MeshImportOptions xyz = Obj();
+  xyz.format = "xyz";
+  EXPECT_THAT(ImportMesh(kCubeObj, xyz),
+              StatusIs(absl::StatusCode::kInvalidArgument, "accepted: obj, ply, stl, off"));
+  EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nv 0 1 0\n", Obj()),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nl 1 2\n", Obj()),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n", Obj()),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", Obj()),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(ImportMesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+                         MeshImportOptions{"off", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "index 7"));
+  EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", Obj()),
+              StatusIs(absl::StatusCode::kInvalidArgument, "zero area"));
+  EXPECT_THAT(ImportMesh(kCubeObj, Obj(1000.0)),
+              StatusIs(absl::StatusCode::kInvalidArgument, "m across"));
+  EXPECT_THAT(ImportMesh(kCubeObj, Obj(1e-6)),
+              StatusIs(absl::StatusCode::kInvalidArgument, "m across"));
+  EXPECT_THAT(ImportMesh("this is not a mesh\x01\x02", MeshImportOptions{"ply", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "could not parse"));
+}
+
+TEST(MeshIoTest, DegenerateFacesAreDroppedAndReported) {
+  std::string obj = kCubeObj;
+  // A repeated corner, a triangle coincident with one of the cube's, and a line.
+  obj += "f 1 1 2\nf 1 2 3\nl 1 2\n";
+  auto mesh = ImportMesh(obj, Obj());
+  ASSERT_THAT(mesh, IsOk());
+  EXPECT_EQ(mesh->mesh.faces.size(), 12u);
+  EXPECT_EQ(mesh->cleanup.dropped_degenerate_faces, 1);
+  EXPECT_EQ(mesh->cleanup.dropped_duplicate_faces, 1);
+  EXPECT_EQ(mesh->skipped_primitives, 1);
+  EXPECT_THAT(mesh->warnings, ::testing::Contains(HasSubstr("degenerate")));
+}
+
+TEST(ModelAnalysisTest, FlatMeshHasZeroVolume) {
+  const std::string flat = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+  ModelAnalysisOptions o;
+  o.import = Obj();
+  EXPECT_THAT(AnalyzeModel(flat, o), StatusIs(absl::StatusCode::kInvalidArgument, "zero volume"));
+}
+
+TEST(ModelAnalysisTest, OpenCupFallsBackToTheSurfaceCentroid) {
+  // A box without its top face: open, so the centroid of the surface is used.
+  std::string obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+                    "f 1 4 3 2\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+  ModelAnalysisOptions o;
+  o.import = Obj();
+  auto analysis = AnalyzeModel(obj, o);
+  ASSERT_THAT(analysis, IsOk());
+  EXPECT_FALSE(analysis->mass.watertight);
+  EXPECT_EQ(analysis->mass.center_of_mass_method, "surface");
+  // Five unit squares: the bottom at z=0, four walls with centroid z=0.5 -> 0.4 (scaled 0.04).
+  EXPECT_NEAR(analysis->mass.center_of_mass.z(), 0.04, 1e-12);
+  EXPECT_THAT(analysis->warnings, ::testing::Contains(HasSubstr("open")));
+  EXPECT_EQ(analysis->stable.poses.size(), 6u);
+}
+
+TEST(ModelAnalysisTest, ParsesAxesUnitsAndHashes) {
+  EXPECT_EQ(*ParseUpAxis("+Y"), Eigen::Vector3d(0, 1, 0));
+  EXPECT_EQ(*ParseUpAxis("-z"), Eigen::Vector3d(0, 0, -1));
+  EXPECT_THAT(ParseUpAxis("up"), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_DOUBLE_EQ(*ParseUnits("mm"), 0.001);
+  EXPECT_THAT(ParseUnits("furlong"), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST(ModelAnalysisTest, EveryDemoModelIsWatertightAndStandsUpright) {
+  for (const DemoModel& demo : MakeDemoModels()) {
+    ModelAnalysisOptions o;
+    o.import.format = "ply";
+    auto analysis = AnalyzeModel(WritePlyBinary(demo.mesh), o);
+    ASSERT_THAT(analysis, IsOk()) << demo.name;
+    EXPECT_TRUE(analysis->mass.watertight) << demo.name;
+    if (demo.name == "ball") {
+      EXPECT_GT(analysis->stable.poses.size(), 100u);  // a ball rests anywhere
+      continue;
+    }
+    bool upright = false;
+    for (const StablePose& pose : analysis->stable.poses) {
+      upright |= pose.up.dot(Eigen::Vector3d::UnitZ()) > std::cos(2 * M_PI / 180);
+    }
+    EXPECT_TRUE(upright) << demo.name << " has no upright stable pose";
+  }
+}
+
+}  // namespace
+}  // namespace afford
