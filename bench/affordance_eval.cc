@@ -21,18 +21,17 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <sstream>
-#include <thread>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <thread>
 
 #include "client/mesh_manifest.h"
 #include "core/affordance/affordance_learning.h"
 #include "core/affordance/affordances.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/affordance/pose_descriptors.h"
+#include "core/stable_poses/model_analysis.h"
 
 namespace fs = std::filesystem;
 using afford::Affordance;
@@ -67,9 +66,8 @@ std::vector<afford::LabelRule> RulesOf(const nlohmann::json& value, Affordance a
   return rules;
 }
 
-LoadedModel Load(const std::string& key, const nlohmann::json& entry,
-                 double tolerance_deg, const afford::client::ManifestEntry& manifest,
-                 int64_t group) {
+LoadedModel Load(const std::string& key, const nlohmann::json& entry, double tolerance_deg,
+                 const afford::client::ManifestEntry& manifest, int64_t group) {
   LoadedModel out;
   out.key = key;
   out.category = entry.value("category", "");
@@ -100,9 +98,9 @@ LoadedModel Load(const std::string& key, const nlohmann::json& entry,
   out.pose_count = static_cast<int>(probabilities.size());
   for (int i : afford::SelectTrainingPoses(probabilities)) {
     const afford::StablePose& pose = analysis->stable.poses[i];
-    auto descriptors = afford::ComputePoseDescriptors(
-        analysis->imported.mesh, analysis->mass.center_of_mass, pose.table_from_model.matrix(),
-        all, {});
+    auto descriptors =
+        afford::ComputePoseDescriptors(analysis->imported.mesh, analysis->mass.center_of_mass,
+                                       pose.table_from_model.matrix(), all, {});
     if (!descriptors.ok()) {
       out.error = std::string(descriptors.status().message());
       return out;
@@ -111,8 +109,8 @@ LoadedModel Load(const std::string& key, const nlohmann::json& entry,
     example.group = group;
     for (size_t d = 0; d < all.size(); ++d) example.features[d] = (*descriptors)[d];
     for (Affordance a : afford::kAllAffordances) {
-      example.target[static_cast<int>(a)] = afford::TrainingTarget(
-          a, labels[static_cast<int>(a)][i], pose.tipping_angle_rad);
+      example.target[static_cast<int>(a)] =
+          afford::TrainingTarget(a, labels[static_cast<int>(a)][i], pose.tipping_angle_rad);
     }
     out.poses.push_back(std::move(example));
   }
@@ -126,11 +124,11 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
   const int panel_h = 260, width = 1100, left = 60, top = 40;
   cv::Mat img(top + panel_h * static_cast<int>(classifiers.size()) + 40, width, CV_8UC3,
               cv::Scalar(255, 255, 255));
-  const std::vector<cv::Scalar> colours = {
-      {180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214},
-      {189, 103, 148}, {75, 86, 140}, {127, 127, 127}, {34, 189, 188}};
-  cv::putText(img, "Test accuracy per affordance x descriptor (models not trained on)",
-              {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
+  const std::vector<cv::Scalar> colours = {{180, 119, 31},  {14, 127, 255},  {44, 160, 44},
+                                           {40, 39, 214},   {189, 103, 148}, {75, 86, 140},
+                                           {127, 127, 127}, {34, 189, 188}};
+  cv::putText(img, "Test accuracy per affordance x descriptor (models not trained on)", {left, 25},
+              cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
   const int group_w = (width - left - 20) / afford::kAffordanceCount;
   const int bar_w = (group_w - 20) / static_cast<int>(descriptors.size());
   for (size_t c = 0; c < classifiers.size(); ++c) {
@@ -139,8 +137,8 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
     // Accuracy axis from 0.5 to 1.
     for (double t : {0.5, 0.6, 0.7, 0.8, 0.9, 1.0}) {
       const int y = base - static_cast<int>((t - 0.5) / 0.5 * plot_h);
-      cv::line(img, {left, y}, {width - 20, y}, t == 0.9 ? cv::Scalar(0, 0, 200)
-                                                         : cv::Scalar(220, 220, 220), 1);
+      cv::line(img, {left, y}, {width - 20, y},
+               t == 0.9 ? cv::Scalar(0, 0, 200) : cv::Scalar(220, 220, 220), 1);
       char label[16];
       std::snprintf(label, sizeof(label), "%.1f", t);
       cv::putText(img, label, {left - 35, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1,
@@ -152,8 +150,7 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
       const int gx = left + a * group_w + 10;
       for (size_t d = 0; d < descriptors.size(); ++d) {
         const std::string key = afford::AffordanceName(static_cast<Affordance>(a)) + "|" +
-                                descriptors[d] + "|" +
-                                afford::ClassifierKindName(classifiers[c]);
+                                descriptors[d] + "|" + afford::ClassifierKindName(classifiers[c]);
         auto it = accuracy.find(key);
         if (it == accuracy.end()) continue;
         const double v = std::max(0.5, it->second);
@@ -197,11 +194,15 @@ int main(int argc, char** argv) {
       std::vector<ClassifierKind> kinds;
       std::vector<PoseDescriptor> descriptors;
       for (std::string item; std::getline(list, item, ',');) {
-        if (flag == "--classifiers") kinds.push_back(*afford::ParseClassifierKind(item));
-        else descriptors.push_back(*afford::ParsePoseDescriptor(item));
+        if (flag == "--classifiers")
+          kinds.push_back(*afford::ParseClassifierKind(item));
+        else
+          descriptors.push_back(*afford::ParsePoseDescriptor(item));
       }
-      if (flag == "--classifiers") options.classifiers = kinds;
-      else options.descriptors = descriptors;
+      if (flag == "--classifiers")
+        options.classifiers = kinds;
+      else
+        options.descriptors = descriptors;
     }
   }
   std::ifstream label_file(data / "labels" / "affordances.json");
@@ -222,13 +223,16 @@ int main(int argc, char** argv) {
       return 2;
     }
     for (const auto& e : entries) {
-      manifest[std::string(folder) + "/" + fs::relative(e.file, data / "meshes" / folder).string()] = e;
+      manifest[std::string(folder) + "/" +
+               fs::relative(e.file, data / "meshes" / folder).string()] = e;
     }
   }
   std::vector<std::string> keys;
   for (const auto& [key, entry] : labels["models"].items()) {
-    if (manifest.count(key)) keys.push_back(key);
-    else std::fprintf(stderr, "label entry %s has no mesh in the manifests; skipped\n", key.c_str());
+    if (manifest.count(key))
+      keys.push_back(key);
+    else
+      std::fprintf(stderr, "label entry %s has no mesh in the manifests; skipped\n", key.c_str());
   }
   std::sort(keys.begin(), keys.end());
 
@@ -267,10 +271,10 @@ int main(int argc, char** argv) {
     (to_train ? train_models : test_models) += 1;
     for (const auto& p : m.poses) (to_train ? train : test).push_back(p);
   }
-  std::printf("models: %d train (%zu poses), %d test (%zu poses), selected from %d stable "
-              "poses; descriptors %.1f s on %d threads\n\n",
-              train_models, train.size(), test_models, test.size(), poses, Seconds(t0, t1),
-              threads);
+  std::printf(
+      "models: %d train (%zu poses), %d test (%zu poses), selected from %d stable "
+      "poses; descriptors %.1f s on %d threads\n\n",
+      train_models, train.size(), test_models, test.size(), poses, Seconds(t0, t1), threads);
 
   if (timing_models > 0) {
     std::vector<const LoadedModel*> usable;
@@ -288,8 +292,8 @@ int main(int argc, char** argv) {
     const auto start = Clock::now();
     auto trained = afford::TrainClassifiers(set, options);
     if (!trained.ok()) return 1;
-    std::printf("| %d | %zu | %zu | %.1f |\n", timing_models, set.size(), trained->candidates.size(),
-                Seconds(start, Clock::now()));
+    std::printf("| %d | %zu | %zu | %.1f |\n", timing_models, set.size(),
+                trained->candidates.size(), Seconds(start, Clock::now()));
     return 0;
   }
   int non_finite = 0;
@@ -302,10 +306,9 @@ int main(int argc, char** argv) {
   }
   if (non_finite > 0) std::printf("warning: %d non-finite descriptor values\n", non_finite);
   const auto t2 = Clock::now();
-  auto result = afford::TrainClassifiers(
-      train, options, [](double f, const std::string& stage) {
-        std::fprintf(stderr, "\rtraining %3d%% %-50.50s", static_cast<int>(100 * f), stage.c_str());
-      });
+  auto result = afford::TrainClassifiers(train, options, [](double f, const std::string& stage) {
+    std::fprintf(stderr, "\rtraining %3d%% %-50.50s", static_cast<int>(100 * f), stage.c_str());
+  });
   const auto t3 = Clock::now();
   std::fprintf(stderr, "\n");
   if (!result.ok()) {
@@ -354,8 +357,10 @@ int main(int argc, char** argv) {
     }
   }
   for (ClassifierKind kind : options.classifiers) {
-    std::printf("**%s** (test accuracy)\n\n| descriptor |", afford::ClassifierKindName(kind).c_str());
-    for (Affordance a : afford::kAllAffordances) std::printf(" %s |", afford::AffordanceName(a).c_str());
+    std::printf("**%s** (test accuracy)\n\n| descriptor |",
+                afford::ClassifierKindName(kind).c_str());
+    for (Affordance a : afford::kAllAffordances)
+      std::printf(" %s |", afford::AffordanceName(a).c_str());
     std::printf("\n|---|");
     for (int a = 0; a < afford::kAffordanceCount; ++a) std::printf("---|");
     std::printf("\n");
@@ -364,15 +369,20 @@ int main(int argc, char** argv) {
       for (Affordance a : afford::kAllAffordances) {
         auto it = accuracy.find(afford::AffordanceName(a) + "|" + d + "|" +
                                 afford::ClassifierKindName(kind));
-        if (it == accuracy.end()) std::printf(" - |");
-        else std::printf(" %.3f |", it->second);
+        if (it == accuracy.end())
+          std::printf(" - |");
+        else
+          std::printf(" %.3f |", it->second);
       }
       std::printf("\n");
     }
     std::printf("\n");
   }
-  std::printf("**Selected by cross-validation on the training models** (what the service serves)\n\n");
-  std::printf("| affordance | descriptor + classifier | CV accuracy | test accuracy | test balanced accuracy | test positives / poses |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "**Selected by cross-validation on the training models** (what the service serves)\n\n");
+  std::printf(
+      "| affordance | descriptor + classifier | CV accuracy | test accuracy | test balanced "
+      "accuracy | test positives / poses |\n|---|---|---|---|---|---|\n");
   for (const auto& [a, line] : selected_line) std::printf("%s\n", line.c_str());
   if (!png.empty()) {
     WriteChart(png, descriptor_names, accuracy, options.classifiers);

@@ -13,16 +13,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
-#include <string>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
+#include "core/geometry/primitives.h"
 #include "core/parts/aruco_motion.h"
 #include "core/render/label_render.h"
-#include "core/geometry/primitives.h"
 #include "sim/demo_models.h"
 #include "sim/synthetic_sequence.h"
 
@@ -30,14 +29,14 @@ namespace afford {
 namespace {
 
 double Ms(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
 }
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
 }
-
 
 // Midpoint subdivision: every triangle into four; a new vertex takes its edge's first label.
 void Subdivide(TriangleMesh& mesh, std::vector<PartLabel>& labels) {
@@ -76,7 +75,9 @@ int Render(int frames) {
     meshes.push_back(*o.mesh);
     labels.push_back(*o.labels);
   }
-  std::printf("| subdivisions | vertices (6 objects) | rasterise ms/frame | points ms/frame | object pixels left empty by points | mean IoU points vs rasterised |\n");
+  std::printf(
+      "| subdivisions | vertices (6 objects) | rasterise ms/frame | points ms/frame | object "
+      "pixels left empty by points | mean IoU points vs rasterised |\n");
   std::printf("|---|---|---|---|---|---|\n");
   for (int level = 0; level <= 4; ++level) {
     if (level > 0) {
@@ -156,10 +157,11 @@ int Motion(int frames) {
     for (const SequenceObject& o : setup.objects) {
       true_models.push_back({o.mesh, o.labels, cameras[i] * o.world_from_object});
     }
-    const LabelImage true_labels = RenderLabelImage(true_models, camera, LabelRenderMode::kRasterize);
+    const LabelImage true_labels =
+        RenderLabelImage(true_models, camera, LabelRenderMode::kRasterize);
     for (bool only_image : {false, true}) {
-      for (MotionAverage method : {MotionAverage::kPaperEuler, MotionAverage::kRotationMean,
-                                   MotionAverage::kJointPnp}) {
+      for (MotionAverage method :
+           {MotionAverage::kPaperEuler, MotionAverage::kRotationMean, MotionAverage::kJointPnp}) {
         Run& run = runs[{static_cast<int>(method), only_image}];
         absl::StatusOr<CameraMotion> motion =
             EstimateCameraMotion(first[only_image], only_image ? *image_only : with_depth,
@@ -169,11 +171,13 @@ int Motion(int frames) {
           continue;
         }
         run.deg.push_back(RotationAngleDeg(motion->first_from_current.linear(), truth.linear()));
-        run.mm.push_back(1000 * (motion->first_from_current.translation() - truth.translation()).norm());
+        run.mm.push_back(1000 *
+                         (motion->first_from_current.translation() - truth.translation()).norm());
         std::vector<LabelledModel> models;
         const Eigen::Isometry3d current_from_first = motion->first_from_current.inverse();
         for (const SequenceObject& o : setup.objects) {
-          models.push_back({o.mesh, o.labels, current_from_first * cameras[0] * o.world_from_object});
+          models.push_back(
+              {o.mesh, o.labels, current_from_first * cameras[0] * o.world_from_object});
         }
         run.iou.Add(RenderLabelImage(models, camera, LabelRenderMode::kRasterize), true_labels);
       }
@@ -181,9 +185,12 @@ int Motion(int frames) {
   }
   const char* names[] = {"paper: per-component average", "rotation mean, outliers rejected",
                          "joint PnP over all corners"};
-  std::printf("%d frames; marker detection %.1f ms/frame, depth refinement %.2f ms/frame (medians)\n\n",
-              frames, Median(detect_ms), Median(depth_ms));
-  std::printf("| marker poses | camera motion | rotation err deg (median / max) | translation err mm (median / max) | mean IoU of label images | frames lost |\n");
+  std::printf(
+      "%d frames; marker detection %.1f ms/frame, depth refinement %.2f ms/frame (medians)\n\n",
+      frames, Median(detect_ms), Median(depth_ms));
+  std::printf(
+      "| marker poses | camera motion | rotation err deg (median / max) | translation err mm "
+      "(median / max) | mean IoU of label images | frames lost |\n");
   std::printf("|---|---|---|---|---|---|\n");
   for (bool only_image : {true, false}) {
     for (int method = 0; method < 3; ++method) {
@@ -230,10 +237,11 @@ int Picture(const std::string& path) {
     return out;
   };
   cv::Mat row;
-  cv::hconcat(std::vector<cv::Mat>{
-                  rgb, palette(RenderLabelImage(models, camera, LabelRenderMode::kRasterize), true),
-                  palette(RenderLabelImage(models, camera, LabelRenderMode::kPointProjection), false)},
-              row);
+  cv::hconcat(
+      std::vector<cv::Mat>{
+          rgb, palette(RenderLabelImage(models, camera, LabelRenderMode::kRasterize), true),
+          palette(RenderLabelImage(models, camera, LabelRenderMode::kPointProjection), false)},
+      row);
   cv::Mat small;
   cv::resize(row, small, cv::Size(), 0.6, 0.6, cv::INTER_AREA);
   return cv::imwrite(path, small) ? 0 : 1;
@@ -246,7 +254,8 @@ int Write(const std::string& dir, int frames) {
   const std::vector<Eigen::Isometry3d> cameras =
       OrbitCameras(frames, 0.75, 45 * M_PI / 180, 70 * M_PI / 180, -M_PI / 2, 2 * M_PI * 0.9);
   const absl::Status written = WriteSequenceFiles(*sequence, cameras, dir, 5, [&](int done) {
-    if (done % 25 == 0 || done == frames) std::fprintf(stderr, "\rwrote %d/%d frames", done, frames);
+    if (done % 25 == 0 || done == frames)
+      std::fprintf(stderr, "\rwrote %d/%d frames", done, frames);
   });
   std::fprintf(stderr, "\n");
   if (!written.ok()) {
@@ -261,7 +270,8 @@ int Write(const std::string& dir, int frames) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: annotation_bench render|motion [--frames N] | write DIR [--frames N]\n");
+    std::fprintf(stderr,
+                 "usage: annotation_bench render|motion [--frames N] | write DIR [--frames N]\n");
     return 2;
   }
   const std::string mode = argv[1];

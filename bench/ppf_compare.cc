@@ -21,25 +21,24 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/surface_matching.hpp>
+#include <opencv2/surface_matching/ppf_helpers.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-#include <opencv2/surface_matching.hpp>
-#include <opencv2/surface_matching/ppf_helpers.hpp>
-
 #include "core/frames/depth_frame.h"
 #include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/geometry/nearest_points.h"
-#include "core/recognition/icp.h"
 #include "core/geometry/primitives.h"
-#include "sim/demo_models.h"
-#include "core/recognition/segmentation.h"
 #include "core/geometry/surface_sampling.h"
-#include "sim/synthetic_scene.h"
 #include "core/recognition/frame_recognition.h"
+#include "core/recognition/icp.h"
+#include "core/recognition/segmentation.h"
+#include "core/stable_poses/model_analysis.h"
+#include "sim/demo_models.h"
+#include "sim/synthetic_scene.h"
 
 namespace {
 
@@ -79,7 +78,8 @@ double AddS(const Model& m, const Eigen::Isometry3d& a, const Eigen::Isometry3d&
 
 // How many of the visible true objects a set of detections finds.
 int Found(const std::vector<Model>& models, const std::vector<afford::PlacedObject>& placed,
-          const afford::SyntheticScene& scene, const std::vector<Detection>& detections, int* visible) {
+          const afford::SyntheticScene& scene, const std::vector<Detection>& detections,
+          int* visible) {
   int found = 0;
   for (size_t i = 0; i < placed.size(); ++i) {
     if (scene.visible_pixels[i] < 800) continue;
@@ -108,20 +108,22 @@ struct PpfSettings {
   int normal_neighbours = 12;
   bool flip_normals = true;
   double scene_distance_of_model = 0.05;  // the scene's sampling step, in model diameters
-  int icp_levels = 3;                     // OpenCV's ICP (its sample: 8, slower, no better); 0: none
+  int icp_levels = 3;  // OpenCV's ICP (its sample: 8, slower, no better); 0: none
   // Refine PPF's poses with this service's ICP instead of OpenCV's: the scene's points near the
   // pose aligned onto the model's sample (tells whether PPF's poses or the ICP limit it).
   bool our_icp = false;
-  bool per_cluster = true;                // PPF on each cluster rather than on all points off the table
+  bool per_cluster = true;  // PPF on each cluster rather than on all points off the table
   // Per cluster, only the pose with the most votes over all models: one answer per cluster, as
   // this service gives at most (PPF has no rejection of its own).
   bool best_per_cluster = true;
   int poses_per_model = 3;
 };
 
-std::vector<cv::Point3f> PointsAt(const afford::OrganizedCloud& cloud, const std::vector<int>& pixels) {
+std::vector<cv::Point3f> PointsAt(const afford::OrganizedCloud& cloud,
+                                  const std::vector<int>& pixels) {
   std::vector<cv::Point3f> out;
-  for (const int p : pixels) out.emplace_back(cloud.points[p].x(), cloud.points[p].y(), cloud.points[p].z());
+  for (const int p : pixels)
+    out.emplace_back(cloud.points[p].x(), cloud.points[p].y(), cloud.points[p].z());
   return out;
 }
 
@@ -173,7 +175,8 @@ std::vector<Detection> PpfDetect(const std::vector<Model>& models, std::vector<c
     const double scene_distance =
         std::min(1.0, settings.scene_distance_of_model * models[m].diameter_m / scene_extent_m);
     models[m].ppf->match(scene_with_normals, results, settings.scene_step, scene_distance);
-    if (results.size() > static_cast<size_t>(settings.poses_per_model)) results.resize(settings.poses_per_model);
+    if (results.size() > static_cast<size_t>(settings.poses_per_model))
+      results.resize(settings.poses_per_model);
     // OpenCV 4.6 averages the quaternions of a pose cluster without normalising the mean
     // (opencv_contrib#3223, #2553): the rotation it returns is scaled, here by 0.25-0.65, and
     // every pose is off by centimetres, its ICP then diverges. Each pose's rotation is replaced by
@@ -183,7 +186,8 @@ std::vector<Detection> PpfDetect(const std::vector<Model>& models, std::vector<c
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) rotation(i, j) = r->pose(i, j);
       }
-      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(rotation,
+                                                  Eigen::ComputeFullU | Eigen::ComputeFullV);
       rotation = svd.matrixU() * svd.matrixV().transpose();
       cv::Matx44d fixed = r->pose;
       for (int i = 0; i < 3; ++i) {
@@ -200,7 +204,8 @@ std::vector<Detection> PpfDetect(const std::vector<Model>& models, std::vector<c
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 4; ++j) camera_from_object.matrix()(i, j) = r->pose(i, j);
       }
-      if (settings.our_icp) camera_from_object = RefineWithOurIcp(models[m], points, camera_from_object);
+      if (settings.our_icp)
+        camera_from_object = RefineWithOurIcp(models[m], points, camera_from_object);
       out.push_back({static_cast<int>(m), camera_from_object, static_cast<double>(r->numVotes)});
     }
   }
@@ -208,8 +213,10 @@ std::vector<Detection> PpfDetect(const std::vector<Model>& models, std::vector<c
 }
 
 // PPF on the points off the table, or on each cluster.
-std::vector<Detection> PpfOnFrame(const std::vector<Model>& models, const afford::OrganizedCloud& cloud,
-                                  const afford::SceneSegmentation& segmentation, const PpfSettings& settings) {
+std::vector<Detection> PpfOnFrame(const std::vector<Model>& models,
+                                  const afford::OrganizedCloud& cloud,
+                                  const afford::SceneSegmentation& segmentation,
+                                  const PpfSettings& settings) {
   std::vector<Detection> ppf;
   if (settings.per_cluster) {
     for (const std::vector<int>& cluster : segmentation.clusters) {
@@ -218,9 +225,9 @@ std::vector<Detection> PpfOnFrame(const std::vector<Model>& models, const afford
         ppf.insert(ppf.end(), found.begin(), found.end());
         continue;
       }
-      const auto best = std::max_element(found.begin(), found.end(), [](const Detection& a, const Detection& b) {
-        return a.votes < b.votes;
-      });
+      const auto best = std::max_element(
+          found.begin(), found.end(),
+          [](const Detection& a, const Detection& b) { return a.votes < b.votes; });
       if (best != found.end()) ppf.push_back(*best);
     }
     return ppf;
@@ -234,8 +241,9 @@ std::vector<Detection> PpfOnFrame(const std::vector<Model>& models, const afford
 
 // A model's mesh analysed as the service does it, its recognition views rendered and, with
 // `with_ppf`, OpenCV's PPF model trained on a surface sample.
-absl::StatusOr<Model> PrepareModel(const std::string& name, const std::string& bytes, const std::string& format,
-                                   bool with_ppf, double* views_s, double* ppf_train_s) {
+absl::StatusOr<Model> PrepareModel(const std::string& name, const std::string& bytes,
+                                   const std::string& format, bool with_ppf, double* views_s,
+                                   double* ppf_train_s) {
   Model m;
   m.name = name;
   afford::ModelAnalysisOptions options;
@@ -288,11 +296,11 @@ struct SeenObject {
   int min_x, max_x, min_y, max_y;
 };
 const std::vector<SeenObject> kPoseCnnObjects = {
-    {1, "YcbMustardBottle", 320, 410, 200, 450},    {1, "YcbTomatoSoupCan", 396, 465, 235, 380},
-    {2, "ycb_bleach_cleanser", 212, 305, 30, 290},  {2, "YcbMasterChefCan", 300, 412, 150, 335},
-    {2, "YcbTomatoSoupCan", 368, 508, 250, 372},    {3, "ycb_bowl", 335, 535, 260, 410},
-    {3, "YcbTomatoSoupCan", 180, 278, 298, 452},    {4, "ycb_pitcher", 240, 450, 75, 345},
-    {4, "YcbMustardBottle", 338, 441, 243, 445},    {5, "ycb_bleach_cleanser", 115, 240, 50, 325}};
+    {1, "YcbMustardBottle", 320, 410, 200, 450},   {1, "YcbTomatoSoupCan", 396, 465, 235, 380},
+    {2, "ycb_bleach_cleanser", 212, 305, 30, 290}, {2, "YcbMasterChefCan", 300, 412, 150, 335},
+    {2, "YcbTomatoSoupCan", 368, 508, 250, 372},   {3, "ycb_bowl", 335, 535, 260, 410},
+    {3, "YcbTomatoSoupCan", 180, 278, 298, 452},   {4, "ycb_pitcher", 240, 450, 75, 345},
+    {4, "YcbMustardBottle", 338, 441, 243, 445},   {5, "ycb_bleach_cleanser", 115, 240, 50, 325}};
 
 // The median depth over the middle third of an object's box: the object's near surface.
 double DepthInBox(const afford::OrganizedCloud& cloud, const SeenObject& o) {
@@ -310,8 +318,9 @@ double DepthInBox(const afford::OrganizedCloud& cloud, const SeenObject& o) {
 }
 
 // Which of a frame's seen objects a set of detections finds, and how many detections match none.
-int FoundInRealFrame(const std::vector<Model>& models, const afford::OrganizedCloud& cloud, int frame,
-                     const std::vector<Detection>& detections, int* seen, int* unmatched) {
+int FoundInRealFrame(const std::vector<Model>& models, const afford::OrganizedCloud& cloud,
+                     int frame, const std::vector<Detection>& detections, int* seen,
+                     int* unmatched) {
   int found = 0;
   std::vector<bool> matched(detections.size(), false);
   for (const SeenObject& o : kPoseCnnObjects) {
@@ -326,7 +335,9 @@ int FoundInRealFrame(const std::vector<Model>& models, const afford::OrganizedCl
       if (c.z() <= 0) continue;
       const double u = cloud.camera.fx_px * c.x() / c.z() + cloud.camera.cx_px;
       const double v = cloud.camera.fy_px * c.y() / c.z() + cloud.camera.cy_px;
-      if (u < o.min_x || u > o.max_x || v < o.min_y || v > o.max_y || std::abs(c.z() - surface_z) > 0.1) continue;
+      if (u < o.min_x || u > o.max_x || v < o.min_y || v > o.max_y ||
+          std::abs(c.z() - surface_z) > 0.1)
+        continue;
       matched[d] = true;
       hit = true;
     }
@@ -359,11 +370,12 @@ std::vector<afford::RecognitionModel> RecognitionModelsOf(const std::vector<Mode
   return out;
 }
 
-int RunRealFrames(const std::vector<Model>& models, const fs::path& dir, const PpfSettings& ppf_settings,
-                  double views_s, double ppf_train_s) {
+int RunRealFrames(const std::vector<Model>& models, const fs::path& dir,
+                  const PpfSettings& ppf_settings, double views_s, double ppf_train_s) {
   const std::vector<afford::RecognitionModel> recognition_models = RecognitionModelsOf(models);
   double ours_ms = 0, ppf_ms = 0;
-  int ours_found = 0, ppf_found = 0, seen = 0, ours_unmatched = 0, ppf_unmatched = 0, ppf_answers = 0;
+  int ours_found = 0, ppf_found = 0, seen = 0, ours_unmatched = 0, ppf_unmatched = 0,
+      ppf_answers = 0;
   const int frames = 5;
   for (int f = 1; f <= frames; ++f) {
     char stem[16];
@@ -401,15 +413,18 @@ int RunRealFrames(const std::vector<Model>& models, const fs::path& dir, const P
       ppf_found += FoundInRealFrame(models, cloud, f, ppf, &s, &ppf_unmatched);
       ppf_answers += static_cast<int>(ppf.size());
     }
-    std::fprintf(stderr, "frame %d/%d: ours %d found, %.0f ms so far; PPF %d found, %.0f ms so far\n", f, frames,
-                 ours_found, ours_ms, ppf_found, ppf_ms);
+    std::fprintf(stderr,
+                 "frame %d/%d: ours %d found, %.0f ms so far; PPF %d found, %.0f ms so far\n", f,
+                 frames, ours_found, ours_ms, ppf_found, ppf_ms);
   }
-  std::printf("| method | objects found | answers matching no object | ms per frame | model preparation s (7 models) |\n");
+  std::printf(
+      "| method | objects found | answers matching no object | ms per frame | model preparation s "
+      "(7 models) |\n");
   std::printf("|---|---|---|---|---|\n");
-  std::printf("| views + CVFH (this service) | %d / %d | %d of %d | %.0f | %.1f |\n", ours_found, seen,
-              ours_unmatched, ours_unmatched + ours_found, ours_ms / frames, views_s);
-  std::printf("| OpenCV PPF + ICP | %d / %d | %d of %d | %.0f | %.1f |\n", ppf_found, seen, ppf_unmatched,
-              ppf_answers, ppf_ms / frames, ppf_train_s);
+  std::printf("| views + CVFH (this service) | %d / %d | %d of %d | %.0f | %.1f |\n", ours_found,
+              seen, ours_unmatched, ours_unmatched + ours_found, ours_ms / frames, views_s);
+  std::printf("| OpenCV PPF + ICP | %d / %d | %d of %d | %.0f | %.1f |\n", ppf_found, seen,
+              ppf_unmatched, ppf_answers, ppf_ms / frames, ppf_train_s);
   std::printf("| ratio (PPF / ours) | %.2f | | %.1f | |\n",
               ours_found > 0 ? static_cast<double>(ppf_found) / ours_found : 0, ppf_ms / ours_ms);
   return 0;
@@ -442,11 +457,12 @@ int main(int argc, char** argv) {
   double views_s = 0, ppf_train_s = 0;
   if (!real_dir.empty()) {
     const fs::path dir = fs::path(real_dir) / "meshes" / "ycb";
-    for (const char* file : {"ycb_mug.ply", "ycb_bowl.ply", "ycb_pitcher.ply", "ycb_bleach_cleanser.ply",
-                             "YcbMasterChefCan.obj", "YcbTomatoSoupCan.obj", "YcbMustardBottle.obj"}) {
+    for (const char* file :
+         {"ycb_mug.ply", "ycb_bowl.ply", "ycb_pitcher.ply", "ycb_bleach_cleanser.ply",
+          "YcbMasterChefCan.obj", "YcbTomatoSoupCan.obj", "YcbMustardBottle.obj"}) {
       const fs::path path = dir / file;
-      auto model = PrepareModel(path.stem().string(), ReadFile(path), path.extension().string().substr(1), true,
-                                &views_s, &ppf_train_s);
+      auto model = PrepareModel(path.stem().string(), ReadFile(path),
+                                path.extension().string().substr(1), true, &views_s, &ppf_train_s);
       if (!model.ok()) {
         std::fprintf(stderr, "%s: %s\n", path.c_str(), model.status().ToString().c_str());
         return 1;
@@ -454,12 +470,13 @@ int main(int argc, char** argv) {
       models.push_back(std::move(*model));
       std::fprintf(stderr, "prepared %s\n", file);
     }
-    return RunRealFrames(models, fs::path(real_dir) / "scenes" / "posecnn", ppf_settings, views_s, ppf_train_s);
+    return RunRealFrames(models, fs::path(real_dir) / "scenes" / "posecnn", ppf_settings, views_s,
+                         ppf_train_s);
   }
   for (const afford::DemoModel& demo : afford::MakeDemoModels()) {
     if (demo.name == "chair" || demo.name == "stool" || demo.name == "table") continue;
-    auto model = PrepareModel(demo.name, afford::WritePlyBinary(demo.mesh), "ply", catalogue == 0, &views_s,
-                              &ppf_train_s);
+    auto model = PrepareModel(demo.name, afford::WritePlyBinary(demo.mesh), "ply", catalogue == 0,
+                              &views_s, &ppf_train_s);
     if (!model.ok()) return 1;
     models.push_back(std::move(*model));
   }
@@ -471,13 +488,14 @@ int main(int argc, char** argv) {
     // there are `catalogue` models (matching scans every view; ICP runs stay bounded).
     for (int size : {static_cast<int>(recognition_models.size()), 20, catalogue}) {
       std::vector<afford::RecognitionModel> many;
-      for (int i = 0; i < size; ++i) many.push_back(recognition_models[i % recognition_models.size()]);
+      for (int i = 0; i < size; ++i)
+        many.push_back(recognition_models[i % recognition_models.size()]);
       double ms = 0;
       for (int f = 0; f < frames; ++f) {
         afford::SceneOptions options;
         options.seed = 900 + f;
-        auto scene = afford::RenderScene(scene_models, afford::RandomLayout(scene_models, objects, 0, 900 + f),
-                                         options);
+        auto scene = afford::RenderScene(
+            scene_models, afford::RandomLayout(scene_models, objects, 0, 900 + f), options);
         const afford::OrganizedCloud cloud = afford::BackProject(scene->depth, options.camera);
         auto segmentation = afford::SegmentScene(cloud);
         const auto start = Clock::now();
@@ -516,13 +534,14 @@ int main(int argc, char** argv) {
     ppf_ms += Ms(start) + segment_ms;
     v = 0;
     ppf_found += Found(models, placed, *scene, ppf, &v);
-    std::fprintf(stderr, "frame %d/%d: ours %d found, %.0f ms so far; PPF %d found, %.0f ms so far\n",
+    std::fprintf(stderr,
+                 "frame %d/%d: ours %d found, %.0f ms so far; PPF %d found, %.0f ms so far\n",
                  f + 1, frames, ours_found, ours_ms, ppf_found, ppf_ms);
   }
   std::printf("| method | objects found | ms per frame | model preparation s (6 models) |\n");
   std::printf("|---|---|---|---|\n");
-  std::printf("| views + CVFH (this service) | %d / %d (%.2f) | %.0f | %.1f |\n", ours_found, visible,
-              static_cast<double>(ours_found) / visible, ours_ms / frames, views_s);
+  std::printf("| views + CVFH (this service) | %d / %d (%.2f) | %.0f | %.1f |\n", ours_found,
+              visible, static_cast<double>(ours_found) / visible, ours_ms / frames, views_s);
   std::printf("| OpenCV PPF + ICP | %d / %d (%.2f) | %.0f | %.1f |\n", ppf_found, visible,
               static_cast<double>(ppf_found) / visible, ppf_ms / frames, ppf_train_s);
   std::printf("| ratio (PPF / ours) | %.2f | %.1f | |\n",

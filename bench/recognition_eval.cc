@@ -18,25 +18,24 @@
 // models ("learned"); bench/recognition_eval.sh does both.
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <random>
-#include <atomic>
 #include <mutex>
-#include <thread>
-
 #include <nlohmann/json.hpp>
+#include <random>
+#include <thread>
 
 #include "client/affordance_client.h"
 #include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/geometry/primitives.h"
-#include "sim/demo_models.h"
 #include "core/geometry/surface_sampling.h"
+#include "core/stable_poses/model_analysis.h"
+#include "sim/demo_models.h"
 #include "sim/synthetic_scene.h"
 
 namespace fs = std::filesystem;
@@ -46,8 +45,8 @@ using nlohmann::json;
 namespace {
 
 const std::vector<std::string> kModels = {"box", "can", "ball", "mug", "bowl", "bottle"};
-const char* const kAffordances[] = {"rollable",       "containment",    "liquid-containment",
-                                    "unstable",       "stackable-onto", "sittable"};
+const char* const kAffordances[] = {"rollable", "containment",    "liquid-containment",
+                                    "unstable", "stackable-onto", "sittable"};
 
 struct EvalModel {
   std::string name;
@@ -154,8 +153,8 @@ int Speed(const std::map<std::string, std::string>& flags) {
     afford::SceneOptions options;
     options.seed = 500 + f;
     options.camera_distance_m = 1.1;
-    auto scene = afford::RenderScene(scene_models, afford::RandomLayout(scene_models, objects, 0, 500 + f),
-                                     options);
+    auto scene = afford::RenderScene(
+        scene_models, afford::RandomLayout(scene_models, objects, 0, 500 + f), options);
     if (!scene.ok()) return 1;
     requests.push_back(FrameRequest(*afford::EncodeDepthPng(scene->depth_mm, 640, 480), options));
     requests.back().mutable_options()->set_view_descriptor(flag("descriptor", "cvfh"));
@@ -178,7 +177,8 @@ int Speed(const std::map<std::string, std::string>& flags) {
         const auto sent = std::chrono::steady_clock::now();
         if (!client.Recognize(requests[i % frames], &response).ok()) continue;
         const double ms =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent)
+                .count();
         std::lock_guard<std::mutex> lock(mutex);
         round_trip.push_back(ms);
         decode.push_back(response.timings().decode_ms());
@@ -281,8 +281,9 @@ int Run(const std::map<std::string, std::string>& flags) {
     pb::RecognizeResponse response;
     const auto start = std::chrono::steady_clock::now();
     const grpc::Status status = client.Recognize(request, &response);
-    round_trip_ms.push_back(std::chrono::duration<double, std::milli>(
-                                std::chrono::steady_clock::now() - start).count());
+    round_trip_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+            .count());
     if (!status.ok()) {
       std::fprintf(stderr, "recognition_eval: scene %d: %s\n", s, status.error_message().c_str());
       return 1;
@@ -293,16 +294,18 @@ int Run(const std::map<std::string, std::string>& flags) {
     for (size_t i = 0; i < placed.size(); ++i) {
       const EvalModel& m = models[placed[i].model];
       const Eigen::Isometry3d& true_pose = scene->camera_from_object[i];
-      truth_json.push_back({{"model", m.name},
-                            {"stable_pose", placed[i].stable_pose ? json(*placed[i].stable_pose) : json()},
-                            {"visible_pixels", scene->visible_pixels[i]}});
+      truth_json.push_back(
+          {{"model", m.name},
+           {"stable_pose", placed[i].stable_pose ? json(*placed[i].stable_pose) : json()},
+           {"visible_pixels", scene->visible_pixels[i]}});
       // Objects mostly hidden or out of the picture are not expected to be found.
       if (scene->visible_pixels[i] < 800) continue;
       int match = -1;
       double nearest = 0.03;
       for (int o = 0; o < response.objects_size(); ++o) {
         Eigen::Matrix4d t;
-        for (int r = 0; r < 16; ++r) t(r / 4, r % 4) = response.objects(o).camera_from_object().m(r);
+        for (int r = 0; r < 16; ++r)
+          t(r / 4, r % 4) = response.objects(o).camera_from_object().m(r);
         const double d = (true_pose * m.centre - Eigen::Isometry3d(t) * m.centre).norm();
         if (!used[o] && response.objects(o).model() == m.name && d < nearest) {
           nearest = d;
@@ -322,11 +325,12 @@ int Run(const std::map<std::string, std::string>& flags) {
           for (int r = 0; r < 16; ++r) t(r / 4, r % 4) = o.camera_from_object().m(r);
           const Eigen::Isometry3d estimate(t);
           char off[96];
-          std::snprintf(off, sizeof(off), "(%.0f mm, %.0f deg, ADD-S %.0f mm)",
-                        1000 * (true_pose * m.centre - estimate * m.centre).norm(),
-                        Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() *
-                            180 / M_PI,
-                        1000 * AddS(m, estimate, true_pose));
+          std::snprintf(
+              off, sizeof(off), "(%.0f mm, %.0f deg, ADD-S %.0f mm)",
+              1000 * (true_pose * m.centre - estimate * m.centre).norm(),
+              Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() * 180 /
+                  M_PI,
+              1000 * AddS(m, estimate, true_pose));
           found += off;
         }
         std::fprintf(stderr, "\nscene %d: missed %s (pose %d, %d px); found%s\n", s, m.name.c_str(),
@@ -361,11 +365,13 @@ int Run(const std::map<std::string, std::string>& flags) {
       }
       const Eigen::Isometry3d estimate(m4);
       translation_mm.push_back(1000 * (estimate * m.centre - true_pose * m.centre).norm());
-      rotation_deg.push_back(Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() *
-                             180 / M_PI);
+      rotation_deg.push_back(
+          Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() * 180 /
+          M_PI);
       add_s_mm.push_back(1000 * AddS(m, estimate, true_pose));
       const bool pose_ok = placed[i].stable_pose
-                               ? object.has_stable_pose() && SamePose(m, object.stable_pose(), *placed[i].stable_pose)
+                               ? object.has_stable_pose() &&
+                                     SamePose(m, object.stable_pose(), *placed[i].stable_pose)
                                : !object.has_stable_pose();
       stable_pose.Add(pose_ok);
       for (int a = 0; a < 6; ++a) {
@@ -378,7 +384,8 @@ int Run(const std::map<std::string, std::string>& flags) {
     if (!out_dir.empty()) {
       char name[64];
       std::snprintf(name, sizeof(name), "%04d", s);
-      std::ofstream(fs::path(out_dir) / (std::string(name) + "-depth.png"), std::ios::binary) << *png;
+      std::ofstream(fs::path(out_dir) / (std::string(name) + "-depth.png"), std::ios::binary)
+          << *png;
       std::ofstream(fs::path(out_dir) / (std::string(name) + "-truth.json")) << truth_json.dump(1);
     }
     std::fprintf(stderr, "\rscene %d/%d: recognised %d/%d so far", s + 1, scenes, recognised.right,
@@ -398,12 +405,14 @@ int Run(const std::map<std::string, std::string>& flags) {
                  {"median_add_s_mm", Median(add_s_mm)},
                  {"median_server_ms", Median(server_ms)},
                  {"median_round_trip_ms", Median(round_trip_ms)}};
-  for (int a = 0; a < 6; ++a) result["affordance_accuracy"][kAffordances[a]] = per_affordance[a].Rate();
-  for (const auto& [name, counter] : per_model) result["recognition_rate_by_model"][name] = counter.Rate();
-  std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %.1f | %.0f |\n", label.c_str(),
-              recognised.total, recognised.Rate(), stable_pose.Rate(), affordance_all.Rate(),
-              affordance_visible.Rate(), Median(rotation_deg), Median(translation_mm),
-              Median(add_s_mm), Median(round_trip_ms));
+  for (int a = 0; a < 6; ++a)
+    result["affordance_accuracy"][kAffordances[a]] = per_affordance[a].Rate();
+  for (const auto& [name, counter] : per_model)
+    result["recognition_rate_by_model"][name] = counter.Rate();
+  std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f | %.1f | %.1f | %.1f | %.0f |\n",
+              label.c_str(), recognised.total, recognised.Rate(), stable_pose.Rate(),
+              affordance_all.Rate(), affordance_visible.Rate(), Median(rotation_deg),
+              Median(translation_mm), Median(add_s_mm), Median(round_trip_ms));
   const std::string json_path = flag("json", "");
   if (!json_path.empty()) std::ofstream(json_path) << result.dump(2) << "\n";
   return 0;
@@ -430,14 +439,16 @@ int main(int argc, char** argv) {
     const auto demos = afford::MakeDemoModels();
     std::vector<afford::DemoModel> table_top;
     for (const auto& d : demos) {
-      if (std::find(kModels.begin(), kModels.end(), d.name) != kModels.end()) table_top.push_back(d);
+      if (std::find(kModels.begin(), kModels.end(), d.name) != kModels.end())
+        table_top.push_back(d);
     }
     for (int v = 0; v < variants; ++v) {
       afford::TriangleMesh mesh = table_top[v % table_top.size()].mesh;
       const double scale = 0.7 + 0.6 * (v + 0.5) / variants;
       for (Eigen::Vector3d& p : mesh.vertices) p *= scale;
       char name[96];
-      std::snprintf(name, sizeof(name), "%s_v%03d.ply", table_top[v % table_top.size()].name.c_str(), v);
+      std::snprintf(name, sizeof(name), "%s_v%03d.ply",
+                    table_top[v % table_top.size()].name.c_str(), v);
       std::ofstream(fs::path(argv[2]) / name, std::ios::binary) << afford::WritePlyBinary(mesh);
     }
     return 0;

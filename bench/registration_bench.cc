@@ -16,8 +16,8 @@
 #include "core/geometry/convex_hull.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/geometry/primitives.h"
+#include "core/stable_poses/model_analysis.h"
 #include "core/stable_poses/stable_poses.h"
 
 namespace {
@@ -51,9 +51,14 @@ int main(int argc, char** argv) {
     if (flag == "--repeats") repeats = std::atoi(argv[i + 1]);
     if (flag == "--write") write_dir = argv[i + 1];
   }
-  std::printf("| shape | faces | vertices | hull tris | poses | parse+clean ms | mass ms | hull ms | poses ms | total ms |\n");
+  std::printf(
+      "| shape | faces | vertices | hull tris | poses | parse+clean ms | mass ms | hull ms | poses "
+      "ms | total ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-  struct Case { const char* shape; afford::TriangleMesh mesh; };
+  struct Case {
+    const char* shape;
+    afford::TriangleMesh mesh;
+  };
   std::vector<Case> cases;
   for (int level : {4, 5, 6, 7, 8}) {
     afford::TriangleMesh sphere = afford::MakeIcosphere(0.1, level);
@@ -67,7 +72,8 @@ int main(int argc, char** argv) {
     const std::string bytes = afford::WritePlyBinary(c.mesh);
     if (!write_dir.empty()) {
       std::ofstream(write_dir + "/" + c.shape + "_" + std::to_string(c.mesh.faces.size()) + ".ply",
-                    std::ios::binary) << bytes;
+                    std::ios::binary)
+          << bytes;
     }
     double best[5] = {1e18, 1e18, 1e18, 1e18, 1e18};
     size_t hull_tris = 0, poses = 0, vertices = 0;
@@ -81,7 +87,8 @@ int main(int argc, char** argv) {
       const auto t2 = Clock::now();
       auto hull = afford::ComputeConvexHull(imported->mesh.vertices);
       const auto t3 = Clock::now();
-      const afford::StablePoseResult result = afford::ComputeStablePoses(*hull, mass.center_of_mass);
+      const afford::StablePoseResult result =
+          afford::ComputeStablePoses(*hull, mass.center_of_mass);
       const auto t4 = Clock::now();
       const double times[5] = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3), Ms(t3, t4), Ms(t0, t4)};
       for (int k = 0; k < 5; ++k) best[k] = std::min(best[k], times[k]);

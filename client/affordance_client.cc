@@ -20,7 +20,8 @@ grpc::Status AffordanceClient::Recognize(const pb::RecognizeRequest& request,
                                          pb::RecognizeResponse* response, int deadline_ms) {
   auto context = NewContext();
   if (deadline_ms > 0) {
-    context->set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(deadline_ms));
+    context->set_deadline(std::chrono::system_clock::now() +
+                          std::chrono::milliseconds(deadline_ms));
   }
   return perception_->Recognize(context.get(), request, response);
 }
@@ -76,7 +77,8 @@ grpc::Status AffordanceClient::AnnotateSequence(
 
 std::unique_ptr<grpc::ClientContext> AffordanceClient::NewContext() const {
   auto context = std::make_unique<grpc::ClientContext>();
-  context->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(options_.deadline_s));
+  context->set_deadline(std::chrono::system_clock::now() +
+                        std::chrono::seconds(options_.deadline_s));
   return context;
 }
 
@@ -122,7 +124,8 @@ grpc::Status AffordanceClient::DeleteModel(const std::string& name) {
   return admin_->DeleteModel(NewContext().get(), request, &response);
 }
 
-grpc::Status AffordanceClient::RenderModel(const pb::RenderModelRequest& request, std::string* png) {
+grpc::Status AffordanceClient::RenderModel(const pb::RenderModelRequest& request,
+                                           std::string* png) {
   pb::RenderModelResponse response;
   grpc::Status status = admin_->RenderModel(NewContext().get(), request, &response);
   if (status.ok()) *png = std::move(*response.mutable_png());
@@ -166,7 +169,8 @@ grpc::Status AffordanceClient::WaitForJob(int64_t id, pb::Job* job,
   }
 }
 
-grpc::Status AffordanceClient::ListClassifierVersions(pb::ListClassifierVersionsResponse* response) {
+grpc::Status AffordanceClient::ListClassifierVersions(
+    pb::ListClassifierVersionsResponse* response) {
   return admin_->ListClassifierVersions(NewContext().get(), pb::ListClassifierVersionsRequest(),
                                         response);
 }
@@ -190,24 +194,42 @@ bool AffordanceClient::WaitUntilServing(int timeout_s) {
 
 const char* StatusCodeName(grpc::StatusCode code) {
   switch (code) {
-    case grpc::StatusCode::OK: return "OK";
-    case grpc::StatusCode::CANCELLED: return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED: return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL: return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
   }
 }
 

@@ -2,11 +2,11 @@
 // C++ client library for the affordance service. Depends on the API (proto) only.
 // Thread-safe: one client may be shared by threads (gRPC channels are).
 
+#include <grpcpp/grpcpp.h>
+
 #include <functional>
 #include <memory>
 #include <string>
-
-#include <grpcpp/grpcpp.h>
 
 #include "affordance/v1/affordance.grpc.pb.h"
 
@@ -14,7 +14,7 @@ namespace afford::client {
 
 struct ClientOptions {
   std::string server = "127.0.0.1:50051";
-  int deadline_s = 600;         // per call
+  int deadline_s = 600;          // per call
   size_t chunk_bytes = 1 << 20;  // mesh upload chunk size
 };
 
@@ -29,7 +29,8 @@ class AffordanceClient {
   grpc::Status AddModel(affordance::v1::MeshHeader header, const std::string& mesh_bytes,
                         affordance::v1::AddModelResponse* response,
                         const ProgressCallback& progress = nullptr);
-  grpc::Status ListModels(const std::string& category, affordance::v1::ListModelsResponse* response);
+  grpc::Status ListModels(const std::string& category,
+                          affordance::v1::ListModelsResponse* response);
   grpc::Status GetModel(const std::string& name, affordance::v1::Model* model);
   grpc::Status DeleteModel(const std::string& name);
   grpc::Status RenderModel(const affordance::v1::RenderModelRequest& request, std::string* png);

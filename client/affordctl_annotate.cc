@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,8 +15,6 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
-
-#include <Eigen/Geometry>
 #include <opencv2/imgcodecs.hpp>
 
 #include "client/affordctl_common.h"
@@ -76,11 +75,10 @@ void StepPose(const std::vector<double>& v, pb::PosedModel& pose) {
   auto* m = pose.mutable_camera_from_object()->mutable_m();
   Eigen::Matrix<double, 4, 4, Eigen::RowMajor> camera_from_object;
   for (int i = 0; i < 16; ++i) camera_from_object.data()[i] = m->Get(i);
-  const Eigen::Matrix3d step =
-      (Eigen::AngleAxisd(v[5] * M_PI / 180, Eigen::Vector3d::UnitZ()) *
-       Eigen::AngleAxisd(v[4] * M_PI / 180, Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(v[3] * M_PI / 180, Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d step = (Eigen::AngleAxisd(v[5] * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(v[4] * M_PI / 180, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(v[3] * M_PI / 180, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
   camera_from_object.topLeftCorner<3, 3>() = step * camera_from_object.topLeftCorner<3, 3>();
   camera_from_object.topRightCorner<3, 1>() += Eigen::Vector3d(v[0], v[1], v[2]);
   for (int i = 0; i < 16; ++i) m->Set(i, camera_from_object.data()[i]);
@@ -89,7 +87,8 @@ void StepPose(const std::vector<double>& v, pb::PosedModel& pose) {
 // The label image over the colour image: what an annotator checks.
 bool WriteOverlay(const std::string& rgb_png, const std::string& palette_png,
                   const std::string& path) {
-  const cv::Mat rgb = cv::imdecode(std::vector<uchar>(rgb_png.begin(), rgb_png.end()), cv::IMREAD_COLOR);
+  const cv::Mat rgb =
+      cv::imdecode(std::vector<uchar>(rgb_png.begin(), rgb_png.end()), cv::IMREAD_COLOR);
   const cv::Mat labels =
       cv::imdecode(std::vector<uchar>(palette_png.begin(), palette_png.end()), cv::IMREAD_COLOR);
   if (rgb.empty() || labels.empty() || rgb.size() != labels.size()) return false;
@@ -108,8 +107,9 @@ bool WriteOverlay(const std::string& rgb_png, const std::string& palette_png,
 int AnnotateFirst(Cli& cli) {
   if (cli.args.positional.size() != 3) return Usage("annotate first needs DEPTH.png");
   if ((!cli.args.Has("poses") && !cli.args.Has("place")) || !cli.args.Has("out")) {
-    return Usage("annotate first needs --poses ROUGH.json or --place NAME:x,y,z,roll,pitch,yaw, "
-                 "and --out POSES.json");
+    return Usage(
+        "annotate first needs --poses ROUGH.json or --place NAME:x,y,z,roll,pitch,yaw, "
+        "and --out POSES.json");
   }
   afford::client::FrameFileOptions files;
   std::string error;
@@ -150,7 +150,8 @@ int AnnotateFirst(Cli& cli) {
       const grpc::Status status = cli.client->RefinePose(request, &response);
       if (!status.ok()) return Fail(cli, "annotate first: " + object.model(), status);
       *object.mutable_camera_from_object() = response.camera_from_object();
-      entry = {{"fitness", response.fitness()}, {"rmse_m", response.rmse_m()},
+      entry = {{"fitness", response.fitness()},
+               {"rmse_m", response.rmse_m()},
                {"converged", response.converged()}};
       if (!cli.quiet) {
         std::fprintf(stderr, "%-16s ICP fitness %.3f, rmse %.2f mm%s\n", object.model().c_str(),
@@ -223,7 +224,8 @@ std::vector<FramePair> FindFrames(const fs::path& dir, std::string& error) {
     for (const auto& e : fs::directory_iterator(dir, ec)) {
       const std::string file = e.path().filename().string();
       const std::string suffix = "-color.png";
-      if (file.size() <= suffix.size() || file.compare(file.size() - suffix.size(), suffix.size(), suffix)) {
+      if (file.size() <= suffix.size() ||
+          file.compare(file.size() - suffix.size(), suffix.size(), suffix)) {
         continue;
       }
       const std::string stem = file.substr(0, file.size() - suffix.size());
@@ -243,9 +245,9 @@ std::vector<FramePair> FindFrames(const fs::path& dir, std::string& error) {
 void DrawProgressBar(size_t done, size_t total, double seconds) {
   const int width = 30;
   const int filled = static_cast<int>(width * done / std::max<size_t>(total, 1));
-  std::fprintf(stderr, "\rannotate [%s%s] %zu/%zu frames, %.1f frames/s", std::string(filled, '#').c_str(),
-               std::string(width - filled, ' ').c_str(), done, total,
-               seconds > 0 ? done / seconds : 0.0);
+  std::fprintf(stderr, "\rannotate [%s%s] %zu/%zu frames, %.1f frames/s",
+               std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(), done,
+               total, seconds > 0 ? done / seconds : 0.0);
   if (done == total) std::fprintf(stderr, "\n");
 }
 
@@ -314,7 +316,8 @@ int AnnotateSequence(Cli& cli) {
         const std::string png = f.name + ".png";
         fs::copy_file(f.colour, out / "rgb" / png, fs::copy_options::overwrite_existing, ec);
         fs::copy_file(f.depth, out / "depth" / png, fs::copy_options::overwrite_existing, ec);
-        json pose = {{"frame", f.name}, {"camera_found", r.camera_found()},
+        json pose = {{"frame", f.name},
+                     {"camera_found", r.camera_found()},
                      {"markers_seen", r.markers_seen()}};
         if (r.camera_found()) {
           pose["first_from_current"] = MatrixJson(r.first_from_current());
@@ -346,8 +349,9 @@ int AnnotateSequence(Cli& cli) {
         }
         ++received;
         if (progress) {
-          DrawProgressBar(received, frames.size(),
-                          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+          DrawProgressBar(
+              received, frames.size(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         }
         return true;
       });
@@ -360,17 +364,24 @@ int AnnotateSequence(Cli& cli) {
     std::cerr << kProgram << ": cannot write into '" << out.string() << "'\n";
     return 1;
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  json camera = {{"fx_px", *files.fx_px}, {"fy_px", *files.fy_px}, {"cx_px", *files.cx_px},
-                 {"cy_px", *files.cy_px}, {"depth_units_per_m", files.depth_units_per_m}};
-  json summary = {{"frames", received}, {"annotated", annotated}, {"skipped", skipped},
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  json camera = {{"fx_px", *files.fx_px},
+                 {"fy_px", *files.fy_px},
+                 {"cx_px", *files.cx_px},
+                 {"cy_px", *files.cy_px},
+                 {"depth_units_per_m", files.depth_units_per_m}};
+  json summary = {{"frames", received},
+                  {"annotated", annotated},
+                  {"skipped", skipped},
                   {"seconds", seconds},
                   {"mean_marker_spread_deg", annotated ? spread_sum / annotated : 0.0},
                   {"camera", camera},
-                  {"markers", {{"dictionary", setup.marker_dictionary().empty() ? "DICT_4X4_50"
-                                                                               : setup.marker_dictionary()},
-                               {"length_m", setup.marker_length_m()},
-                               {"motion", motion}}}};
+                  {"markers",
+                   {{"dictionary",
+                     setup.marker_dictionary().empty() ? "DICT_4X4_50" : setup.marker_dictionary()},
+                    {"length_m", setup.marker_length_m()},
+                    {"motion", motion}}}};
   if (!WriteBytes((out / "annotation.json").string(), summary.dump(2) + "\n")) {
     std::cerr << kProgram << ": cannot write '" << (out / "annotation.json").string() << "'\n";
     return 1;

@@ -18,7 +18,8 @@ json MatrixJson(const pb::Transform& t) {
   json matrix = json::array();
   for (int r = 0; r < 4; ++r) {
     json row = json::array();
-    for (int c = 0; c < 4; ++c) row.push_back(t.m_size() == 16 ? t.m(4 * r + c) : (r == c ? 1.0 : 0.0));
+    for (int c = 0; c < 4; ++c)
+      row.push_back(t.m_size() == 16 ? t.m(4 * r + c) : (r == c ? 1.0 : 0.0));
     matrix.push_back(row);
   }
   return matrix;
@@ -37,8 +38,8 @@ json AffordanceValueJson(const pb::AffordanceValue& a) {
 }
 
 namespace {
-const char* const kAffordanceNames[] = {"rollable",       "containment", "liquid-containment",
-                                        "unstable",       "stackable-onto", "sittable"};
+const char* const kAffordanceNames[] = {"rollable", "containment",    "liquid-containment",
+                                        "unstable", "stackable-onto", "sittable"};
 }  // namespace
 
 std::string AffordanceName(pb::Affordance a) {
@@ -55,30 +56,44 @@ pb::Affordance AffordanceFromName(const std::string& name) {
 
 std::string StateName(pb::AffordanceState s) {
   switch (s) {
-    case pb::AVAILABLE: return "available";
-    case pb::HIDDEN: return "hidden";
-    case pb::ABSENT: return "absent";
-    default: return "unspecified";
+    case pb::AVAILABLE:
+      return "available";
+    case pb::HIDDEN:
+      return "hidden";
+    case pb::ABSENT:
+      return "absent";
+    default:
+      return "unspecified";
   }
 }
 
 std::string SourceName(pb::AffordanceSource s) {
   switch (s) {
-    case pb::LABEL: return "label";
-    case pb::PREDICTED: return "predicted";
-    case pb::COMPUTED: return "computed";
-    default: return "unspecified";
+    case pb::LABEL:
+      return "label";
+    case pb::PREDICTED:
+      return "predicted";
+    case pb::COMPUTED:
+      return "computed";
+    default:
+      return "unspecified";
   }
 }
 
 std::string JobStateName(pb::JobState s) {
   switch (s) {
-    case pb::QUEUED: return "queued";
-    case pb::RUNNING: return "running";
-    case pb::SUCCEEDED: return "succeeded";
-    case pb::FAILED: return "failed";
-    case pb::CANCELLED: return "cancelled";
-    default: return "unspecified";
+    case pb::QUEUED:
+      return "queued";
+    case pb::RUNNING:
+      return "running";
+    case pb::SUCCEEDED:
+      return "succeeded";
+    case pb::FAILED:
+      return "failed";
+    case pb::CANCELLED:
+      return "cancelled";
+    default:
+      return "unspecified";
   }
 }
 
@@ -92,8 +107,8 @@ json JobJson(const pb::Job& job) {
           {"started_at", job.started_at()},
           {"finished_at", job.finished_at()},
           {"classifier_version", job.classifier_version()},
-          {"params", json::parse(job.params_json().empty() ? "{}" : job.params_json(), nullptr,
-                                 false)}};
+          {"params",
+           json::parse(job.params_json().empty() ? "{}" : job.params_json(), nullptr, false)}};
 }
 
 json SummaryJson(const pb::ModelSummary& s) {
@@ -185,8 +200,8 @@ int Fail(const Cli& cli, const std::string& what, const grpc::Status& status) {
 
 std::string ServerAddress(const Cli& cli) {
   const char* env_server = std::getenv("AFFORD_SERVER");
-  return cli.args.Get("server", env_server && *env_server ? env_server
-                                                          : afford::client::ClientOptions().server);
+  return cli.args.Get(
+      "server", env_server && *env_server ? env_server : afford::client::ClientOptions().server);
 }
 
 int Usage(const std::string& message) {
@@ -205,10 +220,11 @@ void PrintModelText(const pb::Model& m) {
               m.up_axis().c_str(), m.bbox_max().x() - m.bbox_min().x(),
               m.bbox_max().y() - m.bbox_min().y(), m.bbox_max().z() - m.bbox_min().z());
   const pb::MassProperties& mass = m.mass();
-  std::printf("  watertight %s, volume %.4g m^3 (hull %.4g), centre of mass (%.4f, %.4f, %.4f) [%s]\n",
-              mass.watertight() ? "yes" : "no", mass.volume_m3(), mass.hull_volume_m3(),
-              mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
-              mass.center_of_mass_method().c_str());
+  std::printf(
+      "  watertight %s, volume %.4g m^3 (hull %.4g), centre of mass (%.4f, %.4f, %.4f) [%s]\n",
+      mass.watertight() ? "yes" : "no", mass.volume_m3(), mass.hull_volume_m3(),
+      mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
+      mass.center_of_mass_method().c_str());
   for (const std::string& w : m.warnings()) std::printf("  warning: %s\n", w.c_str());
   if (m.part_labels_size() > 0) {
     std::printf("  part labels (vertices):");
@@ -232,9 +248,10 @@ void PrintModelText(const pb::Model& m) {
     std::printf("  label %-19s %s\n", AffordanceName(l.affordance()).c_str(), how.c_str());
   }
   if (m.stable_poses_size() > 0 && m.stable_poses(0).affordances_size() > 0) {
-    std::printf("  affordances per pose (A available, h hidden, - absent; lowercase source: l label,"
-                " p predicted, c computed; classifier version %lld)\n",
-                static_cast<long long>(m.classifier_version()));
+    std::printf(
+        "  affordances per pose (A available, h hidden, - absent; lowercase source: l label,"
+        " p predicted, c computed; classifier version %lld)\n",
+        static_cast<long long>(m.classifier_version()));
     std::printf("  %5s", "index");
     for (int a = 1; a <= 6; ++a) {
       std::printf("  %-18s", AffordanceName(static_cast<pb::Affordance>(a)).c_str());
@@ -281,8 +298,8 @@ bool ParseNumber(const Cli& cli, const std::string& name, std::optional<double>&
   return true;
 }
 
-bool ReadPosedModels(const std::string& path, google::protobuf::RepeatedPtrField<pb::PosedModel>* out,
-                     std::string& error) {
+bool ReadPosedModels(const std::string& path,
+                     google::protobuf::RepeatedPtrField<pb::PosedModel>* out, std::string& error) {
   std::string text;
   if (!ReadFile(path, text, error)) return false;
   try {
@@ -298,8 +315,10 @@ bool ReadPosedModels(const std::string& path, google::protobuf::RepeatedPtrField
       }
     }
   } catch (const std::exception& e) {
-    error = "'" + path + "' is not a poses file ({\"objects\": [{\"model\", "
-            "\"camera_from_object\": 4x4 rows}]}): " + e.what();
+    error = "'" + path +
+            "' is not a poses file ({\"objects\": [{\"model\", "
+            "\"camera_from_object\": 4x4 rows}]}): " +
+            e.what();
     return false;
   }
   return true;

@@ -1,13 +1,13 @@
 #pragma once
-// Shared by the command-line tools (affordctl, afford): the parsed command line, error reporting, and the JSON
-// shapes of models and jobs (documented in docs/cli.md; scripts read them, keep them stable).
+// Shared by the command-line tools (affordctl, afford): the parsed command line, error reporting,
+// and the JSON shapes of models and jobs (documented in docs/cli.md; scripts read them, keep them
+// stable).
 
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "client/affordance_client.h"
 #include "client/cli_args.h"

@@ -8,7 +8,6 @@
 #include <fstream>
 #include <iostream>
 #include <numeric>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -59,9 +58,9 @@ int PrintLabelled(const Cli& cli, const pb::Model& model) {
 
 // Half-block truecolour picture of a PNG, `columns` wide, for a terminal.
 void PrintPicture(const std::string& png, int columns) {
-  const cv::Mat image = cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U,
-                                             const_cast<char*>(png.data())),
-                                     cv::IMREAD_COLOR);
+  const cv::Mat image =
+      cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())),
+                   cv::IMREAD_COLOR);
   if (image.empty()) return;
   const int rows = std::max(2, image.rows * columns / image.cols / 2 * 2);
   cv::Mat small;
@@ -105,16 +104,17 @@ int Interactive(Cli& cli, const std::string& name) {
   grpc::Status status = cli.client->GetModel(name, &model);
   if (!status.ok()) return Fail(cli, "label", status);
   const bool tty = ::isatty(STDOUT_FILENO);
-  const fs::path pictures = cli.args.Get("pictures", (fs::temp_directory_path() /
-                                                      ("affordctl-label-" + name)).string());
+  const fs::path pictures =
+      cli.args.Get("pictures", (fs::temp_directory_path() / ("affordctl-label-" + name)).string());
   std::error_code ec;
   fs::create_directories(pictures, ec);
   const std::vector<int> poses = PosesToWalk(model, cli.args.Has("all-poses"));
   std::printf("Labelling %s (%s): %d stable poses, asking about %zu of them. Pictures: %s\n",
               name.c_str(), model.summary().category().c_str(), model.stable_poses_size(),
               poses.size(), pictures.c_str());
-  std::printf("Affordances: 1 rollable, 2 containment, 3 liquid-containment, 4 unstable, "
-              "5 stackable-onto, 6 sittable\n");
+  std::printf(
+      "Affordances: 1 rollable, 2 containment, 3 liquid-containment, 4 unstable, "
+      "5 stackable-onto, 6 sittable\n");
   std::string answer;
   if (!Ask("Which affordances does it have? (names or numbers, comma-separated; empty: none) ",
            answer)) {
@@ -172,7 +172,8 @@ int Interactive(Cli& cli, const std::string& name) {
     status = cli.client->RenderModel(render, &png);
     if (!status.ok()) return Fail(cli, "render", status);
     const fs::path file = pictures / ("pose_" + std::to_string(pose) + ".png");
-    std::ofstream(file, std::ios::binary).write(png.data(), static_cast<std::streamsize>(png.size()));
+    std::ofstream(file, std::ios::binary)
+        .write(png.data(), static_cast<std::streamsize>(png.size()));
     const pb::StablePose& p = model.stable_poses(pose);
     std::printf("\nPose %d: up (%.3f, %.3f, %.3f), probability %.3f — %s\n", pose, p.up().x(),
                 p.up().y(), p.up().z(), p.probability(), file.c_str());
@@ -326,8 +327,8 @@ int LabelImport(Cli& cli) {
     std::cout << json{{"labelled", labelled}, {"skipped", skipped}, {"failed", failed}}.dump(2)
               << "\n";
   } else if (!cli.quiet) {
-    std::fprintf(stderr, "%zu labelled, %zu skipped (no such model), %zu failed\n",
-                 labelled.size(), skipped.size(), failed.size());
+    std::fprintf(stderr, "%zu labelled, %zu skipped (no such model), %zu failed\n", labelled.size(),
+                 skipped.size(), failed.size());
   }
   return failed.empty() ? 0 : 1;
 }
@@ -395,11 +396,12 @@ int Jobs(Cli& cli) {
     if (cli.json_output) {
       std::cout << JobJson(job).dump(2) << "\n";
     } else {
-      std::printf("job %lld (%s): %s, %.0f%%, created %s, started %s, finished %s, version %lld\n  %s\n",
-                  static_cast<long long>(job.id()), job.kind().c_str(),
-                  JobStateName(job.state()).c_str(), 100 * job.progress(), job.created_at().c_str(),
-                  job.started_at().c_str(), job.finished_at().c_str(),
-                  static_cast<long long>(job.classifier_version()), job.message().c_str());
+      std::printf(
+          "job %lld (%s): %s, %.0f%%, created %s, started %s, finished %s, version %lld\n  %s\n",
+          static_cast<long long>(job.id()), job.kind().c_str(), JobStateName(job.state()).c_str(),
+          100 * job.progress(), job.created_at().c_str(), job.started_at().c_str(),
+          job.finished_at().c_str(), static_cast<long long>(job.classifier_version()),
+          job.message().c_str());
     }
     return 0;
   }

@@ -7,7 +7,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "client/affordctl_common.h"
@@ -25,9 +24,9 @@ struct PaletteEntry {
 // Paper 001, Table 2, in the API's PartAffordance order (Background = 0). The server's
 // palette is core/part_labels.cc; tests/integration checks that both agree pixel by pixel.
 constexpr PaletteEntry kPalette[] = {
-    {"Background", 0, 0, 0},     {"Contain", 255, 255, 0},   {"Cut", 255, 0, 0},
-    {"Grasp", 0, 255, 0},        {"Pound", 160, 160, 160},   {"Scoop", 0, 255, 255},
-    {"Stick", 0, 150, 0},        {"Support", 255, 0, 255},   {"Wrap-grasp", 0, 0, 255},
+    {"Background", 0, 0, 0}, {"Contain", 255, 255, 0}, {"Cut", 255, 0, 0},
+    {"Grasp", 0, 255, 0},    {"Pound", 160, 160, 160}, {"Scoop", 0, 255, 255},
+    {"Stick", 0, 150, 0},    {"Support", 255, 0, 255}, {"Wrap-grasp", 0, 0, 255},
     {"None", 255, 255, 255},
 };
 constexpr int kLabels = sizeof kPalette / sizeof kPalette[0];
@@ -70,7 +69,8 @@ std::vector<fs::path> PngsIn(const fs::path& dir) {
   std::vector<fs::path> files;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    if (entry.is_regular_file() && ExtensionOf(entry.path()) == "png") files.push_back(entry.path());
+    if (entry.is_regular_file() && ExtensionOf(entry.path()) == "png")
+      files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
   return files;
@@ -79,8 +79,8 @@ std::vector<fs::path> PngsIn(const fs::path& dir) {
 }  // namespace
 
 bool ApplyPartLabelOptions(const Cli& cli, pb::MeshHeader& header, std::string& error) {
-  const int given = cli.args.Has("parts-property") + cli.args.Has("parts-colours") +
-                    cli.args.Has("parts-file");
+  const int given =
+      cli.args.Has("parts-property") + cli.args.Has("parts-colours") + cli.args.Has("parts-file");
   if (given > 1) {
     error = "give one of --parts-property, --parts-colours, --parts-file";
     return false;
@@ -159,7 +159,8 @@ int EvalSegmentation(Cli& cli) {
     return Usage("--tolerance needs an integer");
   }
   auto fail = [&](const std::string& message) {
-    return Fail(cli, "eval segmentation", grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message));
+    return Fail(cli, "eval segmentation",
+                grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message));
   };
   for (const fs::path& d : {pred_dir, gt_dir}) {
     if (!fs::is_directory(d)) return fail("'" + d.string() + "' is not a directory");
@@ -202,7 +203,8 @@ int EvalSegmentation(Cli& cli) {
     pixels += static_cast<long long>(gt.total());
   }
   if (images == 0) {
-    return fail("no PNG in '" + gt_dir.string() + "' has a namesake in '" + pred_dir.string() + "'");
+    return fail("no PNG in '" + gt_dir.string() + "' has a namesake in '" + pred_dir.string() +
+                "'");
   }
   // Over the labels present in either set; Background counts, as in the paper's Table 3 mean.
   json iou = json::object();
@@ -217,15 +219,21 @@ int EvalSegmentation(Cli& cli) {
   }
   const double mean_iou = sum / present;
   if (cli.json_output) {
-    std::cout << json{{"iou", iou}, {"mean_iou", mean_iou}, {"images", images},
-                      {"pixels", pixels}, {"missing_predictions", missing}}.dump(2) << "\n";
+    std::cout << json{{"iou", iou},
+                      {"mean_iou", mean_iou},
+                      {"images", images},
+                      {"pixels", pixels},
+                      {"missing_predictions", missing}}
+                     .dump(2)
+              << "\n";
   } else {
     std::printf("%d images, %lld pixels\n", images, pixels);
     for (auto it = iou.begin(); it != iou.end(); ++it) {
       std::printf("  %-11s %.3f\n", it.key().c_str(), it.value().get<double>());
     }
     std::printf("  %-11s %.3f\n", "mean", mean_iou);
-    if (!missing.empty()) std::printf("  %zu ground-truth images had no prediction\n", missing.size());
+    if (!missing.empty())
+      std::printf("  %zu ground-truth images had no prediction\n", missing.size());
   }
   return 0;
 }

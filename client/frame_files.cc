@@ -1,13 +1,13 @@
 #include "client/frame_files.h"
 
-#include <cmath>
-#include <fstream>
-#include <sstream>
-
-#include <Eigen/Dense>
-#include <opencv2/imgcodecs.hpp>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 namespace afford::client {
 namespace {

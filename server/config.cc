@@ -81,7 +81,8 @@ absl::Status ApplyConfigText(const std::string& text, ServerConfig& config) {
     absl::StripAsciiWhitespace(&value);
     absl::Status s = SetKey(key, value, config);
     if (!s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("config line ", line_number, ": ", s.message()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("config line ", line_number, ": ", s.message()));
     }
   }
   return absl::OkStatus();
@@ -107,7 +108,8 @@ absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& ar
     if (args[i] == "--config") {
       if (i + 1 >= args.size()) return absl::InvalidArgumentError("--config needs a FILE");
       std::ifstream in(args[i + 1]);
-      if (!in) return absl::InvalidArgumentError(absl::StrCat("cannot read config '", args[i + 1], "'"));
+      if (!in)
+        return absl::InvalidArgumentError(absl::StrCat("cannot read config '", args[i + 1], "'"));
       std::stringstream text;
       text << in.rdbuf();
       RETURN_IF_ERROR(ApplyConfigText(text.str(), config));
@@ -130,15 +132,18 @@ absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& ar
       value = flag.substr(eq + 1);
       flag = flag.substr(0, eq);
     } else {
-      if (i + 1 >= args.size()) return absl::InvalidArgumentError(absl::StrCat(flag, " needs a value"));
+      if (i + 1 >= args.size())
+        return absl::InvalidArgumentError(absl::StrCat(flag, " needs a value"));
       value = args[++i];
     }
     if (flag == "--config") continue;
     if (flag.rfind("--", 0) != 0) {
-      return absl::InvalidArgumentError(absl::StrCat("unexpected argument '", flag, "'\n", ServerUsage()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("unexpected argument '", flag, "'\n", ServerUsage()));
     }
     std::string key = flag.substr(2);
-    for (char& c : key) if (c == '-') c = '_';
+    for (char& c : key)
+      if (c == '-') c = '_';
     absl::Status s = SetKey(key, value, config);
     if (!s.ok()) {
       return absl::InvalidArgumentError(absl::StrCat(s.message(), "\n", ServerUsage()));

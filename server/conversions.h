@@ -1,8 +1,8 @@
 #pragma once
 // Storage records to the API's messages. Proto types stay in the server layer.
 
-#include "affordance/v1/affordance.pb.h"
 #include "absl/status/statusor.h"
+#include "affordance/v1/affordance.pb.h"
 #include "core/geometry/part_labels.h"
 #include "core/parts/part_label_import.h"
 #include "service/annotation.h"

@@ -1,6 +1,9 @@
 // affordd: the affordance service. Serves ModelAdmin and Perception (affordance.v1), standard
 // health checking (grpc.health.v1) and server reflection on one port.
 
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
 
 #include <chrono>
@@ -9,15 +12,11 @@
 #include <iostream>
 #include <thread>
 
-#include <grpcpp/ext/proto_server_reflection_plugin.h>
-#include <grpcpp/grpcpp.h>
-#include <grpcpp/health_check_service_interface.h>
-
 #include "grpc/health/v1/health.pb.h"
 #include "server/config.h"
-#include "service/registration.h"
 #include "server/services.h"
 #include "service/affordance_learner.h"
+#include "service/registration.h"
 #include "storage/model_store.h"
 
 int main(int argc, char** argv) {
@@ -25,7 +24,8 @@ int main(int argc, char** argv) {
   absl::StatusOr<afford::ServerConfig> config = afford::ParseServerFlags(args);
   if (!config.ok()) {
     const bool help = config.status().code() == absl::StatusCode::kCancelled;
-    (help ? std::cout : std::cerr) << (help ? "" : "affordd: ") << config.status().message() << "\n";
+    (help ? std::cout : std::cerr)
+        << (help ? "" : "affordd: ") << config.status().message() << "\n";
     return help ? 0 : 2;
   }
 

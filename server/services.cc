@@ -4,9 +4,9 @@
 #include <iostream>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
 #include "core/geometry/mesh_io.h"
 #include "core/render/pose_render.h"
-#include "core/base/status_macros.h"
 #include "server/conversions.h"
 #include "server/grpc_status.h"
 #include "service/annotation.h"
@@ -32,9 +32,10 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   }
   const pb::MeshHeader header = message.header();
   if (header.total_bytes() > limits_.max_mesh_bytes) {
-    return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                        absl::StrCat("mesh of ", header.total_bytes(), " bytes exceeds the limit of ",
-                                     limits_.max_mesh_bytes, " bytes"));
+    return grpc::Status(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        absl::StrCat("mesh of ", header.total_bytes(), " bytes exceeds the limit of ",
+                     limits_.max_mesh_bytes, " bytes"));
   }
   RegistrationRequest request;
   request.name = header.name();
@@ -48,16 +49,17 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   request.part_labels = *std::move(part_labels);
   if (header.total_bytes() > 0) request.mesh_bytes.reserve(header.total_bytes());
   while (reader->Read(&message)) {
-    if (context->IsCancelled()) return grpc::Status(grpc::StatusCode::CANCELLED, "client cancelled");
+    if (context->IsCancelled())
+      return grpc::Status(grpc::StatusCode::CANCELLED, "client cancelled");
     if (message.has_header()) {
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "AddModel got a second header; send one header, then only chunks");
     }
     if (static_cast<int64_t>(request.mesh_bytes.size() + message.chunk().size()) >
         limits_.max_mesh_bytes) {
-      return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                          absl::StrCat("mesh upload exceeds the limit of ", limits_.max_mesh_bytes,
-                                       " bytes"));
+      return grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          absl::StrCat("mesh upload exceeds the limit of ", limits_.max_mesh_bytes, " bytes"));
     }
     request.mesh_bytes += message.chunk();
   }
@@ -89,9 +91,11 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::ListModels(grpc::ServerContext*, const pb::ListModelsRequest* request,
+grpc::Status ModelAdminService::ListModels(grpc::ServerContext*,
+                                           const pb::ListModelsRequest* request,
                                            pb::ListModelsResponse* response) {
-  absl::StatusOr<std::vector<storage::ModelRecord>> models = store_->ListModels(request->category());
+  absl::StatusOr<std::vector<storage::ModelRecord>> models =
+      store_->ListModels(request->category());
   if (!models.ok()) return ToGrpcStatus(models.status());
   for (const storage::ModelRecord& m : *models) {
     pb::ModelSummary* summary = response->add_models();
@@ -125,10 +129,10 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
   if (!model.ok()) return ToGrpcStatus(model.status());
   const int pose_count = static_cast<int>(model->stable_poses.size());
   if (request->pose_index() < 0 || request->pose_index() >= pose_count) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                        absl::StrCat("model '", request->name(), "' has ", pose_count,
-                                     " stable poses (0..", pose_count - 1, "); pose ",
-                                     request->pose_index(), " does not exist"));
+    return grpc::Status(
+        grpc::StatusCode::INVALID_ARGUMENT,
+        absl::StrCat("model '", request->name(), "' has ", pose_count, " stable poses (0..",
+                     pose_count - 1, "); pose ", request->pose_index(), " does not exist"));
   }
   absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = meshes_->Get(request->name());
   if (!mesh.ok()) return ToGrpcStatus(mesh.status());
@@ -142,9 +146,10 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
   PoseRenderOptions options;
   options.width_px = request->width_px() == 0 ? 640 : request->width_px();
   options.height_px = request->height_px() == 0 ? 480 : request->height_px();
-  options.caption = absl::StrCat(request->name(), "  pose ", record.index, "/", pose_count,
-                                 "  p=", absl::SixDigits(record.probability), "  tip=",
-                                 absl::SixDigits(record.tipping_angle_rad * 180 / M_PI), " deg");
+  options.caption =
+      absl::StrCat(request->name(), "  pose ", record.index, "/", pose_count,
+                   "  p=", absl::SixDigits(record.probability),
+                   "  tip=", absl::SixDigits(record.tipping_angle_rad * 180 / M_PI), " deg");
   if (request->part_labels()) options.part_labels = &(*mesh)->part_labels;
   absl::StatusOr<std::string> png =
       RenderStablePosePng((*mesh)->mesh, ToStablePose(record), options);
@@ -181,16 +186,18 @@ absl::StatusOr<std::vector<LabelChange>> LabelChangesFromProto(const pb::LabelMo
       case pb::AffordanceLabel::kPerPose:
         change.kind = LabelChange::Kind::kPerPose;
         for (const pb::PoseLabel& p : label.per_pose().poses()) {
-          change.per_pose.emplace_back(p.pose_index(), p.uncertain() ? PoseLabel::kUncertain
+          change.per_pose.emplace_back(p.pose_index(), p.uncertain()   ? PoseLabel::kUncertain
                                                        : p.available() ? PoseLabel::kAvailable
                                                                        : PoseLabel::kNotAvailable);
         }
         break;
-      case pb::AffordanceLabel::kClear: change.kind = LabelChange::Kind::kClear; break;
+      case pb::AffordanceLabel::kClear:
+        change.kind = LabelChange::Kind::kClear;
+        break;
       case pb::AffordanceLabel::HOW_NOT_SET:
-        return absl::InvalidArgumentError(absl::StrCat(
-            "label for ", AffordanceName(change.affordance),
-            " says neither rules, per_pose nor clear"));
+        return absl::InvalidArgumentError(absl::StrCat("label for ",
+                                                       AffordanceName(change.affordance),
+                                                       " says neither rules, per_pose nor clear"));
     }
     changes.push_back(std::move(change));
   }
@@ -353,8 +360,8 @@ grpc::Status PerceptionService::RecognizeStream(
     const grpc::Status status = RecognizeOne(context, request, &response);
     if (!status.ok()) {
       // A bad frame ends the stream with its status: the client learns which one (frame_id).
-      return grpc::Status(status.error_code(), absl::StrCat("frame ", request.frame_id(), ": ",
-                                                            status.error_message()));
+      return grpc::Status(status.error_code(),
+                          absl::StrCat("frame ", request.frame_id(), ": ", status.error_message()));
     }
     if (!stream->Write(response)) break;  // the client went away
   }

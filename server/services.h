@@ -31,7 +31,8 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   grpc::Status ListModels(grpc::ServerContext* context,
                           const affordance::v1::ListModelsRequest* request,
                           affordance::v1::ListModelsResponse* response) override;
-  grpc::Status GetModel(grpc::ServerContext* context, const affordance::v1::GetModelRequest* request,
+  grpc::Status GetModel(grpc::ServerContext* context,
+                        const affordance::v1::GetModelRequest* request,
                         affordance::v1::Model* response) override;
   grpc::Status DeleteModel(grpc::ServerContext* context,
                            const affordance::v1::DeleteModelRequest* request,

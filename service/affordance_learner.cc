@@ -4,14 +4,13 @@
 #include <cmath>
 #include <ctime>
 #include <limits>
-
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/base/status_macros.h"
 #include "core/geometry/mesh_io.h"
 #include "core/stable_poses/model_analysis.h"
-#include "core/base/status_macros.h"
 #include "service/affordance_state.h"
 
 namespace afford {
@@ -61,11 +60,12 @@ std::string MetricsJson(const std::vector<CandidateMetrics>& candidates) {
 std::string DescriptorCacheKey(const storage::ModelRecord& model, int pose_index,
                                PoseDescriptor descriptor, const PoseDescriptorOptions& options) {
   const storage::StablePoseRecord& pose = model.stable_poses.at(pose_index);
-  std::string identity = absl::StrFormat("%s|%.17g|%.17g,%.17g,%.17g|", model.mesh_sha256,
-                                         model.scale_to_m, model.center_of_mass.x(),
-                                         model.center_of_mass.y(), model.center_of_mass.z());
+  std::string identity =
+      absl::StrFormat("%s|%.17g|%.17g,%.17g,%.17g|", model.mesh_sha256, model.scale_to_m,
+                      model.center_of_mass.x(), model.center_of_mass.y(), model.center_of_mass.z());
   for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) absl::StrAppendFormat(&identity, "%.17g,", pose.table_from_model(r, c));
+    for (int c = 0; c < 4; ++c)
+      absl::StrAppendFormat(&identity, "%.17g,", pose.table_from_model(r, c));
   }
   absl::StrAppend(&identity, "|", PoseDescriptorParamsKey(descriptor, options));
   return absl::StrCat(PoseDescriptorName(descriptor), ":", Sha256Hex(identity));
@@ -124,7 +124,9 @@ absl::StatusOr<storage::ModelRecord> AffordanceLearner::Label(
     }
     seen[static_cast<int>(change.affordance)] = true;
     switch (change.kind) {
-      case LabelChange::Kind::kClear: clear.push_back(name); break;
+      case LabelChange::Kind::kClear:
+        clear.push_back(name);
+        break;
       case LabelChange::Kind::kRules: {
         if (change.rules.empty()) {
           return absl::InvalidArgumentError(absl::StrCat("no rule given for ", name));
@@ -155,9 +157,9 @@ absl::StatusOr<storage::ModelRecord> AffordanceLearner::Label(
         }
         for (const auto& [index, label] : change.per_pose) {
           if (index < 0 || index >= pose_count) {
-            return absl::InvalidArgumentError(absl::StrCat(
-                "pose index ", index, " is out of range: model '", model_name, "' has ",
-                pose_count, " stable poses (0..", pose_count - 1, ")"));
+            return absl::InvalidArgumentError(
+                absl::StrCat("pose index ", index, " is out of range: model '", model_name,
+                             "' has ", pose_count, " stable poses (0..", pose_count - 1, ")"));
           }
           per_pose[index] = PoseLabelChar(label);
         }
@@ -195,10 +197,10 @@ absl::Status AffordanceLearner::PredictForNewModel(const TriangleMesh& mesh,
   const std::vector<PoseDescriptor> needed = serving->classifiers.RequiredDescriptors();
   std::vector<PoseFeatures> features(record.stable_poses.size());
   for (size_t i = 0; i < record.stable_poses.size(); ++i) {
-    ASSIGN_OR_RETURN(const std::vector<std::vector<float>> values,
-                     ComputePoseDescriptors(mesh, record.center_of_mass,
-                                            record.stable_poses[i].table_from_model, needed,
-                                            descriptor_options_));
+    ASSIGN_OR_RETURN(
+        const std::vector<std::vector<float>> values,
+        ComputePoseDescriptors(mesh, record.center_of_mass, record.stable_poses[i].table_from_model,
+                               needed, descriptor_options_));
     for (size_t d = 0; d < needed.size(); ++d) {
       features[i][static_cast<int>(needed[d])] = values[d];
       record.descriptors.push_back(
@@ -285,8 +287,7 @@ void AffordanceLearner::ReportProgress(storage::JobRecord& job, double progress,
   (void)store_->UpdateJob(job);  // progress is advisory; the job's end is written for sure
 }
 
-absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job,
-                                           const RetrainOptions& options) {
+absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job, const RetrainOptions& options) {
   const auto started = Clock::now();
   ReportProgress(job, 0.0, "collecting labelled models");
   ASSIGN_OR_RETURN(const std::vector<storage::ModelRecord> summaries, store_->ListModels(""));
@@ -308,8 +309,8 @@ absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job,
       bool any = false;
       for (Affordance a : kAllAffordances) {
         const auto& l = labels[static_cast<int>(a)];
-        target[static_cast<int>(a)] = TrainingTarget(
-            a, l.empty() ? PoseLabel::kUnlabelled : l[i], model->stable_poses[i].tipping_angle_rad);
+        target[static_cast<int>(a)] = TrainingTarget(a, l.empty() ? PoseLabel::kUnlabelled : l[i],
+                                                     model->stable_poses[i].tipping_angle_rad);
         any |= target[static_cast<int>(a)].has_value();
       }
       if (!any) continue;
@@ -331,8 +332,9 @@ absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job,
     if (cancel_running_.load()) return absl::CancelledError("cancelled");
     ReportProgress(job, 0.3 * m / labelled.size(),
                    absl::StrCat("descriptors of ", labelled[m].model.name));
-    ASSIGN_OR_RETURN(const std::vector<PoseFeatures> features,
-                     FeaturesFor(labelled[m].model, labelled[m].poses, options.training.descriptors));
+    ASSIGN_OR_RETURN(
+        const std::vector<PoseFeatures> features,
+        FeaturesFor(labelled[m].model, labelled[m].poses, options.training.descriptors));
     for (size_t k = 0; k < features.size(); ++k) {
       TrainingExample e;
       e.group = labelled[m].model.id;
@@ -340,18 +342,19 @@ absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job,
       e.target = labelled[m].targets[k];
       absl::StrAppend(&training_identity, "\n", labelled[m].model.mesh_sha256, ":",
                       labelled[m].poses[k], ":");
-      for (const auto& t : e.target) absl::StrAppend(&training_identity, t ? (*t ? "1" : "0") : "-");
+      for (const auto& t : e.target)
+        absl::StrAppend(&training_identity, t ? (*t ? "1" : "0") : "-");
       examples.push_back(std::move(e));
     }
   }
 
-  ASSIGN_OR_RETURN(TrainingResult result,
-                   TrainClassifiers(
-                       examples, options.training,
-                       [&](double f, const std::string& stage) {
-                         ReportProgress(job, 0.3 + 0.55 * f, "training " + stage);
-                       },
-                       &cancel_running_));
+  ASSIGN_OR_RETURN(TrainingResult result, TrainClassifiers(
+                                              examples, options.training,
+                                              [&](double f, const std::string& stage) {
+                                                ReportProgress(job, 0.3 + 0.55 * f,
+                                                               "training " + stage);
+                                              },
+                                              &cancel_running_));
 
   auto next = std::make_shared<ServingClassifiers>();
   next->classifiers = std::move(result.classifiers);
@@ -393,8 +396,8 @@ absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job,
     if (!late.empty()) RETURN_IF_ERROR(store_->ServeClassifierVersion(next->version, late));
   }
   job.classifier_version = next->version;
-  std::string summary = absl::StrCat("version ", next->version, ": ", labelled.size(),
-                                     " models, ", examples.size(), " poses;");
+  std::string summary = absl::StrCat("version ", next->version, ": ", labelled.size(), " models, ",
+                                     examples.size(), " poses;");
   for (const CandidateMetrics& m : next->classifiers.Selected()) {
     absl::StrAppendFormat(&summary, " %s %s+%s (cv %.3f)", AffordanceName(m.affordance),
                           m.descriptor, ClassifierKindName(m.classifier), m.cv_accuracy);

@@ -22,8 +22,8 @@
 #include "absl/status/statusor.h"
 #include "core/affordance/affordance_learning.h"
 #include "core/affordance/affordances.h"
-#include "core/geometry/mesh.h"
 #include "core/affordance/pose_descriptors.h"
+#include "core/geometry/mesh.h"
 #include "storage/model_store.h"
 
 namespace afford {
@@ -94,10 +94,10 @@ class AffordanceLearner {
   absl::Status RunRetrain(storage::JobRecord& job, const RetrainOptions& options);
   // Per pose of `model`: the descriptors `needed` (cache, else computed from the mesh).
   absl::StatusOr<std::vector<PoseFeatures>> FeaturesFor(const storage::ModelRecord& model,
-                                                       const std::vector<int>& poses,
-                                                       const std::vector<PoseDescriptor>& needed);
-  absl::StatusOr<storage::PredictionRecord> Predict(const ServingClassifiers& serving,
-                                                    const std::vector<PoseFeatures>& features) const;
+                                                        const std::vector<int>& poses,
+                                                        const std::vector<PoseDescriptor>& needed);
+  absl::StatusOr<storage::PredictionRecord> Predict(
+      const ServingClassifiers& serving, const std::vector<PoseFeatures>& features) const;
   absl::StatusOr<std::vector<std::pair<int64_t, storage::PredictionRecord>>> PredictMissing(
       const ServingClassifiers& serving);
   void ReportProgress(storage::JobRecord& job, double progress, const std::string& stage);

@@ -8,20 +8,28 @@ namespace afford {
 
 char PoseLabelChar(PoseLabel label) {
   switch (label) {
-    case PoseLabel::kAvailable: return '1';
-    case PoseLabel::kNotAvailable: return '0';
-    case PoseLabel::kUncertain: return '?';
-    case PoseLabel::kUnlabelled: return '.';
+    case PoseLabel::kAvailable:
+      return '1';
+    case PoseLabel::kNotAvailable:
+      return '0';
+    case PoseLabel::kUncertain:
+      return '?';
+    case PoseLabel::kUnlabelled:
+      return '.';
   }
   return '.';
 }
 
 PoseLabel PoseLabelFromChar(char c) {
   switch (c) {
-    case '1': return PoseLabel::kAvailable;
-    case '0': return PoseLabel::kNotAvailable;
-    case '?': return PoseLabel::kUncertain;
-    default: return PoseLabel::kUnlabelled;
+    case '1':
+      return PoseLabel::kAvailable;
+    case '0':
+      return PoseLabel::kNotAvailable;
+    case '?':
+      return PoseLabel::kUncertain;
+    default:
+      return PoseLabel::kUnlabelled;
   }
 }
 
@@ -63,9 +71,8 @@ std::vector<PoseAffordances> ResolveModelAffordances(const storage::ModelRecord&
     const int ai = static_cast<int>(a);
     AffordanceEvidence evidence;
     evidence.labels = labels[ai];
-    if (model.prediction.has_value() &&
-        model.prediction->available_probability.size() ==
-            static_cast<size_t>(poses) * kAffordanceCount) {
+    if (model.prediction.has_value() && model.prediction->available_probability.size() ==
+                                            static_cast<size_t>(poses) * kAffordanceCount) {
       evidence.predicted_probability.resize(poses);
       bool any = false;
       for (int i = 0; i < poses; ++i) {

@@ -63,8 +63,9 @@ absl::StatusOr<SequenceAnnotator> SequenceAnnotator::Start(ModelMeshes& meshes,
     const RefinementFrame prepared = PrepareRefinementFrame(depth, frame.camera);
     for (size_t i = 0; i < annotator.config_.objects.size(); ++i) {
       PosedModelName& object = annotator.config_.objects[i];
-      ASSIGN_OR_RETURN(PoseRefinement refined, RefineModelPose(annotator.object_meshes_[i]->mesh,
-                                                               prepared, object.camera_from_object));
+      ASSIGN_OR_RETURN(
+          PoseRefinement refined,
+          RefineModelPose(annotator.object_meshes_[i]->mesh, prepared, object.camera_from_object));
       object.camera_from_object = refined.camera_from_object;
       out.refinements.push_back(refined);
     }
@@ -81,10 +82,10 @@ absl::StatusOr<AnnotatedFrame> SequenceAnnotator::Next(const EncodedDepthFrame& 
   if (c.width_px != camera_.width_px || c.height_px != camera_.height_px ||
       c.fx_px != camera_.fx_px || c.fy_px != camera_.fy_px || c.cx_px != camera_.cx_px ||
       c.cy_px != camera_.cy_px) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "frame is ", c.width_px, "x", c.height_px, " with fx ", c.fx_px,
-        "; a sequence keeps the first frame's camera (", camera_.width_px, "x", camera_.height_px,
-        ", fx ", camera_.fx_px, ")"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("frame is ", c.width_px, "x", c.height_px, " with fx ", c.fx_px,
+                     "; a sequence keeps the first frame's camera (", camera_.width_px, "x",
+                     camera_.height_px, ", fx ", camera_.fx_px, ")"));
   }
   DepthImage depth;
   ASSIGN_OR_RETURN(const std::vector<MarkerPose> markers, Markers(frame, rgb_png, &depth));

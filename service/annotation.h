@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/parts/aruco_motion.h"
 #include "core/frames/depth_frame.h"
-#include "core/render/label_render.h"
+#include "core/parts/aruco_motion.h"
 #include "core/parts/pose_refinement.h"
+#include "core/render/label_render.h"
 #include "service/label_images.h"
 #include "service/model_meshes.h"
 
@@ -47,8 +47,7 @@ class SequenceAnnotator {
   // first frame shows no marker (nothing to follow the camera by).
   static absl::StatusOr<SequenceAnnotator> Start(ModelMeshes& meshes, AnnotationConfig config,
                                                  const EncodedDepthFrame& frame,
-                                                 const std::string& rgb_png,
-                                                 AnnotatedFrame* first);
+                                                 const std::string& rgb_png, AnnotatedFrame* first);
 
   // A later frame. INVALID_ARGUMENT for a malformed frame or one whose size or intrinsics
   // differ from the first's; a frame without common markers is a result (`motion` empty).

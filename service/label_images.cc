@@ -24,9 +24,9 @@ absl::StatusOr<LabelImagePngs> RenderLabelPngs(const std::vector<LabelledModel>&
                                                const CameraModel& camera, LabelRenderMode mode) {
   if (!(camera.fx_px > 0) || !(camera.fy_px > 0) || !std::isfinite(camera.cx_px) ||
       !std::isfinite(camera.cy_px)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "camera intrinsics need fx_px > 0 and fy_px > 0; got fx_px ", camera.fx_px, ", fy_px ",
-        camera.fy_px));
+    return absl::InvalidArgumentError(
+        absl::StrCat("camera intrinsics need fx_px > 0 and fy_px > 0; got fx_px ", camera.fx_px,
+                     ", fy_px ", camera.fy_px));
   }
   if (camera.width_px < 1 || camera.height_px < 1 || camera.width_px > 4096 ||
       camera.height_px > 4096) {

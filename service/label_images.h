@@ -2,10 +2,9 @@
 // Part-label images of posed registered models (paper 001 §4.4), for RenderLabels, for
 // Recognize's return_part_labels and for sequence annotation. Transport-free.
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 #include "core/render/label_render.h"

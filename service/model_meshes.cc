@@ -1,8 +1,8 @@
 #include "service/model_meshes.h"
 
 #include "absl/strings/str_cat.h"
-#include "core/geometry/mesh_io.h"
 #include "core/base/status_macros.h"
+#include "core/geometry/mesh_io.h"
 
 namespace afford {
 

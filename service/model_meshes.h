@@ -21,7 +21,7 @@ struct StoredMesh {
   int64_t model_id = 0;
   std::string name;
   std::string mesh_sha256;
-  TriangleMesh mesh;                 // model frame, metres, as registration imported it
+  TriangleMesh mesh;                   // model frame, metres, as registration imported it
   std::vector<PartLabel> part_labels;  // one per vertex; empty: none
 };
 

@@ -4,7 +4,8 @@
 
 namespace afford {
 
-absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> ModelRecords::Get(const std::string& name) {
+absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> ModelRecords::Get(
+    const std::string& name) {
   std::lock_guard<std::mutex> lock(mutex_);
   ASSIGN_OR_RETURN(const int64_t revision, store_->Revision());
   if (revision != revision_) {

@@ -4,25 +4,25 @@
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
-#include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
-#include "core/geometry/primitives.h"
-#include "sim/demo_models.h"
 #include "core/base/status_macros.h"
+#include "core/geometry/mesh_io.h"
+#include "core/geometry/primitives.h"
+#include "core/stable_poses/model_analysis.h"
 #include "service/affordance_learner.h"
+#include "sim/demo_models.h"
 
 namespace afford {
 
 absl::Status ValidateModelName(const std::string& name) {
   if (name.empty() || name.size() > 128) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "model name must have 1 to 128 characters; got ", name.size()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("model name must have 1 to 128 characters; got ", name.size()));
   }
   for (char c : name) {
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.') {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "model name '", name, "' has the character '", std::string(1, c),
-          "'; use letters, digits, '_', '-' and '.'"));
+      return absl::InvalidArgumentError(absl::StrCat("model name '", name, "' has the character '",
+                                                     std::string(1, c),
+                                                     "'; use letters, digits, '_', '-' and '.'"));
     }
   }
   return absl::OkStatus();
@@ -42,10 +42,10 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   options.import.max_faces = limits.max_faces;
   const auto start = std::chrono::steady_clock::now();
   ASSIGN_OR_RETURN(const ModelAnalysis analysis, AnalyzeModel(request.mesh_bytes, options));
-  ASSIGN_OR_RETURN(const std::vector<PartLabel> part_labels,
-                   ImportPartLabels(request.mesh_bytes, options.import.format,
-                                    options.import.scale_to_m, analysis.imported.mesh,
-                                    request.part_labels));
+  ASSIGN_OR_RETURN(
+      const std::vector<PartLabel> part_labels,
+      ImportPartLabels(request.mesh_bytes, options.import.format, options.import.scale_to_m,
+                       analysis.imported.mesh, request.part_labels));
   const auto analysed = std::chrono::steady_clock::now();
 
   storage::ModelRecord record;

@@ -20,7 +20,7 @@ namespace afford {
 struct RegistrationRequest {
   std::string name;
   std::string category;
-  std::string format;       // file extension
+  std::string format;  // file extension
   std::string mesh_bytes;
   double scale_to_m = 1.0;  // 0 is taken as 1
   std::string up_axis = "+Z";
@@ -40,8 +40,8 @@ struct RegistrationResult {
   double store_ms = 0;     // the database transaction
 };
 
-// INVALID_ARGUMENT for a bad name, axis, mesh or part labels (nothing stored); ALREADY_EXISTS for a taken
-// name (unless `replace`) or an identical mesh registered under another name. With a
+// INVALID_ARGUMENT for a bad name, axis, mesh or part labels (nothing stored); ALREADY_EXISTS for a
+// taken name (unless `replace`) or an identical mesh registered under another name. With a
 // `learner` whose classifiers serve, the model's affordances are predicted and stored with it.
 absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
                                                  RegistrationRequest request,

@@ -4,6 +4,7 @@
 // so it runs on a background worker after registration; a model is recognisable once its
 // views are ready. Thread-safe.
 
+#include <Eigen/Core>
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -13,8 +14,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/status.h"
 #include "core/geometry/mesh.h"
@@ -28,7 +27,7 @@ struct CatalogEntry {
   std::string name;
   std::shared_ptr<const ModelViews> views;
   std::shared_ptr<const TriangleMesh> mesh;  // model frame, metres (for pictures)
-  std::vector<Eigen::Vector3d> stable_ups;  // model frame, by pose index
+  std::vector<Eigen::Vector3d> stable_ups;   // model frame, by pose index
   std::vector<double> stable_probabilities;  // by pose index
   std::shared_ptr<const std::vector<StablePoseGroup>> stable_pose_groups;  // of the two above
 };

@@ -1,8 +1,7 @@
 #include "sim/demo_models.h"
 
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "core/geometry/primitives.h"
 
@@ -23,8 +22,8 @@ struct LabelledMesh {
 
 LabelledMesh MakeMug() {
   const double r = 0.04, h = 0.095, wall = 0.004;
-  const TriangleMesh body = MakeLathe(
-      {{0, 0}, {r, 0}, {r, h}, {r - wall, h}, {r - wall, wall}, {0, wall}}, 48);
+  const TriangleMesh body =
+      MakeLathe({{0, 0}, {r, 0}, {r, h}, {r - wall, h}, {r - wall, wall}, {0, wall}}, 48);
   LabelledMesh mug;
   mug.Add(body, PartLabel::kWrapGrasp);
   // Inside: the inner wall and the floor.
@@ -59,7 +58,8 @@ TriangleMesh MakeBowl() {
 }
 
 TriangleMesh MakeBottle() {
-  return MakeLathe({{0, 0}, {0.035, 0}, {0.035, 0.17}, {0.015, 0.21}, {0.013, 0.25}, {0, 0.25}}, 40);
+  return MakeLathe({{0, 0}, {0.035, 0}, {0.035, 0.17}, {0.015, 0.21}, {0.013, 0.25}, {0, 0.25}},
+                   40);
 }
 
 TriangleMesh MakeChair() {
@@ -129,8 +129,14 @@ LabelledMesh MakeSpoon() {
   LabelledMesh spoon;
   spoon.Add(Bar(0.0, 0.14, 0.007, 0.0, 0.005), PartLabel::kGrasp);
   // The bowl: a shallow dish, stretched along the handle.
-  TriangleMesh bowl = MakeLathe({{0, 0}, {0.012, 0.001}, {0.02, 0.006}, {0.022, 0.017},
-                                 {0.019, 0.017}, {0.017, 0.008}, {0.01, 0.0035}, {0, 0.0025}},
+  TriangleMesh bowl = MakeLathe({{0, 0},
+                                 {0.012, 0.001},
+                                 {0.02, 0.006},
+                                 {0.022, 0.017},
+                                 {0.019, 0.017},
+                                 {0.017, 0.008},
+                                 {0.01, 0.0035},
+                                 {0, 0.0025}},
                                 32);
   for (Eigen::Vector3d& v : bowl.vertices) v.x() = 1.5 * v.x() + 0.165;
   spoon.Add(bowl, PartLabel::kScoop);

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <random>
 
-
 #include "absl/strings/str_cat.h"
 #include "core/frames/png.h"
 #include "core/geometry/primitives.h"
@@ -16,11 +15,11 @@ namespace {
 
 Eigen::Isometry3d CameraOnSphere(const SceneOptions& o) {
   const Eigen::Vector3d eye =
-      o.look_at + o.camera_distance_m * Eigen::Vector3d(std::cos(o.camera_elevation_rad) *
-                                                            std::cos(o.camera_azimuth_rad),
-                                                        std::cos(o.camera_elevation_rad) *
-                                                            std::sin(o.camera_azimuth_rad),
-                                                        std::sin(o.camera_elevation_rad));
+      o.look_at +
+      o.camera_distance_m *
+          Eigen::Vector3d(std::cos(o.camera_elevation_rad) * std::cos(o.camera_azimuth_rad),
+                          std::cos(o.camera_elevation_rad) * std::sin(o.camera_azimuth_rad),
+                          std::sin(o.camera_elevation_rad));
   return CameraLookingAt(eye, o.look_at);
 }
 
@@ -35,12 +34,14 @@ Eigen::Isometry3d WorldFromObject(const TriangleMesh& mesh, const StablePoseResu
     tilt.linear() = Eigen::AngleAxisd(p.tilt_rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
     table_from_model = tilt * table_from_model;
     double lowest = 1e9;
-    for (const Eigen::Vector3d& v : mesh.vertices) lowest = std::min(lowest, (table_from_model * v).z());
+    for (const Eigen::Vector3d& v : mesh.vertices)
+      lowest = std::min(lowest, (table_from_model * v).z());
     table_from_model.pretranslate(Eigen::Vector3d(0, 0, -lowest));
   }
   Eigen::Isometry3d world_from_table = Eigen::Isometry3d::Identity();
   world_from_table.translation() = Eigen::Vector3d(p.x_m, p.y_m, 0);
-  world_from_table.linear() = Eigen::AngleAxisd(p.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  world_from_table.linear() =
+      Eigen::AngleAxisd(p.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return world_from_table * table_from_model;
 }
 
@@ -61,7 +62,8 @@ void AddDepthNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& dept
         const int nx = x + dx, ny = y + dy;
         if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
         const float n = clean[static_cast<size_t>(ny) * w + nx];
-        if (!std::isfinite(n) || std::abs(n - clean[static_cast<size_t>(y) * w + x]) > noise.edge_jump_m) {
+        if (!std::isfinite(n) ||
+            std::abs(n - clean[static_cast<size_t>(y) * w + x]) > noise.edge_jump_m) {
           edge = true;
         }
       }
@@ -91,14 +93,14 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
   for (size_t i = 0; i < objects.size(); ++i) {
     const PlacedObject& p = objects[i];
     if (p.model < 0 || p.model >= static_cast<int>(models.size())) {
-      return absl::InvalidArgumentError(absl::StrCat("object ", i, " names model ", p.model,
-                                                     " of ", models.size()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("object ", i, " names model ", p.model, " of ", models.size()));
     }
     const SceneModel& m = models[p.model];
     const int pose = p.stable_pose.value_or(0);
     if (pose < 0 || pose >= static_cast<int>(m.poses->poses.size())) {
-      return absl::InvalidArgumentError(absl::StrCat("object ", i, " names stable pose ", pose,
-                                                     " of ", m.poses->poses.size()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("object ", i, " names stable pose ", pose, " of ", m.poses->poses.size()));
     }
     const Eigen::Isometry3d camera_from_object =
         scene.camera_from_world * WorldFromObject(*m.mesh, *m.poses, p);
@@ -174,7 +176,8 @@ std::vector<PlacedObject> RandomLayout(const std::vector<SceneModel>& models, in
   return out;
 }
 
-absl::StatusOr<std::string> EncodeDepthPng(const std::vector<uint16_t>& depth, int width, int height) {
+absl::StatusOr<std::string> EncodeDepthPng(const std::vector<uint16_t>& depth, int width,
+                                           int height) {
   if (width <= 0 || height <= 0 || depth.size() != static_cast<size_t>(width) * height) {
     return absl::InvalidArgumentError("depth image size does not match its width and height");
   }

@@ -4,12 +4,11 @@
 // on a viewing sphere, with the depth noise of a Kinect-class sensor. For tests, the
 // recognition evaluation and the benchmarks.
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "core/frames/depth_frame.h"
 #include "core/geometry/camera.h"
@@ -24,16 +23,16 @@ struct SceneModel {
 };
 
 struct PlacedObject {
-  int model = 0;                 // index into the scene's models
-  std::optional<int> stable_pose;  // none: tilted out of its most probable pose
+  int model = 0;                         // index into the scene's models
+  std::optional<int> stable_pose;        // none: tilted out of its most probable pose
   double x_m = 0, y_m = 0, yaw_rad = 0;  // on the table (world frame, z up)
-  double tilt_rad = 0;           // for a non-stable placement
+  double tilt_rad = 0;                   // for a non-stable placement
 };
 
 // Kinect v1 (structured light), after Khoshelham & Elberink 2012 and Nguyen et al. 2012.
 struct DepthNoiseModel {
   bool enabled = true;
-  double axial_sigma_at_1m = 0.0028;  // grows with z^2
+  double axial_sigma_at_1m = 0.0028;   // grows with z^2
   double quantisation_at_1m = 0.0029;  // disparity steps: depth steps grow with z^2
   double edge_jump_m = 0.02;           // pixels beside a depth jump this large ...
   double edge_dropout = 0.6;           // ... are missing with this probability
@@ -52,12 +51,12 @@ struct SceneOptions {
 };
 
 struct SyntheticScene {
-  DepthImage depth;                      // metres, NaN where missing
-  std::vector<uint16_t> depth_mm;        // the same as a 16UC1 frame (0: missing)
+  DepthImage depth;                // metres, NaN where missing
+  std::vector<uint16_t> depth_mm;  // the same as a 16UC1 frame (0: missing)
   Eigen::Isometry3d camera_from_world = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Isometry3d> camera_from_object;  // per placed object
-  std::vector<int> visible_pixels;       // per placed object, after occlusion
-  std::vector<int32_t> object_index;     // per pixel: placed object, -1 table or nothing
+  std::vector<int> visible_pixels;                    // per placed object, after occlusion
+  std::vector<int32_t> object_index;  // per pixel: placed object, -1 table or nothing
 };
 
 // The objects must not intersect (the caller spaces them); a placed object's bottom rests on
@@ -75,6 +74,7 @@ std::vector<PlacedObject> RandomLayout(const std::vector<SceneModel>& models, in
 void AddDepthNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& depth);
 
 // PNG bytes of a 16-bit depth image (the frame as a sensor driver writes it).
-absl::StatusOr<std::string> EncodeDepthPng(const std::vector<uint16_t>& depth, int width, int height);
+absl::StatusOr<std::string> EncodeDepthPng(const std::vector<uint16_t>& depth, int width,
+                                           int height);
 
 }  // namespace afford

@@ -5,18 +5,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <random>
-
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 #include "absl/strings/str_cat.h"
-#include "core/render/label_render.h"
+#include "core/base/status_macros.h"
 #include "core/frames/png.h"
 #include "core/geometry/primitives.h"
-#include "sim/demo_models.h"
+#include "core/render/label_render.h"
 #include "core/render/rasterizer.h"
-#include "core/base/status_macros.h"
+#include "sim/demo_models.h"
 
 namespace afford {
 
@@ -31,14 +30,14 @@ namespace {
 
 constexpr double kTexturePxPerM = 1600;  // 0.6 mm per texel: finer than any camera pixel here
 
-
 }  // namespace
 
 SequenceSetup DemoToolTable(const std::vector<DemoModel>& demos) {
   auto on_table = [](double x, double y, double yaw_deg) {
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
     t.translation() = Eigen::Vector3d(x, y, 0);
-    t.linear() = Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    t.linear() =
+        Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     return t;
   };
   // Spaced so that nothing intersects; the tools lie as they were built (flat, +Z up).
@@ -67,13 +66,14 @@ std::vector<std::pair<int, Eigen::Vector2d>> MarkerRing(int count, double radius
 
 std::vector<Eigen::Isometry3d> OrbitCameras(int frames, double distance_m, double elevation_low_rad,
                                             double elevation_high_rad, double azimuth_start_rad,
-                                            double azimuth_span_rad, const Eigen::Vector3d& target) {
+                                            double azimuth_span_rad,
+                                            const Eigen::Vector3d& target) {
   std::vector<Eigen::Isometry3d> cameras;
   for (int i = 0; i < frames; ++i) {
     const double s = frames > 1 ? static_cast<double>(i) / (frames - 1) : 0.0;
     const double azimuth = azimuth_start_rad + azimuth_span_rad * s;
-    const double elevation =
-        elevation_low_rad + (elevation_high_rad - elevation_low_rad) * 0.5 * (1 - std::cos(2 * M_PI * s));
+    const double elevation = elevation_low_rad + (elevation_high_rad - elevation_low_rad) * 0.5 *
+                                                     (1 - std::cos(2 * M_PI * s));
     const Eigen::Vector3d eye =
         target + distance_m * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
                                               std::cos(elevation) * std::sin(azimuth),
@@ -101,12 +101,13 @@ absl::StatusOr<SyntheticSequence> SyntheticSequence::Make(SequenceSetup setup) {
   try {
     const cv::Ptr<cv::aruco::Dictionary> dictionary =
         cv::aruco::getPredefinedDictionary(dictionary_id);
-    const int marker_px = static_cast<int>(std::lround(setup.markers.marker_length_m * kTexturePxPerM));
+    const int marker_px =
+        static_cast<int>(std::lround(setup.markers.marker_length_m * kTexturePxPerM));
     const int margin_px = marker_px / 4;  // white quiet zone around the print
     for (const auto& [id, centre] : setup.marker_centres) {
       if (id < 0 || id >= dictionary->bytesList.rows) {
-        return absl::InvalidArgumentError(absl::StrCat("marker id ", id, " is not in ",
-                                                       setup.markers.dictionary));
+        return absl::InvalidArgumentError(
+            absl::StrCat("marker id ", id, " is not in ", setup.markers.dictionary));
       }
       const int u = static_cast<int>(std::lround((centre.x() + texture->half_m) * kTexturePxPerM));
       const int v = static_cast<int>(std::lround((texture->half_m - centre.y()) * kTexturePxPerM));
@@ -120,8 +121,8 @@ absl::StatusOr<SyntheticSequence> SyntheticSequence::Make(SequenceSetup setup) {
       cv::Mat marker_bgr;
       cv::cvtColor(marker, marker_bgr, cv::COLOR_GRAY2BGR);
       texture->bgr(print).setTo(cv::Scalar(250, 250, 250));
-      marker_bgr.copyTo(texture->bgr(cv::Rect(u - marker_px / 2, v - marker_px / 2, marker_px,
-                                              marker_px)));
+      marker_bgr.copyTo(
+          texture->bgr(cv::Rect(u - marker_px / 2, v - marker_px / 2, marker_px, marker_px)));
     }
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("drawing the markers failed: ", e.what()));
@@ -164,7 +165,8 @@ absl::StatusOr<SequenceFrame> SyntheticSequence::Render(const Eigen::Isometry3d&
   std::vector<Eigen::Isometry3d> camera_from_object;
   for (size_t i = 0; i < setup_.objects.size(); ++i) {
     camera_from_object.push_back(camera_from_world * setup_.objects[i].world_from_object);
-    RasterizeMesh(*setup_.objects[i].mesh, camera_from_object[i], fine, static_cast<int>(i), buffers);
+    RasterizeMesh(*setup_.objects[i].mesh, camera_from_object[i], fine, static_cast<int>(i),
+                  buffers);
   }
   const Eigen::Vector3d light_in_world = Eigen::Vector3d(0.3, -0.4, 1.0).normalized();
   const Eigen::Vector3d light = camera_from_world.linear() * light_in_world;
@@ -177,9 +179,9 @@ absl::StatusOr<SequenceFrame> SyntheticSequence::Render(const Eigen::Isometry3d&
           camera_from_object[o].linear() * setup_.objects[o].mesh->FaceNormal(buffers.face[i]);
       const double shade = 0.35 + 0.65 * std::abs(n.dot(light));
       const double tint = 0.8 + 0.2 * ((o * 37) % 5) / 4.0;
-      colour.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(120 * shade * tint),
-                                             static_cast<uchar>(140 * shade),
-                                             static_cast<uchar>(170 * shade / tint));
+      colour.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>(120 * shade * tint), static_cast<uchar>(140 * shade),
+                    static_cast<uchar>(170 * shade / tint));
     }
   }
   cv::Mat small;
@@ -228,7 +230,8 @@ absl::Status WriteSequenceFiles(const SyntheticSequence& sequence,
   auto write = [](const fs::path& path, const std::string& bytes) {
     std::ofstream out(path, std::ios::binary);
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    return out ? absl::OkStatus() : absl::InternalError(absl::StrCat("cannot write ", path.string()));
+    return out ? absl::OkStatus()
+               : absl::InternalError(absl::StrCat("cannot write ", path.string()));
   };
   auto matrix_json = [](const Eigen::Isometry3d& t) {
     std::string out = "[";
@@ -258,8 +261,8 @@ absl::Status WriteSequenceFiles(const SyntheticSequence& sequence,
     for (const SequenceObject& o : setup.objects) {
       models.push_back({o.mesh, o.labels, cameras[i] * o.world_from_object});
     }
-    ASSIGN_OR_RETURN(const std::string labels,
-                     EncodeLabelPalettePng(RenderLabelImage(models, camera, LabelRenderMode::kRasterize)));
+    ASSIGN_OR_RETURN(const std::string labels, EncodeLabelPalettePng(RenderLabelImage(
+                                                   models, camera, LabelRenderMode::kRasterize)));
     RETURN_IF_ERROR(write(fs::path(dir) / "truth" / "labels" / name, labels));
     absl::StrAppend(&camera_list, i ? ",\n" : "", "  ", matrix_json(cameras[i]));
     if (progress) progress(static_cast<int>(i + 1));

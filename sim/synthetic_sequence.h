@@ -4,6 +4,7 @@
 // frame has its colour image (markers, table texture, shaded objects), its depth (with the
 // Kinect noise model) and the true camera pose. For tests and the annotation benchmark.
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -11,14 +12,12 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 #include "absl/status/statusor.h"
-#include "sim/demo_models.h"
-#include "core/parts/aruco_motion.h"
 #include "core/frames/depth_frame.h"
 #include "core/geometry/mesh.h"
 #include "core/geometry/part_labels.h"
+#include "core/parts/aruco_motion.h"
+#include "sim/demo_models.h"
 #include "sim/synthetic_scene.h"
 
 namespace afford {
@@ -50,10 +49,10 @@ std::vector<std::pair<int, Eigen::Vector2d>> MarkerRing(int count, double radius
 
 // Cameras on a circular arc around `target`: `frames` poses, `distance_m` away, elevation
 // swinging between the two values, azimuth from `azimuth_start_rad` over `azimuth_span_rad`.
-std::vector<Eigen::Isometry3d> OrbitCameras(int frames, double distance_m, double elevation_low_rad,
-                                            double elevation_high_rad, double azimuth_start_rad,
-                                            double azimuth_span_rad,
-                                            const Eigen::Vector3d& target = Eigen::Vector3d::Zero());
+std::vector<Eigen::Isometry3d> OrbitCameras(
+    int frames, double distance_m, double elevation_low_rad, double elevation_high_rad,
+    double azimuth_start_rad, double azimuth_span_rad,
+    const Eigen::Vector3d& target = Eigen::Vector3d::Zero());
 
 struct SequenceFrame {
   Eigen::Isometry3d camera_from_world = Eigen::Isometry3d::Identity();

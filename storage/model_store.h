@@ -4,13 +4,12 @@
 // their predictions, and background jobs.
 // Implementations are thread-safe; every mutating call is one transaction (all or nothing).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 
@@ -34,7 +33,7 @@ struct AffordanceLabelRecord {
   std::string affordance;          // "rollable", ... (core/affordances.h names)
   std::vector<std::string> rules;  // "upright", "side", ...
   double tolerance_deg = 25.0;
-  std::string up_axis;             // the axis the rules refer to; empty: the model's
+  std::string up_axis;  // the axis the rules refer to; empty: the model's
   // One character per stable pose: '1' available, '0' not, '?' uncertain, '.' unlabelled.
   std::string per_pose;
 };
@@ -54,13 +53,13 @@ struct DescriptorCacheEntry {
 };
 
 struct ModelRecord {
-  int64_t id = 0;             // assigned by the store
+  int64_t id = 0;  // assigned by the store
   std::string name;
   std::string category;
-  std::string created_at;     // ISO 8601 UTC, assigned by the store
+  std::string created_at;  // ISO 8601 UTC, assigned by the store
   std::string mesh_format;
-  std::string mesh_bytes;     // the original file; empty unless asked for
-  int64_t mesh_size = 0;      // bytes of the original file
+  std::string mesh_bytes;  // the original file; empty unless asked for
+  int64_t mesh_size = 0;   // bytes of the original file
   std::string mesh_sha256;
   double scale_to_m = 1.0;
   std::string up_axis = "+Z";
@@ -75,7 +74,7 @@ struct ModelRecord {
   Eigen::Vector3d bbox_min = Eigen::Vector3d::Zero();
   Eigen::Vector3d bbox_max = Eigen::Vector3d::Zero();
   std::vector<std::string> warnings;
-  int stable_pose_count = 0;  // filled by List and Get
+  int stable_pose_count = 0;                   // filled by List and Get
   std::vector<StablePoseRecord> stable_poses;  // filled by Get
   std::vector<AffordanceLabelRecord> labels;   // filled by Get; ignored by Add and Replace
   // Add and Replace store it with the model; Get fills that of the serving version, if any.
@@ -190,7 +189,7 @@ class ModelStore {
   virtual absl::StatusOr<int64_t> CreateJob(const std::string& kind, const std::string& params) = 0;
   // Writes state, progress, message, started_at, finished_at and classifier_version.
   virtual absl::Status UpdateJob(const JobRecord& job) = 0;
-  virtual absl::StatusOr<JobRecord> GetJob(int64_t id) = 0;  // NOT_FOUND
+  virtual absl::StatusOr<JobRecord> GetJob(int64_t id) = 0;       // NOT_FOUND
   virtual absl::StatusOr<std::vector<JobRecord>> ListJobs() = 0;  // newest first
   // Marks every queued or running job failed with `message` (a restarted server cannot
   // resume them). Returns how many.
@@ -210,7 +209,7 @@ struct SqliteOptions {
 // ":memory:". DATA_LOSS for a file that is not a database or is corrupt; FAILED_PRECONDITION
 // for a database written by a newer schema version.
 absl::StatusOr<std::unique_ptr<ModelStore>> OpenSqliteModelStore(const std::string& path,
-                                                                  const SqliteOptions& options = {});
+                                                                 const SqliteOptions& options = {});
 
 // The schema version this build writes.
 int CurrentSchemaVersion();

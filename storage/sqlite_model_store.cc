@@ -121,9 +121,9 @@ class SqliteModelStore final : public ModelStore {
     const int version = has_row ? static_cast<int>(version_query.Int(0)) : 0;
     const auto& migrations = SchemaMigrations();
     if (version > static_cast<int>(migrations.size())) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          "database schema version ", version, " is newer than this build's ",
-          migrations.size(), "; upgrade affordd"));
+      return absl::FailedPreconditionError(absl::StrCat("database schema version ", version,
+                                                        " is newer than this build's ",
+                                                        migrations.size(), "; upgrade affordd"));
     }
     for (int v = version; v < static_cast<int>(migrations.size()); ++v) {
       ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
@@ -168,19 +168,23 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<ModelRecord> GetModel(const std::string& name, bool with_mesh) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, absl::StrCat("SELECT ", kModelColumns, ", ", with_mesh ? "mesh_bytes" : "NULL",
-                          " FROM models WHERE name = ?")));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_, absl::StrCat("SELECT ", kModelColumns, ", ",
+                                                          with_mesh ? "mesh_bytes" : "NULL",
+                                                          " FROM models WHERE name = ?")));
     s.Bind(1, name);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no model named '", name, "'"));
     ModelRecord model = ReadModelRow(s);
     if (with_mesh) model.mesh_bytes = s.Blob(28);
 
-    ASSIGN_OR_RETURN(Statement poses, Statement::Prepare(db_,
-        "SELECT pose_index, up_x, up_y, up_z, probability, tipping_angle_rad, "
-        "stability_margin_m, com_height_m, support_area_m2, table_from_model, support_polygon "
-        "FROM stable_poses WHERE model_id = ? ORDER BY pose_index"));
+    ASSIGN_OR_RETURN(
+        Statement poses,
+        Statement::Prepare(
+            db_,
+            "SELECT pose_index, up_x, up_y, up_z, probability, tipping_angle_rad, "
+            "stability_margin_m, com_height_m, support_area_m2, table_from_model, support_polygon "
+            "FROM stable_poses WHERE model_id = ? ORDER BY pose_index"));
     poses.Bind(1, model.id);
     while (true) {
       ASSIGN_OR_RETURN(const bool row, poses.Step());
@@ -207,8 +211,9 @@ class SqliteModelStore final : public ModelStore {
       model.stable_poses.push_back(std::move(p));
     }
     ASSIGN_OR_RETURN(model.labels, ReadLabels(model.id));
-    ASSIGN_OR_RETURN(Statement parts, Statement::Prepare(
-        db_, "SELECT labels FROM model_part_labels WHERE model_id = ?"));
+    ASSIGN_OR_RETURN(
+        Statement parts,
+        Statement::Prepare(db_, "SELECT labels FROM model_part_labels WHERE model_id = ?"));
     parts.Bind(1, model.id);
     ASSIGN_OR_RETURN(const bool has_parts, parts.Step());
     if (has_parts) model.part_labels = parts.Blob(0);
@@ -226,9 +231,11 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<std::vector<ModelRecord>> ListModels(const std::string& category) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, absl::StrCat("SELECT ", kModelColumns, " FROM models",
-                          category.empty() ? "" : " WHERE category = ?", " ORDER BY name")));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_, absl::StrCat("SELECT ", kModelColumns, " FROM models",
+                              category.empty() ? "" : " WHERE category = ?", " ORDER BY name")));
     if (!category.empty()) s.Bind(1, category);
     std::vector<ModelRecord> models;
     while (true) {
@@ -267,7 +274,8 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<std::string> GetSetting(const std::string& key) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, "SELECT value FROM settings WHERE key = ?"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_, "SELECT value FROM settings WHERE key = ?"));
     s.Bind(1, key);
     ASSIGN_OR_RETURN(const bool row, s.Step());
     if (!row) return absl::NotFoundError(absl::StrCat("no setting '", key, "'"));
@@ -276,9 +284,10 @@ class SqliteModelStore final : public ModelStore {
 
   absl::Status PutSetting(const std::string& key, const std::string& value) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "INSERT INTO settings (key, value) VALUES (?, ?) "
-             "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_,
+                                        "INSERT INTO settings (key, value) VALUES (?, ?) "
+                                        "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
     return s.Bind(1, key).Bind(2, value).Run();
   }
 
@@ -288,8 +297,10 @@ class SqliteModelStore final : public ModelStore {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
     ASSIGN_OR_RETURN(const int64_t id, FindId(model_name));
-    ASSIGN_OR_RETURN(Statement del, Statement::Prepare(
-        db_, "DELETE FROM affordance_labels WHERE model_id = ? AND affordance = ?"));
+    ASSIGN_OR_RETURN(
+        Statement del,
+        Statement::Prepare(db_,
+                           "DELETE FROM affordance_labels WHERE model_id = ? AND affordance = ?"));
     for (const std::string& affordance : clear) {
       del.Reset();
       RETURN_IF_ERROR(del.Bind(1, id).Bind(2, affordance).Run());
@@ -300,8 +311,9 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<std::vector<float>> GetCachedDescriptor(const std::string& key) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "SELECT descriptor FROM pose_descriptors WHERE cache_key = ?"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(db_, "SELECT descriptor FROM pose_descriptors WHERE cache_key = ?"));
     s.Bind(1, key);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no cached descriptor ", key));
@@ -319,13 +331,16 @@ class SqliteModelStore final : public ModelStore {
   absl::Status PutModelViews(const ModelViewsRecord& views) override {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
-    ASSIGN_OR_RETURN(Statement exists, Statement::Prepare(db_, "SELECT 1 FROM models WHERE id = ?"));
+    ASSIGN_OR_RETURN(Statement exists,
+                     Statement::Prepare(db_, "SELECT 1 FROM models WHERE id = ?"));
     exists.Bind(1, views.model_id);
     ASSIGN_OR_RETURN(const bool found, exists.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no model with id ", views.model_id));
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "INSERT OR REPLACE INTO model_views (model_id, params_key, data, seconds) "
-        "VALUES (?, ?, ?, ?)"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(
+                         db_,
+                         "INSERT OR REPLACE INTO model_views (model_id, params_key, data, seconds) "
+                         "VALUES (?, ?, ?, ?)"));
     s.Bind(1, views.model_id).Bind(2, views.params_key);
     s.BindBlob(3, views.data.data(), views.data.size()).Bind(4, views.seconds);
     RETURN_IF_ERROR(s.Run());
@@ -334,8 +349,10 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<ModelViewsRecord> GetModelViews(int64_t model_id) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "SELECT params_key, data, seconds FROM model_views WHERE model_id = ?"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(db_,
+                           "SELECT params_key, data, seconds FROM model_views WHERE model_id = ?"));
     s.Bind(1, model_id);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no views stored for model ", model_id));
@@ -352,10 +369,13 @@ class SqliteModelStore final : public ModelStore {
       const std::vector<std::pair<int64_t, PredictionRecord>>& predictions, bool serve) override {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "INSERT INTO classifier_versions (job_id, training_set_sha256, params, metrics, "
-        "model_count, example_count, training_seconds, classifiers) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_,
+            "INSERT INTO classifier_versions (job_id, training_set_sha256, params, metrics, "
+            "model_count, example_count, training_seconds, classifiers) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?)"));
     s.Bind(1, v.job_id).Bind(2, v.training_set_sha256).Bind(3, v.params).Bind(4, v.metrics);
     s.Bind(5, int64_t{v.model_count}).Bind(6, int64_t{v.example_count});
     s.Bind(7, v.training_seconds).BindBlob(8, v.classifiers.data(), v.classifiers.size());
@@ -370,9 +390,10 @@ class SqliteModelStore final : public ModelStore {
   absl::StatusOr<std::vector<ClassifierVersionRecord>> ListClassifierVersions() override {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(const int64_t serving, ServingLocked());
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, absl::StrCat("SELECT ", kVersionColumns, ", NULL FROM classifier_versions "
-                          "ORDER BY version")));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_, absl::StrCat("SELECT ", kVersionColumns,
+                                                          ", NULL FROM classifier_versions "
+                                                          "ORDER BY version")));
     std::vector<ClassifierVersionRecord> out;
     while (true) {
       ASSIGN_OR_RETURN(const bool row, s.Step());
@@ -385,9 +406,11 @@ class SqliteModelStore final : public ModelStore {
   absl::StatusOr<ClassifierVersionRecord> GetClassifierVersion(int64_t version) override {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(const int64_t serving, ServingLocked());
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, absl::StrCat("SELECT ", kVersionColumns,
-                          ", classifiers FROM classifier_versions WHERE version = ?")));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_, absl::StrCat("SELECT ", kVersionColumns,
+                              ", classifiers FROM classifier_versions WHERE version = ?")));
     s.Bind(1, version);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no classifier version ", version));
@@ -407,7 +430,7 @@ class SqliteModelStore final : public ModelStore {
     std::lock_guard<std::mutex> lock(mutex_);
     ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
     ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "SELECT 1 FROM classifier_versions WHERE version = ?"));
+                                      db_, "SELECT 1 FROM classifier_versions WHERE version = ?"));
     s.Bind(1, version);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no classifier version ", version));
@@ -423,17 +446,20 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<int64_t> CreateJob(const std::string& kind, const std::string& params) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "INSERT INTO jobs (kind, state, params) VALUES (?, 'queued', ?)"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(db_, "INSERT INTO jobs (kind, state, params) VALUES (?, 'queued', ?)"));
     RETURN_IF_ERROR(s.Bind(1, kind).Bind(2, params).Run());
     return sqlite3_last_insert_rowid(db_);
   }
 
   absl::Status UpdateJob(const JobRecord& job) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "UPDATE jobs SET state = ?, progress = ?, message = ?, started_at = ?, finished_at = ?, "
-        "classifier_version = ? WHERE id = ?"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_,
+                                        "UPDATE jobs SET state = ?, progress = ?, message = ?, "
+                                        "started_at = ?, finished_at = ?, "
+                                        "classifier_version = ? WHERE id = ?"));
     s.Bind(1, job.state).Bind(2, job.progress).Bind(3, job.message).Bind(4, job.started_at);
     s.Bind(5, job.finished_at).Bind(6, job.classifier_version).Bind(7, job.id);
     RETURN_IF_ERROR(s.Run());
@@ -443,8 +469,8 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<JobRecord> GetJob(int64_t id) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, absl::StrCat("SELECT ", kJobColumns, " FROM jobs WHERE id = ?")));
+    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_, absl::StrCat("SELECT ", kJobColumns,
+                                                                       " FROM jobs WHERE id = ?")));
     s.Bind(1, id);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return absl::NotFoundError(absl::StrCat("no job ", id));
@@ -453,8 +479,9 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<std::vector<JobRecord>> ListJobs() override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, absl::StrCat("SELECT ", kJobColumns, " FROM jobs ORDER BY id DESC")));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(
+                         db_, absl::StrCat("SELECT ", kJobColumns, " FROM jobs ORDER BY id DESC")));
     std::vector<JobRecord> out;
     while (true) {
       ASSIGN_OR_RETURN(const bool row, s.Step());
@@ -466,22 +493,26 @@ class SqliteModelStore final : public ModelStore {
 
   absl::StatusOr<int> FailUnfinishedJobs(const std::string& message) override {
     std::lock_guard<std::mutex> lock(mutex_);
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "UPDATE jobs SET state = 'failed', message = ?, "
-        "finished_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') "
-        "WHERE state IN ('queued', 'running')"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_,
+                                        "UPDATE jobs SET state = 'failed', message = ?, "
+                                        "finished_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') "
+                                        "WHERE state IN ('queued', 'running')"));
     RETURN_IF_ERROR(s.Bind(1, message).Run());
     return sqlite3_changes(db_);
   }
 
  private:
   absl::Status InsertLabels(int64_t model_id, const std::vector<AffordanceLabelRecord>& labels) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "INSERT INTO affordance_labels (model_id, affordance, rules, tolerance_deg, up_axis, "
-        "per_pose) VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT(model_id, affordance) DO UPDATE SET "
-        "rules = excluded.rules, tolerance_deg = excluded.tolerance_deg, "
-        "up_axis = excluded.up_axis, per_pose = excluded.per_pose, "
-        "updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now')"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_,
+            "INSERT INTO affordance_labels (model_id, affordance, rules, tolerance_deg, up_axis, "
+            "per_pose) VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT(model_id, affordance) DO UPDATE SET "
+            "rules = excluded.rules, tolerance_deg = excluded.tolerance_deg, "
+            "up_axis = excluded.up_axis, per_pose = excluded.per_pose, "
+            "updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now')"));
     for (const AffordanceLabelRecord& l : labels) {
       s.Reset();
       s.Bind(1, model_id).Bind(2, l.affordance).Bind(3, absl::StrJoin(l.rules, ","));
@@ -492,9 +523,12 @@ class SqliteModelStore final : public ModelStore {
   }
 
   absl::StatusOr<std::vector<AffordanceLabelRecord>> ReadLabels(int64_t model_id) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "SELECT affordance, rules, tolerance_deg, up_axis, per_pose FROM affordance_labels "
-        "WHERE model_id = ? ORDER BY affordance"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_,
+            "SELECT affordance, rules, tolerance_deg, up_axis, per_pose FROM affordance_labels "
+            "WHERE model_id = ? ORDER BY affordance"));
     s.Bind(1, model_id);
     std::vector<AffordanceLabelRecord> out;
     while (true) {
@@ -514,10 +548,13 @@ class SqliteModelStore final : public ModelStore {
 
   absl::Status InsertDescriptors(int64_t model_id,
                                  const std::vector<DescriptorCacheEntry>& entries) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "INSERT INTO pose_descriptors (cache_key, model_id, descriptor) VALUES (?, ?, ?) "
-        "ON CONFLICT(cache_key) DO UPDATE SET model_id = excluded.model_id, "
-        "descriptor = excluded.descriptor"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_,
+            "INSERT INTO pose_descriptors (cache_key, model_id, descriptor) VALUES (?, ?, ?) "
+            "ON CONFLICT(cache_key) DO UPDATE SET model_id = excluded.model_id, "
+            "descriptor = excluded.descriptor"));
     for (const DescriptorCacheEntry& e : entries) {
       s.Reset();
       s.Bind(1, e.key).Bind(2, model_id);
@@ -529,10 +566,13 @@ class SqliteModelStore final : public ModelStore {
 
   absl::Status InsertPredictions(
       int64_t version, const std::vector<std::pair<int64_t, PredictionRecord>>& predictions) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "INSERT INTO predictions (model_id, classifier_version, available_probability) "
-        "VALUES (?, ?, ?) ON CONFLICT(model_id, classifier_version) DO UPDATE SET "
-        "available_probability = excluded.available_probability"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_,
+            "INSERT INTO predictions (model_id, classifier_version, available_probability) "
+            "VALUES (?, ?, ?) ON CONFLICT(model_id, classifier_version) DO UPDATE SET "
+            "available_probability = excluded.available_probability"));
     for (const auto& [model_id, p] : predictions) {
       s.Reset();
       const std::string blob =
@@ -544,9 +584,11 @@ class SqliteModelStore final : public ModelStore {
   }
 
   absl::StatusOr<PredictionRecord> PredictionLocked(int64_t model_id, int64_t version) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "SELECT available_probability FROM predictions WHERE model_id = ? AND "
-        "classifier_version = ?"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(db_,
+                           "SELECT available_probability FROM predictions WHERE model_id = ? AND "
+                           "classifier_version = ?"));
     s.Bind(1, model_id).Bind(2, version);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) {
@@ -557,8 +599,8 @@ class SqliteModelStore final : public ModelStore {
   }
 
   absl::StatusOr<int64_t> ServingLocked() {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "SELECT value FROM settings WHERE key = ?"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_, "SELECT value FROM settings WHERE key = ?"));
     s.Bind(1, std::string(kServingVersion));
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (!found) return int64_t{0};
@@ -566,9 +608,10 @@ class SqliteModelStore final : public ModelStore {
   }
 
   absl::Status PutSettingLocked(const std::string& key, const std::string& value) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "INSERT INTO settings (key, value) VALUES (?, ?) "
-             "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
+    ASSIGN_OR_RETURN(Statement s,
+                     Statement::Prepare(db_,
+                                        "INSERT INTO settings (key, value) VALUES (?, ?) "
+                                        "ON CONFLICT(key) DO UPDATE SET value = excluded.value"));
     return s.Bind(1, key).Bind(2, value).Run();
   }
 
@@ -576,15 +619,16 @@ class SqliteModelStore final : public ModelStore {
   absl::Status InsertModelExtras(int64_t id, const ModelRecord& model) {
     RETURN_IF_ERROR(InsertDescriptors(id, model.descriptors));
     if (!model.part_labels.empty()) {
-      ASSIGN_OR_RETURN(Statement parts, Statement::Prepare(
-          db_, "INSERT INTO model_part_labels (model_id, labels) VALUES (?, ?)"));
+      ASSIGN_OR_RETURN(Statement parts,
+                       Statement::Prepare(
+                           db_, "INSERT INTO model_part_labels (model_id, labels) VALUES (?, ?)"));
       parts.Bind(1, id);
       parts.BindBlob(2, model.part_labels.data(), model.part_labels.size());
       RETURN_IF_ERROR(parts.Run());
     }
     if (model.prediction.has_value()) {
-      RETURN_IF_ERROR(InsertPredictions(model.prediction->classifier_version,
-                                        {{id, *model.prediction}}));
+      RETURN_IF_ERROR(
+          InsertPredictions(model.prediction->classifier_version, {{id, *model.prediction}}));
     }
     return absl::OkStatus();
   }
@@ -600,32 +644,36 @@ class SqliteModelStore final : public ModelStore {
   absl::Status CheckNameFree(const std::string& name) {
     absl::StatusOr<int64_t> id = FindId(name);
     if (id.ok()) {
-      return absl::AlreadyExistsError(absl::StrCat(
-          "a model named '", name, "' exists; choose another name or replace it"));
+      return absl::AlreadyExistsError(
+          absl::StrCat("a model named '", name, "' exists; choose another name or replace it"));
     }
     return id.status().code() == absl::StatusCode::kNotFound ? absl::OkStatus() : id.status();
   }
 
   absl::Status CheckHashFree(const std::string& sha256, const std::string& name) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(
-        db_, "SELECT name FROM models WHERE mesh_sha256 = ? AND name != ?"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(db_, "SELECT name FROM models WHERE mesh_sha256 = ? AND name != ?"));
     s.Bind(1, sha256).Bind(2, name);
     ASSIGN_OR_RETURN(const bool found, s.Step());
     if (found) {
-      return absl::AlreadyExistsError(absl::StrCat(
-          "the same mesh (sha256 ", sha256.substr(0, 12), "...) is already registered as '",
-          s.Text(0), "'"));
+      return absl::AlreadyExistsError(absl::StrCat("the same mesh (sha256 ", sha256.substr(0, 12),
+                                                   "...) is already registered as '", s.Text(0),
+                                                   "'"));
     }
     return absl::OkStatus();
   }
 
   absl::StatusOr<int64_t> InsertModel(const ModelRecord& m, int64_t id) {
-    ASSIGN_OR_RETURN(Statement s, Statement::Prepare(db_,
-        "INSERT INTO models (id, name, category, mesh_format, mesh_bytes, mesh_sha256, "
-        "scale_to_m, up_axis, vertex_count, face_count, watertight, volume_m3, hull_volume_m3, "
-        "surface_area_m2, com_x, com_y, com_z, com_method, bbox_min_x, bbox_min_y, bbox_min_z, "
-        "bbox_max_x, bbox_max_y, bbox_max_z, warnings) VALUES "
-        "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+    ASSIGN_OR_RETURN(
+        Statement s,
+        Statement::Prepare(
+            db_,
+            "INSERT INTO models (id, name, category, mesh_format, mesh_bytes, mesh_sha256, "
+            "scale_to_m, up_axis, vertex_count, face_count, watertight, volume_m3, hull_volume_m3, "
+            "surface_area_m2, com_x, com_y, com_z, com_method, bbox_min_x, bbox_min_y, bbox_min_z, "
+            "bbox_max_x, bbox_max_y, bbox_max_z, warnings) VALUES "
+            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
     if (id > 0) {
       s.Bind(1, id);
     }  // else NULL: SQLite assigns one
@@ -644,10 +692,13 @@ class SqliteModelStore final : public ModelStore {
   }
 
   absl::Status InsertPoses(int64_t model_id, const std::vector<StablePoseRecord>& poses) {
-    ASSIGN_OR_RETURN(Statement row, Statement::Prepare(db_,
-        "INSERT INTO stable_poses (model_id, pose_index, up_x, up_y, up_z, probability, "
-        "tipping_angle_rad, stability_margin_m, com_height_m, support_area_m2, "
-        "table_from_model, support_polygon) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+    ASSIGN_OR_RETURN(
+        Statement row,
+        Statement::Prepare(
+            db_,
+            "INSERT INTO stable_poses (model_id, pose_index, up_x, up_y, up_z, probability, "
+            "tipping_angle_rad, stability_margin_m, com_height_m, support_area_m2, "
+            "table_from_model, support_polygon) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
     for (const StablePoseRecord& p : poses) {
       row.Reset();
       row.Bind(1, model_id).Bind(2, int64_t{p.index});
@@ -658,7 +709,8 @@ class SqliteModelStore final : public ModelStore {
       const std::string matrix = PackDoubles(m.data(), 16);
       row.BindBlob(11, matrix.data(), matrix.size());
       std::vector<double> poly;
-      for (const Eigen::Vector3d& v : p.support_polygon) poly.insert(poly.end(), {v.x(), v.y(), v.z()});
+      for (const Eigen::Vector3d& v : p.support_polygon)
+        poly.insert(poly.end(), {v.x(), v.y(), v.z()});
       const std::string polygon = PackDoubles(poly.data(), poly.size());
       row.BindBlob(12, polygon.data(), polygon.size());
       RETURN_IF_ERROR(row.Run());
@@ -675,11 +727,10 @@ class SqliteModelStore final : public ModelStore {
 int CurrentSchemaVersion() { return static_cast<int>(SchemaMigrations().size()); }
 
 absl::StatusOr<std::unique_ptr<ModelStore>> OpenSqliteModelStore(const std::string& path,
-                                                                  const SqliteOptions& options) {
+                                                                 const SqliteOptions& options) {
   sqlite3* db = nullptr;
-  const int code = sqlite3_open_v2(path.c_str(), &db,
-                                   SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
-                                   nullptr);
+  const int code = sqlite3_open_v2(
+      path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
   if (code != SQLITE_OK) {
     absl::Status s = SqliteStatus(code, db, absl::StrCat("open '", path, "'"));
     sqlite3_close_v2(db);
@@ -690,8 +741,8 @@ absl::StatusOr<std::unique_ptr<ModelStore>> OpenSqliteModelStore(const std::stri
   // The first real read: a file that is not a database fails here with DATA_LOSS.
   RETURN_IF_ERROR(Exec(db, "PRAGMA journal_mode = WAL"));
   RETURN_IF_ERROR(Exec(db, "PRAGMA foreign_keys = ON"));
-  RETURN_IF_ERROR(Exec(db, options.synchronous_full ? "PRAGMA synchronous = FULL"
-                                                    : "PRAGMA synchronous = NORMAL"));
+  RETURN_IF_ERROR(Exec(
+      db, options.synchronous_full ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL"));
   if (options.max_page_count > 0) {
     RETURN_IF_ERROR(Exec(db, absl::StrCat("PRAGMA max_page_count = ", options.max_page_count)));
   }

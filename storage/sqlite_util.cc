@@ -5,7 +5,8 @@
 namespace afford::storage {
 
 absl::Status SqliteStatus(int code, sqlite3* db, const std::string& context) {
-  const std::string message = absl::StrCat(context, ": ", db ? sqlite3_errmsg(db) : sqlite3_errstr(code));
+  const std::string message =
+      absl::StrCat(context, ": ", db ? sqlite3_errmsg(db) : sqlite3_errstr(code));
   switch (code & 0xff) {
     case SQLITE_OK:
     case SQLITE_DONE:
@@ -34,7 +35,8 @@ absl::StatusOr<Statement> Statement::Prepare(sqlite3* db, const std::string& sql
   Statement s;
   s.db_ = db;
   const int code = sqlite3_prepare_v2(db, sql.c_str(), -1, &s.stmt_, nullptr);
-  if (code != SQLITE_OK) return SqliteStatus(code, db, absl::StrCat("prepare '", sql.substr(0, 60), "'"));
+  if (code != SQLITE_OK)
+    return SqliteStatus(code, db, absl::StrCat("prepare '", sql.substr(0, 60), "'"));
   return s;
 }
 

@@ -4,11 +4,10 @@
 #include <cmath>
 #include <mutex>
 #include <numeric>
-#include <thread>
-#include <tuple>
-
 #include <opencv2/core.hpp>
 #include <opencv2/ml.hpp>
+#include <thread>
+#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -41,12 +40,12 @@ struct GridPoint {
   int min_samples = 0;
   std::string Describe(ClassifierKind kind) const {
     switch (kind) {
-      case ClassifierKind::kSvm: return absl::StrFormat("rbf C=%g gamma=%.3g", c, gamma);
+      case ClassifierKind::kSvm:
+        return absl::StrFormat("rbf C=%g gamma=%.3g", c, gamma);
       case ClassifierKind::kBoost:
         return absl::StrFormat("gentle-adaboost weak=%d depth=%d", weak_count, depth);
       case ClassifierKind::kRandomForest:
-        return absl::StrFormat("trees=%d depth=%d min_samples=%d", weak_count, depth,
-                               min_samples);
+        return absl::StrFormat("trees=%d depth=%d min_samples=%d", weak_count, depth, min_samples);
     }
     return "";
   }
@@ -145,8 +144,8 @@ cv::Ptr<cv::ml::StatModel> MakeModel(ClassifierKind kind, const GridPoint& g, do
       svm->setC(g.c);
       svm->setGamma(g.gamma);
       svm->setClassWeights((cv::Mat_<double>(2, 1) << w0, w1));
-      svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER | cv::TermCriteria::EPS,
-                                            10000, 1e-6));
+      svm->setTermCriteria(
+          cv::TermCriteria(cv::TermCriteria::MAX_ITER | cv::TermCriteria::EPS, 10000, 1e-6));
       return svm;
     }
     case ClassifierKind::kBoost: {
@@ -160,8 +159,7 @@ cv::Ptr<cv::ml::StatModel> MakeModel(ClassifierKind kind, const GridPoint& g, do
       boost->setMaxDepth(g.depth);
       boost->setUseSurrogates(false);
       boost->setCVFolds(0);
-      boost->setPriors((cv::Mat_<float>(1, 2) << static_cast<float>(w0),
-                        static_cast<float>(w1)));
+      boost->setPriors((cv::Mat_<float>(1, 2) << static_cast<float>(w0), static_cast<float>(w1)));
       return boost;
     }
     case ClassifierKind::kRandomForest: {
@@ -171,8 +169,7 @@ cv::Ptr<cv::ml::StatModel> MakeModel(ClassifierKind kind, const GridPoint& g, do
       forest->setCVFolds(0);
       forest->setUseSurrogates(false);
       forest->setCalculateVarImportance(false);
-      forest->setPriors((cv::Mat_<float>(1, 2) << static_cast<float>(w0),
-                         static_cast<float>(w1)));
+      forest->setPriors((cv::Mat_<float>(1, 2) << static_cast<float>(w0), static_cast<float>(w1)));
       forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, g.weak_count, 0));
       return forest;
     }
@@ -198,8 +195,8 @@ double ProbabilityAvailable(const AffordanceClassifier& c, const cv::Mat& row) {
     return total > 0 ? yes / total : (positive ? 1.0 : 0.0);
   }
   // SVM: the decision value is a margin (support vectors at 1); Gentle AdaBoost: a sum of
-  // weak responses in [-1, 1], read as half the log odds. The sign convention of OpenCV's raw output differs by model, so take the side
-  // from the label.
+  // weak responses in [-1, 1], read as half the log odds. The sign convention of OpenCV's raw
+  // output differs by model, so take the side from the label.
   const int flags = c.kind == ClassifierKind::kBoost
                         ? cv::ml::DTrees::PREDICT_SUM | cv::ml::StatModel::RAW_OUTPUT
                         : cv::ml::StatModel::RAW_OUTPUT;
@@ -218,10 +215,12 @@ struct Dataset {
   std::vector<int> block_sizes;
 };
 
-absl::StatusOr<std::shared_ptr<AffordanceClassifier>> Fit(
-    const Dataset& data, const std::vector<int>& rows, Affordance affordance,
-    const FeatureSpec& spec, const std::vector<PoseDescriptor>& blocks, ClassifierKind kind,
-    const GridPoint& g) {
+absl::StatusOr<std::shared_ptr<AffordanceClassifier>> Fit(const Dataset& data,
+                                                          const std::vector<int>& rows,
+                                                          Affordance affordance,
+                                                          const FeatureSpec& spec,
+                                                          const std::vector<PoseDescriptor>& blocks,
+                                                          ClassifierKind kind, const GridPoint& g) {
   auto c = std::make_shared<AffordanceClassifier>();
   c->affordance = affordance;
   c->spec = spec;
@@ -301,8 +300,8 @@ struct CvScore {
   double accuracy = 0, balanced = 0;
 };
 
-absl::StatusOr<CvScore> CrossValidate(const Dataset& data, const std::vector<int>& fold,
-                                      int folds, Affordance affordance, const FeatureSpec& spec,
+absl::StatusOr<CvScore> CrossValidate(const Dataset& data, const std::vector<int>& fold, int folds,
+                                      Affordance affordance, const FeatureSpec& spec,
                                       const std::vector<PoseDescriptor>& blocks,
                                       ClassifierKind kind, const GridPoint& g) {
   int correct = 0, tp = 0, tn = 0, pos = 0, neg = 0;
@@ -333,9 +332,12 @@ absl::StatusOr<CvScore> CrossValidate(const Dataset& data, const std::vector<int
 
 std::string ClassifierKindName(ClassifierKind kind) {
   switch (kind) {
-    case ClassifierKind::kSvm: return "svm";
-    case ClassifierKind::kBoost: return "boost";
-    case ClassifierKind::kRandomForest: return "rf";
+    case ClassifierKind::kSvm:
+      return "svm";
+    case ClassifierKind::kBoost:
+      return "boost";
+    case ClassifierKind::kRandomForest:
+      return "rf";
   }
   return "svm";
 }
@@ -364,9 +366,9 @@ bool ClassifierSet::Has(Affordance affordance) const {
 absl::StatusOr<double> PredictWith(const AffordanceClassifier& c, const PoseFeatures& features) {
   ASSIGN_OR_RETURN(const std::vector<float> raw, RawFeatures(features, c.blocks));
   if (raw.size() != c.mean.size()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "classifier for ", AffordanceName(c.affordance), " reads ", c.mean.size(),
-        " features; the pose has ", raw.size(), " (descriptor parameters changed?)"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("classifier for ", AffordanceName(c.affordance), " reads ", c.mean.size(),
+                     " features; the pose has ", raw.size(), " (descriptor parameters changed?)"));
   }
   cv::Mat row(1, static_cast<int>(raw.size()), CV_32F);
   for (size_t j = 0; j < raw.size(); ++j) row.at<float>(0, j) = (raw[j] - c.mean[j]) * c.scale[j];
@@ -403,7 +405,8 @@ absl::StatusOr<std::string> ClassifierSet::Serialize() const {
   try {
     cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
     fs << "format_version" << kSetFormatVersion;
-    fs << "classifiers" << "[";
+    fs << "classifiers"
+       << "[";
     for (const auto& c : classifiers_) {
       if (c == nullptr) continue;
       fs << "{";
@@ -417,20 +420,22 @@ absl::StatusOr<std::string> ClassifierSet::Serialize() const {
       fs << "constant" << (c->constant.has_value() ? (*c->constant ? 1 : 0) : -1);
       fs << "mean" << c->mean << "scale" << c->scale;
       if (c->model) {
-        fs << "model" << "{";
+        fs << "model"
+           << "{";
         c->model->write(fs);
         fs << "}";
       }
       fs << "}";
     }
     fs << "]";
-    fs << "selected" << "[";
+    fs << "selected"
+       << "[";
     for (const CandidateMetrics& m : selected_) {
-      fs << "{" << "affordance" << std::string(AffordanceName(m.affordance)) << "descriptor"
+      fs << "{"
+         << "affordance" << std::string(AffordanceName(m.affordance)) << "descriptor"
          << m.descriptor << "kind" << std::string(ClassifierKindName(m.classifier)) << "params"
          << m.params << "cv_accuracy" << m.cv_accuracy << "cv_balanced_accuracy"
-         << m.cv_balanced_accuracy << "examples" << m.examples << "positives" << m.positives
-         << "}";
+         << m.cv_balanced_accuracy << "examples" << m.examples << "positives" << m.positives << "}";
     }
     fs << "]";
     return fs.releaseAndGetString();
@@ -452,7 +457,8 @@ absl::StatusOr<ClassifierSet> ClassifierSet::Deserialize(const std::string& text
     ClassifierSet set;
     for (const cv::FileNode& node : fs["classifiers"]) {
       auto c = std::make_shared<AffordanceClassifier>();
-      ASSIGN_OR_RETURN(c->affordance, ParseAffordance(static_cast<std::string>(node["affordance"])));
+      ASSIGN_OR_RETURN(c->affordance,
+                       ParseAffordance(static_cast<std::string>(node["affordance"])));
       const std::string descriptor = node["descriptor"];
       c->spec.combined = descriptor == "combined";
       if (!c->spec.combined) {
@@ -473,9 +479,15 @@ absl::StatusOr<ClassifierSet> ClassifierSet::Deserialize(const std::string& text
       if (c->mean.size() != c->scale.size()) return damaged("standardisation sizes differ");
       if (!c->constant.has_value()) {
         switch (c->kind) {
-          case ClassifierKind::kSvm: c->model = cv::ml::SVM::create(); break;
-          case ClassifierKind::kBoost: c->model = cv::ml::Boost::create(); break;
-          case ClassifierKind::kRandomForest: c->model = cv::ml::RTrees::create(); break;
+          case ClassifierKind::kSvm:
+            c->model = cv::ml::SVM::create();
+            break;
+          case ClassifierKind::kBoost:
+            c->model = cv::ml::Boost::create();
+            break;
+          case ClassifierKind::kRandomForest:
+            c->model = cv::ml::RTrees::create();
+            break;
         }
         c->model->read(node["model"]);
         if (!c->model->isTrained()) return damaged("a classifier has no trained model");
@@ -640,8 +652,8 @@ std::vector<int> SelectTrainingPoses(const std::vector<double>& probabilities,
   std::vector<int> out;
   double covered = 0;
   for (int i : order) {
-    if (!out.empty() && (covered >= selection.coverage ||
-                         static_cast<int>(out.size()) >= selection.max_poses)) {
+    if (!out.empty() &&
+        (covered >= selection.coverage || static_cast<int>(out.size()) >= selection.max_poses)) {
       break;
     }
     out.push_back(i);

@@ -12,8 +12,8 @@ namespace {
 constexpr std::array<const char*, kAffordanceCount> kAffordanceNames = {
     "rollable", "containment", "liquid-containment", "unstable", "stackable-onto", "sittable"};
 
-constexpr std::array<const char*, 7> kRuleNames = {
-    "upright", "upside_down", "side", "any", "never", "uncertain", "computed"};
+constexpr std::array<const char*, 7> kRuleNames = {"upright", "upside_down", "side",    "any",
+                                                   "never",   "uncertain",   "computed"};
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double c = std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0);
@@ -81,7 +81,8 @@ absl::StatusOr<Affordance> ParseAffordance(std::string_view name) {
   for (int i = 0; i < kAffordanceCount; ++i) {
     if (name == kAffordanceNames[i]) return static_cast<Affordance>(i);
   }
-  return absl::InvalidArgumentError(absl::StrCat("unknown affordance '", std::string(name), "'; expected one of ",
+  return absl::InvalidArgumentError(absl::StrCat("unknown affordance '", std::string(name),
+                                                 "'; expected one of ",
                                                  absl::StrJoin(kAffordanceNames, ", ")));
 }
 
@@ -110,10 +111,10 @@ std::vector<PoseLabel> ExpandRules(const RuleLabel& label,
                                    const std::vector<Eigen::Vector3d>& up_in_model,
                                    const Eigen::Vector3d& canonical_up) {
   std::vector<PoseLabel> out(up_in_model.size(), PoseLabel::kNotAvailable);
-  const bool uncertain = std::count(label.rules.begin(), label.rules.end(),
-                                    LabelRule::kUncertain) > 0;
-  const bool computed = std::count(label.rules.begin(), label.rules.end(),
-                                   LabelRule::kComputed) > 0;
+  const bool uncertain =
+      std::count(label.rules.begin(), label.rules.end(), LabelRule::kUncertain) > 0;
+  const bool computed =
+      std::count(label.rules.begin(), label.rules.end(), LabelRule::kComputed) > 0;
   for (size_t i = 0; i < up_in_model.size(); ++i) {
     if (uncertain) {
       out[i] = PoseLabel::kUncertain;
@@ -123,13 +124,24 @@ std::vector<PoseLabel> ExpandRules(const RuleLabel& label,
     bool available = false;
     for (LabelRule rule : label.rules) {
       switch (rule) {
-        case LabelRule::kUpright: available |= angle <= label.tolerance_deg; break;
-        case LabelRule::kUpsideDown: available |= 180.0 - angle <= label.tolerance_deg; break;
-        case LabelRule::kSide: available |= std::abs(angle - 90.0) <= label.tolerance_deg; break;
-        case LabelRule::kAny: available = true; break;
-        case LabelRule::kNever: break;
-        case LabelRule::kUncertain: break;
-        case LabelRule::kComputed: break;
+        case LabelRule::kUpright:
+          available |= angle <= label.tolerance_deg;
+          break;
+        case LabelRule::kUpsideDown:
+          available |= 180.0 - angle <= label.tolerance_deg;
+          break;
+        case LabelRule::kSide:
+          available |= std::abs(angle - 90.0) <= label.tolerance_deg;
+          break;
+        case LabelRule::kAny:
+          available = true;
+          break;
+        case LabelRule::kNever:
+          break;
+        case LabelRule::kUncertain:
+          break;
+        case LabelRule::kComputed:
+          break;
       }
     }
     // "computed" hands the pose to geometry: no operator label (source "computed").
@@ -142,10 +154,14 @@ std::vector<PoseLabel> ExpandRules(const RuleLabel& label,
 std::optional<bool> TrainingTarget(Affordance affordance, PoseLabel label,
                                    double tipping_angle_rad) {
   switch (label) {
-    case PoseLabel::kAvailable: return true;
-    case PoseLabel::kNotAvailable: return false;
-    case PoseLabel::kUncertain: return std::nullopt;
-    case PoseLabel::kUnlabelled: break;
+    case PoseLabel::kAvailable:
+      return true;
+    case PoseLabel::kNotAvailable:
+      return false;
+    case PoseLabel::kUncertain:
+      return std::nullopt;
+    case PoseLabel::kUnlabelled:
+      break;
   }
   if (affordance == Affordance::kUnstable) return ComputedUnstable(tipping_angle_rad);
   return std::nullopt;
@@ -153,18 +169,24 @@ std::optional<bool> TrainingTarget(Affordance affordance, PoseLabel label,
 
 std::string AffordanceStateName(AffordanceState state) {
   switch (state) {
-    case AffordanceState::kAvailable: return "available";
-    case AffordanceState::kHidden: return "hidden";
-    case AffordanceState::kAbsent: return "absent";
+    case AffordanceState::kAvailable:
+      return "available";
+    case AffordanceState::kHidden:
+      return "hidden";
+    case AffordanceState::kAbsent:
+      return "absent";
   }
   return "absent";
 }
 
 std::string AffordanceSourceName(AffordanceSource source) {
   switch (source) {
-    case AffordanceSource::kLabel: return "label";
-    case AffordanceSource::kPredicted: return "predicted";
-    case AffordanceSource::kComputed: return "computed";
+    case AffordanceSource::kLabel:
+      return "label";
+    case AffordanceSource::kPredicted:
+      return "predicted";
+    case AffordanceSource::kComputed:
+      return "computed";
   }
   return "predicted";
 }
@@ -174,14 +196,12 @@ std::vector<ResolvedAffordance> ResolveAffordance(const AffordanceEvidence& evid
   std::vector<PoseBelief> combined(pose_count), computed(pose_count), predicted(pose_count);
   for (int i = 0; i < pose_count; ++i) {
     if (!evidence.computed_available.empty()) {
-      computed[i] = {true, evidence.computed_available[i] ? 1.0 : 0.0,
-                     AffordanceSource::kComputed};
+      computed[i] = {true, evidence.computed_available[i] ? 1.0 : 0.0, AffordanceSource::kComputed};
     }
     if (!evidence.predicted_probability.empty()) {
       predicted[i] = {true, evidence.predicted_probability[i], AffordanceSource::kPredicted};
     }
-    const PoseLabel label =
-        evidence.labels.empty() ? PoseLabel::kUnlabelled : evidence.labels[i];
+    const PoseLabel label = evidence.labels.empty() ? PoseLabel::kUnlabelled : evidence.labels[i];
     if (label == PoseLabel::kAvailable || label == PoseLabel::kNotAvailable) {
       combined[i] = {true, label == PoseLabel::kAvailable ? 1.0 : 0.0, AffordanceSource::kLabel};
     } else if (computed[i].known) {

@@ -3,13 +3,12 @@
 // stable pose's up vector (../shared/data/labels/affordances.json), and how per-pose labels,
 // predictions and geometry combine into the state a client sees.
 
+#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 
@@ -25,8 +24,8 @@ enum class Affordance {
 };
 inline constexpr int kAffordanceCount = 6;
 inline constexpr std::array<Affordance, kAffordanceCount> kAllAffordances = {
-    Affordance::kRollable,      Affordance::kContainment,   Affordance::kLiquidContainment,
-    Affordance::kUnstable,      Affordance::kStackableOnto, Affordance::kSittable};
+    Affordance::kRollable, Affordance::kContainment,   Affordance::kLiquidContainment,
+    Affordance::kUnstable, Affordance::kStackableOnto, Affordance::kSittable};
 
 // The stable names scripts read: "rollable", "containment", "liquid-containment", "unstable",
 // "stackable-onto", "sittable".
@@ -71,7 +70,7 @@ std::optional<bool> TrainingTarget(Affordance affordance, PoseLabel label,
 
 enum class AffordanceState { kAvailable, kHidden, kAbsent };
 enum class AffordanceSource { kLabel, kPredicted, kComputed };
-std::string AffordanceStateName(AffordanceState state);    // available, hidden, absent
+std::string AffordanceStateName(AffordanceState state);     // available, hidden, absent
 std::string AffordanceSourceName(AffordanceSource source);  // label, predicted, computed
 
 // One affordance in one pose, as resolved for a client.

@@ -1,11 +1,10 @@
 #include "core/affordance/pose_descriptors.h"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Eigenvalues>
-#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -15,8 +14,8 @@
 namespace afford {
 namespace {
 
-constexpr std::array<const char*, kPoseDescriptorCount> kNames = {
-    "see", "nds3", "nds5", "shot", "spin", "pfh", "geom"};
+constexpr std::array<const char*, kPoseDescriptorCount> kNames = {"see",  "nds3", "nds5", "shot",
+                                                                  "spin", "pfh",  "geom"};
 constexpr int kGeometrySize = 16;
 // Bump when an algorithm changes its values: cached descriptors of the old version are then
 // never read again.
@@ -36,8 +35,8 @@ struct RestingModel {
   TriangleMesh mesh;  // canonical table frame
   SurfaceSamples samples;
   double com_height_m = 0;
-  double height_m = 0;          // highest vertex above the plane
-  double planar_radius_m = 0;   // farthest vertex from the N_p axis
+  double height_m = 0;         // highest vertex above the plane
+  double planar_radius_m = 0;  // farthest vertex from the N_p axis
 };
 
 // Exact surface integrals over the mesh (no sampling noise): the second moments of (x, y)
@@ -53,8 +52,8 @@ Eigen::Matrix3d CanonicalYaw(const TriangleMesh& mesh) {
     const Eigen::Vector2d b = mesh.vertices[mesh.faces[f][1]].head<2>();
     const Eigen::Vector2d c = mesh.vertices[mesh.faces[f][2]].head<2>();
     const Eigen::Vector2d sum = a + b + c;
-    cov += area / 12 * (sum * sum.transpose() + a * a.transpose() + b * b.transpose() +
-                        c * c.transpose());
+    cov += area / 12 *
+           (sum * sum.transpose() + a * a.transpose() + b * b.transpose() + c * c.transpose());
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
   Eigen::Vector2d major = solver.eigenvectors().col(1);  // largest eigenvalue last
@@ -63,9 +62,8 @@ Eigen::Matrix3d CanonicalYaw(const TriangleMesh& mesh) {
     const double la = mesh.vertices[mesh.faces[f][0]].head<2>().dot(major);
     const double lb = mesh.vertices[mesh.faces[f][1]].head<2>().dot(major);
     const double lc = mesh.vertices[mesh.faces[f][2]].head<2>().dot(major);
-    const double cubic = la * la * la + lb * lb * lb + lc * lc * lc + la * la * lb +
-                         la * la * lc + lb * lb * la + lb * lb * lc + lc * lc * la +
-                         lc * lc * lb + la * lb * lc;
+    const double cubic = la * la * la + lb * lb * lb + lc * lc * lc + la * la * lb + la * la * lc +
+                         lb * lb * la + lb * lb * lc + lc * lc * la + lc * lc * lb + la * lb * lc;
     third_moment += mesh.FaceArea(f) / 10 * cubic;
   }
   if (third_moment < 0) major = -major;
@@ -112,8 +110,8 @@ std::vector<float> SphericalExtent(const RestingModel& rest, int subdivisions) {
     constexpr double kNear = 1e-9;
     if (a.norm() > kNear && b.norm() > kNear && c.norm() > kNear && centroid.norm() > kNear) {
       axis = centroid.normalized();
-      const double corner_cos = std::min(
-          {axis.dot(a.normalized()), axis.dot(b.normalized()), axis.dot(c.normalized())});
+      const double corner_cos =
+          std::min({axis.dot(a.normalized()), axis.dot(b.normalized()), axis.dot(c.normalized())});
       if (corner_cos > 0) cone_cos = corner_cos - 1e-9;
     }
     const Eigen::Vector3d s = -a;  // ray origin (0) minus the first corner
@@ -258,7 +256,8 @@ std::vector<float> RestingGeometry(const RestingModel& rest) {
   const double contact_tol = std::max(1e-4, 0.005 * h);
   std::vector<cv::Point2f> contact;
   for (const Eigen::Vector3d& v : rest.mesh.vertices) {
-    if (v.z() <= contact_tol) contact.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
+    if (v.z() <= contact_tol)
+      contact.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
   }
   double margin = 0, patch_area = 0, elongation = 0;
   if (contact.size() >= 3) {
@@ -322,7 +321,10 @@ std::vector<float> RestingGeometry(const RestingModel& rest) {
           static_cast<float>(up / n),
           static_cast<float>(up > 0 ? up_height / up / h : 0),
           static_cast<float>(down_above / n),
-          rolling[0], rolling[1], rolling[2], rolling[3]};
+          rolling[0],
+          rolling[1],
+          rolling[2],
+          rolling[3]};
 }
 
 }  // namespace
@@ -342,14 +344,20 @@ absl::StatusOr<PoseDescriptor> ParsePoseDescriptor(std::string_view name) {
 
 int PoseDescriptorSize(PoseDescriptor descriptor, const PoseDescriptorOptions& o) {
   switch (descriptor) {
-    case PoseDescriptor::kSee: return 20 * (1 << (2 * o.see_subdivisions));
-    case PoseDescriptor::kNds3: return 3 * o.nds_bins;
-    case PoseDescriptor::kNds5: return 5 * o.nds_bins;
+    case PoseDescriptor::kSee:
+      return 20 * (1 << (2 * o.see_subdivisions));
+    case PoseDescriptor::kNds3:
+      return 3 * o.nds_bins;
+    case PoseDescriptor::kNds5:
+      return 5 * o.nds_bins;
     case PoseDescriptor::kShot:
       return kShotAzimuthBins * kShotElevationBins * kShotRadialBins * o.shot_cosine_bins;
-    case PoseDescriptor::kSpin: return o.spin_radial_bins * o.spin_height_bins;
-    case PoseDescriptor::kPfh: return 5 * o.pfh_bins;
-    case PoseDescriptor::kGeometry: return kGeometrySize;
+    case PoseDescriptor::kSpin:
+      return o.spin_radial_bins * o.spin_height_bins;
+    case PoseDescriptor::kPfh:
+      return 5 * o.pfh_bins;
+    case PoseDescriptor::kGeometry:
+      return kGeometrySize;
   }
   return 0;
 }
@@ -357,16 +365,26 @@ int PoseDescriptorSize(PoseDescriptor descriptor, const PoseDescriptorOptions& o
 std::string PoseDescriptorParamsKey(PoseDescriptor descriptor, const PoseDescriptorOptions& o) {
   std::string key = absl::StrCat(PoseDescriptorName(descriptor), ":v", kAlgorithmVersion);
   switch (descriptor) {
-    case PoseDescriptor::kSee: absl::StrAppend(&key, ":sub=", o.see_subdivisions); break;
+    case PoseDescriptor::kSee:
+      absl::StrAppend(&key, ":sub=", o.see_subdivisions);
+      break;
     case PoseDescriptor::kNds3:
-    case PoseDescriptor::kNds5: absl::StrAppend(&key, ":bins=", o.nds_bins); break;
-    case PoseDescriptor::kShot: absl::StrAppend(&key, ":cos=", o.shot_cosine_bins); break;
+    case PoseDescriptor::kNds5:
+      absl::StrAppend(&key, ":bins=", o.nds_bins);
+      break;
+    case PoseDescriptor::kShot:
+      absl::StrAppend(&key, ":cos=", o.shot_cosine_bins);
+      break;
     case PoseDescriptor::kSpin:
       absl::StrAppend(&key, ":r=", o.spin_radial_bins, ":h=", o.spin_height_bins,
                       ":sweep=", o.spin_sweep_deg);
       break;
-    case PoseDescriptor::kPfh: absl::StrAppend(&key, ":bins=", o.pfh_bins); break;
-    case PoseDescriptor::kGeometry: absl::StrAppend(&key, ":size=", kGeometrySize); break;
+    case PoseDescriptor::kPfh:
+      absl::StrAppend(&key, ":bins=", o.pfh_bins);
+      break;
+    case PoseDescriptor::kGeometry:
+      absl::StrAppend(&key, ":size=", kGeometrySize);
+      break;
   }
   // Every descriptor sees the samples (SEE through the canonical yaw).
   absl::StrAppend(&key, ":n=", o.sample_count, ":seed=", o.seed);
@@ -378,8 +396,8 @@ std::vector<Eigen::Vector3d> SphericalExtentDirections(int subdivisions) {
   std::vector<Eigen::Vector3d> dirs;
   dirs.reserve(sphere.faces.size());
   for (const Eigen::Vector3i& f : sphere.faces) {
-    dirs.push_back((sphere.vertices[f[0]] + sphere.vertices[f[1]] + sphere.vertices[f[2]])
-                       .normalized());
+    dirs.push_back(
+        (sphere.vertices[f[0]] + sphere.vertices[f[1]] + sphere.vertices[f[2]]).normalized());
   }
   return dirs;
 }
@@ -405,12 +423,18 @@ absl::StatusOr<std::vector<std::vector<float>>> ComputePoseDescriptors(
       case PoseDescriptor::kNds5:
         out.push_back(NormalDistributionsSliced(rest, 5, options.nds_bins));
         break;
-      case PoseDescriptor::kShot: out.push_back(GlobalShot(rest, options.shot_cosine_bins)); break;
+      case PoseDescriptor::kShot:
+        out.push_back(GlobalShot(rest, options.shot_cosine_bins));
+        break;
       case PoseDescriptor::kSpin:
         out.push_back(SpinImage(rest, options.spin_radial_bins, options.spin_height_bins));
         break;
-      case PoseDescriptor::kPfh: out.push_back(PfhVariant(rest, options.pfh_bins)); break;
-      case PoseDescriptor::kGeometry: out.push_back(RestingGeometry(rest)); break;
+      case PoseDescriptor::kPfh:
+        out.push_back(PfhVariant(rest, options.pfh_bins));
+        break;
+      case PoseDescriptor::kGeometry:
+        out.push_back(RestingGeometry(rest));
+        break;
     }
   }
   return out;

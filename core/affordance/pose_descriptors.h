@@ -8,13 +8,12 @@
 // plane (area-weighted), signed so the third moment along x is positive. NDS, spin image and
 // the PFH variant do not depend on yaw.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/mesh.h"
@@ -28,7 +27,7 @@ namespace afford {
 enum class PoseDescriptor { kSee = 0, kNds3, kNds5, kShot, kSpin, kPfh, kGeometry };
 inline constexpr int kPoseDescriptorCount = 7;
 inline constexpr std::array<PoseDescriptor, kPoseDescriptorCount> kAllPoseDescriptors = {
-    PoseDescriptor::kSee,  PoseDescriptor::kNds3, PoseDescriptor::kNds5,   PoseDescriptor::kShot,
+    PoseDescriptor::kSee,  PoseDescriptor::kNds3, PoseDescriptor::kNds5,    PoseDescriptor::kShot,
     PoseDescriptor::kSpin, PoseDescriptor::kPfh,  PoseDescriptor::kGeometry};
 
 // "see", "nds3", "nds5", "shot", "spin", "pfh", "geom".
@@ -38,9 +37,9 @@ absl::StatusOr<PoseDescriptor> ParsePoseDescriptor(std::string_view name);
 struct PoseDescriptorOptions {
   int sample_count = 20000;  // surface points for NDS, SHOT, spin image and PFH
   uint64_t seed = 1;
-  int see_subdivisions = 2;  // icosahedron subdivisions: 20 * 4^k directions (320)
-  int nds_bins = 45;         // per slice, over dot(N_p, n) in [-1, 1]
-  int shot_cosine_bins = 11; // per volume; 8 azimuth x 2 elevation x 2 radial volumes
+  int see_subdivisions = 2;   // icosahedron subdivisions: 20 * 4^k directions (320)
+  int nds_bins = 45;          // per slice, over dot(N_p, n) in [-1, 1]
+  int shot_cosine_bins = 11;  // per volume; 8 azimuth x 2 elevation x 2 radial volumes
   int spin_radial_bins = 32;
   int spin_height_bins = 64;
   double spin_sweep_deg = 10;  // the plane's angular step; see pose_descriptors.cc

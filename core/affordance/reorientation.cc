@@ -5,11 +5,11 @@
 
 namespace afford {
 
-std::vector<ObjectAffordanceResult> AffordancesInPose(const std::vector<PoseAffordances>& per_pose,
-                                                      const std::vector<Eigen::Vector3d>& stable_ups_in_model,
-                                                      const Eigen::Matrix3d& frame_from_model,
-                                                      const Eigen::Vector3d& up_in_frame,
-                                                      std::optional<int> stable_pose) {
+std::vector<ObjectAffordanceResult> AffordancesInPose(
+    const std::vector<PoseAffordances>& per_pose,
+    const std::vector<Eigen::Vector3d>& stable_ups_in_model,
+    const Eigen::Matrix3d& frame_from_model, const Eigen::Vector3d& up_in_frame,
+    std::optional<int> stable_pose) {
   const Eigen::Vector3d up = up_in_frame.normalized();
   std::vector<ObjectAffordanceResult> out;
   for (int a = 0; a < kAffordanceCount; ++a) {

@@ -3,11 +3,10 @@
 // of every stable pose, what it affords somewhere is hidden), and for each hidden one the
 // nearest stable pose where it is available with the rotation that brings the object there.
 
+#include <Eigen/Geometry>
 #include <array>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "core/affordance/affordances.h"
 
@@ -29,10 +28,10 @@ struct ObjectAffordanceResult {
 
 // The affordances of a model lying with the support's up `up_in_frame` in `stable_pose` (or
 // none), `frame_from_model` its rotation; `per_pose` and `stable_ups_in_model` per stable pose.
-std::vector<ObjectAffordanceResult> AffordancesInPose(const std::vector<PoseAffordances>& per_pose,
-                                                      const std::vector<Eigen::Vector3d>& stable_ups_in_model,
-                                                      const Eigen::Matrix3d& frame_from_model,
-                                                      const Eigen::Vector3d& up_in_frame,
-                                                      std::optional<int> stable_pose);
+std::vector<ObjectAffordanceResult> AffordancesInPose(
+    const std::vector<PoseAffordances>& per_pose,
+    const std::vector<Eigen::Vector3d>& stable_ups_in_model,
+    const Eigen::Matrix3d& frame_from_model, const Eigen::Vector3d& up_in_frame,
+    std::optional<int> stable_pose);
 
 }  // namespace afford

@@ -8,9 +8,9 @@
 #define AFFORD_STATUS_CONCAT(a, b) AFFORD_STATUS_CONCAT_INNER(a, b)
 
 // Returns the status from the enclosing function when `expr` is not OK.
-#define RETURN_IF_ERROR(expr)                  \
-  do {                                         \
-    ::absl::Status afford_status_ = (expr);    \
+#define RETURN_IF_ERROR(expr)                        \
+  do {                                               \
+    ::absl::Status afford_status_ = (expr);          \
     if (!afford_status_.ok()) return afford_status_; \
   } while (0)
 

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -17,9 +16,12 @@ constexpr float kNoDepth = std::numeric_limits<float>::quiet_NaN();
 
 const char* EncodingName(DepthEncoding e) {
   switch (e) {
-    case DepthEncoding::k16UC1: return "16UC1";
-    case DepthEncoding::k32FC1: return "32FC1";
-    case DepthEncoding::kPng16: return "PNG16";
+    case DepthEncoding::k16UC1:
+      return "16UC1";
+    case DepthEncoding::k32FC1:
+      return "32FC1";
+    case DepthEncoding::kPng16:
+      return "PNG16";
   }
   return "?";
 }
@@ -27,9 +29,11 @@ const char* EncodingName(DepthEncoding e) {
 absl::Status CheckCamera(const CameraModel& c) {
   if (c.width_px <= 0 || c.height_px <= 0 || c.width_px > kMaxFrameSidePx ||
       c.height_px > kMaxFrameSidePx) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "depth frame size ", c.width_px, "x", c.height_px, " is not accepted; width and height "
-        "must be 1..", kMaxFrameSidePx, " pixels"));
+    return absl::InvalidArgumentError(absl::StrCat("depth frame size ", c.width_px, "x",
+                                                   c.height_px,
+                                                   " is not accepted; width and height "
+                                                   "must be 1..",
+                                                   kMaxFrameSidePx, " pixels"));
   }
   for (const auto& [name, v] : {std::pair<const char*, double>{"fx", c.fx_px}, {"fy", c.fy_px}}) {
     if (!(std::isfinite(v) && v > 0)) {
@@ -39,8 +43,8 @@ absl::Status CheckCamera(const CameraModel& c) {
   }
   for (const auto& [name, v] : {std::pair<const char*, double>{"cx", c.cx_px}, {"cy", c.cy_px}}) {
     if (!std::isfinite(v)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("intrinsic ", name, " is not finite; expected the principal point in pixels"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "intrinsic ", name, " is not finite; expected the principal point in pixels"));
     }
   }
   const size_t n = c.distortion.size();
@@ -49,7 +53,8 @@ absl::Status CheckCamera(const CameraModel& c) {
         "distortion has ", n, " coefficients; OpenCV takes 4, 5, 8, 12 or 14 (k1 k2 p1 p2 ...)"));
   }
   for (double d : c.distortion) {
-    if (!std::isfinite(d)) return absl::InvalidArgumentError("distortion coefficient is not finite");
+    if (!std::isfinite(d))
+      return absl::InvalidArgumentError("distortion coefficient is not finite");
   }
   return absl::OkStatus();
 }
@@ -104,17 +109,19 @@ absl::StatusOr<DepthImage> DecodeDepthFrame(const EncodedDepthFrame& frame) {
     }
     case DepthEncoding::kPng16: {
       // The usual kind read fast; any other left to OpenCV, which reads (and names) them all.
-      absl::StatusOr<std::optional<Gray16Image>> fast = DecodeGray16Png(frame.data, kMaxFrameSidePx);
+      absl::StatusOr<std::optional<Gray16Image>> fast =
+          DecodeGray16Png(frame.data, kMaxFrameSidePx);
       if (!fast.ok()) {
-        return absl::InvalidArgumentError(absl::StrCat("depth frame of ", frame.data.size(),
-                                                       " bytes is not a PNG image (", fast.status().message(),
-                                                       "); expected a 16-bit single-channel PNG"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("depth frame of ", frame.data.size(), " bytes is not a PNG image (",
+                         fast.status().message(), "); expected a 16-bit single-channel PNG"));
       }
       if (fast->has_value()) {
         const Gray16Image& image = **fast;
         if (image.width_px != c.width_px || image.height_px != c.height_px) {
-          return absl::InvalidArgumentError(absl::StrCat("depth PNG is ", image.width_px, "x", image.height_px,
-                                                         "; the request says ", c.width_px, "x", c.height_px));
+          return absl::InvalidArgumentError(absl::StrCat("depth PNG is ", image.width_px, "x",
+                                                         image.height_px, "; the request says ",
+                                                         c.width_px, "x", c.height_px));
         }
         store16(image.pixels.data());
         break;
@@ -128,14 +135,15 @@ absl::StatusOr<DepthImage> DecodeDepthFrame(const EncodedDepthFrame& frame) {
         png = cv::Mat();
       }
       if (png.empty()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "depth frame of ", frame.data.size(), " bytes is not a PNG image; expected a 16-bit "
-            "single-channel PNG"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("depth frame of ", frame.data.size(),
+                         " bytes is not a PNG image; expected a 16-bit "
+                         "single-channel PNG"));
       }
       if (png.type() != CV_16UC1) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "depth PNG has ", png.channels(), " channel(s) of ", png.elemSize1() * 8,
-            " bits; expected one 16-bit channel"));
+        return absl::InvalidArgumentError(absl::StrCat("depth PNG has ", png.channels(),
+                                                       " channel(s) of ", png.elemSize1() * 8,
+                                                       " bits; expected one 16-bit channel"));
       }
       if (png.cols != c.width_px || png.rows != c.height_px) {
         return absl::InvalidArgumentError(absl::StrCat("depth PNG is ", png.cols, "x", png.rows,
@@ -150,9 +158,9 @@ absl::StatusOr<DepthImage> DecodeDepthFrame(const EncodedDepthFrame& frame) {
       return absl::InvalidArgumentError("unknown depth encoding; expected 16UC1, 32FC1 or PNG16");
   }
   if (out.valid_pixels == 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "depth frame ", c.width_px, "x", c.height_px,
-        " has no valid depth pixel (all zero, NaN or negative)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("depth frame ", c.width_px, "x", c.height_px,
+                     " has no valid depth pixel (all zero, NaN or negative)"));
   }
   return out;
 }

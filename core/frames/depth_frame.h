@@ -3,11 +3,10 @@
 // 32-bit float metres, or 16-bit PNG), decoded and checked, and back-projected into an
 // organised point cloud in the camera frame (OpenCV convention: x right, y down, z forward).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/camera.h"

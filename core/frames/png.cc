@@ -1,10 +1,10 @@
 #include "core/frames/png.h"
 
+#include <libdeflate.h>
+
 #include <cstdlib>
 #include <cstring>
 #include <memory>
-
-#include <libdeflate.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -43,12 +43,15 @@ int Paeth(int left, int up, int up_left) {
 bool Unfilter(int filter, unsigned char* line, const unsigned char* previous, size_t bytes) {
   constexpr size_t kBpp = 2;
   switch (filter) {
-    case 0: return true;
+    case 0:
+      return true;
     case 1:
-      for (size_t i = kBpp; i < bytes; ++i) line[i] = static_cast<unsigned char>(line[i] + line[i - kBpp]);
+      for (size_t i = kBpp; i < bytes; ++i)
+        line[i] = static_cast<unsigned char>(line[i] + line[i - kBpp]);
       return true;
     case 2:
-      for (size_t i = 0; i < bytes; ++i) line[i] = static_cast<unsigned char>(line[i] + previous[i]);
+      for (size_t i = 0; i < bytes; ++i)
+        line[i] = static_cast<unsigned char>(line[i] + previous[i]);
       return true;
     case 3:
       for (size_t i = 0; i < bytes; ++i) {
@@ -58,17 +61,20 @@ bool Unfilter(int filter, unsigned char* line, const unsigned char* previous, si
       return true;
     case 4:
       for (size_t i = 0; i < bytes; ++i) {
-        const int left = i >= kBpp ? line[i - kBpp] : 0, up_left = i >= kBpp ? previous[i - kBpp] : 0;
+        const int left = i >= kBpp ? line[i - kBpp] : 0,
+                  up_left = i >= kBpp ? previous[i - kBpp] : 0;
         line[i] = static_cast<unsigned char>(line[i] + Paeth(left, previous[i], up_left));
       }
       return true;
-    default: return false;
+    default:
+      return false;
   }
 }
 
 }  // namespace
 
-absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view bytes, int max_side_px) {
+absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view bytes,
+                                                           int max_side_px) {
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kSignature, 8) != 0) {
     return absl::InvalidArgumentError("no PNG signature");
   }
@@ -78,25 +84,29 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
   for (size_t at = 8; !end;) {
     if (bytes.size() - at < 12) return absl::InvalidArgumentError("PNG ends inside a chunk");
     const uint32_t length = BigEndian32(bytes.data() + at);
-    if (length > bytes.size() - at - 12) return absl::InvalidArgumentError("PNG ends inside a chunk");
+    if (length > bytes.size() - at - 12)
+      return absl::InvalidArgumentError("PNG ends inside a chunk");
     const std::string_view type = bytes.substr(at + 4, 4);
     const char* data = bytes.data() + at + 8;
     // Critical chunks (upper-case first letter) must be intact; ancillary ones are skipped
     // unread, as libpng does by default.
     const bool critical = (type[0] & 0x20) == 0;
-    if (critical && libdeflate_crc32(0, bytes.data() + at + 4, length + 4) != BigEndian32(data + length)) {
-      return absl::InvalidArgumentError(absl::StrCat("PNG chunk ", std::string(type), " fails its CRC"));
+    if (critical &&
+        libdeflate_crc32(0, bytes.data() + at + 4, length + 4) != BigEndian32(data + length)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("PNG chunk ", std::string(type), " fails its CRC"));
     }
     if (type == "IHDR") {
       if (length != 13) return absl::InvalidArgumentError("PNG header is not 13 bytes");
       const uint32_t width = BigEndian32(data), height = BigEndian32(data + 4);
-      const int depth = static_cast<unsigned char>(data[8]), colour = static_cast<unsigned char>(data[9]);
+      const int depth = static_cast<unsigned char>(data[8]),
+                colour = static_cast<unsigned char>(data[9]);
       const int interlace = static_cast<unsigned char>(data[12]);
       if (depth != 16 || colour != 0 || interlace != 0) return std::optional<Gray16Image>();
       if (width == 0 || height == 0 || width > static_cast<uint32_t>(max_side_px) ||
           height > static_cast<uint32_t>(max_side_px)) {
-        return absl::InvalidArgumentError(absl::StrCat("PNG is ", width, "x", height, " pixels; sides of 1..",
-                                                       max_side_px, " are read"));
+        return absl::InvalidArgumentError(absl::StrCat(
+            "PNG is ", width, "x", height, " pixels; sides of 1..", max_side_px, " are read"));
       }
       image.width_px = static_cast<int>(width);
       image.height_px = static_cast<int>(height);
@@ -108,7 +118,8 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
     } else if (type == "IEND") {
       end = true;
     } else if (critical) {
-      return absl::InvalidArgumentError(absl::StrCat("PNG has an unknown critical chunk ", std::string(type)));
+      return absl::InvalidArgumentError(
+          absl::StrCat("PNG has an unknown critical chunk ", std::string(type)));
     }
     at += 12 + length;
   }
@@ -117,18 +128,20 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
   // Deflate expands at most 1032 times: a header claiming more than the data can hold is
   // refused before the image is allocated.
   if (filtered_bytes / 1032 > compressed.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("PNG image data of ", compressed.size(), " bytes cannot hold ",
-                                                   image.width_px, "x", image.height_px, " 16-bit pixels"));
+    return absl::InvalidArgumentError(absl::StrCat("PNG image data of ", compressed.size(),
+                                                   " bytes cannot hold ", image.width_px, "x",
+                                                   image.height_px, " 16-bit pixels"));
   }
   std::vector<unsigned char> filtered(filtered_bytes);
   const std::unique_ptr<libdeflate_decompressor, void (*)(libdeflate_decompressor*)> inflater(
       libdeflate_alloc_decompressor(), libdeflate_free_decompressor);
   if (inflater == nullptr) return absl::ResourceExhaustedError("no memory for a PNG inflater");
   // Exactly the filtered image, no byte more or less.
-  if (libdeflate_zlib_decompress(inflater.get(), compressed.data(), compressed.size(), filtered.data(),
-                                 filtered.size(), nullptr) != LIBDEFLATE_SUCCESS) {
-    return absl::InvalidArgumentError(absl::StrCat("PNG image data does not inflate to ", image.width_px, "x",
-                                                   image.height_px, " 16-bit pixels"));
+  if (libdeflate_zlib_decompress(inflater.get(), compressed.data(), compressed.size(),
+                                 filtered.data(), filtered.size(), nullptr) != LIBDEFLATE_SUCCESS) {
+    return absl::InvalidArgumentError(absl::StrCat("PNG image data does not inflate to ",
+                                                   image.width_px, "x", image.height_px,
+                                                   " 16-bit pixels"));
   }
   image.pixels.resize(static_cast<size_t>(image.width_px) * image.height_px);
   const std::vector<unsigned char> zeros(line_bytes, 0);
@@ -136,10 +149,12 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
   for (int y = 0; y < image.height_px; ++y) {
     unsigned char* line = filtered.data() + y * (line_bytes + 1);
     if (!Unfilter(line[0], line + 1, previous, line_bytes)) {
-      return absl::InvalidArgumentError(absl::StrCat("PNG row ", y, " has unknown filter ", int{line[0]}));
+      return absl::InvalidArgumentError(
+          absl::StrCat("PNG row ", y, " has unknown filter ", int{line[0]}));
     }
     uint16_t* out = image.pixels.data() + static_cast<size_t>(y) * image.width_px;
-    for (int x = 0; x < image.width_px; ++x) out[x] = static_cast<uint16_t>(line[1 + 2 * x] << 8 | line[2 + 2 * x]);
+    for (int x = 0; x < image.width_px; ++x)
+      out[x] = static_cast<uint16_t>(line[1 + 2 * x] << 8 | line[2 + 2 * x]);
     previous = line + 1;
   }
   return std::optional<Gray16Image>(std::move(image));

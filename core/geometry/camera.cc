@@ -31,9 +31,9 @@ Eigen::Isometry3d CameraLookingAlong(const Eigen::Vector3d& eye, const Eigen::Ve
   Eigen::Vector3d right = forward.cross(up);
   if (right.norm() < 1e-6) {
     const Eigen::Vector3d a = forward.cwiseAbs();
-    const Eigen::Vector3d other = a.x() <= a.y() && a.x() <= a.z()   ? Eigen::Vector3d::UnitX()
-                                  : a.y() <= a.z()                   ? Eigen::Vector3d::UnitY()
-                                                                     : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d other = a.x() <= a.y() && a.x() <= a.z() ? Eigen::Vector3d::UnitX()
+                                  : a.y() <= a.z()                 ? Eigen::Vector3d::UnitY()
+                                                                   : Eigen::Vector3d::UnitZ();
     right = forward.cross(other);
   }
   right.normalize();

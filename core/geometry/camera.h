@@ -5,9 +5,8 @@
 // the one way to place a camera: looking from an eye along a direction, its image's up towards
 // a given up.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 namespace afford {
 

@@ -47,8 +47,8 @@ absl::StatusOr<ConvexHull> ComputeConvexHull(const std::vector<Eigen::Vector3d>&
   const double thickness = SmallestPrincipalExtent(points);
   if (thickness <= kMinRelativeThickness * diagonal) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "mesh has zero volume: all vertices lie within ", thickness, " m of one plane (",
-        diagonal, " m across); a model needs a 3D extent to rest on a table"));
+        "mesh has zero volume: all vertices lie within ", thickness, " m of one plane (", diagonal,
+        " m across); a model needs a 3D extent to rest on a table"));
   }
 
   // qhull wants a contiguous coordinate array; centre it for numerical range.

@@ -1,17 +1,14 @@
 #include "core/geometry/mass_properties.h"
 
-#include "core/base/keyed_rows.h"
-
-#include <cmath>
+#include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
-#include <Eigen/Geometry>
+#include "core/base/keyed_rows.h"
 
 namespace afford {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 bool IsWatertight(const TriangleMesh& mesh) {
   if (mesh.faces.empty()) return false;

@@ -1,14 +1,13 @@
 #include "core/geometry/mesh.h"
 
-#include "core/base/flat_id_set.h"
-#include "core/base/keyed_rows.h"
-
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cstring>
 #include <vector>
 
-#include <Eigen/Geometry>
+#include "core/base/flat_id_set.h"
+#include "core/base/keyed_rows.h"
 
 namespace afford {
 namespace {

@@ -1,10 +1,9 @@
 #pragma once
 // A triangle mesh in metres, in the model's own frame.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace afford {
 

@@ -1,19 +1,19 @@
 #include "core/geometry/mesh_io.h"
 
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cassert>
 #include <cmath>
 #include <cstring>
 #include <exception>
 #include <memory>
 
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
-
 #include "absl/strings/ascii.h"
-#include "absl/strings/str_cat.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 
@@ -77,7 +77,8 @@ absl::Status CheckOffIndices(std::string_view bytes) {
   };
   std::string_view line;
   if (!next_line(line)) return absl::OkStatus();
-  if (absl::StripAsciiWhitespace(std::string(line)) == "OFF" && !next_line(line)) return absl::OkStatus();
+  if (absl::StripAsciiWhitespace(std::string(line)) == "OFF" && !next_line(line))
+    return absl::OkStatus();
   long nv = 0, nf = 0;
   if (std::sscanf(std::string(line).c_str(), "%ld %ld", &nv, &nf) != 2) return absl::OkStatus();
   for (long v = 0; v < nv; ++v) {
@@ -95,9 +96,9 @@ absl::Status CheckOffIndices(std::string_view bytes) {
       if (end == p) break;
       p = end;
       if (idx < 0 || idx >= nv) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "OFF face ", f, " uses vertex index ", idx, "; the file declares ", nv,
-            " vertices, so indices must be in [0, ", nv - 1, "]"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("OFF face ", f, " uses vertex index ", idx, "; the file declares ", nv,
+                         " vertices, so indices must be in [0, ", nv - 1, "]"));
       }
     }
   }
@@ -119,14 +120,15 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
         absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
     if (words.empty()) continue;
     if (words[0] == "format") {
-      has_format = words.size() >= 2 && (words[1] == "ascii" || words[1] == "binary_little_endian" ||
-                                         words[1] == "binary_big_endian");
+      has_format =
+          words.size() >= 2 && (words[1] == "ascii" || words[1] == "binary_little_endian" ||
+                                words[1] == "binary_big_endian");
     } else if (words[0] == "element") {
       uint64_t count = 0;
       if (words.size() != 3 || !absl::SimpleAtoi(words[2], &count)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "could not parse ply file: header line '", std::string(line),
-            "' is not 'element NAME COUNT'"));
+        return absl::InvalidArgumentError(absl::StrCat("could not parse ply file: header line '",
+                                                       std::string(line),
+                                                       "' is not 'element NAME COUNT'"));
       }
     }
   }
@@ -145,9 +147,8 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   const std::string format = absl::AsciiStrToLower(options.format);
   const auto& formats = SupportedMeshFormats();
   if (std::find(formats.begin(), formats.end(), format) == formats.end()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("unsupported mesh format '", options.format,
-                     "'; accepted: ", absl::StrJoin(formats, ", ")));
+    return absl::InvalidArgumentError(absl::StrCat("unsupported mesh format '", options.format,
+                                                   "'; accepted: ", absl::StrJoin(formats, ", ")));
   }
   if (!(options.scale_to_m > 0) || !std::isfinite(options.scale_to_m)) {
     return absl::InvalidArgumentError(
@@ -169,11 +170,12 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   try {
     scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, format.c_str());
   } catch (const std::exception& e) {
-    return absl::InvalidArgumentError(absl::StrCat("could not parse ", format, " file: ", e.what()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("could not parse ", format, " file: ", e.what()));
   }
   if (scene == nullptr || scene->mRootNode == nullptr) {
-    return absl::InvalidArgumentError(absl::StrCat("could not parse ", format,
-                                                   " file: ", importer.GetErrorString()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("could not parse ", format, " file: ", importer.GetErrorString()));
   }
 
   ImportedMesh out;
@@ -196,9 +198,9 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
     return absl::InvalidArgumentError("mesh has NaN or infinite vertex coordinates");
   }
   if (out.mesh.faces.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "mesh has no faces (", out.skipped_primitives,
-        " lines or points were skipped); a mesh needs triangles or polygons"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("mesh has no faces (", out.skipped_primitives,
+                     " lines or points were skipped); a mesh needs triangles or polygons"));
   }
   if (out.mesh.faces.size() > options.max_faces) {
     return absl::InvalidArgumentError(absl::StrCat("mesh has ", out.mesh.faces.size(),
@@ -212,15 +214,15 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   const double min_area = 1e-14 * diagonal * diagonal;
   out.cleanup = WeldAndDropDegenerate(out.mesh, min_area);
   if (out.mesh.faces.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "mesh has zero area: all ", out.input_triangles, " triangles are degenerate"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("mesh has zero area: all ", out.input_triangles, " triangles are degenerate"));
   }
   const BoundingBox box = ComputeBoundingBox(out.mesh.vertices);
   const double largest_side = box.Extent().maxCoeff();
   if (largest_side > options.max_extent_m) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "mesh is ", largest_side, " m across after scaling by ", options.scale_to_m,
-        "; at most ", options.max_extent_m, " m is accepted (wrong --units or --scale?)"));
+        "mesh is ", largest_side, " m across after scaling by ", options.scale_to_m, "; at most ",
+        options.max_extent_m, " m is accepted (wrong --units or --scale?)"));
   }
   if (box.Diagonal() < options.min_extent_m) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -243,11 +245,11 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
 std::string WritePlyBinary(const TriangleMesh& mesh, std::string_view vertex_labels) {
   const bool labelled = !vertex_labels.empty();
   assert(!labelled || vertex_labels.size() == mesh.vertices.size());
-  std::string out = absl::StrCat(
-      "ply\nformat binary_little_endian 1.0\nelement vertex ", mesh.vertices.size(),
-      "\nproperty float x\nproperty float y\nproperty float z\n",
-      labelled ? "property uchar label\n" : "", "element face ", mesh.faces.size(),
-      "\nproperty list uchar int vertex_indices\nend_header\n");
+  std::string out =
+      absl::StrCat("ply\nformat binary_little_endian 1.0\nelement vertex ", mesh.vertices.size(),
+                   "\nproperty float x\nproperty float y\nproperty float z\n",
+                   labelled ? "property uchar label\n" : "", "element face ", mesh.faces.size(),
+                   "\nproperty list uchar int vertex_indices\nend_header\n");
   out.reserve(out.size() + mesh.vertices.size() * 13 + mesh.faces.size() * 13);
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     const Eigen::Vector3d& v = mesh.vertices[i];

@@ -17,13 +17,13 @@ struct MeshImportOptions {
   double scale_to_m = 1.0;
   // Limits that reject absurd input before the pipeline spends time on it.
   size_t max_faces = 20'000'000;
-  double max_extent_m = 50.0;   // largest bounding-box side after scaling
-  double min_extent_m = 1e-3;   // smallest bounding-box diagonal after scaling
+  double max_extent_m = 50.0;  // largest bounding-box side after scaling
+  double min_extent_m = 1e-3;  // smallest bounding-box diagonal after scaling
 };
 
 struct ImportedMesh {
-  TriangleMesh mesh;  // metres, welded, degenerate faces dropped
-  int input_triangles = 0;   // after triangulating polygons
+  TriangleMesh mesh;           // metres, welded, degenerate faces dropped
+  int input_triangles = 0;     // after triangulating polygons
   int skipped_primitives = 0;  // lines and points in the file, ignored
   CleanupReport cleanup;
   std::vector<std::string> warnings;

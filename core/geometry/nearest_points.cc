@@ -1,13 +1,12 @@
 #include "core/geometry/nearest_points.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <numeric>
-
-#include <Eigen/Dense>
 #include <nanoflann.hpp>
+#include <numeric>
 
 namespace afford {
 
@@ -17,7 +16,9 @@ struct PointsAdaptor {
   size_t kdtree_get_point_count() const { return points->size(); }
   float kdtree_get_pt(size_t i, size_t dim) const { return (*points)[i][static_cast<int>(dim)]; }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
 
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>,
@@ -212,7 +213,8 @@ void ForEachPairWithin(const std::vector<Eigen::Vector3f>& points, float radius_
       for (int64_t dy = (dz == 0 ? 0 : -1); dy <= 1; ++dy) {
         for (int64_t dx = (dz == 0 && dy == 0 ? 1 : -1); dx <= 1; ++dx) {
           const int64_t other_key = cell_keys[c] + key_of(dx, dy, dz);
-          const auto found = std::lower_bound(cell_keys.begin() + c + 1, cell_keys.end(), other_key);
+          const auto found =
+              std::lower_bound(cell_keys.begin() + c + 1, cell_keys.end(), other_key);
           if (found == cell_keys.end() || *found != other_key) continue;
           const size_t o = static_cast<size_t>(found - cell_keys.begin());
           compare(cell_begin[c], cell_begin[c + 1], cell_begin[o], cell_begin[o + 1], false);
@@ -268,7 +270,8 @@ std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, f
   return cluster;
 }
 
-std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& points, size_t max_points) {
+std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& points,
+                                       size_t max_points) {
   if (points.size() <= max_points || max_points == 0) return points;
   const size_t stride = (points.size() + max_points - 1) / max_points;
   std::vector<Eigen::Vector3f> out;

@@ -4,10 +4,9 @@
 // and label import. A nanoflann k-d tree answers a query in well under a microsecond, several
 // times faster than PCL's FLANN wrapper.
 
+#include <Eigen/Geometry>
 #include <memory>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace afford {
 
@@ -28,7 +27,8 @@ class NearestPoints {
   // `sqs` (squared distances); returns how many. `beyond_sq` gets a squared distance that every
   // other point lies at least as far as: the last one's when kFew were found, else max_sq.
   static constexpr int kFew = 4;
-  int NearestFew(const Eigen::Vector3f& query, float max_sq, int* indices, float* sqs, float* beyond_sq) const;
+  int NearestFew(const Eigen::Vector3f& query, float max_sq, int* indices, float* sqs,
+                 float* beyond_sq) const;
   // Indices of every point within sqrt(radius_sq), unordered.
   void WithinRadius(const Eigen::Vector3f& query, float radius_sq, std::vector<int>& out) const;
   const std::vector<Eigen::Vector3f>& points() const { return points_; }
@@ -60,6 +60,7 @@ NeighbourLists NeighboursWithin(const std::vector<Eigen::Vector3f>& points, floa
 std::vector<int> ClusterByDistance(const std::vector<Eigen::Vector3f>& points, float tolerance_m);
 
 // Every n-th point, so that at most `max_points` remain.
-std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& points, size_t max_points);
+std::vector<Eigen::Vector3f> Subsample(const std::vector<Eigen::Vector3f>& points,
+                                       size_t max_points);
 
 }  // namespace afford

@@ -70,8 +70,8 @@ std::optional<PartLabel> PartLabelFromColour(Rgb colour, int tolerance) {
   int best_distance = tolerance + 1;
   for (int i = 0; i < kPartLabelCount; ++i) {
     const Rgb c = Labels()[i].colour;
-    const int d = std::max({std::abs(c.r - colour.r), std::abs(c.g - colour.g),
-                            std::abs(c.b - colour.b)});
+    const int d =
+        std::max({std::abs(c.r - colour.r), std::abs(c.g - colour.g), std::abs(c.b - colour.b)});
     if (d < best_distance) {
       best_distance = d;
       best = static_cast<PartLabel>(i);
@@ -97,8 +97,8 @@ absl::StatusOr<std::vector<PartLabel>> UnpackPartLabels(std::string_view bytes) 
   for (size_t i = 0; i < bytes.size(); ++i) {
     const auto v = static_cast<uint8_t>(bytes[i]);
     if (v >= kPartLabelCount) {
-      return absl::InvalidArgumentError(absl::StrCat("stored part label ", int{v}, " at vertex ",
-                                                     i, " is out of range 0..9"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("stored part label ", int{v}, " at vertex ", i, " is out of range 0..9"));
     }
     labels[i] = static_cast<PartLabel>(v);
   }

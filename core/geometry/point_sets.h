@@ -1,9 +1,8 @@
 #pragma once
 // Small helpers on sets of points.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 namespace afford {
 

@@ -19,10 +19,10 @@ SurfaceSamples SampleSurface(const TriangleMesh& mesh, int count, uint64_t seed)
   SplitMix64 rng(seed);
   for (int i = 0; i < count; ++i) {
     const double pick = rng.Uniform() * total;
-    const size_t f = std::min<size_t>(
-        std::upper_bound(cumulative_area.begin(), cumulative_area.end(), pick) -
-            cumulative_area.begin(),
-        mesh.faces.size() - 1);
+    const size_t f =
+        std::min<size_t>(std::upper_bound(cumulative_area.begin(), cumulative_area.end(), pick) -
+                             cumulative_area.begin(),
+                         mesh.faces.size() - 1);
     const Eigen::Vector3i& face = mesh.faces[f];
     // Uniform on the triangle: the square-root warp of two uniforms.
     const double r1 = std::sqrt(rng.Uniform());

@@ -3,10 +3,9 @@
 // came from. Deterministic for a given mesh, count and seed on every platform (the generator
 // and its conversion to doubles are spelled out, not left to std:: distributions).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/geometry/mesh.h"
 

@@ -1,18 +1,16 @@
 #include "core/parts/aruco_motion.h"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <utility>
-
 #include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-
-#include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -53,7 +51,8 @@ cv::Mat CameraMatrix(const CameraModel& c) {
 
 cv::Mat Distortion(const CameraModel& c) {
   cv::Mat d(1, static_cast<int>(c.distortion.size()), CV_64F);
-  for (size_t i = 0; i < c.distortion.size(); ++i) d.at<double>(0, static_cast<int>(i)) = c.distortion[i];
+  for (size_t i = 0; i < c.distortion.size(); ++i)
+    d.at<double>(0, static_cast<int>(i)) = c.distortion[i];
   return d;
 }
 
@@ -133,8 +132,8 @@ absl::StatusOr<int> MarkerDictionaryId(const std::string& name) {
   for (const auto& [known, id] : Dictionaries()) {
     if (known == name) return id;
   }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "unknown marker dictionary '", name, "'; known: ", absl::StrJoin(MarkerDictionaryNames(), ", ")));
+  return absl::InvalidArgumentError(absl::StrCat("unknown marker dictionary '", name, "'; known: ",
+                                                 absl::StrJoin(MarkerDictionaryNames(), ", ")));
 }
 
 double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
@@ -147,8 +146,8 @@ absl::StatusOr<std::vector<MarkerPose>> DetectMarkers(std::string_view image_byt
   const absl::StatusOr<int> dictionary_id = MarkerDictionaryId(options.dictionary);
   if (!dictionary_id.ok()) return dictionary_id.status();
   if (!(options.marker_length_m > 0)) {
-    return absl::InvalidArgumentError(absl::StrCat("marker length must be positive; got ",
-                                                   options.marker_length_m, " m"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("marker length must be positive; got ", options.marker_length_m, " m"));
   }
   if (!(camera.fx_px > 0) || !(camera.fy_px > 0)) {
     return absl::InvalidArgumentError("marker detection needs intrinsics with fx_px, fy_px > 0");
@@ -161,9 +160,9 @@ absl::StatusOr<std::vector<MarkerPose>> DetectMarkers(std::string_view image_byt
       return absl::InvalidArgumentError("the colour image is no PNG or JPEG that OpenCV reads");
     }
     if (image.cols != camera.width_px || image.rows != camera.height_px) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "the colour image is ", image.cols, "x", image.rows, "; the camera is ",
-          camera.width_px, "x", camera.height_px));
+      return absl::InvalidArgumentError(absl::StrCat("the colour image is ", image.cols, "x",
+                                                     image.rows, "; the camera is ",
+                                                     camera.width_px, "x", camera.height_px));
     }
     const cv::Ptr<cv::aruco::Dictionary> dictionary =
         cv::aruco::getPredefinedDictionary(*dictionary_id);
@@ -272,7 +271,8 @@ int RefineMarkersWithDepth(const DepthImage& depth, const CameraModel& camera,
     Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
     d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
     marker.camera_from_marker.linear() = svd.matrixV() * d * svd.matrixU().transpose();
-    marker.camera_from_marker.translation() = mean_seen - marker.camera_from_marker.linear() * mean_model;
+    marker.camera_from_marker.translation() =
+        mean_seen - marker.camera_from_marker.linear() * mean_model;
     ++refined;
   }
   return refined;
@@ -301,9 +301,9 @@ absl::StatusOr<CameraMotion> EstimateCameraMotion(const std::vector<MarkerPose>&
       for (const MarkerPose& m : markers) v.push_back(m.id);
       return v.empty() ? std::string("none") : absl::StrJoin(v, ",");
     };
-    return absl::FailedPreconditionError(absl::StrCat(
-        "no marker of the first frame is visible (first frame: ", list(first),
-        "; this frame: ", list(current), ")"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("no marker of the first frame is visible (first frame: ", list(first),
+                     "; this frame: ", list(current), ")"));
   }
 
   CameraMotion motion;

@@ -5,11 +5,10 @@
 // component; a proper rotation mean with outlier markers rejected, or one pose fitted to the
 // corners of every common marker at once, do better (bench/annotation_bench measures it).
 
+#include <Eigen/Geometry>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 #include "core/frames/depth_frame.h"

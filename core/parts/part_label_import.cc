@@ -19,8 +19,8 @@ namespace {
 // What a mesh file says about each of its vertices, in file order.
 struct FileVertices {
   std::vector<Eigen::Vector3d> positions;
-  std::vector<int> property;          // the integer label property, if read
-  std::vector<Rgb> colours;           // if the file has vertex colours
+  std::vector<int> property;  // the integer label property, if read
+  std::vector<Rgb> colours;   // if the file has vertex colours
 };
 
 std::string LabelList() {
@@ -41,8 +41,8 @@ struct PlyProperty {
 int PlyTypeSize(const std::string& t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" ||
-      t == "float32") return 4;
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32")
+    return 4;
   if (t == "double" || t == "float64") return 8;
   return 0;
 }
@@ -83,10 +83,9 @@ absl::StatusOr<FileVertices> ReadPlyVertices(std::string_view bytes,
   std::vector<PlyProperty> props;
   long vertex_count = -1;
   bool in_vertex = false, vertex_seen = false;
-  for (absl::string_view line :
-       absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
-    std::vector<std::string> w = absl::StrSplit(absl::StripAsciiWhitespace(line), ' ',
-                                                absl::SkipEmpty());
+  for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
+    std::vector<std::string> w =
+        absl::StrSplit(absl::StripAsciiWhitespace(line), ' ', absl::SkipEmpty());
     if (w.empty()) continue;
     if (w[0] == "format" && w.size() > 1) format = w[1];
     if (w[0] == "element" && w.size() > 2) {
@@ -108,8 +107,8 @@ absl::StatusOr<FileVertices> ReadPlyVertices(std::string_view bytes,
         return absl::InvalidArgumentError("PLY vertex element has a list property; not supported");
       }
       if (w.size() < 3 || PlyTypeSize(w[1]) == 0) {
-        return absl::InvalidArgumentError(absl::StrCat("PLY vertex property '",
-                                                       std::string(line), "' is not understood"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("PLY vertex property '", std::string(line), "' is not understood"));
       }
       props.push_back({w[2], w[1]});
     }
@@ -180,7 +179,8 @@ absl::StatusOr<FileVertices> ReadPlyVertices(std::string_view bytes,
 FileVertices ReadObjVertices(std::string_view bytes) {
   FileVertices out;
   bool all_coloured = true;
-  for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), bytes.size()), '\n')) {
+  for (absl::string_view line :
+       absl::StrSplit(absl::string_view(bytes.data(), bytes.size()), '\n')) {
     line = absl::StripLeadingAsciiWhitespace(line);
     if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
     std::istringstream in{std::string(line.substr(2))};
@@ -207,11 +207,12 @@ absl::StatusOr<std::vector<PartLabel>> ParseLabelFile(const std::string& text, s
     ++line_number;
     line = absl::StripAsciiWhitespace(line);
     if (line.empty() || line[0] == '#') continue;
-    const std::optional<PartLabel> label = ParsePartLabel(std::string_view(line.data(), line.size()));
+    const std::optional<PartLabel> label =
+        ParsePartLabel(std::string_view(line.data(), line.size()));
     if (!label.has_value()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "label file line ", line_number, ": '", std::string(line),
-          "' is no part label; use a name or index of: ", LabelList()));
+      return absl::InvalidArgumentError(
+          absl::StrCat("label file line ", line_number, ": '", std::string(line),
+                       "' is no part label; use a name or index of: ", LabelList()));
     }
     labels.push_back(*label);
   }
@@ -227,8 +228,7 @@ absl::StatusOr<std::vector<PartLabel>> ParseLabelFile(const std::string& text, s
 
 absl::StatusOr<std::vector<PartLabel>> ImportPartLabels(std::string_view mesh_bytes,
                                                         std::string_view format_in,
-                                                        double scale_to_m,
-                                                        const TriangleMesh& mesh,
+                                                        double scale_to_m, const TriangleMesh& mesh,
                                                         const PartLabelSource& source) {
   if (source.kind == PartLabelSource::Kind::kNone) return std::vector<PartLabel>{};
   const std::string format = absl::AsciiStrToLower(std::string(format_in));
@@ -253,16 +253,16 @@ absl::StatusOr<std::vector<PartLabel>> ImportPartLabels(std::string_view mesh_by
   switch (source.kind) {
     case PartLabelSource::Kind::kPlyProperty: {
       if (file.property.size() != file.positions.size()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "PLY vertices have no property '", source.ply_property, "' (expected an integer 0..9: ",
-            LabelList(), ")"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("PLY vertices have no property '", source.ply_property,
+                         "' (expected an integer 0..9: ", LabelList(), ")"));
       }
       for (size_t i = 0; i < file.property.size(); ++i) {
         const int v = file.property[i];
         if (v < 0 || v >= kPartLabelCount) {
           return absl::InvalidArgumentError(absl::StrCat("vertex ", i, " has ", source.ply_property,
-                                                         " ", v, "; labels are 0..9: ",
-                                                         LabelList()));
+                                                         " ", v,
+                                                         "; labels are 0..9: ", LabelList()));
         }
         file_labels.push_back(static_cast<PartLabel>(v));
       }
@@ -273,16 +273,19 @@ absl::StatusOr<std::vector<PartLabel>> ImportPartLabels(std::string_view mesh_by
         return absl::InvalidArgumentError("mesh file has no colour on every vertex");
       }
       if (source.colour_tolerance < 0 || source.colour_tolerance > 127) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "colour tolerance must be 0..127; got ", source.colour_tolerance));
+        return absl::InvalidArgumentError(
+            absl::StrCat("colour tolerance must be 0..127; got ", source.colour_tolerance));
       }
       for (size_t i = 0; i < file.colours.size(); ++i) {
         const Rgb c = file.colours[i];
         const std::optional<PartLabel> label = PartLabelFromColour(c, source.colour_tolerance);
         if (!label.has_value()) {
           return absl::InvalidArgumentError(absl::StrCat(
-              "vertex ", i, " has colour (", c.r, ",", c.g, ",", c.b, "), which is no label "
-              "colour within ", source.colour_tolerance, " per channel; the palette is "
+              "vertex ", i, " has colour (", c.r, ",", c.g, ",", c.b,
+              "), which is no label "
+              "colour within ",
+              source.colour_tolerance,
+              " per channel; the palette is "
               "Contain (255,255,0), Cut (255,0,0), Grasp (0,255,0), Pound (160,160,160), "
               "Scoop (0,255,255), Stick (0,150,0), Support (255,0,255), Wrap-grasp (0,0,255), "
               "None (255,255,255), Background (0,0,0)"));
@@ -301,7 +304,8 @@ absl::StatusOr<std::vector<PartLabel>> ImportPartLabels(std::string_view mesh_by
 
   // ImportMesh welds and renumbers vertices: match each by position.
   std::vector<Eigen::Vector3f> scaled(file.positions.size());
-  for (size_t i = 0; i < scaled.size(); ++i) scaled[i] = (file.positions[i] * scale_to_m).cast<float>();
+  for (size_t i = 0; i < scaled.size(); ++i)
+    scaled[i] = (file.positions[i] * scale_to_m).cast<float>();
   const NearestPoints index(std::move(scaled));
   const double diagonal = ComputeBoundingBox(mesh.vertices).Diagonal();
   const float tolerance = static_cast<float>(1e-5 * diagonal + 1e-9);
@@ -310,9 +314,10 @@ absl::StatusOr<std::vector<PartLabel>> ImportPartLabels(std::string_view mesh_by
     float sq = 0;
     const int nearest = index.Nearest(mesh.vertices[v].cast<float>(), tolerance * tolerance, &sq);
     if (nearest < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "mesh vertex ", v, " has no vertex of the file's vertex list at its place (the file "
-          "moves vertices, e.g. by node transforms); labels cannot be matched"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("mesh vertex ", v,
+                       " has no vertex of the file's vertex list at its place (the file "
+                       "moves vertices, e.g. by node transforms); labels cannot be matched"));
     }
     labels[v] = file_labels[nearest];
   }

@@ -28,8 +28,7 @@ struct PartLabelSource {
 // not the file's vertex count, an unknown label name, or a vertex with no file vertex at its
 // place (e.g. a file whose nodes move its vertices).
 absl::StatusOr<std::vector<PartLabel>> ImportPartLabels(std::string_view mesh_bytes,
-                                                        std::string_view format,
-                                                        double scale_to_m,
+                                                        std::string_view format, double scale_to_m,
                                                         const TriangleMesh& mesh,
                                                         const PartLabelSource& source);
 

@@ -86,8 +86,10 @@ absl::StatusOr<PoseRefinement> RefineModelPose(const TriangleMesh& mesh,
   const int m = options.window_margin_px;
   const float z_margin = options.stages_m.empty() ? 0.05f : 2 * options.stages_m.front() + 0.02f;
   std::vector<Eigen::Vector3f> scene;
-  for (int y = std::max(0, visible.y0 - m); y <= std::min(camera.height_px - 1, visible.y1 + m); ++y) {
-    for (int x = std::max(0, visible.x0 - m); x <= std::min(camera.width_px - 1, visible.x1 + m); ++x) {
+  for (int y = std::max(0, visible.y0 - m); y <= std::min(camera.height_px - 1, visible.y1 + m);
+       ++y) {
+    for (int x = std::max(0, visible.x0 - m); x <= std::min(camera.width_px - 1, visible.x1 + m);
+         ++x) {
       const Eigen::Vector3f& p = cloud.At(x, y);
       if (!std::isfinite(p.z())) continue;
       if (p.z() < visible.z_min - z_margin || p.z() > visible.z_max + z_margin) continue;

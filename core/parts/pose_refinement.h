@@ -4,10 +4,9 @@
 // current pose is aligned to the frame's points around it, coarse to fine, re-rendering the
 // visible surface between stages (what is visible changes as the pose does).
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 #include "core/frames/depth_frame.h"
@@ -22,8 +21,8 @@ struct PoseRefinementOptions {
   std::vector<float> stages_m = {0.025f, 0.012f, 0.006f, 0.004f};
   int iterations_per_stage = 50;
   int max_model_points = 3000;
-  int window_margin_px = 40;   // frame pixels this far around the model's projection are used
-  double inlier_m = 0.005;     // for fitness and rmse
+  int window_margin_px = 40;  // frame pixels this far around the model's projection are used
+  double inlier_m = 0.005;    // for fitness and rmse
   // Frame points this close to the dominant plane (the table) are left out: a flat tool's
   // top lies within the first stages' reach of the table and ICP would slide onto it. 0: keep.
   double support_plane_band_m = 0.005;
@@ -42,8 +41,8 @@ RefinementFrame PrepareRefinementFrame(const DepthImage& depth, const CameraMode
 
 struct PoseRefinement {
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
-  double fitness = 0;   // share of the model's visible points with a frame point within inlier_m
-  double rmse_m = 0;    // of those points
+  double fitness = 0;  // share of the model's visible points with a frame point within inlier_m
+  double rmse_m = 0;   // of those points
   bool converged = false;
   int model_points = 0;  // visible model points used
   int scene_points = 0;  // frame points around the model

@@ -1,8 +1,8 @@
 #include "core/recognition/coarse_alignment.h"
 
-#include <algorithm>
-
 #include <pcl/recognition/crh_alignment.h>
+
+#include <algorithm>
 
 #include "core/recognition/icp.h"
 #include "core/recognition/pcl_cloud.h"
@@ -63,7 +63,8 @@ std::vector<Candidate> RankCandidates(const FrameContext& frame, const Described
     int others = 0;
     for (const Neighbour& n : matched.nearest_of_model) {
       if (others >= matching.max_other_models) break;
-      if (has_model[n.model] || n.distance > matching.other_model_distance_ratio * chosen[0].distance) {
+      if (has_model[n.model] ||
+          n.distance > matching.other_model_distance_ratio * chosen[0].distance) {
         continue;
       }
       chosen.push_back(n);
@@ -71,10 +72,12 @@ std::vector<Candidate> RankCandidates(const FrameContext& frame, const Described
     }
     for (const Neighbour& neighbour : chosen) {
       const ModelView& view = models[neighbour.model].views->views[neighbour.view];
-      const std::vector<Eigen::Vector3f> probe = Subsample(view.points, static_cast<size_t>(options.overlap_points));
-      const std::vector<Eigen::Vector3f> coarse_points = Subsample(probe, options.coarse_icp_points);
-      for (const Eigen::Isometry3f& roll :
-           RollAlignments(scene, signature, view, view.signatures[frame.kind()][neighbour.signature])) {
+      const std::vector<Eigen::Vector3f> probe =
+          Subsample(view.points, static_cast<size_t>(options.overlap_points));
+      const std::vector<Eigen::Vector3f> coarse_points =
+          Subsample(probe, options.coarse_icp_points);
+      for (const Eigen::Isometry3f& roll : RollAlignments(
+               scene, signature, view, view.signatures[frame.kind()][neighbour.signature])) {
         Candidate candidate{neighbour.model, neighbour.view, roll, 0};
         // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
         // say, and a large or partly hidden object's right view overlaps little from there.
@@ -85,7 +88,8 @@ std::vector<Candidate> RankCandidates(const FrameContext& frame, const Described
           const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
           if (r.converged) candidate.camera_from_view = r.target_from_source;
         }
-        candidate.overlap = Overlap(probe, candidate.camera_from_view, scene_index, options.overlap_distance_m);
+        candidate.overlap =
+            Overlap(probe, candidate.camera_from_view, scene_index, options.overlap_distance_m);
         candidates.push_back(candidate);
       }
     }

@@ -3,9 +3,8 @@
 // neighbour view is roll-aligned onto the cluster (CRH), moved by a few coarse ICP steps, and
 // ranked by how much of it then overlaps the cluster.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "core/geometry/nearest_points.h"
 #include "core/recognition/frame_context.h"

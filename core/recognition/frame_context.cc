@@ -1,11 +1,10 @@
 #include "core/recognition/frame_context.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Eigenvalues>
 
 #include "core/base/stopwatch.h"
 #include "core/geometry/point_sets.h"
@@ -21,7 +20,8 @@ void TakeVerification(const Verification& v, ObjectHypothesis& h) {
 }
 
 FrameContext::FrameContext(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-                           const std::vector<RecognitionModel>& models, const RecognitionOptions& options)
+                           const std::vector<RecognitionModel>& models,
+                           const RecognitionOptions& options)
     : cloud_(cloud),
       segmentation_(segmentation),
       models_(models),
@@ -34,14 +34,16 @@ FrameContext::FrameContext(const OrganizedCloud& cloud, const SceneSegmentation&
       shaped_(models.size()),
       searched_poses_(models.size()),
       poses_grouped_(models.size()) {
-  for (size_t i = 0; i < support_pixels_.size(); ++i) support_pixels_[i] = segmentation.labels[i] == 0;
+  for (size_t i = 0; i < support_pixels_.size(); ++i)
+    support_pixels_[i] = segmentation.labels[i] == 0;
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.acceptance.inlier_distance_m;
   frame_check_.rmse = false;  // measured for the answers only
 }
 
 absl::Status FrameContext::CheckBudget() const {
-  if (options_.cancelled && options_.cancelled()) return absl::CancelledError("recognition cancelled");
+  if (options_.cancelled && options_.cancelled())
+    return absl::CancelledError("recognition cancelled");
   if (options_.deadline && std::chrono::steady_clock::now() > *options_.deadline) {
     return absl::DeadlineExceededError("recognition ran out of its deadline");
   }
@@ -50,7 +52,8 @@ absl::Status FrameContext::CheckBudget() const {
 
 Verification FrameContext::Verify(int model, const ClusterInFrame& cluster, const ModelView& view,
                                   const Eigen::Isometry3f& camera_from_view) const {
-  const Eigen::Isometry3d camera_from_object = camera_from_view.cast<double>() * view.view_from_model;
+  const Eigen::Isometry3d camera_from_object =
+      camera_from_view.cast<double>() * view.view_from_model;
   if (!in_frame_) {
     return VerifyAlignment(cluster.points, Transformed(view.points, camera_from_view),
                            options_.acceptance.inlier_distance_m);
@@ -59,19 +62,17 @@ Verification FrameContext::Verify(int model, const ClusterInFrame& cluster, cons
   support.pixels = &support_pixels_;
   support.normal = cluster.support.normal;
   support.offset_m = cluster.support.offset_m;
-  const FrameVerification f =
-      VerifyInFrame(cloud_, cluster.points, VisibleSurface(*models_[model].views, directions_[model], camera_from_object),
-                    frame_check_, labelled_ ? &support : nullptr,
-                    cluster.own.piece_of != nullptr ? &cluster.own : nullptr);
+  const FrameVerification f = VerifyInFrame(
+      cloud_, cluster.points,
+      VisibleSurface(*models_[model].views, directions_[model], camera_from_object), frame_check_,
+      labelled_ ? &support : nullptr, cluster.own.piece_of != nullptr ? &cluster.own : nullptr);
   return {f.score, f.rmse_m, f.precision, f.recall};
 }
 
-std::optional<Refined> FrameContext::RefineAndVerify(int model, const ClusterInFrame& cluster,
-                                                     const ModelView& view,
-                                                     const Eigen::Isometry3f& camera_from_view,
-                                                     const IcpOptions& icp, IcpSource source,
-                                                     const std::function<bool(const Eigen::Isometry3d&)>& keep,
-                                                     RecognitionTimings* timings) const {
+std::optional<Refined> FrameContext::RefineAndVerify(
+    int model, const ClusterInFrame& cluster, const ModelView& view,
+    const Eigen::Isometry3f& camera_from_view, const IcpOptions& icp, IcpSource source,
+    const std::function<bool(const Eigen::Isometry3d&)>& keep, RecognitionTimings* timings) const {
   auto stage = std::chrono::steady_clock::now();
   const size_t points = static_cast<size_t>(options_.refinement.icp_points);
   const IcpResult aligned =
@@ -90,20 +91,23 @@ std::optional<Refined> FrameContext::RefineAndVerify(int model, const ClusterInF
   return refined;
 }
 
-std::optional<Refined> FrameContext::RefineAndVerifyPose(int model, const ClusterInFrame& cluster,
-                                                         const Eigen::Isometry3d& camera_from_object,
-                                                         const IcpOptions& icp, IcpSource source,
-                                                         const std::function<bool(const Eigen::Isometry3d&)>& keep) const {
+std::optional<Refined> FrameContext::RefineAndVerifyPose(
+    int model, const ClusterInFrame& cluster, const Eigen::Isometry3d& camera_from_object,
+    const IcpOptions& icp, IcpSource source,
+    const std::function<bool(const Eigen::Isometry3d&)>& keep) const {
   const ModelView& view = SeenView(model, camera_from_object);
-  return RefineAndVerify(model, cluster, view, (camera_from_object * view.view_from_model.inverse()).cast<float>(),
-                         icp, source, keep);
+  return RefineAndVerify(model, cluster, view,
+                         (camera_from_object * view.view_from_model.inverse()).cast<float>(), icp,
+                         source, keep);
 }
 
-const ModelView& FrameContext::SeenView(int model, const Eigen::Isometry3d& camera_from_object) const {
+const ModelView& FrameContext::SeenView(int model,
+                                        const Eigen::Isometry3d& camera_from_object) const {
   return models_[model].views->views[NearestView(directions_[model], camera_from_object)];
 }
 
-std::vector<Eigen::Vector3f> FrameContext::SeenSurface(int model, const Eigen::Isometry3d& camera_from_object) const {
+std::vector<Eigen::Vector3f> FrameContext::SeenSurface(
+    int model, const Eigen::Isometry3d& camera_from_object) const {
   return VisibleSurface(*models_[model].views, directions_[model], camera_from_object);
 }
 
@@ -112,7 +116,8 @@ std::vector<Eigen::Vector3f> FrameContext::SeenSurface(int model, const Eigen::I
 // counts: of an object cut by the image border the cluster holds only the part in it (and as
 // the slide moves the cut, it is repeated a few times).
 Eigen::Isometry3d FrameContext::CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
-                                            const Eigen::Vector3d& normal, Eigen::Isometry3d start) const {
+                                            const Eigen::Vector3d& normal,
+                                            Eigen::Isometry3d start) const {
   constexpr int kSlides = 4;
   constexpr double kCloseEnoughM = 0.002;
   constexpr size_t kFewestInImage = 10;  // fewer: the whole surface, as nothing better is known
@@ -140,8 +145,8 @@ const ModelShape& FrameContext::ShapeOf(int model) const {
     const std::vector<ModelView>& views = models_[model].views->views;
     const size_t step = std::max<size_t>(1, views.size() / 12);
     for (size_t v = 0; v < views.size(); v += step) {
-      const std::vector<Eigen::Vector3f> points =
-          Transformed(Subsample(views[v].points, 60), views[v].view_from_model.inverse().cast<float>());
+      const std::vector<Eigen::Vector3f> points = Transformed(
+          Subsample(views[v].points, 60), views[v].view_from_model.inverse().cast<float>());
       shape.samples.insert(shape.samples.end(), points.begin(), points.end());
     }
     if (shape.samples.empty()) return;
@@ -162,7 +167,8 @@ const std::vector<size_t>& FrameContext::SearchedPosesOf(int model) const {
     std::vector<StablePoseGroup> grouped;  // only when the catalogue did not group them
     if (!m.stable_pose_groups) grouped = GroupStablePoses(m.stable_ups, m.stable_probabilities);
     for (const StablePoseGroup& group : m.stable_pose_groups ? *m.stable_pose_groups : grouped) {
-      if (group.share >= options_.set_down.probable_pose_share) searched_poses_[model].push_back(group.likeliest);
+      if (group.share >= options_.set_down.probable_pose_share)
+        searched_poses_[model].push_back(group.likeliest);
     }
   });
   return searched_poses_[model];
@@ -181,7 +187,8 @@ float FrameContext::LowestOver(const TablePlane& support, int model,
 bool FrameContext::InImage(const Eigen::Vector3f& p) const {
   if (!in_frame_ || p.z() <= 0) return false;
   const CameraModel& camera = cloud_.camera;  // lens distortion ignored: a border test
-  const double x = camera.fx_px * p.x() / p.z() + camera.cx_px, y = camera.fy_px * p.y() / p.z() + camera.cy_px;
+  const double x = camera.fx_px * p.x() / p.z() + camera.cx_px,
+               y = camera.fy_px * p.y() / p.z() + camera.cy_px;
   return x >= 0 && y >= 0 && x < camera.width_px && y < camera.height_px;
 }
 
@@ -202,7 +209,8 @@ bool FrameContext::SeenWhole(const std::vector<Eigen::Vector3f>& surface) const 
   if (!in_frame_) return true;
   size_t inside = 0;
   for (const Eigen::Vector3f& p : surface) inside += InImage(p);
-  return static_cast<double>(inside) >= options_.split.seen_whole_share * static_cast<double>(surface.size());
+  return static_cast<double>(inside) >=
+         options_.split.seen_whole_share * static_cast<double>(surface.size());
 }
 
 }  // namespace afford::recognition_internal

@@ -3,13 +3,12 @@
 // refine a pose by ICP and verify it against the frame, find the view the camera sees a posed
 // model from, slide a pose over its cluster, measure how low a pose reaches.
 
+#include <Eigen/Geometry>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/status.h"
 #include "core/frames/depth_frame.h"
@@ -84,27 +83,29 @@ class FrameContext {
   // ICP of `view`'s points from `camera_from_view` onto the cluster, then verification. None
   // when ICP does not converge, or when `keep` (given) refuses the refined model pose before it
   // is verified. `timings` (given) gets the ICP and verification times.
-  std::optional<Refined> RefineAndVerify(int model, const ClusterInFrame& cluster, const ModelView& view,
-                                         const Eigen::Isometry3f& camera_from_view, const IcpOptions& icp,
-                                         IcpSource source,
-                                         const std::function<bool(const Eigen::Isometry3d&)>& keep = {},
-                                         RecognitionTimings* timings = nullptr) const;
+  std::optional<Refined> RefineAndVerify(
+      int model, const ClusterInFrame& cluster, const ModelView& view,
+      const Eigen::Isometry3f& camera_from_view, const IcpOptions& icp, IcpSource source,
+      const std::function<bool(const Eigen::Isometry3d&)>& keep = {},
+      RecognitionTimings* timings = nullptr) const;
   // The same from a model pose, with the view the camera sees it from.
-  std::optional<Refined> RefineAndVerifyPose(int model, const ClusterInFrame& cluster,
-                                             const Eigen::Isometry3d& camera_from_object,
-                                             const IcpOptions& icp, IcpSource source,
-                                             const std::function<bool(const Eigen::Isometry3d&)>& keep = {}) const;
+  std::optional<Refined> RefineAndVerifyPose(
+      int model, const ClusterInFrame& cluster, const Eigen::Isometry3d& camera_from_object,
+      const IcpOptions& icp, IcpSource source,
+      const std::function<bool(const Eigen::Isometry3d&)>& keep = {}) const;
 
   // The view the camera sees the model from at `camera_from_object`, and its surface so.
   const ModelView& SeenView(int model, const Eigen::Isometry3d& camera_from_object) const;
-  std::vector<Eigen::Vector3f> SeenSurface(int model, const Eigen::Isometry3d& camera_from_object) const;
+  std::vector<Eigen::Vector3f> SeenSurface(int model,
+                                           const Eigen::Isometry3d& camera_from_object) const;
 
   // `start` slid along the support (normal) until its seen surface's centroid is over the
   // cluster's.
   Eigen::Isometry3d CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
                                 const Eigen::Vector3d& normal, Eigen::Isometry3d start) const;
   // The lowest point of the model at `camera_from_object` over `support` (negative: below).
-  float LowestOver(const TablePlane& support, int model, const Eigen::Isometry3d& camera_from_object) const;
+  float LowestOver(const TablePlane& support, int model,
+                   const Eigen::Isometry3d& camera_from_object) const;
   // Whether at least SplitOptions::seen_whole_share of `surface` (seen from the camera) lies
   // inside the image; true without a camera.
   bool SeenWhole(const std::vector<Eigen::Vector3f>& surface) const;
@@ -114,7 +115,8 @@ class FrameContext {
   // beyond its border). None when less than half of them are: a pose mostly out of sight is
   // not judged (of clutter or furniture cut by the border some model can be made to fit what
   // is seen).
-  std::vector<Eigen::Vector3f> PointsInImage(const ModelView& view, const Eigen::Isometry3f& camera_from_view,
+  std::vector<Eigen::Vector3f> PointsInImage(const ModelView& view,
+                                             const Eigen::Isometry3f& camera_from_view,
                                              size_t max_points) const;
 
   // Made when first needed, by any thread: the model's surface samples and principal axes; the

@@ -1,10 +1,9 @@
 #include "core/recognition/icp.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <Eigen/Dense>
 
 namespace afford {
 
@@ -13,7 +12,8 @@ namespace {
 // The rigid motion that best maps `from` onto `to` in the least-squares sense (Umeyama 1991
 // without scale), from the 3 x 3 moments: Eigen::umeyama on dynamic-size maps allocates and
 // runs general matrix products in every ICP step.
-Eigen::Isometry3f RigidFit(const std::vector<Eigen::Vector3f>& from, const std::vector<Eigen::Vector3f>& to) {
+Eigen::Isometry3f RigidFit(const std::vector<Eigen::Vector3f>& from,
+                           const std::vector<Eigen::Vector3f>& to) {
   Eigen::Vector3f mean_from = Eigen::Vector3f::Zero(), mean_to = Eigen::Vector3f::Zero();
   for (size_t i = 0; i < from.size(); ++i) {
     mean_from += from[i];
@@ -22,10 +22,13 @@ Eigen::Isometry3f RigidFit(const std::vector<Eigen::Vector3f>& from, const std::
   mean_from /= static_cast<float>(from.size());
   mean_to /= static_cast<float>(from.size());
   Eigen::Matrix3f covariance = Eigen::Matrix3f::Zero();  // to against from, both centred
-  for (size_t i = 0; i < from.size(); ++i) covariance += (to[i] - mean_to) * (from[i] - mean_from).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3f> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  for (size_t i = 0; i < from.size(); ++i)
+    covariance += (to[i] - mean_to) * (from[i] - mean_from).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3f> svd(covariance,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Vector3f sign = Eigen::Vector3f::Ones();
-  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) sign.z() = -1;  // no reflection
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0)
+    sign.z() = -1;  // no reflection
   const Eigen::Matrix3f rotation = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
   Eigen::Isometry3f fit = Eigen::Isometry3f::Identity();
   fit.linear() = rotation;
@@ -96,8 +99,8 @@ IcpResult AlignIcp(const std::vector<Eigen::Vector3f>& source, const NearestPoin
       int j = -1;
       if (!reuse) {
         j = target.Nearest(moved, max_sq, nullptr);
-      } else if (Asked& a = asked[i];
-                 a.keeps_within > 0 && (moved - a.at).squaredNorm() < a.keeps_within * a.keeps_within) {
+      } else if (Asked& a = asked[i]; a.keeps_within > 0 && (moved - a.at).squaredNorm() <
+                                                                a.keeps_within * a.keeps_within) {
         float best_sq = max_sq;  // within the maximum distance only, as Nearest
         for (int f = 0; f < a.count; ++f) {
           const float sq = (moved - target.points()[a.nearest[f]]).squaredNorm();

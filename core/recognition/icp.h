@@ -2,10 +2,9 @@
 // Rigid ICP of a small cloud onto another's nearest points, free or planar: the refinement step
 // of recognition and of pose refinement.
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "core/geometry/nearest_points.h"
 

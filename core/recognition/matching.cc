@@ -23,7 +23,8 @@ double BoundedL1(const float* a, const float* b, size_t n, const float* rest, do
     if ((i + 8) % kCheckEvery == 0 && i + 8 < n) {
       float so_far = 0;
       for (float p : partial) so_far += p;
-      if (so_far + rest[(i + 8) / kPooledBins] > bound) return std::numeric_limits<double>::infinity();
+      if (so_far + rest[(i + 8) / kPooledBins] > bound)
+        return std::numeric_limits<double>::infinity();
     }
   }
   double d = 0;
@@ -51,14 +52,15 @@ float PooledDistance(const float* a, const float* b, size_t blocks) {
 // than the distance's, so the bound is widened by more than their rounding.
 std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignature*>& mine,
                                               const std::vector<RecognitionModel>& models, int kind,
-                                              size_t k, size_t models_listed, double model_distance_ratio) {
+                                              size_t k, size_t models_listed,
+                                              double model_distance_ratio) {
   auto nearer = [](const Neighbour& a, const Neighbour& b) { return a.distance < b.distance; };
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
   if (models_listed == 0) model_distance_ratio = 0;  // no model listed: only the k nearest count
   struct Query {
     std::vector<float> pooled;
-    std::vector<Neighbour> heap;  // max-heap of the k nearest so far
-    std::vector<Neighbour> listed;  // the nearest models so far, nearest first
+    std::vector<Neighbour> heap;                // max-heap of the k nearest so far
+    std::vector<Neighbour> listed;              // the nearest models so far, nearest first
     Neighbour of_model{-1, -1, -1, kInfinity};  // the current model's nearest so far
     double nearest = kInfinity;
   };
@@ -72,7 +74,8 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
     if (q.of_model.model < 0 || models_listed == 0) return;
     if (q.listed.size() < models_listed || q.of_model.distance < q.listed.back().distance) {
       if (q.listed.size() == models_listed) q.listed.pop_back();
-      q.listed.insert(std::upper_bound(q.listed.begin(), q.listed.end(), q.of_model, nearer), q.of_model);
+      q.listed.insert(std::upper_bound(q.listed.begin(), q.listed.end(), q.of_model, nearer),
+                      q.of_model);
     }
     q.of_model = {-1, -1, -1, kInfinity};
   };
@@ -103,7 +106,9 @@ std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignat
         const size_t blocks = a.size() == index->bins ? index->blocks : 0;
         if (blocks > 0 && PooledDistance(q.pooled.data(), pooled, blocks) > bound) continue;
         if (theirs == nullptr) {
-          theirs = &model.views[index->owners[row].first].signatures[kind][index->owners[row].second].histogram;
+          theirs = &model.views[index->owners[row].first]
+                        .signatures[kind][index->owners[row].second]
+                        .histogram;
         }
         const size_t n = std::min(a.size(), theirs->size());
         if (blocks == 0) std::fill(rest.begin(), rest.end(), 0.0f);  // no bound from the rows

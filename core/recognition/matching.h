@@ -10,7 +10,8 @@
 
 namespace afford {
 
-// A catalogue signature near a frame's: models[model].views->views[view].signatures[kind][signature].
+// A catalogue signature near a frame's:
+// models[model].views->views[view].signatures[kind][signature].
 struct Neighbour {
   int model, view, signature;
   double distance;  // L1 between the histograms
@@ -30,6 +31,7 @@ struct SignatureMatches {
 // count.
 std::vector<SignatureMatches> MatchSignatures(const std::vector<const ViewSignature*>& mine,
                                               const std::vector<RecognitionModel>& models, int kind,
-                                              size_t k, size_t models_listed, double model_distance_ratio);
+                                              size_t k, size_t models_listed,
+                                              double model_distance_ratio);
 
 }  // namespace afford

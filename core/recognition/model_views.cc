@@ -22,8 +22,8 @@ using recognition_internal::RunInParallel;
 
 std::string ViewOptionsKey(const ViewOptions& o) {
   return absl::StrCat("views-v2 subdiv=", o.sphere_subdivisions, " dist=", o.min_distance_m,
-                      " voxel=", o.voxel_m, " normal=", o.normal_radius_m, " width=",
-                      o.render_width_px, " points=", o.max_view_points);
+                      " voxel=", o.voxel_m, " normal=", o.normal_radius_m,
+                      " width=", o.render_width_px, " points=", o.max_view_points);
 }
 
 namespace {
@@ -45,7 +45,9 @@ class Reader {
  public:
   explicit Reader(std::string_view bytes) : bytes_(bytes) {}
   template <typename T>
-  bool Get(T& value) { return GetArray(&value, 1); }
+  bool Get(T& value) {
+    return GetArray(&value, 1);
+  }
   template <typename T>
   bool GetArray(T* values, size_t count) {
     const size_t size = sizeof(T) * count;
@@ -93,7 +95,8 @@ absl::StatusOr<ModelViews> DeserializeModelViews(std::string_view bytes) {
   Reader in(bytes);
   char magic[4];
   uint32_t format = 0, count = 0;
-  if (!in.GetArray(magic, 4) || std::memcmp(magic, kViewsMagic, 4) != 0) return corrupt("no header");
+  if (!in.GetArray(magic, 4) || std::memcmp(magic, kViewsMagic, 4) != 0)
+    return corrupt("no header");
   if (!in.Get(format) || format != kViewsFormat) return corrupt("unknown format version");
   if (!in.Get(count)) return corrupt("truncated");
   ModelViews out;
@@ -167,7 +170,8 @@ RoundAxes FindRoundAxes(const std::vector<ModelView>& views, double tolerance_m)
   std::vector<Eigen::Vector3f> surface;
   for (const ModelView& view : views) {
     const Eigen::Isometry3f model_from_view = view.view_from_model.inverse().cast<float>();
-    for (const Eigen::Vector3f& p : Subsample(view.points, 100)) surface.push_back(model_from_view * p);
+    for (const Eigen::Vector3f& p : Subsample(view.points, 100))
+      surface.push_back(model_from_view * p);
   }
   return FindRoundAxes(surface, tolerance_m);
 }
@@ -177,9 +181,11 @@ namespace {
 // The view camera on `direction` (model frame, unit) from `target`, looking at it. Its roll
 // is arbitrary: it is rolled upright about the model's +Z, or about +X for views from within
 // 25 degrees of +Z or -Z, so that the image's up is never near the view direction.
-Eigen::Isometry3d ViewCamera(const Eigen::Vector3d& target, const Eigen::Vector3d& direction, double distance) {
+Eigen::Isometry3d ViewCamera(const Eigen::Vector3d& target, const Eigen::Vector3d& direction,
+                             double distance) {
   const Eigen::Vector3d forward = -direction;
-  const Eigen::Vector3d up = std::abs(forward.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d up =
+      std::abs(forward.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
   return CameraLookingAlong(target + distance * direction, forward, up);
 }
 
@@ -282,10 +288,12 @@ size_t NearestView(const ViewDirections& directions, const Eigen::Isometry3d& ca
 
 // The model's surface as the camera sees it with the model at `camera_from_object`: the points
 // of the nearest view, moved into the camera frame.
-std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views, const ViewDirections& directions,
+std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views,
+                                            const ViewDirections& directions,
                                             const Eigen::Isometry3d& camera_from_object) {
   const ModelView& view = views.views[NearestView(directions, camera_from_object)];
-  return Transformed(view.points, (camera_from_object * view.view_from_model.inverse()).cast<float>());
+  return Transformed(view.points,
+                     (camera_from_object * view.view_from_model.inverse()).cast<float>());
 }
 
 }  // namespace afford

@@ -3,13 +3,12 @@
 // sphere by the project's own rasteriser, each view's partial cloud kept and described. Also
 // the stored form of the views, and which view the camera sees a placed model from.
 
+#include <Eigen/Geometry>
 #include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/mesh.h"
@@ -67,7 +66,8 @@ std::string SerializeModelViews(const ModelViews& views);
 absl::StatusOr<ModelViews> DeserializeModelViews(std::string_view bytes);
 
 // CANCELLED as soon as `cancelled` (polled between views) says so.
-absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const ViewOptions& options = {},
+absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh,
+                                            const ViewOptions& options = {},
                                             ViewTimings* timings = nullptr,
                                             const std::function<bool()>& cancelled = {});
 
@@ -85,7 +85,8 @@ size_t NearestView(const ViewDirections& directions, const Eigen::Isometry3d& ca
 
 // The model's surface as the camera sees it with the model at `camera_from_object`: the points
 // of the nearest view, moved into the camera frame.
-std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views, const ViewDirections& directions,
+std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views,
+                                            const ViewDirections& directions,
                                             const Eigen::Isometry3d& camera_from_object);
 
 // A model given to recognition.

@@ -1,11 +1,11 @@
 #include "core/recognition/parallel.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <atomic>
 #include <thread>
 #include <vector>
-
-#include <omp.h>
 
 namespace afford::recognition_internal {
 

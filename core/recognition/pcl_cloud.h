@@ -2,11 +2,11 @@
 // Internal to core/recognition: the PCL point types its .cc files hand to PCL's features. No
 // public header includes this one.
 
-#include <vector>
-
-#include <Eigen/Geometry>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+#include <vector>
 
 namespace afford::recognition_internal {
 

@@ -56,32 +56,38 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
       RETURN_IF_ERROR(frame.CheckBudget());
       if (round.Everywhere() && i != searched_poses.front()) break;  // every pose the same
       const Eigen::Matrix3d upright =
-          Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal).toRotationMatrix();
+          Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal)
+              .toRotationMatrix();
       const int turns = round.About(model.stable_ups[i]) ? 1 : search.turns;
       for (int k = 0; k < turns; ++k) {
         Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
-        start.linear() = Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
+        start.linear() =
+            Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
         start.translation() = cluster_centroid - start.linear() * shape.centroid;
         start.pretranslate(-static_cast<double>(frame.LowestOver(support, m, start)) * normal);
         start = frame.CentredOver(m, cluster_centroid, normal, start);
         const ModelView& view = frame.SeenView(m, start);
-        const Eigen::Isometry3f camera_from_view = (start * view.view_from_model.inverse()).cast<float>();
+        const Eigen::Isometry3f camera_from_view =
+            (start * view.view_from_model.inverse()).cast<float>();
         const IcpResult moved = AlignIcp(frame.PointsInImage(view, camera_from_view, coarse_points),
                                          cluster.points, camera_from_view, coarse);
         if (!moved.converged) continue;
-        const std::vector<Eigen::Vector3f> probe = frame.PointsInImage(view, moved.target_from_source, overlap_points);
+        const std::vector<Eigen::Vector3f> probe =
+            frame.PointsInImage(view, moved.target_from_source, overlap_points);
         if (probe.empty()) continue;
-        starts.push_back({Overlap(probe, moved.target_from_source, cluster.points, options.candidates.overlap_distance_m),
+        starts.push_back({Overlap(probe, moved.target_from_source, cluster.points,
+                                  options.candidates.overlap_distance_m),
                           moved.target_from_source.cast<double>() * view.view_from_model});
       }
     }
-    const size_t refined = std::min<size_t>(starts.size(), static_cast<size_t>(std::max(search.refined, 0)));
+    const size_t refined =
+        std::min<size_t>(starts.size(), static_cast<size_t>(std::max(search.refined, 0)));
     std::partial_sort(starts.begin(), starts.begin() + refined, starts.end(),
                       [](const Start& a, const Start& b) { return a.overlap > b.overlap; });
     for (size_t i = 0; i < refined; ++i) {
       RETURN_IF_ERROR(frame.CheckBudget());
-      const std::optional<Refined> r =
-          frame.RefineAndVerifyPose(m, cluster, starts[i].camera_from_object, planar, IcpSource::kInImage);
+      const std::optional<Refined> r = frame.RefineAndVerifyPose(
+          m, cluster, starts[i].camera_from_object, planar, IcpSource::kInImage);
       if (r && r->verification.score > best.score && r->verification.score >= search.min_score) {
         TakeVerification(r->verification, best);
         best.model = m;

@@ -125,7 +125,7 @@ struct RecognitionOptions {
   ViewOptions views;  // how clusters are downsampled and described, as the views were
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;  // polled between steps; true stops with CANCELLED
-  int threads = 2;                   // clusters are recognised in parallel
+  int threads = 2;                  // clusters are recognised in parallel
 };
 
 }  // namespace afford

@@ -1,17 +1,15 @@
 #include "core/recognition/segmentation.h"
 
-#include "core/base/status_macros.h"
-
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <random>
 
-#include <Eigen/Eigenvalues>
-#include <opencv2/imgproc.hpp>
-
 #include "absl/strings/str_cat.h"
 #include "core/base/flat_id_set.h"
+#include "core/base/status_macros.h"
 #include "core/geometry/nearest_points.h"
 
 namespace afford {
@@ -79,9 +77,9 @@ int CountWithin(const std::vector<Eigen::Vector3f>& points, const TablePlane& pl
 // plane holding a share w of the points is told from one holding w - 5% by 2000 points), and
 // sampling stops once a better plane is unlikely (counting over every sample point for every
 // hypothesis, as PCL's SACSegmentation does, dominates the segmentation's time).
-std::optional<TablePlane> SamplePlane(const std::vector<Eigen::Vector3f>& sample, float band,
-                                      int max_iterations, std::mt19937& rng,
-                                      const std::function<bool(const TablePlane&)>& admissible = {}) {
+std::optional<TablePlane> SamplePlane(
+    const std::vector<Eigen::Vector3f>& sample, float band, int max_iterations, std::mt19937& rng,
+    const std::function<bool(const TablePlane&)>& admissible = {}) {
   if (sample.size() < 3) return std::nullopt;
   std::uniform_int_distribution<size_t> pick(0, sample.size() - 1);
   std::vector<Eigen::Vector3f> scoring;
@@ -161,9 +159,10 @@ struct RaisedSupport {
 };
 
 // The largest surface within the tilt limit among `pixels`, if its outline is large enough.
-std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud, const std::vector<int>& pixels,
-                                               const TablePlane& table, const SegmentationOptions& options,
-                                               uint32_t seed) {
+std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud,
+                                               const std::vector<int>& pixels,
+                                               const TablePlane& table,
+                                               const SegmentationOptions& options, uint32_t seed) {
   // Cheap test first: the pixels' footprint on the table must be large enough to hold it.
   std::vector<Eigen::Vector3f> sample;
   const size_t stride = std::max<size_t>(1, pixels.size() / 4000);
@@ -172,7 +171,8 @@ std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud, cons
   if (PlaneOutline(table, sample).Area() < min_area) return std::nullopt;
 
   const float band = static_cast<float>(options.plane_distance_m);
-  const float min_cos = static_cast<float>(std::cos(options.raised_support_max_tilt_deg * M_PI / 180));
+  const float min_cos =
+      static_cast<float>(std::cos(options.raised_support_max_tilt_deg * M_PI / 180));
   std::mt19937 rng(seed);
   const std::optional<TablePlane> found = SamplePlane(
       sample, band, options.plane_iterations, rng,
@@ -205,20 +205,23 @@ std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud, cons
 // Up to three raised surfaces in one cluster (a desk and the seats of the chairs it touches),
 // largest first, each found among the pixels the previous ones did not take; those with
 // objects on them.
-std::vector<RaisedSupport> FindRaisedSupports(const OrganizedCloud& cloud, const std::vector<int>& cluster,
-                                              const TablePlane& table, const SegmentationOptions& options,
-                                              uint32_t seed) {
+std::vector<RaisedSupport> FindRaisedSupports(const OrganizedCloud& cloud,
+                                              const std::vector<int>& cluster,
+                                              const TablePlane& table,
+                                              const SegmentationOptions& options, uint32_t seed) {
   std::vector<RaisedSupport> supports;
   std::vector<int> rest = cluster;
   std::vector<char> taken(cloud.points.size(), 0);
   for (uint32_t k = 0; k < 3; ++k) {
-    std::optional<RaisedSupport> raised = FindRaisedSurface(cloud, rest, table, options, seed + 7919 * k);
+    std::optional<RaisedSupport> raised =
+        FindRaisedSurface(cloud, rest, table, options, seed + 7919 * k);
     if (!raised) break;
     for (const int i : raised->surface) taken[i] = 1;
     for (const std::vector<int>& objects : raised->clusters) {
       for (const int i : objects) taken[i] = 1;
     }
-    rest.erase(std::remove_if(rest.begin(), rest.end(), [&](int i) { return taken[i] != 0; }), rest.end());
+    rest.erase(std::remove_if(rest.begin(), rest.end(), [&](int i) { return taken[i] != 0; }),
+               rest.end());
     if (!raised->clusters.empty()) supports.push_back(std::move(*raised));
   }
   return supports;
@@ -244,23 +247,23 @@ absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
         absl::StrCat("only ", valid, " valid points: too few to find a supporting plane"));
   }
   std::mt19937 rng(options.seed);
-  const std::optional<TablePlane> best =
-      SamplePlane(sample, static_cast<float>(options.plane_distance_m), options.plane_iterations, rng);
+  const std::optional<TablePlane> best = SamplePlane(
+      sample, static_cast<float>(options.plane_distance_m), options.plane_iterations, rng);
   if (!best) return absl::FailedPreconditionError("no supporting plane found in the frame");
   const float band = static_cast<float>(options.plane_distance_m);
   TablePlane plane = Refit(*best, sample, band);
   for (int pass = 0; pass < 2; ++pass) plane = Refit(plane, cloud.points, band);
   if (plane.inliers < 0.05 * valid) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "the largest plane holds ", plane.inliers, " of ", valid,
-        " valid points: no table-like supporting plane"));
+    return absl::FailedPreconditionError(
+        absl::StrCat("the largest plane holds ", plane.inliers, " of ", valid,
+                     " valid points: no table-like supporting plane"));
   }
   return plane;
 }
 
-std::vector<std::vector<int>> ClusterPixels(const OrganizedCloud& cloud, const std::vector<int>& pixels,
-                                            float tolerance_m, int min_pixels,
-                                            const std::function<bool(const Eigen::Vector3f&)>& keep) {
+std::vector<std::vector<int>> ClusterPixels(
+    const OrganizedCloud& cloud, const std::vector<int>& pixels, float tolerance_m, int min_pixels,
+    const std::function<bool(const Eigen::Vector3f&)>& keep) {
   // Pixels gathered into voxels of half the tolerance: clustering (and `keep`) run on one
   // point per voxel, not per pixel (a 640 x 480 frame has tens of thousands of object pixels),
   // and every pixel takes its voxel's cluster.
@@ -361,11 +364,14 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   {
     std::vector<int> high_pixels;
     for (const int i : above_pixels) {
-      if (plane.SignedDistance(cloud.points[i]) >= options.raised_support_min_height_m) high_pixels.push_back(i);
+      if (plane.SignedDistance(cloud.points[i]) >= options.raised_support_min_height_m)
+        high_pixels.push_back(i);
     }
-    // Coarser than object clusters (furniture is large): twice the tolerance, an eighth of the voxels.
-    const std::vector<std::vector<int>> high = ClusterPixels(
-        cloud, high_pixels, static_cast<float>(2 * options.cluster_tolerance_m), 4 * options.min_cluster_points);
+    // Coarser than object clusters (furniture is large): twice the tolerance, an eighth of the
+    // voxels.
+    const std::vector<std::vector<int>> high =
+        ClusterPixels(cloud, high_pixels, static_cast<float>(2 * options.cluster_tolerance_m),
+                      4 * options.min_cluster_points);
     for (size_t c = 0; c < high.size(); ++c) {
       std::vector<RaisedSupport> raised = FindRaisedSupports(
           cloud, high[c], plane, options, options.seed + 1 + static_cast<uint32_t>(c));
@@ -374,7 +380,8 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
       for (RaisedSupport& support : raised) {
         ++out.raised_supports;
         for (const int i : support.surface) out.labels[i] = 0;
-        for (std::vector<int>& objects : support.clusters) clusters.emplace_back(std::move(objects), support.plane);
+        for (std::vector<int>& objects : support.clusters)
+          clusters.emplace_back(std::move(objects), support.plane);
       }
     }
   }
@@ -386,8 +393,9 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   // (beyond the margin) is not on it. Decided per cluster, not per point: an object near the
   // table's visible edge reaches past the outline towards the camera (a ball lost 40% of its
   // points), and background cut along the outline left fragments that small models fitted.
-  for (std::vector<int>& objects : ClusterPixels(cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m),
-                                                 options.min_cluster_points)) {
+  for (std::vector<int>& objects :
+       ClusterPixels(cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m),
+                     options.min_cluster_points)) {
     const size_t stride = std::max<size_t>(1, objects.size() / 200);  // 200 points decide
     size_t covered = 0, asked = 0;
     for (size_t n = 0; n < objects.size(); n += stride, ++asked) {

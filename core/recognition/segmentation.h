@@ -3,10 +3,9 @@
 // table), then the objects on it as Euclidean clusters of the points above it, inside the
 // table's outline.
 
+#include <Eigen/Core>
 #include <functional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/frames/depth_frame.h"
@@ -14,21 +13,21 @@
 namespace afford {
 
 struct SegmentationOptions {
-  double plane_distance_m = 0.012;   // RANSAC inlier band of the table plane
+  double plane_distance_m = 0.012;  // RANSAC inlier band of the table plane
   int plane_iterations = 300;
-  int plane_sample_step_px = 3;      // RANSAC runs on every n-th pixel in x and y
-  double min_height_m = 0.008;       // object points start this far above the table
+  int plane_sample_step_px = 3;  // RANSAC runs on every n-th pixel in x and y
+  double min_height_m = 0.008;   // object points start this far above the table
   double max_height_m = 1.2;
   double cluster_tolerance_m = 0.015;  // objects closer than this stay one cluster
   int min_cluster_points = 250;
-  double outline_margin_m = 0.02;    // how far past the table's outline an object may reach
+  double outline_margin_m = 0.02;  // how far past the table's outline an object may reach
   // A raised surface (a chair's desk, a shelf) inside a cluster: a plane within this tilt of the
   // table's, whose outline covers at least this area (more than any table-top object's face)
   // and which has objects of its own on it.
   double raised_support_min_area_m2 = 0.06;
   double raised_support_min_height_m = 0.1;  // above the table
   double raised_support_max_tilt_deg = 15;
-  uint32_t seed = 1;                 // RANSAC's sampling
+  uint32_t seed = 1;  // RANSAC's sampling
 };
 
 struct TablePlane {
@@ -61,9 +60,9 @@ absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
 // Euclidean clusters of the given pixels' points (closer than `tolerance_m` through each other),
 // computed on voxels of half the tolerance; `keep`, when given, drops voxels by their first
 // point. Clusters of at least `min_pixels` pixels, largest first, each in the given order.
-std::vector<std::vector<int>> ClusterPixels(const OrganizedCloud& cloud, const std::vector<int>& pixels,
-                                            float tolerance_m, int min_pixels,
-                                            const std::function<bool(const Eigen::Vector3f&)>& keep = {});
+std::vector<std::vector<int>> ClusterPixels(
+    const OrganizedCloud& cloud, const std::vector<int>& pixels, float tolerance_m, int min_pixels,
+    const std::function<bool(const Eigen::Vector3f&)>& keep = {});
 
 // The table, the clusters above it inside its outline, and the clusters standing on raised
 // surfaces found inside large clusters (one level: the floor is often the dominant plane, and

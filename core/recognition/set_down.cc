@@ -31,7 +31,8 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   // A pose sunk into the table is wrong however well it fits (a mug tilted by 50 degrees
   // explains its visible side): then the nearest stable poses are tried however far, set onto
   // the table, and the physical one wins if it is one.
-  const bool sunk = frame.LowestOver(support, best.model, best.camera_from_object) < -options.acceptance.max_sink_m;
+  const bool sunk = frame.LowestOver(support, best.model, best.camera_from_object) <
+                    -options.acceptance.max_sink_m;
   // Sunk, it is not trusted either: the three nearest poses may all be rare ones (a lying mug
   // fitted with its hidden handle down into the table is nearest to the tilted poses on its
   // rim), so the probable ones are tried too.
@@ -45,11 +46,13 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   };
   std::vector<Pose> poses;
   for (size_t i = 0; i < model.stable_ups.size(); ++i) {
-    const Eigen::Vector3d seen = best.camera_from_object.linear() * model.stable_ups[i].normalized();
+    const Eigen::Vector3d seen =
+        best.camera_from_object.linear() * model.stable_ups[i].normalized();
     const double angle = std::acos(std::clamp(seen.dot(normal), -1.0, 1.0));
     const bool probable = !confident && i < model.stable_probabilities.size() &&
                           model.stable_probabilities[i] >= set_down.probable_pose_share;
-    poses.push_back({i, angle, seen, sunk || angle < set_down.near_angle_deg * M_PI / 180, probable});
+    poses.push_back(
+        {i, angle, seen, sunk || angle < set_down.near_angle_deg * M_PI / 180, probable});
   }
   std::stable_sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) {
     return a.near != b.near ? a.near : a.angle < b.angle;
@@ -81,7 +84,8 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
     Eigen::Isometry3d start = turn * best.camera_from_object;
     // Far turns onto the table: planar ICP does not move across it.
     if (sunk || !pose.near) {
-      start.pretranslate(-static_cast<double>(frame.LowestOver(support, best.model, start)) * normal);
+      start.pretranslate(-static_cast<double>(frame.LowestOver(support, best.model, start)) *
+                         normal);
     }
     if (!pose.near) start = centred(start);
     starts.push_back(start);
@@ -126,7 +130,8 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   if (sunk) {
     const ModelShape& shape = frame.ShapeOf(best.model);
     auto stays_out = [&](const Eigen::Isometry3d& camera_from_object) {
-      return frame.LowestOver(support, best.model, camera_from_object) >= -options.acceptance.max_sink_m;
+      return frame.LowestOver(support, best.model, camera_from_object) >=
+             -options.acceptance.max_sink_m;
     };
     IcpOptions free_icp;
     free_icp.iterations = options.refinement.icp_iterations;
@@ -136,10 +141,12 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
       for (int k = 1; k < set_down.sunk_turns; ++k) {
         RETURN_IF_ERROR(frame.CheckBudget());
         Eigen::Isometry3d about = Eigen::Isometry3d::Identity();
-        about.linear() = Eigen::AngleAxisd(2 * M_PI * k / set_down.sunk_turns, shape.axes.col(axis)).toRotationMatrix();
+        about.linear() = Eigen::AngleAxisd(2 * M_PI * k / set_down.sunk_turns, shape.axes.col(axis))
+                             .toRotationMatrix();
         about.translation() = shape.centroid - about.linear() * shape.centroid;
-        const std::optional<Refined> r = frame.RefineAndVerifyPose(
-            best.model, cluster, best.camera_from_object * about, free_icp, IcpSource::kSubsampled, stays_out);
+        const std::optional<Refined> r =
+            frame.RefineAndVerifyPose(best.model, cluster, best.camera_from_object * about,
+                                      free_icp, IcpSource::kSubsampled, stays_out);
         if (r && r->verification.score > turned.score) {
           TakeVerification(r->verification, turned);
           turned.camera_from_object = r->camera_from_object;
@@ -148,9 +155,11 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
     }
   }
   if (turned.score > settled.score + set_down.physical_slack) settled = turned;
-  const bool settled_physical = settled.score >= 0 &&
-      frame.LowestOver(support, best.model, settled.camera_from_object) >= -options.acceptance.max_sink_m;
-  if (settled.score >= best.score - set_down.physical_slack || (sunk && settled_physical)) best = settled;
+  const bool settled_physical =
+      settled.score >= 0 && frame.LowestOver(support, best.model, settled.camera_from_object) >=
+                                -options.acceptance.max_sink_m;
+  if (settled.score >= best.score - set_down.physical_slack || (sunk && settled_physical))
+    best = settled;
   return absl::OkStatus();
 }
 

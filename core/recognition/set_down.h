@@ -2,9 +2,8 @@
 // Internal to core/recognition: the best hypothesis of a cluster set down in its model's stable
 // poses on the support (see SetDownOptions).
 
-#include <cstddef>
-
 #include <Eigen/Geometry>
+#include <cstddef>
 
 #include "absl/status/status.h"
 #include "core/recognition/frame_context.h"

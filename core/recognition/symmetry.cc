@@ -1,9 +1,8 @@
 #include "core/recognition/symmetry.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Eigenvalues>
 
 #include "core/geometry/nearest_points.h"
 
@@ -28,7 +27,8 @@ RoundAxes FindRoundAxes(const std::vector<Eigen::Vector3f>& surface, double tole
     const Eigen::Vector3d q = p.cast<double>() - round.centre;
     scatter += q * q.transpose();
   }
-  const Eigen::Matrix3d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
+  const Eigen::Matrix3d axes =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
   const NearestPoints index(surface);
   const std::vector<Eigen::Vector3f> sample = Subsample(surface, 600);
   // The points are only so dense (a large model's views are subsampled more): a turned point
@@ -37,7 +37,8 @@ RoundAxes FindRoundAxes(const std::vector<Eigen::Vector3f>& surface, double tole
   for (const Eigen::Vector3f& p : sample) {
     int indices[NearestPoints::kFew];
     float sqs[NearestPoints::kFew], beyond_sq = 0;
-    if (index.NearestFew(p, 0.05f * 0.05f, indices, sqs, &beyond_sq) >= 2) gaps.push_back(std::sqrt(sqs[1]));
+    if (index.NearestFew(p, 0.05f * 0.05f, indices, sqs, &beyond_sq) >= 2)
+      gaps.push_back(std::sqrt(sqs[1]));
   }
   if (gaps.empty()) return round;
   std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
@@ -48,9 +49,11 @@ RoundAxes FindRoundAxes(const std::vector<Eigen::Vector3f>& surface, double tole
     bool round_about = true;
     for (const double degrees : {25.0, 90.0, 155.0}) {
       const Eigen::Matrix3f turn =
-          Eigen::AngleAxisf(static_cast<float>(degrees * M_PI / 180), axes.col(a).cast<float>()).toRotationMatrix();
+          Eigen::AngleAxisf(static_cast<float>(degrees * M_PI / 180), axes.col(a).cast<float>())
+              .toRotationMatrix();
       size_t off = 0;
-      for (const Eigen::Vector3f& p : sample) off += !index.AnyWithin(centre + turn * (p - centre), limit_sq);
+      for (const Eigen::Vector3f& p : sample)
+        off += !index.AnyWithin(centre + turn * (p - centre), limit_sq);
       if (off > sample.size() / 100) {
         round_about = false;
         break;

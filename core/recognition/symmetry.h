@@ -2,9 +2,8 @@
 // Rotational symmetry of a model: the axes about which it is round. A turn about such an axis
 // gives the same surface, so recognition does not try it.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 namespace afford {
 

@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <utility>
-
 #include <opencv2/calib3d.hpp>
+#include <utility>
 
 namespace afford {
 namespace {
@@ -47,8 +46,8 @@ struct Recall {
 
 // The share of the cluster's points that a model point explains, asked of every stride-th
 // (max_recall_points up to twice that: the stride is rounded down).
-Recall RecallOf(const NearestPoints& cluster, const NearestPoints& model, const FrameVerificationOptions& options,
-                bool with_rmse) {
+Recall RecallOf(const NearestPoints& cluster, const NearestPoints& model,
+                const FrameVerificationOptions& options, bool with_rmse) {
   const float limit = static_cast<float>(options.inlier_m * options.inlier_m);
   int explained = 0, asked = 0;
   double sum = 0;
@@ -68,13 +67,15 @@ Recall RecallOf(const NearestPoints& cluster, const NearestPoints& model, const 
   }
   Recall r;
   r.share = asked > 0 ? static_cast<double>(explained) / asked : 0;
-  if (with_rmse) r.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
+  if (with_rmse)
+    r.rmse_m = explained > 0 ? std::sqrt(sum / explained) : std::numeric_limits<double>::infinity();
   return r;
 }
 
 }  // namespace
 
-double ExplainedRmse(const NearestPoints& cluster, const std::vector<Eigen::Vector3f>& visible_model,
+double ExplainedRmse(const NearestPoints& cluster,
+                     const std::vector<Eigen::Vector3f>& visible_model,
                      const FrameVerificationOptions& options) {
   if (cluster.points().empty() || visible_model.empty()) return 0;  // as VerifyInFrame
   return RecallOf(cluster, NearestPoints(InFront(visible_model)), options, true).rmse_m;
@@ -94,7 +95,8 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
     const int y = static_cast<int>(std::lround(pixels[i].y()));
     if (x < 0 || y < 0 || x >= cloud.width_px || y >= cloud.height_px) continue;
     const float z = in_front[i].z();
-    const float tolerance = static_cast<float>(options.depth_tolerance_at_1m) * std::max(1.0f, z * z);
+    const float tolerance =
+        static_cast<float>(options.depth_tolerance_at_1m) * std::max(1.0f, z * z);
     // Over the window: does any pixel see this depth, and did every pixel that has depth
     // see past it?
     const float height =
@@ -106,7 +108,8 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
       continue;
     }
     const bool above_support = support != nullptr && height > support->min_height_m;
-    bool seen = false, seen_on_support = false, seen_elsewhere = false, all_behind = true, any_depth = false;
+    bool seen = false, seen_on_support = false, seen_elsewhere = false, all_behind = true,
+         any_depth = false;
     for (int dy = -w; dy <= w && !seen; ++dy) {
       for (int dx = -w; dx <= w; ++dx) {
         const int xx = x + dx, yy = y + dy;
@@ -148,7 +151,8 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
   const int judged = v.supported + v.violated + v.on_support + v.elsewhere;
   v.precision = judged > 0 ? static_cast<double>(v.supported) / judged : 0;
 
-  const Recall recall = RecallOf(cluster, NearestPoints(std::move(in_front)), options, options.rmse);
+  const Recall recall =
+      RecallOf(cluster, NearestPoints(std::move(in_front)), options, options.rmse);
   v.recall = recall.share;
   v.rmse_m = recall.rmse_m;
   v.score = FScore(v.precision, v.recall);

@@ -8,9 +8,8 @@
 // occluded and says nothing. The score is the F-score of that precision and the share of
 // cluster points the model explains.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "core/frames/depth_frame.h"
 #include "core/geometry/nearest_points.h"
@@ -18,8 +17,8 @@
 namespace afford {
 
 struct Verification {
-  double score = 0;    // F-score of scene points explained and model points explaining
-  double rmse_m = 0;   // of the explained scene points
+  double score = 0;      // F-score of scene points explained and model points explaining
+  double rmse_m = 0;     // of the explained scene points
   double precision = 0;  // share of the model's points the scene confirms
   double recall = 0;     // share of the scene's points the model explains
 };
@@ -64,7 +63,7 @@ struct FrameVerification {
 // model too: a model half sunk in the floor is otherwise confirmed or hidden by the floor (at
 // 2 m the depth tolerance is 4 cm). The object's own lowest points are judged as before.
 struct SupportSurface {
-  const std::vector<uint8_t>* pixels = nullptr;  // per pixel: non-zero on a supporting surface
+  const std::vector<uint8_t>* pixels = nullptr;       // per pixel: non-zero on a supporting surface
   Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();  // towards the camera
   float offset_m = 0;                                 // normal . p + offset = 0 on it
   float min_height_m = 0.02f;
@@ -82,11 +81,13 @@ struct OwnPixels {
 FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints& cluster,
                                 const std::vector<Eigen::Vector3f>& visible_model,
                                 const FrameVerificationOptions& options = {},
-                                const SupportSurface* support = nullptr, const OwnPixels* own = nullptr);
+                                const SupportSurface* support = nullptr,
+                                const OwnPixels* own = nullptr);
 
 // VerifyInFrame's rmse_m (with options.rmse) alone: the RMS distance from the cluster points
 // it asks that a visible model point explains to their nearest one.
-double ExplainedRmse(const NearestPoints& cluster, const std::vector<Eigen::Vector3f>& visible_model,
+double ExplainedRmse(const NearestPoints& cluster,
+                     const std::vector<Eigen::Vector3f>& visible_model,
                      const FrameVerificationOptions& options = {});
 
 }  // namespace afford

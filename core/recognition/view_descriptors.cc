@@ -1,17 +1,17 @@
 #include "core/recognition/view_descriptors.h"
 
-#include <algorithm>
-#include <chrono>
-#include <cmath>
-#include <memory>
-
-#include <Eigen/Eigenvalues>
 #include <pcl/common/centroid.h>
 #include <pcl/features/crh.h>
 #include <pcl/features/esf.h>
 #include <pcl/features/vfh.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/search/brute_force.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
 
 #include "absl/strings/str_cat.h"
 #include "core/base/stopwatch.h"
@@ -114,9 +114,8 @@ void NormalsOf(Cloud::Ptr& cloud, Normals::Ptr& normals, double radius_m, Neighb
 // `max_angle_rad`; regions of at least `min_points`. `near`: each point's neighbours within
 // at least the tolerance.
 std::vector<std::vector<int>> SmoothRegions(const Cloud& cloud, const Normals& normals,
-                                            const NeighbourLists& near,
-                                            double tolerance_m, double max_angle_rad,
-                                            size_t min_points) {
+                                            const NeighbourLists& near, double tolerance_m,
+                                            double max_angle_rad, size_t min_points) {
   const float radius_sq = static_cast<float>(tolerance_m * tolerance_m);
   const float min_cos = static_cast<float>(std::cos(max_angle_rad));
   std::vector<char> done(cloud.size(), 0);
@@ -206,8 +205,7 @@ ViewSignatures DescribeView(const std::vector<Eigen::Vector3f>& points, double v
     // The region tolerance (3 voxels) is within the normal radius, so the normals'
     // neighbour lists hold every pair the regions need.
     std::vector<std::vector<int>> regions = SmoothRegions(
-        *cloud, *normals, near, std::min(voxel_m * 3, normal_radius_m),
-        5.0 / 180 * M_PI, 30);
+        *cloud, *normals, near, std::min(voxel_m * 3, normal_radius_m), 5.0 / 180 * M_PI, 30);
     std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> anchors;  // centroid, normal
     for (const std::vector<int>& region : regions) {
       Eigen::Vector3f c = Eigen::Vector3f::Zero(), n = Eigen::Vector3f::Zero();

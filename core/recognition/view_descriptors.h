@@ -4,13 +4,12 @@
 // normal it is taken from and its camera roll histogram (CRH), from which the last degree of
 // freedom of a pose follows. PCL stays inside the .cc.
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 
@@ -34,8 +33,7 @@ using ViewSignatures = std::array<std::vector<ViewSignature>, 3>;
 
 // Where describing (and rendering) views spent its time, summed over threads.
 struct ViewTimings {
-  double render_s = 0, downsample_s = 0, normals_s = 0, cvfh_s = 0, vfh_s = 0, esf_s = 0,
-         crh_s = 0;
+  double render_s = 0, downsample_s = 0, normals_s = 0, cvfh_s = 0, vfh_s = 0, esf_s = 0, crh_s = 0;
   void Add(const ViewTimings& other);
 };
 

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-
 #include <opencv2/core.hpp>
 
 #include "core/frames/png.h"
@@ -52,7 +51,8 @@ LabelImage Rasterize(const std::vector<LabelledModel>& models, const CameraModel
                   buffers);
   }
   std::vector<Eigen::Isometry3d> object_from_camera;
-  for (const LabelledModel& m : models) object_from_camera.push_back(m.camera_from_object.inverse());
+  for (const LabelledModel& m : models)
+    object_from_camera.push_back(m.camera_from_object.inverse());
   LabelImage image = EmptyImage(camera);
   const std::vector<PartLabel> none;
   for (int y = 0; y < camera.height_px; ++y) {
@@ -60,9 +60,9 @@ LabelImage Rasterize(const std::vector<LabelledModel>& models, const CameraModel
       const size_t i = buffers.Index(x, y);
       const int m = buffers.object[i];
       if (m < 0) continue;
-      image.labels[i] = LabelAtPixel(*models[m].mesh, models[m].labels ? *models[m].labels : none,
-                                     object_from_camera[m], camera, x, y, buffers.depth_m[i],
-                                     buffers.face[i]);
+      image.labels[i] =
+          LabelAtPixel(*models[m].mesh, models[m].labels ? *models[m].labels : none,
+                       object_from_camera[m], camera, x, y, buffers.depth_m[i], buffers.face[i]);
       image.object[i] = static_cast<int16_t>(m);
     }
   }
@@ -89,8 +89,8 @@ LabelImage ProjectPoints(const std::vector<LabelledModel>& models, const CameraM
       if (x < 0 || y < 0 || x >= camera.width_px || y >= camera.height_px) continue;
       const PartLabel label =
           labels != nullptr && !labels->empty() ? (*labels)[v] : PartLabel::kNone;
-      splats.push_back({static_cast<float>(p.z()), y * camera.width_px + x,
-                        static_cast<int16_t>(m), label});
+      splats.push_back(
+          {static_cast<float>(p.z()), y * camera.width_px + x, static_cast<int16_t>(m), label});
     }
   }
   std::sort(splats.begin(), splats.end(),

@@ -4,12 +4,11 @@
 // near: holes where the mesh is coarser than the pixels) and triangle rasterisation with a
 // z-buffer (no holes).
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/mesh.h"

@@ -2,14 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "core/render/label_render.h"
 #include "core/frames/png.h"
+#include "core/render/label_render.h"
 #include "core/render/rasterizer.h"
 
 namespace afford {
@@ -79,9 +78,9 @@ absl::StatusOr<std::string> RenderStablePosePng(const TriangleMesh& mesh, const 
       if (normal.dot(eye - posed.vertices[posed.faces[buffers.face[i]][0]]) < 0) normal = -normal;
       const double shade = 0.25 + 0.75 * std::max(0.0, normal.dot(light));
       if (options.part_labels != nullptr) {
-        const Rgb c = PartLabelColour(LabelAtPixel(posed, *options.part_labels, world_from_camera,
-                                                   camera, x, y, buffers.depth_m[i],
-                                                   buffers.face[i]));
+        const Rgb c =
+            PartLabelColour(LabelAtPixel(posed, *options.part_labels, world_from_camera, camera, x,
+                                         y, buffers.depth_m[i], buffers.face[i]));
         // Lighter shading than the plain model: the palette must stay recognisable.
         const double s = 0.55 + 0.45 * shade;
         pixel = cv::Vec3b(static_cast<uchar>(c.b * s), static_cast<uchar>(c.g * s),

@@ -42,10 +42,14 @@ void RasterizeMesh(const TriangleMesh& mesh, const Eigen::Isometry3d& camera_fro
                         (p[1].y() - p[0].y()) * (p[2].x() - p[0].x());
     if (std::abs(area) < 1e-12) continue;
     // Pixel centres at integer + 0.5 coordinates are sampled.
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p[0].x(), p[1].x(), p[2].x()}))));
-    const int x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({p[0].x(), p[1].x(), p[2].x()}))));
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p[0].y(), p[1].y(), p[2].y()}))));
-    const int y1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({p[0].y(), p[1].y(), p[2].y()}))));
+    const int x0 =
+        std::max(0, static_cast<int>(std::floor(std::min({p[0].x(), p[1].x(), p[2].x()}))));
+    const int x1 =
+        std::min(w - 1, static_cast<int>(std::ceil(std::max({p[0].x(), p[1].x(), p[2].x()}))));
+    const int y0 =
+        std::max(0, static_cast<int>(std::floor(std::min({p[0].y(), p[1].y(), p[2].y()}))));
+    const int y1 =
+        std::min(h - 1, static_cast<int>(std::ceil(std::max({p[0].y(), p[1].y(), p[2].y()}))));
     for (int y = y0; y <= y1; ++y) {
       const double py = y + 0.5;
       for (int x = x0; x <= x1; ++x) {

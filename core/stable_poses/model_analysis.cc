@@ -26,8 +26,7 @@ absl::StatusOr<ModelAnalysis> AnalyzeModel(std::string_view mesh_bytes,
     analysis.warnings.push_back(
         "closed surface encloses no volume: centre of mass taken from the surface");
   }
-  analysis.stable =
-      ComputeStablePoses(hull, analysis.mass.center_of_mass, options.stable_poses);
+  analysis.stable = ComputeStablePoses(hull, analysis.mass.center_of_mass, options.stable_poses);
   if (analysis.stable.poses.empty()) {
     return absl::InvalidArgumentError(
         "mesh has no stable pose: its centre of mass projects outside every face of its "

@@ -14,7 +14,9 @@ std::vector<StablePoseGroup> GroupStablePoses(const std::vector<Eigen::Vector3d>
   for (size_t i = 0; i < n; ++i) ups[i] = stable_ups[i].normalized();
   std::vector<size_t> group(n);
   std::iota(group.begin(), group.end(), size_t{0});
-  std::function<size_t(size_t)> root = [&](size_t i) { return group[i] == i ? i : group[i] = root(group[i]); };
+  std::function<size_t(size_t)> root = [&](size_t i) {
+    return group[i] == i ? i : group[i] = root(group[i]);
+  };
   const double near_cos = std::cos(20.0 * M_PI / 180);
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = i + 1; j < n; ++j) {
@@ -33,8 +35,9 @@ std::vector<StablePoseGroup> GroupStablePoses(const std::vector<Eigen::Vector3d>
   for (size_t g = 0; g < n; ++g) {
     if (used[g]) out.push_back(groups[g]);
   }
-  std::stable_sort(out.begin(), out.end(),
-                   [](const StablePoseGroup& a, const StablePoseGroup& b) { return a.share > b.share; });
+  std::stable_sort(out.begin(), out.end(), [](const StablePoseGroup& a, const StablePoseGroup& b) {
+    return a.share > b.share;
+  });
   return out;
 }
 
@@ -43,7 +46,8 @@ std::optional<int> MatchStablePose(const Eigen::Isometry3d& camera_from_object,
                                    const std::vector<Eigen::Vector3d>& stable_ups_in_model,
                                    double max_angle_deg) {
   const Eigen::Vector3d up_in_model =
-      (camera_from_object.linear().transpose() * table_normal_in_camera.cast<double>()).normalized();
+      (camera_from_object.linear().transpose() * table_normal_in_camera.cast<double>())
+          .normalized();
   std::optional<int> best;
   double best_angle = max_angle_deg;
   for (size_t i = 0; i < stable_ups_in_model.size(); ++i) {

@@ -2,10 +2,9 @@
 // Stable poses seen as a robot sees them: poses whose ups lie close together as one group, and
 // the stable pose an object rests in given the support's normal.
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 namespace afford {
 

@@ -106,7 +106,8 @@ class PlanarFaceClustering {
     if (deviation >= max_angle_) {
       double exact_cos = 1.0;
       for (int c : {a, b}) {
-        for (int t : clusters_[c].triangles) exact_cos = std::min(exact_cos, normals_[t].dot(merged));
+        for (int t : clusters_[c].triangles)
+          exact_cos = std::min(exact_cos, normals_[t].dot(merged));
       }
       if (exact_cos < cos_max_) return;
       deviation = std::acos(std::clamp(exact_cos, -1.0, 1.0));
@@ -289,7 +290,8 @@ StablePoseResult ComputeStablePoses(const ConvexHull& hull, const Eigen::Vector3
     // The table touches the face's outermost vertex along the normal.
     double offset = -std::numeric_limits<double>::infinity();
     for (int t : face.triangles) {
-      for (int c = 0; c < 3; ++c) offset = std::max(offset, face.normal.dot(mesh.vertices[mesh.faces[t][c]]));
+      for (int c = 0; c < 3; ++c)
+        offset = std::max(offset, face.normal.dot(mesh.vertices[mesh.faces[t][c]]));
     }
     face.com_height = offset - face.normal.dot(center_of_mass);
     face.com_on_plane = center_of_mass + face.com_height * face.normal;
@@ -392,13 +394,11 @@ StablePoseResult ComputeStablePoses(const ConvexHull& hull, const Eigen::Vector3
     }
     result.poses.push_back(std::move(pose));
   }
-  std::sort(result.poses.begin(), result.poses.end(),
-            [](const StablePose& a, const StablePose& b) {
-              if (a.probability != b.probability) return a.probability > b.probability;
-              if (a.support_area_m2 != b.support_area_m2) return a.support_area_m2 > b.support_area_m2;
-              return std::lexicographical_compare(a.up.data(), a.up.data() + 3, b.up.data(),
-                                                  b.up.data() + 3);
-            });
+  std::sort(result.poses.begin(), result.poses.end(), [](const StablePose& a, const StablePose& b) {
+    if (a.probability != b.probability) return a.probability > b.probability;
+    if (a.support_area_m2 != b.support_area_m2) return a.support_area_m2 > b.support_area_m2;
+    return std::lexicographical_compare(a.up.data(), a.up.data() + 3, b.up.data(), b.up.data() + 3);
+  });
   return result;
 }
 

@@ -2,10 +2,9 @@
 // Stable poses of a rigid object on a horizontal plane (paper 000, section III-A), with the
 // probability of each under quasi-static toppling from a uniformly random drop orientation.
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/convex_hull.h"
@@ -27,10 +26,10 @@ struct StablePose {
   // Rotation that takes the model frame to the table frame (table z up, origin under the
   // centre of mass, support plane z = 0). Yaw is fixed by the shortest rotation of `up` to +Z.
   Eigen::Isometry3d table_from_model = Eigen::Isometry3d::Identity();
-  double probability = 0;        // share of drop orientations that settle here
-  double stability_margin_m = 0; // projected centre of mass to nearest support edge
-  double com_height_m = 0;       // centre of mass above the table
-  double tipping_angle_rad = 0;  // atan(margin / height)
+  double probability = 0;         // share of drop orientations that settle here
+  double stability_margin_m = 0;  // projected centre of mass to nearest support edge
+  double com_height_m = 0;        // centre of mass above the table
+  double tipping_angle_rad = 0;   // atan(margin / height)
   double support_area_m2 = 0;
   std::vector<Eigen::Vector3d> support_polygon;  // model frame, counter-clockwise about `up`
 };

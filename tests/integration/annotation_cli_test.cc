@@ -2,11 +2,11 @@
 // images, first-frame pose refinement, sequence annotation from ArUco markers and the
 // segmentation evaluation, on a synthetic recorded sequence with exact ground truth.
 
-#include <filesystem>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -20,8 +20,8 @@ namespace {
 
 using ::afford::testing::CommandResult;
 using ::afford::testing::ServerProcess;
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 constexpr int kFrames = 8;
@@ -78,7 +78,8 @@ std::vector<DemoModel>* AnnotationCliTest::demos_ = nullptr;
 TEST_F(AnnotationCliTest, DemoModelsCarryTheirParts) {
   // The mug: a 48-segment lathe (inside: wall and floor rings and the centre, 2 x 48 + 1;
   // outside the same) and a 32 x 12 torus handle.
-  const json mug = Json(server_->Ctl({"--json", "model", "parts", "mug", "--out", Path("mug.png")}));
+  const json mug =
+      Json(server_->Ctl({"--json", "model", "parts", "mug", "--out", Path("mug.png")}));
   EXPECT_EQ(mug["part_labels"]["Contain"], 97);
   EXPECT_EQ(mug["part_labels"]["Wrap-grasp"], 97);
   EXPECT_EQ(mug["part_labels"]["Grasp"], 384);
@@ -109,15 +110,16 @@ TEST_F(AnnotationCliTest, PartLabelsComeWithAMeshOrNotAtAll) {
   std::ofstream(Path("cube.obj")) << cube;
   std::ofstream(Path("short.txt")) << "grasp\ngrasp\n";
   std::ofstream(Path("cube.txt")) << "grasp\ngrasp\ngrasp\ngrasp\npound\npound\npound\npound\n";
-  const int before = static_cast<int>(Json(server_->Ctl({"--json", "model", "list"}))["models"].size());
+  const int before =
+      static_cast<int>(Json(server_->Ctl({"--json", "model", "list"}))["models"].size());
   const CommandResult bad = server_->Ctl({"--json", "model", "add", Path("cube.obj"), "--units",
                                           "cm", "--parts-file", Path("short.txt")});
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_THAT(bad.out, HasSubstr("label file has 2 labels; the mesh file has 8 vertices"));
   EXPECT_EQ(Json(server_->Ctl({"--json", "model", "list"}))["models"].size(), before);
-  const json added = Json(server_->Ctl({"--json", "model", "add", Path("cube.obj"), "--units",
-                                        "cm", "--name", "labelled_cube", "--parts-file",
-                                        Path("cube.txt")}));
+  const json added =
+      Json(server_->Ctl({"--json", "model", "add", Path("cube.obj"), "--units", "cm", "--name",
+                         "labelled_cube", "--parts-file", Path("cube.txt")}));
   EXPECT_EQ(added["part_labels"]["Grasp"], 4);
   EXPECT_EQ(added["part_labels"]["Pound"], 4);
   EXPECT_EQ(added["has_part_labels"], true);
@@ -126,19 +128,20 @@ TEST_F(AnnotationCliTest, PartLabelsComeWithAMeshOrNotAtAll) {
 TEST_F(AnnotationCliTest, RenderedLabelsOfTheTruePosesAreTheGroundTruth) {
   const std::string truth = Sequence() + "/truth/first_poses.json";
   for (const char* d : {"pred", "points", "gt0"}) fs::create_directories(Path(d));
-  const CommandResult rendered = server_->Afford(Concat(
-      {"labels", truth, "--out", Path("pred/000000.png"), "--index-out", Path("index.png")},
-      CameraFlags()));
+  const CommandResult rendered = server_->Afford(
+      Concat({"labels", truth, "--out", Path("pred/000000.png"), "--index-out", Path("index.png")},
+             CameraFlags()));
   ASSERT_EQ(rendered.exit_code, 0) << rendered.err;
   fs::copy_file(Sequence() + "/truth/labels/000000.png", Path("gt0/000000.png"),
                 fs::copy_options::overwrite_existing);
-  const json eval = Json(server_->Ctl({"--json", "eval", "segmentation", Path("pred"), Path("gt0")}));
+  const json eval =
+      Json(server_->Ctl({"--json", "eval", "segmentation", Path("pred"), Path("gt0")}));
   EXPECT_EQ(eval["images"], 1);
   // The same poses through JSON and gRPC; the server draws its stored (float) meshes, the
   // truth the in-memory (double) ones: a few pixels on edges may differ.
   EXPECT_GE(eval["mean_iou"].get<double>(), 0.999);
-  for (const char* label : {"Background", "Contain", "Cut", "Grasp", "Pound", "Scoop", "Support",
-                            "Wrap-grasp"}) {
+  for (const char* label :
+       {"Background", "Contain", "Cut", "Grasp", "Pound", "Scoop", "Support", "Wrap-grasp"}) {
     EXPECT_TRUE(eval["iou"].contains(label)) << label;
   }
   // The index image holds label values 0..9 where the palette image has their colours.
@@ -152,7 +155,8 @@ TEST_F(AnnotationCliTest, RenderedLabelsOfTheTruePosesAreTheGroundTruth) {
   const CommandResult points_run = server_->Afford(
       Concat({"labels", truth, "--points", "--out", Path("points/000000.png")}, CameraFlags()));
   ASSERT_EQ(points_run.exit_code, 0) << points_run.err;
-  const json points = Json(server_->Ctl({"--json", "eval", "segmentation", Path("points"), Path("gt0")}));
+  const json points =
+      Json(server_->Ctl({"--json", "eval", "segmentation", Path("points"), Path("gt0")}));
   EXPECT_LT(points["iou"]["Support"].get<double>(), 0.2);
 }
 
@@ -173,11 +177,11 @@ TEST_F(AnnotationCliTest, IcpRefinesRoughFirstFramePoses) {
     m = turned;
   }
   std::ofstream(Path("rough.json")) << rough.dump();
-  const CommandResult r = server_->Ctl(Concat(
-      {"--json", "annotate", "first", Sequence() + "/depth/000000.png", "--rgb",
-       Sequence() + "/rgb/000000.png", "--poses", Path("rough.json"), "--out",
-       Path("refined.json"), "--overlay", Path("overlay.png")},
-      CameraFlags()));
+  const CommandResult r =
+      server_->Ctl(Concat({"--json", "annotate", "first", Sequence() + "/depth/000000.png", "--rgb",
+                           Sequence() + "/rgb/000000.png", "--poses", Path("rough.json"), "--out",
+                           Path("refined.json"), "--overlay", Path("overlay.png")},
+                          CameraFlags()));
   const json refined = Json(r);
   ASSERT_EQ(refined["objects"].size(), truth["objects"].size());
   for (size_t i = 0; i < truth["objects"].size(); ++i) {
@@ -204,10 +208,10 @@ TEST_F(AnnotationCliTest, IcpRefinesRoughFirstFramePoses) {
   char place[160];
   std::snprintf(place, sizeof place, "hammer:%.3f,%.3f,%.3f,%.0f,%.0f,%.0f", at(0, 3) + 0.01,
                 at(1, 3), at(2, 3), roll, pitch, yaw);
-  const json placed = Json(server_->Ctl(Concat(
-      {"--json", "annotate", "first", Sequence() + "/depth/000000.png", "--place", place, "--out",
-       Path("placed.json")},
-      CameraFlags())));
+  const json placed =
+      Json(server_->Ctl(Concat({"--json", "annotate", "first", Sequence() + "/depth/000000.png",
+                                "--place", place, "--out", Path("placed.json")},
+                               CameraFlags())));
   ASSERT_EQ(placed["objects"].size(), 1u);
   const json& found = placed["objects"][0]["camera_from_object"];
   double miss = 0;
@@ -215,11 +219,11 @@ TEST_F(AnnotationCliTest, IcpRefinesRoughFirstFramePoses) {
   EXPECT_LT(std::sqrt(miss), 0.003);
 
   // A step move without ICP moves by exactly the step.
-  const json stepped = Json(server_->Ctl(Concat(
-      {"--json", "annotate", "first", Sequence() + "/depth/000000.png", "--poses",
-       Sequence() + "/truth/first_poses.json", "--no-icp", "--nudge", "knife:0.01,0,-0.002,0,0,0",
-       "--out", Path("stepped.json")},
-      CameraFlags())));
+  const json stepped = Json(
+      server_->Ctl(Concat({"--json", "annotate", "first", Sequence() + "/depth/000000.png",
+                           "--poses", Sequence() + "/truth/first_poses.json", "--no-icp", "--nudge",
+                           "knife:0.01,0,-0.002,0,0,0", "--out", Path("stepped.json")},
+                          CameraFlags())));
   const json& knife_truth = truth["objects"][2]["camera_from_object"];
   const json& knife_stepped = stepped["objects"][2]["camera_from_object"];
   EXPECT_NEAR(knife_stepped[0][3].get<double>(), knife_truth[0][3].get<double>() + 0.01, 1e-9);
@@ -236,7 +240,8 @@ TEST_F(AnnotationCliTest, ASequenceIsAnnotatedFromItsMarkers) {
   EXPECT_EQ(summary["annotated"], kFrames);
   for (const char* sub : {"rgb", "depth", "labels", "label_index", "poses"}) {
     int files = 0;
-    for (const auto& e : fs::directory_iterator(Path("dataset") + "/" + sub)) files += e.is_regular_file();
+    for (const auto& e : fs::directory_iterator(Path("dataset") + "/" + sub))
+      files += e.is_regular_file();
     EXPECT_EQ(files, kFrames) << sub;
   }
   std::ifstream pose_file(Path("dataset/poses/000003.json"));
@@ -250,25 +255,27 @@ TEST_F(AnnotationCliTest, ASequenceIsAnnotatedFromItsMarkers) {
   EXPECT_GE(eval["mean_iou"].get<double>(), 0.95);
 
   // With ICP on every frame too: still every frame, and as good.
-  const json refined = Json(server_->Ctl(Concat(
-      {"--json", "annotate", "sequence", Sequence(), "--poses",
-       Sequence() + "/truth/first_poses.json", "--marker-length", "0.05", "--refine-every-frame",
-       "--out", Path("dataset_icp")},
-      CameraFlags())));
+  const json refined =
+      Json(server_->Ctl(Concat({"--json", "annotate", "sequence", Sequence(), "--poses",
+                                Sequence() + "/truth/first_poses.json", "--marker-length", "0.05",
+                                "--refine-every-frame", "--out", Path("dataset_icp")},
+                               CameraFlags())));
   EXPECT_EQ(refined["annotated"], kFrames);
   std::ifstream refined_pose(Path("dataset_icp/poses/000003.json"));
   EXPECT_TRUE(json::parse(refined_pose).contains("objects_refined"));
-  const json eval_icp = Json(server_->Ctl(
-      {"--json", "eval", "segmentation", Path("dataset_icp/labels"), Sequence() + "/truth/labels"}));
+  const json eval_icp =
+      Json(server_->Ctl({"--json", "eval", "segmentation", Path("dataset_icp/labels"),
+                         Sequence() + "/truth/labels"}));
   EXPECT_GE(eval_icp["mean_iou"].get<double>(), 0.95);
 }
 
 TEST_F(AnnotationCliTest, BadAnnotationInputGetsClearErrors) {
-  const std::vector<std::string> base = {"--json", "annotate", "sequence", Sequence(), "--poses",
-                                         Sequence() + "/truth/first_poses.json", "--out",
-                                         Path("bad")};
-  CommandResult r = server_->Ctl(Concat(Concat(base, {"--marker-length", "0.05", "--dictionary",
-                                                      "DICT_9X9_5"}), CameraFlags()));
+  const std::vector<std::string> base = {"--json",   "annotate",
+                                         "sequence", Sequence(),
+                                         "--poses",  Sequence() + "/truth/first_poses.json",
+                                         "--out",    Path("bad")};
+  CommandResult r = server_->Ctl(Concat(
+      Concat(base, {"--marker-length", "0.05", "--dictionary", "DICT_9X9_5"}), CameraFlags()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("INVALID_ARGUMENT"));
   EXPECT_THAT(r.out, HasSubstr("unknown marker dictionary 'DICT_9X9_5'"));
@@ -284,8 +291,9 @@ TEST_F(AnnotationCliTest, BadAnnotationInputGetsClearErrors) {
   // A model that is not registered.
   std::ofstream(Path("ghost.json"))
       << R"({"objects": [{"model": "ghost", "camera_from_object": [[1,0,0,0],[0,1,0,0],[0,0,1,0.6],[0,0,0,1]]}]})";
-  r = server_->Ctl(Concat({"--json", "annotate", "sequence", Sequence(), "--poses", Path("ghost.json"),
-                           "--out", Path("bad"), "--marker-length", "0.05"}, CameraFlags()));
+  r = server_->Ctl(Concat({"--json", "annotate", "sequence", Sequence(), "--poses",
+                           Path("ghost.json"), "--out", Path("bad"), "--marker-length", "0.05"},
+                          CameraFlags()));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_THAT(r.out, HasSubstr("NOT_FOUND"));
   // A label image with a colour outside the palette.

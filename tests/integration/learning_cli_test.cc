@@ -1,15 +1,15 @@
 // Affordance learning through the real affordd and affordctl: labels, import, retraining in
 // the background, versions, rollback, prediction for new models, bad input.
 
-#include <chrono>
-#include <filesystem>
-#include <fstream>
-#include <thread>
-
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "core/geometry/mesh_io.h"
@@ -22,8 +22,8 @@ namespace {
 
 using ::afford::testing::CommandResult;
 using ::afford::testing::ServerProcess;
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 namespace pb = ::affordance::v1;
 
@@ -49,7 +49,9 @@ class LearningCliTest : public ::testing::Test {
     EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
     return json::parse(r.out, nullptr, false);
   }
-  json Show(const std::string& name) { return Json(server_->Ctl({"--json", "model", "show", name})); }
+  json Show(const std::string& name) {
+    return Json(server_->Ctl({"--json", "model", "show", name}));
+  }
 
   // The index of the pose whose up vector is closest to `up` (model frame).
   static int PoseNear(const json& model, double x, double y, double z) {
@@ -186,8 +188,8 @@ TEST_F(LearningCliTest, ImportTrainPredictVersionsAndRollback) {
   EXPECT_EQ(big["classifier_version"], 1);
   EXPECT_TRUE(big["labels"].empty());
   for (const json& pose : big["stable_poses"]) {
-    for (const char* name : {"rollable", "containment", "liquid-containment", "stackable-onto",
-                             "sittable"}) {
+    for (const char* name :
+         {"rollable", "containment", "liquid-containment", "stackable-onto", "sittable"}) {
       const json& a = pose["affordances"][name];
       EXPECT_EQ(a["source"], "predicted") << name;
       EXPECT_GE(a["confidence"].get<double>(), 0.0);
@@ -261,7 +263,8 @@ TEST_F(LearningCliTest, CancelledJobsLeaveServingUntouched) {
   const json first = Json(server_->Ctl({"--json", "train"}));
   const json second = Json(server_->Ctl({"--json", "train"}));
   // The second waits behind the first: cancelled at once.
-  json cancelled = Json(server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())}));
+  json cancelled =
+      Json(server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())}));
   EXPECT_EQ(cancelled["state"], "cancelled");
   Json(server_->Ctl({"--json", "job", "cancel", std::to_string(first["id"].get<int>())}));
   json state;
@@ -274,7 +277,8 @@ TEST_F(LearningCliTest, CancelledJobsLeaveServingUntouched) {
   EXPECT_TRUE(Json(server_->Ctl({"--json", "classifiers", "list"}))["versions"].empty());
   EXPECT_EQ(Show("mug")["classifier_version"], 0);
   // Cancelling an ended job is refused.
-  CommandResult r = server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())});
+  CommandResult r =
+      server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())});
   EXPECT_EQ(json::parse(r.out)["error"]["code"], "FAILED_PRECONDITION");
 }
 
@@ -305,7 +309,8 @@ TEST_F(LearningCliTest, ARestartReloadsTheServingVersionAndFailsInterruptedJobs)
   server_->Kill();
   ServerProcess again(db);
   ASSERT_TRUE(again.Start());
-  const json job = json::parse(again.Ctl({"--json", "jobs", std::to_string(running["id"].get<int>())}).out);
+  const json job =
+      json::parse(again.Ctl({"--json", "jobs", std::to_string(running["id"].get<int>())}).out);
   EXPECT_EQ(job["state"], "failed");
   EXPECT_THAT(job["message"].get<std::string>(), HasSubstr("interrupted"));
   const json mug = json::parse(again.Ctl({"--json", "model", "show", "mug"}).out);
@@ -329,9 +334,8 @@ TEST_F(LearningCliTest, InteractiveLabellingWalksThePoses) {
     ++asked;
   }
   const std::string pictures = dir_ + "/pictures";
-  const CommandResult r =
-      server_->Ctl({"--json", "label", "stool", "--interactive", "--pictures", pictures}, 120,
-                   answers);
+  const CommandResult r = server_->Ctl(
+      {"--json", "label", "stool", "--interactive", "--pictures", pictures}, 120, answers);
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_TRUE(fs::exists(pictures + "/pose_0.png"));
   const json out = json::parse(r.out.substr(r.out.find("{\n")));

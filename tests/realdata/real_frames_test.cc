@@ -7,14 +7,14 @@
 // or none, six affordances each; the README reports what is and is not recognised, with the
 // overlay pictures this suite writes.
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/testing/server_process.h"
 #include "tests/testing/shared_data.h"
@@ -27,8 +27,9 @@ using ::afford::testing::ServerProcess;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-const std::set<std::string> kYcb = {"YcbMasterChefCan", "YcbMustardBottle", "YcbTomatoSoupCan",
-                                    "ycb_bleach_cleanser", "ycb_bowl", "ycb_mug", "ycb_pitcher"};
+const std::set<std::string> kYcb = {"YcbMasterChefCan",    "YcbMustardBottle", "YcbTomatoSoupCan",
+                                    "ycb_bleach_cleanser", "ycb_bowl",         "ycb_mug",
+                                    "ycb_pitcher"};
 
 class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
  protected:
@@ -37,12 +38,16 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
     if (!fs::exists(data_ / "scenes" / "posecnn")) return;
     server_ = new ServerProcess("", {"--no-demo-models"});
     ASSERT_TRUE(server_->Start());
-    ASSERT_EQ(server_->Ctl({"model", "add", (data_ / "meshes/ycb/manifest.csv").string()}).exit_code, 0);
-    ASSERT_EQ(server_->Ctl({"label", "import", (data_ / "labels/affordances.json").string()}).exit_code, 0);
+    ASSERT_EQ(
+        server_->Ctl({"model", "add", (data_ / "meshes/ycb/manifest.csv").string()}).exit_code, 0);
+    ASSERT_EQ(
+        server_->Ctl({"label", "import", (data_ / "labels/affordances.json").string()}).exit_code,
+        0);
     for (const std::string& name : kYcb) {
       std::string state;
       for (int i = 0; i < 600 && state != "ready"; ++i) {
-        state = json::parse(server_->Ctl({"--json", "model", "show", name}).out)["recognition_views"];
+        state =
+            json::parse(server_->Ctl({"--json", "model", "show", name}).out)["recognition_views"];
         if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
       }
       ASSERT_EQ(state, "ready") << name;
@@ -58,9 +63,10 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
     char stem[16];
     std::snprintf(stem, sizeof(stem), "%06d", index);
     return server_->Afford(
-        {"--json", "recognize", (dir / (std::string(stem) + "-depth.png")).string(), "--fx", "1066.778",
-         "--fy", "1067.487", "--cx", "312.9869", "--cy", "241.3109", "--depth-scale", "10000", "--rgb",
-         (dir / (std::string(stem) + "-color.png")).string(), "--overlay", overlay});
+        {"--json", "recognize", (dir / (std::string(stem) + "-depth.png")).string(), "--fx",
+         "1066.778", "--fy", "1067.487", "--cx", "312.9869", "--cy", "241.3109", "--depth-scale",
+         "10000", "--rgb", (dir / (std::string(stem) + "-color.png")).string(), "--overlay",
+         overlay});
   }
   static fs::path data_;
   static ServerProcess* server_;
@@ -100,7 +106,8 @@ INSTANTIATE_TEST_SUITE_P(Frames, PoseCnnFramesTest, ::testing::Values(1, 2, 3, 4
 struct SeenObject {
   std::string model;
   int min_x, max_x, min_y, max_y;  // the object's box in the colour image
-  std::string available, not_available;  // an affordance it has in the pose it stands in, and one it has not
+  std::string available,
+      not_available;  // an affordance it has in the pose it stands in, and one it has not
 };
 
 class ChairDeskFramesTest : public PoseCnnFramesTest {};
@@ -108,11 +115,14 @@ class ChairDeskFramesTest : public PoseCnnFramesTest {};
 TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
   if (server_ == nullptr) GTEST_SKIP() << "no " << data_ / "scenes/posecnn";
   const std::map<int, std::vector<SeenObject>> seen = {
-      {3, {{"ycb_bowl", 335, 535, 260, 410, "liquid-containment", "rollable"},         // upright
-           {"YcbTomatoSoupCan", 180, 278, 298, 452, "stackable-onto", "rollable"}}},  // upright
-      {4, {{"ycb_pitcher", 240, 450, 75, 345, "liquid-containment", "rollable"},
-           {"YcbMustardBottle", 338, 441, 243, 445, "unstable", "rollable"}}}};
-  const CommandResult r = Recognize(GetParam(), (fs::temp_directory_path() / "desk-overlay.png").string());
+      {3,
+       {{"ycb_bowl", 335, 535, 260, 410, "liquid-containment", "rollable"},        // upright
+        {"YcbTomatoSoupCan", 180, 278, 298, 452, "stackable-onto", "rollable"}}},  // upright
+      {4,
+       {{"ycb_pitcher", 240, 450, 75, 345, "liquid-containment", "rollable"},
+        {"YcbMustardBottle", 338, 441, 243, 445, "unstable", "rollable"}}}};
+  const CommandResult r =
+      Recognize(GetParam(), (fs::temp_directory_path() / "desk-overlay.png").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json answer = json::parse(r.out);
   const double floor_offset = answer["support_plane"]["offset_m"];
@@ -122,14 +132,16 @@ TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
       const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
                    z = o["camera_from_object"][2][3];
       const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
-      if (o["model"] == object.model && u >= object.min_x && u <= object.max_x && v >= object.min_y &&
-          v <= object.max_y) {
+      if (o["model"] == object.model && u >= object.min_x && u <= object.max_x &&
+          v >= object.min_y && v <= object.max_y) {
         found = &o;
       }
     }
-    ASSERT_NE(found, nullptr) << object.model << " not found in frame " << GetParam() << ": " << r.out;
+    ASSERT_NE(found, nullptr) << object.model << " not found in frame " << GetParam() << ": "
+                              << r.out;
     // It stands on the desk, 0.6-0.7 m above the floor.
-    EXPECT_GT(floor_offset - (*found)["support_plane"]["offset_m"].get<double>(), 0.4) << object.model;
+    EXPECT_GT(floor_offset - (*found)["support_plane"]["offset_m"].get<double>(), 0.4)
+        << object.model;
     EXPECT_FALSE((*found)["stable_pose"].is_null()) << object.model;
     EXPECT_EQ((*found)["affordances"][object.available]["state"], "available") << object.model;
     EXPECT_NE((*found)["affordances"][object.not_available]["state"], "available") << object.model;

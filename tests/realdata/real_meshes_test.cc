@@ -2,12 +2,12 @@
 // affordctl. Skips, saying why, when the data folder is absent (a clone outside this
 // workplace); CI always has it.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "tests/testing/server_process.h"
@@ -31,8 +31,10 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& path) {
   auto split = [](const std::string& s) {
     std::vector<std::string> out(1);
     for (char c : s) {
-      if (c == ',') out.emplace_back();
-      else if (c != '\r') out.back().push_back(c);
+      if (c == ',')
+        out.emplace_back();
+      else if (c != '\r')
+        out.back().push_back(c);
     }
     return out;
   };
@@ -64,7 +66,8 @@ TEST_P(RealMeshesTest, EveryMeshRegistersAndCanStandUpright) {
   }
   ServerProcess server("", {"--no-demo-models", "--view-threads", "0"});
   ASSERT_TRUE(server.Start());
-  CommandResult r = server.Ctl({"--json", "--quiet", "model", "add", (folder / "manifest.csv").string()});
+  CommandResult r =
+      server.Ctl({"--json", "--quiet", "model", "add", (folder / "manifest.csv").string()});
   const json batch = json::parse(r.out);
   const auto rows = ReadCsv(folder / "manifest.csv");
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -78,13 +81,15 @@ TEST_P(RealMeshesTest, EveryMeshRegistersAndCanStandUpright) {
     const int axis = up_axis[1] - 'X';
     const double sign = up_axis[0] == '+' ? 1.0 : -1.0;
     double best = 180;
-    for (const json& pose : model["stable_poses"]) best = std::min(best, AngleDeg(pose["up"], axis, sign));
+    for (const json& pose : model["stable_poses"])
+      best = std::min(best, AngleDeg(pose["up"], axis, sign));
     EXPECT_LT(best, 5.0) << model["name"] << " has no upright stable pose";
     double total = 0;
     for (const json& pose : model["stable_poses"]) total += pose["probability"].get<double>();
     EXPECT_NEAR(total, 1.0, 1e-6) << model["name"];
     if (rows[i].count("height_m") && !rows[i].at("height_m").empty()) {
-      const double height = model["bbox_max"][axis].get<double>() - model["bbox_min"][axis].get<double>();
+      const double height =
+          model["bbox_max"][axis].get<double>() - model["bbox_min"][axis].get<double>();
       const double expected = std::stod(rows[i].at("height_m"));
       EXPECT_NEAR(height, expected, 0.05 * expected) << model["name"] << ": units wrong?";
     }

@@ -2,14 +2,14 @@
 // label (table parts 1-9, object k's parts 10(k+1) .. 10(k+1)+9). Skips when the data folder
 // is absent.
 
-#include <cmath>
-#include <cstdio>
-#include <map>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
 
 #include "core/frames/depth_frame.h"
 #include "core/recognition/segmentation.h"
@@ -48,8 +48,7 @@ struct SceneScore {
   std::vector<double> cluster_purity;            // share of the cluster's main object
 };
 
-SceneScore Score(const LabelledScene& scene, const SceneSegmentation& seg,
-                 double min_height_m) {
+SceneScore Score(const LabelledScene& scene, const SceneSegmentation& seg, double min_height_m) {
   SceneScore s;
   int plane_tp = 0, plane_pred = 0, plane_truth = 0;
   std::map<uint32_t, std::map<int, int>> part_clusters;  // part -> cluster -> pixels

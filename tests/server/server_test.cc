@@ -1,13 +1,13 @@
-#include <filesystem>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
-#include "service/affordance_learner.h"
 #include "server/config.h"
+#include "service/affordance_learner.h"
 #include "service/model_records.h"
 #include "service/registration.h"
 #include "storage/model_store.h"
@@ -35,7 +35,8 @@ TEST(ConfigTest, BadFlagsSayWhatIsExpected) {
               StatusIs(absl::StatusCode::kInvalidArgument, "HOST:PORT"));
   EXPECT_THAT(ParseServerFlags({"--colour", "red"}),
               StatusIs(absl::StatusCode::kInvalidArgument, "unknown setting 'colour'"));
-  EXPECT_THAT(ParseServerFlags({"--db"}), StatusIs(absl::StatusCode::kInvalidArgument, "needs a value"));
+  EXPECT_THAT(ParseServerFlags({"--db"}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "needs a value"));
   EXPECT_THAT(ParseServerFlags({"--max-mesh-mb=lots"}),
               StatusIs(absl::StatusCode::kInvalidArgument, "integer"));
   ServerConfig config;

@@ -1,13 +1,13 @@
-#include <filesystem>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
-#include "service/affordance_learner.h"
 #include "server/config.h"
+#include "service/affordance_learner.h"
 #include "service/model_records.h"
 #include "service/registration.h"
 #include "storage/model_store.h"
@@ -22,19 +22,22 @@ using ::afford::testing::StatusIs;
 TEST(RegistrationTest, ABrokenMeshLeavesTheStoreAsItWas) {
   auto store = storage::OpenSqliteModelStore(":memory:");
   ASSERT_THAT(store, IsOk());
-  RegistrationRequest good{"cube", "box", "ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1}))};
+  RegistrationRequest good{"cube", "box", "ply",
+                           WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1}))};
   ASSERT_THAT(RegisterModel(**store, good), IsOk());
   RegistrationRequest broken{"flat", "", "obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"};
   EXPECT_THAT(RegisterModel(**store, broken), StatusIs(absl::StatusCode::kInvalidArgument));
   RegistrationRequest bad_name{"a/b", "", "ply", good.mesh_bytes};
-  EXPECT_THAT(RegisterModel(**store, bad_name), StatusIs(absl::StatusCode::kInvalidArgument, "'/'"));
+  EXPECT_THAT(RegisterModel(**store, bad_name),
+              StatusIs(absl::StatusCode::kInvalidArgument, "'/'"));
   EXPECT_EQ(*(*store)->CountModels(), 1);
 }
 
 TEST(RegistrationTest, ReplaceSwapsTheMeshOfANamedModel) {
   auto store = storage::OpenSqliteModelStore(":memory:");
   ASSERT_THAT(store, IsOk());
-  RegistrationRequest first{"thing", "", "ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1}))};
+  RegistrationRequest first{"thing", "", "ply",
+                            WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1}))};
   ASSERT_THAT(RegisterModel(**store, first), IsOk());
   RegistrationRequest second{"thing", "", "ply", WritePlyBinary(MakeRegularTetrahedron(0.1))};
   EXPECT_THAT(RegisterModel(**store, second), StatusIs(absl::StatusCode::kAlreadyExists));
@@ -119,8 +122,9 @@ TEST(AffordanceLearnerTest, RetrainCachesDescriptorsServesAndPredictsNewModels) 
               IsOk());
   PoseDescriptorOptions changed;
   changed.seed = 99;
-  EXPECT_THAT((*store)->GetCachedDescriptor(DescriptorCacheKey(mug, 0, PoseDescriptor::kNds3, changed)),
-              StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(
+      (*store)->GetCachedDescriptor(DescriptorCacheKey(mug, 0, PoseDescriptor::kNds3, changed)),
+      StatusIs(absl::StatusCode::kNotFound));
 
   // Registered after training: predicted on arrival, with its descriptors cached.
   RegistrationRequest cup{"cup", "cup", "ply", WritePlyBinary(MakeCylinder(0.04, 0.1, 32))};
@@ -128,9 +132,9 @@ TEST(AffordanceLearnerTest, RetrainCachesDescriptorsServesAndPredictsNewModels) 
   ASSERT_THAT(added, IsOk());
   ASSERT_TRUE(added->model.prediction.has_value());
   EXPECT_EQ(added->model.prediction->classifier_version, 1);
-  EXPECT_THAT((*store)->GetCachedDescriptor(
-                  DescriptorCacheKey(added->model, 0, PoseDescriptor::kNds3, {})),
-              IsOk());
+  EXPECT_THAT(
+      (*store)->GetCachedDescriptor(DescriptorCacheKey(added->model, 0, PoseDescriptor::kNds3, {})),
+      IsOk());
 }
 
 TEST(ModelRecordsTest, KeepsRecordsUntilTheDatabaseChanges) {

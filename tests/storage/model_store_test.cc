@@ -1,14 +1,13 @@
 #include "storage/model_store.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "storage/schema.h"
 #include "tests/testing/status_matchers.h"
@@ -61,7 +60,8 @@ class ModelStoreTest : public ::testing::TestWithParam<bool> {
   void SetUp() override {
     if (GetParam()) {
       path_ = (std::filesystem::temp_directory_path() /
-               ("afford_store_test_" + std::to_string(::getpid()) + ".db")).string();
+               ("afford_store_test_" + std::to_string(::getpid()) + ".db"))
+                  .string();
       std::filesystem::remove(path_);
     } else {
       path_ = ":memory:";
@@ -116,7 +116,8 @@ TEST_P(ModelStoreTest, RevisionMovesWithEveryWriteAndOnlyThen) {
   ASSERT_THAT(store_->GetModel("mug", false), IsOk());
   ASSERT_THAT(store_->ListModels(""), IsOk());
   EXPECT_EQ(*store_->Revision(), *first);  // reads change nothing
-  ASSERT_THAT(store_->UpdateLabels("mug", {{"containment", {"upright"}, 20.0, "+Y", ""}}, {}), IsOk());
+  ASSERT_THAT(store_->UpdateLabels("mug", {{"containment", {"upright"}, 20.0, "+Y", ""}}, {}),
+              IsOk());
   const int64_t labelled = *store_->Revision();
   EXPECT_NE(labelled, *first);
   ASSERT_THAT(store_->PutSetting("k", "v"), IsOk());
@@ -186,7 +187,8 @@ TEST_P(ModelStoreTest, ViewsAreStoredReplacedAndDroppedWithTheMesh) {
   EXPECT_EQ(got->params_key, "key-2");
   EXPECT_EQ(got->data, "second");
   EXPECT_EQ(got->seconds, 1.5);
-  EXPECT_THAT(store_->PutModelViews({*id + 100, "k", "d", 0}), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->PutModelViews({*id + 100, "k", "d", 0}),
+              StatusIs(absl::StatusCode::kNotFound));
   // A new mesh needs new views; a deleted model has none.
   ASSERT_THAT(store_->ReplaceModel(MakeRecord("mug", "h2")), IsOk());
   EXPECT_THAT(store_->GetModelViews(*id), StatusIs(absl::StatusCode::kNotFound));
@@ -324,7 +326,8 @@ class SqliteFileTest : public ::testing::Test {
  protected:
   void SetUp() override {
     path_ = (std::filesystem::temp_directory_path() /
-             ("afford_file_test_" + std::to_string(::getpid()) + ".db")).string();
+             ("afford_file_test_" + std::to_string(::getpid()) + ".db"))
+                .string();
     Remove();
   }
   void TearDown() override { Remove(); }

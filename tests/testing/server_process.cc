@@ -79,11 +79,13 @@ CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s,
     }
   }
   if (open_fds > 0) kill(pid, SIGKILL);
-  for (auto& fd : fds) if (fd.fd >= 0) close(fd.fd);
+  for (auto& fd : fds)
+    if (fd.fd >= 0) close(fd.fd);
   int status = 0;
   waitpid(pid, &status, 0);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  if (!stdin_text.empty()) std::filesystem::remove_all(std::filesystem::path(stdin_path).parent_path());
+  if (!stdin_text.empty())
+    std::filesystem::remove_all(std::filesystem::path(stdin_path).parent_path());
   return result;
 }
 

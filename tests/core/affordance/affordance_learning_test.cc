@@ -55,8 +55,8 @@ TEST(AffordanceLearningTest, LearnsSeparableAffordancesAndPredictsHeldOutPoses) 
       EXPECT_EQ(m.params, "constant");
       continue;
     }
-    EXPECT_GE(m.cv_accuracy, 0.95) << AffordanceName(m.affordance) << " "
-                                    << ClassifierKindName(m.classifier);
+    EXPECT_GE(m.cv_accuracy, 0.95)
+        << AffordanceName(m.affordance) << " " << ClassifierKindName(m.classifier);
     EXPECT_EQ(m.examples, 72);
   }
   const ClassifierSet& set = result->classifiers;
@@ -124,9 +124,9 @@ TEST(AffordanceLearningTest, CancelStopsTraining) {
 
 TEST(AffordanceLearningTest, ReportsProgressUpToOne) {
   std::vector<double> seen;
-  ASSERT_TRUE(TrainClassifiers(SyntheticExamples(1), Nds3Only(),
-                               [&](double f, const std::string&) { seen.push_back(f); })
-                  .ok());
+  ASSERT_TRUE(TrainClassifiers(SyntheticExamples(1), Nds3Only(), [&](double f, const std::string&) {
+                seen.push_back(f);
+              }).ok());
   ASSERT_FALSE(seen.empty());
   EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
   EXPECT_DOUBLE_EQ(seen.back(), 1.0);

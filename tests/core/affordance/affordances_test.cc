@@ -1,9 +1,9 @@
 #include "core/affordance/affordances.h"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace afford {
 namespace {
@@ -39,8 +39,8 @@ TEST(ExpandRulesTest, RulesFollowTheLabelFile) {
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   RuleLabel upright{{LabelRule::kUpright}, 25.0, ""};
   EXPECT_THAT(ExpandRules(upright, kUps, up),
-              ElementsAre(PoseLabel::kAvailable, PoseLabel::kNotAvailable,
-                          PoseLabel::kNotAvailable, PoseLabel::kNotAvailable));
+              ElementsAre(PoseLabel::kAvailable, PoseLabel::kNotAvailable, PoseLabel::kNotAvailable,
+                          PoseLabel::kNotAvailable));
   upright.tolerance_deg = 31;
   EXPECT_EQ(ExpandRules(upright, kUps, up)[3], PoseLabel::kAvailable);
   RuleLabel side_or_down{{LabelRule::kSide, LabelRule::kUpsideDown}, 25.0, ""};

@@ -1,11 +1,10 @@
 #include "core/affordance/pose_descriptors.h"
 
-#include <cmath>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/primitives.h"
@@ -23,7 +22,8 @@ Eigen::Vector3d CentreOf(const TriangleMesh& mesh) {
 
 std::vector<float> Describe(const TriangleMesh& mesh, PoseDescriptor d,
                             const PoseDescriptorOptions& options = {}) {
-  auto out = ComputePoseDescriptors(mesh, CentreOf(mesh), Eigen::Matrix4d::Identity(), {d}, options);
+  auto out =
+      ComputePoseDescriptors(mesh, CentreOf(mesh), Eigen::Matrix4d::Identity(), {d}, options);
   EXPECT_TRUE(out.ok()) << out.status();
   if (!out.ok()) return {};
   EXPECT_EQ(static_cast<int>((*out)[0].size()), PoseDescriptorSize(d, options));
@@ -209,8 +209,8 @@ TEST(PfhVariantTest, CylinderAnglesAreClosedForm) {
   const double top = AreaWithNormalZ(cylinder, 1) / total;
   const double bottom = AreaWithNormalZ(cylinder, -1) / total;
   const double wall = 1 - top - bottom;
-  EXPECT_NEAR(pfh[2 * bins + 33], wall, kShareTolerance);   // theta = pi/2
-  EXPECT_NEAR(pfh[2 * bins + 22], top, kShareTolerance);    // theta = 0
+  EXPECT_NEAR(pfh[2 * bins + 33], wall, kShareTolerance);                        // theta = pi/2
+  EXPECT_NEAR(pfh[2 * bins + 22], top, kShareTolerance);                         // theta = 0
   EXPECT_NEAR(pfh[2 * bins + 0] + pfh[2 * bins + 44], bottom, kShareTolerance);  // +-pi
   double sum = 0;
   for (int i = 0; i < 5; ++i) {
@@ -304,10 +304,13 @@ TEST(PoseDescriptorTest, DeterministicForASeedAndDifferentForAnother) {
   ASSERT_EQ(MakeDemoModels()[3].name, "mug");
   const std::vector<PoseDescriptor> all(kAllPoseDescriptors.begin(), kAllPoseDescriptors.end());
   PoseDescriptorOptions options;
-  auto first = ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
-  auto again = ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
+  auto first =
+      ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
+  auto again =
+      ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
   options.seed = 7;
-  auto other = ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
+  auto other =
+      ComputePoseDescriptors(mug, CentreOf(mug), Eigen::Matrix4d::Identity(), all, options);
   ASSERT_TRUE(first.ok() && again.ok() && other.ok());
   EXPECT_EQ(*first, *again);
   EXPECT_NE((*first)[1], (*other)[1]);  // NDS3 depends on the samples
@@ -320,8 +323,8 @@ TEST(PoseDescriptorTest, DependsOnThePose) {
   standing.topLeftCorner<3, 3>() =
       Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   standing.topRightCorner<3, 1>() = Eigen::Vector3d(-0.05, 0, 0.2);  // new support at z = 0
-  auto lying = ComputePoseDescriptors(box, CentreOf(box), Eigen::Matrix4d::Identity(), {PoseDescriptor::kNds3},
-                                      {});
+  auto lying = ComputePoseDescriptors(box, CentreOf(box), Eigen::Matrix4d::Identity(),
+                                      {PoseDescriptor::kNds3}, {});
   auto upright = ComputePoseDescriptors(box, CentreOf(box), standing, {PoseDescriptor::kNds3}, {});
   ASSERT_TRUE(lying.ok() && upright.ok());
   // Bottom-face share at dot -1: 0.4 x 0.1 lying, 0.1 x 0.1 standing.

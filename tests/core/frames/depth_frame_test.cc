@@ -1,10 +1,10 @@
 #include "core/frames/depth_frame.h"
 
-#include <cmath>
-#include <cstring>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
 #include "tests/testing/status_matchers.h"
@@ -66,8 +66,8 @@ TEST(DecodeDepthFrameTest, Png16WithYcbVideoScale) {
 
   cv::Mat eight(3, 4, CV_8UC1, cv::Scalar(7));
   cv::imencode(".png", eight, png);
-  EXPECT_THAT(DecodeDepthFrame({Kinect(), DepthEncoding::kPng16, 1000,
-                                std::string(png.begin(), png.end())}),
+  EXPECT_THAT(DecodeDepthFrame(
+                  {Kinect(), DepthEncoding::kPng16, 1000, std::string(png.begin(), png.end())}),
               StatusIs(absl::StatusCode::kInvalidArgument, "expected one 16-bit channel"));
   EXPECT_THAT(DecodeDepthFrame({Kinect(8, 3), DepthEncoding::kPng16, 10000, data}),
               StatusIs(absl::StatusCode::kInvalidArgument, "the request says 8x3"));
@@ -97,8 +97,8 @@ TEST(DecodeDepthFrameTest, MalformedFramesSayWhatWasExpected) {
               StatusIs(absl::StatusCode::kInvalidArgument, "0x3"));
   EXPECT_THAT(DecodeDepthFrame({Kinect(), DepthEncoding::k16UC1, -5, data}),
               StatusIs(absl::StatusCode::kInvalidArgument, "depth_units_per_m is -5"));
-  EXPECT_THAT(DecodeDepthFrame({Kinect(), DepthEncoding::k16UC1, 1000,
-                                Bytes(std::vector<uint16_t>(12, 0))}),
+  EXPECT_THAT(DecodeDepthFrame(
+                  {Kinect(), DepthEncoding::k16UC1, 1000, Bytes(std::vector<uint16_t>(12, 0))}),
               StatusIs(absl::StatusCode::kInvalidArgument, "no valid depth pixel"));
   EXPECT_THAT(DecodeDepthFrame({Kinect(), static_cast<DepthEncoding>(9), 1000, data}),
               StatusIs(absl::StatusCode::kInvalidArgument, "unknown depth encoding"));

@@ -1,14 +1,14 @@
 #include "core/frames/png.h"
 
-#include <cstdint>
-#include <random>
-#include <string>
-#include <vector>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <libdeflate.h>
+
+#include <cstdint>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <string>
+#include <vector>
 
 #include "tests/testing/status_matchers.h"
 
@@ -42,12 +42,14 @@ std::string Encoded(const cv::Mat& image, const std::vector<int>& params = {}) {
 }
 
 cv::Mat OpenCvDecoded(const std::string& png) {
-  return cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())),
-                      cv::IMREAD_UNCHANGED);
+  return cv::imdecode(
+      cv::Mat(1, static_cast<int>(png.size()), CV_8U, const_cast<char*>(png.data())),
+      cv::IMREAD_UNCHANGED);
 }
 
 void Put32(std::string& out, uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8) out.push_back(static_cast<char>((v >> shift) & 0xff));
+  for (int shift = 24; shift >= 0; shift -= 8)
+    out.push_back(static_cast<char>((v >> shift) & 0xff));
 }
 
 void PutChunk(std::string& out, const std::string& type, const std::string& data) {
@@ -88,8 +90,8 @@ std::string WithEveryFilter(const cv::Mat& image) {
   }
   libdeflate_compressor* deflater = libdeflate_alloc_compressor(6);
   std::string compressed(libdeflate_zlib_compress_bound(deflater, filtered.size()), '\0');
-  compressed.resize(libdeflate_zlib_compress(deflater, filtered.data(), filtered.size(), compressed.data(),
-                                             compressed.size()));
+  compressed.resize(libdeflate_zlib_compress(deflater, filtered.data(), filtered.size(),
+                                             compressed.data(), compressed.size()));
   libdeflate_free_compressor(deflater);
   std::string png("\x89PNG\r\n\x1a\n", 8);
   PutChunk(png, "IHDR", Header(image.cols, image.rows, 16, 0, 0));
@@ -106,7 +108,8 @@ void ExpectSamePixels(const Gray16Image& ours, const cv::Mat& expected) {
   int differing = 0;
   for (int y = 0; y < expected.rows; ++y) {
     for (int x = 0; x < expected.cols; ++x) {
-      differing += ours.pixels[static_cast<size_t>(y) * ours.width_px + x] != expected.at<uint16_t>(y, x);
+      differing +=
+          ours.pixels[static_cast<size_t>(y) * ours.width_px + x] != expected.at<uint16_t>(y, x);
     }
   }
   EXPECT_EQ(differing, 0);
@@ -145,7 +148,8 @@ TEST(DecodeGray16PngTest, LeavesOtherKindsToOpenCv) {
   const cv::Mat eight(5, 7, CV_8UC1, cv::Scalar(3));
   const cv::Mat colour16(5, 7, CV_16UC3, cv::Scalar(1, 2, 3));
   for (const cv::Mat& other : {eight, colour16}) {
-    const absl::StatusOr<std::optional<Gray16Image>> decoded = DecodeGray16Png(Encoded(other), kMaxSide);
+    const absl::StatusOr<std::optional<Gray16Image>> decoded =
+        DecodeGray16Png(Encoded(other), kMaxSide);
     ASSERT_THAT(decoded, IsOk());
     EXPECT_FALSE(decoded->has_value());
   }
@@ -176,8 +180,9 @@ TEST(DecodeGray16PngTest, BrokenBytesSayWhatIsWrong) {
   std::string fixed("\x89PNG\r\n\x1a\n", 8);
   PutChunk(fixed, "IHDR", taller);
   fixed += lying.substr(8 + 12 + 13);  // the hand-made PNG's chunks after its header
-  EXPECT_THAT(DecodeGray16Png(fixed, kMaxSide),
-              StatusIs(absl::StatusCode::kInvalidArgument, "does not inflate to 40x20 16-bit pixels"));
+  EXPECT_THAT(
+      DecodeGray16Png(fixed, kMaxSide),
+      StatusIs(absl::StatusCode::kInvalidArgument, "does not inflate to 40x20 16-bit pixels"));
   std::string claims_more("\x89PNG\r\n\x1a\n", 8);
   PutChunk(claims_more, "IHDR", Header(4000, 4000, 16, 0, 0));
   PutChunk(claims_more, "IDAT", std::string(20, 'x'));
@@ -187,8 +192,8 @@ TEST(DecodeGray16PngTest, BrokenBytesSayWhatIsWrong) {
                        "PNG image data of 20 bytes cannot hold 4000x4000 16-bit pixels"));
   std::string huge("\x89PNG\r\n\x1a\n", 8);
   PutChunk(huge, "IHDR", Header(9000, 2, 16, 0, 0));
-  EXPECT_THAT(DecodeGray16Png(huge, kMaxSide),
-              StatusIs(absl::StatusCode::kInvalidArgument, "PNG is 9000x2 pixels; sides of 1..8192"));
+  EXPECT_THAT(DecodeGray16Png(huge, kMaxSide), StatusIs(absl::StatusCode::kInvalidArgument,
+                                                        "PNG is 9000x2 pixels; sides of 1..8192"));
 }
 
 }  // namespace

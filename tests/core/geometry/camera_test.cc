@@ -31,11 +31,12 @@ TEST(CameraLookingAtTest, TheTargetIsInTheImageCentreAndUpIsUp) {
 
 TEST(CameraLookingAtTest, LookingAlongUpTakesTheAxisLeastAlongTheView) {
   // Straight down onto the table: +Z cannot be the image's up; the x axis is taken instead.
-  const Eigen::Isometry3d down =
-      CameraLookingAlong(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, -1), Eigen::Vector3d::UnitZ());
+  const Eigen::Isometry3d down = CameraLookingAlong(
+      Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 0, -1), Eigen::Vector3d::UnitZ());
   EXPECT_TRUE(down.linear().isUnitary(1e-12));
   EXPECT_NEAR(down.linear().determinant(), 1.0, 1e-12);
-  EXPECT_NEAR((down.linear() * Eigen::Vector3d(0, 0, -1) - Eigen::Vector3d::UnitZ()).norm(), 0, 1e-12);
+  EXPECT_NEAR((down.linear() * Eigen::Vector3d(0, 0, -1) - Eigen::Vector3d::UnitZ()).norm(), 0,
+              1e-12);
   // The camera's y (image down) lies along the world's x axis.
   EXPECT_NEAR(std::abs(down.linear().row(1).dot(Eigen::Vector3d::UnitX())), 1.0, 1e-12);
 }

@@ -1,13 +1,14 @@
 #include "core/geometry/mesh_io.h"
 
-#include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <assimp/Exporter.hpp>
+
 #include "core/geometry/mass_properties.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/geometry/primitives.h"
+#include "core/stable_poses/model_analysis.h"
 #include "sim/demo_models.h"
 #include "tests/testing/status_matchers.h"
 
@@ -68,7 +69,8 @@ TEST(MeshIoTest, StlAndOffAreRead) {
   EXPECT_EQ(from_stl->mesh.vertices.size(), 4u);  // STL repeats corners: welded
   EXPECT_TRUE(IsWatertight(from_stl->mesh));
 
-  const std::string off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const std::string off =
+      "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
   o.format = "off";
   auto from_off = ImportMesh(off, o);
   ASSERT_THAT(from_off, IsOk());
@@ -80,9 +82,9 @@ TEST(MeshIoTest, GlbIsRead) {
   const TriangleMesh box = MakeBox({0, 0, 0}, {0.2, 0.1, 0.05});
   aiScene scene;
   scene.mRootNode = new aiNode();
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMaterials = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mMeshes = new aiMesh* [1] { new aiMesh() };
   scene.mNumMeshes = 1;
   scene.mRootNode->mMeshes = new unsigned[1]{0};
   scene.mRootNode->mNumMeshes = 1;
@@ -126,9 +128,9 @@ TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
               StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", Obj()),
               StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(ImportMesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
-                         MeshImportOptions{"off", 1.0}),
-              StatusIs(absl::StatusCode::kInvalidArgument, "index 7"));
+  EXPECT_THAT(
+      ImportMesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", MeshImportOptions{"off", 1.0}),
+      StatusIs(absl::StatusCode::kInvalidArgument, "index 7"));
   EXPECT_THAT(ImportMesh("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", Obj()),
               StatusIs(absl::StatusCode::kInvalidArgument, "zero area"));
   EXPECT_THAT(ImportMesh(kCubeObj, Obj(1000.0)),
@@ -161,8 +163,9 @@ TEST(ModelAnalysisTest, FlatMeshHasZeroVolume) {
 
 TEST(ModelAnalysisTest, OpenCupFallsBackToTheSurfaceCentroid) {
   // A box without its top face: open, so the centroid of the surface is used.
-  std::string obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
-                    "f 1 4 3 2\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+  std::string obj =
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+      "f 1 4 3 2\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
   ModelAnalysisOptions o;
   o.import = Obj();
   auto analysis = AnalyzeModel(obj, o);

@@ -1,11 +1,11 @@
 #include "core/geometry/nearest_points.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace afford {
 namespace {
@@ -42,7 +42,8 @@ TEST(NeighboursWithinTest, HoldsWhatRadiusQueriesFind) {
 
 TEST(NeighboursWithinTest, PointsSpreadFarBeyondTheCellsAndEmptyInput) {
   // Two groups 100 km apart with a radius of 1 mm: the cells are made larger, not wrapped.
-  std::vector<Eigen::Vector3f> points = {{0, 0, 0}, {0.0005f, 0, 0}, {1e5f, 0, 0}, {1e5f, 0, 0.0005f}};
+  std::vector<Eigen::Vector3f> points = {
+      {0, 0, 0}, {0.0005f, 0, 0}, {1e5f, 0, 0}, {1e5f, 0, 0.0005f}};
   const NeighbourLists lists = NeighboursWithin(points, 0.001f * 0.001f);
   EXPECT_EQ(std::vector<int>(lists.begin(0), lists.end(0)), (std::vector<int>{0, 1}));
   EXPECT_EQ(std::vector<int>(lists.begin(3), lists.end(3)), (std::vector<int>{2, 3}));
@@ -56,7 +57,8 @@ TEST(ClusterByDistanceTest, ClustersAreTheConnectedGroupsNumberedByFirstPoint) {
   std::uniform_int_distribution<int> blob(0, 2);
   const Eigen::Vector3f centres[3] = {{0, 0, 1}, {0.3f, 0, 1}, {0, 0.3f, 1.2f}};
   std::vector<Eigen::Vector3f> points(600);
-  for (Eigen::Vector3f& p : points) p = centres[blob(rng)] + Eigen::Vector3f(spread(rng), spread(rng), spread(rng));
+  for (Eigen::Vector3f& p : points)
+    p = centres[blob(rng)] + Eigen::Vector3f(spread(rng), spread(rng), spread(rng));
   const float tolerance = 0.012f;
   std::vector<int> expected(points.size(), -1);
   int clusters = 0;
@@ -102,11 +104,14 @@ TEST(NearestPointsTest, AnyWithinSaysWhetherNearestFindsOne) {
     ASSERT_EQ(any, index.Nearest(query, max_sq, nullptr) >= 0) << q;
     found += any;
   }
-  EXPECT_GT(found, 100);   // both answers occur
+  EXPECT_GT(found, 100);  // both answers occur
   EXPECT_LT(found, 1900);
   // A point exactly at the limit is not within it, as for Nearest.
-  const float at_sq = (points[0] - Eigen::Vector3f(points[0].x() + 0.5f, points[0].y(), points[0].z())).squaredNorm();
-  EXPECT_FALSE(NearestPoints({points[0]}).AnyWithin(points[0] + Eigen::Vector3f(0.5f, 0, 0), at_sq));
+  const float at_sq =
+      (points[0] - Eigen::Vector3f(points[0].x() + 0.5f, points[0].y(), points[0].z()))
+          .squaredNorm();
+  EXPECT_FALSE(
+      NearestPoints({points[0]}).AnyWithin(points[0] + Eigen::Vector3f(0.5f, 0, 0), at_sq));
   EXPECT_FALSE(NearestPoints({}).AnyWithin(points[0], 1.0f));
 }
 

@@ -1,16 +1,16 @@
 // Semi-automatic annotation (paper 001 §4) on synthetic sequences with exact ground truth:
 // camera motion from ArUco markers, label images from the first frame's poses, ICP pose
 // refinement, and the errors bad input gets.
-#include <cstdio>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "core/parts/aruco_motion.h"
-#include "core/render/label_render.h"
-#include "core/parts/pose_refinement.h"
+#include <cstdio>
+#include <fstream>
+
 #include "core/geometry/primitives.h"
+#include "core/parts/aruco_motion.h"
+#include "core/parts/pose_refinement.h"
+#include "core/render/label_render.h"
 #include "sim/demo_models.h"
 #include "sim/synthetic_sequence.h"
 #include "tests/testing/status_matchers.h"
@@ -79,8 +79,8 @@ class AnnotationTest : public ::testing::Test {
   static LabelImage Labels(const Eigen::Isometry3d& first_from_current) {
     std::vector<LabelledModel> models;
     for (const SequenceObject& o : sequence_->setup().objects) {
-      models.push_back({o.mesh, o.labels,
-                        first_from_current.inverse() * (*cameras_)[0] * o.world_from_object});
+      models.push_back(
+          {o.mesh, o.labels, first_from_current.inverse() * (*cameras_)[0] * o.world_from_object});
     }
     return RenderLabelImage(models, Camera(), LabelRenderMode::kRasterize);
   }
@@ -115,13 +115,14 @@ TEST_F(AnnotationTest, CameraMotionFromMarkersMatchesTheTruth) {
   for (int i = 1; i < static_cast<int>(frames_->size()); ++i) {
     const std::vector<MarkerPose> current = Markers(i);
     const Eigen::Isometry3d truth = TrueFirstFromCurrent(i);
-    for (MotionAverage method : {MotionAverage::kPaperEuler, MotionAverage::kRotationMean,
-                                 MotionAverage::kJointPnp}) {
+    for (MotionAverage method :
+         {MotionAverage::kPaperEuler, MotionAverage::kRotationMean, MotionAverage::kJointPnp}) {
       absl::StatusOr<CameraMotion> motion = EstimateCameraMotion(
           first, current, Camera(), sequence_->setup().markers.marker_length_m, method);
       ASSERT_THAT(motion.status(), IsOk());
       const double deg = RotationAngleDeg(motion->first_from_current.linear(), truth.linear());
-      const double mm = 1000 * (motion->first_from_current.translation() - truth.translation()).norm();
+      const double mm =
+          1000 * (motion->first_from_current.translation() - truth.translation()).norm();
       Error& e = errors[method];
       e.max_deg = std::max(e.max_deg, deg);
       e.max_mm = std::max(e.max_mm, mm);
@@ -139,7 +140,8 @@ TEST_F(AnnotationTest, CameraMotionFromMarkersMatchesTheTruth) {
   EXPECT_LT(errors[MotionAverage::kJointPnp].max_deg, 0.3);
   EXPECT_LT(errors[MotionAverage::kJointPnp].max_mm, 3.0);
   // The rotation mean with outliers rejected beats the paper's per-component average.
-  EXPECT_LT(errors[MotionAverage::kRotationMean].max_deg, errors[MotionAverage::kPaperEuler].max_deg);
+  EXPECT_LT(errors[MotionAverage::kRotationMean].max_deg,
+            errors[MotionAverage::kPaperEuler].max_deg);
 }
 
 // Label images made from the first frame's poses and the estimated camera motion against
@@ -191,16 +193,17 @@ TEST_F(AnnotationTest, IcpBringsAPerturbedPoseBack) {
     EXPECT_TRUE(refined->converged);
     if (symmetric) {
       const double mm = 1000 * (found.translation() - truth.translation()).norm();
-      const double axis_deg = std::acos(std::clamp(
-          (found.linear().col(2)).dot(truth.linear().col(2)), -1.0, 1.0)) * 180 / M_PI;
+      const double axis_deg =
+          std::acos(std::clamp((found.linear().col(2)).dot(truth.linear().col(2)), -1.0, 1.0)) *
+          180 / M_PI;
       std::printf("object %d: centre %.2f mm, axis %.2f deg\n", object, mm, axis_deg);
       EXPECT_LT(mm, 3.0);
       EXPECT_LT(axis_deg, 2.0);
     } else {
       const double before = AverageDistanceMm(*o.mesh, start, truth);
       const double after = AverageDistanceMm(*o.mesh, found, truth);
-      std::printf("object %d: ADD %.2f mm -> %.2f mm, fitness %.3f, rmse %.2f mm\n", object,
-                  before, after, refined->fitness, 1000 * refined->rmse_m);
+      std::printf("object %d: ADD %.2f mm -> %.2f mm, fitness %.3f, rmse %.2f mm\n", object, before,
+                  after, refined->fitness, 1000 * refined->rmse_m);
       EXPECT_LT(after, 3.0) << "object " << object;
     }
     EXPECT_GT(refined->fitness, 0.9) << "object " << object;
@@ -210,8 +213,9 @@ TEST_F(AnnotationTest, IcpBringsAPerturbedPoseBack) {
 TEST_F(AnnotationTest, BadInputsGetClearErrors) {
   MarkerOptions unknown;
   unknown.dictionary = "DICT_9X9_5";
-  EXPECT_THAT(DetectMarkers((*frames_)[0].rgb_png, Camera(), unknown).status(),
-              StatusIs(absl::StatusCode::kInvalidArgument, "unknown marker dictionary 'DICT_9X9_5'"));
+  EXPECT_THAT(
+      DetectMarkers((*frames_)[0].rgb_png, Camera(), unknown).status(),
+      StatusIs(absl::StatusCode::kInvalidArgument, "unknown marker dictionary 'DICT_9X9_5'"));
   CameraModel small = Camera();
   small.width_px = 320;
   EXPECT_THAT(DetectMarkers((*frames_)[0].rgb_png, small, MarkerOptions()).status(),
@@ -219,8 +223,9 @@ TEST_F(AnnotationTest, BadInputsGetClearErrors) {
   EXPECT_THAT(DetectMarkers("not an image", Camera(), MarkerOptions()).status(),
               StatusIs(absl::StatusCode::kInvalidArgument, "no PNG or JPEG"));
   // A frame that sees no marker: nothing to estimate the motion from.
-  EXPECT_THAT(EstimateCameraMotion(Markers(0), {}, Camera(), 0.05, MotionAverage::kJointPnp).status(),
-              StatusIs(absl::StatusCode::kFailedPrecondition, "no marker of the first frame is visible"));
+  EXPECT_THAT(
+      EstimateCameraMotion(Markers(0), {}, Camera(), 0.05, MotionAverage::kJointPnp).status(),
+      StatusIs(absl::StatusCode::kFailedPrecondition, "no marker of the first frame is visible"));
   // A pose far off the frame cannot be refined.
   DepthImage depth;
   depth.width_px = Camera().width_px;
@@ -228,8 +233,9 @@ TEST_F(AnnotationTest, BadInputsGetClearErrors) {
   depth.depth_m.assign(static_cast<size_t>(depth.width_px) * depth.height_px, 1.0f);
   Eigen::Isometry3d behind = Eigen::Isometry3d::Identity();
   behind.translation() = Eigen::Vector3d(0, 0, -1);
-  EXPECT_THAT(RefineModelPose(*sequence_->setup().objects[0].mesh, depth, Camera(), behind).status(),
-              StatusIs(absl::StatusCode::kInvalidArgument, "not in view"));
+  EXPECT_THAT(
+      RefineModelPose(*sequence_->setup().objects[0].mesh, depth, Camera(), behind).status(),
+      StatusIs(absl::StatusCode::kInvalidArgument, "not in view"));
 }
 
 }  // namespace

@@ -1,12 +1,12 @@
 #include "core/geometry/part_labels.h"
-#include "core/parts/part_label_import.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "core/render/label_render.h"
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
+#include "core/parts/part_label_import.h"
+#include "core/render/label_render.h"
 #include "sim/demo_models.h"
 #include "tests/testing/status_matchers.h"
 
@@ -30,8 +30,9 @@ std::string ColouredCubePly(const std::string& top_colour = "255 0 0") {
              (z ? top_colour : std::string("0 250 3")) + "\n";
     }
   }
-  ply += "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n"
-         "3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n";
+  ply +=
+      "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n"
+      "3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n";
   return ply;
 }
 
@@ -166,8 +167,8 @@ struct TwoSquares {
   std::vector<LabelledModel> models;
 
   TwoSquares() {
-    near_square = MakeBox({-0.05, -0.05, 0}, {0.05, 0.05, 0.001});   // 10 cm, z 0.5
-    far_square = MakeBox({-0.1, -0.1, 0}, {0.1, 0.1, 0.001});        // 20 cm, z 0.7
+    near_square = MakeBox({-0.05, -0.05, 0}, {0.05, 0.05, 0.001});  // 10 cm, z 0.5
+    far_square = MakeBox({-0.1, -0.1, 0}, {0.1, 0.1, 0.001});       // 20 cm, z 0.7
     near_labels.assign(near_square.vertices.size(), PartLabel::kCut);
     far_labels.assign(far_square.vertices.size(), PartLabel::kGrasp);
     camera.width_px = 200;

@@ -2,22 +2,22 @@
 // truth for model identity, pose and stable pose.
 
 #include "core/recognition/frame_recognition.h"
-#include "core/recognition/matching.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/geometry/primitives.h"
-#include "sim/demo_models.h"
-#include "core/render/rasterizer.h"
-#include "core/recognition/segmentation.h"
 #include "core/geometry/surface_sampling.h"
+#include "core/recognition/matching.h"
+#include "core/recognition/segmentation.h"
+#include "core/render/rasterizer.h"
+#include "core/stable_poses/model_analysis.h"
+#include "sim/demo_models.h"
 
 namespace afford {
 namespace {
@@ -53,7 +53,8 @@ std::vector<TriangleMesh> Table() { return {MakeBox({-0.6, -0.6, -0.03}, {0.6, 0
 // the dominant plane (as in PoseCNN frames 3 and 4, objects on a chair's writing desk).
 std::vector<TriangleMesh> DeskOnTheFloor() {
   // (The floor ends before the camera: the rasteriser drops triangles reaching behind it.)
-  return {MakeBox({-2.5, -0.5, -0.75}, {2.5, 2.5, -0.72}), MakeBox({-0.05, -0.05, -0.72}, {0.05, 0.05, -0.03}),
+  return {MakeBox({-2.5, -0.5, -0.75}, {2.5, 2.5, -0.72}),
+          MakeBox({-0.05, -0.05, -0.72}, {0.05, 0.05, -0.03}),
           MakeBox({-0.33, -0.15, -0.03}, {0.33, 0.25, 0})};
 }
 
@@ -73,17 +74,24 @@ Scene Render(const std::vector<TriangleMesh>& meshes, const std::vector<ModelAna
     const PlacedModel& p = placed[i];
     Eigen::Isometry3d world_from_table = Eigen::Isometry3d::Identity();
     world_from_table.translation() = Eigen::Vector3d(p.x, p.y, 0);
-    world_from_table.linear() = Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    world_from_table.linear() =
+        Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const Eigen::Isometry3d camera_from_object =
         scene.camera_from_world * world_from_table *
-        (p.stable_pose >= 0 ? analyses[p.model].stable.poses[p.stable_pose].table_from_model : p.table_from_model);
+        (p.stable_pose >= 0 ? analyses[p.model].stable.poses[p.stable_pose].table_from_model
+                            : p.table_from_model);
     scene.camera_from_object.push_back(camera_from_object);
     RasterizeMesh(meshes[p.model], camera_from_object, camera, static_cast<int>(i) + 1, buffers);
   }
   DepthImage depth{camera.width_px, camera.height_px, buffers.depth_m, 0};
   for (float& z : depth.depth_m) z = z > 0 ? z : NAN;
-  scene.cloud = BackProject(depth, {camera.width_px, camera.height_px, camera.fx_px, camera.fy_px,
-                                    camera.cx_px, camera.cy_px, {}});
+  scene.cloud = BackProject(depth, {camera.width_px,
+                                    camera.height_px,
+                                    camera.fx_px,
+                                    camera.fy_px,
+                                    camera.cx_px,
+                                    camera.cy_px,
+                                    {}});
   return scene;
 }
 
@@ -139,7 +147,8 @@ class ViewRecognitionTest : public ::testing::Test {
     SceneSegmentation segmentation;
     std::vector<ObjectHypothesis> found;
   };
-  static void RecognizeAlone(const PlacedModel& placed, const std::vector<RecognitionModel>& models, Alone& out) {
+  static void RecognizeAlone(const PlacedModel& placed, const std::vector<RecognitionModel>& models,
+                             Alone& out) {
     out.scene = Render(meshes_, analyses_, {placed});
     auto seg = SegmentScene(out.scene.cloud);
     ASSERT_TRUE(seg.ok()) << seg.status();
@@ -197,7 +206,8 @@ TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
       for (int pixel : seg->clusters[h.cluster]) centre += scene.cloud.points[pixel];
       centre /= static_cast<float>(seg->clusters[h.cluster].size());
       for (size_t i = 0; i < placed.size(); ++i) {
-        const double dist = (scene.camera_from_object[i].translation().cast<float>() - centre).norm();
+        const double dist =
+            (scene.camera_from_object[i].translation().cast<float>() - centre).norm();
         if (dist < nearest) {
           nearest = dist;
           truth = static_cast<int>(i);
@@ -206,23 +216,25 @@ TEST_F(ViewRecognitionTest, FindsEachObjectItsPoseAndStablePose) {
       const PlacedModel& p = placed[truth];
       EXPECT_EQ(names_[h.model], names_[p.model]);
       if (h.model != p.model) continue;
-      const double add_s = AddS(meshes_[p.model], h.camera_from_object, scene.camera_from_object[truth]);
+      const double add_s =
+          AddS(meshes_[p.model], h.camera_from_object, scene.camera_from_object[truth]);
       EXPECT_LT(add_s, 0.01) << names_[p.model];
       std::vector<Eigen::Vector3d> ups;
       for (const auto& sp : analyses_[p.model].stable.poses) ups.push_back(sp.up);
       const std::optional<int> pose = MatchStablePose(h.camera_from_object, seg->plane.normal, ups);
       const Eigen::Vector3d seen_up =
-          (h.camera_from_object.linear().transpose() * seg->plane.normal.cast<double>()).normalized();
-      ASSERT_TRUE(pose.has_value()) << names_[p.model] << " up seen " << seen_up.transpose()
-                                    << " true " << ups[p.stable_pose].transpose() << " ups "
-                                    << [&] {
-                                         std::string all;
-                                         for (const auto& u : ups) {
-                                           all += std::to_string(std::atan2(u.y(), u.x()) * 180 / M_PI) +
-                                                  "/" + std::to_string(u.z()) + " ";
-                                         }
-                                         return all;
-                                       }();
+          (h.camera_from_object.linear().transpose() * seg->plane.normal.cast<double>())
+              .normalized();
+      ASSERT_TRUE(pose.has_value())
+          << names_[p.model] << " up seen " << seen_up.transpose() << " true "
+          << ups[p.stable_pose].transpose() << " ups " << [&] {
+               std::string all;
+               for (const auto& u : ups) {
+                 all += std::to_string(std::atan2(u.y(), u.x()) * 180 / M_PI) + "/" +
+                        std::to_string(u.z()) + " ";
+               }
+               return all;
+             }();
       // The same stable pose, or one the object's symmetry makes equivalent (a box on its top
       // face is the box on its bottom face): same support area and centre-of-mass height.
       const StablePose& found_pose = analyses_[p.model].stable.poses[*pose];
@@ -289,13 +301,19 @@ TEST(SceneSegmentationTest, AnObjectReachingPastTheTablesEdgeKeepsAllItsPoints) 
   buffers.Reset(camera.width_px, camera.height_px);
   constexpr int kBallId = 1, kBoardId = 2;
   RasterizeMesh(MakeBox({-0.6, -0.3, -0.03}, {0.6, 0.6, 0}), camera_from_world, camera, 0, buffers);
-  RasterizeMesh(MakeIcosphere(0.07, 3), camera_from_world * Eigen::Translation3d(0, -0.27, 0.07), camera, kBallId,
+  RasterizeMesh(MakeIcosphere(0.07, 3), camera_from_world * Eigen::Translation3d(0, -0.27, 0.07),
+                camera, kBallId, buffers);
+  RasterizeMesh(MakeBox({-0.3, 0.66, 0.015}, {0.3, 0.7, 0.3}), camera_from_world, camera, kBoardId,
                 buffers);
-  RasterizeMesh(MakeBox({-0.3, 0.66, 0.015}, {0.3, 0.7, 0.3}), camera_from_world, camera, kBoardId, buffers);
   DepthImage depth{camera.width_px, camera.height_px, buffers.depth_m, 0};
   for (float& z : depth.depth_m) z = z > 0 ? z : NAN;
-  const OrganizedCloud cloud =
-      BackProject(depth, {camera.width_px, camera.height_px, camera.fx_px, camera.fy_px, camera.cx_px, camera.cy_px, {}});
+  const OrganizedCloud cloud = BackProject(depth, {camera.width_px,
+                                                   camera.height_px,
+                                                   camera.fx_px,
+                                                   camera.fy_px,
+                                                   camera.cx_px,
+                                                   camera.cy_px,
+                                                   {}});
   auto seg = SegmentScene(cloud);
   ASSERT_TRUE(seg.ok()) << seg.status();
   ASSERT_EQ(seg->clusters.size(), 1u);
@@ -328,8 +346,8 @@ TEST_F(ViewRecognitionTest, APoseSunkIntoTheTableIsNotAnswered) {
   ASSERT_TRUE(fitted.ok()) << fitted.status();
   ASSERT_EQ(fitted->size(), 1u) << "without the check the sunk mug is answered";
   const Eigen::Vector3d up = seg->plane.normal.cast<double>();
-  const double height_error =
-      up.dot(scene.camera_from_object[0].translation() - (*fitted)[0].camera_from_object.translation());
+  const double height_error = up.dot(scene.camera_from_object[0].translation() -
+                                     (*fitted)[0].camera_from_object.translation());
   EXPECT_LT(std::abs(height_error), 0.01) << "it fits the mug where it truly is, sunk";
   auto found = RecognizeClusters(scene.cloud, *seg, models, RecognitionOptions{});
   ASSERT_TRUE(found.ok()) << found.status();
@@ -366,10 +384,11 @@ TEST_F(ViewRecognitionTest, AMugLyingOnItsSideIsFoundInItsPoseWithItsHandleWhere
           (h.camera_from_object * centre - alone.scene.camera_from_object[0] * centre).norm();
       // Poses 0 and 1 are also the same body with its opening to the left or to the right:
       // seen square to its axis a mug lying down shows neither end, and either pose is right.
-      const std::optional<int> found_pose = MatchStablePose(h.camera_from_object, alone.segmentation.plane.normal, ups);
+      const std::optional<int> found_pose =
+          MatchStablePose(h.camera_from_object, alone.segmentation.plane.normal, ups);
       EXPECT_TRUE(centre_error_m < 0.01 && (found_pose == 0 || found_pose == 1))
-          << "pose " << pose << " yaw " << yaw << ": found in pose " << found_pose.value_or(-1) << ", centre "
-          << 1000 * centre_error_m << " mm off";
+          << "pose " << pose << " yaw " << yaw << ": found in pose " << found_pose.value_or(-1)
+          << ", centre " << 1000 * centre_error_m << " mm off";
     }
   }
 }
@@ -387,9 +406,11 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
     for (const double yaw : {1.2, 1.57, 1.9}) {  // the handle (+x) turned away from the camera
       PlacedModel placed{1, -1, 0.0, 0.05, yaw};
       // Leaning towards the camera about the model's x axis, lowest point on the table.
-      placed.table_from_model.linear() = Eigen::AngleAxisd(lean_deg * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      placed.table_from_model.linear() =
+          Eigen::AngleAxisd(lean_deg * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
       double lowest = 1e9;
-      for (const Eigen::Vector3d& v : mug.vertices) lowest = std::min(lowest, (placed.table_from_model * v).z());
+      for (const Eigen::Vector3d& v : mug.vertices)
+        lowest = std::min(lowest, (placed.table_from_model * v).z());
       placed.table_from_model.pretranslate(Eigen::Vector3d(0, 0, -lowest));
       Alone alone;
       ASSERT_NO_FATAL_FAILURE(RecognizeAlone(placed, models, alone));
@@ -398,7 +419,8 @@ TEST_F(ViewRecognitionTest, ALeaningMugWithItsHandleHiddenIsFoundLeaning) {
         continue;
       }
       const double centre_error_m =
-          (alone.found[0].camera_from_object * centre - alone.scene.camera_from_object[0] * centre).norm();
+          (alone.found[0].camera_from_object * centre - alone.scene.camera_from_object[0] * centre)
+              .norm();
       // The hidden handle may turn a little either way unseen: within 3 cm (the evaluation's
       // match), where one sunk into the table was 4-5 cm off.
       EXPECT_LT(centre_error_m, 0.03) << "lean " << lean_deg << " yaw " << yaw;
@@ -418,14 +440,16 @@ TEST_F(ViewRecognitionTest, ObjectsCutByTheImageBorderAreFoundWhereTheyAre) {
   // The bottom image row meets the table at y = -0.40 (CameraLookingAtOrigin).
   for (const double yaw : {0.3, 1.1, 2.0}) {
     // (model, stable pose): lying bottles, boxes on two faces, an upright mug.
-    for (const auto& [model, pose] : std::vector<std::pair<int, int>>{{2, 1}, {2, 2}, {1, 2}, {0, 0}, {0, 2}}) {
+    for (const auto& [model, pose] :
+         std::vector<std::pair<int, int>>{{2, 1}, {2, 2}, {1, 2}, {0, 0}, {0, 2}}) {
       if (model == 0 && pose == 2 && yaw == 1.1) continue;
       cut.push_back({model, pose, 0.0, -0.41, yaw});
     }
   }
   for (const PlacedModel& placed : cut) {
-    const std::string what = names_[placed.model] + " pose " + std::to_string(placed.stable_pose) + " y " +
-                             std::to_string(placed.y) + " yaw " + std::to_string(placed.yaw);
+    const std::string what = names_[placed.model] + " pose " + std::to_string(placed.stable_pose) +
+                             " y " + std::to_string(placed.y) + " yaw " +
+                             std::to_string(placed.yaw);
     Alone alone;
     ASSERT_NO_FATAL_FAILURE(RecognizeAlone(placed, models, alone)) << what;
     if (alone.found.size() != 1) {
@@ -437,7 +461,9 @@ TEST_F(ViewRecognitionTest, ObjectsCutByTheImageBorderAreFoundWhereTheyAre) {
     if (h.model != placed.model) continue;
     // Within 1.5 cm: how far the object reaches past the border only its footing on the table
     // shows (a box found right is 8-11 mm off, one wholly in view under 5).
-    EXPECT_LT(AddS(meshes_[h.model], h.camera_from_object, alone.scene.camera_from_object[0]), 0.015) << what;
+    EXPECT_LT(AddS(meshes_[h.model], h.camera_from_object, alone.scene.camera_from_object[0]),
+              0.015)
+        << what;
   }
 }
 
@@ -454,9 +480,12 @@ TEST_F(ViewRecognitionTest, ObjectsNotInTheDatabaseAreNotAnswered) {
   ASSERT_TRUE(found.ok()) << found.status();
   ASSERT_EQ(found->size(), 1u);
   const ObjectHypothesis& h = (*found)[0];
-  EXPECT_LT((h.camera_from_object.translation() - scene.camera_from_object[2].translation()).norm(), 0.03);
+  EXPECT_LT((h.camera_from_object.translation() - scene.camera_from_object[2].translation()).norm(),
+            0.03);
   // The score is the F-score of its two halves, both reported.
-  EXPECT_NEAR(h.score, 2 * h.model_support * h.cluster_explained / (h.model_support + h.cluster_explained), 1e-9);
+  EXPECT_NEAR(h.score,
+              2 * h.model_support * h.cluster_explained / (h.model_support + h.cluster_explained),
+              1e-9);
   EXPECT_GE(h.model_support, RecognitionOptions().acceptance.min_model_support);
   EXPECT_GE(h.cluster_explained, RecognitionOptions().acceptance.min_cluster_explained);
 }
@@ -499,7 +528,8 @@ TEST_F(ViewRecognitionTest, TouchingObjectsAreSplitOutOfOneCluster) {
     pixels += h.cluster_pixels;
     for (size_t i = 0; i < placed.size(); ++i) {
       if (h.model == placed[i].model &&
-          (h.camera_from_object.translation() - scene.camera_from_object[i].translation()).norm() < 0.03) {
+          (h.camera_from_object.translation() - scene.camera_from_object[i].translation()).norm() <
+              0.03) {
         seen[i] = true;
       }
     }
@@ -525,7 +555,8 @@ TEST_F(ViewRecognitionTest, AModelExplainingPartOfAnUnknownObjectGainsNothingFro
   ASSERT_TRUE(fitted.ok()) << fitted.status();
   ASSERT_EQ(fitted->size(), 1u);
   EXPECT_LT((*fitted)[0].cluster_explained, 0.6);
-  EXPECT_GE((*fitted)[0].model_support, RecognitionOptions().acceptance.min_model_support);  // so a split is tried
+  EXPECT_GE((*fitted)[0].model_support,
+            RecognitionOptions().acceptance.min_model_support);  // so a split is tried
   auto found = RecognizeClusters(scene.cloud, *seg, mug_only, {});
   ASSERT_TRUE(found.ok()) << found.status();
   EXPECT_TRUE(found->empty()) << "a mug explaining " << (*found)[0].cluster_explained;

@@ -1,11 +1,11 @@
 #include "core/recognition/icp.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace afford {
 namespace {
@@ -20,7 +20,8 @@ std::vector<Eigen::Vector3f> BumpyPatch() {
   for (int i = 0; i < 40; ++i) {
     for (int j = 0; j < 40; ++j) {
       const float x = -0.1f + 0.005f * i, y = -0.1f + 0.005f * j;
-      points.emplace_back(x, y, bump(x, y, 0.03f, -0.02f, 0.03f, 0.03f) + bump(x, y, -0.04f, 0.03f, 0.02f, 0.02f));
+      points.emplace_back(
+          x, y, bump(x, y, 0.03f, -0.02f, 0.03f, 0.03f) + bump(x, y, -0.04f, 0.03f, 0.02f, 0.02f));
     }
   }
   return points;
@@ -31,7 +32,8 @@ std::vector<Eigen::Vector3f> BumpyPatch() {
 TEST(AlignIcpTest, RecoversAMotionSmallerThanThePointSpacing) {
   const std::vector<Eigen::Vector3f> surface = BumpyPatch();
   Eigen::Isometry3f motion = Eigen::Isometry3f::Identity();
-  motion.linear() = Eigen::AngleAxisf(0.005f, Eigen::Vector3f(0.3f, -0.5f, 0.8f).normalized()).toRotationMatrix();
+  motion.linear() =
+      Eigen::AngleAxisf(0.005f, Eigen::Vector3f(0.3f, -0.5f, 0.8f).normalized()).toRotationMatrix();
   motion.translation() = Eigen::Vector3f(0.001f, -0.0006f, 0.0004f);
   std::vector<Eigen::Vector3f> moved;
   for (const Eigen::Vector3f& p : surface) moved.push_back(motion * p);
@@ -40,7 +42,8 @@ TEST(AlignIcpTest, RecoversAMotionSmallerThanThePointSpacing) {
   ASSERT_TRUE(r.converged);
   EXPECT_EQ(r.correspondences, static_cast<int>(surface.size()));
   EXPECT_LT((r.target_from_source.translation() - motion.translation()).norm(), 1e-5f);
-  EXPECT_LT(Eigen::AngleAxisf(r.target_from_source.linear().transpose() * motion.linear()).angle(), 1e-4f);
+  EXPECT_LT(Eigen::AngleAxisf(r.target_from_source.linear().transpose() * motion.linear()).angle(),
+            1e-4f);
 }
 
 TEST(AlignIcpTest, PlanarIcpTurnsOnlyAboutTheNormal) {
@@ -61,7 +64,8 @@ TEST(AlignIcpTest, PlanarIcpTurnsOnlyAboutTheNormal) {
   ASSERT_TRUE(r.converged);
   EXPECT_NEAR(r.target_from_source.translation().z(), 0.001f, 1e-6f);
   EXPECT_NEAR((r.target_from_source.linear() * normal).dot(normal), 1.0f, 1e-6f);
-  EXPECT_LT((r.target_from_source.translation().head<2>() - motion.translation().head<2>()).norm(), 1e-5f);
+  EXPECT_LT((r.target_from_source.translation().head<2>() - motion.translation().head<2>()).norm(),
+            1e-5f);
   EXPECT_NEAR(Eigen::AngleAxisf(r.target_from_source.linear()).angle(), 0.01f, 1e-4f);
 }
 
@@ -75,7 +79,8 @@ TEST(AlignIcpTest, StepsAreThoseOfAskingForTheNearestEveryTime) {
   std::uniform_real_distribution<float> uniform(-1, 1);
   for (int trial = 0; trial < 5; ++trial) {
     Eigen::Isometry3f motion = Eigen::Isometry3f::Identity();
-    motion.linear() = Eigen::AngleAxisf(0.1f * uniform(rng), Eigen::Vector3f(uniform(rng), uniform(rng), 1).normalized())
+    motion.linear() = Eigen::AngleAxisf(0.1f * uniform(rng),
+                                        Eigen::Vector3f(uniform(rng), uniform(rng), 1).normalized())
                           .toRotationMatrix();
     motion.translation() = 0.01f * Eigen::Vector3f(uniform(rng), uniform(rng), uniform(rng));
     std::vector<Eigen::Vector3f> moved;
@@ -106,20 +111,23 @@ TEST(AlignIcpTest, StepsAreThoseOfAskingForTheNearestEveryTime) {
       }
       ++steps;
       Eigen::Isometry3f step = Eigen::Isometry3f::Identity();
-      step.matrix() = Eigen::umeyama(Eigen::Map<const Eigen::Matrix3Xf>(from[0].data(), 3, from.size()),
-                                     Eigen::Map<const Eigen::Matrix3Xf>(to[0].data(), 3, to.size()), false);
+      step.matrix() =
+          Eigen::umeyama(Eigen::Map<const Eigen::Matrix3Xf>(from[0].data(), 3, from.size()),
+                         Eigen::Map<const Eigen::Matrix3Xf>(to[0].data(), 3, to.size()), false);
       reference = step * reference;
       if ((step.matrix() - Eigen::Matrix4f::Identity()).squaredNorm() < options.epsilon) break;
     }
     ASSERT_TRUE(r.converged);
     EXPECT_EQ(r.iterations, steps) << "trial " << trial;
-    EXPECT_LT((r.target_from_source.matrix() - reference.matrix()).cwiseAbs().maxCoeff(), 1e-5f) << "trial " << trial;
+    EXPECT_LT((r.target_from_source.matrix() - reference.matrix()).cwiseAbs().maxCoeff(), 1e-5f)
+        << "trial " << trial;
   }
 }
 
 TEST(AlignIcpTest, TooFewCorrespondencesIsNotConverged) {
   const NearestPoints target(std::vector<Eigen::Vector3f>{{0, 0, 0}, {0.01f, 0, 0}});
-  const IcpResult r = AlignIcp({{1, 1, 1}, {1, 1.01f, 1}, {1.01f, 1, 1}}, target, Eigen::Isometry3f::Identity(), {});
+  const IcpResult r = AlignIcp({{1, 1, 1}, {1, 1.01f, 1}, {1.01f, 1, 1}}, target,
+                               Eigen::Isometry3f::Identity(), {});
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.correspondences, 0);
 }

@@ -1,10 +1,10 @@
 #include "core/recognition/matching.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace afford {
 namespace {
@@ -65,7 +65,8 @@ TEST(MatchSignaturesTest, SameNeighboursAsComparingEveryHistogram) {
   for (const Asked& asked : {Asked{5, 9, 2.0}, Asked{3, 6, 100.0}, Asked{4, 0, 2.0}}) {
     const size_t k = asked.k, models_listed = asked.models_listed;
     const double ratio = asked.ratio;
-    const std::vector<SignatureMatches> matched = MatchSignatures(mine, models, kind, k, models_listed, ratio);
+    const std::vector<SignatureMatches> matched =
+        MatchSignatures(mine, models, kind, k, models_listed, ratio);
     ASSERT_EQ(matched.size(), queries.size());
     for (size_t q = 0; q < queries.size(); ++q) {
       std::vector<Neighbour> every, of_model(models.size(), {-1, -1, -1, 1e30});
@@ -74,7 +75,8 @@ TEST(MatchSignaturesTest, SameNeighboursAsComparingEveryHistogram) {
           const std::vector<ViewSignature>& theirs = catalogue[m].views[v].signatures[kind];
           for (size_t s = 0; s < theirs.size(); ++s) {
             double d = 0;
-            for (size_t i = 0; i < 308; ++i) d += std::abs(queries[q].histogram[i] - theirs[s].histogram[i]);
+            for (size_t i = 0; i < 308; ++i)
+              d += std::abs(queries[q].histogram[i] - theirs[s].histogram[i]);
             every.push_back({static_cast<int>(m), static_cast<int>(v), static_cast<int>(s), d});
             if (d < of_model[m].distance) of_model[m] = every.back();
           }
@@ -86,7 +88,8 @@ TEST(MatchSignaturesTest, SameNeighboursAsComparingEveryHistogram) {
       for (size_t i = 0; i < k; ++i) {
         EXPECT_EQ(matched[q].nearest[i].model, every[i].model) << "query " << q << " rank " << i;
         EXPECT_EQ(matched[q].nearest[i].view, every[i].view) << "query " << q << " rank " << i;
-        EXPECT_EQ(matched[q].nearest[i].signature, every[i].signature) << "query " << q << " rank " << i;
+        EXPECT_EQ(matched[q].nearest[i].signature, every[i].signature)
+            << "query " << q << " rank " << i;
         EXPECT_NEAR(matched[q].nearest[i].distance, every[i].distance, 1e-3 * every[i].distance);
       }
       // The nearest models within the ratio of the nearest, each with its nearest view.

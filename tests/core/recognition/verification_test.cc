@@ -4,9 +4,9 @@
 
 #include "core/recognition/verification.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/geometry/primitives.h"
 #include "core/render/rasterizer.h"
@@ -48,14 +48,20 @@ Frame Render(const std::vector<std::pair<const TriangleMesh*, Eigen::Isometry3d>
   DepthImage depth{camera.width_px, camera.height_px, buffers.depth_m, 0};
   for (float& z : depth.depth_m) z = z > 0 ? z : NAN;
   Frame frame;
-  frame.cloud = BackProject(depth, {camera.width_px, camera.height_px, camera.fx_px, camera.fy_px,
-                                    camera.cx_px, camera.cy_px, {}});
+  frame.cloud = BackProject(depth, {camera.width_px,
+                                    camera.height_px,
+                                    camera.fx_px,
+                                    camera.fy_px,
+                                    camera.cx_px,
+                                    camera.cy_px,
+                                    {}});
   frame.object = buffers.object;
   return frame;
 }
 
 // The model's surface the camera sees when it stands alone at `world_from_model`.
-std::vector<Eigen::Vector3f> VisibleAlone(const TriangleMesh& mesh, const Eigen::Isometry3d& world_from_model) {
+std::vector<Eigen::Vector3f> VisibleAlone(const TriangleMesh& mesh,
+                                          const Eigen::Isometry3d& world_from_model) {
   const Frame alone = Render({{&mesh, world_from_model}});
   std::vector<Eigen::Vector3f> out;
   for (size_t i = 0; i < alone.object.size(); i += 3) {
@@ -100,7 +106,8 @@ TEST(FrameVerificationTest, ATallerModelOnAShortObjectViolatesAboveIt) {
   const TriangleMesh tall = MakeCylinder(0.033, 0.20, 40);
   const Frame frame = Render({{&Can(), At(0, 0)}});
   const NearestPoints cluster(PixelsOf(frame, kBox));
-  const FrameVerification right = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)));
+  const FrameVerification right =
+      VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)));
   const FrameVerification wrong = VerifyInFrame(frame.cloud, cluster, VisibleAlone(tall, At(0, 0)));
   EXPECT_GT(wrong.violated, 100);
   EXPECT_LT(wrong.precision, 0.8);
@@ -136,13 +143,16 @@ TEST(FrameVerificationTest, AModelSunkIntoTheTableViolatesIt) {
   const CameraModel camera = KinectCamera();
   RenderBuffers buffers;
   buffers.Reset(camera.width_px, camera.height_px);
-  RasterizeMesh(tall, Camera() * Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.08)), camera, kBox, buffers);
+  RasterizeMesh(tall, Camera() * Eigen::Isometry3d(Eigen::Translation3d(0, 0, -0.08)), camera, kBox,
+                buffers);
   std::vector<Eigen::Vector3f> sunk;
   for (size_t i = 0; i < buffers.object.size(); i += 3) {
     if (buffers.object[i] != kBox) continue;
     const float z = buffers.depth_m[i];
-    const float x = static_cast<float>(i % camera.width_px), y = static_cast<float>(i / camera.width_px);
-    sunk.emplace_back((x - camera.cx_px) * z / camera.fx_px, (y - camera.cy_px) * z / camera.fy_px, z);
+    const float x = static_cast<float>(i % camera.width_px),
+                y = static_cast<float>(i / camera.width_px);
+    sunk.emplace_back((x - camera.cx_px) * z / camera.fx_px, (y - camera.cy_px) * z / camera.fy_px,
+                      z);
   }
   const FrameVerification unchecked = VerifyInFrame(frame.cloud, cluster, sunk);
   const FrameVerification checked = VerifyInFrame(frame.cloud, cluster, sunk, {}, &table);
@@ -150,7 +160,8 @@ TEST(FrameVerificationTest, AModelSunkIntoTheTableViolatesIt) {
   EXPECT_GT(checked.violated, 100);
   EXPECT_LT(checked.precision, 0.85);  // 6 of its 20 cm are more than 2 cm under the table
   // The true pose loses nothing by the check.
-  const FrameVerification right = VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)), {}, &table);
+  const FrameVerification right =
+      VerifyInFrame(frame.cloud, cluster, VisibleAlone(Can(), At(0, 0)), {}, &table);
   EXPECT_EQ(right.violated, 0);
   EXPECT_EQ(right.on_support, 0);
   EXPECT_DOUBLE_EQ(right.precision, 1.0);
@@ -186,7 +197,8 @@ TEST(FrameVerificationTest, AModelConfirmedOnlyBySurfaceAroundItsClusterIsNot) {
   EXPECT_DOUBLE_EQ(unchecked.precision, 1.0);
   EXPECT_EQ(checked.supported + checked.elsewhere, unchecked.supported);
   EXPECT_GT(checked.elsewhere, 2 * checked.supported);
-  EXPECT_LT(checked.precision, 0.35);  // 16^2 / 60^2 = 0.07 seen on the patch and its 1-pixel rim, and more
+  EXPECT_LT(checked.precision,
+            0.35);  // 16^2 / 60^2 = 0.07 seen on the patch and its 1-pixel rim, and more
   // A can on the table, its pixels its own: nothing of it is elsewhere, its bottom rim is seen
   // on the table it stands on.
   const Frame can_frame = Render({{&Can(), At(0, 0)}});
@@ -201,8 +213,9 @@ TEST(FrameVerificationTest, AModelConfirmedOnlyBySurfaceAroundItsClusterIsNot) {
   table.normal = (Camera().linear() * Eigen::Vector3d::UnitZ()).cast<float>();
   table.offset_m = -table.normal.dot(Camera().translation().cast<float>());
   const OwnPixels can_own{&can_pixels, 0};
-  const FrameVerification right = VerifyInFrame(can_frame.cloud, NearestPoints(PixelsOf(can_frame, kBox)),
-                                                VisibleAlone(Can(), At(0, 0)), {}, &table, &can_own);
+  const FrameVerification right =
+      VerifyInFrame(can_frame.cloud, NearestPoints(PixelsOf(can_frame, kBox)),
+                    VisibleAlone(Can(), At(0, 0)), {}, &table, &can_own);
   EXPECT_EQ(right.elsewhere, 0);
   EXPECT_EQ(right.violated, 0);
   EXPECT_DOUBLE_EQ(right.precision, 1.0);
@@ -232,7 +245,8 @@ TEST(FrameVerificationTest, NoCameraOrNoPointsScoresNothing) {
   const NearestPoints cluster(PixelsOf(frame, kBox));
   OrganizedCloud without_camera = frame.cloud;
   without_camera.camera = {};
-  EXPECT_DOUBLE_EQ(VerifyInFrame(without_camera, cluster, VisibleAlone(Can(), At(0, 0))).score, 0.0);
+  EXPECT_DOUBLE_EQ(VerifyInFrame(without_camera, cluster, VisibleAlone(Can(), At(0, 0))).score,
+                   0.0);
   EXPECT_DOUBLE_EQ(VerifyInFrame(frame.cloud, cluster, {}).score, 0.0);
 }
 

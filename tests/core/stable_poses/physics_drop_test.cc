@@ -3,19 +3,19 @@
 // rests, and the pose it rests in is compared with the predictions. The prediction is
 // quasi-static (no momentum); the simulation has momentum, so agreement is statistical.
 
-#include <algorithm>
-#include <string>
-#include <cmath>
-#include <random>
-
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
 
 #include "core/geometry/convex_hull.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/primitives.h"
-#include "sim/demo_models.h"
 #include "core/stable_poses/stable_poses.h"
+#include "sim/demo_models.h"
 
 namespace afford {
 namespace {
@@ -158,7 +158,8 @@ TEST(PhysicsDropTest, TopplingShapesRankTheirPosesAsPredicted) {
   const std::vector<DemoModel> demos = MakeDemoModels();
   for (const std::string name : {"mug", "chair"}) {
     SCOPED_TRACE(name);
-    const auto demo = std::find_if(demos.begin(), demos.end(), [&](const DemoModel& d) { return d.name == name; });
+    const auto demo = std::find_if(demos.begin(), demos.end(),
+                                   [&](const DemoModel& d) { return d.name == name; });
     ASSERT_NE(demo, demos.end()) << "no demo model named " << name;
     ExpectOrderAgrees(DropMany(demo->mesh, kDrops, 7));
   }

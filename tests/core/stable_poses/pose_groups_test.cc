@@ -1,9 +1,9 @@
 #include "core/stable_poses/pose_groups.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace afford {
 namespace {
@@ -14,7 +14,8 @@ TEST(MatchStablePoseTest, NearestUpWithinTolerance) {
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
   EXPECT_EQ(MatchStablePose(camera_from_object, Eigen::Vector3f(0, 0, 1), ups), 0);
   EXPECT_EQ(MatchStablePose(camera_from_object, Eigen::Vector3f(0.999f, 0, 0.04f), ups), 2);
-  EXPECT_FALSE(MatchStablePose(camera_from_object, Eigen::Vector3f(0.7f, 0.7f, 0), ups).has_value());
+  EXPECT_FALSE(
+      MatchStablePose(camera_from_object, Eigen::Vector3f(0.7f, 0.7f, 0), ups).has_value());
 }
 
 TEST(GroupStablePosesTest, UpsWithin20DegreesThroughOthersAreOneGroupLargestShareFirst) {
@@ -23,7 +24,8 @@ TEST(GroupStablePosesTest, UpsWithin20DegreesThroughOthersAreOneGroupLargestShar
   };
   // 0, 15 and 30 degrees are linked through 15 (0 and 30 are 30 apart); 60 is alone; so are
   // -z and +x. Unnormalised ups count by direction.
-  const std::vector<Eigen::Vector3d> ups = {tilted(0), {2, 0, 0}, tilted(15), tilted(30), {0, 0, -1}, tilted(60)};
+  const std::vector<Eigen::Vector3d> ups = {tilted(0),  {2, 0, 0},  tilted(15),
+                                            tilted(30), {0, 0, -1}, tilted(60)};
   const std::vector<double> probabilities = {0.1, 0.3, 0.25, 0.05, 0.2, 0.1};
   const std::vector<StablePoseGroup> groups = GroupStablePoses(ups, probabilities);
   ASSERT_EQ(groups.size(), 4u);

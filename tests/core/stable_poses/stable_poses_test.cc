@@ -1,10 +1,10 @@
 #include "core/stable_poses/stable_poses.h"
 
-#include <cmath>
-#include <random>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
 
 #include "core/geometry/convex_hull.h"
 #include "core/geometry/mass_properties.h"
