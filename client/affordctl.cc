@@ -1,6 +1,6 @@
 // affordctl: the admin CLI of the affordance service. A client like any other: everything goes
 // through the ModelAdmin API. `--json` gives machine-readable output on stdout (fields are
-// documented in the README and kept stable); messages and progress go to stderr.
+// documented in docs/cli.md and kept stable); messages and progress go to stderr.
 
 #include <unistd.h>
 
@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <thread>
 
 #include "client/affordance_client.h"
 #include "client/affordctl_common.h"
@@ -26,12 +28,14 @@ const char kUsage[] =
     "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
     "\n"
     "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
-    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace]\n"
-    "            [--parts-property NAME | --parts-colours [--colour-tolerance N] | --parts-file F]\n"
+    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace] [--wait [--wait-s S]]\n"
+    "            [--parts-property NAME | --parts-colours [--colour-tolerance N] | --parts-file "
+    "F]\n"
     "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
     "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
-    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns.\n"
-    "  model list [--category C]\n"
+    "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns. --wait waits (up\n"
+    "      to S seconds, default 900) until the added models' recognition views are ready.\n"
+    "  model list [--category C]   with how many models' views are still pending\n"
     "  model show NAME          stable poses: index, up, probability, tipping angle\n"
     "  model rm NAME\n"
     "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
@@ -39,7 +43,8 @@ const char kUsage[] =
     "      Part labels per vertex (paper 001): counts, and a picture in the label palette.\n"
     "  eval segmentation PRED_DIR GT_DIR [--tolerance N]\n"
     "      IoU per part label and mean IoU (Background counts) over label PNGs matched by name.\n"
-    "  annotate first DEPTH.png --rgb COLOR.png --poses ROUGH.json|--place PLACES --out POSES.json\n"
+    "  annotate first DEPTH.png --rgb COLOR.png --poses ROUGH.json|--place PLACES --out "
+    "POSES.json\n"
     "          --fx F --fy F --cx C --cy C [--depth-scale S] [--no-icp]\n"
     "          [--nudge NAME:dx,dy,dz,droll,dpitch,dyaw] [--overlay OUT.png]\n"
     "      Refines rough first-frame poses by ICP on the depth (paper 001, 4.2), then the\n"
@@ -111,7 +116,8 @@ bool ApplyScaleAndUp(const Cli& cli, pb::MeshHeader& header, std::string& error)
   }
   if (cli.args.Has("units")) {
     const std::string u = Lower(cli.args.Get("units"));
-    const std::map<std::string, double> units = {{"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}, {"in", 0.0254}};
+    const std::map<std::string, double> units = {
+        {"m", 1.0}, {"cm", 0.01}, {"mm", 0.001}, {"in", 0.0254}};
     if (!units.count(u)) {
       error = "--units must be mm, cm, m or in; got '" + cli.args.Get("units") + "'";
       return false;
@@ -146,7 +152,11 @@ bool CollectAddJobs(const Cli& cli, const fs::path& target, std::vector<AddJob>&
       if (!cli.args.Has("category")) job.header.set_category(f.parent_path().filename().string());
       jobs.push_back(job);
     }
-    if (jobs.empty()) error = "no mesh files (" "obj, ply, stl, off, glb, gltf) under '" + target.string() + "'";
+    if (jobs.empty())
+      error =
+          "no mesh files ("
+          "obj, ply, stl, off, glb, gltf) under '" +
+          target.string() + "'";
     return !jobs.empty();
   }
   if (ExtensionOf(target) == "csv") {
@@ -156,7 +166,8 @@ bool CollectAddJobs(const Cli& cli, const fs::path& target, std::vector<AddJob>&
       AddJob job{entry.file, defaults};
       job.header.set_name(entry.name);
       job.header.set_format(ExtensionOf(job.file));
-      if (!entry.category.empty() && !cli.args.Has("category")) job.header.set_category(entry.category);
+      if (!entry.category.empty() && !cli.args.Has("category"))
+        job.header.set_category(entry.category);
       if (entry.scale_to_m != 0 && !cli.args.Has("scale") && !cli.args.Has("units")) {
         job.header.set_scale_to_m(entry.scale_to_m);
       }
@@ -172,6 +183,64 @@ bool CollectAddJobs(const Cli& cli, const fs::path& target, std::vector<AddJob>&
   return true;
 }
 
+int ViewsPending(const pb::ListModelsResponse& response) {
+  int pending = 0;
+  for (const pb::ModelSummary& s : response.models()) pending += s.recognition_views() == "pending";
+  return pending;
+}
+
+// A positive number of seconds, or nothing.
+std::optional<double> ParseSeconds(const std::string& text) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0' || !(value > 0)) return std::nullopt;
+  return value;
+}
+
+// Waits until every model in `names` has its recognition views made ("ready", or "failed: ..."
+// or "off": nothing more will come), drawing progress on a terminal. False when `wait_s` passes
+// first or the server cannot be asked; `error` says which.
+bool WaitForViews(Cli& cli, const std::vector<std::string>& names, double wait_s,
+                  std::string& error) {
+  const auto start = std::chrono::steady_clock::now();
+  const bool tty = ::isatty(STDERR_FILENO) && !cli.quiet;
+  std::set<std::string> waiting(names.begin(), names.end());
+  size_t last_shown = names.size() + 1;
+  while (true) {
+    pb::ListModelsResponse response;
+    const grpc::Status status = cli.client->ListModels("", &response);
+    if (!status.ok()) {
+      error = std::string(StatusCodeName(status.error_code())) + ": " + status.error_message();
+      return false;
+    }
+    size_t pending = 0;
+    for (const pb::ModelSummary& m : response.models()) {
+      if (waiting.count(m.name()) > 0 && m.recognition_views() == "pending") ++pending;
+    }
+    const size_t done = names.size() - pending;
+    if (tty && done != last_shown) {
+      const int width = 30,
+                filled = static_cast<int>(width * done / std::max<size_t>(names.size(), 1));
+      std::fprintf(stderr, "\rviews  [%s%s] %zu/%zu models ready", std::string(filled, '#').c_str(),
+                   std::string(width - filled, ' ').c_str(), done, names.size());
+      last_shown = done;
+    }
+    if (pending == 0) {
+      if (tty) std::fprintf(stderr, "\n");
+      return true;
+    }
+    const double waited =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (waited > wait_s) {
+      if (tty) std::fprintf(stderr, "\n");
+      error = "views of " + std::to_string(pending) + " models still pending after " +
+              std::to_string(static_cast<int>(wait_s)) + " s";
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+}
+
 int ModelAdd(Cli& cli) {
   if (cli.args.positional.size() < 3) return Usage("model add needs FILE, DIR or MANIFEST.csv");
   const fs::path target = cli.args.positional[2];
@@ -180,9 +249,13 @@ int ModelAdd(Cli& cli) {
   if (!CollectAddJobs(cli, target, jobs, error)) return Usage(error);
   const bool batch = jobs.size() > 1 || fs::is_directory(target) || ExtensionOf(target) == "csv";
   if (batch && cli.args.Has("name")) return Usage("--name applies to a single file only");
+  const std::optional<double> wait_s =
+      cli.args.Has("wait-s") ? ParseSeconds(cli.args.Get("wait-s")) : std::optional<double>(900);
+  if (!wait_s) return Usage("--wait-s needs a positive number of seconds");
 
   json results = json::array();
   int failed = 0;
+  std::vector<std::string> added;  // names, for --wait
   const bool tty = ::isatty(STDERR_FILENO);
   for (size_t i = 0; i < jobs.size(); ++i) {
     const AddJob& job = jobs[i];
@@ -203,12 +276,14 @@ int ModelAdd(Cli& cli) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!status.ok()) ++failed;
+    if (status.ok()) added.push_back(response.model().summary().name());
     if (!cli.quiet) {
       if (batch) std::fprintf(stderr, "[%zu/%zu] ", i + 1, jobs.size());
       if (status.ok()) {
         std::fprintf(stderr, "%s: %s (%d stable poses, %d faces, %.2f s)\n", name.c_str(),
-                     response.replaced() ? "replaced" : "added", response.model().stable_poses_size(),
-                     response.model().summary().face_count(), seconds);
+                     response.replaced() ? "replaced" : "added",
+                     response.model().stable_poses_size(), response.model().summary().face_count(),
+                     seconds);
         for (const std::string& w : response.model().warnings()) {
           std::fprintf(stderr, "    warning: %s\n", w.c_str());
         }
@@ -232,7 +307,9 @@ int ModelAdd(Cli& cli) {
     if (batch) {
       std::cout << json{{"results", results},
                         {"added", static_cast<int>(jobs.size()) - failed},
-                        {"failed", failed}}.dump(2) << "\n";
+                        {"failed", failed}}
+                       .dump(2)
+                << "\n";
     } else if (results[0]["ok"].get<bool>()) {
       json model = results[0]["model"];
       model["replaced"] = results[0]["replaced"];
@@ -244,6 +321,12 @@ int ModelAdd(Cli& cli) {
   if (batch && !cli.quiet) {
     std::fprintf(stderr, "%zu registered, %d failed\n", jobs.size() - failed, failed);
   }
+  if (cli.args.Has("wait") && !added.empty()) {
+    if (!WaitForViews(cli, added, *wait_s, error)) {
+      std::fprintf(stderr, "affordctl: model add --wait: %s\n", error.c_str());
+      return 1;
+    }
+  }
   return failed == 0 ? 0 : 1;
 }
 
@@ -254,7 +337,8 @@ int ModelList(Cli& cli) {
   if (cli.json_output) {
     json models = json::array();
     for (const pb::ModelSummary& s : response.models()) models.push_back(SummaryJson(s));
-    std::cout << json{{"models", models}}.dump(2) << "\n";
+    std::cout << json{{"models", models}, {"views_pending", ViewsPending(response)}}.dump(2)
+              << "\n";
     return 0;
   }
   std::printf("%-28s %-12s %8s %8s %6s  %s\n", "name", "category", "vertices", "faces", "poses",
@@ -264,6 +348,8 @@ int ModelList(Cli& cli) {
                 s.vertex_count(), s.face_count(), s.stable_pose_count(),
                 s.recognition_views().c_str());
   }
+  std::printf("%d models, %d with recognition views pending\n", response.models_size(),
+              ViewsPending(response));
   return 0;
 }
 
@@ -314,7 +400,8 @@ int ModelRender(Cli& cli) {
     return 1;
   }
   if (cli.json_output) {
-    std::cout << json{{"out", out}, {"bytes", png.size()}, {"pose", request.pose_index()}}.dump(2) << "\n";
+    std::cout << json{{"out", out}, {"bytes", png.size()}, {"pose", request.pose_index()}}.dump(2)
+              << "\n";
   } else if (!cli.quiet) {
     std::fprintf(stderr, "wrote %s (%zu bytes)\n", out.c_str(), png.size());
   }
@@ -326,11 +413,12 @@ int ModelRender(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(argc, argv,
-                                    {"json", "quiet", "replace", "help", "clear", "interactive",
-                                     "all-poses", "wait", "no-combined", "parts-colours", "no-icp", "refine", "image-only-markers", "refine-every-frame",
-                                     "points"},
-                                    cli.args, error)) {
+  if (!afford::client::ParseCliArgs(
+          argc, argv,
+          {"json", "quiet", "replace", "help", "clear", "interactive", "all-poses", "wait",
+           "no-combined", "parts-colours", "no-icp", "refine", "image-only-markers",
+           "refine-every-frame", "points"},
+          cli.args, error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {

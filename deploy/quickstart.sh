@@ -3,7 +3,9 @@
 # ~/.local/share/affordd/models.db (or $AFFORDD_DB) seeded with procedural demo models.
 # Shows the models; on a database without classifiers, labels the demo models from
 # deploy/demo_labels.json and trains a first classifier version (about 20 s), then shows what the
-# mug affords in each stable pose. Keeps serving until Ctrl-C.
+# mug affords in each stable pose. Then the main job: a depth frame recognised — a real PoseCNN
+# frame of ../shared/data with its YCB models registered, or else a table-top frame of the demo
+# models that the project renders itself — with an overlay picture. Keeps serving until Ctrl-C.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./deploy/install-deps.sh
@@ -40,6 +42,38 @@ echo "Part affordances (paper 001) of the demo knife, and the mug's as a picture
 "${CTL[@]}" model parts knife
 PARTS_PNG="${TMPDIR:-/tmp}/mug_parts.png"
 "${CTL[@]}" model parts mug --pose 1 --out "$PARTS_PNG"
+echo
+echo "Recognition: waiting for the models' recognition views (rendered in the background)."
+DATA="${AFFORD_DATA:-../shared/data}"
+OVERLAY="${TMPDIR:-/tmp}/affordd_recognition.png"
+wait_for_views() {
+  for _ in $(seq 1 900); do
+    pending="$("${CTL[@]}" --json model list | sed -n 's/.*"views_pending": \([0-9]*\).*/\1/p')"
+    [ "${pending:-1}" = "0" ] && break
+    printf '\rviews pending: %s models ' "${pending:-?}" >&2
+    sleep 1
+  done
+  echo >&2
+}
+if [ -f "$DATA/meshes/ycb/manifest.csv" ] && [ -f "$DATA/scenes/posecnn/000002-depth.png" ]; then
+  # The YCB objects of the real frame, registered once.
+  "${CTL[@]}" model show ycb_bowl >/dev/null 2>&1 || "${CTL[@]}" model add "$DATA/meshes/ycb/manifest.csv"
+  wait_for_views
+  FRAME="$DATA/scenes/posecnn/000002-depth.png"
+  ./build/client/afford --server "$ADDR" recognize "$FRAME" --fx 1066.778 --fy 1067.487 \
+    --cx 312.9869 --cy 241.3109 --depth-scale 10000 --rgb "$DATA/scenes/posecnn/000002-color.png" \
+    --overlay "$OVERLAY"
+else
+  wait_for_views
+  SCENE="$(mktemp -d)"
+  ./build/bench/recognition_eval run --server "$ADDR" --scenes 1 --seed 7 --out "$SCENE" >/dev/null
+  FRAME="$SCENE/0000-depth.png"
+  ./build/client/afford --server "$ADDR" recognize "$FRAME" --fx 525 --fy 525 --cx 319.5 \
+    --cy 239.5 --depth-scale 1000 --overlay "$OVERLAY"
+fi
+echo "The recognised frame, drawn with what was found: $OVERLAY"
+echo
+
 cat <<TOUR
 
 Try, in another terminal:

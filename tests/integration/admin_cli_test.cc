@@ -1,17 +1,17 @@
 // The real affordd on loopback, driven by the real affordctl.
 
-#include <filesystem>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "affordance/v1/affordance.grpc.pb.h"
-#include "core/mesh_io.h"
-#include "core/procedural_meshes.h"
+#include "core/geometry/mesh_io.h"
+#include "core/geometry/primitives.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/testing/server_process.h"
 
@@ -20,8 +20,8 @@ namespace {
 
 using ::afford::testing::CommandResult;
 using ::afford::testing::ServerProcess;
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
 class AdminCliTest : public ::testing::Test {
@@ -56,6 +56,22 @@ class AdminCliTest : public ::testing::Test {
   std::string dir_;
   std::unique_ptr<ServerProcess> server_;
 };
+
+TEST_F(AdminCliTest, AddWaitReturnsOnceTheViewsAreReady) {
+  const std::string box = Write("crate.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.3, 0.2, 0.1})));
+  // A bad wait is refused before anything is added.
+  EXPECT_EQ(server_->Ctl({"model", "add", box, "--wait", "--wait-s", "0"}).exit_code, 2);
+  EXPECT_EQ(ModelCount(), 0);
+  const CommandResult add = server_->Ctl({"model", "add", box, "--wait"});
+  ASSERT_EQ(add.exit_code, 0) << add.err;
+  const json list = Json(server_->Ctl({"--json", "model", "list"}));
+  ASSERT_EQ(list["models"].size(), 1u);
+  EXPECT_EQ(list["models"][0]["recognition_views"], "ready");
+  EXPECT_EQ(list["views_pending"], 0);
+  const CommandResult text = server_->Ctl({"model", "list"});
+  EXPECT_NE(text.out.find("1 models, 0 with recognition views pending"), std::string::npos)
+      << text.out;
+}
 
 TEST_F(AdminCliTest, AddListShowDelete) {
   const std::string box = Write("crate.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.3, 0.2, 0.1})));
@@ -98,8 +114,9 @@ TEST_F(AdminCliTest, AddListShowDelete) {
 TEST_F(AdminCliTest, DuplicatesAreAlreadyExistsUnlessReplaced) {
   const std::string can = Write("can.ply", WritePlyBinary(MakeCylinder(0.03, 0.1, 24)));
   ASSERT_EQ(server_->Ctl({"model", "add", can}).exit_code, 0);
-  CommandResult same_name = server_->Ctl({"--json", "model", "add",
-      Write("other.ply", WritePlyBinary(MakeCylinder(0.04, 0.1, 24))), "--name", "can"});
+  CommandResult same_name = server_->Ctl(
+      {"--json", "model", "add", Write("other.ply", WritePlyBinary(MakeCylinder(0.04, 0.1, 24))),
+       "--name", "can"});
   EXPECT_EQ(same_name.exit_code, 1);
   EXPECT_EQ(json::parse(same_name.out)["error"]["code"], "ALREADY_EXISTS");
   CommandResult same_mesh = server_->Ctl({"model", "add", can, "--name", "can2"});
@@ -109,16 +126,19 @@ TEST_F(AdminCliTest, DuplicatesAreAlreadyExistsUnlessReplaced) {
   EXPECT_EQ(ModelCount(), 1);
 
   const std::string taller = Write("taller.ply", WritePlyBinary(MakeCylinder(0.03, 0.3, 24)));
-  json replaced = Json(server_->Ctl({"--json", "model", "add", taller, "--name", "can", "--replace"}));
+  json replaced =
+      Json(server_->Ctl({"--json", "model", "add", taller, "--name", "can", "--replace"}));
   EXPECT_EQ(replaced["replaced"], true);
   EXPECT_NEAR(replaced["bbox_max"][2].get<double>(), 0.3, 1e-6);
   EXPECT_EQ(ModelCount(), 1);
 }
 
 TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
-  ASSERT_EQ(server_->Ctl({"model", "add",
-                          Write("good.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1})))})
-                .exit_code, 0);
+  ASSERT_EQ(server_
+                ->Ctl({"model", "add",
+                       Write("good.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1})))})
+                .exit_code,
+            0);
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"empty.obj", ""},
       {"notes.xyz", "1 2 3\n"},
@@ -129,7 +149,8 @@ TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
       {"index.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 9\n"},
       {"flat.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n"},
       {"line.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n"},
-      {"huge.obj", "v 0 0 0\nv 900 0 0\nv 0 900 0\nv 0 0 900\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"},
+      {"huge.obj",
+       "v 0 0 0\nv 900 0 0\nv 0 900 0\nv 0 0 900\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"},
   };
   for (const auto& [name, bytes] : bad) {
     CommandResult r = server_->Ctl({"--json", "model", "add", Write(name, bytes)});
@@ -140,12 +161,14 @@ TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
     EXPECT_FALSE(error["message"].get<std::string>().empty()) << name;
   }
   EXPECT_EQ(ModelCount(), 1);
-  CommandResult bad_axis = server_->Ctl({"model", "add", Write("ok2.ply", WritePlyBinary(
-      MakeBox({0, 0, 0}, {0.2, 0.1, 0.1}))), "--up", "sideways"});
+  CommandResult bad_axis = server_->Ctl(
+      {"model", "add", Write("ok2.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.2, 0.1, 0.1}))),
+       "--up", "sideways"});
   EXPECT_EQ(bad_axis.exit_code, 1);
   EXPECT_THAT(bad_axis.err, HasSubstr("INVALID_ARGUMENT"));
-  CommandResult bad_name = server_->Ctl({"model", "add", Write("ok3.ply", WritePlyBinary(
-      MakeBox({0, 0, 0}, {0.3, 0.1, 0.1}))), "--name", "has space"});
+  CommandResult bad_name = server_->Ctl(
+      {"model", "add", Write("ok3.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.3, 0.1, 0.1}))),
+       "--name", "has space"});
   EXPECT_THAT(bad_name.err, HasSubstr("INVALID_ARGUMENT"));
   EXPECT_EQ(ModelCount(), 1);
 }
@@ -183,8 +206,8 @@ TEST_F(AdminCliTest, FolderAndManifestRegisterManyModels) {
   EXPECT_EQ(shown["category"], "boxes");
 
   Write("m/c.ply", WritePlyBinary(MakeBox({0, 0, 0}, {10, 20, 30})));
-  const std::string manifest = Write("m/manifest.csv",
-      "file,category,scale_to_m,up_axis\nc.ply,crate,0.01,+Y\n");
+  const std::string manifest =
+      Write("m/manifest.csv", "file,category,scale_to_m,up_axis\nc.ply,crate,0.01,+Y\n");
   CommandResult from_manifest = server_->Ctl({"--json", "model", "add", manifest});
   EXPECT_EQ(from_manifest.exit_code, 0) << from_manifest.err;
   json c = Json(server_->Ctl({"--json", "model", "show", "c"}));
@@ -195,9 +218,11 @@ TEST_F(AdminCliTest, FolderAndManifestRegisterManyModels) {
 }
 
 TEST_F(AdminCliTest, RenderWritesAPictureOfTheRestingPose) {
-  ASSERT_EQ(server_->Ctl({"model", "add",
-                          Write("tower.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.4})))})
-                .exit_code, 0);
+  ASSERT_EQ(server_
+                ->Ctl({"model", "add",
+                       Write("tower.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.4})))})
+                .exit_code,
+            0);
   const std::string out = dir_ + "/tower.png";
   CommandResult r = server_->Ctl({"model", "render", "tower", "--pose", "2", "--out", out,
                                   "--width", "320", "--height", "240"});
@@ -213,9 +238,11 @@ TEST_F(AdminCliTest, RenderWritesAPictureOfTheRestingPose) {
 }
 
 TEST_F(AdminCliTest, EverythingSurvivesARestart) {
-  ASSERT_EQ(server_->Ctl({"model", "add",
-                          Write("keep.ply", WritePlyBinary(MakeCylinder(0.05, 0.05, 32)))})
-                .exit_code, 0);
+  ASSERT_EQ(
+      server_
+          ->Ctl({"model", "add", Write("keep.ply", WritePlyBinary(MakeCylinder(0.05, 0.05, 32)))})
+          .exit_code,
+      0);
   const json before = Json(server_->Ctl({"--json", "model", "show", "keep"}));
   const std::string db = server_->db_path();
   server_->Stop();
