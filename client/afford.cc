@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "client/affordance_client.h"
@@ -89,6 +88,27 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                             {"stable_pose", o.has_stable_pose() ? json(o.stable_pose()) : json()},
                             {"affordances", affordances}});
   }
+  j["unknown_objects"] = json::array();
+  for (const pb::UnknownObject& u : r.unknown_objects()) {
+    json axes = json::array();
+    for (const pb::Vec3& a : u.box().axes()) axes.push_back(Vec(a));
+    j["unknown_objects"].push_back(
+        {{"box",
+          {{"centre", Vec(u.box().centre())},
+           {"axes", axes},
+           {"extents_m", Vec(u.box().extents_m())}}},
+         {"support_plane", PlaneJson(u.support_plane())},
+         {"height_m", u.height_m()},
+         {"pixel_box",
+          {{"x_min", u.pixel_box().x_min()},
+           {"y_min", u.pixel_box().y_min()},
+           {"x_max", u.pixel_box().x_max()},
+           {"y_max", u.pixel_box().y_max()}}},
+         {"cluster_points", u.cluster_points()},
+         {"resembled_model", u.resembled_model().empty() ? json() : json(u.resembled_model())},
+         {"resembled_score", u.resembled_score()},
+         {"reason", u.reason()}});
+  }
   return j;
 }
 
@@ -127,8 +147,16 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
     std::printf("    available:%s\n", available.empty() ? " none" : available.c_str());
     if (!hidden.empty()) std::printf("    hidden:%s\n", hidden.c_str());
   }
+  for (const pb::UnknownObject& u : r.unknown_objects()) {
+    std::printf("  %-16s %.2f x %.2f x %.2f m at (%.3f, %.3f, %.3f) m, %d points\n", "unknown",
+                u.box().extents_m().x(), u.box().extents_m().y(), u.box().extents_m().z(),
+                u.box().centre().x(), u.box().centre().y(), u.box().centre().z(),
+                u.cluster_points());
+    std::printf("    %s\n", u.reason().c_str());
+  }
   if (r.models_without_views_size() > 0) {
-    std::printf("  %d model(s) not recognisable yet (views pending)\n", r.models_without_views_size());
+    std::printf("  %d model(s) not recognisable yet (views pending)\n",
+                r.models_without_views_size());
   }
 }
 
@@ -233,8 +261,9 @@ int Labels(Cli& cli) {
     return 1;
   }
   if (cli.json_output) {
-    std::cout << json{{"out", out}, {"index_out", index_out},
-                      {"models", request.models_size()}}.dump(2) << "\n";
+    std::cout
+        << json{{"out", out}, {"index_out", index_out}, {"models", request.models_size()}}.dump(2)
+        << "\n";
   }
   return 0;
 }
@@ -249,7 +278,8 @@ std::vector<std::string> FramePaths(const std::vector<std::string>& args) {
     std::vector<std::string> in_dir;
     for (const auto& entry : fs::directory_iterator(a)) {
       const std::string ext = ExtensionOf(entry.path());
-      if (entry.is_regular_file() && (ext == "png" || ext == "tif" || ext == "tiff" || ext == "pcd")) {
+      if (entry.is_regular_file() &&
+          (ext == "png" || ext == "tif" || ext == "tiff" || ext == "pcd")) {
         in_dir.push_back(entry.path().string());
       }
     }
@@ -291,13 +321,15 @@ int Stream(Cli& cli) {
         return true;
       },
       [&](const pb::RecognizeResponse& response) {
-        const double ms = std::chrono::duration<double, std::milli>(
-                              std::chrono::steady_clock::now() - sent_at).count();
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent_at)
+                .count();
         round_trips.push_back(ms);
         const std::string& path = paths[static_cast<size_t>(response.frame_id())];
         if (!overlay_dir.empty()) {
-          WriteBytes((fs::path(overlay_dir) / (fs::path(path).stem().string() + "-overlay.png")).string(),
-                     response.overlay_png());
+          WriteBytes(
+              (fs::path(overlay_dir) / (fs::path(path).stem().string() + "-overlay.png")).string(),
+              response.overlay_png());
         }
         if (cli.json_output) {
           json j = RecognitionJson(response);

@@ -1,11 +1,10 @@
 #include "server/conversions.h"
 
-#include "core/geometry/part_labels.h"
-#include "core/base/status_macros.h"
-
 #include <nlohmann/json.hpp>
 
 #include "core/affordance/affordances.h"
+#include "core/base/status_macros.h"
+#include "core/geometry/part_labels.h"
 #include "service/affordance_state.h"
 
 namespace afford {
@@ -19,18 +18,24 @@ void SetVec3(const Eigen::Vector3d& v, affordance::v1::Vec3* out) {
 
 affordance::v1::AffordanceState ToProto(AffordanceState state) {
   switch (state) {
-    case AffordanceState::kAvailable: return affordance::v1::AVAILABLE;
-    case AffordanceState::kHidden: return affordance::v1::HIDDEN;
-    case AffordanceState::kAbsent: return affordance::v1::ABSENT;
+    case AffordanceState::kAvailable:
+      return affordance::v1::AVAILABLE;
+    case AffordanceState::kHidden:
+      return affordance::v1::HIDDEN;
+    case AffordanceState::kAbsent:
+      return affordance::v1::ABSENT;
   }
   return affordance::v1::STATE_UNSPECIFIED;
 }
 
 affordance::v1::AffordanceSource ToProto(AffordanceSource source) {
   switch (source) {
-    case AffordanceSource::kLabel: return affordance::v1::LABEL;
-    case AffordanceSource::kPredicted: return affordance::v1::PREDICTED;
-    case AffordanceSource::kComputed: return affordance::v1::COMPUTED;
+    case AffordanceSource::kLabel:
+      return affordance::v1::LABEL;
+    case AffordanceSource::kPredicted:
+      return affordance::v1::PREDICTED;
+    case AffordanceSource::kComputed:
+      return affordance::v1::COMPUTED;
   }
   return affordance::v1::SOURCE_UNSPECIFIED;
 }
@@ -111,9 +116,10 @@ absl::StatusOr<Eigen::Isometry3d> RigidFromProto(const affordance::v1::Transform
   const double orthogonality = (r.transpose() * r - Eigen::Matrix3d::Identity()).norm();
   if (!m.allFinite() || orthogonality > 1e-3 || r.determinant() < 0 ||
       (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        what, " is not a rigid transform: expected a rotation (orthonormal, determinant +1) "
-              "and translation with last row 0 0 0 1"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(what,
+                     " is not a rigid transform: expected a rotation (orthonormal, determinant +1) "
+                     "and translation with last row 0 0 0 1"));
   }
   Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
   out.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
@@ -131,20 +137,24 @@ absl::StatusOr<LabelImageRequest> FromProto(const affordance::v1::RenderLabelsRe
   out.camera.height_px = request.height_px();
   switch (request.mode()) {
     case affordance::v1::LABEL_RENDER_MODE_UNSPECIFIED:
-    case affordance::v1::RASTERIZE: out.mode = LabelRenderMode::kRasterize; break;
-    case affordance::v1::POINT_PROJECTION: out.mode = LabelRenderMode::kPointProjection; break;
+    case affordance::v1::RASTERIZE:
+      out.mode = LabelRenderMode::kRasterize;
+      break;
+    case affordance::v1::POINT_PROJECTION:
+      out.mode = LabelRenderMode::kPointProjection;
+      break;
     default:
-      return absl::InvalidArgumentError(absl::StrCat(
-          "label render mode ", static_cast<int>(request.mode()),
-          " is neither RASTERIZE nor POINT_PROJECTION"));
+      return absl::InvalidArgumentError(absl::StrCat("label render mode ",
+                                                     static_cast<int>(request.mode()),
+                                                     " is neither RASTERIZE nor POINT_PROJECTION"));
   }
   for (int i = 0; i < request.models_size(); ++i) {
     const affordance::v1::PosedModel& m = request.models(i);
     PosedModelName posed;
     posed.model = m.model();
-    ASSIGN_OR_RETURN(posed.camera_from_object,
-                     RigidFromProto(m.camera_from_object(),
-                                    absl::StrCat("models[", i, "].camera_from_object")));
+    ASSIGN_OR_RETURN(
+        posed.camera_from_object,
+        RigidFromProto(m.camera_from_object(), absl::StrCat("models[", i, "].camera_from_object")));
     out.models.push_back(std::move(posed));
   }
   return out;
@@ -170,13 +180,19 @@ absl::StatusOr<AnnotationConfig> FromProto(const affordance::v1::AnnotationSetup
   config.markers.marker_length_m = setup.marker_length_m();
   switch (setup.motion()) {
     case affordance::v1::CAMERA_MOTION_METHOD_UNSPECIFIED:
-    case affordance::v1::JOINT_PNP: config.motion = MotionAverage::kJointPnp; break;
-    case affordance::v1::ROTATION_MEAN: config.motion = MotionAverage::kRotationMean; break;
-    case affordance::v1::PAPER_EULER: config.motion = MotionAverage::kPaperEuler; break;
+    case affordance::v1::JOINT_PNP:
+      config.motion = MotionAverage::kJointPnp;
+      break;
+    case affordance::v1::ROTATION_MEAN:
+      config.motion = MotionAverage::kRotationMean;
+      break;
+    case affordance::v1::PAPER_EULER:
+      config.motion = MotionAverage::kPaperEuler;
+      break;
     default:
-      return absl::InvalidArgumentError(absl::StrCat("camera motion method ",
-                                                     static_cast<int>(setup.motion()),
-                                                     " is not JOINT_PNP, ROTATION_MEAN or PAPER_EULER"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("camera motion method ", static_cast<int>(setup.motion()),
+                       " is not JOINT_PNP, ROTATION_MEAN or PAPER_EULER"));
   }
   config.refine_first_frame = setup.refine_first_frame();
   config.image_only_markers = setup.image_only_markers();
@@ -213,19 +229,26 @@ void ToProto(const AnnotatedFrame& frame, affordance::v1::AnnotateFrameResponse*
   }
   response->set_palette_png(frame.labels.palette_png);
   response->set_index_png(frame.labels.index_png);
-  for (const PoseRefinement& r : frame.refinements) ToProto(r, response->add_first_frame_refinement());
+  for (const PoseRefinement& r : frame.refinements)
+    ToProto(r, response->add_first_frame_refinement());
 }
 
 absl::StatusOr<EncodedDepthFrame> FromProto(const affordance::v1::DepthFrame& f) {
   EncodedDepthFrame out;
   switch (f.encoding()) {
-    case affordance::v1::DEPTH_16UC1: out.encoding = DepthEncoding::k16UC1; break;
-    case affordance::v1::DEPTH_32FC1: out.encoding = DepthEncoding::k32FC1; break;
-    case affordance::v1::DEPTH_PNG16: out.encoding = DepthEncoding::kPng16; break;
+    case affordance::v1::DEPTH_16UC1:
+      out.encoding = DepthEncoding::k16UC1;
+      break;
+    case affordance::v1::DEPTH_32FC1:
+      out.encoding = DepthEncoding::k32FC1;
+      break;
+    case affordance::v1::DEPTH_PNG16:
+      out.encoding = DepthEncoding::kPng16;
+      break;
     default:
-      return absl::InvalidArgumentError(absl::StrCat(
-          "depth encoding ", static_cast<int>(f.encoding()),
-          " is not one of DEPTH_16UC1, DEPTH_32FC1, DEPTH_PNG16"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("depth encoding ", static_cast<int>(f.encoding()),
+                       " is not one of DEPTH_16UC1, DEPTH_32FC1, DEPTH_PNG16"));
   }
   out.camera.width_px = f.width_px();
   out.camera.height_px = f.height_px();
@@ -242,8 +265,9 @@ absl::StatusOr<EncodedDepthFrame> FromProto(const affordance::v1::DepthFrame& f)
 
 absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& request) {
   if (!request.has_frame()) {
-    return absl::InvalidArgumentError("RecognizeRequest has no frame; expected a depth frame "
-                                      "with its size, encoding, intrinsics and data");
+    return absl::InvalidArgumentError(
+        "RecognizeRequest has no frame; expected a depth frame "
+        "with its size, encoding, intrinsics and data");
   }
   const affordance::v1::DepthFrame& f = request.frame();
   FrameRequest out;
@@ -264,7 +288,8 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
   if (result.plane) SetPlane(*result.plane, response->mutable_support_plane());
   response->set_clusters(result.clusters);
   response->set_classifier_version(result.classifier_version);
-  for (const std::string& name : result.models_without_views) response->add_models_without_views(name);
+  for (const std::string& name : result.models_without_views)
+    response->add_models_without_views(name);
   for (const RecognizedModelObject& o : result.objects) {
     affordance::v1::RecognizedObject* out = response->add_objects();
     out->set_model(o.model);
@@ -289,6 +314,22 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
         oa->set_reorientation_angle_rad(a.reorientation_angle_rad);
       }
     }
+  }
+  for (const UnknownObject& u : result.unknown_objects) {
+    affordance::v1::UnknownObject* out = response->add_unknown_objects();
+    SetVec3(u.box.centre, out->mutable_box()->mutable_centre());
+    for (const Eigen::Vector3d& axis : u.box.axes) SetVec3(axis, out->mutable_box()->add_axes());
+    SetVec3(u.box.extents_m, out->mutable_box()->mutable_extents_m());
+    SetPlane(u.support, out->mutable_support_plane());
+    out->set_height_m(u.height_m);
+    out->mutable_pixel_box()->set_x_min(u.x_min_px);
+    out->mutable_pixel_box()->set_y_min(u.y_min_px);
+    out->mutable_pixel_box()->set_x_max(u.x_max_px);
+    out->mutable_pixel_box()->set_y_max(u.y_max_px);
+    out->set_cluster_points(static_cast<int32_t>(u.pixels.size()));
+    out->set_resembled_model(u.resembled_model);
+    out->set_resembled_score(u.resembled_score);
+    out->set_reason(u.reason);
   }
   affordance::v1::StageTimings* t = response->mutable_timings();
   t->set_decode_ms(result.timings.decode_ms);

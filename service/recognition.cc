@@ -2,11 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "absl/strings/str_cat.h"
-#include "core/render/recognition_overlay.h"
 #include "core/base/status_macros.h"
+#include "core/render/recognition_overlay.h"
 #include "service/affordance_state.h"
 
 namespace afford {
@@ -61,8 +62,66 @@ std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord
                                                       std::optional<int> stable_pose) {
   std::vector<Eigen::Vector3d> ups;
   for (const storage::StablePoseRecord& pose : model.stable_poses) ups.push_back(pose.up);
-  return afford::AffordancesInPose(ResolveModelAffordances(model), ups, frame_from_model, up_in_frame,
-                                   stable_pose);
+  return afford::AffordancesInPose(ResolveModelAffordances(model), ups, frame_from_model,
+                                   up_in_frame, stable_pose);
+}
+
+namespace {
+
+// Why a cluster got no answer, from the best hypothesis tried on it.
+std::string RefusalReason(const std::optional<ObjectHypothesis>& best, const std::string& model,
+                          const AcceptanceOptions& acceptance, bool no_models) {
+  if (no_models) return "no model with recognition views to compare with";
+  if (!best) return "no model view matched it";
+  const std::string fit =
+      absl::StrCat(model, " fitted best (score ", absl::SixDigits(best->score), ")");
+  if (best->model_support < acceptance.min_model_support) {
+    return absl::StrCat(fit, " but the frame contradicts it: support ",
+                        absl::SixDigits(best->model_support), " < ", acceptance.min_model_support);
+  }
+  if (best->cluster_explained < acceptance.min_cluster_explained) {
+    return absl::StrCat(
+        fit, " but explains too little of it: ", absl::SixDigits(best->cluster_explained), " < ",
+        acceptance.min_cluster_explained);
+  }
+  if (best->score < acceptance.min_score) {
+    return absl::StrCat(fit, " below the minimum score ", acceptance.min_score);
+  }
+  return absl::StrCat(fit,
+                      " but its pose sinks into the support or it was only part of the cluster");
+}
+
+}  // namespace
+
+UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+                              int cluster, const std::optional<ObjectHypothesis>& best_tried,
+                              const std::string& resembled, const AcceptanceOptions& acceptance,
+                              bool no_models) {
+  UnknownObject u;
+  u.cluster = cluster;
+  u.pixels = segmentation.clusters[cluster];
+  u.support = segmentation.SupportOf(cluster);
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(u.pixels.size());
+  u.x_min_px = u.y_min_px = std::numeric_limits<int>::max();
+  u.x_max_px = u.y_max_px = -1;
+  for (const int pixel : u.pixels) {
+    const Eigen::Vector3f& p = cloud.points[pixel];
+    points.push_back(p);
+    u.height_m = std::max(u.height_m, static_cast<double>(u.support.SignedDistance(p)));
+    const int x = pixel % cloud.width_px, y = pixel / cloud.width_px;
+    u.x_min_px = std::min(u.x_min_px, x);
+    u.y_min_px = std::min(u.y_min_px, y);
+    u.x_max_px = std::max(u.x_max_px, x);
+    u.y_max_px = std::max(u.y_max_px, y);
+  }
+  u.box = BoxOnSupport(points, u.support.normal.cast<double>());
+  if (best_tried) {
+    u.resembled_model = resembled;
+    u.resembled_score = best_tried->score;
+  }
+  u.reason = RefusalReason(best_tried, resembled, acceptance, no_models);
+  return u;
 }
 
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
@@ -80,7 +139,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   const OrganizedCloud cloud = BackProject(depth, request.frame.camera);
   FrameResult result;
   std::vector<std::shared_ptr<const CatalogEntry>> models;
-  RETURN_IF_ERROR(SelectModels(store, catalog, request.models, models, result.models_without_views));
+  RETURN_IF_ERROR(
+      SelectModels(store, catalog, request.models, models, result.models_without_views));
   result.timings.decode_ms = MsSince(start);
 
   auto stage = std::chrono::steady_clock::now();
@@ -97,18 +157,19 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   stage = std::chrono::steady_clock::now();
   std::vector<RecognitionModel> recognition_models;
   for (const auto& entry : models) {
-    recognition_models.push_back(
-        {entry->views.get(), entry->stable_ups, entry->stable_probabilities, entry->stable_pose_groups});
+    recognition_models.push_back({entry->views.get(), entry->stable_ups,
+                                  entry->stable_probabilities, entry->stable_pose_groups});
   }
   std::vector<ObjectHypothesis> hypotheses;
+  std::vector<ClusterOutcome> outcomes;
+  RecognitionOptions options;
   if (!recognition_models.empty()) {
-    RecognitionOptions options;
     options.matching.descriptor = request.descriptor;
     options.matching.k_neighbours = request.k_neighbours;
     options.deadline = request.deadline;
     options.cancelled = request.cancelled;
-    ASSIGN_OR_RETURN(hypotheses,
-                     RecognizeClusters(cloud, *segmentation, recognition_models, options));
+    ASSIGN_OR_RETURN(hypotheses, RecognizeClusters(cloud, *segmentation, recognition_models,
+                                                   options, nullptr, &outcomes));
   }
   result.timings.recognize_ms = MsSince(stage);
 
@@ -131,10 +192,20 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     std::vector<Eigen::Vector3d> ups;
     for (const auto& pose : record->stable_poses) ups.push_back(pose.up);
     object.stable_pose = MatchStablePose(h.camera_from_object, object.support.normal, ups);
-    object.affordances = AffordancesInPose(*record, h.camera_from_object.linear(),
-                                           object.support.normal.cast<double>(), object.stable_pose);
+    object.affordances =
+        AffordancesInPose(*record, h.camera_from_object.linear(),
+                          object.support.normal.cast<double>(), object.stable_pose);
     if (record->prediction) result.classifier_version = record->prediction->classifier_version;
     result.objects.push_back(std::move(object));
+  }
+  outcomes.resize(segmentation->clusters.size());
+  for (size_t c = 0; c < outcomes.size(); ++c) {
+    if (outcomes[c].answered) continue;
+    const std::string resembled =
+        outcomes[c].best_tried ? models[outcomes[c].best_tried->model]->name : std::string();
+    result.unknown_objects.push_back(
+        DescribeUnknown(cloud, *segmentation, static_cast<int>(c), outcomes[c].best_tried,
+                        resembled, options.acceptance, recognition_models.empty()));
   }
   result.timings.affordances_ms = MsSince(stage);
   if (request.overlay) {
@@ -145,16 +216,26 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       OverlayObject d;
       d.mesh = by_name.at(o.model)->mesh.get();
       d.camera_from_object = o.hypothesis.camera_from_object;
-      d.title = absl::StrCat(o.model, "  ", absl::SixDigits(o.hypothesis.score), "  ",
-                             o.stable_pose ? absl::StrCat("pose ", *o.stable_pose) : "no stable pose");
+      d.title =
+          absl::StrCat(o.model, "  ", absl::SixDigits(o.hypothesis.score), "  ",
+                       o.stable_pose ? absl::StrCat("pose ", *o.stable_pose) : "no stable pose");
       for (const ObjectAffordanceResult& a : o.affordances) {
-        if (a.value.state == AffordanceState::kAvailable) d.available.push_back(AffordanceName(a.affordance));
-        if (a.value.state == AffordanceState::kHidden) d.hidden.push_back(AffordanceName(a.affordance));
+        if (a.value.state == AffordanceState::kAvailable)
+          d.available.push_back(AffordanceName(a.affordance));
+        if (a.value.state == AffordanceState::kHidden)
+          d.hidden.push_back(AffordanceName(a.affordance));
       }
       drawn.push_back(std::move(d));
     }
-    ASSIGN_OR_RETURN(result.overlay_png,
-                     RenderRecognitionOverlay(depth, request.frame.camera, request.rgb_png, drawn));
+    std::vector<OverlayUnknown> unknown;
+    for (const UnknownObject& u : result.unknown_objects) {
+      unknown.push_back({u.pixels, u.resembled_model.empty()
+                                       ? std::string("unknown")
+                                       : absl::StrCat("unknown (like ", u.resembled_model, " ",
+                                                      absl::SixDigits(u.resembled_score), ")")});
+    }
+    ASSIGN_OR_RETURN(result.overlay_png, RenderRecognitionOverlay(depth, request.frame.camera,
+                                                                  request.rgb_png, drawn, unknown));
   }
   result.timings.total_ms = MsSince(start);
   return result;

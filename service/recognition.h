@@ -4,20 +4,20 @@
 // object rests in, and its affordances there — with, for each hidden one, the rotation that
 // would make it available. Transport-free: the gRPC service, benchmarks and tests share it.
 
+#include <Eigen/Geometry>
 #include <chrono>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 #include "absl/status/statusor.h"
 #include "core/affordance/affordances.h"
 #include "core/affordance/reorientation.h"
 #include "core/frames/depth_frame.h"
-#include "core/recognition/segmentation.h"
+#include "core/geometry/oriented_box.h"
 #include "core/recognition/frame_recognition.h"
+#include "core/recognition/segmentation.h"
 #include "service/model_records.h"
 #include "service/view_catalog.h"
 #include "storage/model_store.h"
@@ -32,8 +32,8 @@ struct FrameRequest {
   int k_neighbours = 5;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;
-  bool overlay = false;   // draw FrameResult::overlay_png
-  std::string rgb_png;    // optional colour image of the frame, for the overlay
+  bool overlay = false;  // draw FrameResult::overlay_png
+  std::string rgb_png;   // optional colour image of the frame, for the overlay
 };
 
 struct RecognizedModelObject {
@@ -46,6 +46,20 @@ struct RecognizedModelObject {
   std::vector<ObjectAffordanceResult> affordances;  // kAllAffordances order
 };
 
+// A cluster above a support that no model explains: what a robot should treat as an obstacle,
+// or grasp with care, knowing only its shape.
+struct UnknownObject {
+  int cluster = -1;         // the segmentation's
+  std::vector<int> pixels;  // row-major indices of its depth pixels
+  OrientedBox box;          // of its points, camera frame, one axis along the support's up
+  TablePlane support;
+  double height_m = 0;  // of its highest point above the support
+  int x_min_px = 0, y_min_px = 0, x_max_px = 0, y_max_px = 0;  // its pixels' bounding box
+  std::string resembled_model;  // the model that fitted it best, none when no model came close
+  double resembled_score = 0;   // that fit's verification score
+  std::string reason;           // why no model was named, in words
+};
+
 struct FrameTimings {
   double decode_ms = 0, segment_ms = 0, recognize_ms = 0, affordances_ms = 0, total_ms = 0;
 };
@@ -54,6 +68,7 @@ struct FrameResult {
   std::optional<TablePlane> plane;  // none found: no objects either
   int clusters = 0;
   std::vector<RecognizedModelObject> objects;
+  std::vector<UnknownObject> unknown_objects;  // largest first
   std::vector<std::string> models_without_views;
   int64_t classifier_version = 0;  // whose predictions the affordances use; 0: none
   FrameTimings timings;
@@ -64,6 +79,13 @@ struct FrameResult {
 // NOT_FOUND for an unknown model name, DEADLINE_EXCEEDED / CANCELLED when the request says so.
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
                                            ModelRecords& records, const FrameRequest& request);
+
+// The unknown object that `cluster` is, with the best hypothesis tried on it (if any) and why
+// it was not named.
+UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
+                              int cluster, const std::optional<ObjectHypothesis>& best_tried,
+                              const std::string& resembled, const AcceptanceOptions& acceptance,
+                              bool no_models);
 
 // AffordancesInPose (core/affordance/reorientation.h) of a stored model: its labels, the
 // serving version's predictions and its stable poses.

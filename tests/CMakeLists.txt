@@ -12,6 +12,7 @@ endfunction()
 # Unit suites, one per library, mirroring the folders.
 afford_test(geometry_test
   SOURCES core/geometry/camera_test.cc core/geometry/mesh_io_test.cc core/geometry/nearest_points_test.cc
+          core/geometry/oriented_box_test.cc
   LIBS afford::geometry afford::sim assimp::assimp)
 
 afford_test(frames_test
@@ -80,3 +81,10 @@ afford_test(physics_test
   LIBS afford::stable_poses afford::sim ${BULLET_LIBRARIES})
 target_include_directories(physics_test PRIVATE ${BULLET_INCLUDE_DIRS})
 
+
+# The house format, checked on every C++ file (tests/style/check_format.sh).
+find_program(CLANG_FORMAT clang-format REQUIRED)
+add_test(NAME StyleTest.EveryFileIsClangFormatted
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/style/check_format.sh)
+set_tests_properties(StyleTest.EveryFileIsClangFormatted PROPERTIES
+                     ENVIRONMENT CLANG_FORMAT=${CLANG_FORMAT})

@@ -54,7 +54,8 @@ class FrameRecognition {
         per_thread_(threads_) {}
 
   // One hypothesis per recognised cluster or part, best score first.
-  absl::StatusOr<std::vector<ObjectHypothesis>> Run();
+  // `outcomes` (given) gets what became of each of the segmentation's clusters.
+  absl::StatusOr<std::vector<ObjectHypothesis>> Run(std::vector<ClusterOutcome>* outcomes);
   void AddTimings(RecognitionTimings& out) const {
     for (const RecognitionTimings& t : per_thread_) out.Add(t);
   }
@@ -83,7 +84,8 @@ class FrameRecognition {
     size_t taken_by_parts = 0;  // pixels of parts split off that were accepted as objects
   };
 
-  PassResult RecognizePass(const std::vector<std::vector<int>>& clusters, const std::vector<int>& owners);
+  PassResult RecognizePass(const std::vector<std::vector<int>>& clusters,
+                           const std::vector<int>& owners);
   void DescribeClusters(Pass& pass);
   void MatchClusters(Pass& pass);
   // The candidates of one cluster through ICP and verification, the best set down and, when
@@ -96,8 +98,8 @@ class FrameRecognition {
   std::vector<RecognitionTimings> per_thread_;
 };
 
-FrameRecognition::PassResult FrameRecognition::RecognizePass(const std::vector<std::vector<int>>& clusters,
-                                                               const std::vector<int>& owners) {
+FrameRecognition::PassResult FrameRecognition::RecognizePass(
+    const std::vector<std::vector<int>>& clusters, const std::vector<int>& owners) {
   Pass pass{clusters, owners, {}, {}, {}};
   if (frame_.in_frame()) {
     pass.piece_of.assign(frame_.cloud().points.size(), -1);
@@ -106,7 +108,8 @@ FrameRecognition::PassResult FrameRecognition::RecognizePass(const std::vector<s
     }
   }
   DescribeClusters(pass);
-  if (absl::Status budget = frame_.CheckBudget(); !budget.ok()) return PassResult(clusters.size(), budget);
+  if (absl::Status budget = frame_.CheckBudget(); !budget.ok())
+    return PassResult(clusters.size(), budget);
   MatchClusters(pass);
   PassResult found(clusters.size(), std::optional<ObjectHypothesis>());
   // Largest first: the threads take the next cluster as they finish, and a large cluster
@@ -130,8 +133,9 @@ void FrameRecognition::DescribeClusters(Pass& pass) {
     DescribedCluster& d = pass.described[c];
     std::vector<Eigen::Vector3f> scene_points = DownsampleToVoxels(points, options.views.voxel_m);
     // Only the descriptor asked for: the cluster is described once per request.
-    d.signatures = std::move(DescribeView(scene_points, options.views.voxel_m, options.views.normal_radius_m,
-                                          {options.matching.descriptor})[frame_.kind()]);
+    d.signatures =
+        std::move(DescribeView(scene_points, options.views.voxel_m, options.views.normal_radius_m,
+                               {options.matching.descriptor})[frame_.kind()]);
     d.index = std::make_unique<NearestPoints>(std::move(scene_points));
     per_thread_[thread].describe_s += SecondsSince(stage);
   });
@@ -152,24 +156,26 @@ void FrameRecognition::MatchClusters(Pass& pass) {
     const size_t begin = std::min(all_signatures.size(), part * share);
     const size_t end = std::min(all_signatures.size(), begin + share);
     if (begin == end) return;
-    std::vector<SignatureMatches> found =
-        MatchSignatures({all_signatures.begin() + begin, all_signatures.begin() + end}, frame_.models(),
-                        frame_.kind(), static_cast<size_t>(std::max(matching.k_neighbours, 1)),
-                        static_cast<size_t>(std::max(matching.k_neighbours, 1) + std::max(matching.max_other_models, 0)),
-                        matching.max_other_models > 0 ? matching.other_model_distance_ratio : 0.0);
+    std::vector<SignatureMatches> found = MatchSignatures(
+        {all_signatures.begin() + begin, all_signatures.begin() + end}, frame_.models(),
+        frame_.kind(), static_cast<size_t>(std::max(matching.k_neighbours, 1)),
+        static_cast<size_t>(std::max(matching.k_neighbours, 1) +
+                            std::max(matching.max_other_models, 0)),
+        matching.max_other_models > 0 ? matching.other_model_distance_ratio : 0.0);
     std::move(found.begin(), found.end(), pass.matches.begin() + begin);
   });
   per_thread_[0].match_s += SecondsSince(stage);
 }
 
-absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeCluster(const Pass& pass, size_t c,
-                                                                                  RecognitionTimings& t) const {
+absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeCluster(
+    const Pass& pass, size_t c, RecognitionTimings& t) const {
   const RecognitionOptions& options = frame_.options();
   RETURN_IF_ERROR(frame_.CheckBudget());
   const DescribedCluster& d = pass.described[c];
   if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
-  const ClusterInFrame cluster{*d.index, frame_.segmentation().SupportOf(pass.owners[c]),
-                               OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)}};
+  const ClusterInFrame cluster{
+      *d.index, frame_.segmentation().SupportOf(pass.owners[c]),
+      OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)}};
   auto stage = std::chrono::steady_clock::now();
   const std::vector<Candidate> candidates = RankCandidates(frame_, d, pass.matches);
   t.match_s += SecondsSince(stage);
@@ -183,8 +189,9 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   auto try_candidate = [&](const Candidate& candidate) {
     ++t.hypotheses;
     const ModelView& view = frame_.models()[candidate.model].views->views[candidate.view];
-    const std::optional<Refined> r = frame_.RefineAndVerify(candidate.model, cluster, view, candidate.camera_from_view,
-                                                            icp, IcpSource::kSubsampled, {}, &t);
+    const std::optional<Refined> r =
+        frame_.RefineAndVerify(candidate.model, cluster, view, candidate.camera_from_view, icp,
+                               IcpSource::kSubsampled, {}, &t);
     if (r && r->verification.score > best.score) {
       TakeVerification(r->verification, best);
       best.model = candidate.model;
@@ -194,7 +201,8 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
       best_camera_from_view = r->camera_from_view;
     }
   };
-  const size_t first_round = std::min<size_t>(options.candidates.max_icp_hypotheses, candidates.size());
+  const size_t first_round =
+      std::min<size_t>(options.candidates.max_icp_hypotheses, candidates.size());
   for (size_t i = 0; i < first_round; ++i) {
     RETURN_IF_ERROR(frame_.CheckBudget());
     try_candidate(candidates[i]);
@@ -204,7 +212,8 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   if (best.model >= 0) {
     const int leader = best.model;
     int extra = 0;
-    for (size_t i = first_round; i < candidates.size() && extra < options.candidates.leader_hypotheses; ++i) {
+    for (size_t i = first_round;
+         i < candidates.size() && extra < options.candidates.leader_hypotheses; ++i) {
       if (candidates[i].model != leader) continue;
       RETURN_IF_ERROR(frame_.CheckBudget());
       try_candidate(candidates[i]);
@@ -225,7 +234,8 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   if (best.model < 0) return std::optional<ObjectHypothesis>();
   if (frame_.in_frame()) {  // as its verification would have measured it
     stage = std::chrono::steady_clock::now();
-    best.rmse_m = ExplainedRmse(*d.index, frame_.SeenSurface(best.model, best.camera_from_object), frame_.frame_check());
+    best.rmse_m = ExplainedRmse(*d.index, frame_.SeenSurface(best.model, best.camera_from_object),
+                                frame_.frame_check());
     t.verify_s += SecondsSince(stage);
   }
   return std::optional<ObjectHypothesis>(best);
@@ -235,7 +245,8 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
 // the frame supports that object well, the cluster's points it does not explain are clustered
 // again and each part big enough is recognised in the next pass; the first object is then
 // judged on what is left of the cluster for it.
-absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
+absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
+    std::vector<ClusterOutcome>* outcomes) {
   const AcceptanceOptions& acceptance = frame_.options().acceptance;
   const SplitOptions& split = frame_.options().split;
   std::vector<Piece> pieces;
@@ -243,6 +254,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
   std::vector<int> owner(pending.size());  // the segmentation's cluster
   for (size_t c = 0; c < owner.size(); ++c) owner[c] = static_cast<int>(c);
   std::vector<int> parent_piece(pending.size(), -1);
+  std::vector<ClusterOutcome> outcome(pending.size());
   for (int pass = 0; !pending.empty(); ++pass) {
     PassResult found = RecognizePass(pending, owner);
     std::vector<std::vector<int>> next;
@@ -253,6 +265,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
       Piece piece;
       piece.h = **found[c];
       piece.h.cluster = owner[c];
+      std::optional<ObjectHypothesis>& best_tried = outcome[owner[c]].best_tried;
+      if (!best_tried || piece.h.score > best_tried->score) best_tried = piece.h;
       piece.parent = parent_piece[c];
       piece.pixels = pending[c].size();
       piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
@@ -260,7 +274,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
       if (h.model_support < acceptance.min_model_support) continue;
       const bool wants_split =
           h.cluster_explained < split.below_explained && pass < split.max_passes;
-      const float lowest = frame_.LowestOver(frame_.segmentation().SupportOf(h.cluster), h.model, h.camera_from_object);
+      const float lowest = frame_.LowestOver(frame_.segmentation().SupportOf(h.cluster), h.model,
+                                             h.camera_from_object);
       if (lowest < -acceptance.max_sink_m) continue;
       // Only objects that stand on the table are split off a cluster or out of one: otherwise
       // a small model tiles a large unknown object (mugs along a box), and pieces of furniture
@@ -277,14 +292,17 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
       if (pass > 0 && !on_table) continue;
       if (wants_split && on_table) {
         const NearestPoints surface(std::move(seen));
-        const float limit = static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m);
+        const float limit =
+            static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m);
         std::vector<int> unexplained;
         for (const int pixel : pending[c]) {
-          if (!surface.AnyWithin(frame_.cloud().points[pixel], limit * limit)) unexplained.push_back(pixel);
+          if (!surface.AnyWithin(frame_.cloud().points[pixel], limit * limit))
+            unexplained.push_back(pixel);
         }
         piece.explained = static_cast<double>(piece.pixels - unexplained.size());
         for (std::vector<int>& part :
-             ClusterPixels(frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m), split.min_pixels)) {
+             ClusterPixels(frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m),
+                           split.min_pixels)) {
           next.push_back(std::move(part));
           next_owner.push_back(owner[c]);
           next_parent.push_back(static_cast<int>(pieces.size()));
@@ -308,12 +326,15 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
       h.score = FScore(h.model_support, h.cluster_explained);
     }
     h.cluster_pixels = static_cast<int>(piece.pixels - piece.taken_by_parts);
-    if (h.score < acceptance.min_score || h.cluster_explained < acceptance.min_cluster_explained) continue;
+    if (h.score < acceptance.min_score || h.cluster_explained < acceptance.min_cluster_explained)
+      continue;
     if (piece.parent >= 0) pieces[piece.parent].taken_by_parts += piece.pixels;
     out.push_back(h);
   }
   std::sort(out.begin(), out.end(),
             [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });
+  for (const ObjectHypothesis& h : out) outcome[h.cluster].answered = true;
+  if (outcomes != nullptr) *outcomes = std::move(outcome);
   return out;
 }
 
@@ -323,14 +344,14 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run() {
 absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
     const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
-    RecognitionTimings* timings) {
+    RecognitionTimings* timings, std::vector<ClusterOutcome>* outcomes) {
   for (const RecognitionModel& m : models) {
     if (m.views == nullptr || m.views->views.empty()) {
       return absl::InvalidArgumentError("a model given for recognition has no rendered views");
     }
   }
   recognition_internal::FrameRecognition recognition(cloud, segmentation, models, options);
-  absl::StatusOr<std::vector<ObjectHypothesis>> found = recognition.Run();
+  absl::StatusOr<std::vector<ObjectHypothesis>> found = recognition.Run(outcomes);
   if (timings != nullptr) recognition.AddTimings(*timings);
   return found;
 }

@@ -4,9 +4,9 @@
 // against the frame, set down in a stable pose, searched in stable poses when unsure; touching
 // objects split. One file per stage in this folder; this is the whole.
 
-#include <vector>
-
 #include <Eigen/Geometry>
+#include <optional>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/frames/depth_frame.h"
@@ -17,9 +17,9 @@
 namespace afford {
 
 struct ObjectHypothesis {
-  int model = -1;                // index into the models given
-  int cluster = -1;              // index into the segmentation's clusters
-  double score = 0;              // verification: see verification.h
+  int model = -1;    // index into the models given
+  int cluster = -1;  // index into the segmentation's clusters
+  double score = 0;  // verification: see verification.h
   double rmse_m = 0;
   double model_support = 0;      // verification's precision: the model's surface the frame confirms
   double cluster_explained = 0;  // verification's recall: the cluster's points the model explains
@@ -36,11 +36,19 @@ struct RecognitionTimings {
   void Add(const RecognitionTimings& other);
 };
 
-// One hypothesis per recognised cluster, best score first. DEADLINE_EXCEEDED or CANCELLED
-// when the options say so; INVALID_ARGUMENT when a model has no views.
+// What recognition made of one of the segmentation's clusters.
+struct ClusterOutcome {
+  bool answered = false;  // an answer (a returned hypothesis) stands on it
+  // The best hypothesis tried on it, answered or refused: what an unknown object resembles.
+  std::optional<ObjectHypothesis> best_tried;
+};
+
+// One hypothesis per recognised cluster, best score first; `outcomes` (given) gets one entry per
+// cluster of the segmentation. DEADLINE_EXCEEDED or CANCELLED when the options say so;
+// INVALID_ARGUMENT when a model has no views.
 absl::StatusOr<std::vector<ObjectHypothesis>> RecognizeClusters(
     const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
     const std::vector<RecognitionModel>& models, const RecognitionOptions& options,
-    RecognitionTimings* timings = nullptr);
+    RecognitionTimings* timings = nullptr, std::vector<ClusterOutcome>* outcomes = nullptr);
 
 }  // namespace afford

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
-#include "core/frames/png.h"
 #include "absl/strings/str_join.h"
+#include "core/frames/png.h"
 #include "core/render/rasterizer.h"
 
 namespace afford {
@@ -36,7 +35,7 @@ cv::Mat ShadeDepth(const DepthImage& depth) {
   return image;
 }
 
-const cv::Scalar kObjectColours[] = {{230, 160, 70}, {90, 90, 230}, {200, 90, 200},
+const cv::Scalar kObjectColours[] = {{230, 160, 70}, {90, 90, 230},  {200, 90, 200},
                                      {70, 200, 230}, {230, 230, 90}, {150, 110, 60}};
 
 }  // namespace
@@ -44,17 +43,19 @@ const cv::Scalar kObjectColours[] = {{230, 160, 70}, {90, 90, 230}, {200, 90, 20
 absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
                                                      const CameraModel& camera,
                                                      const std::string& rgb_png,
-                                                     const std::vector<OverlayObject>& objects) {
+                                                     const std::vector<OverlayObject>& objects,
+                                                     const std::vector<OverlayUnknown>& unknown) {
   try {
     cv::Mat image;
     if (!rgb_png.empty()) {
       const std::vector<uchar> bytes(rgb_png.begin(), rgb_png.end());
       image = cv::imdecode(bytes, cv::IMREAD_COLOR);
-      if (image.empty()) return absl::InvalidArgumentError("the frame's colour image does not decode");
+      if (image.empty())
+        return absl::InvalidArgumentError("the frame's colour image does not decode");
       if (image.cols != depth.width_px || image.rows != depth.height_px) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "the colour image is ", image.cols, "x", image.rows, "; expected the depth's ",
-            depth.width_px, "x", depth.height_px));
+        return absl::InvalidArgumentError(absl::StrCat("the colour image is ", image.cols, "x",
+                                                       image.rows, "; expected the depth's ",
+                                                       depth.width_px, "x", depth.height_px));
       }
     } else {
       image = ShadeDepth(depth);
@@ -78,7 +79,8 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
         const int32_t o = buffers.object[p];
         if (o < 0) continue;
         const TriangleMesh& mesh = *objects[o].mesh;
-        const Eigen::Vector3d n = objects[o].camera_from_object.linear() * mesh.FaceNormal(buffers.face[p]);
+        const Eigen::Vector3d n =
+            objects[o].camera_from_object.linear() * mesh.FaceNormal(buffers.face[p]);
         const double shade = 0.35 + 0.65 * std::abs(n.z());
         const cv::Scalar c = kObjectColours[o % 6];
         cv::Vec3b& pixel = image.at<cv::Vec3b>(y, x);
@@ -102,7 +104,8 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
       y = std::clamp(y, 14, std::max(14, image.rows - 40));
       auto text = [&](const std::string& s, const cv::Scalar& colour, int line) {
         const cv::Point at(x, y + 15 * line);
-        cv::putText(image, s, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+        cv::putText(image, s, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3,
+                    cv::LINE_AA);
         cv::putText(image, s, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv::LINE_AA);
       };
       text(objects[i].title, cv::Scalar(255, 255, 255), 0);
@@ -113,6 +116,30 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
       if (!objects[i].hidden.empty()) {
         text("hidden: " + absl::StrJoin(objects[i].hidden, " "), cv::Scalar(40, 160, 255), line);
       }
+    }
+    for (const OverlayUnknown& u : unknown) {
+      cv::Mat mine(image.rows, image.cols, CV_8U, cv::Scalar(0));
+      int x_min = image.cols, y_min = image.rows;
+      for (const int pixel : u.pixels) {
+        const int x = pixel % depth.width_px, y = pixel / depth.width_px;
+        if (x >= image.cols || y >= image.rows) continue;
+        cv::Vec3b& c = image.at<cv::Vec3b>(y, x);
+        const uchar grey = static_cast<uchar>((c[0] + c[1] + c[2]) / 3);
+        for (int ch = 0; ch < 3; ++ch) c[ch] = static_cast<uchar>(0.4 * grey + 0.6 * 170);
+        mine.at<uchar>(y, x) = 255;
+        x_min = std::min(x_min, x);
+        y_min = std::min(y_min, y);
+      }
+      std::vector<std::vector<cv::Point>> contours;
+      cv::findContours(mine, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+      cv::drawContours(image, contours, -1, cv::Scalar(200, 200, 200), 2, cv::LINE_AA);
+      if (u.pixels.empty()) continue;
+      const cv::Point at(std::clamp(x_min, 2, std::max(2, image.cols - 200)),
+                         std::max(14, y_min - 6));
+      cv::putText(image, u.title, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3,
+                  cv::LINE_AA);
+      cv::putText(image, u.title, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(220, 220, 220), 1,
+                  cv::LINE_AA);
     }
     return EncodePng(image);
   } catch (const cv::Exception& e) {

@@ -3,25 +3,25 @@
 // ground truth sent as 16-bit PNGs, answers checked against that truth; bad frames and options
 // through the C++ client library.
 
+#include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
 #include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <thread>
 
-#include <gmock/gmock.h>
-#include <grpcpp/grpcpp.h>
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
 #include "core/geometry/part_labels.h"
-#include "core/parts/part_label_import.h"
 #include "core/geometry/primitives.h"
+#include "core/parts/part_label_import.h"
+#include "core/stable_poses/model_analysis.h"
 #include "sim/demo_models.h"
 #include "sim/synthetic_scene.h"
 #include "tests/testing/server_process.h"
@@ -31,15 +31,15 @@ namespace {
 
 using ::afford::testing::CommandResult;
 using ::afford::testing::ServerProcess;
-using ::testing::HasSubstr;
 using nlohmann::json;
+using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 namespace pb = ::affordance::v1;
 
 const std::string kDemoLabels = std::string(AFFORD_SOURCE_DIR) + "/deploy/demo_labels.json";
 const std::vector<std::string> kModels = {"box", "mug", "bottle", "can", "bowl", "ball"};
-const std::vector<std::string> kIntrinsics = {"--fx", "525", "--fy", "525", "--cx", "319.5",
-                                              "--cy", "239.5", "--depth-scale", "1000"};
+const std::vector<std::string> kIntrinsics = {"--fx",  "525",  "--fy",  "525",           "--cx",
+                                              "319.5", "--cy", "239.5", "--depth-scale", "1000"};
 
 struct KnownModel {
   std::string name;
@@ -138,7 +138,7 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
   const int mug_upright = PoseWithUp("mug", {0, 0, 1});
   const int mug_upside_down = PoseWithUp("mug", {0, 0, -1});
   const int bottle_lying = PoseWithUp("bottle", {1, 0, 0}) >= 0 ? PoseWithUp("bottle", {1, 0, 0})
-                                                                 : PoseWithUp("bottle", {0, 1, 0});
+                                                                : PoseWithUp("bottle", {0, 1, 0});
   const int bottle_upright = PoseWithUp("bottle", {0, 0, 1});
   ASSERT_GE(mug_upright, 0);
   ASSERT_GE(mug_upside_down, 0);
@@ -151,8 +151,8 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
   const std::string labels = dir_ + "/labels.png";
   const SyntheticScene scene = WriteScene(placed, frame, 7);
 
-  std::vector<std::string> args = {"--json", "recognize", frame, "--overlay", overlay,
-                                   "--labels", labels};
+  std::vector<std::string> args = {"--json", "recognize", frame, "--overlay",
+                                   overlay,  "--labels",  labels};
   args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
   const CommandResult r = server_->Afford(args);
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
@@ -220,8 +220,8 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
   const cv::Mat label_image = cv::imread(labels, cv::IMREAD_COLOR);
   ASSERT_EQ(label_image.cols, 640);
   auto colour_at = [&](size_t pixel) {
-    const cv::Vec3b bgr = label_image.at<cv::Vec3b>(static_cast<int>(pixel / 640),
-                                                    static_cast<int>(pixel % 640));
+    const cv::Vec3b bgr =
+        label_image.at<cv::Vec3b>(static_cast<int>(pixel / 640), static_cast<int>(pixel % 640));
     return std::array<int, 3>{bgr[2], bgr[1], bgr[0]};
   };
   const std::array<int, 3> kContain = {255, 255, 0}, kGrasp = {0, 255, 0}, kWrap = {0, 0, 255},
@@ -251,7 +251,8 @@ TEST_F(RecognitionCliTest, StreamsAFolderOfFramesInOrder) {
   fs::create_directories(frames);
   const int can = ModelIndex("can"), bowl = ModelIndex("bowl");
   WriteScene({{can, 0, -0.1, 0, 0.2, 0}}, frames + "/000-depth.png", 1);
-  WriteScene({{bowl, PoseWithUp("bowl", {0, 0, 1}), 0.1, 0.05, 0, 0}}, frames + "/001-depth.png", 2);
+  WriteScene({{bowl, PoseWithUp("bowl", {0, 0, 1}), 0.1, 0.05, 0, 0}}, frames + "/001-depth.png",
+             2);
   std::vector<std::string> args = {"--json", "stream", frames};
   args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
   const CommandResult r = server_->Afford(args);
@@ -286,6 +287,62 @@ TEST_F(RecognitionCliTest, OptionsRestrictAndLimit) {
   EXPECT_EQ(one["objects"].size(), 1u);
 }
 
+// The box is not among the models asked for: it comes back as an unknown object, with its box
+// on the table, its height and pixels, drawn grey in the overlay; the ball is named as before.
+TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
+  const int box = ModelIndex("box"), ball = ModelIndex("ball");
+  const std::string frame = dir_ + "/known_and_unknown.png";
+  const SyntheticScene scene =
+      WriteScene({{box, 0, -0.15, 0, 0.3, 0}, {ball, 0, 0.15, 0, 0, 0}}, frame, 3);
+  const std::string overlay = dir_ + "/known_and_unknown_overlay.png";
+  std::vector<std::string> args = {"--json",   "recognize", frame,  "--models",
+                                   "ball,mug", "--overlay", overlay};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json answer = json::parse(r.out);
+  ASSERT_EQ(answer["objects"].size(), 1u) << answer.dump(1);
+  EXPECT_EQ(answer["objects"][0]["model"], "ball");
+  ASSERT_EQ(answer["unknown_objects"].size(), 1u) << answer.dump(1);
+  const json& unknown = answer["unknown_objects"][0];
+  // The demo box is 0.20 x 0.15 x 0.10 m, lying on its largest face; its hidden sides are
+  // not in the points, so the box of what is seen is at most the box itself.
+  const json& extents = unknown["box"]["extents_m"];
+  EXPECT_NEAR(extents[0].get<double>(), 0.20, 0.02);
+  EXPECT_NEAR(extents[1].get<double>(), 0.15, 0.02);
+  EXPECT_NEAR(extents[2].get<double>(), 0.10, 0.015);
+  EXPECT_NEAR(unknown["height_m"].get<double>(), 0.10, 0.01);
+  // Its centre: the box's centre (the model's origin is under it on the table), 5 cm up.
+  const Eigen::Vector3d truth = scene.camera_from_object[0] * Eigen::Vector3d(0, 0, 0.05);
+  const json& centre = unknown["box"]["centre"];
+  EXPECT_LT((Eigen::Vector3d(centre[0], centre[1], centre[2]) - truth).norm(), 0.03)
+      << centre.dump();
+  // One axis along the table's normal.
+  const json& up = unknown["box"]["axes"][2];
+  const json& normal = unknown["support_plane"]["normal"];
+  EXPECT_GT(std::abs(Eigen::Vector3d(up[0], up[1], up[2])
+                         .dot(Eigen::Vector3d(normal[0], normal[1], normal[2]))),
+            0.999);
+  const json& pixels = unknown["pixel_box"];
+  EXPECT_LT(pixels["x_max"].get<int>(), 320) << "the box stands left of the ball";
+  EXPECT_GT(unknown["cluster_points"].get<int>(), 2000);
+  EXPECT_FALSE(unknown["reason"].get<std::string>().empty());
+  // Drawn grey: the middle of its pixels has no colour.
+  const cv::Mat picture = cv::imread(overlay, cv::IMREAD_COLOR);
+  ASSERT_FALSE(picture.empty());
+  const cv::Vec3b middle =
+      picture.at<cv::Vec3b>((pixels["y_min"].get<int>() + pixels["y_max"].get<int>()) / 2,
+                            (pixels["x_min"].get<int>() + pixels["x_max"].get<int>()) / 2);
+  EXPECT_EQ(middle[0], middle[1]);
+  EXPECT_EQ(middle[1], middle[2]);
+  // A frame of only unknown objects names none.
+  args = {"--json", "recognize", frame, "--models", "mug"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const json none = json::parse(server_->Afford(args).out);
+  EXPECT_EQ(none["objects"].size(), 0u) << none.dump(1);
+  EXPECT_EQ(none["unknown_objects"].size(), 2u) << none.dump(1);
+}
+
 // A model whose views cannot be made (a 5 mm speck shows too few points from every viewpoint)
 // is not matched, and the answer names it, asked for or not.
 TEST_F(RecognitionCliTest, AModelWithoutViewsIsNamedInTheAnswer) {
@@ -296,15 +353,16 @@ TEST_F(RecognitionCliTest, AModelWithoutViewsIsNamedInTheAnswer) {
   ASSERT_EQ(server_->Ctl({"model", "add", speck}).exit_code, 0);
   std::string state;
   for (int i = 0; i < 300 && state.rfind("failed", 0) != 0; ++i) {
-    state = json::parse(server_->Ctl({"--json", "model", "show", "speck"}).out)["recognition_views"];
+    state =
+        json::parse(server_->Ctl({"--json", "model", "show", "speck"}).out)["recognition_views"];
     if (state.rfind("failed", 0) != 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_THAT(state, HasSubstr("failed: no view of the mesh had enough points"));
   const int ball = ModelIndex("ball");
   const std::string frame = dir_ + "/ball.png";
   WriteScene({{ball, 0, 0, 0, 0, 0}}, frame, 5);
-  for (const std::vector<std::string>& restrict : {std::vector<std::string>{},
-                                                   std::vector<std::string>{"--models", "ball,speck"}}) {
+  for (const std::vector<std::string>& restrict :
+       {std::vector<std::string>{}, std::vector<std::string>{"--models", "ball,speck"}}) {
     std::vector<std::string> args = {"--json", "recognize", frame};
     args.insert(args.end(), restrict.begin(), restrict.end());
     args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
