@@ -24,12 +24,14 @@ const char kUsage[] =
     "\n"
     "  recognize FRAME --fx F --fy F --cx C --cy C [--depth-scale S] [--rgb IMAGE]\n"
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
-    "            [--deadline-ms MS] [--overlay OUT.png] [--labels OUT.png]\n"
+    "            [--deadline-ms MS] [--overlay OUT.png] [--labels OUT.png] [--explain]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
     "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
     "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
     "      10000). --overlay writes the frame with each model drawn in its pose; --labels\n"
     "      the part-label image (paper 001 palette) of the models in the poses found.\n"
+    "      --explain: what came of every cluster: the model named, or the model that fitted\n"
+    "      best and why it was refused.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
@@ -110,6 +112,20 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
          {"reason", u.reason()}});
   }
   return j;
+}
+
+// Every cluster and what came of it: a named object with the two halves of its score, or an
+// unknown one with the best fit and why it was refused.
+void PrintExplanation(const pb::RecognizeResponse& r) {
+  std::printf("  what came of the %d cluster(s):\n", r.clusters());
+  for (const pb::RecognizedObject& o : r.objects()) {
+    std::printf("    named %s: score %.3f (support %.3f, explained %.3f), %d points\n",
+                o.model().c_str(), o.score(), o.model_support(), o.cluster_explained(),
+                o.cluster_points());
+  }
+  for (const pb::UnknownObject& u : r.unknown_objects()) {
+    std::printf("    refused, %d points: %s\n", u.cluster_points(), u.reason().c_str());
+  }
 }
 
 void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse& r) {
@@ -223,6 +239,7 @@ int Recognize(Cli& cli) {
     std::cout << j.dump(2) << "\n";
   } else {
     PrintRecognitionText(path, response);
+    if (cli.args.Has("explain")) PrintExplanation(response);
     std::printf("  round trip %.1f ms\n", round_trip_ms);
   }
   return 0;
@@ -358,7 +375,8 @@ int Stream(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(argc, argv, {"json", "help", "points"}, cli.args, error)) {
+  if (!afford::client::ParseCliArgs(argc, argv, {"json", "help", "points", "explain"}, cli.args,
+                                    error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {

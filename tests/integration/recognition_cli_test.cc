@@ -335,6 +335,16 @@ TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
                             (pixels["x_min"].get<int>() + pixels["x_max"].get<int>()) / 2);
   EXPECT_EQ(middle[0], middle[1]);
   EXPECT_EQ(middle[1], middle[2]);
+  // --explain says what came of each cluster: the ball named, the box refused with its reason.
+  args = {"recognize", frame, "--models", "ball,mug", "--explain"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult explained = server_->Afford(args);
+  ASSERT_EQ(explained.exit_code, 0) << explained.err;
+  EXPECT_THAT(explained.out, HasSubstr("what came of the 2 cluster(s):"));
+  EXPECT_THAT(explained.out, HasSubstr("named ball: score"));
+  EXPECT_THAT(explained.out,
+              HasSubstr("refused, " + std::to_string(unknown["cluster_points"].get<int>()) +
+                        " points: " + unknown["reason"].get<std::string>()));
   // A frame of only unknown objects names none.
   args = {"--json", "recognize", frame, "--models", "mug"};
   args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
