@@ -60,9 +60,12 @@ if [ -f "$DATA/meshes/ycb/manifest.csv" ] && [ -f "$DATA/scenes/posecnn/000002-d
   "${CTL[@]}" model show ycb_bowl >/dev/null 2>&1 || "${CTL[@]}" model add "$DATA/meshes/ycb/manifest.csv"
   wait_for_views
   FRAME="$DATA/scenes/posecnn/000002-depth.png"
+  # Asked for the YCB models, the objects of this frame: the demo models would be candidates
+  # too, and a confident wrong name among them is what the project's open issues are about.
+  YCB="ycb_mug,ycb_bowl,ycb_pitcher,ycb_bleach_cleanser,YcbMasterChefCan,YcbTomatoSoupCan,YcbMustardBottle"
   ./build/client/afford --server "$ADDR" recognize "$FRAME" --fx 1066.778 --fy 1067.487 \
     --cx 312.9869 --cy 241.3109 --depth-scale 10000 --rgb "$DATA/scenes/posecnn/000002-color.png" \
-    --overlay "$OVERLAY"
+    --models "$YCB" --overlay "$OVERLAY" --explain
 else
   wait_for_views
   SCENE="$(mktemp -d)"
