@@ -68,35 +68,45 @@ std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord
 
 namespace {
 
-// Why a cluster got no answer, from the best hypothesis tried on it.
-std::string RefusalReason(const std::optional<ObjectHypothesis>& best, const std::string& model,
-                          const AcceptanceOptions& acceptance, bool no_models) {
+// Why a cluster got no answer, in words, from the best hypothesis tried on it and the reason
+// recognition recorded when it refused it.
+std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal refusal,
+                          const std::string& model, const AcceptanceOptions& acceptance,
+                          bool no_models) {
   if (no_models) return "no model with recognition views to compare with";
   if (!best) return "no model view matched it";
   const std::string fit =
       absl::StrCat(model, " fitted best (score ", absl::SixDigits(best->score), ")");
-  if (best->model_support < acceptance.min_model_support) {
-    return absl::StrCat(fit, " but the frame contradicts it: support ",
-                        absl::SixDigits(best->model_support), " < ", acceptance.min_model_support);
+  switch (refusal) {
+    case Refusal::kContradicted:
+      return absl::StrCat(fit, " but the frame contradicts it: support ",
+                          absl::SixDigits(best->model_support), " < ",
+                          acceptance.min_model_support);
+    case Refusal::kSinks:
+      return absl::StrCat(fit, " but its pose sinks more than ", acceptance.max_sink_m,
+                          " m into the support");
+    case Refusal::kPartNotResting:
+      return absl::StrCat(fit,
+                          " but only on a part of the cluster that does not rest on the support");
+    case Refusal::kExplainsTooLittle:
+      return absl::StrCat(
+          fit, " but explains too little of it: ", absl::SixDigits(best->cluster_explained), " < ",
+          acceptance.min_cluster_explained);
+    case Refusal::kLowScore:
+      return absl::StrCat(fit, " below the minimum score ", acceptance.min_score);
+    case Refusal::kNone:
+      break;
   }
-  if (best->cluster_explained < acceptance.min_cluster_explained) {
-    return absl::StrCat(
-        fit, " but explains too little of it: ", absl::SixDigits(best->cluster_explained), " < ",
-        acceptance.min_cluster_explained);
-  }
-  if (best->score < acceptance.min_score) {
-    return absl::StrCat(fit, " below the minimum score ", acceptance.min_score);
-  }
-  return absl::StrCat(fit,
-                      " but its pose sinks into the support or it was only part of the cluster");
+  return fit;
 }
 
 }  // namespace
 
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-                              int cluster, const std::optional<ObjectHypothesis>& best_tried,
+                              int cluster, const ClusterOutcome& outcome,
                               const std::string& resembled, const AcceptanceOptions& acceptance,
                               bool no_models) {
+  const std::optional<ObjectHypothesis>& best_tried = outcome.best_tried;
   UnknownObject u;
   u.cluster = cluster;
   u.pixels = segmentation.clusters[cluster];
@@ -120,7 +130,7 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
     u.resembled_model = resembled;
     u.resembled_score = best_tried->score;
   }
-  u.reason = RefusalReason(best_tried, resembled, acceptance, no_models);
+  u.reason = RefusalReason(best_tried, outcome.refusal, resembled, acceptance, no_models);
   return u;
 }
 
@@ -203,9 +213,9 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     if (outcomes[c].answered) continue;
     const std::string resembled =
         outcomes[c].best_tried ? models[outcomes[c].best_tried->model]->name : std::string();
-    result.unknown_objects.push_back(
-        DescribeUnknown(cloud, *segmentation, static_cast<int>(c), outcomes[c].best_tried,
-                        resembled, options.acceptance, recognition_models.empty()));
+    result.unknown_objects.push_back(DescribeUnknown(cloud, *segmentation, static_cast<int>(c),
+                                                     outcomes[c], resembled, options.acceptance,
+                                                     recognition_models.empty()));
   }
   result.timings.affordances_ms = MsSince(stage);
   if (request.overlay) {

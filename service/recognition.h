@@ -80,10 +80,10 @@ struct FrameResult {
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
                                            ModelRecords& records, const FrameRequest& request);
 
-// The unknown object that `cluster` is, with the best hypothesis tried on it (if any) and why
-// it was not named.
+// The unknown object that `cluster` is, with the best hypothesis tried on it (if any, named
+// `resembled`) and why it was refused.
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-                              int cluster, const std::optional<ObjectHypothesis>& best_tried,
+                              int cluster, const ClusterOutcome& outcome,
                               const std::string& resembled, const AcceptanceOptions& acceptance,
                               bool no_models);
 

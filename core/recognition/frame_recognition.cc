@@ -265,18 +265,36 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       Piece piece;
       piece.h = **found[c];
       piece.h.cluster = owner[c];
-      std::optional<ObjectHypothesis>& best_tried = outcome[owner[c]].best_tried;
-      if (!best_tried || piece.h.score > best_tried->score) best_tried = piece.h;
+      ClusterOutcome& cluster_outcome = outcome[owner[c]];
+      // Whether this piece is its cluster's best so far: then a refusal of it is the cluster's.
+      const bool best =
+          !cluster_outcome.best_tried || piece.h.score > cluster_outcome.best_tried->score;
+      if (best) {
+        cluster_outcome.best_tried = piece.h;
+        cluster_outcome.best_piece = static_cast<int>(pieces.size());  // if it is kept
+      }
+      auto refuse = [&](Refusal why) {
+        if (best) {
+          cluster_outcome.refusal = why;
+          cluster_outcome.best_piece = -1;
+        }
+      };
       piece.parent = parent_piece[c];
       piece.pixels = pending[c].size();
       piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
       const ObjectHypothesis& h = piece.h;
-      if (h.model_support < acceptance.min_model_support) continue;
+      if (h.model_support < acceptance.min_model_support) {
+        refuse(Refusal::kContradicted);
+        continue;
+      }
       const bool wants_split =
           h.cluster_explained < split.below_explained && pass < split.max_passes;
       const float lowest = frame_.LowestOver(frame_.segmentation().SupportOf(h.cluster), h.model,
                                              h.camera_from_object);
-      if (lowest < -acceptance.max_sink_m) continue;
+      if (lowest < -acceptance.max_sink_m) {
+        refuse(Refusal::kSinks);
+        continue;
+      }
       // Only objects that stand on the table are split off a cluster or out of one: otherwise
       // a small model tiles a large unknown object (mugs along a box), and pieces of furniture
       // far beyond the table are explained part by part.
@@ -289,7 +307,10 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
           on_table = frame_.SeenWhole(seen);
         }
       }
-      if (pass > 0 && !on_table) continue;
+      if (pass > 0 && !on_table) {
+        refuse(Refusal::kPartNotResting);
+        continue;
+      }
       if (wants_split && on_table) {
         const NearestPoints surface(std::move(seen));
         const float limit =
@@ -326,8 +347,15 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       h.score = FScore(h.model_support, h.cluster_explained);
     }
     h.cluster_pixels = static_cast<int>(piece.pixels - piece.taken_by_parts);
-    if (h.score < acceptance.min_score || h.cluster_explained < acceptance.min_cluster_explained)
+    if (h.score < acceptance.min_score || h.cluster_explained < acceptance.min_cluster_explained) {
+      ClusterOutcome& cluster_outcome = outcome[h.cluster];
+      if (cluster_outcome.best_piece == static_cast<int>(i)) {
+        cluster_outcome.refusal = h.cluster_explained < acceptance.min_cluster_explained
+                                      ? Refusal::kExplainsTooLittle
+                                      : Refusal::kLowScore;
+      }
       continue;
+    }
     if (piece.parent >= 0) pieces[piece.parent].taken_by_parts += piece.pixels;
     out.push_back(h);
   }

@@ -36,11 +36,20 @@ struct RecognitionTimings {
   void Add(const RecognitionTimings& other);
 };
 
+// Why a hypothesis was not answered: the frame contradicts it (too little of its surface
+// supported), its pose sinks into the support, it is a part split off a cluster that does not
+// rest on the support, it explains too little of its cluster, or its score is too low (the
+// AcceptanceOptions and SplitOptions bounds).
+enum class Refusal { kNone, kContradicted, kSinks, kPartNotResting, kExplainsTooLittle, kLowScore };
+
 // What recognition made of one of the segmentation's clusters.
 struct ClusterOutcome {
   bool answered = false;  // an answer (a returned hypothesis) stands on it
-  // The best hypothesis tried on it, answered or refused: what an unknown object resembles.
+  // The best hypothesis tried on it, answered or refused: what an unknown object resembles,
+  // and why it was refused (kNone when it was answered, or none was tried).
   std::optional<ObjectHypothesis> best_tried;
+  Refusal refusal = Refusal::kNone;
+  int best_piece = -1;  // internal: where the best tried waits for the final acceptance
 };
 
 // One hypothesis per recognised cluster, best score first; `outcomes` (given) gets one entry per
