@@ -14,3 +14,7 @@ target_link_libraries(ppf_compare PRIVATE afford::core afford::sim ${OpenCV_LIBS
 
 add_executable(annotation_bench annotation_bench.cc)
 target_link_libraries(annotation_bench PRIVATE afford::core afford::sim ${OpenCV_LIBS} afford_warnings)
+
+add_executable(confidence_eval confidence_eval.cc)
+target_link_libraries(confidence_eval PRIVATE afford::core afford::sim afford::client nlohmann_json::nlohmann_json
+                      ${OpenCV_LIBS} afford_warnings)

@@ -24,14 +24,16 @@ const char kUsage[] =
     "\n"
     "  recognize FRAME --fx F --fy F --cx C --cy C [--depth-scale S] [--rgb IMAGE]\n"
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
-    "            [--deadline-ms MS] [--overlay OUT.png] [--labels OUT.png] [--explain]\n"
+    "            [--deadline-ms MS] [--min-confidence C] [--overlay OUT.png] [--labels OUT.png]\n"
+    "            [--explain]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
     "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
     "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
     "      10000). --overlay writes the frame with each model drawn in its pose; --labels\n"
     "      the part-label image (paper 001 palette) of the models in the poses found.\n"
-    "      --explain: what came of every cluster: the model named, or the model that fitted\n"
-    "      best and why it was refused.\n"
+    "      --min-confidence: answers less likely right than C (0..1, default 0.5) come back\n"
+    "      as unknown objects. --explain: what came of every cluster: the model named with\n"
+    "      its confidence and evidence, or the model that fitted best and why it was refused.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
@@ -84,6 +86,11 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                             {"rmse_m", o.rmse_m()},
                             {"model_support", o.model_support()},
                             {"cluster_explained", o.cluster_explained()},
+                            {"confidence", o.confidence()},
+                            {"evidence",
+                             {{"score_margin", o.evidence().score_margin()},
+                              {"rmse_to_noise", o.evidence().rmse_to_noise()},
+                              {"extents_mismatch", o.evidence().extents_mismatch()}}},
                             {"cluster_points", o.cluster_points()},
                             {"support_plane", PlaneJson(o.support_plane())},
                             {"camera_from_object", MatrixJson(o.camera_from_object())},
@@ -109,6 +116,7 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
          {"cluster_points", u.cluster_points()},
          {"resembled_model", u.resembled_model().empty() ? json() : json(u.resembled_model())},
          {"resembled_score", u.resembled_score()},
+         {"resembled_confidence", u.resembled_confidence()},
          {"reason", u.reason()}});
   }
   return j;
@@ -119,9 +127,12 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
 void PrintExplanation(const pb::RecognizeResponse& r) {
   std::printf("  what came of the %d cluster(s):\n", r.clusters());
   for (const pb::RecognizedObject& o : r.objects()) {
-    std::printf("    named %s: score %.3f (support %.3f, explained %.3f), %d points\n",
-                o.model().c_str(), o.score(), o.model_support(), o.cluster_explained(),
-                o.cluster_points());
+    std::printf(
+        "    named %s: confidence %.3f, score %.3f (support %.3f, explained %.3f; margin %.3f, "
+        "rmse/noise %.2f, extents mismatch %.2f), %d points\n",
+        o.model().c_str(), o.confidence(), o.score(), o.model_support(), o.cluster_explained(),
+        o.evidence().score_margin(), o.evidence().rmse_to_noise(), o.evidence().extents_mismatch(),
+        o.cluster_points());
   }
   for (const pb::UnknownObject& u : r.unknown_objects()) {
     std::printf("    refused, %d points: %s\n", u.cluster_points(), u.reason().c_str());
@@ -143,9 +154,9 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
       std::snprintf(text, sizeof(text), "  on a surface %.2f m above the dominant plane", height);
       raised = text;
     }
-    std::printf("  %-16s score %.2f  at (%.3f, %.3f, %.3f) m  %s%s\n", o.model().c_str(), o.score(),
-                m.size() == 16 ? m[3] : 0.0, m.size() == 16 ? m[7] : 0.0,
-                m.size() == 16 ? m[11] : 0.0,
+    std::printf("  %-16s confidence %.2f  score %.2f  at (%.3f, %.3f, %.3f) m  %s%s\n",
+                o.model().c_str(), o.confidence(), o.score(), m.size() == 16 ? m[3] : 0.0,
+                m.size() == 16 ? m[7] : 0.0, m.size() == 16 ? m[11] : 0.0,
                 o.has_stable_pose() ? ("stable pose " + std::to_string(o.stable_pose())).c_str()
                                     : "no stable pose",
                 raised.c_str());
@@ -179,12 +190,22 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
 // Frame-file options and recognition options from the command line.
 bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::RecognizeOptions& o,
                  int& deadline_ms, std::string& error) {
-  std::optional<double> scale, max_objects, k, deadline;
+  std::optional<double> scale, max_objects, k, deadline, min_confidence;
   if (!ParseNumber(cli, "fx", files.fx_px, error) || !ParseNumber(cli, "fy", files.fy_px, error) ||
       !ParseNumber(cli, "cx", files.cx_px, error) || !ParseNumber(cli, "cy", files.cy_px, error) ||
       !ParseNumber(cli, "depth-scale", scale, error) ||
       !ParseNumber(cli, "max-objects", max_objects, error) || !ParseNumber(cli, "k", k, error) ||
-      !ParseNumber(cli, "deadline-ms", deadline, error)) {
+      !ParseNumber(cli, "deadline-ms", deadline, error) ||
+      !ParseNumber(cli, "min-confidence", min_confidence, error)) {
+    return false;
+  }
+  if (min_confidence) o.set_min_confidence(*min_confidence);
+  if (scale && !(*scale > 0 && std::isfinite(*scale))) {
+    // The server reads 0 as "not given" (millimetres): refused here, not silently changed.
+    error =
+        "--depth-scale must be a positive number of depth units per metre (1000: "
+        "millimetres); got " +
+        cli.args.Get("depth-scale");
     return false;
   }
   if (scale) files.depth_units_per_m = *scale;

@@ -279,6 +279,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
   if (!descriptor.ok()) return descriptor.status();
   out.descriptor = *descriptor;
   out.k_neighbours = o.k_neighbours() == 0 ? 5 : o.k_neighbours();
+  if (o.has_min_confidence()) out.min_confidence = o.min_confidence();
   out.overlay = o.return_overlay();
   out.rgb_png = f.rgb_png();
   return out;
@@ -298,6 +299,10 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_rmse_m(o.hypothesis.rmse_m);
     out->set_model_support(o.hypothesis.model_support);
     out->set_cluster_explained(o.hypothesis.cluster_explained);
+    out->set_confidence(o.confidence);
+    out->mutable_evidence()->set_score_margin(o.evidence.score_margin);
+    out->mutable_evidence()->set_rmse_to_noise(o.evidence.rmse_to_noise);
+    out->mutable_evidence()->set_extents_mismatch(o.evidence.extents_mismatch);
     out->set_cluster_points(o.cluster_points);
     SetPlane(o.support, out->mutable_support_plane());
     SetTransform(o.hypothesis.camera_from_object.matrix(), out->mutable_camera_from_object());
@@ -329,6 +334,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_cluster_points(static_cast<int32_t>(u.pixels.size()));
     out->set_resembled_model(u.resembled_model);
     out->set_resembled_score(u.resembled_score);
+    out->set_resembled_confidence(u.resembled_confidence);
     out->set_reason(u.reason);
   }
   affordance::v1::StageTimings* t = response->mutable_timings();

@@ -1,5 +1,6 @@
 #include "server/services.h"
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 
@@ -47,7 +48,11 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   absl::StatusOr<PartLabelSource> part_labels = FromProto(header.part_labels());
   if (!part_labels.ok()) return ToGrpcStatus(part_labels.status());
   request.part_labels = *std::move(part_labels);
-  if (header.total_bytes() > 0) request.mesh_bytes.reserve(header.total_bytes());
+  // What the client claims is only a hint: a header announcing the limit and then silence
+  // must not hold the limit's memory. Beyond this the buffer grows as chunks arrive.
+  constexpr int64_t kReserveAtMostBytes = 8 << 20;
+  if (header.total_bytes() > 0)
+    request.mesh_bytes.reserve(std::min(header.total_bytes(), kReserveAtMostBytes));
   while (reader->Read(&message)) {
     if (context->IsCancelled())
       return grpc::Status(grpc::StatusCode::CANCELLED, "client cancelled");

@@ -72,7 +72,7 @@ namespace {
 // recognition recorded when it refused it.
 std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal refusal,
                           const std::string& model, const AcceptanceOptions& acceptance,
-                          bool no_models) {
+                          bool no_models, double confidence, double min_confidence) {
   if (no_models) return "no model with recognition views to compare with";
   if (!best) return "no model view matched it";
   const std::string fit =
@@ -94,6 +94,9 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
           acceptance.min_cluster_explained);
     case Refusal::kLowScore:
       return absl::StrCat(fit, " below the minimum score ", acceptance.min_score);
+    case Refusal::kUnsure:
+      return absl::StrCat(fit, " but is not sure enough: confidence ", absl::SixDigits(confidence),
+                          " < min_confidence ", min_confidence);
     case Refusal::kNone:
       break;
   }
@@ -105,7 +108,7 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
                               int cluster, const ClusterOutcome& outcome,
                               const std::string& resembled, const AcceptanceOptions& acceptance,
-                              bool no_models) {
+                              bool no_models, double min_confidence) {
   const std::optional<ObjectHypothesis>& best_tried = outcome.best_tried;
   UnknownObject u;
   u.cluster = cluster;
@@ -129,8 +132,11 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
   if (best_tried) {
     u.resembled_model = resembled;
     u.resembled_score = best_tried->score;
+    u.resembled_confidence =
+        Confidence(ConfidenceFeaturesOf(*best_tried, segmentation.depth_noise_at_1m));
   }
-  u.reason = RefusalReason(best_tried, outcome.refusal, resembled, acceptance, no_models);
+  u.reason = RefusalReason(best_tried, outcome.refusal, resembled, acceptance, no_models,
+                           u.resembled_confidence, min_confidence);
   return u;
 }
 
@@ -140,6 +146,10 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   if (request.k_neighbours < 1 || request.k_neighbours > 100) {
     return absl::InvalidArgumentError(
         absl::StrCat("k_neighbours is ", request.k_neighbours, "; expected 1..100 (0: 5)"));
+  }
+  if (!(request.min_confidence >= 0 && request.min_confidence <= 1)) {
+    return absl::InvalidArgumentError(absl::StrCat("min_confidence is ", request.min_confidence,
+                                                   "; expected 0..1 (a probability)"));
   }
   if (request.max_objects < 0) {
     return absl::InvalidArgumentError(
@@ -184,7 +194,18 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   result.timings.recognize_ms = MsSince(stage);
 
   stage = std::chrono::steady_clock::now();
+  const double noise = segmentation->depth_noise_at_1m;
+  // Clusters whose best answer was less likely right than asked: they become unknown objects
+  // unless another answer stands on them.
+  std::map<int, ObjectHypothesis> doubtful;
+  std::vector<bool> named(segmentation->clusters.size(), false);
   for (const ObjectHypothesis& h : hypotheses) {
+    const ConfidenceFeatures evidence = ConfidenceFeaturesOf(h, noise);
+    const double confidence = Confidence(evidence);
+    if (confidence < request.min_confidence) {
+      doubtful.emplace(h.cluster, h);  // the first is the best: hypotheses are best first
+      continue;
+    }
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {
       break;
     }
@@ -197,6 +218,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     object.model_id = record->id;
     object.model = record->name;
     object.hypothesis = h;
+    object.evidence = evidence;
+    object.confidence = confidence;
     object.cluster_points = h.cluster_pixels;
     object.support = segmentation->SupportOf(h.cluster);
     std::vector<Eigen::Vector3d> ups;
@@ -206,16 +229,24 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
         AffordancesInPose(*record, h.camera_from_object.linear(),
                           object.support.normal.cast<double>(), object.stable_pose);
     if (record->prediction) result.classifier_version = record->prediction->classifier_version;
+    named[h.cluster] = true;
     result.objects.push_back(std::move(object));
   }
   outcomes.resize(segmentation->clusters.size());
   for (size_t c = 0; c < outcomes.size(); ++c) {
-    if (outcomes[c].answered) continue;
+    const auto unsure = doubtful.find(static_cast<int>(c));
+    if (named[c] || (outcomes[c].answered && unsure == doubtful.end())) continue;
+    ClusterOutcome outcome = outcomes[c];
+    if (unsure != doubtful.end()) {
+      outcome.best_tried = unsure->second;
+      outcome.refusal = Refusal::kUnsure;
+    }
     const std::string resembled =
-        outcomes[c].best_tried ? models[outcomes[c].best_tried->model]->name : std::string();
-    result.unknown_objects.push_back(DescribeUnknown(cloud, *segmentation, static_cast<int>(c),
-                                                     outcomes[c], resembled, options.acceptance,
-                                                     recognition_models.empty()));
+        outcome.best_tried ? models[outcome.best_tried->model]->name : std::string();
+    UnknownObject unknown =
+        DescribeUnknown(cloud, *segmentation, static_cast<int>(c), outcome, resembled,
+                        options.acceptance, recognition_models.empty(), request.min_confidence);
+    result.unknown_objects.push_back(std::move(unknown));
   }
   result.timings.affordances_ms = MsSince(stage);
   if (request.overlay) {
@@ -237,7 +268,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       }
       drawn.push_back(std::move(d));
     }
-    std::vector<OverlayUnknown> unknown;
+    std::vector<OverlayUnknown> unknown;  // grey, with what it resembled
     for (const UnknownObject& u : result.unknown_objects) {
       unknown.push_back({u.pixels, u.resembled_model.empty()
                                        ? std::string("unknown")

@@ -24,6 +24,9 @@
 
 namespace afford {
 
+// An answer must be more likely right than wrong to be given by name.
+inline constexpr double kDefaultMinConfidence = 0.5;
+
 struct FrameRequest {
   EncodedDepthFrame frame;
   std::vector<std::string> models;  // empty: every model
@@ -32,6 +35,9 @@ struct FrameRequest {
   int k_neighbours = 5;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<bool()> cancelled;
+  // Answers less likely right than this (RecognizedModelObject::confidence) are returned as
+  // unknown objects instead.
+  double min_confidence = kDefaultMinConfidence;
   bool overlay = false;  // draw FrameResult::overlay_png
   std::string rgb_png;   // optional colour image of the frame, for the overlay
 };
@@ -40,6 +46,8 @@ struct RecognizedModelObject {
   int64_t model_id = 0;
   std::string model;
   ObjectHypothesis hypothesis;
+  ConfidenceFeatures evidence;  // what `confidence` was computed from
+  double confidence = 0;        // the probability that the model and its stable pose are right
   int cluster_points = 0;
   TablePlane support;  // the surface it stands on (stable pose and affordances are judged on it)
   std::optional<int> stable_pose;
@@ -55,9 +63,10 @@ struct UnknownObject {
   TablePlane support;
   double height_m = 0;  // of its highest point above the support
   int x_min_px = 0, y_min_px = 0, x_max_px = 0, y_max_px = 0;  // its pixels' bounding box
-  std::string resembled_model;  // the model that fitted it best, none when no model came close
-  double resembled_score = 0;   // that fit's verification score
-  std::string reason;           // why no model was named, in words
+  std::string resembled_model;      // the model that fitted it best, none when no model came close
+  double resembled_score = 0;       // that fit's verification score
+  double resembled_confidence = 0;  // and its confidence (0 when it was refused outright)
+  std::string reason;               // why no model was named, in words
 };
 
 struct FrameTimings {
@@ -81,11 +90,11 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
                                            ModelRecords& records, const FrameRequest& request);
 
 // The unknown object that `cluster` is, with the best hypothesis tried on it (if any, named
-// `resembled`) and why it was refused.
+// `resembled`) and why it was refused (kUnsure: its confidence was below `min_confidence`).
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
                               int cluster, const ClusterOutcome& outcome,
                               const std::string& resembled, const AcceptanceOptions& acceptance,
-                              bool no_models);
+                              bool no_models, double min_confidence = kDefaultMinConfidence);
 
 // AffordancesInPose (core/affordance/reorientation.h) of a stored model: its labels, the
 // serving version's predictions and its stable poses.

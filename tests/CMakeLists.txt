@@ -29,7 +29,8 @@ afford_test(affordance_test
   LIBS afford::affordance afford::sim)
 
 afford_test(recognition_test
-  SOURCES core/recognition/frame_recognition_test.cc core/recognition/icp_test.cc
+  SOURCES core/recognition/confidence_test.cc core/recognition/frame_recognition_test.cc
+          core/recognition/icp_test.cc
           core/recognition/matching_test.cc core/recognition/verification_test.cc
   LIBS afford::recognition afford::sim)
 

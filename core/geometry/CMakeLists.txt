@@ -4,4 +4,4 @@ afford_library(geometry
   SOURCES camera.cc convex_hull.cc mass_properties.cc mesh.cc mesh_io.cc nearest_points.cc
           oriented_box.cc part_labels.cc primitives.cc surface_sampling.cc
   PUBLIC afford::base Eigen3::Eigen absl::strings
-  PRIVATE assimp::assimp PkgConfig::QHULL)
+  PRIVATE assimp::assimp PkgConfig::QHULL nlohmann_json::nlohmann_json)

@@ -10,6 +10,8 @@
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <utility>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/numbers.h"
@@ -114,7 +116,21 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
         "could not parse ply file: it must start with 'ply' and have an 'end_header' line "
         "within its first 64 KiB");
   }
-  bool has_format = false;
+  // What each element needs at least, so that a header claiming 100 million vertices in a
+  // file of a few hundred bytes is refused before anything is allocated for them.
+  struct Element {
+    std::string name;
+    uint64_t count = 0;
+    uint64_t min_bytes = 0;  // per element
+  };
+  std::vector<Element> elements;
+  bool has_format = false, ascii = false;
+  auto scalar_size = [](const std::string& type) -> uint64_t {
+    if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+    if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+    if (type == "double" || type == "float64") return 8;
+    return 4;  // int, uint, float and their sized names
+  };
   for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
     const std::vector<std::string> words =
         absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
@@ -123,6 +139,7 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
       has_format =
           words.size() >= 2 && (words[1] == "ascii" || words[1] == "binary_little_endian" ||
                                 words[1] == "binary_big_endian");
+      ascii = words.size() >= 2 && words[1] == "ascii";
     } else if (words[0] == "element") {
       uint64_t count = 0;
       if (words.size() != 3 || !absl::SimpleAtoi(words[2], &count)) {
@@ -130,6 +147,11 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
                                                        std::string(line),
                                                        "' is not 'element NAME COUNT'"));
       }
+      elements.push_back({words[1], count, 0});
+    } else if (words[0] == "property" && !elements.empty() && words.size() >= 3) {
+      // ASCII: a value and a separator at least; binary: the type's size (a list: its count).
+      const bool list = words[1] == "list";
+      elements.back().min_bytes += ascii ? 2 : scalar_size(list ? words[2] : words[1]);
     }
   }
   if (!has_format) {
@@ -137,7 +159,179 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
         "could not parse ply file: no 'format ascii|binary_little_endian|binary_big_endian 1.0' "
         "line in the header");
   }
+  const size_t line_end = bytes.find('\n', end);
+  const uint64_t body =
+      line_end == std::string_view::npos ? 0 : bytes.size() - std::min(bytes.size(), line_end + 1);
+  uint64_t needed = 0;
+  for (const Element& e : elements) {
+    const uint64_t per = std::max<uint64_t>(e.min_bytes, 1);
+    if (e.count > body / per || needed + e.count * per > body) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("could not parse ply file: its header declares ", e.count, " ", e.name,
+                       " elements, which need at least ", e.count * per,
+                       " bytes, but the file has ", body, " bytes after its header"));
+    }
+    needed += e.count * per;
+  }
   return absl::OkStatus();
+}
+
+// assimp parses glTF JSON recursively: a file nesting arrays 200,000 deep overflows the stack
+// (a remote crash through AddModel). Real glTF nests about ten levels; the text is scanned
+// (outside strings) before assimp sees it.
+constexpr int kMaxJsonDepth = 64;
+
+absl::Status CheckJsonDepth(std::string_view json, std::string_view format) {
+  int depth = 0;
+  bool in_string = false, escaped = false;
+  for (const char c : json) {
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "could not parse ", std::string(format), " file: its JSON nests deeper than ",
+            kMaxJsonDepth, " levels (a glTF scene needs about ten)"));
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return absl::OkStatus();
+}
+
+// assimp also walks the node hierarchy recursively: a chain of 100,000 nodes, each the child of
+// the one before, is flat JSON and still overflows the stack. Real scenes nest a few levels.
+constexpr int kMaxNodeDepth = 256;
+
+absl::Status CheckGltfNodes(std::string_view json, std::string_view format) {
+  const nlohmann::json gltf = nlohmann::json::parse(json.begin(), json.end(), nullptr, false);
+  if (gltf.is_discarded() || !gltf.is_object()) return absl::OkStatus();  // assimp says why
+  const auto nodes = gltf.find("nodes");
+  if (nodes == gltf.end() || !nodes->is_array()) return absl::OkStatus();
+  const size_t n = nodes->size();
+  std::vector<std::vector<size_t>> children(n);
+  std::vector<int> parents(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const nlohmann::json& node = (*nodes)[i];
+    if (!node.is_object() || !node.contains("children") || !node["children"].is_array()) continue;
+    for (const nlohmann::json& c : node["children"]) {
+      if (!c.is_number_unsigned() || c.get<size_t>() >= n) continue;  // assimp says why
+      children[i].push_back(c.get<size_t>());
+      ++parents[c.get<size_t>()];
+    }
+  }
+  // Depth-first from every node without a parent, on an explicit stack; a node met twice on
+  // one path is a cycle, and a node with two parents is a DAG that assimp would expand.
+  std::vector<int> depth(n, 0);
+  std::vector<char> state(n, 0);  // 0 unseen, 1 on the path, 2 done
+  for (size_t root = 0; root < n; ++root) {
+    if (parents[root] != 0) continue;
+    std::vector<std::pair<size_t, size_t>> path = {{root, 0}};
+    depth[root] = 1;
+    state[root] = 1;
+    while (!path.empty()) {
+      auto& [node, next] = path.back();
+      if (next == children[node].size()) {
+        state[node] = 2;
+        path.pop_back();
+        continue;
+      }
+      const size_t child = children[node][next++];
+      if (state[child] != 0) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("could not parse ", std::string(format), " file: node ", child,
+                         " is reached twice in the node hierarchy (a cycle or a shared child)"));
+      }
+      depth[child] = depth[node] + 1;
+      if (depth[child] > kMaxNodeDepth) {
+        return absl::InvalidArgumentError(absl::StrCat("could not parse ", std::string(format),
+                                                       " file: its node hierarchy "
+                                                       "nests deeper than ",
+                                                       kMaxNodeDepth, " levels"));
+      }
+      state[child] = 1;
+      path.emplace_back(child, 0);
+    }
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (state[i] == 0) {
+      return absl::InvalidArgumentError(absl::StrCat("could not parse ", std::string(format),
+                                                     " file: node ", i, " is in a cycle"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckGltfJson(std::string_view json, std::string_view format) {
+  absl::Status depth = CheckJsonDepth(json, format);
+  if (!depth.ok()) return depth;
+  return CheckGltfNodes(json, format);
+}
+
+// The JSON chunk of a binary glTF: a 12-byte header, then the chunk's length and type.
+absl::Status CheckGlbJson(std::string_view bytes) {
+  if (bytes.size() < 20 || bytes.substr(0, 4) != "glTF") {
+    return absl::InvalidArgumentError(
+        "could not parse glb file: it must start with the 'glTF' magic and a JSON chunk");
+  }
+  uint32_t length = 0;
+  std::memcpy(&length, bytes.data() + 12, sizeof length);
+  if (bytes.substr(16, 4) != "JSON" || length > bytes.size() - 20) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "could not parse glb file: its first chunk must be JSON and lie inside the file (", length,
+        " bytes announced, ", bytes.size() - 20, " follow)"));
+  }
+  return CheckGltfJson(bytes.substr(20, length), "glb");
+}
+
+// OBJ `f` records with fewer than three vertices are lines, common in exported furniture;
+// Blender, MeshLab and trimesh drop them, while assimp's validation refuses the whole file.
+// Returns the file without them (empty when it has none) and counts them.
+std::string WithoutObjLineFaces(std::string_view bytes, int& dropped) {
+  dropped = 0;
+  std::string out;
+  size_t copied = 0;  // bytes of `bytes` already in `out`
+  for (size_t start = 0; start < bytes.size();) {
+    size_t stop = bytes.find('\n', start);
+    if (stop == std::string_view::npos) stop = bytes.size();
+    const std::string_view line = bytes.substr(start, stop - start);
+    if (line.size() > 2 && line[0] == 'f' && (line[1] == ' ' || line[1] == '\t')) {
+      const std::vector<absl::string_view> refs =
+          absl::StrSplit(absl::string_view(line.data() + 2, line.size() - 2),
+                         absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+      if (refs.size() < 3) {
+        out.append(bytes.substr(copied, start - copied));
+        copied = std::min(bytes.size(), stop + 1);
+        ++dropped;
+      }
+    }
+    start = stop + 1;
+  }
+  if (dropped > 0) out.append(bytes.substr(copied));
+  return out;
+}
+
+// assimp names a file read from memory "$$$___magic___$$$.<format>": said as the user's file.
+std::string ImporterError(const Assimp::Importer& importer, const std::string& format) {
+  std::string error = importer.GetErrorString();
+  const std::string magic = "$$$___magic___$$$." + format;
+  for (size_t at = error.find(magic); at != std::string::npos; at = error.find(magic, at))
+    error.replace(at, magic.size(), "the " + format + " file");
+  for (size_t at = error.find("$$$___magic___$$$"); at != std::string::npos;
+       at = error.find("$$$___magic___$$$", at))
+    error.replace(at, 17, "the file");
+  return error;
 }
 
 }  // namespace
@@ -162,6 +356,21 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
     absl::Status s = CheckPlyHeader(bytes);
     if (!s.ok()) return s;
   }
+  if (format == "gltf") {
+    absl::Status s = CheckGltfJson(bytes, format);
+    if (!s.ok()) return s;
+  }
+  if (format == "glb") {
+    absl::Status s = CheckGlbJson(bytes);
+    if (!s.ok()) return s;
+  }
+
+  int obj_line_faces = 0;
+  std::string filtered;
+  if (format == "obj") {
+    filtered = WithoutObjLineFaces(bytes, obj_line_faces);
+    if (obj_line_faces > 0) bytes = filtered;
+  }
 
   Assimp::Importer importer;
   // Keep only triangles and polygons; lines and points are counted and skipped by us.
@@ -175,10 +384,11 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   }
   if (scene == nullptr || scene->mRootNode == nullptr) {
     return absl::InvalidArgumentError(
-        absl::StrCat("could not parse ", format, " file: ", importer.GetErrorString()));
+        absl::StrCat("could not parse ", format, " file: ", ImporterError(importer, format)));
   }
 
   ImportedMesh out;
+  out.skipped_primitives = obj_line_faces;
   // Reserve once: growing vectors of millions of corners costs more than the parse.
   size_t total_vertices = 0, total_faces = 0;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {

@@ -11,8 +11,9 @@
 #   symmetry           the axes a model is round about
 #   frame_context      the frame and the steps the stages share (refine and verify)
 #   frame_recognition  the whole, in rounds that split touching objects
+#   confidence         the probability that an answer is right, calibrated
 afford_library(recognition
-  SOURCES coarse_alignment.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
+  SOURCES coarse_alignment.cc confidence.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
           model_views.cc parallel.cc pose_search.cc segmentation.cc set_down.cc symmetry.cc
           verification.cc view_descriptors.cc
   PUBLIC afford::frames afford::render afford::stable_poses

@@ -28,6 +28,18 @@ void RecognitionTimings::Add(const RecognitionTimings& t) {
   hypotheses += t.hypotheses;
 }
 
+ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_noise_at_1m) {
+  constexpr double kNoiseFloorM = 0.001;  // a noise-free frame (rendered) is not infinitely sure
+  ConfidenceFeatures f;
+  f.model_support = h.model_support;
+  f.cluster_explained = h.cluster_explained;
+  f.score_margin = h.score - h.runner_up_score;
+  const double z = std::max(0.1, h.camera_from_object.translation().norm());
+  f.rmse_to_noise = h.rmse_m / (std::max(depth_noise_at_1m, kNoiseFloorM) * z * z);
+  f.extents_mismatch = h.extents_mismatch;
+  return f;
+}
+
 namespace recognition_internal {
 namespace {
 
@@ -183,6 +195,8 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   ObjectHypothesis best;
   const Candidate* best_candidate = nullptr;
   Eigen::Isometry3f best_camera_from_view = Eigen::Isometry3f::Identity();
+  // Each model's best score on this cluster: the margin of the answer over the next model.
+  std::vector<double> best_of_model(frame_.models().size(), 0.0);
   IcpOptions icp;
   icp.iterations = options.refinement.icp_iterations;
   icp.max_distance_m = options.refinement.icp_max_distance_m;
@@ -192,6 +206,10 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
     const std::optional<Refined> r =
         frame_.RefineAndVerify(candidate.model, cluster, view, candidate.camera_from_view, icp,
                                IcpSource::kSubsampled, {}, &t);
+    if (r) {
+      double& of_model = best_of_model[candidate.model];
+      of_model = std::max(of_model, r->verification.score);
+    }
     if (r && r->verification.score > best.score) {
       TakeVerification(r->verification, best);
       best.model = candidate.model;
@@ -232,10 +250,18 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
     t.search_s += SecondsSince(stage);
   }
   if (best.model < 0) return std::optional<ObjectHypothesis>();
+  for (size_t m = 0; m < best_of_model.size(); ++m) {
+    if (static_cast<int>(m) != best.model)
+      best.runner_up_score = std::max(best.runner_up_score, best_of_model[m]);
+  }
   if (frame_.in_frame()) {  // as its verification would have measured it
     stage = std::chrono::steady_clock::now();
-    best.rmse_m = ExplainedRmse(*d.index, frame_.SeenSurface(best.model, best.camera_from_object),
-                                frame_.frame_check());
+    const std::vector<Eigen::Vector3f> seen =
+        frame_.SeenSurface(best.model, best.camera_from_object);
+    best.rmse_m = ExplainedRmse(*d.index, seen, frame_.frame_check());
+    best.extents_mismatch = ExtentsMismatch(
+        d.index->points(), UnoccludedInFrame(frame_.cloud(), seen, frame_.frame_check()),
+        cluster.support.normal);
     t.verify_s += SecondsSince(stage);
   }
   return std::optional<ObjectHypothesis>(best);

@@ -10,6 +10,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/frames/depth_frame.h"
+#include "core/recognition/confidence.h"
 #include "core/recognition/model_views.h"
 #include "core/recognition/recognition_options.h"
 #include "core/recognition/segmentation.h"
@@ -27,7 +28,16 @@ struct ObjectHypothesis {
   // objects were split off it (see SplitOptions).
   int cluster_pixels = 0;
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
+  // Evidence for its confidence (core/recognition/confidence.h): the best score another model
+  // reached on the same points, and how far the cluster's size is from the model's seen
+  // surface (ExtentsMismatch; measured only with a camera, else 0).
+  double runner_up_score = 0;
+  double extents_mismatch = 0;
 };
+
+// The evidence of `h` as the confidence model reads it; its residual is compared with the
+// frame's measured depth noise (SceneSegmentation::depth_noise_at_1m) at the object's distance.
+ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_noise_at_1m);
 
 // Where RecognizeClusters spent its time, in seconds (summed over threads).
 struct RecognitionTimings {
@@ -39,8 +49,17 @@ struct RecognitionTimings {
 // Why a hypothesis was not answered: the frame contradicts it (too little of its surface
 // supported), its pose sinks into the support, it is a part split off a cluster that does not
 // rest on the support, it explains too little of its cluster, or its score is too low (the
-// AcceptanceOptions and SplitOptions bounds).
-enum class Refusal { kNone, kContradicted, kSinks, kPartNotResting, kExplainsTooLittle, kLowScore };
+// AcceptanceOptions and SplitOptions bounds); kUnsure: it was accepted, but the service found
+// it less likely right than the request asks (service/recognition.h).
+enum class Refusal {
+  kNone,
+  kContradicted,
+  kSinks,
+  kPartNotResting,
+  kExplainsTooLittle,
+  kLowScore,
+  kUnsure
+};
 
 // What recognition made of one of the segmentation's clusters.
 struct ClusterOutcome {

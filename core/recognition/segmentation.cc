@@ -341,6 +341,7 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   // in one pass.
   const int hull_step = 2 * step;
   std::vector<Eigen::Vector3f> table_points;
+  std::vector<float> plane_noise;  // |distance| / z^2 of the sampled inliers
   std::vector<int> above_pixels;
   for (size_t i = 0; i < pixels; ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
@@ -352,9 +353,17 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     if (std::abs(h) > options.plane_distance_m) continue;
     out.labels[i] = 0;
     const int x = static_cast<int>(i % cloud.width_px), y = static_cast<int>(i / cloud.width_px);
-    if (x % hull_step == 0 && y % hull_step == 0) table_points.push_back(p);
+    if (x % hull_step == 0 && y % hull_step == 0) {
+      table_points.push_back(p);
+      plane_noise.push_back(std::abs(h) / (p.z() * p.z()));
+    }
   }
   const PlaneOutline outline(plane, table_points);
+  if (plane_noise.size() >= 100) {
+    std::nth_element(plane_noise.begin(), plane_noise.begin() + plane_noise.size() / 2,
+                     plane_noise.end());
+    out.depth_noise_at_1m = 1.4826f * plane_noise[plane_noise.size() / 2];
+  }
 
   // Raised surfaces first, in clusters of the points well above the table whether inside its
   // outline or not (seen from above, a desk reaches past the floor the camera sees round it).

@@ -6,6 +6,8 @@
 #include <opencv2/calib3d.hpp>
 #include <utility>
 
+#include "core/geometry/oriented_box.h"
+
 namespace afford {
 namespace {
 
@@ -185,6 +187,58 @@ Verification VerifyAlignment(const NearestPoints& scene, const std::vector<Eigen
   v.precision = precision;
   v.recall = recall;
   return v;
+}
+
+std::vector<Eigen::Vector3f> UnoccludedInFrame(const OrganizedCloud& cloud,
+                                               const std::vector<Eigen::Vector3f>& visible_model,
+                                               const FrameVerificationOptions& options) {
+  std::vector<Eigen::Vector3f> out;
+  if (cloud.camera.fx_px <= 0) return out;
+  const std::vector<Eigen::Vector3f> in_front = InFront(visible_model);
+  const std::vector<Eigen::Vector2f> pixels = Project(cloud.camera, in_front);
+  for (size_t i = 0; i < in_front.size(); ++i) {
+    const int x = static_cast<int>(std::lround(pixels[i].x()));
+    const int y = static_cast<int>(std::lround(pixels[i].y()));
+    if (x < 0 || y < 0 || x >= cloud.width_px || y >= cloud.height_px) continue;
+    const float observed = cloud.At(x, y).z();
+    const float z = in_front[i].z();
+    const float tolerance =
+        static_cast<float>(options.depth_tolerance_at_1m) * std::max(1.0f, z * z);
+    if (!std::isnan(observed) && observed >= z - tolerance) out.push_back(in_front[i]);
+  }
+  return out;
+}
+
+namespace {
+
+// The 2nd to 98th percentile span of the points along `axis`.
+double RobustExtent(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& axis) {
+  std::vector<double> s;
+  s.reserve(points.size());
+  for (const Eigen::Vector3f& p : points) s.push_back(axis.dot(p.cast<double>()));
+  const size_t low = s.size() * 2 / 100, high = s.size() - 1 - s.size() * 2 / 100;
+  std::nth_element(s.begin(), s.begin() + low, s.end());
+  const double lo = s[low];
+  std::nth_element(s.begin(), s.begin() + high, s.end());
+  return s[high] - lo;
+}
+
+}  // namespace
+
+double ExtentsMismatch(const std::vector<Eigen::Vector3f>& cluster,
+                       const std::vector<Eigen::Vector3f>& visible_model,
+                       const Eigen::Vector3f& up) {
+  constexpr double kFloorM = 0.01;  // sizes below a centimetre are noise
+  constexpr double kNothing = 3;    // |log| of a 20-fold size difference
+  if (cluster.empty() || visible_model.empty()) return kNothing;
+  const OrientedBox box = BoxOnSupport(cluster, up.cast<double>());
+  double worst = 0;
+  for (const Eigen::Vector3d& axis : box.axes) {
+    const double ratio =
+        (RobustExtent(cluster, axis) + kFloorM) / (RobustExtent(visible_model, axis) + kFloorM);
+    worst = std::max(worst, std::abs(std::log(ratio)));
+  }
+  return worst;
 }
 
 }  // namespace afford

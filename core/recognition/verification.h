@@ -90,4 +90,22 @@ double ExplainedRmse(const NearestPoints& cluster,
                      const std::vector<Eigen::Vector3f>& visible_model,
                      const FrameVerificationOptions& options = {});
 
+// How far the cluster's measured size is from the size of the model's surface seen in the same
+// pose: the largest, over the axes of the cluster's box on the support (`up`), of
+// |log((cluster extent + 1 cm) / (model extent + 1 cm))|, each extent from the 2nd to the 98th
+// percentile of the points along the axis. 0 for a model of exactly the object's size; a
+// potted-meat can (10 x 5.7 x 8.4 cm) fitted with a soup can (6.6 x 10.2 cm) gives about 0.37,
+// from its length. Large when either set is empty.
+// The model points the frame could have shown: inside the image, where the sensor has a depth
+// that is not in front of the point by more than the depth tolerance (another object, or a
+// nearer part of the scene, hides the others). A cluster cut by an occluder or the image
+// border is compared with what the camera could see of the model, not with all of it.
+std::vector<Eigen::Vector3f> UnoccludedInFrame(const OrganizedCloud& cloud,
+                                               const std::vector<Eigen::Vector3f>& visible_model,
+                                               const FrameVerificationOptions& options = {});
+
+double ExtentsMismatch(const std::vector<Eigen::Vector3f>& cluster,
+                       const std::vector<Eigen::Vector3f>& visible_model,
+                       const Eigen::Vector3f& up);
+
 }  // namespace afford

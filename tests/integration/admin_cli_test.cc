@@ -8,6 +8,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "core/geometry/mesh_io.h"
@@ -22,6 +25,7 @@ using ::afford::testing::CommandResult;
 using ::afford::testing::ServerProcess;
 using nlohmann::json;
 using ::testing::HasSubstr;
+using ::testing::Not;
 namespace fs = std::filesystem;
 
 class AdminCliTest : public ::testing::Test {
@@ -139,7 +143,7 @@ TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
                        Write("good.ply", WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1})))})
                 .exit_code,
             0);
-  const std::vector<std::pair<std::string, std::string>> bad = {
+  std::vector<std::pair<std::string, std::string>> bad = {
       {"empty.obj", ""},
       {"notes.xyz", "1 2 3\n"},
       {"garbage.ply", "ply\nformat ascii 1.0\nelement vertex banana\n"},
@@ -152,6 +156,21 @@ TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
       {"huge.obj",
        "v 0 0 0\nv 900 0 0\nv 0 900 0\nv 0 0 900\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"},
   };
+  // Hostile files that crashed or swelled the server: each is refused in its own words, and the
+  // server goes on serving (ModelCount below asks it).
+  std::string chain = "{\"asset\":{\"version\":\"2.0\"},\"nodes\":[";
+  for (int i = 0; i < 100000; ++i) chain += "{\"children\":[" + std::to_string(i + 1) + "]},";
+  chain += "{}]}";
+  const std::vector<std::tuple<std::string, std::string, std::string>> hostile = {
+      {"deep.gltf", "{\"a\":" + std::string(200000, '[') + std::string(200000, ']') + "}",
+       "nests deeper than 64 levels"},
+      {"chain.gltf", chain, "node hierarchy nests deeper than 256 levels"},
+      {"liar.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n",
+       "declares 100000000 vertex elements"},
+  };
+  for (const auto& [name, bytes, message] : hostile) bad.emplace_back(name, bytes);
   for (const auto& [name, bytes] : bad) {
     CommandResult r = server_->Ctl({"--json", "model", "add", Write(name, bytes)});
     EXPECT_EQ(r.exit_code, 1) << name;
@@ -159,6 +178,11 @@ TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
     const json error = json::parse(r.out)["error"];
     EXPECT_EQ(error["code"], "INVALID_ARGUMENT") << name << ": " << error;
     EXPECT_FALSE(error["message"].get<std::string>().empty()) << name;
+    EXPECT_THAT(error["message"].get<std::string>(), Not(HasSubstr("$$$"))) << name;
+    for (const auto& [hostile_name, hostile_bytes, expected] : hostile) {
+      if (hostile_name == name)
+        EXPECT_THAT(error["message"].get<std::string>(), HasSubstr(expected)) << name;
+    }
   }
   EXPECT_EQ(ModelCount(), 1);
   CommandResult bad_axis = server_->Ctl(

@@ -9,8 +9,11 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -341,7 +344,7 @@ TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
   const CommandResult explained = server_->Afford(args);
   ASSERT_EQ(explained.exit_code, 0) << explained.err;
   EXPECT_THAT(explained.out, HasSubstr("what came of the 2 cluster(s):"));
-  EXPECT_THAT(explained.out, HasSubstr("named ball: score"));
+  EXPECT_THAT(explained.out, HasSubstr("named ball: confidence "));
   EXPECT_THAT(explained.out,
               HasSubstr("refused, " + std::to_string(unknown["cluster_points"].get<int>()) +
                         " points: " + unknown["reason"].get<std::string>()));
@@ -351,6 +354,76 @@ TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
   const json none = json::parse(server_->Afford(args).out);
   EXPECT_EQ(none["objects"].size(), 0u) << none.dump(1);
   EXPECT_EQ(none["unknown_objects"].size(), 2u) << none.dump(1);
+}
+
+// Each answer carries a confidence in [0, 1]; min_confidence moves the answers below it to
+// unknown_objects, with the model they resembled, its confidence and the reason.
+TEST_F(RecognitionCliTest, MinConfidenceMovesUnsureAnswersToUnknownObjects) {
+  const int ball = ModelIndex("ball"), can = ModelIndex("can");
+  const std::string frame = dir_ + "/ball_and_can.png";
+  WriteScene({{ball, 0, -0.15, 0, 0, 0}, {can, 0, 0.15, 0, 0, 0}}, frame, 4);
+  auto recognize = [&](const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"--json", "recognize", frame};
+    args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CommandResult r = server_->Afford(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out);
+  };
+  const json everything = recognize({"--min-confidence", "0"});
+  ASSERT_EQ(everything["objects"].size(), 2u) << everything.dump(1);
+  EXPECT_EQ(everything["unknown_objects"].size(), 0u);
+  std::map<std::string, double> confidence;
+  for (const json& o : everything["objects"]) {
+    const double c = o["confidence"];
+    EXPECT_GT(c, 0.0);
+    EXPECT_LT(c, 1.0);
+    confidence[o["model"]] = c;
+    EXPECT_GE(o["evidence"]["score_margin"].get<double>(), -1.0);
+    EXPECT_GE(o["evidence"]["extents_mismatch"].get<double>(), 0.0);
+  }
+  ASSERT_EQ(confidence.count("ball") + confidence.count("can"), 2u);
+  // The default (0.5) names what is more likely right than wrong, and the order is kept.
+  const json by_default = recognize({});
+  size_t named = 0;
+  for (const auto& [model, c] : confidence) named += c >= 0.5;
+  EXPECT_EQ(by_default["objects"].size(), named);
+  // Between the two confidences: the less sure answer moves, the surer one stays.
+  const auto [surer, less_sure] = confidence["ball"] >= confidence["can"]
+                                      ? std::make_pair("ball", "can")
+                                      : std::make_pair("can", "ball");
+  const double between = (confidence[surer] + confidence[less_sure]) / 2;
+  ASSERT_GT(confidence[surer], confidence[less_sure]);
+  char threshold[32];
+  std::snprintf(threshold, sizeof(threshold), "%.17g", between);
+  const json split = recognize({"--min-confidence", threshold});
+  ASSERT_EQ(split["objects"].size(), 1u) << split.dump(1);
+  EXPECT_EQ(split["objects"][0]["model"], surer);
+  ASSERT_EQ(split["unknown_objects"].size(), 1u);
+  EXPECT_EQ(split["unknown_objects"][0]["resembled_model"], less_sure);
+  EXPECT_DOUBLE_EQ(split["unknown_objects"][0]["resembled_confidence"].get<double>(),
+                   confidence[less_sure]);
+  // 1: nothing is that sure; both come back unknown, each saying why.
+  const json none = recognize({"--min-confidence", "1"});
+  EXPECT_EQ(none["objects"].size(), 0u);
+  ASSERT_EQ(none["unknown_objects"].size(), 2u) << none.dump(1);
+  for (const json& u : none["unknown_objects"]) {
+    const std::string model = u["resembled_model"];
+    ASSERT_EQ(confidence.count(model), 1u) << model;
+    EXPECT_DOUBLE_EQ(u["resembled_confidence"].get<double>(), confidence[model]);
+    EXPECT_THAT(u["reason"].get<std::string>(), HasSubstr("not sure enough: confidence"));
+    EXPECT_THAT(u["reason"].get<std::string>(), HasSubstr("< min_confidence 1"));
+  }
+  // The CLI refuses a confidence that is not a number, and a depth scale of 0, before sending.
+  std::vector<std::string> args = {"recognize", frame, "--min-confidence", "sure"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  EXPECT_EQ(server_->Afford(args).exit_code, 2);
+  args = {"recognize", frame};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  args.insert(args.end(), {"--depth-scale", "0"});  // after the intrinsics' own scale
+  const CommandResult zero_scale = server_->Afford(args);
+  EXPECT_EQ(zero_scale.exit_code, 2);
+  EXPECT_THAT(zero_scale.err, HasSubstr("--depth-scale must be a positive number"));
 }
 
 // A model whose views cannot be made (a 5 mm speck shows too few points from every viewpoint)
@@ -425,6 +498,14 @@ TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
 
   request.mutable_options()->set_k_neighbours(1000);
   EXPECT_EQ(call(request, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  request.mutable_options()->set_k_neighbours(0);
+  for (const double bad : {-0.1, 1.5, std::nan("")}) {
+    request.mutable_options()->set_min_confidence(bad);
+    status = call(request, &response);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << bad;
+    EXPECT_THAT(status.error_message(), HasSubstr("min_confidence is")) << bad;
+  }
+  request.mutable_options()->clear_min_confidence();
   request.mutable_options()->set_k_neighbours(0);
   request.mutable_options()->set_view_descriptor("shot");
   EXPECT_EQ(call(request, &response).error_code(), grpc::StatusCode::INVALID_ARGUMENT);

@@ -58,6 +58,9 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
     server_ = nullptr;
   }
   // `afford recognize` on frame `index` with the PoseCNN camera, the overlay written to `overlay`.
+  // Every answer that passed verification is named (--min-confidence 0): these tests check the
+  // support, the poses and the affordances of what recognition finds on a real frame; how many
+  // of those answers the default confidence gate lets through is bench/real_frames_eval.sh's.
   static CommandResult Recognize(int index, const std::string& overlay) {
     const fs::path dir = data_ / "scenes" / "posecnn";
     char stem[16];
@@ -66,7 +69,7 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
         {"--json", "recognize", (dir / (std::string(stem) + "-depth.png")).string(), "--fx",
          "1066.778", "--fy", "1067.487", "--cx", "312.9869", "--cy", "241.3109", "--depth-scale",
          "10000", "--rgb", (dir / (std::string(stem) + "-color.png")).string(), "--overlay",
-         overlay});
+         overlay, "--min-confidence", "0"});
   }
   static fs::path data_;
   static ServerProcess* server_;

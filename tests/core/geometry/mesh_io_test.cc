@@ -18,6 +18,7 @@ namespace {
 using ::afford::testing::IsOk;
 using ::afford::testing::StatusIs;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 constexpr char kCubeObj[] =
     "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
@@ -139,6 +140,79 @@ TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
               StatusIs(absl::StatusCode::kInvalidArgument, "m across"));
   EXPECT_THAT(ImportMesh("this is not a mesh\x01\x02", MeshImportOptions{"ply", 1.0}),
               StatusIs(absl::StatusCode::kInvalidArgument, "could not parse"));
+}
+
+// Input from anyone who can reach the port: refused in the service's words before the
+// importer spends stack or memory on it.
+TEST(MeshIoTest, HostileFilesAreRefusedBeforeTheImporterSeesThem) {
+  // glTF JSON nesting 200,000 arrays deep (assimp's recursive parser overflows the stack).
+  const std::string deep =
+      "{\"asset\":" + std::string(200000, '[') + std::string(200000, ']') + "}";
+  EXPECT_THAT(ImportMesh(deep, MeshImportOptions{"gltf", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "nests deeper than 64 levels"));
+  // Brackets inside strings do not count.
+  const std::string quoted = "{\"asset\": \"" + std::string(1000, '[') + "\"}";
+  const absl::StatusOr<ImportedMesh> shallow = ImportMesh(quoted, MeshImportOptions{"gltf", 1.0});
+  ASSERT_FALSE(shallow.ok());  // no meshes in it
+  EXPECT_THAT(std::string(shallow.status().message()), Not(HasSubstr("nests deeper")));
+  // The same inside a binary glTF's JSON chunk, and a chunk that claims more than follows.
+  auto glb = [](const std::string& json, uint32_t claimed) {
+    std::string out = "glTF";
+    const uint32_t version = 2, total = static_cast<uint32_t>(20 + json.size());
+    out.append(reinterpret_cast<const char*>(&version), 4);
+    out.append(reinterpret_cast<const char*>(&total), 4);
+    out.append(reinterpret_cast<const char*>(&claimed), 4);
+    out += "JSON" + json;
+    return out;
+  };
+  EXPECT_THAT(
+      ImportMesh(glb(deep, static_cast<uint32_t>(deep.size())), MeshImportOptions{"glb", 1.0}),
+      StatusIs(absl::StatusCode::kInvalidArgument, "nests deeper than 64 levels"));
+  EXPECT_THAT(ImportMesh(glb("{}", 1u << 30), MeshImportOptions{"glb", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "1073741824 bytes announced"));
+  // A flat JSON of 100,000 nodes, each the child of the one before (assimp walks the
+  // hierarchy recursively), and node graphs that are not trees.
+  auto nodes = [](const std::string& body) {
+    return "{\"asset\":{\"version\":\"2.0\"},\"nodes\":[" + body + "]}";
+  };
+  std::string chain;
+  for (int i = 0; i < 100000; ++i) chain += "{\"children\":[" + std::to_string(i + 1) + "]},";
+  chain += "{}";
+  EXPECT_THAT(
+      ImportMesh(nodes(chain), MeshImportOptions{"gltf", 1.0}),
+      StatusIs(absl::StatusCode::kInvalidArgument, "node hierarchy nests deeper than 256 levels"));
+  EXPECT_THAT(
+      ImportMesh(nodes("{\"children\":[1]},{\"children\":[0]}"), MeshImportOptions{"gltf", 1.0}),
+      StatusIs(absl::StatusCode::kInvalidArgument, "node 0 is in a cycle"));
+  EXPECT_THAT(ImportMesh(nodes("{\"children\":[1,2]},{\"children\":[2]},{}"),
+                         MeshImportOptions{"gltf", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "node 2 is reached twice"));
+  // A 281-byte PLY header that claims 100 million vertices.
+  const std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\nproperty list uchar int "
+      "vertex_indices\nend_header\n" +
+      std::string(64, '\0');
+  EXPECT_THAT(ImportMesh(ply, MeshImportOptions{"ply", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "declares 100000000 vertex elements, which need at least 1200000000 "
+                       "bytes, but the file has 64 bytes after its header"));
+  // assimp's name for a file read from memory does not reach the user.
+  const absl::StatusOr<ImportedMesh> stl =
+      ImportMesh("solid x\nfacet", MeshImportOptions{"stl", 1.0});
+  ASSERT_FALSE(stl.ok());
+  EXPECT_THAT(std::string(stl.status().message()), Not(HasSubstr("magic")));
+}
+
+// Two-index `f` records (lines, in exported furniture) are dropped as other tools drop them,
+// and reported with the skipped primitives.
+TEST(MeshIoTest, ObjLineFacesAreSkippedNotRefused) {
+  const std::string obj = std::string(kCubeObj) + "f 1 7\nf\t2 8\nl 1 2\n";
+  const absl::StatusOr<ImportedMesh> mesh = ImportMesh(obj, Obj());
+  ASSERT_THAT(mesh.status(), IsOk());
+  EXPECT_EQ(mesh->mesh.faces.size(), 12u);
+  EXPECT_GE(mesh->skipped_primitives, 2);
+  EXPECT_THAT(mesh->warnings, ::testing::Contains(HasSubstr("line or point primitives")));
 }
 
 TEST(MeshIoTest, DegenerateFacesAreDroppedAndReported) {
