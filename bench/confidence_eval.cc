@@ -14,11 +14,13 @@
 // category has meshes of both sources the YCB one is registered and the catalogue's is a
 // distractor (a look-alike: another mug is not this mug).
 //
-// The sensor's noise is a Kinect's times 1-2.5, drawn per frame.
+// The sensor's noise is a Kinect's times 1-2.5, drawn per frame, and each object is rendered
+// from its mesh stretched by up to 3% per axis (--as-made): real objects are not their models.
 //
 // Usage:
 //   confidence_eval manifest DATA OUT.csv     the meshes of both worlds, to register
 //   confidence_eval run --server ADDR --data DATA --world a|b [--scenes N] [--seed S]
+//                       [--as-made 0.03]
 //       prints one JSON line per answer and per distractor in view
 //   confidence_eval fit SAMPLES.jsonl [--world a|b|all]   fits the confidence model
 //   confidence_eval report SAMPLES.jsonl [--png OUT.png] [--fit-on a]
@@ -191,6 +193,7 @@ int Run(const std::map<std::string, std::string>& flags) {
   const std::string world = flag("world", "a");
   const int scenes = std::stoi(flag("scenes", "30"));
   const uint64_t seed = std::stoull(flag("seed", "1"));
+  const double as_made = std::stod(flag("as-made", "0.03"));
   afford::client::ClientOptions client_options;
   client_options.server = flag("server", "127.0.0.1:50051");
   afford::client::AffordanceClient client(client_options);
@@ -250,7 +253,26 @@ int Run(const std::map<std::string, std::string>& flags) {
     const double noisier = 1 + 1.5 * uniform(rng);
     options.noise.axial_sigma_at_1m *= noisier;
     options.noise.quantisation_at_1m *= noisier;
-    auto scene = afford::RenderScene(scene_models, placed, options);
+    // The objects as made differ from their models by millimetres (a scan, a catalogue mesh):
+    // each is rendered from its mesh stretched by up to +-as_made per axis about its support,
+    // so that a right answer's residual is not the sensor's noise alone.
+    std::vector<afford::TriangleMesh> made_meshes(placed.size());
+    std::vector<afford::SceneModel> made_models;
+    std::vector<afford::PlacedObject> made_placed = placed;
+    for (size_t i = 0; i < placed.size(); ++i) {
+      const Mesh& m = meshes[placed[i].model];
+      const Eigen::Isometry3d table_from_model =
+          m.poses.poses[placed[i].stable_pose.value_or(0)].table_from_model;
+      const Eigen::Vector3d stretch(1 + as_made * (2 * uniform(rng) - 1),
+                                    1 + as_made * (2 * uniform(rng) - 1),
+                                    1 + as_made * (2 * uniform(rng) - 1));
+      made_meshes[i] = m.mesh;
+      for (Eigen::Vector3d& v : made_meshes[i].vertices)
+        v = table_from_model.inverse() * (stretch.cwiseProduct(table_from_model * v)).eval();
+      made_models.push_back({&made_meshes[i], &m.poses});
+      made_placed[i].model = static_cast<int>(i);
+    }
+    auto scene = afford::RenderScene(made_models, made_placed, options);
     if (!scene.ok()) continue;
     const afford::CameraModel& camera = options.camera;
     pb::RecognizeRequest request;

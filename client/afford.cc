@@ -61,6 +61,7 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
   j["frame_id"] = r.frame_id();
   j["support_plane"] = r.has_support_plane() ? PlaneJson(r.support_plane()) : json();
   j["clusters"] = r.clusters();
+  j["depth_noise_at_1m_m"] = r.depth_noise_at_1m_m();
   j["classifier_version"] = r.classifier_version();
   j["models_without_views"] = r.models_without_views();
   j["timings_ms"] = {{"decode", r.timings().decode_ms()},

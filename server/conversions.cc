@@ -288,6 +288,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
 void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* response) {
   if (result.plane) SetPlane(*result.plane, response->mutable_support_plane());
   response->set_clusters(result.clusters);
+  response->set_depth_noise_at_1m_m(result.depth_noise_at_1m);
   response->set_classifier_version(result.classifier_version);
   for (const std::string& name : result.models_without_views)
     response->add_models_without_views(name);

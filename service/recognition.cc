@@ -172,6 +172,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   }
   if (!segmentation.ok()) return segmentation.status();
   result.plane = segmentation->plane;
+  result.depth_noise_at_1m = segmentation->depth_noise_at_1m;
   result.clusters = static_cast<int>(segmentation->clusters.size());
 
   stage = std::chrono::steady_clock::now();

@@ -78,6 +78,7 @@ struct FrameResult {
   int clusters = 0;
   std::vector<RecognizedModelObject> objects;
   std::vector<UnknownObject> unknown_objects;  // largest first
+  double depth_noise_at_1m = 0;                // SceneSegmentation::depth_noise_at_1m
   std::vector<std::string> models_without_views;
   int64_t classifier_version = 0;  // whose predictions the affordances use; 0: none
   FrameTimings timings;
