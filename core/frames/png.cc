@@ -102,12 +102,14 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
       const int depth = static_cast<unsigned char>(data[8]),
                 colour = static_cast<unsigned char>(data[9]);
       const int interlace = static_cast<unsigned char>(data[12]);
-      if (depth != 16 || colour != 0 || interlace != 0) return std::optional<Gray16Image>();
+      // The size first, for every kind: a PNG of another kind goes to cv::imdecode, which
+      // would refuse a huge header only with its own assertion text.
       if (width == 0 || height == 0 || width > static_cast<uint32_t>(max_side_px) ||
           height > static_cast<uint32_t>(max_side_px)) {
         return absl::InvalidArgumentError(absl::StrCat(
             "PNG is ", width, "x", height, " pixels; sides of 1..", max_side_px, " are read"));
       }
+      if (depth != 16 || colour != 0 || interlace != 0) return std::optional<Gray16Image>();
       image.width_px = static_cast<int>(width);
       image.height_px = static_cast<int>(height);
       header = true;
@@ -158,6 +160,15 @@ absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view byte
     previous = line + 1;
   }
   return std::optional<Gray16Image>(std::move(image));
+}
+
+std::optional<std::pair<uint32_t, uint32_t>> PngSize(std::string_view bytes) {
+  // The signature, then the IHDR chunk: length, type, width and height (big-endian).
+  if (bytes.size() < 24 || std::memcmp(bytes.data(), kSignature, 8) != 0 ||
+      bytes.substr(12, 4) != "IHDR") {
+    return std::nullopt;
+  }
+  return std::make_pair(BigEndian32(bytes.data() + 16), BigEndian32(bytes.data() + 20));
 }
 
 }  // namespace afford

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -29,5 +30,9 @@ struct Gray16Image {
 // those); INVALID_ARGUMENT, saying what is wrong, for bytes that are not a whole valid PNG
 // (a critical chunk's CRC, the compressed data, a side longer than `max_side_px`).
 absl::StatusOr<std::optional<Gray16Image>> DecodeGray16Png(std::string_view bytes, int max_side_px);
+
+// The width and height a PNG's header declares, read without decoding (nothing is checked but
+// the signature and the header's place); std::nullopt for bytes that are not a PNG.
+std::optional<std::pair<uint32_t, uint32_t>> PngSize(std::string_view bytes);
 
 }  // namespace afford

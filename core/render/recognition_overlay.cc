@@ -48,6 +48,15 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
   try {
     cv::Mat image;
     if (!rgb_png.empty()) {
+      // Its declared size before any decoding: a header claiming 100,000 x 100,000 pixels is
+      // refused here, not by OpenCV's allocator.
+      if (const auto size = PngSize(rgb_png);
+          size && (size->first != static_cast<uint32_t>(depth.width_px) ||
+                   size->second != static_cast<uint32_t>(depth.height_px))) {
+        return absl::InvalidArgumentError(absl::StrCat("the colour image is ", size->first, "x",
+                                                       size->second, "; expected the depth's ",
+                                                       depth.width_px, "x", depth.height_px));
+      }
       const std::vector<uchar> bytes(rgb_png.begin(), rgb_png.end());
       image = cv::imdecode(bytes, cv::IMREAD_COLOR);
       if (image.empty())

@@ -456,6 +456,35 @@ TEST_F(RecognitionCliTest, AModelWithoutViewsIsNamedInTheAnswer) {
   }
 }
 
+// The signature and a valid IHDR chunk (8-bit RGB) claiming width x height, then IEND.
+std::string PngHeaderOnly(uint32_t width, uint32_t height) {
+  auto put32 = [](std::string& out, uint32_t v) {
+    for (int shift = 24; shift >= 0; shift -= 8)
+      out.push_back(static_cast<char>((v >> shift) & 0xff));
+  };
+  auto crc32 = [](const std::string& bytes) {
+    uint32_t crc = 0xffffffffu;
+    for (const char c : bytes) {
+      crc ^= static_cast<unsigned char>(c);
+      for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+  };
+  auto chunk = [&](std::string& out, const std::string& typed) {
+    put32(out, static_cast<uint32_t>(typed.size() - 4));
+    out += typed;
+    put32(out, crc32(typed));
+  };
+  std::string ihdr = "IHDR";
+  put32(ihdr, width);
+  put32(ihdr, height);
+  ihdr += std::string("\x08\x02\x00\x00\x00", 5);
+  std::string png("\x89PNG\r\n\x1a\n", 8);
+  chunk(png, ihdr);
+  chunk(png, "IEND");
+  return png;
+}
+
 TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
   auto stub = pb::Perception::NewStub(
       grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
@@ -516,6 +545,16 @@ TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
   EXPECT_TRUE(response.has_support_plane());
   EXPECT_EQ(response.objects_size(), 0);
   EXPECT_EQ(response.clusters(), 0);
+  // A colour image whose header claims 100,000 x 100,000 pixels is refused from its header,
+  // in the service's words, before anything decodes it.
+  frame->set_rgb_png(PngHeaderOnly(100000, 100000));
+  request.mutable_options()->set_return_overlay(true);
+  status = call(request, &response);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(status.error_message(),
+              HasSubstr("the colour image is 100000x100000; expected the depth's 640x480"));
+  frame->clear_rgb_png();
+  request.mutable_options()->set_return_overlay(false);
 
   // The CLI refuses what is not a depth image before sending it.
   const std::string colour = dir_ + "/colour.png";

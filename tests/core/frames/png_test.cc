@@ -194,6 +194,23 @@ TEST(DecodeGray16PngTest, BrokenBytesSayWhatIsWrong) {
   PutChunk(huge, "IHDR", Header(9000, 2, 16, 0, 0));
   EXPECT_THAT(DecodeGray16Png(huge, kMaxSide), StatusIs(absl::StatusCode::kInvalidArgument,
                                                         "PNG is 9000x2 pixels; sides of 1..8192"));
+  // Of every kind: an 8-bit colour PNG claiming 100,000 x 100,000 pixels is refused in these
+  // words, not left to OpenCV's assertion.
+  std::string bomb("\x89PNG\r\n\x1a\n", 8);
+  PutChunk(bomb, "IHDR", Header(100000, 100000, 8, 2, 0));
+  PutChunk(bomb, "IEND", "");
+  EXPECT_THAT(DecodeGray16Png(bomb, kMaxSide),
+              StatusIs(absl::StatusCode::kInvalidArgument, "PNG is 100000x100000 pixels"));
+}
+
+TEST(PngSizeTest, ReadsTheDeclaredSizeWithoutDecoding) {
+  std::string bomb("\x89PNG\r\n\x1a\n", 8);
+  PutChunk(bomb, "IHDR", Header(100000, 70000, 8, 2, 0));
+  ASSERT_TRUE(PngSize(bomb).has_value());
+  EXPECT_EQ(PngSize(bomb)->first, 100000u);
+  EXPECT_EQ(PngSize(bomb)->second, 70000u);
+  EXPECT_EQ(PngSize(Encoded(RandomDepth(40, 20, 3)))->first, 40u);
+  EXPECT_FALSE(PngSize("not a png at all, just words").has_value());
 }
 
 }  // namespace
