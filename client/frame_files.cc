@@ -8,6 +8,10 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
+#include <string>
+
+#include "core/frames/depth_frame.h"
+#include "core/frames/png.h"
 
 namespace afford::client {
 namespace {
@@ -113,6 +117,15 @@ bool LoadDepthFrame(const std::string& path, const FrameFileOptions& options, pb
       std::string bytes;
       if (!ReadBytes(path, &bytes)) {
         *error = "cannot read '" + path + "'";
+        return false;
+      }
+      // A PNG's declared size before decoding it: a small file can claim a huge image.
+      if (const auto size = afford::PngSize(bytes);
+          size && (size->first > static_cast<uint32_t>(afford::kMaxFrameSidePx) ||
+                   size->second > static_cast<uint32_t>(afford::kMaxFrameSidePx))) {
+        *error = "'" + path + "' declares " + std::to_string(size->first) + "x" +
+                 std::to_string(size->second) + " pixels; depth frames of at most " +
+                 std::to_string(afford::kMaxFrameSidePx) + " pixels a side are read";
         return false;
       }
       const cv::Mat image =

@@ -564,6 +564,14 @@ TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
   const CommandResult r = server_->Afford(args);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("not a depth image"));
+  // A small file claiming a huge image is refused from its header, not decoded for seconds.
+  const std::string bomb = dir_ + "/bomb.png";
+  std::ofstream(bomb, std::ios::binary) << PngHeaderOnly(100000, 100000);
+  args = {"recognize", bomb};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult bombed = server_->Afford(args);
+  EXPECT_EQ(bombed.exit_code, 2);
+  EXPECT_THAT(bombed.err, HasSubstr("declares 100000x100000 pixels"));
   const std::string depth = dir_ + "/no_intrinsics.png";
   WriteScene({{ModelIndex("box"), 0, 0, 0, 0, 0}}, depth, 5);
   const CommandResult no_intrinsics = server_->Afford({"recognize", depth});
