@@ -47,6 +47,7 @@
 #include "core/geometry/surface_sampling.h"
 #include "core/recognition/confidence.h"
 #include "core/stable_poses/model_analysis.h"
+#include "sim/pose_error.h"
 #include "sim/synthetic_scene.h"
 
 namespace fs = std::filesystem;
@@ -85,20 +86,6 @@ struct Mesh {
   std::vector<Eigen::Vector3d> samples;  // of its surface, for ADD-S
   double diameter_m = 0;
 };
-
-// ADD-S (Hinterstoisser et al. 2012): the mean distance from each surface sample in one pose to
-// the nearest sample in the other. Small for a symmetric object turned about its symmetry.
-double AddS(const Mesh& m, const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  double sum = 0;
-  for (const Eigen::Vector3d& p : m.samples) {
-    const Eigen::Vector3d q = a * p;
-    double nearest = std::numeric_limits<double>::max();
-    for (const Eigen::Vector3d& r : m.samples)
-      nearest = std::min(nearest, (q - b * r).squaredNorm());
-    sum += std::sqrt(nearest);
-  }
-  return m.samples.empty() ? 0 : sum / m.samples.size();
-}
 
 // The table-top meshes of both worlds, analysed as the server analyses them.
 std::vector<Mesh> LoadMeshes(const fs::path& data) {
@@ -332,7 +319,7 @@ int Run(const std::map<std::string, std::string>& flags) {
                    groups[o.stable_pose()] == groups[nearest]);
           // Or the surface is where the object's is, up to its symmetry (a bottle lying on its
           // front or its back): the standard ADD-S criterion, 10% of the diameter.
-          add_s_m = AddS(t, pose, scene->camera_from_object[truth]);
+          add_s_m = afford::AddS(t.samples, pose, scene->camera_from_object[truth]);
           right = right || add_s_m < 0.1 * t.diameter_m;
         }
         if (o.confidence() >= kMinConfidence) {

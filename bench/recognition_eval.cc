@@ -36,6 +36,7 @@
 #include "core/geometry/surface_sampling.h"
 #include "core/stable_poses/model_analysis.h"
 #include "sim/demo_models.h"
+#include "sim/pose_error.h"
 #include "sim/synthetic_scene.h"
 
 namespace fs = std::filesystem;
@@ -80,17 +81,6 @@ std::vector<EvalModel> LoadModels() {
     out.push_back(std::move(m));
   }
   return out;
-}
-
-double AddS(const EvalModel& m, const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth) {
-  double sum = 0;
-  for (const auto& p : m.samples) {
-    const Eigen::Vector3d a = estimate * p;
-    double best = 1e9;
-    for (const auto& q : m.samples) best = std::min(best, (a - truth * q).squaredNorm());
-    sum += std::sqrt(best);
-  }
-  return sum / m.samples.size();
 }
 
 bool SamePose(const EvalModel& m, int a, int b) {
@@ -330,7 +320,7 @@ int Run(const std::map<std::string, std::string>& flags) {
               1000 * (true_pose * m.centre - estimate * m.centre).norm(),
               Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() * 180 /
                   M_PI,
-              1000 * AddS(m, estimate, true_pose));
+              1000 * afford::AddS(m.samples, estimate, true_pose));
           found += off;
         }
         std::fprintf(stderr, "\nscene %d: missed %s (pose %d, %d px); found%s\n", s, m.name.c_str(),
@@ -368,7 +358,7 @@ int Run(const std::map<std::string, std::string>& flags) {
       rotation_deg.push_back(
           Eigen::AngleAxisd(estimate.linear().transpose() * true_pose.linear()).angle() * 180 /
           M_PI);
-      add_s_mm.push_back(1000 * AddS(m, estimate, true_pose));
+      add_s_mm.push_back(1000 * afford::AddS(m.samples, estimate, true_pose));
       const bool pose_ok = placed[i].stable_pose
                                ? object.has_stable_pose() &&
                                      SamePose(m, object.stable_pose(), *placed[i].stable_pose)

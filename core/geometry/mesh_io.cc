@@ -324,13 +324,14 @@ std::string WithoutObjLineFaces(std::string_view bytes, int& dropped) {
 
 // assimp names a file read from memory "$$$___magic___$$$.<format>": said as the user's file.
 std::string ImporterError(const Assimp::Importer& importer, const std::string& format) {
+  static constexpr std::string_view kMagic = "$$$___magic___$$$";
   std::string error = importer.GetErrorString();
-  const std::string magic = "$$$___magic___$$$." + format;
-  for (size_t at = error.find(magic); at != std::string::npos; at = error.find(magic, at))
-    error.replace(at, magic.size(), "the " + format + " file");
-  for (size_t at = error.find("$$$___magic___$$$"); at != std::string::npos;
-       at = error.find("$$$___magic___$$$", at))
-    error.replace(at, 17, "the file");
+  for (size_t at = error.find(kMagic); at != std::string::npos; at = error.find(kMagic, at)) {
+    const bool with_extension =
+        error.compare(at + kMagic.size(), format.size() + 1, "." + format) == 0;
+    error.replace(at, kMagic.size() + (with_extension ? format.size() + 1 : 0),
+                  with_extension ? "the " + format + " file" : std::string("the file"));
+  }
   return error;
 }
 

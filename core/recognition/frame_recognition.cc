@@ -34,8 +34,10 @@ ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_
   f.model_support = h.model_support;
   f.cluster_explained = h.cluster_explained;
   f.score_margin = h.score - h.runner_up_score;
-  const double z = std::max(0.1, h.camera_from_object.translation().norm());
-  f.rmse_to_noise = h.rmse_m / (std::max(depth_noise_at_1m, kNoiseFloorM) * z * z);
+  // The noise at the object's origin's distance from the camera (near its depth for objects
+  // in front of the camera; the fitted coefficients are for this measure).
+  const double distance = std::max(0.1, h.camera_from_object.translation().norm());
+  f.rmse_to_noise = h.rmse_m / (std::max(depth_noise_at_1m, kNoiseFloorM) * distance * distance);
   f.extents_mismatch = h.extents_mismatch;
   return f;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -38,6 +39,12 @@ cv::Mat ShadeDepth(const DepthImage& depth) {
 const cv::Scalar kObjectColours[] = {{230, 160, 70}, {90, 90, 230},  {200, 90, 200},
                                      {70, 200, 230}, {230, 230, 90}, {150, 110, 60}};
 
+absl::Status NotTheDepthsSize(uint64_t width, uint64_t height, const DepthImage& depth) {
+  return absl::InvalidArgumentError(absl::StrCat("the colour image is ", width, "x", height,
+                                                 "; expected the depth's ", depth.width_px, "x",
+                                                 depth.height_px));
+}
+
 }  // namespace
 
 absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
@@ -53,19 +60,14 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
       if (const auto size = PngSize(rgb_png);
           size && (size->first != static_cast<uint32_t>(depth.width_px) ||
                    size->second != static_cast<uint32_t>(depth.height_px))) {
-        return absl::InvalidArgumentError(absl::StrCat("the colour image is ", size->first, "x",
-                                                       size->second, "; expected the depth's ",
-                                                       depth.width_px, "x", depth.height_px));
+        return NotTheDepthsSize(size->first, size->second, depth);
       }
       const std::vector<uchar> bytes(rgb_png.begin(), rgb_png.end());
       image = cv::imdecode(bytes, cv::IMREAD_COLOR);
       if (image.empty())
         return absl::InvalidArgumentError("the frame's colour image does not decode");
-      if (image.cols != depth.width_px || image.rows != depth.height_px) {
-        return absl::InvalidArgumentError(absl::StrCat("the colour image is ", image.cols, "x",
-                                                       image.rows, "; expected the depth's ",
-                                                       depth.width_px, "x", depth.height_px));
-      }
+      if (image.cols != depth.width_px || image.rows != depth.height_px)
+        return NotTheDepthsSize(image.cols, image.rows, depth);
     } else {
       image = ShadeDepth(depth);
     }

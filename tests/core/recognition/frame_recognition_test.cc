@@ -18,6 +18,7 @@
 #include "core/render/rasterizer.h"
 #include "core/stable_poses/model_analysis.h"
 #include "sim/demo_models.h"
+#include "sim/pose_error.h"
 
 namespace afford {
 namespace {
@@ -95,19 +96,11 @@ Scene Render(const std::vector<TriangleMesh>& meshes, const std::vector<ModelAna
   return scene;
 }
 
-// ADD-S: mean distance from each model point under the estimate to the closest model point
-// under the truth (symmetric objects have several right answers).
+// ADD-S of the estimate on 500 samples of the model's surface (symmetric objects have several
+// right answers).
 double AddS(const TriangleMesh& mesh, const Eigen::Isometry3d& estimate,
             const Eigen::Isometry3d& truth) {
-  const SurfaceSamples samples = SampleSurface(mesh, 500, 3);
-  double sum = 0;
-  for (const auto& p : samples.points) {
-    const Eigen::Vector3d a = estimate * p;
-    double best = 1e9;
-    for (const auto& q : samples.points) best = std::min(best, (a - truth * q).norm());
-    sum += best;
-  }
-  return sum / samples.points.size();
+  return afford::AddS(SampleSurface(mesh, 500, 3).points, estimate, truth);
 }
 
 class ViewRecognitionTest : public ::testing::Test {
