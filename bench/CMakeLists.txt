@@ -16,5 +16,11 @@ add_executable(annotation_bench annotation_bench.cc)
 target_link_libraries(annotation_bench PRIVATE afford::core afford::sim ${OpenCV_LIBS} afford_warnings)
 
 add_executable(confidence_eval confidence_eval.cc)
-target_link_libraries(confidence_eval PRIVATE afford::core afford::sim afford::client nlohmann_json::nlohmann_json
+target_link_libraries(confidence_eval PRIVATE bench_shared_meshes afford::sim nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} afford_warnings)
+
+add_library(bench_shared_meshes STATIC shared_meshes.cc)
+target_link_libraries(bench_shared_meshes PUBLIC afford::core afford::client afford_warnings)
+
+add_executable(recall_eval recall_eval.cc)
+target_link_libraries(recall_eval PRIVATE bench_shared_meshes afford::sim afford_warnings)

@@ -42,8 +42,8 @@
 #include <set>
 #include <tuple>
 
+#include "bench/shared_meshes.h"
 #include "client/affordance_client.h"
-#include "client/mesh_manifest.h"
 #include "core/geometry/surface_sampling.h"
 #include "core/recognition/confidence.h"
 #include "core/stable_poses/model_analysis.h"
@@ -72,57 +72,33 @@ const std::map<std::string, WorldPlan>& Worlds() {
   return worlds;
 }
 
-constexpr double kMaxTableTopM = 0.45;
-constexpr double kMinConfidence = 0.5;  // the service's default min_confidence  // larger meshes
-                                        // are furniture, not table-top objects
+constexpr double kMaxTableTopM = 0.45;  // larger meshes are furniture, not table-top objects
+constexpr double kMinConfidence = 0.5;  // the service's default min_confidence
 
-struct Mesh {
-  std::string name, category, source, world;
+struct Mesh : afford::bench::SharedMesh {
+  std::string world;
   bool registered = false;
-  fs::path file;
-  double scale_to_m = 1;
-  afford::TriangleMesh mesh;
-  afford::StablePoseResult poses;
-  std::vector<Eigen::Vector3d> samples;  // of its surface, for ADD-S
-  double diameter_m = 0;
 };
 
 // The table-top meshes of both worlds, analysed as the server analyses them.
 std::vector<Mesh> LoadMeshes(const fs::path& data) {
   std::vector<Mesh> out;
-  for (const char* source : {"ycb", "furniture"}) {
-    std::vector<afford::client::ManifestEntry> entries;
-    std::string error;
-    if (!afford::client::ReadMeshManifest(data / "meshes" / source / "manifest.csv", entries,
-                                          error)) {
-      std::fprintf(stderr, "confidence_eval: %s\n", error.c_str());
-      continue;
-    }
-    for (const auto& entry : entries) {
-      for (const auto& [world, plan] : Worlds()) {
-        if (plan.categories.count(entry.category) == 0) continue;
-        Mesh m;
-        m.name = entry.name;
-        m.category = entry.category;
-        m.source = source;
-        m.world = world;
-        m.file = entry.file;
-        m.scale_to_m = entry.scale_to_m == 0 ? 1 : entry.scale_to_m;
-        std::ifstream in(m.file, std::ios::binary);
-        const std::string bytes((std::istreambuf_iterator<char>(in)), {});
-        afford::ModelAnalysisOptions options;
-        options.import.format = m.file.extension().string().substr(1);
-        options.import.scale_to_m = m.scale_to_m;
-        auto analysis = afford::AnalyzeModel(bytes, options);
-        if (!analysis.ok()) continue;
-        const afford::BoundingBox box = analysis->bounding_box;
-        if ((box.max - box.min).maxCoeff() > kMaxTableTopM) continue;
-        m.mesh = std::move(analysis->imported.mesh);
-        m.poses = std::move(analysis->stable);
-        m.samples = afford::SampleSurface(m.mesh, 300, 7).points;
-        m.diameter_m = (box.max - box.min).norm();
-        out.push_back(std::move(m));
-      }
+  auto in_a_world = [](const std::string& category) {
+    for (const auto& [world, plan] : Worlds())
+      if (plan.categories.count(category)) return true;
+    return false;
+  };
+  for (afford::bench::SharedMesh& shared : afford::bench::LoadSharedMeshes(
+           data, {"ycb", "furniture"},
+           [&](const std::string&category, const afford::BoundingBox&box) {
+             return in_a_world(category) && (box.max - box.min).maxCoeff() <= kMaxTableTopM;
+           })) {
+    for (const auto& [world, plan] : Worlds()) {
+      if (plan.categories.count(shared.category) == 0) continue;
+      Mesh m;
+      static_cast<afford::bench::SharedMesh&>(m) = shared;
+      m.world = world;
+      out.push_back(std::move(m));
     }
   }
   // Registered: the world's registered categories, the YCB mesh where the category has one.
@@ -144,12 +120,6 @@ int WriteManifest(const fs::path& data, const fs::path& out_path) {
         << m.scale_to_m << "\n";
   }
   return out ? 0 : 1;
-}
-
-Eigen::Isometry3d FromProto(const pb::Transform& t) {
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 16; ++r) m(r / 4, r % 4) = t.m(r);
-  return Eigen::Isometry3d(m);
 }
 
 // The placed object most of whose pixels lie around `pixel` (-1: none).
@@ -262,17 +232,8 @@ int Run(const std::map<std::string, std::string>& flags) {
     auto scene = afford::RenderScene(made_models, made_placed, options);
     if (!scene.ok()) continue;
     const afford::CameraModel& camera = options.camera;
-    pb::RecognizeRequest request;
-    pb::DepthFrame* frame = request.mutable_frame();
-    frame->set_width_px(camera.width_px);
-    frame->set_height_px(camera.height_px);
-    frame->set_encoding(pb::DEPTH_PNG16);
-    frame->set_depth_units_per_m(1000);
-    frame->set_data(*afford::EncodeDepthPng(scene->depth_mm, camera.width_px, camera.height_px));
-    frame->mutable_intrinsics()->set_fx_px(camera.fx_px);
-    frame->mutable_intrinsics()->set_fy_px(camera.fy_px);
-    frame->mutable_intrinsics()->set_cx_px(camera.cx_px);
-    frame->mutable_intrinsics()->set_cy_px(camera.cy_px);
+    pb::RecognizeRequest request = afford::bench::DepthFrameRequest(
+        *afford::EncodeDepthPng(scene->depth_mm, camera.width_px, camera.height_px), camera);
     for (const Mesh& m : meshes)
       if (m.registered) request.mutable_options()->add_models(m.name);
     request.mutable_options()->set_min_confidence(0);  // every answer, judged here
@@ -284,7 +245,7 @@ int Run(const std::map<std::string, std::string>& flags) {
     }
     std::vector<bool> named(placed.size(), false), named_right(placed.size(), false);
     for (const pb::RecognizedObject& o : response.objects()) {
-      const Eigen::Isometry3d pose = FromProto(o.camera_from_object());
+      const Eigen::Isometry3d pose = afford::bench::FromProto(o.camera_from_object());
       const Mesh* model = nullptr;
       for (const Mesh& m : meshes)
         if (m.name == o.model()) model = &m;

@@ -39,13 +39,43 @@ Eigen::Isometry3d WorldFromObject(const TriangleMesh& mesh, const StablePoseResu
     table_from_model.pretranslate(Eigen::Vector3d(0, 0, -lowest));
   }
   Eigen::Isometry3d world_from_table = Eigen::Isometry3d::Identity();
-  world_from_table.translation() = Eigen::Vector3d(p.x_m, p.y_m, 0);
+  world_from_table.translation() = Eigen::Vector3d(p.x_m, p.y_m, p.z_m);
   world_from_table.linear() =
       Eigen::AngleAxisd(p.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return world_from_table * table_from_model;
 }
 
+// The table as a 3 cm slab; a floor (more than 1 m across each way) as a grid of 25 cm
+// tiles, so that the rasteriser, which drops a triangle reaching behind the camera, drops only
+// the tiles there.
+TriangleMesh SupportSurface(double half_size_m) {
+  const double t = half_size_m;
+  if (t <= 1.0) return MakeBox({-t, -t, -0.03}, {t, t, 0});
+  TriangleMesh grid;
+  const int n = static_cast<int>(std::ceil(2 * t / 0.25));
+  const double step = 2 * t / n;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) grid.vertices.emplace_back(-t + i * step, -t + j * step, 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const int a = i * (n + 1) + j, b = a + n + 1;
+      grid.faces.emplace_back(a, b, b + 1);
+      grid.faces.emplace_back(a, b + 1, a + 1);
+    }
+  }
+  return grid;
+}
+
 }  // namespace
+
+DepthNoiseModel RealSenseNoise() {
+  DepthNoiseModel noise;
+  noise.axial_sigma_at_1m = 0.08 / (385 * 0.05);
+  noise.quantisation_at_1m = noise.axial_sigma_at_1m / 8;
+  noise.edge_dropout = 0.8;
+  noise.random_dropout = 0.03;
+  return noise;
+}
 
 void AddDepthNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& depth) {
   std::mt19937_64 rng(seed);
@@ -88,8 +118,8 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
   const CameraModel camera = options.camera;
   RenderBuffers buffers;
   buffers.Reset(camera.width_px, camera.height_px);
-  const double t = options.table_half_size_m;
-  RasterizeMesh(MakeBox({-t, -t, -0.03}, {t, t, 0}), scene.camera_from_world, camera, -1, buffers);
+  RasterizeMesh(SupportSurface(options.table_half_size_m), scene.camera_from_world, camera, -1,
+                buffers);
   for (size_t i = 0; i < objects.size(); ++i) {
     const PlacedObject& p = objects[i];
     if (p.model < 0 || p.model >= static_cast<int>(models.size())) {

@@ -26,7 +26,8 @@ struct PlacedObject {
   int model = 0;                         // index into the scene's models
   std::optional<int> stable_pose;        // none: tilted out of its most probable pose
   double x_m = 0, y_m = 0, yaw_rad = 0;  // on the table (world frame, z up)
-  double tilt_rad = 0;                   // for a non-stable placement
+  double z_m = 0;       // the height of what it rests on: 0 the table, else another object's top
+  double tilt_rad = 0;  // for a non-stable placement
 };
 
 // Kinect v1 (structured light), after Khoshelham & Elberink 2012 and Nguyen et al. 2012.
@@ -38,6 +39,11 @@ struct DepthNoiseModel {
   double edge_dropout = 0.6;           // ... are missing with this probability
   double random_dropout = 0.01;
 };
+
+// A RealSense D400-class active stereo camera at 640 x 480: depth from subpixel disparity,
+// sigma_z = z^2 sigma_d / (f b) with f = 385 px, b = 50 mm, sigma_d = 0.08 px (Intel's depth
+// RMS figure), finely quantised, with more holes at edges and on dark or shiny surfaces.
+DepthNoiseModel RealSenseNoise();
 
 struct SceneOptions {
   CameraModel camera{640, 480, 525, 525, 319.5, 239.5, {}};

@@ -84,12 +84,12 @@ std::vector<Candidate> RankCandidates(const FrameContext& frame, const Described
         if (options.coarse_icp_iterations > 0) {
           IcpOptions coarse;
           coarse.iterations = options.coarse_icp_iterations;
-          coarse.max_distance_m = options.coarse_icp_max_distance_m;
+          coarse.max_distance_m = options.coarse_icp_max_distance_m * d.distance_scale;
           const IcpResult r = AlignIcp(coarse_points, scene_index, roll, coarse);
           if (r.converged) candidate.camera_from_view = r.target_from_source;
         }
-        candidate.overlap =
-            Overlap(probe, candidate.camera_from_view, scene_index, options.overlap_distance_m);
+        candidate.overlap = Overlap(probe, candidate.camera_from_view, scene_index,
+                                    options.overlap_distance_m * d.distance_scale);
         candidates.push_back(candidate);
       }
     }

@@ -38,7 +38,22 @@ FrameContext::FrameContext(const OrganizedCloud& cloud, const SceneSegmentation&
     support_pixels_[i] = segmentation.labels[i] == 0;
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.acceptance.inlier_distance_m;
+  frame_check_.depth_tolerance_at_1m =
+      std::max(frame_check_.depth_tolerance_at_1m, kNoiseInliers * segmentation.depth_noise_at_1m);
   frame_check_.rmse = false;  // measured for the answers only
+}
+
+float FrameContext::DistanceScale(float depth_m) const {
+  const double noise = segmentation_.depth_noise_at_1m * depth_m * depth_m;
+  return static_cast<float>(
+      std::max(1.0, kNoiseInliers * noise / options_.acceptance.inlier_distance_m));
+}
+
+FrameVerificationOptions FrameContext::CheckFor(int model, const ClusterInFrame& cluster) const {
+  FrameVerificationOptions check = frame_check_;
+  check.inlier_m = std::max(check.inlier_m * cluster.distance_scale,
+                            static_cast<double>(models_[model].views->spacing_m));
+  return check;
 }
 
 absl::Status FrameContext::CheckBudget() const {
@@ -56,16 +71,18 @@ Verification FrameContext::Verify(int model, const ClusterInFrame& cluster, cons
       camera_from_view.cast<double>() * view.view_from_model;
   if (!in_frame_) {
     return VerifyAlignment(cluster.points, Transformed(view.points, camera_from_view),
-                           options_.acceptance.inlier_distance_m);
+                           CheckFor(model, cluster).inlier_m);
   }
   SupportSurface support;
   support.pixels = &support_pixels_;
   support.normal = cluster.support.normal;
   support.offset_m = cluster.support.offset_m;
-  const FrameVerification f = VerifyInFrame(
-      cloud_, cluster.points,
-      VisibleSurface(*models_[model].views, directions_[model], camera_from_object), frame_check_,
-      labelled_ ? &support : nullptr, cluster.own.piece_of != nullptr ? &cluster.own : nullptr);
+  support.min_height_m *= cluster.distance_scale;
+  const FrameVerification f =
+      VerifyInFrame(cloud_, cluster.points,
+                    VisibleSurface(*models_[model].views, directions_[model], camera_from_object),
+                    CheckFor(model, cluster), labelled_ ? &support : nullptr,
+                    cluster.own.piece_of != nullptr ? &cluster.own : nullptr);
   return {f.score, f.rmse_m, f.precision, f.recall};
 }
 
@@ -174,14 +191,22 @@ const std::vector<size_t>& FrameContext::SearchedPosesOf(int model) const {
   return searched_poses_[model];
 }
 
-float FrameContext::LowestOver(const TablePlane& support, int model,
-                               const Eigen::Isometry3d& camera_from_object) const {
+std::pair<float, float> FrameContext::HeightsOver(
+    const TablePlane& support, int model, const Eigen::Isometry3d& camera_from_object) const {
   float lowest = std::numeric_limits<float>::max();
+  float highest = std::numeric_limits<float>::lowest();
   const Eigen::Isometry3f placed = camera_from_object.cast<float>();
   for (const Eigen::Vector3f& p : ShapeOf(model).samples) {
-    lowest = std::min(lowest, support.SignedDistance(placed * p));
+    const float height = support.SignedDistance(placed * p);
+    lowest = std::min(lowest, height);
+    highest = std::max(highest, height);
   }
-  return lowest;
+  return {lowest, highest};
+}
+
+float FrameContext::LowestOver(const TablePlane& support, int model,
+                               const Eigen::Isometry3d& camera_from_object) const {
+  return HeightsOver(support, model, camera_from_object).first;
 }
 
 bool FrameContext::InImage(const Eigen::Vector3f& p) const {

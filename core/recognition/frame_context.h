@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -26,7 +27,8 @@ namespace afford::recognition_internal {
 struct DescribedCluster {
   std::unique_ptr<NearestPoints> index;
   std::vector<ViewSignature> signatures;
-  size_t first_match = 0;  // where its signatures' matches start in the round's matches
+  size_t first_match = 0;    // where its signatures' matches start in the round's matches
+  float distance_scale = 1;  // FrameContext::DistanceScale at its depth
 };
 
 // What a stage needs of the cluster it works on.
@@ -34,6 +36,9 @@ struct ClusterInFrame {
   const NearestPoints& points;  // downsampled
   const TablePlane& support;    // the surface it stands on
   OwnPixels own;                // which pixels are its own (none without a camera)
+  // The options' distances (ICP cut-offs, inlier and overlap distances, sinking and resting
+  // bounds) are multiplied by this at the cluster's depth (FrameContext::DistanceScale).
+  float distance_scale = 1;
 };
 
 // A hypothesis's score and its halves from its verification.
@@ -72,6 +77,16 @@ class FrameContext {
   // without it (a bare cloud), only against the cluster's points.
   bool in_frame() const { return in_frame_; }
   const FrameVerificationOptions& frame_check() const { return frame_check_; }
+  // The frame check of `model` on `cluster`: a cluster point is explained by a model point
+  // within the inlier distance times the cluster's distance scale, and at least the spacing of
+  // the model's kept view points (a large model's views are kept sparser).
+  FrameVerificationOptions CheckFor(int model, const ClusterInFrame& cluster) const;
+  // How much farther than the options say a point of a cluster at `depth_m` may lie from the
+  // surface that explains it: 1, or the frame's measured depth noise there (it grows with the
+  // square of the depth) times kNoiseInliers over the inlier distance when that is larger.
+  // A Kinect's noise at 3 m is 25 mm, three times the 8 mm inlier distance.
+  static constexpr double kNoiseInliers = 2.5;
+  float DistanceScale(float depth_m) const;
 
   // CANCELLED or DEADLINE_EXCEEDED when the options say so.
   absl::Status CheckBudget() const;
@@ -106,6 +121,9 @@ class FrameContext {
   // The lowest point of the model at `camera_from_object` over `support` (negative: below).
   float LowestOver(const TablePlane& support, int model,
                    const Eigen::Isometry3d& camera_from_object) const;
+  // Its lowest and highest points over `support`.
+  std::pair<float, float> HeightsOver(const TablePlane& support, int model,
+                                      const Eigen::Isometry3d& camera_from_object) const;
   // Whether at least SplitOptions::seen_whole_share of `surface` (seen from the camera) lies
   // inside the image; true without a camera.
   bool SeenWhole(const std::vector<Eigen::Vector3f>& surface) const;

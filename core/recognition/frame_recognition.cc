@@ -150,6 +150,9 @@ void FrameRecognition::DescribeClusters(Pass& pass) {
     d.signatures =
         std::move(DescribeView(scene_points, options.views.voxel_m, options.views.normal_radius_m,
                                {options.matching.descriptor})[frame_.kind()]);
+    float depth = 0;
+    for (const Eigen::Vector3f& p : scene_points) depth += p.z();
+    d.distance_scale = frame_.DistanceScale(depth / std::max<size_t>(scene_points.size(), 1));
     d.index = std::make_unique<NearestPoints>(std::move(scene_points));
     per_thread_[thread].describe_s += SecondsSince(stage);
   });
@@ -189,7 +192,8 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
   const ClusterInFrame cluster{
       *d.index, frame_.segmentation().SupportOf(pass.owners[c]),
-      OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)}};
+      OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)},
+      d.distance_scale};
   auto stage = std::chrono::steady_clock::now();
   const std::vector<Candidate> candidates = RankCandidates(frame_, d, pass.matches);
   t.match_s += SecondsSince(stage);
@@ -201,7 +205,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   std::vector<double> best_of_model(frame_.models().size(), 0.0);
   IcpOptions icp;
   icp.iterations = options.refinement.icp_iterations;
-  icp.max_distance_m = options.refinement.icp_max_distance_m;
+  icp.max_distance_m = options.refinement.icp_max_distance_m * d.distance_scale;
   auto try_candidate = [&](const Candidate& candidate) {
     ++t.hypotheses;
     const ModelView& view = frame_.models()[candidate.model].views->views[candidate.view];
@@ -260,10 +264,10 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
     stage = std::chrono::steady_clock::now();
     const std::vector<Eigen::Vector3f> seen =
         frame_.SeenSurface(best.model, best.camera_from_object);
-    best.rmse_m = ExplainedRmse(*d.index, seen, frame_.frame_check());
+    const FrameVerificationOptions check = frame_.CheckFor(best.model, cluster);
+    best.rmse_m = ExplainedRmse(*d.index, seen, check);
     best.extents_mismatch = ExtentsMismatch(
-        d.index->points(), UnoccludedInFrame(frame_.cloud(), seen, frame_.frame_check()),
-        cluster.support.normal);
+        d.index->points(), UnoccludedInFrame(frame_.cloud(), seen, check), cluster.support.normal);
     t.verify_s += SecondsSince(stage);
   }
   return std::optional<ObjectHypothesis>(best);
@@ -311,6 +315,10 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       piece.pixels = pending[c].size();
       piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
       const ObjectHypothesis& h = piece.h;
+      double depth = 0;
+      for (const int pixel : pending[c]) depth += frame_.cloud().points[pixel].z();
+      const float scale =
+          frame_.DistanceScale(static_cast<float>(depth / std::max<size_t>(pending[c].size(), 1)));
       if (h.model_support < acceptance.min_model_support) {
         refuse(Refusal::kContradicted);
         continue;
@@ -319,17 +327,27 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
           h.cluster_explained < split.below_explained && pass < split.max_passes;
       const float lowest = frame_.LowestOver(frame_.segmentation().SupportOf(h.cluster), h.model,
                                              h.camera_from_object);
-      if (lowest < -acceptance.max_sink_m) {
+      if (lowest < -acceptance.max_sink_m * scale) {
         refuse(Refusal::kSinks);
         continue;
       }
-      // Only objects that stand on the table are split off a cluster or out of one: otherwise
-      // a small model tiles a large unknown object (mugs along a box), and pieces of furniture
-      // far beyond the table are explained part by part.
+      // Only objects that stand on the table are split off a cluster or out of one, or, split
+      // off, on the object they were split from (a can on a can): otherwise a small model
+      // tiles a large unknown object (mugs along a box), and pieces of furniture far beyond
+      // the table are explained part by part.
       std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
       bool on_table = false;
       if (pass > 0 || wants_split) {
-        on_table = std::abs(lowest) <= split.resting_m;
+        const float resting = static_cast<float>(split.resting_m) * scale;
+        on_table = std::abs(lowest) <= resting;
+        if (!on_table && piece.parent >= 0) {
+          const ObjectHypothesis& below = pieces[piece.parent].h;
+          const float top = frame_
+                                .HeightsOver(frame_.segmentation().SupportOf(h.cluster),
+                                             below.model, below.camera_from_object)
+                                .second;
+          on_table = std::abs(lowest - top) <= resting;
+        }
         if (on_table) {
           seen = frame_.SeenSurface(h.model, h.camera_from_object);
           on_table = frame_.SeenWhole(seen);
@@ -342,7 +360,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       if (wants_split && on_table) {
         const NearestPoints surface(std::move(seen));
         const float limit =
-            static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m);
+            static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m * scale);
         std::vector<int> unexplained;
         for (const int pixel : pending[c]) {
           if (!surface.AnyWithin(frame_.cloud().points[pixel], limit * limit))

@@ -164,6 +164,29 @@ bool IndexesSignatures(const PooledSignatures& index, const ModelViews& views, i
 void IndexModelViews(ModelViews& views) {
   for (int kind = 0; kind < 3; ++kind) views.pooled[kind] = PoolSignatures(views, kind);
   views.round = FindRoundAxes(views.views);
+  views.spacing_m = PointSpacing(views.views);
+}
+
+float PointSpacing(const std::vector<ModelView>& views) {
+  std::vector<float> per_view;
+  for (const ModelView& view : views) {
+    if (view.points.size() < 2) continue;
+    const NearestPoints index(view.points);
+    std::vector<float> nearest;
+    int found[NearestPoints::kFew];
+    float sqs[NearestPoints::kFew], beyond = 0;
+    for (const Eigen::Vector3f& p : Subsample(view.points, 100)) {
+      // The nearest other than the point itself (within 10 cm: views are downsampled to mm).
+      if (index.NearestFew(p, 0.01f, found, sqs, &beyond) >= 2)
+        nearest.push_back(std::sqrt(sqs[1]));
+    }
+    if (nearest.empty()) continue;
+    std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
+    per_view.push_back(nearest[nearest.size() / 2]);
+  }
+  if (per_view.empty()) return 0;
+  std::nth_element(per_view.begin(), per_view.begin() + per_view.size() / 2, per_view.end());
+  return per_view[per_view.size() / 2];
 }
 
 RoundAxes FindRoundAxes(const std::vector<ModelView>& views, double tolerance_m) {

@@ -48,6 +48,10 @@ struct ModelViews {
   // not stored). Matching pools the signatures itself when the index is missing or stale.
   std::array<PooledSignatures, 3> pooled;  // by ViewDescriptor
   RoundAxes round;                         // none when not indexed
+  // How far apart the views' kept points lie (the median distance of a point to its nearest
+  // neighbour in its view, median over views): a surface point of the model is about this far
+  // from the nearest kept point, however exactly the model is placed. 0 when not indexed.
+  float spacing_m = 0;
 };
 
 void IndexModelViews(ModelViews& views);
@@ -60,6 +64,9 @@ bool IndexesSignatures(const PooledSignatures& index, const ModelViews& views, i
 // FindRoundAxes on the views' points (up to 100 of each) in the model frame: every side, seen
 // from 162 directions, densely.
 RoundAxes FindRoundAxes(const std::vector<ModelView>& views, double tolerance_m = 0.003);
+
+// ModelViews::spacing_m of these views.
+float PointSpacing(const std::vector<ModelView>& views);
 
 // A compact little-endian binary form, for the database. DATA_LOSS for bytes that are not one.
 std::string SerializeModelViews(const ModelViews& views);

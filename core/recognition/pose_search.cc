@@ -30,13 +30,13 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
   int models_searched = 0;
   IcpOptions coarse;
   coarse.iterations = options.candidates.coarse_icp_iterations;
-  coarse.max_distance_m = options.candidates.coarse_icp_max_distance_m;
+  coarse.max_distance_m = options.candidates.coarse_icp_max_distance_m * cluster.distance_scale;
   coarse.plane_normal = support.normal;
   const size_t coarse_points = static_cast<size_t>(options.candidates.coarse_icp_points);
   const size_t overlap_points = static_cast<size_t>(options.candidates.overlap_points);
   IcpOptions planar;
   planar.iterations = options.refinement.icp_iterations;
-  planar.max_distance_m = options.refinement.icp_max_distance_m;
+  planar.max_distance_m = options.refinement.icp_max_distance_m * cluster.distance_scale;
   planar.plane_normal = support.normal;
   for (const Candidate& candidate : candidates) {
     const int m = candidate.model;
@@ -76,7 +76,7 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
             frame.PointsInImage(view, moved.target_from_source, overlap_points);
         if (probe.empty()) continue;
         starts.push_back({Overlap(probe, moved.target_from_source, cluster.points,
-                                  options.candidates.overlap_distance_m),
+                                  options.candidates.overlap_distance_m * cluster.distance_scale),
                           moved.target_from_source.cast<double>() * view.view_from_model});
       }
     }

@@ -139,16 +139,17 @@ struct PlaneOutline {
   }
 };
 
-// Pixels whose points stand between min_height and max_height above the plane.
-std::vector<int> PixelsAbove(const OrganizedCloud& cloud, const std::vector<int>& pixels,
-                             const TablePlane& plane, const SegmentationOptions& options) {
-  std::vector<int> above;
-  for (const int i : pixels) {
-    const float h = plane.SignedDistance(cloud.points[i]);
-    if (h >= options.min_height_m && h <= options.max_height_m) above.push_back(i);
-  }
-  return above;
+// A distance bound that holds for a point at depth z: `base`, or kNoiseSigmas times the noise
+// there (noise_at_1m z^2) where that is larger.
+constexpr float kNoiseSigmas = 3;
+constexpr int kNoiseRounds = 3;
+float NoiseBand(double base, float noise_at_1m, float z) {
+  return std::max(static_cast<float>(base), kNoiseSigmas * noise_at_1m * z * z);
 }
+
+// The share of a part of furniture that must stand on a raised surface for the part to be an
+// object on it (a few of its points may reach past the outline or down to the surface).
+constexpr double kStandingShare = 0.9;
 
 // A raised surface inside one cluster (furniture standing on the table or floor) and the
 // clusters of the objects standing on it.
@@ -195,10 +196,36 @@ std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud,
   if (raised.plane.normal.dot(table.normal) < min_cos) return std::nullopt;
   const PlaneOutline outline(raised.plane, on_surface);
   if (outline.Area() < min_area) return std::nullopt;
-  raised.clusters = ClusterPixels(
-      cloud, PixelsAbove(cloud, pixels, raised.plane, options),
-      static_cast<float>(options.cluster_tolerance_m), options.min_cluster_points,
-      [&](const Eigen::Vector3f& p) { return outline.Covers(p, options.outline_margin_m); });
+  // An object on the surface is a part of the cluster that the surface alone connects to the
+  // rest: without the surface it stands apart, all of it above the surface and inside its
+  // outline by the outline margin. A chair's back rises from its seat too, but at the seat's
+  // edge, or joined to the legs below it: it stays part of the chair.
+  std::vector<char> on_surface_pixel(cloud.points.size(), 0);
+  for (const int i : raised.surface) on_surface_pixel[i] = 1;
+  std::vector<int> rest;
+  for (const int i : pixels)
+    if (!on_surface_pixel[i]) rest.push_back(i);
+  for (std::vector<int>& part :
+       ClusterPixels(cloud, rest, static_cast<float>(options.cluster_tolerance_m), 1)) {
+    size_t standing = 0;
+    for (const int i : part) {
+      const Eigen::Vector3f& p = cloud.points[i];
+      standing += raised.plane.SignedDistance(p) >= options.min_height_m &&
+                  outline.Covers(p, -options.outline_margin_m);
+    }
+    if (standing < kStandingShare * part.size()) continue;
+    std::vector<int> object;
+    for (const int i : part) {
+      const Eigen::Vector3f& p = cloud.points[i];
+      if (raised.plane.SignedDistance(p) >= options.min_height_m &&
+          outline.Covers(p, options.outline_margin_m))
+        object.push_back(i);
+    }
+    if (static_cast<int>(object.size()) >= options.min_cluster_points)
+      raised.clusters.push_back(std::move(object));
+  }
+  std::stable_sort(raised.clusters.begin(), raised.clusters.end(),
+                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
   return raised;
 }
 
@@ -336,40 +363,70 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   out.plane = plane;
   const int step = std::max(1, options.plane_sample_step_px);
 
-  // The table's outline (from every 6th pixel in x and y: the hull of every inlier pixel is the
-  // same up to a few pixels, well inside the outline margin), and the points above the table,
-  // in one pass.
+  // The sensor's noise, measured on the plane: the spread of every 6th pixel's distance to it
+  // in x and y, over z^2. Measured within the band it gives itself (a fixed band cuts a far
+  // floor's spread short), a few times from the fixed band.
   const int hull_step = 2 * step;
+  std::vector<int> sampled;
+  for (int y = 0; y < cloud.height_px; y += hull_step) {
+    for (int x = 0; x < cloud.width_px; x += hull_step) {
+      const int i = y * cloud.width_px + x;
+      if (std::isfinite(cloud.points[i].z())) sampled.push_back(i);
+    }
+  }
+  float noise = 0;
+  for (int round = 0; round < kNoiseRounds; ++round) {
+    std::vector<float> spread;
+    for (const int i : sampled) {
+      const Eigen::Vector3f& p = cloud.points[i];
+      const float h = std::abs(plane.SignedDistance(p));
+      if (h <= NoiseBand(options.plane_distance_m, noise, p.z()))
+        spread.push_back(h / (p.z() * p.z()));
+    }
+    if (spread.size() < 100) break;
+    std::nth_element(spread.begin(), spread.begin() + spread.size() / 2, spread.end());
+    noise = 1.4826f * spread[spread.size() / 2];
+  }
+  out.depth_noise_at_1m = noise;
+
+  // The table's outline (from the sampled pixels: the hull of every inlier pixel is the same up
+  // to a few pixels, well inside the outline margin), and the points above the table, in one
+  // pass. Both bounds widen with the noise where it exceeds them.
   std::vector<Eigen::Vector3f> table_points;
-  std::vector<float> plane_noise;  // |distance| / z^2 of the sampled inliers
   std::vector<int> above_pixels;
   for (size_t i = 0; i < pixels; ++i) {
     const Eigen::Vector3f& p = cloud.points[i];
     if (!std::isfinite(p.z())) continue;
     const float h = plane.SignedDistance(p);
-    if (h >= options.min_height_m && h <= options.max_height_m) {
+    if (h >= NoiseBand(options.min_height_m, noise, p.z()) && h <= options.max_height_m) {
       above_pixels.push_back(static_cast<int>(i));
     }
-    if (std::abs(h) > options.plane_distance_m) continue;
+    if (std::abs(h) > NoiseBand(options.plane_distance_m, noise, p.z())) continue;
     out.labels[i] = 0;
     const int x = static_cast<int>(i % cloud.width_px), y = static_cast<int>(i / cloud.width_px);
-    if (x % hull_step == 0 && y % hull_step == 0) {
-      table_points.push_back(p);
-      plane_noise.push_back(std::abs(h) / (p.z() * p.z()));
-    }
+    if (x % hull_step == 0 && y % hull_step == 0) table_points.push_back(p);
   }
   const PlaneOutline outline(plane, table_points);
-  if (plane_noise.size() >= 100) {
-    std::nth_element(plane_noise.begin(), plane_noise.begin() + plane_noise.size() / 2,
-                     plane_noise.end());
-    out.depth_noise_at_1m = 1.4826f * plane_noise[plane_noise.size() / 2];
+  // Neighbouring points of one object lie a pixel's footprint apart across the view and the
+  // noise apart along it: at the objects' median depth, the cluster tolerance covers three
+  // footprints and the noise's bands (a chair's legs at 3 m stay with its seat).
+  float tolerance = static_cast<float>(options.cluster_tolerance_m);
+  if (!above_pixels.empty() && cloud.camera.fx_px > 0) {
+    std::vector<float> depths;
+    for (size_t n = 0; n < above_pixels.size(); n += std::max<size_t>(1, above_pixels.size() / 500))
+      depths.push_back(cloud.points[above_pixels[n]].z());
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    const float z = depths[depths.size() / 2];
+    tolerance = std::max({tolerance, 3 * z / static_cast<float>(cloud.camera.fx_px),
+                          std::sqrt(2.0f) * NoiseBand(0, noise, z)});
   }
 
   // Raised surfaces first, in clusters of the points well above the table whether inside its
   // outline or not (seen from above, a desk reaches past the floor the camera sees round it).
-  // Such a cluster, furniture, gives way to the objects standing on its surfaces.
+  // The objects standing on such a surface are clusters of their own, on it; the furniture,
+  // its surface included, is one on the table (or floor) like any other object.
   std::vector<std::pair<std::vector<int>, TablePlane>> clusters;
-  std::vector<char> furniture(pixels, 0);
+  std::vector<char> on_raised(pixels, 0);
   {
     std::vector<int> high_pixels;
     for (const int i : above_pixels) {
@@ -379,23 +436,22 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     // Coarser than object clusters (furniture is large): twice the tolerance, an eighth of the
     // voxels.
     const std::vector<std::vector<int>> high =
-        ClusterPixels(cloud, high_pixels, static_cast<float>(2 * options.cluster_tolerance_m),
-                      4 * options.min_cluster_points);
+        ClusterPixels(cloud, high_pixels, 2 * tolerance, 4 * options.min_cluster_points);
     for (size_t c = 0; c < high.size(); ++c) {
       std::vector<RaisedSupport> raised = FindRaisedSupports(
           cloud, high[c], plane, options, options.seed + 1 + static_cast<uint32_t>(c));
-      if (raised.empty()) continue;
-      for (const int i : high[c]) furniture[i] = 1;
       for (RaisedSupport& support : raised) {
         ++out.raised_supports;
         for (const int i : support.surface) out.labels[i] = 0;
-        for (std::vector<int>& objects : support.clusters)
+        for (std::vector<int>& objects : support.clusters) {
+          for (const int i : objects) on_raised[i] = 1;
           clusters.emplace_back(std::move(objects), support.plane);
+        }
       }
     }
   }
   above_pixels.erase(std::remove_if(above_pixels.begin(), above_pixels.end(),
-                                    [&](int i) { return furniture[i] != 0; }),
+                                    [&](int i) { return on_raised[i] != 0; }),
                      above_pixels.end());
 
   // Then the objects on the table: a cluster most of whose points are outside its outline
@@ -403,8 +459,7 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   // table's visible edge reaches past the outline towards the camera (a ball lost 40% of its
   // points), and background cut along the outline left fragments that small models fitted.
   for (std::vector<int>& objects :
-       ClusterPixels(cloud, above_pixels, static_cast<float>(options.cluster_tolerance_m),
-                     options.min_cluster_points)) {
+       ClusterPixels(cloud, above_pixels, tolerance, options.min_cluster_points)) {
     const size_t stride = std::max<size_t>(1, objects.size() / 200);  // 200 points decide
     size_t covered = 0, asked = 0;
     for (size_t n = 0; n < objects.size(); n += stride, ++asked) {
@@ -416,7 +471,10 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   std::stable_sort(clusters.begin(), clusters.end(),
                    [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
   for (size_t c = 0; c < clusters.size(); ++c) {
-    for (const int i : clusters[c].first) out.labels[i] = static_cast<int>(c) + 1;
+    // A raised surface stays labelled a support (for the objects on it) in its furniture's
+    // cluster.
+    for (const int i : clusters[c].first)
+      if (out.labels[i] != 0) out.labels[i] = static_cast<int>(c) + 1;
     out.clusters.push_back(std::move(clusters[c].first));
     out.cluster_supports.push_back(clusters[c].second);
   }

@@ -15,9 +15,9 @@ namespace afford {
 struct SegmentationOptions {
   double plane_distance_m = 0.012;  // RANSAC inlier band of the table plane
   int plane_iterations = 300;
-  int plane_sample_step_px = 3;  // RANSAC runs on every n-th pixel in x and y
-  double min_height_m = 0.008;   // object points start this far above the table
-  double max_height_m = 1.2;
+  int plane_sample_step_px = 3;        // RANSAC runs on every n-th pixel in x and y
+  double min_height_m = 0.008;         // object points start this far above the table
+  double max_height_m = 2.5;           // a bookcase standing on a floor
   double cluster_tolerance_m = 0.015;  // objects closer than this stay one cluster
   int min_cluster_points = 250;
   double outline_margin_m = 0.02;  // how far past the table's outline an object may reach

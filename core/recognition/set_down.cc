@@ -22,6 +22,8 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   const RecognitionOptions& options = frame.options();
   const SetDownOptions& set_down = options.set_down;
   const TablePlane& support = cluster.support;
+  const float max_sink_m =
+      static_cast<float>(options.acceptance.max_sink_m) * cluster.distance_scale;
   const RecognitionModel& model = frame.models()[best.model];
   const std::vector<Eigen::Vector3f> placed =
       Transformed(model.views->views[best_view].points, best_camera_from_view);
@@ -31,8 +33,7 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   // A pose sunk into the table is wrong however well it fits (a mug tilted by 50 degrees
   // explains its visible side): then the nearest stable poses are tried however far, set onto
   // the table, and the physical one wins if it is one.
-  const bool sunk = frame.LowestOver(support, best.model, best.camera_from_object) <
-                    -options.acceptance.max_sink_m;
+  const bool sunk = frame.LowestOver(support, best.model, best.camera_from_object) < -max_sink_m;
   // Sunk, it is not trusted either: the three nearest poses may all be rare ones (a lying mug
   // fitted with its hidden handle down into the table is nearest to the tilted poses on its
   // rim), so the probable ones are tried too.
@@ -107,7 +108,7 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   }
   IcpOptions planar;
   planar.iterations = options.refinement.icp_iterations;
-  planar.max_distance_m = options.refinement.set_down_max_distance_m;
+  planar.max_distance_m = options.refinement.set_down_max_distance_m * cluster.distance_scale;
   planar.plane_normal = support.normal;
   ObjectHypothesis settled = best;
   settled.score = -1;
@@ -130,12 +131,11 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   if (sunk) {
     const ModelShape& shape = frame.ShapeOf(best.model);
     auto stays_out = [&](const Eigen::Isometry3d& camera_from_object) {
-      return frame.LowestOver(support, best.model, camera_from_object) >=
-             -options.acceptance.max_sink_m;
+      return frame.LowestOver(support, best.model, camera_from_object) >= -max_sink_m;
     };
     IcpOptions free_icp;
     free_icp.iterations = options.refinement.icp_iterations;
-    free_icp.max_distance_m = options.refinement.set_down_max_distance_m;
+    free_icp.max_distance_m = options.refinement.set_down_max_distance_m * cluster.distance_scale;
     for (int axis = 0; axis < 3; ++axis) {
       if (model.views->round.About(shape.axes.col(axis))) continue;
       for (int k = 1; k < set_down.sunk_turns; ++k) {
@@ -156,8 +156,8 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   }
   if (turned.score > settled.score + set_down.physical_slack) settled = turned;
   const bool settled_physical =
-      settled.score >= 0 && frame.LowestOver(support, best.model, settled.camera_from_object) >=
-                                -options.acceptance.max_sink_m;
+      settled.score >= 0 &&
+      frame.LowestOver(support, best.model, settled.camera_from_object) >= -max_sink_m;
   if (settled.score >= best.score - set_down.physical_slack || (sunk && settled_physical))
     best = settled;
   return absl::OkStatus();

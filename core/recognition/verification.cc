@@ -121,6 +121,11 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
         any_depth = true;
         if (std::abs(observed - z) <= tolerance) {
           const size_t pixel = static_cast<size_t>(yy) * cloud.width_px + xx;
+          // Its own pixel: seen, also on a surface others stand on (a table's top).
+          if (own != nullptr && (*own->piece_of)[pixel] == own->piece) {
+            seen = true;
+            break;
+          }
           const bool on_support_pixel = support != nullptr && (*support->pixels)[pixel] != 0;
           if (on_support_pixel && above_support) {
             seen_on_support = true;
@@ -128,7 +133,7 @@ FrameVerification VerifyInFrame(const OrganizedCloud& cloud, const NearestPoints
           }
           // Not the object's pixel. (On the surface it stands on, within min_height_m of it, a
           // point is the object's lowest and counts as seen.)
-          if (!on_support_pixel && own != nullptr && (*own->piece_of)[pixel] != own->piece) {
+          if (!on_support_pixel && own != nullptr) {
             seen_elsewhere = true;
             continue;
           }

@@ -247,8 +247,9 @@ TEST_F(ViewRecognitionTest, ObjectsOnARaisedDeskAboveTheFloorAreFound) {
   const Eigen::Vector3f desk_centre = scene.camera_from_world.translation().cast<float>();
   EXPECT_NEAR(seg->plane.SignedDistance(desk_centre), 0.72, 0.01);
   EXPECT_EQ(seg->raised_supports, 1);
-  // The three objects stand on the desk, its post on the floor.
-  ASSERT_EQ(seg->clusters.size(), 4u);
+  // The three objects stand on the desk; the desk, its top surface included, stands on the
+  // floor as two clusters: its top and its post, which the top hides where they meet.
+  ASSERT_EQ(seg->clusters.size(), 5u);
   int on_desk = 0;
   for (size_t c = 0; c < seg->clusters.size(); ++c) {
     const float desk_height = seg->SupportOf(c).SignedDistance(desk_centre);
