@@ -26,8 +26,8 @@ struct PlacedObject {
   int model = 0;                         // index into the scene's models
   std::optional<int> stable_pose;        // none: tilted out of its most probable pose
   double x_m = 0, y_m = 0, yaw_rad = 0;  // on the table (world frame, z up)
-  double z_m = 0;       // the height of what it rests on: 0 the table, else another object's top
-  double tilt_rad = 0;  // for a non-stable placement
+  double tilt_rad = 0;                   // for a non-stable placement
+  double z_m = 0;  // the height of what it rests on: 0 the table, else another object's top
 };
 
 // Kinect v1 (structured light), after Khoshelham & Elberink 2012 and Nguyen et al. 2012.

@@ -53,6 +53,7 @@ add_dependencies(afford_test_server_process affordd affordctl afford)
 afford_test(integration_test
   SOURCES integration/admin_cli_test.cc integration/learning_cli_test.cc
           integration/recognition_cli_test.cc integration/annotation_cli_test.cc
+          integration/floor_scene_test.cc
   LIBS afford_test_server_process afford::core afford::sim afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

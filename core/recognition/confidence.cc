@@ -145,13 +145,13 @@ Calibration MeasureCalibration(const std::vector<double>& confidences,
 }
 
 const ConfidenceModel& DefaultConfidenceModel() {
-  // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 799 answers of both
+  // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1605 answers of both
   // worlds' scenes of seeds 11-20 (docs/confidence.md); checked on other seeds and across the
   // worlds.
   static const ConfidenceModel model = [] {
     ConfidenceModel m;
-    m.bias = -6.3767;
-    m.weights = {1.6527, 1.0292, 6.4998, -0.8182, -1.3728};
+    m.bias = -4.8958;
+    m.weights = {1.0364, 0.8580, 8.3790, -0.3426, -4.1205};
     return m;
   }();
   return model;

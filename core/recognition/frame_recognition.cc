@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
+#include <limits>
 #include <numeric>
 #include <optional>
 
@@ -94,8 +96,10 @@ class FrameRecognition {
     ObjectHypothesis h;
     int parent = -1;
     size_t pixels = 0;
-    double explained = 0;       // pixels the object explains
-    size_t taken_by_parts = 0;  // pixels of parts split off that were accepted as objects
+    double explained = 0;             // pixels the object explains
+    size_t taken_by_parts = 0;        // pixels of parts split off that were accepted as objects
+    std::vector<int> cluster_pixels;  // ascending
+    std::vector<int> taken_pixels;    // of the accepted parts
   };
 
   PassResult RecognizePass(const std::vector<std::vector<int>>& clusters,
@@ -331,50 +335,59 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         refuse(Refusal::kSinks);
         continue;
       }
-      // Only objects that stand on the table are split off a cluster or out of one, or, split
-      // off, on the object they were split from (a can on a can): otherwise a small model
+      // Only objects that rest are split off a cluster or out of one: on the table, or, split
+      // off, on the object they were split from, or, found first, on what they leave
+      // unexplained (a mug on a can: the can is split off below it). Otherwise a small model
       // tiles a large unknown object (mugs along a box), and pieces of furniture far beyond
       // the table are explained part by part.
       std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
-      bool on_table = false;
+      bool rests = false, may_top_a_stack = false;
+      const TablePlane& support = frame_.segmentation().SupportOf(h.cluster);
+      const float resting = static_cast<float>(split.resting_m) * scale;
       if (pass > 0 || wants_split) {
-        const float resting = static_cast<float>(split.resting_m) * scale;
-        on_table = std::abs(lowest) <= resting;
-        if (!on_table && piece.parent >= 0) {
+        rests = std::abs(lowest) <= resting;
+        if (!rests && piece.parent >= 0) {
           const ObjectHypothesis& below = pieces[piece.parent].h;
-          const float top = frame_
-                                .HeightsOver(frame_.segmentation().SupportOf(h.cluster),
-                                             below.model, below.camera_from_object)
-                                .second;
-          on_table = std::abs(lowest - top) <= resting;
+          const float top =
+              frame_.HeightsOver(support, below.model, below.camera_from_object).second;
+          rests = std::abs(lowest - top) <= resting;
         }
-        if (on_table) {
+        may_top_a_stack = !rests && pass == 0 && wants_split && lowest > resting;
+        if (rests || may_top_a_stack) {
           seen = frame_.SeenSurface(h.model, h.camera_from_object);
-          on_table = frame_.SeenWhole(seen);
+          if (!frame_.SeenWhole(seen)) rests = may_top_a_stack = false;
         }
       }
-      if (pass > 0 && !on_table) {
+      if (pass > 0 && !rests) {
         refuse(Refusal::kPartNotResting);
         continue;
       }
-      if (wants_split && on_table) {
+      if (wants_split && (rests || may_top_a_stack)) {
         const NearestPoints surface(std::move(seen));
         const float limit =
             static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m * scale);
         std::vector<int> unexplained;
+        float highest_unexplained = std::numeric_limits<float>::lowest();
         for (const int pixel : pending[c]) {
-          if (!surface.AnyWithin(frame_.cloud().points[pixel], limit * limit))
-            unexplained.push_back(pixel);
+          const Eigen::Vector3f& p = frame_.cloud().points[pixel];
+          if (surface.AnyWithin(p, limit * limit)) continue;
+          unexplained.push_back(pixel);
+          highest_unexplained = std::max(highest_unexplained, support.SignedDistance(p));
         }
-        piece.explained = static_cast<double>(piece.pixels - unexplained.size());
-        for (std::vector<int>& part :
-             ClusterPixels(frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m),
-                           split.min_pixels)) {
-          next.push_back(std::move(part));
-          next_owner.push_back(owner[c]);
-          next_parent.push_back(static_cast<int>(pieces.size()));
+        // On top of a stack, it stands where what it leaves unexplained ends.
+        const bool splits = !may_top_a_stack || std::abs(highest_unexplained - lowest) <= resting;
+        if (splits) {
+          piece.explained = static_cast<double>(piece.pixels - unexplained.size());
+          for (std::vector<int>& part :
+               ClusterPixels(frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m),
+                             split.min_pixels)) {
+            next.push_back(std::move(part));
+            next_owner.push_back(owner[c]);
+            next_parent.push_back(static_cast<int>(pieces.size()));
+          }
         }
       }
+      piece.cluster_pixels = pending[c];
       pieces.push_back(std::move(piece));
     }
     pending = std::move(next);
@@ -391,6 +404,21 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       const size_t own = piece.pixels - piece.taken_by_parts;
       h.cluster_explained = std::min(1.0, piece.explained / static_cast<double>(own));
       h.score = FScore(h.model_support, h.cluster_explained);
+      // And its size against the model's on what is its own, not on the parts' too.
+      if (frame_.in_frame()) {
+        std::sort(piece.taken_pixels.begin(), piece.taken_pixels.end());
+        std::vector<int> own_pixels;
+        std::set_difference(piece.cluster_pixels.begin(), piece.cluster_pixels.end(),
+                            piece.taken_pixels.begin(), piece.taken_pixels.end(),
+                            std::back_inserter(own_pixels));
+        std::vector<Eigen::Vector3f> points;
+        for (const int pixel : own_pixels) points.push_back(frame_.cloud().points[pixel]);
+        h.extents_mismatch = ExtentsMismatch(
+            points,
+            UnoccludedInFrame(frame_.cloud(), frame_.SeenSurface(h.model, h.camera_from_object),
+                              frame_.frame_check()),
+            frame_.segmentation().SupportOf(h.cluster).normal);
+      }
     }
     h.cluster_pixels = static_cast<int>(piece.pixels - piece.taken_by_parts);
     if (h.score < acceptance.min_score || h.cluster_explained < acceptance.min_cluster_explained) {
@@ -402,7 +430,12 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       }
       continue;
     }
-    if (piece.parent >= 0) pieces[piece.parent].taken_by_parts += piece.pixels;
+    if (piece.parent >= 0) {
+      Piece& parent = pieces[piece.parent];
+      parent.taken_by_parts += piece.pixels;
+      parent.taken_pixels.insert(parent.taken_pixels.end(), piece.cluster_pixels.begin(),
+                                 piece.cluster_pixels.end());
+    }
     out.push_back(h);
   }
   std::sort(out.begin(), out.end(),

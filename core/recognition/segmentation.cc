@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <random>
@@ -254,6 +255,71 @@ std::vector<RaisedSupport> FindRaisedSupports(const OrganizedCloud& cloud,
   return supports;
 }
 
+// Parts of an object that its upper part hides where they join come apart as clusters: a
+// chair's legs below the front of its seat, a desk's post under its top. A cluster that hangs
+// under a larger one on the same support — its top within `kUnderGap` (or twice the cluster
+// tolerance) of the larger one's lowest point, and nearly all of it inside the larger one's
+// footprint — is part of it (a mug under a shelf does not reach up to the shelf). Clusters
+// with fewer than `min_pixels` left after that are dropped; largest first.
+constexpr double kUnderGap = 0.03;
+constexpr double kUnderFootprintMargin = 0.05;
+constexpr double kUnderShare = 0.9;
+constexpr int kMinPartPixels = 20;
+std::vector<std::vector<int>> MergeHiddenUnder(const OrganizedCloud& cloud, const TablePlane& plane,
+                                               float tolerance, int min_pixels,
+                                               std::vector<std::vector<int>> clusters) {
+  struct Extent {
+    float lowest = std::numeric_limits<float>::max();
+    float highest = std::numeric_limits<float>::lowest();
+    std::vector<Eigen::Vector3f> sample;
+  };
+  std::vector<Extent> extents(clusters.size());
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    const size_t stride = std::max<size_t>(1, clusters[c].size() / 300);
+    for (size_t n = 0; n < clusters[c].size(); ++n) {
+      const Eigen::Vector3f& p = cloud.points[clusters[c][n]];
+      const float h = plane.SignedDistance(p);
+      extents[c].lowest = std::min(extents[c].lowest, h);
+      extents[c].highest = std::max(extents[c].highest, h);
+      if (n % stride == 0) extents[c].sample.push_back(p);
+    }
+  }
+  const float gap = std::max(static_cast<float>(kUnderGap), 2 * tolerance);
+  std::vector<int> merged_into(clusters.size(), -1);
+  // Clusters come largest first: each smaller one looks for a larger one to hang under.
+  for (size_t a = 0; a < clusters.size(); ++a) {
+    if (merged_into[a] >= 0 || static_cast<int>(clusters[a].size()) < min_pixels) continue;
+    const PlaneOutline footprint(plane, extents[a].sample);
+    for (size_t b = a + 1; b < clusters.size(); ++b) {
+      if (merged_into[b] >= 0 || std::abs(extents[b].highest - extents[a].lowest) > gap) continue;
+      size_t inside = 0;
+      for (const Eigen::Vector3f& p : extents[b].sample)
+        inside += footprint.Covers(p, kUnderFootprintMargin);
+      if (inside >= kUnderShare * extents[b].sample.size()) merged_into[b] = static_cast<int>(a);
+    }
+  }
+  std::vector<std::vector<int>> out;
+  std::vector<int> index_of(clusters.size(), -1);
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    if (merged_into[c] >= 0) continue;
+    index_of[c] = static_cast<int>(out.size());
+    out.push_back(std::move(clusters[c]));
+  }
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    if (merged_into[c] < 0) continue;
+    std::vector<int>& into = out[index_of[merged_into[c]]];
+    into.insert(into.end(), clusters[c].begin(), clusters[c].end());
+    std::sort(into.begin(), into.end());  // in the given (ascending) order again
+  }
+  out.erase(std::remove_if(
+                out.begin(), out.end(),
+                [&](const std::vector<int>& c) { return static_cast<int>(c.size()) < min_pixels; }),
+            out.end());
+  std::stable_sort(out.begin(), out.end(),
+                   [](const auto& x, const auto& y) { return x.size() > y.size(); });
+  return out;
+}
+
 }  // namespace
 
 absl::StatusOr<TablePlane> FindTablePlane(const OrganizedCloud& cloud,
@@ -459,7 +525,8 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   // table's visible edge reaches past the outline towards the camera (a ball lost 40% of its
   // points), and background cut along the outline left fragments that small models fitted.
   for (std::vector<int>& objects :
-       ClusterPixels(cloud, above_pixels, tolerance, options.min_cluster_points)) {
+       MergeHiddenUnder(cloud, plane, tolerance, options.min_cluster_points,
+                        ClusterPixels(cloud, above_pixels, tolerance, kMinPartPixels))) {
     const size_t stride = std::max<size_t>(1, objects.size() / 200);  // 200 points decide
     size_t covered = 0, asked = 0;
     for (size_t n = 0; n < objects.size(); n += stride, ++asked) {

@@ -249,6 +249,52 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
   EXPECT_GT(table_background, 0.97 * table);
 }
 
+TEST_F(RecognitionCliTest, ACanStackedOnABoxIsFoundOnIt) {
+  // One cluster holds both. Whichever is found first, the other is split off and found resting
+  // on the box's top or under the can, not beside them on the table.
+  const int can = ModelIndex("can"), box = ModelIndex("box");
+  const int can_upright = PoseWithUp("can", {0, 0, 1});
+  ASSERT_GE(can_upright, 0);
+  double height = 0;
+  for (const Eigen::Vector3d& v : models_[box].mesh.vertices)
+    height = std::max(height, (models_[box].poses.poses[0].table_from_model * v).z());
+  std::vector<PlacedObject> placed = {{box, 0, 0.0, 0.0, 0.3, 0}};
+  PlacedObject top{can, can_upright, 0.01, -0.005, 1.1, 0};
+  top.z_m = height;
+  placed.push_back(top);
+  const std::string frame = dir_ + "/stacked.png";
+  const SyntheticScene scene = WriteScene(placed, frame, 11);
+
+  std::vector<std::string> args = {"--json", "recognize", frame};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const json answer = json::parse(r.out);
+  EXPECT_EQ(answer["clusters"], 1);
+  ASSERT_EQ(answer["objects"].size(), 2u) << answer.dump(1);
+  std::vector<std::string> names;
+  for (const json& object : answer["objects"]) {
+    names.push_back(object["model"]);
+    const int truth = object["model"] == "box" ? 0 : 1;
+    const KnownModel& model = models_[placed[truth].model];
+    // Where its centre is: a can upside down is the can upright, its origin elsewhere.
+    Eigen::Matrix4d m;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
+    const BoundingBox bounds = ComputeBoundingBox(model.mesh.vertices);
+    const Eigen::Vector3d centre = (bounds.min + bounds.max) / 2;
+    EXPECT_LT((Eigen::Isometry3d(m) * centre - scene.camera_from_object[truth] * centre).norm(),
+              0.02)
+        << model.name;
+    // In the pose it was placed in (the box's, up to its symmetry: the same support area).
+    ASSERT_FALSE(object["stable_pose"].is_null()) << model.name;
+    EXPECT_NEAR(model.poses.poses[object["stable_pose"].get<int>()].support_area_m2,
+                model.poses.poses[*placed[truth].stable_pose].support_area_m2, 1e-6)
+        << model.name;
+  }
+  EXPECT_THAT(names, ::testing::UnorderedElementsAre("box", "can"));
+}
+
 TEST_F(RecognitionCliTest, StreamsAFolderOfFramesInOrder) {
   const std::string frames = dir_ + "/stream";
   fs::create_directories(frames);

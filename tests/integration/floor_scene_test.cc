@@ -1,0 +1,128 @@
+// Furniture on a floor through the real affordd and the real afford CLI: the demo chair and
+// table registered with affordctl and labelled as deploy/demo_labels.json says, synthetic
+// frames with a Kinect's noise of one of them standing upright on a floor 3 m from the
+// camera, the answer checked against the truth.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/geometry/mesh_io.h"
+#include "core/stable_poses/model_analysis.h"
+#include "sim/demo_models.h"
+#include "sim/synthetic_scene.h"
+#include "tests/testing/server_process.h"
+
+namespace afford {
+namespace {
+
+using ::afford::testing::CommandResult;
+using ::afford::testing::ServerProcess;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+const std::string kDemoLabels = std::string(AFFORD_SOURCE_DIR) + "/deploy/demo_labels.json";
+const std::vector<std::string> kModels = {"chair", "table"};
+
+struct KnownModel {
+  std::string name;
+  TriangleMesh mesh;
+  StablePoseResult poses;
+};
+
+class FloorSceneTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = afford::testing::MakeTempDir("afford_floor_");
+    server_ = new ServerProcess("", {"--no-demo-models"});
+    ASSERT_TRUE(server_->Start());
+    for (const DemoModel& demo : MakeDemoModels()) {
+      if (std::find(kModels.begin(), kModels.end(), demo.name) == kModels.end()) continue;
+      const std::string ply = WritePlyBinary(demo.mesh);
+      const std::string path = dir_ + "/" + demo.name + ".ply";
+      std::ofstream(path, std::ios::binary) << ply;
+      ASSERT_EQ(server_->Ctl({"model", "add", path, "--wait"}).exit_code, 0);
+      ModelAnalysisOptions options;
+      options.import.format = "ply";
+      auto analysis = AnalyzeModel(ply, options);
+      ASSERT_TRUE(analysis.ok());
+      models_.push_back({demo.name, analysis->imported.mesh, analysis->stable});
+    }
+    ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+    fs::remove_all(dir_);
+  }
+
+  // The pose whose up is the model's +Z (upright).
+  static int Upright(const KnownModel& m) {
+    int best = 0;
+    for (size_t k = 0; k < m.poses.poses.size(); ++k)
+      if (m.poses.poses[k].up.z() > m.poses.poses[best].up.z()) best = static_cast<int>(k);
+    return best;
+  }
+
+  // `model` upright on a floor, seen from `distance_m` away by a camera 1.2 m above it.
+  static json RecognizeOnTheFloor(const KnownModel& model, double distance_m, double yaw,
+                                  uint64_t seed, Eigen::Vector3d* centre_in_camera) {
+    const int upright = Upright(model);
+    std::vector<SceneModel> scene_models = {{&model.mesh, &model.poses}};
+    std::vector<PlacedObject> placed = {{0, upright, 0, 0, yaw, 0}};
+    SceneOptions options;
+    options.seed = seed;
+    options.table_half_size_m = 6;  // the floor
+    options.look_at = Eigen::Vector3d(0, 0, 0.4);
+    options.camera_distance_m = std::hypot(distance_m, 0.8);
+    options.camera_elevation_rad = std::atan2(0.8, distance_m);
+    auto scene = RenderScene(scene_models, placed, options);
+    EXPECT_TRUE(scene.ok()) << scene.status();
+    const std::string frame = dir_ + "/floor_" + std::to_string(seed) + ".png";
+    std::ofstream(frame, std::ios::binary) << *EncodeDepthPng(scene->depth_mm, 640, 480);
+    const BoundingBox box = ComputeBoundingBox(model.mesh.vertices);
+    *centre_in_camera = scene->camera_from_object[0] * ((box.min + box.max) / 2);
+    const CommandResult r =
+        server_->Afford({"--json", "recognize", frame, "--fx", "525", "--fy", "525", "--cx",
+                         "319.5", "--cy", "239.5", "--depth-scale", "1000"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out);
+  }
+
+  static std::string dir_;
+  static ServerProcess* server_;
+  static std::vector<KnownModel> models_;
+};
+std::string FloorSceneTest::dir_;
+ServerProcess* FloorSceneTest::server_ = nullptr;
+std::vector<KnownModel> FloorSceneTest::models_;
+
+TEST_F(FloorSceneTest, AChairOnTheFloorIsFoundUprightAndSittable) {
+  const KnownModel& chair = models_[0].name == "chair" ? models_[0] : models_[1];
+  Eigen::Vector3d centre;
+  // 3 m away (at 1.5-2.5 m the demo chair is not found yet: docs/recognition.md).
+  const json answer = RecognizeOnTheFloor(chair, 3.0, 0.6, 3, &centre);
+  // The floor is the support, 1.2 m below the camera's eye.
+  EXPECT_NEAR(answer["support_plane"]["offset_m"].get<double>(), 1.2, 0.05);
+  ASSERT_EQ(answer["objects"].size(), 1u) << answer.dump(1);
+  const json& object = answer["objects"][0];
+  EXPECT_EQ(object["model"], "chair");
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
+  const BoundingBox box = ComputeBoundingBox(chair.mesh.vertices);
+  EXPECT_LT((Eigen::Isometry3d(m) * ((box.min + box.max) / 2) - centre).norm(), 0.05);
+  ASSERT_FALSE(object["stable_pose"].is_null());
+  EXPECT_EQ(object["stable_pose"].get<int>(), Upright(chair));
+  EXPECT_EQ(object["affordances"]["sittable"]["state"], "available");
+  EXPECT_EQ(object["affordances"]["sittable"]["source"], "label");
+}
+
+}  // namespace
+}  // namespace afford
