@@ -114,6 +114,17 @@ std::string ViewCatalog::StateOf(const std::string& name) const {
   return "pending";
 }
 
+std::optional<std::string> ViewCatalog::BeingMade() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (working_on_.empty()) return std::nullopt;
+  return working_on_;
+}
+
+int ViewCatalog::Abandoned() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return abandoned_;
+}
+
 bool ViewCatalog::WaitIdle(std::chrono::milliseconds timeout) const {
   std::unique_lock<std::mutex> lock(mutex_);
   return changed_.wait_for(lock, timeout,
@@ -147,11 +158,21 @@ absl::Status ViewCatalog::MakeViews(const std::string& name) {
   absl::StatusOr<TriangleMesh> mesh = ImportStoredMesh(*model);
   if (!mesh.ok()) return mesh.status();
   const auto start = std::chrono::steady_clock::now();
-  absl::StatusOr<ModelViews> views = RenderModelViews(*mesh, options_, nullptr, [this] {
+  // Stopped when shutting down, and when the model is deleted or replaced meanwhile (it is then
+  // queued again: the queued run makes the current mesh's views, or finds it gone).
+  bool changed = false;
+  absl::StatusOr<ModelViews> views = RenderModelViews(*mesh, options_, nullptr, [&] {
     std::lock_guard<std::mutex> lock(mutex_);
-    return stopping_;
+    changed = std::find(queue_.begin(), queue_.end(), name) != queue_.end();
+    return stopping_ || changed;
   });
-  if (absl::IsCancelled(views.status())) return absl::OkStatus();  // shutting down
+  if (absl::IsCancelled(views.status())) {
+    if (changed) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++abandoned_;
+    }
+    return absl::OkStatus();
+  }
   if (!views.ok()) return views.status();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -56,6 +56,13 @@ class ViewCatalog {
   // "ready", "pending", "failed: <why>" or "off"; "pending" also for a name never seen.
   std::string StateOf(const std::string& name) const;
 
+  // The model whose views are being made now, if any.
+  std::optional<std::string> BeingMade() const;
+
+  // How many renderings stopped because their model was deleted or replaced meanwhile (the
+  // views of the old mesh would be thrown away).
+  int Abandoned() const;
+
   // Blocks until nothing is queued or being made, or `timeout` passes; true when idle.
   bool WaitIdle(std::chrono::milliseconds timeout) const;
 
@@ -73,6 +80,7 @@ class ViewCatalog {
   std::map<std::string, std::string> failed_;
   std::deque<std::string> queue_;
   std::string working_on_;
+  int abandoned_ = 0;
   bool stopping_ = false;
   std::thread worker_;
 };

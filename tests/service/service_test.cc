@@ -1,8 +1,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
@@ -10,6 +12,7 @@
 #include "service/affordance_learner.h"
 #include "service/model_records.h"
 #include "service/registration.h"
+#include "service/view_catalog.h"
 #include "storage/model_store.h"
 #include "tests/testing/status_matchers.h"
 
@@ -57,6 +60,27 @@ TEST(RegistrationTest, DemoModelsAreSeededOnce) {
   ASSERT_THAT((*store)->DeleteModel("mug"), IsOk());
   EXPECT_EQ(*SeedDemoModels(**store), 0);
   EXPECT_EQ(*(*store)->CountModels(), 12);
+}
+
+TEST(ViewCatalogTest, RenderingStopsForAModelDeletedMeanwhile) {
+  auto store = storage::OpenSqliteModelStore(":memory:");
+  ASSERT_THAT(store, IsOk());
+  // A fine sphere: its 162 views take seconds, long enough to be caught in the making.
+  RegistrationRequest ball{"ball", "", "ply", WritePlyBinary(MakeIcosphere(0.1, 5))};
+  ASSERT_THAT(RegisterModel(**store, ball), IsOk());
+  ViewOptions options;
+  options.threads = 1;
+  ViewCatalog catalog(store->get(), options);
+  ASSERT_THAT(catalog.Start(), IsOk());
+  for (int i = 0; i < 2000 && catalog.BeingMade() != "ball"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(catalog.BeingMade(), std::optional<std::string>("ball"));
+  ASSERT_THAT((*store)->DeleteModel("ball"), IsOk());
+  catalog.ModelChanged("ball");
+  ASSERT_TRUE(catalog.WaitIdle(std::chrono::seconds(60)));
+  EXPECT_EQ(catalog.Abandoned(), 1);
+  EXPECT_TRUE(catalog.Ready().empty());
+  EXPECT_EQ(catalog.StateOf("ball"), "pending");  // not ready, not failed: gone
 }
 
 TEST(DescriptorCacheKeyTest, ChangesWithMeshPoseScaleAndParameters) {
