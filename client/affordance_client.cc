@@ -16,6 +16,23 @@ AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(o
   perception_ = pb::Perception::NewStub(channel_);
 }
 
+namespace {
+
+// gRPC's own words for a request above the server's receive limit, in the service's: which
+// limit, and the flag that sets it.
+grpc::Status InServiceWords(grpc::Status status) {
+  if (status.error_code() != grpc::StatusCode::RESOURCE_EXHAUSTED ||
+      status.error_message().find("larger than max") == std::string::npos) {
+    return status;
+  }
+  return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                      "the request is larger than the server accepts (" + status.error_message() +
+                          "); the limit is affordd's --max-message-mb (default 64): send a "
+                          "smaller frame or start the server with a larger limit");
+}
+
+}  // namespace
+
 grpc::Status AffordanceClient::Recognize(const pb::RecognizeRequest& request,
                                          pb::RecognizeResponse* response, int deadline_ms) {
   auto context = NewContext();
@@ -23,17 +40,17 @@ grpc::Status AffordanceClient::Recognize(const pb::RecognizeRequest& request,
     context->set_deadline(std::chrono::system_clock::now() +
                           std::chrono::milliseconds(deadline_ms));
   }
-  return perception_->Recognize(context.get(), request, response);
+  return InServiceWords(perception_->Recognize(context.get(), request, response));
 }
 
 grpc::Status AffordanceClient::RenderLabels(const pb::RenderLabelsRequest& request,
                                             pb::RenderLabelsResponse* response) {
-  return perception_->RenderLabels(NewContext().get(), request, response);
+  return InServiceWords(perception_->RenderLabels(NewContext().get(), request, response));
 }
 
 grpc::Status AffordanceClient::RefinePose(const pb::RefinePoseRequest& request,
                                           pb::RefinePoseResponse* response) {
-  return perception_->RefinePose(NewContext().get(), request, response);
+  return InServiceWords(perception_->RefinePose(NewContext().get(), request, response));
 }
 
 namespace {
@@ -64,7 +81,7 @@ grpc::Status AffordanceClient::RecognizeStream(
     const std::function<bool(const pb::RecognizeResponse&)>& on_result) {
   auto context = NewContext();
   auto stream = perception_->RecognizeStream(context.get());
-  return Lockstep(stream, next, on_result);
+  return InServiceWords(Lockstep(stream, next, on_result));
 }
 
 grpc::Status AffordanceClient::AnnotateSequence(
@@ -72,7 +89,7 @@ grpc::Status AffordanceClient::AnnotateSequence(
     const std::function<bool(const pb::AnnotateFrameResponse&)>& on_result) {
   auto context = NewContext();
   auto stream = perception_->AnnotateSequence(context.get());
-  return Lockstep(stream, next, on_result);
+  return InServiceWords(Lockstep(stream, next, on_result));
 }
 
 std::unique_ptr<grpc::ClientContext> AffordanceClient::NewContext() const {

@@ -625,6 +625,26 @@ TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
   EXPECT_THAT(no_intrinsics.err, HasSubstr("--fx --fy --cx --cy"));
 }
 
+TEST(RecognitionLimitsTest, AFrameAboveTheMessageLimitNamesTheFlagThatSetsIt) {
+  ServerProcess server("", {"--no-demo-models", "--view-threads", "0", "--max-message-mb", "1"});
+  ASSERT_TRUE(server.Start());
+  // 2 MB of noise: a PNG cannot compress it below the 1 MiB limit.
+  const std::string dir = afford::testing::MakeTempDir("afford_limits_");
+  cv::Mat noise(1024, 1024, CV_16UC1);
+  cv::randu(noise, cv::Scalar(500), cv::Scalar(3000));
+  const std::string frame = dir + "/big.png";
+  ASSERT_TRUE(cv::imwrite(frame, noise));
+  ASSERT_GT(fs::file_size(frame), 1u << 20);
+  std::vector<std::string> args = {"recognize", frame};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server.Afford(args);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err,
+              HasSubstr("RESOURCE_EXHAUSTED: the request is larger than the server accepts"));
+  EXPECT_THAT(r.err, HasSubstr("--max-message-mb"));
+  fs::remove_all(dir);
+}
+
 TEST_F(RecognitionCliTest, ADeadlineStopsTheCall) {
   const std::string frame = dir_ + "/deadline.png";
   WriteScene({{ModelIndex("box"), 0, 0, 0, 0, 0}}, frame, 4);
