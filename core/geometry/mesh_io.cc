@@ -11,6 +11,7 @@
 #include <exception>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <utility>
 
 #include "absl/strings/ascii.h"
@@ -331,6 +332,15 @@ std::string ImporterError(const Assimp::Importer& importer, const std::string& f
         error.compare(at + kMagic.size(), format.size() + 1, "." + format) == 0;
     error.replace(at, kMagic.size() + (with_extension ? format.size() + 1 : 0),
                   with_extension ? "the " + format + " file" : std::string("the file"));
+  }
+  // Its check of face indices, in the file's terms (a vertex count that lies, a broken face).
+  static const std::regex kIndexOutOfRange(
+      R"(aiMesh::mFaces\[(\d+)\]::mIndices\[\d+\] is out of range)");
+  std::smatch match;
+  if (std::regex_search(error, match, kIndexOutOfRange)) {
+    return "face " + match[1].str() +
+           " (counting from 0) refers to a vertex the file does not have: an index beyond its "
+           "vertex count";
   }
   return error;
 }

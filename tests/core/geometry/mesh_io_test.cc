@@ -140,6 +140,16 @@ TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
               StatusIs(absl::StatusCode::kInvalidArgument, "m across"));
   EXPECT_THAT(ImportMesh("this is not a mesh\x01\x02", MeshImportOptions{"ply", 1.0}),
               StatusIs(absl::StatusCode::kInvalidArgument, "could not parse"));
+  // A PLY whose vertex count lies (3, with four vertex lines): the importer reads the fourth
+  // vertex as a face, and the face after refers to vertex 3. Said in the file's terms.
+  const std::string lying_count =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n";
+  const absl::Status lying = ImportMesh(lying_count, MeshImportOptions{"ply", 1.0}).status();
+  EXPECT_THAT(lying, StatusIs(absl::StatusCode::kInvalidArgument,
+                              "refers to a vertex the file does not have"));
+  EXPECT_THAT(std::string(lying.message()), ::testing::Not(::testing::HasSubstr("aiMesh")));
 }
 
 // Input from anyone who can reach the port: refused in the service's words before the
