@@ -11,8 +11,7 @@ DATA="${1:-../shared/data}"
 KEEP="${2:-}"
 source bench/start_affordd.sh
 start_affordd --no-demo-models
-"${CTL[@]}" model add "$DATA/meshes/ycb/manifest.csv" --wait >/dev/null
-"${CTL[@]}" model add "$DATA/meshes/furniture/manifest.csv" --wait --wait-s 1800 >/dev/null
+add_shared_models "$DATA"
 AFFORD=(./build/client/afford --server "$ADDR" --json stream)
 echo "| min_confidence | source | frames | named | right | precision | visible named right | recall |"
 echo "|---|---|---|---|---|---|---|---|"

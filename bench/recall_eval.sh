@@ -9,6 +9,5 @@ DATA="${1:-../shared/data}"
 FRAMES="${2:-20}"
 source bench/start_affordd.sh
 start_affordd --no-demo-models
-"${CTL[@]}" model add "$DATA/meshes/ycb/manifest.csv" --wait >/dev/null
-"${CTL[@]}" model add "$DATA/meshes/furniture/manifest.csv" --wait --wait-s 1800 >/dev/null
+add_shared_models "$DATA"
 ./build/bench/recall_eval run --server "$ADDR" --data "$DATA" --frames "$FRAMES"

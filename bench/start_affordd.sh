@@ -11,3 +11,10 @@ start_affordd() {
   ADDR="$(head -1 "$WORK/out" | awk '{print $NF}')"
   CTL=(./build/client/affordctl --server "$ADDR" --quiet)
 }
+
+# add_shared_models DATA: the 7 YCB and 50 catalogue meshes of DATA/meshes registered in the
+# server start_affordd started, returning once their recognition views are made.
+add_shared_models() {
+  "${CTL[@]}" model add "$1/meshes/ycb/manifest.csv" --wait >/dev/null
+  "${CTL[@]}" model add "$1/meshes/furniture/manifest.csv" --wait --wait-s 1800 >/dev/null
+}

@@ -208,21 +208,16 @@ std::optional<RaisedSupport> FindRaisedSurface(const OrganizedCloud& cloud,
     if (!on_surface_pixel[i]) rest.push_back(i);
   for (std::vector<int>& part :
        ClusterPixels(cloud, rest, static_cast<float>(options.cluster_tolerance_m), 1)) {
-    size_t standing = 0;
+    size_t standing = 0;      // above the surface and inside its outline by the margin
+    std::vector<int> object;  // above it and over its outline, or within the margin of it
     for (const int i : part) {
       const Eigen::Vector3f& p = cloud.points[i];
-      standing += raised.plane.SignedDistance(p) >= options.min_height_m &&
-                  outline.Covers(p, -options.outline_margin_m);
+      if (raised.plane.SignedDistance(p) < options.min_height_m) continue;
+      standing += outline.Covers(p, -options.outline_margin_m);
+      if (outline.Covers(p, options.outline_margin_m)) object.push_back(i);
     }
-    if (standing < kStandingShare * part.size()) continue;
-    std::vector<int> object;
-    for (const int i : part) {
-      const Eigen::Vector3f& p = cloud.points[i];
-      if (raised.plane.SignedDistance(p) >= options.min_height_m &&
-          outline.Covers(p, options.outline_margin_m))
-        object.push_back(i);
-    }
-    if (static_cast<int>(object.size()) >= options.min_cluster_points)
+    if (standing >= kStandingShare * part.size() &&
+        static_cast<int>(object.size()) >= options.min_cluster_points)
       raised.clusters.push_back(std::move(object));
   }
   std::stable_sort(raised.clusters.begin(), raised.clusters.end(),

@@ -3,26 +3,23 @@
 // frames with a Kinect's noise of one of them standing upright on a floor 3 m from the
 // camera, the answer checked against the truth.
 
-#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <thread>
 
-#include "core/geometry/mesh_io.h"
-#include "core/stable_poses/model_analysis.h"
-#include "sim/demo_models.h"
 #include "sim/synthetic_scene.h"
+#include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
 
 namespace afford {
 namespace {
 
 using ::afford::testing::CommandResult;
+using ::afford::testing::KnownModel;
+using ::afford::testing::RegisterDemoModels;
 using ::afford::testing::ServerProcess;
 using nlohmann::json;
 namespace fs = std::filesystem;
@@ -30,30 +27,14 @@ namespace fs = std::filesystem;
 const std::string kDemoLabels = std::string(AFFORD_SOURCE_DIR) + "/deploy/demo_labels.json";
 const std::vector<std::string> kModels = {"chair", "table"};
 
-struct KnownModel {
-  std::string name;
-  TriangleMesh mesh;
-  StablePoseResult poses;
-};
-
 class FloorSceneTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = afford::testing::MakeTempDir("afford_floor_");
     server_ = new ServerProcess("", {"--no-demo-models"});
     ASSERT_TRUE(server_->Start());
-    for (const DemoModel& demo : MakeDemoModels()) {
-      if (std::find(kModels.begin(), kModels.end(), demo.name) == kModels.end()) continue;
-      const std::string ply = WritePlyBinary(demo.mesh);
-      const std::string path = dir_ + "/" + demo.name + ".ply";
-      std::ofstream(path, std::ios::binary) << ply;
-      ASSERT_EQ(server_->Ctl({"model", "add", path, "--wait"}).exit_code, 0);
-      ModelAnalysisOptions options;
-      options.import.format = "ply";
-      auto analysis = AnalyzeModel(ply, options);
-      ASSERT_TRUE(analysis.ok());
-      models_.push_back({demo.name, analysis->imported.mesh, analysis->stable});
-    }
+    std::string error;
+    ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {"--wait"}, &models_, &error)) << error;
     ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
   }
   static void TearDownTestSuite() {

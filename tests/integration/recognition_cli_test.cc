@@ -20,19 +20,19 @@
 #include <thread>
 
 #include "affordance/v1/affordance.grpc.pb.h"
-#include "core/geometry/mesh_io.h"
 #include "core/geometry/part_labels.h"
 #include "core/geometry/primitives.h"
 #include "core/parts/part_label_import.h"
-#include "core/stable_poses/model_analysis.h"
-#include "sim/demo_models.h"
 #include "sim/synthetic_scene.h"
+#include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
 
 namespace afford {
 namespace {
 
 using ::afford::testing::CommandResult;
+using ::afford::testing::KnownModel;
+using ::afford::testing::RegisterDemoModels;
 using ::afford::testing::ServerProcess;
 using nlohmann::json;
 using ::testing::HasSubstr;
@@ -44,36 +44,15 @@ const std::vector<std::string> kModels = {"box", "mug", "bottle", "can", "bowl",
 const std::vector<std::string> kIntrinsics = {"--fx",  "525",  "--fy",  "525",           "--cx",
                                               "319.5", "--cy", "239.5", "--depth-scale", "1000"};
 
-struct KnownModel {
-  std::string name;
-  TriangleMesh mesh;  // as the server imports it
-  StablePoseResult poses;
-};
-
 class RecognitionCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = afford::testing::MakeTempDir("afford_recognition_");
     server_ = new ServerProcess("", {"--no-demo-models"});
     ASSERT_TRUE(server_->Start());
-    for (const DemoModel& demo : MakeDemoModels()) {
-      if (std::find(kModels.begin(), kModels.end(), demo.name) == kModels.end()) continue;
-      // With their part labels, for the label image of a recognised frame.
-      const bool parts = !demo.part_labels.empty();
-      const std::string ply =
-          parts ? WriteLabelledPlyBinary(demo.mesh, demo.part_labels) : WritePlyBinary(demo.mesh);
-      const std::string path = dir_ + "/" + demo.name + ".ply";
-      std::ofstream(path, std::ios::binary) << ply;
-      std::vector<std::string> add = {"model", "add", path};
-      if (parts) add.insert(add.end(), {"--parts-property", "label"});
-      const CommandResult added = server_->Ctl(add);
-      ASSERT_EQ(added.exit_code, 0) << added.err;
-      ModelAnalysisOptions options;
-      options.import.format = "ply";
-      auto analysis = AnalyzeModel(ply, options);
-      ASSERT_TRUE(analysis.ok());
-      models_.push_back({demo.name, analysis->imported.mesh, analysis->stable});
-    }
+    // With their part labels, for the label image of a recognised frame.
+    std::string error;
+    ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {}, &models_, &error)) << error;
     ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
     // Views are made in the background after registration: wait for them (bounded).
     for (const std::string& name : kModels) {
