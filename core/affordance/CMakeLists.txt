@@ -1,5 +1,7 @@
-# Object-level affordances: vocabulary and label rules, pose descriptors, classifiers.
+# Object-level affordances: vocabulary and label rules, computed evidence, pose descriptors,
+# classifiers.
 afford_library(affordance
-  SOURCES affordance_learning.cc affordances.cc pose_descriptors.cc reorientation.cc
+  SOURCES affordance_learning.cc affordances.cc computed_evidence.cc fill.cc pose_descriptors.cc
+          reorientation.cc
   PUBLIC afford::stable_poses
-  PRIVATE opencv_core opencv_ml)
+  PRIVATE opencv_core opencv_imgproc opencv_ml)

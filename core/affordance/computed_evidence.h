@@ -1,0 +1,88 @@
+#pragma once
+// Beyond the papers: what each affordance means physically, measured on the mesh resting in
+// one stable pose, with a probability. This is the third source of an affordance's state,
+// beside the operator's labels and the classifiers (which also read these measures).
+//
+//   containment         a small ball (small_object_diameter_m) poured in from above stays, at
+//                       least its own diameter below the lowest way out (fill.h, walls grown
+//                       by the ball's radius, so holes narrower than the ball hold it);
+//   liquid-containment  poured water stays in a basin at least min_liquid_depth_m deep: any
+//                       hole lets it out;
+//   rollable            turning the model a quarter turn either way about some axis through
+//                       its centre of mass, near-horizontal (a lying cone rolls about its own
+//                       tilted axis), raises the centre of mass by at most max_rolling_rise of
+//                       its height: the surface is round about that axis;
+//   stackable-onto      a level (within level_tolerance_deg: below the friction angle of
+//                       ordinary materials) top region, outside any cavity of the model,
+//                       holds a disc of min_stack_diameter_m whose centre lies over the
+//                       support polygon, so a load there cannot tip the model;
+//   sittable            the same for a disc of min_seat_diameter_m at a height between
+//                       seat_height_min_m and seat_height_max_m (a child's chair to a high
+//                       seat);
+//   unstable            the tipping angle below 15 degrees (affordances.h).
+//
+// Each probability is a logistic of the measure's margin over its threshold, in units of the
+// measure's resolution (a voxel, or a share of the rise), so a measure near its threshold is
+// close to 0.5: "do not know".
+//
+// Open and non-watertight meshes need no care for the fill as long as gaps are narrower than
+// a voxel; a closed mesh holds nothing (a capped bottle holds no poured water), which is what
+// its surface says even where the real object has a removable cap.
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "core/affordance/affordances.h"
+#include "core/geometry/mesh.h"
+
+namespace afford {
+
+struct EvidenceOptions {
+  int voxels_along_longest = 64;          // fill and top-surface resolution
+  double small_object_diameter_m = 0.02;  // the ball that must not get out
+  double min_liquid_depth_m = 0.02;
+  double level_tolerance_deg = 10;
+  double min_stack_diameter_m = 0.05;
+  double min_seat_diameter_m = 0.25;
+  double seat_height_min_m = 0.30;
+  double seat_height_max_m = 0.65;
+  double rolling_turn_deg = 90;
+  double max_rolling_rise = 0.05;  // share of the centre of mass height
+};
+
+// INVALID_ARGUMENT naming the first option out of its range.
+absl::Status ValidateEvidenceOptions(const EvidenceOptions& options);
+// Identifies the algorithm version and every option: part of cache keys.
+std::string EvidenceParamsKey(const EvidenceOptions& options);
+
+struct PoseEvidence {
+  double liquid_volume_m3 = 0;
+  double liquid_depth_m = 0;       // deepest point of the held water below its spill level
+  double liquid_opening_m2 = 0;    // area of the held water's free surface
+  double contained_volume_m3 = 0;  // where the small ball's centre is held
+  double contained_depth_m = 0;    // deepest the ball lies below its way out
+  double rolling_rise = 1;         // least rise over the turn, share of the centre's height
+  double flat_top_diameter_m = 0;  // widest load disc on a level top over the support
+  double flat_top_height_m = 0;
+  double seat_diameter_m = 0;  // the best seat: disc and height (sittable's candidate)
+  double seat_height_m = 0;
+  double voxel_m = 0;
+  std::array<double, kAffordanceCount> available_probability{};  // core order
+};
+
+// `hull_vertices`: the convex hull's vertices of `mesh` (model frame); `center_of_mass` in
+// the model frame; `table_from_model` puts the model on its stable pose (support z = 0).
+PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
+                                 const std::vector<Eigen::Vector3d>& hull_vertices,
+                                 const Eigen::Vector3d& center_of_mass,
+                                 const Eigen::Matrix4d& table_from_model,
+                                 const EvidenceOptions& options);
+
+// The measures as classifier features, scale-free where the measure has a natural unit.
+inline constexpr int kEvidenceFeatureCount = 14;
+std::vector<float> EvidenceFeatures(const PoseEvidence& evidence, const EvidenceOptions& options);
+
+}  // namespace afford
