@@ -1,7 +1,7 @@
 add_executable(registration_bench registration_bench.cc)
 target_link_libraries(registration_bench PRIVATE afford::core afford::sim afford_warnings)
 
-add_executable(affordance_eval affordance_eval.cc)
+add_executable(affordance_eval affordance_eval.cc labelled_meshes.cc)
 target_link_libraries(affordance_eval PRIVATE afford::core afford::sim afford::client nlohmann_json::nlohmann_json
                       ${OpenCV_LIBS} afford_warnings)
 

@@ -1,14 +1,21 @@
-// Paper 000's Fig. 5 on real meshes: trains affordance classifiers on one set of models and
-// tests them on another, for every affordance x descriptor x classifier, and prints the test
-// accuracy as a Markdown table (plus a PNG bar chart). Also times descriptors and training.
+// Affordance learning and computed evidence on real meshes (bench/labelled_meshes.h).
 //
-// Models: ../shared/data/meshes/{furniture,ycb} with their manifests; labels:
-// ../shared/data/labels/affordances.json, expanded onto each model's stable poses exactly as
-// the server does. Split by model, never by pose: within each category, models sorted by
-// file name alternate train, test, train, ... (so a one-model category trains only).
+// --split alternate (default): paper 000's Fig. 5. Split by model, never by pose: within each
+//   category, models sorted by file name alternate train, test, train, ... (so a one-model
+//   category trains only). Prints the test accuracy of every affordance x descriptor x
+//   classifier as Markdown tables (plus a PNG bar chart), and what cross-validation selected.
+// --split source | category: every source (the meshes' creators, and YCB) or category is held
+//   out in turn, the classifiers trained on the rest (their own cross-validation holding out
+//   categories, as the service does), and the held-out models predicted. Prints per
+//   affordance the balanced accuracy of the served choice and of the computed evidence alone,
+//   each with poses weighted by probability (a model weighs 1) and per pose, and names the
+//   meshes missed.
+// Every run also prints the computed evidence alone on all models (it learns nothing) and its
+// time per mesh against the mesh size.
 //
-// Usage: affordance_eval [--data DIR] [--folds K] [--seed S] [--png FILE] [--threads N]
-//                        [--timing N] [--classifiers svm,boost,rf] [--descriptors see,...]
+// Usage: affordance_eval [--data DIR] [--split alternate|source|category] [--folds K]
+//                        [--seed S] [--png FILE] [--threads N] [--timing N]
+//                        [--classifiers svm,boost,rf] [--descriptors see,...]
 // --timing N trains on N models drawn in turn from all labelled ones (copies are separate
 // groups), prints the training time and stops: training time against the number of models.
 
@@ -27,11 +34,10 @@
 #include <sstream>
 #include <thread>
 
-#include "client/mesh_manifest.h"
+#include "bench/labelled_meshes.h"
 #include "core/affordance/affordance_learning.h"
 #include "core/affordance/affordances.h"
 #include "core/affordance/pose_descriptors.h"
-#include "core/stable_poses/model_analysis.h"
 
 namespace fs = std::filesystem;
 using afford::Affordance;
@@ -45,76 +51,190 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-struct LoadedModel {
-  std::string key, category;
-  int pose_count = 0;  // all stable poses; `poses` holds the selected ones
-  std::vector<afford::TrainingExample> poses;
-  std::string error;
+// Balanced accuracy with each pose weighted (a model's poses sum to 1) and per pose.
+struct Tally {
+  double tp = 0, pos = 0, tn = 0, neg = 0;
+  int n_tp = 0, n_pos = 0, n_tn = 0, n_neg = 0;
+  void Add(bool truth, bool predicted, double weight) {
+    (truth ? pos : neg) += weight;
+    (truth ? n_pos : n_neg) += 1;
+    if (truth && predicted) {
+      tp += weight;
+      ++n_tp;
+    }
+    if (!truth && !predicted) {
+      tn += weight;
+      ++n_tn;
+    }
+  }
+  double Weighted() const { return ((pos > 0 ? tp / pos : 1) + (neg > 0 ? tn / neg : 1)) / 2; }
+  double PerPose() const {
+    return ((n_pos > 0 ? static_cast<double>(n_tp) / n_pos : 1) +
+            (n_neg > 0 ? static_cast<double>(n_tn) / n_neg : 1)) /
+           2;
+  }
 };
 
-std::vector<afford::LabelRule> RulesOf(const nlohmann::json& value, Affordance affordance) {
-  std::vector<afford::LabelRule> rules;
-  auto add = [&](const std::string& name) {
-    auto rule = afford::ParseLabelRule(name, affordance);
-    if (rule.ok()) rules.push_back(*rule);
-  };
-  if (value.is_array()) {
-    for (const auto& v : value) add(v.get<std::string>());
-  } else {
-    add(value.get<std::string>());
-  }
-  return rules;
+double ComputedProbability(const afford::TrainingExample& e, Affordance a) {
+  const auto& evidence = e.features[static_cast<int>(PoseDescriptor::kEvidence)];
+  return evidence.empty() ? -1 : evidence[static_cast<int>(a)];
 }
 
-LoadedModel Load(const std::string& key, const nlohmann::json& entry, double tolerance_deg,
-                 const afford::client::ManifestEntry& manifest, int64_t group) {
-  LoadedModel out;
-  out.key = key;
-  out.category = entry.value("category", "");
-  std::ifstream in(manifest.file, std::ios::binary);
-  std::stringstream bytes;
-  bytes << in.rdbuf();
-  afford::ModelAnalysisOptions options;
-  options.import.format = manifest.file.extension().string().substr(1);
-  options.import.scale_to_m = manifest.scale_to_m == 0 ? 1 : manifest.scale_to_m;
-  auto analysis = afford::AnalyzeModel(bytes.str(), options);
-  if (!analysis.ok()) {
-    out.error = std::string(analysis.status().message());
-    return out;
+// The computed evidence alone on every model (it is trained on nothing), and its time.
+void PrintComputedOnAll(const std::vector<afford::bench::LabelledMesh>& models) {
+  std::array<Tally, afford::kAffordanceCount> tally;
+  std::map<int, std::string> missed;
+  for (const auto& m : models) {
+    if (!m.error.empty()) continue;
+    for (size_t k = 0; k < m.poses.size(); ++k) {
+      for (Affordance a : afford::kAllAffordances) {
+        const auto& target = m.poses[k].target[static_cast<int>(a)];
+        const double p = ComputedProbability(m.poses[k], a);
+        // Unstable's label is the tipping angle itself: nothing to score.
+        if (!target.has_value() || p < 0 || a == Affordance::kUnstable) continue;
+        tally[static_cast<int>(a)].Add(*target, p >= 0.5, m.weight[k]);
+        if ((p >= 0.5) != *target) {
+          char item[160];
+          std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", p >= 0.5 ? "+" : "-", m.key.c_str(),
+                        k, m.weight[k]);
+          missed[static_cast<int>(a)] += item;
+        }
+      }
+    }
   }
-  const auto up = afford::ParseUpAxis(entry.value("up_axis", manifest.up_axis));
-  std::vector<Eigen::Vector3d> ups;
-  for (const auto& p : analysis->stable.poses) ups.push_back(p.up);
-  std::array<std::vector<afford::PoseLabel>, afford::kAffordanceCount> labels;
+  std::printf(
+      "**Computed evidence alone, every model** (nothing trained; thresholds fixed by "
+      "physics, docs/learning.md)\n\n| affordance | balanced accuracy, poses weighted | per "
+      "pose | positive / negative poses |\n|---|---|---|---|\n");
   for (Affordance a : afford::kAllAffordances) {
-    const auto& value = entry["affordances"][afford::AffordanceName(a)];
-    labels[static_cast<int>(a)] =
-        afford::ExpandRules({RulesOf(value, a), tolerance_deg, ""}, ups, *up);
+    const Tally& t = tally[static_cast<int>(a)];
+    std::printf("| %s | %.3f | %.3f | %d / %d |\n", afford::AffordanceName(a).c_str(), t.Weighted(),
+                t.PerPose(), t.n_pos, t.n_neg);
   }
-  const std::vector<PoseDescriptor> all(afford::kAllPoseDescriptors.begin(),
-                                        afford::kAllPoseDescriptors.end());
-  std::vector<double> probabilities;
-  for (const auto& p : analysis->stable.poses) probabilities.push_back(p.probability);
-  out.pose_count = static_cast<int>(probabilities.size());
-  for (int i : afford::SelectTrainingPoses(probabilities)) {
-    const afford::StablePose& pose = analysis->stable.poses[i];
-    auto descriptors =
-        afford::ComputePoseDescriptors(analysis->imported.mesh, analysis->mass.center_of_mass,
-                                       pose.table_from_model.matrix(), all, {});
-    if (!descriptors.ok()) {
-      out.error = std::string(descriptors.status().message());
-      return out;
-    }
-    afford::TrainingExample example;
-    example.group = group;
-    for (size_t d = 0; d < all.size(); ++d) example.features[d] = (*descriptors)[d];
-    for (Affordance a : afford::kAllAffordances) {
-      example.target[static_cast<int>(a)] =
-          afford::TrainingTarget(a, labels[static_cast<int>(a)][i], pose.tipping_angle_rad);
-    }
-    out.poses.push_back(std::move(example));
+  std::printf("\nMissed (+ false available, - false not available; model#pose(weight)):\n");
+  for (const auto& [a, list] : missed) {
+    std::printf("- %s:%s\n", afford::AffordanceName(static_cast<Affordance>(a)).c_str(),
+                list.c_str());
   }
-  return out;
+  // Time against size: faces binned by powers of two.
+  std::map<int, std::vector<const afford::bench::LabelledMesh*>> by_size;
+  for (const auto& m : models) {
+    if (m.error.empty())
+      by_size[static_cast<int>(std::ceil(std::log2(std::max(1, m.faces))))].push_back(&m);
+  }
+  std::printf(
+      "\n**Computed evidence time, every stable pose, one core**\n\n| faces up to | meshes | "
+      "poses (median) | seconds (median) | seconds (max) | slowest |\n|---|---|---|---|---|---|\n");
+  for (auto& [bin, list] : by_size) {
+    std::sort(list.begin(), list.end(),
+              [](auto* a, auto* b) { return a->evidence_seconds < b->evidence_seconds; });
+    std::vector<int> poses;
+    for (auto* m : list) poses.push_back(m->pose_count);
+    std::sort(poses.begin(), poses.end());
+    std::printf("| %d | %zu | %d | %.2f | %.2f | %s |\n", 1 << bin, list.size(),
+                poses[poses.size() / 2], list[list.size() / 2]->evidence_seconds,
+                list.back()->evidence_seconds, list.back()->key.c_str());
+  }
+  std::printf("\n");
+}
+
+// --show TEXT: every selected pose of the models whose key contains TEXT, with its labels
+// (1 available, 0 not, - none) and the evidence features (EvidenceFeatures order).
+void ShowEvidence(const std::vector<afford::bench::LabelledMesh>& models, const std::string& text) {
+  for (const auto& m : models) {
+    if (m.key.find(text) == std::string::npos) continue;
+    std::printf("%s (%s, %s)%s\n", m.key.c_str(), m.category.c_str(), m.source.c_str(),
+                m.error.empty() ? "" : (" error: " + m.error).c_str());
+    for (size_t k = 0; k < m.poses.size(); ++k) {
+      std::string labels;
+      for (const auto& t : m.poses[k].target) labels += t ? (*t ? '1' : '0') : '-';
+      std::printf("  #%zu w %.2f labels %s evidence", k, m.weight[k], labels.c_str());
+      for (float v : m.poses[k].features[static_cast<int>(PoseDescriptor::kEvidence)])
+        std::printf(" %.3g", v);
+      std::printf("\n");
+    }
+  }
+}
+
+// Holds out each source or category in turn; see the header.
+int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
+                    const std::string& split, afford::TrainingOptions options) {
+  std::map<std::string, std::vector<size_t>> groups;
+  std::map<std::string, int64_t> category_id;
+  for (size_t i = 0; i < models.size(); ++i) {
+    if (!models[i].error.empty()) continue;
+    groups[split == "source" ? models[i].source : models[i].category].push_back(i);
+    category_id.emplace(models[i].category, static_cast<int64_t>(category_id.size()));
+  }
+  std::array<Tally, afford::kAffordanceCount> served, computed;
+  std::array<std::map<std::string, int>, afford::kAffordanceCount> served_by;
+  std::array<std::string, afford::kAffordanceCount> missed;
+  options.keep_all_candidates = false;
+  int fold = 0;
+  for (const auto& [name, members] : groups) {
+    std::vector<afford::TrainingExample> train;
+    for (size_t i = 0; i < models.size(); ++i) {
+      if (!models[i].error.empty() || std::find(members.begin(), members.end(), i) != members.end())
+        continue;
+      for (afford::TrainingExample e : models[i].poses) {
+        e.group = category_id[models[i].category];
+        train.push_back(std::move(e));
+      }
+    }
+    std::fprintf(stderr, "\rholding out %s %s [%d/%zu]          ", split.c_str(), name.c_str(),
+                 ++fold, groups.size());
+    auto result = afford::TrainClassifiers(train, options);
+    if (!result.ok()) {
+      std::fprintf(stderr, "\ntraining without %s failed: %s\n", name.c_str(),
+                   std::string(result.status().message()).c_str());
+      return 1;
+    }
+    for (const afford::CandidateMetrics& m : result->classifiers.Selected()) {
+      served_by[static_cast<int>(m.affordance)]
+               [m.descriptor + "+" + afford::ClassifierKindName(m.classifier)] += 1;
+    }
+    for (size_t i : members) {
+      const auto& m = models[i];
+      for (size_t k = 0; k < m.poses.size(); ++k) {
+        for (Affordance a : afford::kAllAffordances) {
+          const auto& target = m.poses[k].target[static_cast<int>(a)];
+          if (!target.has_value()) continue;
+          const double c = ComputedProbability(m.poses[k], a);
+          if (c >= 0) computed[static_cast<int>(a)].Add(*target, c >= 0.5, m.weight[k]);
+          auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
+          if (!p.ok()) continue;
+          served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
+          if ((*p >= 0.5) != *target) {
+            char item[160];
+            std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", *p >= 0.5 ? "+" : "-",
+                          m.key.c_str(), k, m.weight[k]);
+            missed[static_cast<int>(a)] += item;
+          }
+        }
+      }
+    }
+  }
+  std::fprintf(stderr, "\n");
+  std::printf(
+      "**Leave one %s out** (%zu %ss; each held out in turn, trained on the rest)\n\n| "
+      "affordance | served: balanced accuracy, poses weighted | per pose | computed alone: "
+      "weighted | per pose | served by (folds) |\n|---|---|---|---|---|---|\n",
+      split.c_str(), groups.size(), split.c_str());
+  for (Affordance a : afford::kAllAffordances) {
+    const int ai = static_cast<int>(a);
+    std::string by;
+    for (const auto& [what, n] : served_by[ai]) by += what + " " + std::to_string(n) + "; ";
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %s |\n", afford::AffordanceName(a).c_str(),
+                served[ai].Weighted(), served[ai].PerPose(), computed[ai].Weighted(),
+                computed[ai].PerPose(), by.c_str());
+  }
+  std::printf("\nServed answer missed (+ false available, - false not available):\n");
+  for (Affordance a : afford::kAllAffordances) {
+    if (!missed[static_cast<int>(a)].empty())
+      std::printf("- %s:%s\n", afford::AffordanceName(a).c_str(),
+                  missed[static_cast<int>(a)].c_str());
+  }
+  return 0;
 }
 
 // Grouped bars: one panel per classifier, affordances along x, a bar per descriptor.
@@ -177,7 +297,7 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
 
 int main(int argc, char** argv) {
   fs::path data = "../shared/data";
-  std::string png;
+  std::string png, split = "alternate", show;
   afford::TrainingOptions options;
   options.keep_all_candidates = true;
   int threads = 2, timing_models = 0;
@@ -187,6 +307,8 @@ int main(int argc, char** argv) {
     if (flag == "--folds") options.folds = std::atoi(argv[i + 1]);
     if (flag == "--seed") options.seed = std::strtoull(argv[i + 1], nullptr, 10);
     if (flag == "--png") png = argv[i + 1];
+    if (flag == "--split") split = argv[i + 1];
+    if (flag == "--show") show = argv[i + 1];
     if (flag == "--threads") threads = options.threads = std::max(1, std::atoi(argv[i + 1]));
     if (flag == "--timing") timing_models = std::max(1, std::atoi(argv[i + 1]));
     if (flag == "--classifiers" || flag == "--descriptors") {
@@ -205,80 +327,58 @@ int main(int argc, char** argv) {
         options.descriptors = descriptors;
     }
   }
-  std::ifstream label_file(data / "labels" / "affordances.json");
-  if (!label_file) {
-    std::fprintf(stderr, "no labels under %s (give --data)\n", data.c_str());
+  // Descriptors (the evidence always: it is scored alone too), on `threads` workers.
+  std::vector<PoseDescriptor> wanted = options.descriptors;
+  if (std::find(wanted.begin(), wanted.end(), PoseDescriptor::kEvidence) == wanted.end())
+    wanted.push_back(PoseDescriptor::kEvidence);
+  const auto t0 = Clock::now();
+  std::string error;
+  const std::vector<afford::bench::LabelledMesh> models =
+      afford::bench::LoadLabelledMeshes(data, wanted, threads, &error);
+  if (models.empty()) {
+    std::fprintf(stderr, "%s\n", error.c_str());
     return 2;
   }
-  const nlohmann::json labels = nlohmann::json::parse(label_file);
-  const double tolerance = labels.value("tolerance_deg", 25.0);
-
-  std::map<std::string, afford::client::ManifestEntry> manifest;  // by label key
-  for (const char* folder : {"furniture", "ycb"}) {
-    std::vector<afford::client::ManifestEntry> entries;
-    std::string error;
-    if (!afford::client::ReadMeshManifest(data / "meshes" / folder / "manifest.csv", entries,
-                                          error)) {
-      std::fprintf(stderr, "%s\n", error.c_str());
-      return 2;
-    }
-    for (const auto& e : entries) {
-      manifest[std::string(folder) + "/" +
-               fs::relative(e.file, data / "meshes" / folder).string()] = e;
-    }
-  }
-  std::vector<std::string> keys;
-  for (const auto& [key, entry] : labels["models"].items()) {
-    if (manifest.count(key))
-      keys.push_back(key);
-    else
-      std::fprintf(stderr, "label entry %s has no mesh in the manifests; skipped\n", key.c_str());
-  }
-  std::sort(keys.begin(), keys.end());
-
-  // Descriptors, on `threads` workers.
-  const auto t0 = Clock::now();
-  std::vector<LoadedModel> models(keys.size());
-  std::atomic<size_t> next{0};
-  std::mutex print;
-  std::vector<std::thread> workers;
-  for (int t = 0; t < threads; ++t) {
-    workers.emplace_back([&] {
-      for (size_t i; (i = next++) < keys.size();) {
-        models[i] = Load(keys[i], labels["models"][keys[i]], tolerance, manifest[keys[i]],
-                         static_cast<int64_t>(i));
-        std::lock_guard<std::mutex> lock(print);
-        std::fprintf(stderr, "\rdescriptors [%zu/%zu] %-60.60s", i + 1, keys.size(),
-                     keys[i].c_str());
-      }
-    });
-  }
-  for (auto& w : workers) w.join();
   const auto t1 = Clock::now();
-  std::fprintf(stderr, "\n");
+  for (const auto& m : models) {
+    if (!m.error.empty()) std::fprintf(stderr, "%s: %s; skipped\n", m.key.c_str(), m.error.c_str());
+  }
+  std::printf("descriptors of %zu models: %.1f s on %d threads\n\n", models.size(), Seconds(t0, t1),
+              threads);
+  if (!show.empty()) {
+    ShowEvidence(models, show);
+    return 0;
+  }
+  PrintComputedOnAll(models);
+  if (split == "source" || split == "category") return RunGroupedSplit(models, split, options);
+  if (split != "alternate") {
+    std::fprintf(stderr, "--split must be alternate, source or category\n");
+    return 2;
+  }
 
   // Split by model: alternate within each category.
   std::map<std::string, int> seen_in_category;
+  std::map<std::string, int64_t> category_id;
   std::vector<afford::TrainingExample> train, test;
   int train_models = 0, test_models = 0, poses = 0;
-  for (const LoadedModel& m : models) {
-    if (!m.error.empty()) {
-      std::fprintf(stderr, "%s: %s; skipped\n", m.key.c_str(), m.error.c_str());
-      continue;
-    }
+  for (const auto& m : models) {
+    if (!m.error.empty()) continue;
     poses += m.pose_count;
     const bool to_train = seen_in_category[m.category]++ % 2 == 0;
     (to_train ? train_models : test_models) += 1;
-    for (const auto& p : m.poses) (to_train ? train : test).push_back(p);
+    for (afford::TrainingExample p : m.poses) {
+      p.group = category_id.emplace(m.category, static_cast<int64_t>(category_id.size()))
+                    .first->second;  // cross-validation holds out categories, as served
+      (to_train ? train : test).push_back(std::move(p));
+    }
   }
   std::printf(
-      "models: %d train (%zu poses), %d test (%zu poses), selected from %d stable "
-      "poses; descriptors %.1f s on %d threads\n\n",
-      train_models, train.size(), test_models, test.size(), poses, Seconds(t0, t1), threads);
+      "models: %d train (%zu poses), %d test (%zu poses), selected from %d stable poses\n\n",
+      train_models, train.size(), test_models, test.size(), poses);
 
   if (timing_models > 0) {
-    std::vector<const LoadedModel*> usable;
-    for (const LoadedModel& m : models) {
+    std::vector<const afford::bench::LabelledMesh*> usable;
+    for (const auto& m : models) {
       if (m.error.empty()) usable.push_back(&m);
     }
     std::vector<afford::TrainingExample> set;

@@ -29,7 +29,10 @@ json AffordanceValueJson(const pb::AffordanceValue& a) {
   json value = {{"state", StateName(a.state())},
                 {"source", SourceName(a.source())},
                 {"confidence", a.confidence()}};
-  if (a.has_computed_state()) value["computed_state"] = StateName(a.computed_state());
+  if (a.has_computed_state()) {
+    value["computed_state"] = StateName(a.computed_state());
+    if (a.has_computed_confidence()) value["computed_confidence"] = a.computed_confidence();
+  }
   if (a.has_predicted_state()) {
     value["predicted_state"] = StateName(a.predicted_state());
     value["predicted_confidence"] = a.predicted_confidence();
@@ -166,6 +169,20 @@ json ModelJson(const pb::Model& m) {
                                  {"table_from_model", matrix},
                                  {"support_polygon", polygon},
                                  {"affordances", affordances}});
+    if (p.has_evidence()) {
+      const pb::ComputedEvidence& e = p.evidence();
+      j["stable_poses"].back()["evidence"] = {{"liquid_volume_m3", e.liquid_volume_m3()},
+                                              {"liquid_depth_m", e.liquid_depth_m()},
+                                              {"liquid_opening_m2", e.liquid_opening_m2()},
+                                              {"contained_volume_m3", e.contained_volume_m3()},
+                                              {"contained_depth_m", e.contained_depth_m()},
+                                              {"rolling_rise", e.rolling_rise()},
+                                              {"flat_top_diameter_m", e.flat_top_diameter_m()},
+                                              {"flat_top_height_m", e.flat_top_height_m()},
+                                              {"seat_diameter_m", e.seat_diameter_m()},
+                                              {"seat_height_m", e.seat_height_m()},
+                                              {"voxel_m", e.voxel_m()}};
+    }
   }
   j["labels"] = json::object();
   for (const pb::StoredLabel& l : m.labels()) {
@@ -249,12 +266,13 @@ void PrintModelText(const pb::Model& m) {
   }
   if (m.stable_poses_size() > 0 && m.stable_poses(0).affordances_size() > 0) {
     std::printf(
-        "  affordances per pose (A available, h hidden, - absent; lowercase source: l label,"
-        " p predicted, c computed; classifier version %lld)\n",
+        "  affordances per pose (A available, h hidden, - absent; source l label, p predicted,"
+        " c computed; then each source's own answer: c: computed, p: predicted; classifier"
+        " version %lld)\n",
         static_cast<long long>(m.classifier_version()));
     std::printf("  %5s", "index");
     for (int a = 1; a <= 6; ++a) {
-      std::printf("  %-18s", AffordanceName(static_cast<pb::Affordance>(a)).c_str());
+      std::printf("  %-22s", AffordanceName(static_cast<pb::Affordance>(a)).c_str());
     }
     std::printf("\n");
     for (const pb::StablePose& p : m.stable_poses()) {
@@ -262,9 +280,16 @@ void PrintModelText(const pb::Model& m) {
       for (const pb::AffordanceValue& a : p.affordances()) {
         const char state = a.state() == pb::AVAILABLE ? 'A' : a.state() == pb::HIDDEN ? 'h' : '-';
         const char source = a.source() == pb::LABEL ? 'l' : a.source() == pb::COMPUTED ? 'c' : 'p';
-        char cell[32];
-        std::snprintf(cell, sizeof(cell), "%c %c %.2f", state, source, a.confidence());
-        std::printf("  %-18s", cell);
+        auto letter = [](pb::AffordanceState s) {
+          return s == pb::AVAILABLE ? 'A' : s == pb::HIDDEN ? 'h' : '-';
+        };
+        std::string cell(32, '\0');
+        const int n =
+            std::snprintf(cell.data(), cell.size(), "%c %c %.2f", state, source, a.confidence());
+        cell.resize(static_cast<size_t>(std::max(0, n)));
+        if (a.has_computed_state()) cell += std::string(" c:") + letter(a.computed_state());
+        if (a.has_predicted_state()) cell += std::string(" p:") + letter(a.predicted_state());
+        std::printf("  %-22s", cell.c_str());
       }
       std::printf("\n");
     }

@@ -40,7 +40,8 @@ bool ReadMeshManifest(const std::filesystem::path& manifest, std::vector<Manifes
     return false;
   }
   const int name_col = column("model_name"), category_col = column("category"),
-            scale_col = column("scale_to_m"), up_col = column("up_axis");
+            scale_col = column("scale_to_m"), up_col = column("up_axis"),
+            creator_col = column("creator");
   int row = 1;
   while (std::getline(in, line)) {
     ++row;
@@ -54,6 +55,7 @@ bool ReadMeshManifest(const std::filesystem::path& manifest, std::vector<Manifes
     entry.name = field(name_col).empty() ? entry.file.stem().string() : field(name_col);
     entry.category = field(category_col);
     entry.up_axis = field(up_col);
+    entry.creator = field(creator_col);
     if (!field(scale_col).empty()) {
       try {
         entry.scale_to_m = std::stod(field(scale_col));

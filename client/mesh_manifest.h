@@ -1,7 +1,7 @@
 #pragma once
 // CSV manifests of mesh files, as in ../shared/data/meshes/*/manifest.csv: a header row with a
 // `file` column (relative to the manifest) and optional `model_name`, `category`,
-// `scale_to_m` and `up_axis` columns. Quoted fields may hold commas.
+// `scale_to_m`, `up_axis` and `creator` columns. Quoted fields may hold commas.
 
 #include <filesystem>
 #include <string>
@@ -15,6 +15,7 @@ struct ManifestEntry {
   std::string category;        // empty when the manifest has none
   double scale_to_m = 0;       // 0: not given
   std::string up_axis;         // empty: not given
+  std::string creator;         // who made the mesh (`creator` column); empty: not given
 };
 
 // False with `error` set for an unreadable file, a missing `file` column or a scale that is

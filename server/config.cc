@@ -1,5 +1,6 @@
 #include "server/config.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -47,8 +48,26 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     RETURN_IF_ERROR(parse_int(v));
     if (v > 64) return absl::InvalidArgumentError("'view_threads' is at most 64");
     config.view_threads = static_cast<int>(v);
+  } else if (key == "fill_voxels") {
+    int64_t v = 0;
+    RETURN_IF_ERROR(parse_int(v));
+    config.evidence.voxels_along_longest = static_cast<int>(std::min<int64_t>(v, 1 << 20));
+  } else if (key == "fill_small_object_mm" || key == "fill_min_liquid_depth_mm") {
+    double mm = 0;
+    if (!absl::SimpleAtod(value, &mm)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("'", key, "' needs a length in millimetres; got '", value, "'"));
+    }
+    (key == "fill_small_object_mm" ? config.evidence.small_object_diameter_m
+                                   : config.evidence.min_liquid_depth_m) = mm / 1000;
   } else {
     return absl::InvalidArgumentError(absl::StrCat("unknown setting '", key, "'"));
+  }
+  if (key.rfind("fill_", 0) == 0) {
+    if (absl::Status s = ValidateEvidenceOptions(config.evidence); !s.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("'", key, "' = ", value, " refused: ", s.message()));
+    }
   }
   return absl::OkStatus();
 }
@@ -92,13 +111,19 @@ const char* ServerUsage() {
   return "usage: affordd [--config FILE] [--listen HOST:PORT] [--db PATH]\n"
          "               [--demo-models | --no-demo-models] [--max-mesh-mb N]\n"
          "               [--max-message-mb N] [--shutdown-grace-s N] [--view-threads N]\n"
+         "               [--fill-voxels N] [--fill-small-object-mm X]\n"
+         "               [--fill-min-liquid-depth-mm X]\n"
          "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
          "             printed on the first line of output)\n"
          "  --db       SQLite model database (default $AFFORDD_DB, else\n"
          "             $XDG_DATA_HOME/affordd/models.db, else ~/.local/share/affordd/models.db)\n"
          "  --no-demo-models  do not seed the procedural demo models into a new database\n"
          "  --view-threads    threads that render recognition views of new models in the\n"
-         "             background (default 2; 0: no views, Recognize finds nothing)\n";
+         "             background (default 2; 0: no views, Recognize finds nothing)\n"
+         "  --fill-voxels N   resolution of the computed affordance evidence: voxels along a\n"
+         "             model's longest side (default 64, 8 to 256)\n"
+         "  --fill-small-object-mm X  the ball that must stay in a container (default 20)\n"
+         "  --fill-min-liquid-depth-mm X  the least depth of held water (default 20)\n";
 }
 
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args) {

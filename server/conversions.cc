@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/affordance/affordances.h"
+#include "core/affordance/computed_evidence.h"
 #include "core/base/status_macros.h"
 #include "core/geometry/part_labels.h"
 #include "service/affordance_state.h"
@@ -60,6 +61,7 @@ void SetAffordanceValue(Affordance affordance, const ResolvedAffordance& value,
   out->set_source(ToProto(value.source));
   out->set_confidence(value.confidence);
   if (value.computed_state) out->set_computed_state(ToProto(*value.computed_state));
+  if (value.computed_confidence) out->set_computed_confidence(*value.computed_confidence);
   if (value.predicted_state) out->set_predicted_state(ToProto(*value.predicted_state));
   if (value.predicted_confidence) out->set_predicted_confidence(*value.predicted_confidence);
 }
@@ -385,6 +387,20 @@ void ToProto(const storage::ModelRecord& record, affordance::v1::Model* model) {
     pose->set_support_area_m2(p.support_area_m2);
     SetTransform(p.table_from_model, pose->mutable_table_from_model());
     for (const Eigen::Vector3d& v : p.support_polygon) SetVec3(v, pose->add_support_polygon());
+    if (const std::optional<PoseEvidence> e = UnpackPoseEvidence(p.evidence); e.has_value()) {
+      affordance::v1::ComputedEvidence* out = pose->mutable_evidence();
+      out->set_liquid_volume_m3(e->liquid_volume_m3);
+      out->set_liquid_depth_m(e->liquid_depth_m);
+      out->set_liquid_opening_m2(e->liquid_opening_m2);
+      out->set_contained_volume_m3(e->contained_volume_m3);
+      out->set_contained_depth_m(e->contained_depth_m);
+      out->set_rolling_rise(e->rolling_rise);
+      out->set_flat_top_diameter_m(e->flat_top_diameter_m);
+      out->set_flat_top_height_m(e->flat_top_height_m);
+      out->set_seat_diameter_m(e->seat_diameter_m);
+      out->set_seat_height_m(e->seat_height_m);
+      out->set_voxel_m(e->voxel_m);
+    }
   }
   const std::vector<PoseAffordances> resolved = ResolveModelAffordances(record);
   for (size_t i = 0; i < resolved.size(); ++i) {

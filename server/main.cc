@@ -57,7 +57,9 @@ int main(int argc, char** argv) {
     if (*seeded > 0) std::cerr << "affordd: registered " << *seeded << " demo models\n";
   }
 
-  afford::AffordanceLearner learner(store->get());
+  afford::PoseDescriptorOptions descriptor_options;
+  descriptor_options.evidence = config->evidence;
+  afford::AffordanceLearner learner(store->get(), descriptor_options);
   if (absl::Status started = learner.Start(); !started.ok()) {
     std::cerr << "affordd: cannot load the serving classifiers: " << started << "\n";
     return 1;
@@ -75,6 +77,7 @@ int main(int argc, char** argv) {
   }
   afford::ServiceLimits limits;
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
+  limits.evidence = config->evidence;
   afford::ModelMeshes meshes(store->get());
   afford::ModelAdminService admin(store->get(), &learner, &catalog, &meshes, limits);
   afford::PerceptionService perception(store->get(), &catalog, &meshes);

@@ -76,6 +76,7 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   }
   RegistrationLimits limits;
   limits.max_faces = limits_.max_faces;
+  limits.evidence = limits_.evidence;
   const double receive_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const size_t mesh_size = request.mesh_bytes.size();
@@ -88,7 +89,8 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   std::cerr << "affordd: registered '" << header.name() << "' (" << mesh_size << " bytes, "
             << result->model.face_count << " faces, " << result->model.stable_pose_count
             << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
-            << " ms, store " << result->store_ms << " ms\n";
+            << " ms, evidence " << result->evidence_ms << " ms, store " << result->store_ms
+            << " ms\n";
   catalog_->ModelChanged(header.name());
   ToProto(result->model, response->mutable_model());
   response->mutable_model()->set_recognition_views(catalog_->StateOf(header.name()));

@@ -17,6 +17,7 @@ namespace afford {
 struct ServiceLimits {
   int64_t max_mesh_bytes = 512ll << 20;  // an upload beyond this is RESOURCE_EXHAUSTED
   size_t max_faces = 20'000'000;
+  EvidenceOptions evidence;
 };
 
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {

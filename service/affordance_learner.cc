@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/affordance/computed_evidence.h"
 #include "core/base/status_macros.h"
 #include "core/geometry/mesh_io.h"
 #include "core/stable_poses/model_analysis.h"
@@ -15,6 +16,29 @@
 
 namespace afford {
 namespace {
+
+// Cross-validation holds out whole categories: a served choice must hold for kinds of object
+// it did not see. A model without a category is a group of its own.
+// The evidence descriptor from the evidence registration stored with the pose (computing it
+// again is the slowest descriptor); nullopt for a pose stored before evidence existed.
+std::optional<std::vector<float>> StoredEvidence(const storage::StablePoseRecord& pose,
+                                                 const EvidenceOptions& options) {
+  const std::optional<PoseEvidence> evidence = UnpackPoseEvidence(pose.evidence);
+  if (!evidence.has_value()) return std::nullopt;
+  return EvidenceFeatures(*evidence, options);
+}
+
+bool ServedByEvidence(const ClassifierSet& set, Affordance affordance) {
+  for (const CandidateMetrics& m : set.Selected()) {
+    if (m.affordance == affordance) return m.classifier == ClassifierKind::kComputed;
+  }
+  return false;
+}
+
+int64_t TrainingGroup(const storage::ModelRecord& model) {
+  if (model.category.empty()) return model.id;
+  return -1 - static_cast<int64_t>(std::hash<std::string>()(model.category) >> 2);
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -179,7 +203,9 @@ absl::StatusOr<storage::PredictionRecord> AffordanceLearner::Predict(
   out.available_probability.reserve(features.size() * kAffordanceCount);
   for (const PoseFeatures& pose : features) {
     for (Affordance a : kAllAffordances) {
-      if (!serving.classifiers.Has(a)) {
+      // NaN: no classifier, or training chose the computed evidence itself, which then
+      // serves as the "computed" source.
+      if (!serving.classifiers.Has(a) || ServedByEvidence(serving.classifiers, a)) {
         out.available_probability.push_back(std::numeric_limits<double>::quiet_NaN());
         continue;
       }
@@ -197,14 +223,27 @@ absl::Status AffordanceLearner::PredictForNewModel(const TriangleMesh& mesh,
   const std::vector<PoseDescriptor> needed = serving->classifiers.RequiredDescriptors();
   std::vector<PoseFeatures> features(record.stable_poses.size());
   for (size_t i = 0; i < record.stable_poses.size(); ++i) {
+    std::vector<PoseDescriptor> compute;
+    for (PoseDescriptor d : needed) {
+      std::optional<std::vector<float>> stored;
+      if (d == PoseDescriptor::kEvidence) {
+        stored = StoredEvidence(record.stable_poses[i], descriptor_options_.evidence);
+      }
+      if (stored.has_value()) {
+        features[i][static_cast<int>(d)] = *std::move(stored);
+      } else {
+        compute.push_back(d);
+      }
+    }
+    if (compute.empty()) continue;
     ASSIGN_OR_RETURN(
         const std::vector<std::vector<float>> values,
         ComputePoseDescriptors(mesh, record.center_of_mass, record.stable_poses[i].table_from_model,
-                               needed, descriptor_options_));
-    for (size_t d = 0; d < needed.size(); ++d) {
-      features[i][static_cast<int>(needed[d])] = values[d];
+                               compute, descriptor_options_));
+    for (size_t d = 0; d < compute.size(); ++d) {
+      features[i][static_cast<int>(compute[d])] = values[d];
       record.descriptors.push_back(
-          {DescriptorCacheKey(record, static_cast<int>(i), needed[d], descriptor_options_),
+          {DescriptorCacheKey(record, static_cast<int>(i), compute[d], descriptor_options_),
            values[d]});
     }
   }
@@ -219,6 +258,14 @@ absl::StatusOr<std::vector<PoseFeatures>> AffordanceLearner::FeaturesFor(
   std::vector<std::pair<size_t, PoseDescriptor>> missing;
   for (size_t i = 0; i < poses.size(); ++i) {
     for (PoseDescriptor d : needed) {
+      if (d == PoseDescriptor::kEvidence) {
+        std::optional<std::vector<float>> stored =
+            StoredEvidence(model.stable_poses[poses[i]], descriptor_options_.evidence);
+        if (stored.has_value()) {
+          out[i][static_cast<int>(d)] = *std::move(stored);
+          continue;
+        }
+      }
       absl::StatusOr<std::vector<float>> cached =
           store_->GetCachedDescriptor(DescriptorCacheKey(model, poses[i], d, descriptor_options_));
       if (cached.ok()) {
@@ -337,7 +384,7 @@ absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job, const Retrai
         FeaturesFor(labelled[m].model, labelled[m].poses, options.training.descriptors));
     for (size_t k = 0; k < features.size(); ++k) {
       TrainingExample e;
-      e.group = labelled[m].model.id;
+      e.group = TrainingGroup(labelled[m].model);
       e.features = features[k];
       e.target = labelled[m].targets[k];
       absl::StrAppend(&training_identity, "\n", labelled[m].model.mesh_sha256, ":",

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/affordance/computed_evidence.h"
 #include "core/stable_poses/model_analysis.h"
 
 namespace afford {
@@ -83,8 +84,19 @@ std::vector<PoseAffordances> ResolveModelAffordances(const storage::ModelRecord&
       if (!any) evidence.predicted_probability.clear();  // no classifier for this affordance
     }
     if (a == Affordance::kUnstable) {
+      // Its definition: geometry first.
+      evidence.computed_first = true;
       for (const auto& p : model.stable_poses) {
-        evidence.computed_available.push_back(ComputedUnstable(p.tipping_angle_rad));
+        evidence.computed_probability.push_back(ComputedUnstable(p.tipping_angle_rad) ? 1 : 0);
+      }
+    } else {
+      for (const auto& p : model.stable_poses) {
+        const std::optional<PoseEvidence> measured = UnpackPoseEvidence(p.evidence);
+        if (!measured.has_value()) {  // stored before evidence was computed
+          evidence.computed_probability.clear();
+          break;
+        }
+        evidence.computed_probability.push_back(measured->available_probability[ai]);
       }
     }
     const std::vector<ResolvedAffordance> resolved = ResolveAffordance(evidence, poses);

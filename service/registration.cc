@@ -84,6 +84,19 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
     p.support_polygon = pose.support_polygon;
     record.stable_poses.push_back(std::move(p));
   }
+  ModelPoses poses;
+  for (const StablePose& pose : analysis.stable.poses) {
+    poses.ups.push_back(pose.up);
+    poses.table_from_model.push_back(pose.table_from_model.matrix());
+    poses.probabilities.push_back(pose.probability);
+  }
+  ASSIGN_OR_RETURN(const std::vector<PoseEvidence> evidence,
+                   ComputeModelEvidence(analysis.imported.mesh, analysis.mass.center_of_mass, poses,
+                                        limits.evidence));
+  for (size_t i = 0; i < evidence.size(); ++i) {
+    record.stable_poses[i].evidence = PackPoseEvidence(evidence[i]);
+  }
+  const auto measured = std::chrono::steady_clock::now();
 
   if (learner != nullptr) {
     RETURN_IF_ERROR(learner->PredictForNewModel(analysis.imported.mesh, record));
@@ -104,7 +117,8 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   }
   const auto stored = std::chrono::steady_clock::now();
   result.analysis_ms = std::chrono::duration<double, std::milli>(analysed - start).count();
-  result.predict_ms = std::chrono::duration<double, std::milli>(predicted - analysed).count();
+  result.evidence_ms = std::chrono::duration<double, std::milli>(measured - analysed).count();
+  result.predict_ms = std::chrono::duration<double, std::milli>(predicted - measured).count();
   result.store_ms = std::chrono::duration<double, std::milli>(stored - predicted).count();
   ASSIGN_OR_RETURN(result.model, store.GetModel(request.name, /*with_mesh=*/false));
   return result;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "core/affordance/computed_evidence.h"
 #include "core/geometry/part_labels.h"
 #include "core/parts/part_label_import.h"
 #include "core/stable_poses/stable_poses.h"
@@ -30,12 +31,14 @@ struct RegistrationRequest {
 
 struct RegistrationLimits {
   size_t max_faces = 20'000'000;
+  EvidenceOptions evidence;  // how each stable pose's affordance evidence is computed
 };
 
 struct RegistrationResult {
   storage::ModelRecord model;  // as stored, without mesh bytes
   bool replaced = false;
   double analysis_ms = 0;  // import, checks, mass properties, hull, stable poses
+  double evidence_ms = 0;  // computed affordance evidence in every stable pose
   double predict_ms = 0;   // pose descriptors and classifiers (0 with none serving)
   double store_ms = 0;     // the database transaction
 };

@@ -25,6 +25,9 @@ struct StablePoseRecord {
   double support_area_m2 = 0;
   Eigen::Matrix4d table_from_model = Eigen::Matrix4d::Identity();
   std::vector<Eigen::Vector3d> support_polygon;
+  // The computed affordance evidence in this pose, packed (core PackPoseEvidence); empty for
+  // a model stored before evidence was computed.
+  std::vector<double> evidence;
 };
 
 // An operator label of one affordance: by rule (`rules` non-empty; survives a mesh

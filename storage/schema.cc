@@ -114,6 +114,11 @@ CREATE TABLE model_part_labels (
   labels BLOB NOT NULL                 -- one byte per vertex of the imported mesh, 0..9
 );
 )sql",
+      // 5: computed affordance evidence per stable pose (core/affordance/computed_evidence.h);
+      // empty for poses stored before it, which the server fills in at start.
+      R"sql(
+ALTER TABLE stable_poses ADD COLUMN evidence BLOB NOT NULL DEFAULT x'';
+)sql",
   };
   return kMigrations;
 }

@@ -183,8 +183,8 @@ class SqliteModelStore final : public ModelStore {
         Statement::Prepare(
             db_,
             "SELECT pose_index, up_x, up_y, up_z, probability, tipping_angle_rad, "
-            "stability_margin_m, com_height_m, support_area_m2, table_from_model, support_polygon "
-            "FROM stable_poses WHERE model_id = ? ORDER BY pose_index"));
+            "stability_margin_m, com_height_m, support_area_m2, table_from_model, support_polygon, "
+            "evidence FROM stable_poses WHERE model_id = ? ORDER BY pose_index"));
     poses.Bind(1, model.id);
     while (true) {
       ASSIGN_OR_RETURN(const bool row, poses.Step());
@@ -208,6 +208,7 @@ class SqliteModelStore final : public ModelStore {
       for (size_t i = 0; i + 2 < poly.size(); i += 3) {
         p.support_polygon.emplace_back(poly[i], poly[i + 1], poly[i + 2]);
       }
+      p.evidence = UnpackDoubles(poses.Blob(11));
       model.stable_poses.push_back(std::move(p));
     }
     ASSIGN_OR_RETURN(model.labels, ReadLabels(model.id));
@@ -698,7 +699,8 @@ class SqliteModelStore final : public ModelStore {
             db_,
             "INSERT INTO stable_poses (model_id, pose_index, up_x, up_y, up_z, probability, "
             "tipping_angle_rad, stability_margin_m, com_height_m, support_area_m2, "
-            "table_from_model, support_polygon) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
+            "table_from_model, support_polygon, evidence) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"));
     for (const StablePoseRecord& p : poses) {
       row.Reset();
       row.Bind(1, model_id).Bind(2, int64_t{p.index});
@@ -713,6 +715,8 @@ class SqliteModelStore final : public ModelStore {
         poly.insert(poly.end(), {v.x(), v.y(), v.z()});
       const std::string polygon = PackDoubles(poly.data(), poly.size());
       row.BindBlob(12, polygon.data(), polygon.size());
+      const std::string evidence = PackDoubles(p.evidence.data(), p.evidence.size());
+      row.BindBlob(13, evidence.data(), evidence.size());
       RETURN_IF_ERROR(row.Run());
     }
     return absl::OkStatus();

@@ -46,6 +46,8 @@ struct GridPoint {
         return absl::StrFormat("gentle-adaboost weak=%d depth=%d", weak_count, depth);
       case ClassifierKind::kRandomForest:
         return absl::StrFormat("trees=%d depth=%d min_samples=%d", weak_count, depth, min_samples);
+      case ClassifierKind::kComputed:
+        return "threshold 0.5";
     }
     return "";
   }
@@ -70,6 +72,9 @@ std::vector<GridPoint> Grid(ClassifierKind kind, int blocks) {
     case ClassifierKind::kRandomForest:
       grid.push_back({0, 0, 100, 8, 2});
       grid.push_back({0, 0, 100, 20, 1});
+      break;
+    case ClassifierKind::kComputed:
+      grid.push_back({});
       break;
   }
   return grid;
@@ -173,6 +178,8 @@ cv::Ptr<cv::ml::StatModel> MakeModel(ClassifierKind kind, const GridPoint& g, do
       forest->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER, g.weak_count, 0));
       return forest;
     }
+    case ClassifierKind::kComputed:
+      break;
   }
   return nullptr;
 }
@@ -180,6 +187,9 @@ cv::Ptr<cv::ml::StatModel> MakeModel(ClassifierKind kind, const GridPoint& g, do
 // Probability of class 1 for standardised rows.
 double ProbabilityAvailable(const AffordanceClassifier& c, const cv::Mat& row) {
   if (c.constant.has_value()) return *c.constant ? 1.0 : 0.0;
+  // The evidence block leads with the computed probabilities, in core order (identity
+  // standardisation).
+  if (c.kind == ClassifierKind::kComputed) return row.at<float>(0, static_cast<int>(c.affordance));
   const float label = c.model->predict(row);
   const bool positive = label > 0.5f;
   if (c.kind == ClassifierKind::kRandomForest) {
@@ -227,6 +237,11 @@ absl::StatusOr<std::shared_ptr<AffordanceClassifier>> Fit(const Dataset& data,
   c->blocks = blocks;
   c->kind = kind;
   c->params = g.Describe(kind);
+  if (kind == ClassifierKind::kComputed) {
+    c->mean.assign(data.raw.cols, 0.0f);
+    c->scale.assign(data.raw.cols, 1.0f);
+    return c;
+  }
   int positives = 0;
   for (int r : rows) positives += data.labels[r];
   const int n = static_cast<int>(rows.size());
@@ -338,6 +353,8 @@ std::string ClassifierKindName(ClassifierKind kind) {
       return "boost";
     case ClassifierKind::kRandomForest:
       return "rf";
+    case ClassifierKind::kComputed:
+      return "computed";
   }
   return "svm";
 }
@@ -349,6 +366,13 @@ absl::StatusOr<ClassifierKind> ParseClassifierKind(std::string_view name) {
   return absl::InvalidArgumentError(
       absl::StrCat("unknown classifier '", std::string(name), "'; expected svm, boost, rf"));
 }
+
+namespace {
+absl::StatusOr<ClassifierKind> ParseStoredKind(std::string_view name) {
+  if (name == "computed") return ClassifierKind::kComputed;
+  return ParseClassifierKind(name);
+}
+}  // namespace
 
 std::string FeatureSpec::Name() const {
   return combined ? "combined" : std::string(PoseDescriptorName(descriptor));
@@ -470,14 +494,14 @@ absl::StatusOr<ClassifierSet> ClassifierSet::Deserialize(const std::string& text
         if (b < 0 || b >= kPoseDescriptorCount) return damaged("descriptor index out of range");
         c->blocks.push_back(static_cast<PoseDescriptor>(b));
       }
-      ASSIGN_OR_RETURN(c->kind, ParseClassifierKind(static_cast<std::string>(node["kind"])));
+      ASSIGN_OR_RETURN(c->kind, ParseStoredKind(static_cast<std::string>(node["kind"])));
       c->params = static_cast<std::string>(node["params"]);
       const int constant = node["constant"];
       if (constant >= 0) c->constant = constant == 1;
       node["mean"] >> c->mean;
       node["scale"] >> c->scale;
       if (c->mean.size() != c->scale.size()) return damaged("standardisation sizes differ");
-      if (!c->constant.has_value()) {
+      if (!c->constant.has_value() && c->kind != ClassifierKind::kComputed) {
         switch (c->kind) {
           case ClassifierKind::kSvm:
             c->model = cv::ml::SVM::create();
@@ -487,6 +511,8 @@ absl::StatusOr<ClassifierSet> ClassifierSet::Deserialize(const std::string& text
             break;
           case ClassifierKind::kRandomForest:
             c->model = cv::ml::RTrees::create();
+            break;
+          case ClassifierKind::kComputed:
             break;
         }
         c->model->read(node["model"]);
@@ -498,7 +524,7 @@ absl::StatusOr<ClassifierSet> ClassifierSet::Deserialize(const std::string& text
       CandidateMetrics m;
       ASSIGN_OR_RETURN(m.affordance, ParseAffordance(static_cast<std::string>(node["affordance"])));
       m.descriptor = static_cast<std::string>(node["descriptor"]);
-      ASSIGN_OR_RETURN(m.classifier, ParseClassifierKind(static_cast<std::string>(node["kind"])));
+      ASSIGN_OR_RETURN(m.classifier, ParseStoredKind(static_cast<std::string>(node["kind"])));
       m.params = static_cast<std::string>(node["params"]);
       m.cv_accuracy = node["cv_accuracy"];
       m.cv_balanced_accuracy = node["cv_balanced_accuracy"];
@@ -687,6 +713,13 @@ absl::StatusOr<TrainingResult> TrainClassifiers(const std::vector<TrainingExampl
         tasks.push_back({affordance, spec, blocks, kind});
       }
     }
+    if (std::find(options.descriptors.begin(), options.descriptors.end(),
+                  PoseDescriptor::kEvidence) != options.descriptors.end()) {
+      tasks.push_back({affordance,
+                       {false, PoseDescriptor::kEvidence},
+                       {PoseDescriptor::kEvidence},
+                       ClassifierKind::kComputed});
+    }
   }
 
   // Candidates are independent: run them on a few workers, each taking the next task.
@@ -720,12 +753,11 @@ absl::StatusOr<TrainingResult> TrainClassifiers(const std::vector<TrainingExampl
   if (cancel != nullptr && cancel->load()) return absl::CancelledError("training cancelled");
   for (const CandidateOutcome& o : outcomes) RETURN_IF_ERROR(o.status);
 
-  // Selection by validation accuracy, as the paper recommends; but with few positives a
-  // classifier that always answers "not available" scores high accuracy, so a candidate no
-  // better than that (balanced accuracy at most 0.5) ranks below every one that is.
+  // Selection by validation balanced accuracy (the paper ranks by accuracy, but with few
+  // positives a classifier that always answers "not available" scores high accuracy), then
+  // accuracy.
   auto rank = [](const CandidateMetrics& m) {
-    const bool informative = m.params == "constant" || m.cv_balanced_accuracy > 0.5 + 1e-9;
-    return std::make_tuple(informative, m.cv_accuracy, m.cv_balanced_accuracy);
+    return std::make_tuple(m.cv_balanced_accuracy, m.cv_accuracy);
   };
   TrainingResult result;
   std::array<int, kAffordanceCount> best;

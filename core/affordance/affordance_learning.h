@@ -25,10 +25,14 @@
 
 namespace afford {
 
-enum class ClassifierKind { kSvm = 0, kBoost, kRandomForest };
+// The learnable kinds, and kComputed: no fitting, the computed evidence's probability itself
+// (computed_evidence.h). It competes with the others for every affordance whenever the
+// evidence descriptor is among the training descriptors, judged by the same cross-validation.
+enum class ClassifierKind { kSvm = 0, kBoost, kRandomForest, kComputed };
 inline constexpr std::array<ClassifierKind, 3> kAllClassifierKinds = {
     ClassifierKind::kSvm, ClassifierKind::kBoost, ClassifierKind::kRandomForest};
-std::string ClassifierKindName(ClassifierKind kind);  // "svm", "boost", "rf"
+std::string ClassifierKindName(ClassifierKind kind);  // "svm", "boost", "rf", "computed"
+// The learnable kinds only: "computed" is not a classifier one asks for.
 absl::StatusOr<ClassifierKind> ParseClassifierKind(std::string_view name);
 
 // The descriptor a classifier reads: one of the pose descriptors, or all requested ones
@@ -45,7 +49,9 @@ using PoseFeatures = std::array<std::vector<float>, kPoseDescriptorCount>;
 
 // One stable pose of one model, with its targets.
 struct TrainingExample {
-  int64_t group = 0;  // the model: folds never split a group
+  // Folds never split a group. The service groups by category (by model where there is
+  // none), so the served choice is the one that held for categories it did not see.
+  int64_t group = 0;
   PoseFeatures features;
   // Per affordance: 1 available, 0 not, nullopt left out (uncertain or unlabelled).
   std::array<std::optional<bool>, kAffordanceCount> target;

@@ -195,8 +195,8 @@ std::vector<ResolvedAffordance> ResolveAffordance(const AffordanceEvidence& evid
                                                   int pose_count) {
   std::vector<PoseBelief> combined(pose_count), computed(pose_count), predicted(pose_count);
   for (int i = 0; i < pose_count; ++i) {
-    if (!evidence.computed_available.empty()) {
-      computed[i] = {true, evidence.computed_available[i] ? 1.0 : 0.0, AffordanceSource::kComputed};
+    if (!evidence.computed_probability.empty()) {
+      computed[i] = {true, evidence.computed_probability[i], AffordanceSource::kComputed};
     }
     if (!evidence.predicted_probability.empty()) {
       predicted[i] = {true, evidence.predicted_probability[i], AffordanceSource::kPredicted};
@@ -204,10 +204,9 @@ std::vector<ResolvedAffordance> ResolveAffordance(const AffordanceEvidence& evid
     const PoseLabel label = evidence.labels.empty() ? PoseLabel::kUnlabelled : evidence.labels[i];
     if (label == PoseLabel::kAvailable || label == PoseLabel::kNotAvailable) {
       combined[i] = {true, label == PoseLabel::kAvailable ? 1.0 : 0.0, AffordanceSource::kLabel};
-    } else if (computed[i].known) {
-      combined[i] = computed[i];
     } else {
-      combined[i] = predicted[i];
+      const PoseBelief& first = evidence.computed_first ? computed[i] : predicted[i];
+      combined[i] = first.known ? first : (evidence.computed_first ? predicted[i] : computed[i]);
     }
   }
   const BeliefSummary combined_summary = Summarise(combined);
@@ -223,6 +222,7 @@ std::vector<ResolvedAffordance> ResolveAffordance(const AffordanceEvidence& evid
       double c;
       StateFromBeliefs(computed, computed_summary, i, &s, &c);
       r.computed_state = s;
+      r.computed_confidence = c;
     }
     if (predicted[i].known) {
       AffordanceState s;

@@ -78,25 +78,30 @@ struct ResolvedAffordance {
   AffordanceState state = AffordanceState::kAbsent;
   AffordanceSource source = AffordanceSource::kPredicted;
   double confidence = 0;  // of `state`, in [0, 1]; 1 for operator labels and geometry
-  // Unstable carries both answers: the geometric one and the classifier's, when there is one.
+  // Every source's own answer where it has one (also where another decides `state`).
   std::optional<AffordanceState> computed_state;
+  std::optional<double> computed_confidence;
   std::optional<AffordanceState> predicted_state;
   std::optional<double> predicted_confidence;
 };
 
 // Per pose evidence for one affordance of one model: operator labels (already expanded from
-// rules), the classifier's probability that it is available in that pose, and for unstable the
-// geometric answer. Any of the vectors may be empty (no such evidence); a non-empty one has
-// one entry per pose.
+// rules), the classifier's probability that it is available in that pose, and the computed
+// evidence's (computed_evidence.h; for unstable the tipping angle's 1 or 0). Any of the
+// vectors may be empty (no such evidence); a non-empty one has one entry per pose.
 struct AffordanceEvidence {
   std::vector<PoseLabel> labels;
   std::vector<double> predicted_probability;
-  std::vector<bool> computed_available;
+  std::vector<double> computed_probability;
+  // Which of the two decides where there is no label: geometry for unstable (its definition),
+  // else the classifier where one is served and the computed evidence where none is (or where
+  // training chose the evidence itself, which then serves as "computed").
+  bool computed_first = false;
 };
 
 // Combines evidence into a state per pose. Precedence: an operator label for the pose, then
-// geometry (unstable), then the prediction; a pose with none of these is absent with
-// confidence 0 unless another pose makes it hidden. Hidden: not available here but available
+// computed and predicted in the order `computed_first` says; a pose with none of these is absent
+// with confidence 0 unless another pose makes it hidden. Hidden: not available here but available
 // in some other pose of the same model.
 std::vector<ResolvedAffordance> ResolveAffordance(const AffordanceEvidence& evidence,
                                                   int pose_count);

@@ -4,10 +4,13 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "core/affordance/fill.h"
+#include "core/base/status_macros.h"
+#include "core/geometry/convex_hull.h"
 
 namespace afford {
 namespace {
@@ -18,6 +21,8 @@ constexpr double kDeg = M_PI / 180;
 // Turning steps of the rolling test, and axis tilts and azimuths tried.
 constexpr double kTurnStepDeg = 5;
 constexpr double kMaxTiltDeg = 30, kTiltStepDeg = 3, kAzimuthStepDeg = 15;
+// A vessel's cavity reaches down at least this share of its height.
+constexpr double kVesselDepthShare = 0.25;
 
 double Logistic(double x) { return 1 / (1 + std::exp(-x)); }
 
@@ -271,7 +276,7 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
   const PourResult water = Pour(grid, grid.wall(), 1);
   e.liquid_volume_m3 = water.held_voxels * h * h * h;
   e.liquid_depth_m = water.max_depth_voxels * h;
-  e.liquid_opening_m2 = water.surface_voxels * h * h;
+  e.liquid_opening_m2 = water.open_surface_voxels * h * h;
 
   const double ball_radius = o.small_object_diameter_m / 2;
   const PourResult balls = Pour(grid, grid.GrownWall(ball_radius), 1);
@@ -323,11 +328,18 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
   e.seat_diameter_m = discs.seat_diameter;
   e.seat_height_m = discs.seat_height;
 
+  // A vessel: fillable from above, at least the small object's size deep, and deep for its
+  // own height (a seat's dip or a shelf's lip holds a little water but is no container).
+  const double vessel_depth = kVesselDepthShare * box.max.z();
   auto& p = e.available_probability;
   p[static_cast<int>(Affordance::kContainment)] =
-      Logistic((e.contained_depth_m - o.small_object_diameter_m) / h);
+      balls.open_surface_voxels == 0
+          ? 0
+          : Logistic((e.contained_depth_m - std::max(o.small_object_diameter_m, vessel_depth)) / h);
   p[static_cast<int>(Affordance::kLiquidContainment)] =
-      Logistic((e.liquid_depth_m - o.min_liquid_depth_m) / h);
+      water.open_surface_voxels == 0
+          ? 0
+          : Logistic((e.liquid_depth_m - std::max(o.min_liquid_depth_m, vessel_depth)) / h);
   p[static_cast<int>(Affordance::kRollable)] =
       Logistic((o.max_rolling_rise - e.rolling_rise) / (o.max_rolling_rise / 4));
   p[static_cast<int>(Affordance::kStackableOnto)] = Logistic(discs.stack_score);
@@ -344,6 +356,79 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
       support.size() < 3 ? 0 : std::atan2(std::max(0.0, margin), centre.z()) / kDeg;
   p[static_cast<int>(Affordance::kUnstable)] =
       Logistic((kUnstableTippingAngleDeg - tipping_deg) / 1.0);
+  return e;
+}
+
+absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(
+    const TriangleMesh& mesh, const Eigen::Vector3d& center_of_mass, const ModelPoses& poses,
+    const EvidenceOptions& options, int max_measured_poses) {
+  RETURN_IF_ERROR(ValidateEvidenceOptions(options));
+  ASSIGN_OR_RETURN(const ConvexHull hull, ComputeConvexHull(mesh.vertices));
+  const size_t n = poses.ups.size();
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return poses.probabilities[a] > poses.probabilities[b];
+  });
+  std::vector<PoseEvidence> out(n);
+  std::vector<size_t> measured;
+  double covered = 0;
+  for (size_t i : order) {
+    if (!measured.empty() &&
+        (covered >= 0.99 || static_cast<int>(measured.size()) >= max_measured_poses))
+      break;
+    out[i] = ComputePoseEvidence(mesh, hull.mesh.vertices, center_of_mass,
+                                 poses.table_from_model[i], options);
+    measured.push_back(i);
+    covered += poses.probabilities[i];
+  }
+  for (size_t i = 0; i < n; ++i) {
+    if (std::find(measured.begin(), measured.end(), i) != measured.end()) continue;
+    size_t nearest = measured.front();
+    for (size_t m : measured) {
+      if (poses.ups[m].dot(poses.ups[i]) > poses.ups[nearest].dot(poses.ups[i])) nearest = m;
+    }
+    out[i] = out[nearest];
+  }
+  return out;
+}
+
+namespace {
+constexpr int kPackedMeasures = 11;
+}  // namespace
+
+std::vector<double> PackPoseEvidence(const PoseEvidence& e) {
+  std::vector<double> v = {e.liquid_volume_m3,
+                           e.liquid_depth_m,
+                           e.liquid_opening_m2,
+                           e.contained_volume_m3,
+                           e.contained_depth_m,
+                           e.rolling_rise,
+                           e.flat_top_diameter_m,
+                           e.flat_top_height_m,
+                           e.seat_diameter_m,
+                           e.seat_height_m,
+                           e.voxel_m};
+  v.insert(v.end(), e.available_probability.begin(), e.available_probability.end());
+  return v;
+}
+
+std::optional<PoseEvidence> UnpackPoseEvidence(const std::vector<double>& v) {
+  if (v.size() != kPackedMeasures + kAffordanceCount) return std::nullopt;
+  PoseEvidence e;
+  double* fields[kPackedMeasures] = {&e.liquid_volume_m3,
+                                     &e.liquid_depth_m,
+                                     &e.liquid_opening_m2,
+                                     &e.contained_volume_m3,
+                                     &e.contained_depth_m,
+                                     &e.rolling_rise,
+                                     &e.flat_top_diameter_m,
+                                     &e.flat_top_height_m,
+                                     &e.seat_diameter_m,
+                                     &e.seat_height_m,
+                                     &e.voxel_m};
+  for (int i = 0; i < kPackedMeasures; ++i) *fields[i] = v[i];
+  for (int a = 0; a < kAffordanceCount; ++a) e.available_probability[a] = v[kPackedMeasures + a];
   return e;
 }
 

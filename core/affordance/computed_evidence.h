@@ -8,6 +8,10 @@
 //                       by the ball's radius, so holes narrower than the ball hold it);
 //   liquid-containment  poured water stays in a basin at least min_liquid_depth_m deep: any
 //                       hole lets it out;
+//                       both need the cavity to open upwards (its free surface seen from
+//                       straight above: a jar on its side holds water but cannot be filled)
+//                       and to reach down a quarter of the model's height (a vessel is mostly
+//                       cavity; the dip of a seat or the lip of a shelf is not one);
 //   rollable            turning the model a quarter turn either way about some axis through
 //                       its centre of mass, near-horizontal (a lying cone rolls about its own
 //                       tilted axis), raises the centre of mass by at most max_rolling_rise of
@@ -31,10 +35,12 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "core/affordance/affordances.h"
 #include "core/geometry/mesh.h"
 
@@ -80,6 +86,26 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
                                  const Eigen::Vector3d& center_of_mass,
                                  const Eigen::Matrix4d& table_from_model,
                                  const EvidenceOptions& options);
+
+// Evidence in every stable pose of a model, given each pose's up (model frame), its
+// table_from_model and its probability. The most probable poses are measured until they cover
+// 99% of the probability, at most `max_measured_poses`; every other pose takes the evidence of
+// the measured pose whose up is nearest (a ball's hundreds of poses, a can's dozens of rolling
+// facets, are the same up to symmetry). INVALID_ARGUMENT for bad options or a mesh without a
+// hull.
+struct ModelPoses {
+  std::vector<Eigen::Vector3d> ups;
+  std::vector<Eigen::Matrix4d> table_from_model;
+  std::vector<double> probabilities;
+};
+absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(
+    const TriangleMesh& mesh, const Eigen::Vector3d& center_of_mass, const ModelPoses& poses,
+    const EvidenceOptions& options, int max_measured_poses = 16);
+
+// The evidence as stored (doubles: the measures, then the probabilities) and back; nullopt
+// for a stored vector of another length (written by another version).
+std::vector<double> PackPoseEvidence(const PoseEvidence& evidence);
+std::optional<PoseEvidence> UnpackPoseEvidence(const std::vector<double>& packed);
 
 // The measures as classifier features, scale-free where the measure has a natural unit.
 inline constexpr int kEvidenceFeatureCount = 14;

@@ -81,30 +81,57 @@ void VoxelGrid::AddMesh(const std::vector<Eigen::Vector3d>& vertices,
 }
 
 std::vector<uint8_t> VoxelGrid::GrownWall(double radius_m) const {
-  std::vector<uint8_t> grown = wall_;
   const double rho = radius_m / voxel_m_;
-  const int reach = static_cast<int>(std::floor(rho));
-  std::vector<Eigen::Vector3i> offsets;
-  for (int dz = -reach; dz <= reach; ++dz) {
-    for (int dy = -reach; dy <= reach; ++dy) {
-      for (int dx = -reach; dx <= reach; ++dx) {
-        if ((dx || dy || dz) && dx * dx + dy * dy + dz * dz <= rho * rho) {
-          offsets.emplace_back(dx, dy, dz);
+  std::vector<uint8_t> grown = wall_;
+  if (rho >= 1) {
+    // Squared distance (in voxels) to the nearest wall voxel, exact, in three separable passes
+    // (Felzenszwalb and Huttenlocher's lower envelope of parabolas along each axis).
+    const double kFar = 1e18;
+    std::vector<double> d(wall_.size());
+    for (size_t i = 0; i < wall_.size(); ++i) d[i] = wall_[i] ? 0 : kFar;
+    const int dims[3] = {nx_, ny_, nz_};
+    const int strides[3] = {1, nx_, nx_ * ny_};
+    const int longest = std::max({nx_, ny_, nz_});
+    std::vector<double> f(longest), out(longest), z(longest + 1);
+    std::vector<int> v(longest);
+    for (int axis = 0; axis < 3; ++axis) {
+      const int n = dims[axis], stride = strides[axis];
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      for (int ib = 0; ib < dims[b]; ++ib) {
+        for (int ia = 0; ia < dims[a]; ++ia) {
+          const int base = ia * strides[a] + ib * strides[b];
+          for (int q = 0; q < n; ++q) f[q] = d[base + q * stride];
+          int k = 0;
+          v[0] = 0;
+          z[0] = -kFar;
+          z[1] = kFar;
+          for (int q = 1; q < n; ++q) {
+            double s;
+            while (true) {
+              s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k]);
+              if (s > z[k] || k == 0) break;
+              --k;
+            }
+            if (s <= z[k]) {  // k == 0 and the new parabola lies below everywhere
+              v[0] = q;
+              z[1] = kFar;
+              continue;
+            }
+            ++k;
+            v[k] = q;
+            z[k] = s;
+            z[k + 1] = kFar;
+          }
+          k = 0;
+          for (int q = 0; q < n; ++q) {
+            while (z[k + 1] < q) ++k;
+            out[q] = (q - v[k]) * (q - v[k]) + f[v[k]];
+          }
+          for (int q = 0; q < n; ++q) d[base + q * stride] = out[q];
         }
       }
     }
-  }
-  for (int z = 0; z < nz_; ++z) {
-    for (int y = 0; y < ny_; ++y) {
-      for (int x = 0; x < nx_; ++x) {
-        if (!wall_[Index(x, y, z)]) continue;
-        for (const Eigen::Vector3i& o : offsets) {
-          const int ox = x + o.x(), oy = y + o.y(), oz = z + o.z();
-          if (ox < 0 || oy < 0 || oz < 0 || ox >= nx_ || oy >= ny_ || oz >= nz_) continue;
-          grown[Index(ox, oy, oz)] = 1;
-        }
-      }
-    }
+    for (size_t i = 0; i < grown.size(); ++i) grown[i] = d[i] <= rho * rho;
   }
   // The table: a ball's centre stays at least its radius above it.
   for (int z = 0; z < nz_ && (z + 0.5) * voxel_m_ < radius_m; ++z) {
@@ -161,14 +188,24 @@ PourResult Pour(const VoxelGrid& grid, const std::vector<uint8_t>& blocked, int 
   auto held = [&](int i, int z) {
     return out.spill_level[i] >= 0 && out.spill_level[i] - z >= min_depth_voxels;
   };
-  for (int z = 0; z < nz; ++z) {
+  // Per column, the lowest blocked voxel above each height: scanning down from the top.
+  std::vector<uint8_t> sky(static_cast<size_t>(nx * ny), 1);  // nothing blocked above so far
+  for (int z = nz - 1; z >= 0; --z) {
     for (int y = 0; y < ny; ++y) {
       for (int x = 0; x < nx; ++x) {
         const int i = grid.Index(x, y, z);
+        uint8_t& open = sky[y * nx + x];
+        if (blocked[i]) {
+          open = 0;
+          continue;
+        }
         if (!held(i, z)) continue;
         ++out.held_voxels;
         out.max_depth_voxels = std::max(out.max_depth_voxels, out.spill_level[i] - z);
-        if (z + 1 >= nz || !held(grid.Index(x, y, z + 1), z + 1)) ++out.surface_voxels;
+        if (z + 1 >= nz || !held(grid.Index(x, y, z + 1), z + 1)) {
+          ++out.surface_voxels;
+          out.open_surface_voxels += open;
+        }
       }
     }
   }

@@ -59,6 +59,9 @@ struct PourResult {
   int held_voxels = 0;       // air below its spill level
   int max_depth_voxels = 0;  // deepest held column: spill level minus z
   int surface_voxels = 0;    // held voxels with no held voxel above: the free surface
+  // Free-surface voxels with open air straight above them: where it can be poured in. A
+  // cavity that holds but opens sideways (a jar on its side) cannot be filled from above.
+  int open_surface_voxels = 0;
 };
 
 // Pours into `blocked` (one byte per voxel of `grid`, non-zero where nothing can be).

@@ -8,14 +8,16 @@
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/status_macros.h"
+#include "core/geometry/convex_hull.h"
 #include "core/geometry/primitives.h"
 #include "core/geometry/surface_sampling.h"
 
 namespace afford {
 namespace {
 
-constexpr std::array<const char*, kPoseDescriptorCount> kNames = {"see",  "nds3", "nds5", "shot",
-                                                                  "spin", "pfh",  "geom"};
+constexpr std::array<const char*, kPoseDescriptorCount> kNames = {
+    "see", "nds3", "nds5", "shot", "spin", "pfh", "geom", "evidence"};
 constexpr int kGeometrySize = 16;
 // Bump when an algorithm changes its values: cached descriptors of the old version are then
 // never read again.
@@ -339,7 +341,7 @@ absl::StatusOr<PoseDescriptor> ParsePoseDescriptor(std::string_view name) {
   }
   return absl::InvalidArgumentError(
       absl::StrCat("unknown descriptor '", std::string(name),
-                   "'; expected see, nds3, nds5, shot, spin, pfh, geom"));
+                   "'; expected see, nds3, nds5, shot, spin, pfh, geom, evidence"));
 }
 
 int PoseDescriptorSize(PoseDescriptor descriptor, const PoseDescriptorOptions& o) {
@@ -358,6 +360,8 @@ int PoseDescriptorSize(PoseDescriptor descriptor, const PoseDescriptorOptions& o
       return 5 * o.pfh_bins;
     case PoseDescriptor::kGeometry:
       return kGeometrySize;
+    case PoseDescriptor::kEvidence:
+      return kEvidenceFeatureCount;
   }
   return 0;
 }
@@ -385,6 +389,8 @@ std::string PoseDescriptorParamsKey(PoseDescriptor descriptor, const PoseDescrip
     case PoseDescriptor::kGeometry:
       absl::StrAppend(&key, ":size=", kGeometrySize);
       break;
+    case PoseDescriptor::kEvidence:
+      return EvidenceParamsKey(o.evidence);  // reads the mesh itself, not the samples
   }
   // Every descriptor sees the samples (SEE through the canonical yaw).
   absl::StrAppend(&key, ":n=", o.sample_count, ":seed=", o.seed);
@@ -435,6 +441,14 @@ absl::StatusOr<std::vector<std::vector<float>>> ComputePoseDescriptors(
       case PoseDescriptor::kGeometry:
         out.push_back(RestingGeometry(rest));
         break;
+      case PoseDescriptor::kEvidence: {
+        RETURN_IF_ERROR(ValidateEvidenceOptions(options.evidence));
+        ASSIGN_OR_RETURN(const ConvexHull hull, ComputeConvexHull(mesh.vertices));
+        const PoseEvidence evidence = ComputePoseEvidence(mesh, hull.mesh.vertices, center_of_mass,
+                                                          table_from_model, options.evidence);
+        out.push_back(EvidenceFeatures(evidence, options.evidence));
+        break;
+      }
     }
   }
   return out;

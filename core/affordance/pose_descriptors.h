@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/affordance/computed_evidence.h"
 #include "core/geometry/mesh.h"
 
 namespace afford {
@@ -23,14 +24,16 @@ namespace afford {
 // The paper's five (NDS in two sizes), and beyond the paper kGeometry: twelve numbers about
 // how the model rests (tipping angle, stability margin, contact patch, heights, upward-facing
 // area; see pose_descriptors.cc), which the histograms, normalised to the model's size,
-// cannot carry.
-enum class PoseDescriptor { kSee = 0, kNds3, kNds5, kShot, kSpin, kPfh, kGeometry };
-inline constexpr int kPoseDescriptorCount = 7;
+// cannot carry; and kEvidence: the computed evidence's measures and probabilities
+// (computed_evidence.h), so the classifiers learn from what each affordance means physically.
+enum class PoseDescriptor { kSee = 0, kNds3, kNds5, kShot, kSpin, kPfh, kGeometry, kEvidence };
+inline constexpr int kPoseDescriptorCount = 8;
 inline constexpr std::array<PoseDescriptor, kPoseDescriptorCount> kAllPoseDescriptors = {
-    PoseDescriptor::kSee,  PoseDescriptor::kNds3, PoseDescriptor::kNds5,    PoseDescriptor::kShot,
-    PoseDescriptor::kSpin, PoseDescriptor::kPfh,  PoseDescriptor::kGeometry};
+    PoseDescriptor::kSee,      PoseDescriptor::kNds3,    PoseDescriptor::kNds5,
+    PoseDescriptor::kShot,     PoseDescriptor::kSpin,    PoseDescriptor::kPfh,
+    PoseDescriptor::kGeometry, PoseDescriptor::kEvidence};
 
-// "see", "nds3", "nds5", "shot", "spin", "pfh", "geom".
+// "see", "nds3", "nds5", "shot", "spin", "pfh", "geom", "evidence".
 std::string PoseDescriptorName(PoseDescriptor descriptor);
 absl::StatusOr<PoseDescriptor> ParsePoseDescriptor(std::string_view name);
 
@@ -44,6 +47,7 @@ struct PoseDescriptorOptions {
   int spin_height_bins = 64;
   double spin_sweep_deg = 10;  // the plane's angular step; see pose_descriptors.cc
   int pfh_bins = 45;           // per histogram, five histograms
+  EvidenceOptions evidence;
 };
 
 // Number of values of a descriptor under `options`.

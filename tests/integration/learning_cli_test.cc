@@ -98,8 +98,10 @@ TEST_F(LearningCliTest, RuleLabelsMarkPosesAvailableOrHidden) {
     EXPECT_EQ(c["state"], pose["index"] == upright ? "available" : "hidden") << pose["index"];
     EXPECT_EQ(c["source"], "label");
     EXPECT_EQ(c["confidence"], 1.0);
-    // Nothing trained and nothing labelled: no evidence.
-    EXPECT_EQ(pose["affordances"]["sittable"]["confidence"], 0.0);
+    // Nothing trained and nothing labelled: the computed evidence answers (a mug is no seat).
+    EXPECT_EQ(pose["affordances"]["sittable"]["state"], "absent");
+    EXPECT_EQ(pose["affordances"]["sittable"]["source"], "computed");
+    EXPECT_GT(pose["affordances"]["sittable"]["confidence"].get<double>(), 0.99);
     // Unstable always has the geometric answer.
     EXPECT_EQ(pose["affordances"]["unstable"]["source"], "computed");
     EXPECT_EQ(pose["affordances"]["unstable"]["state"],
@@ -119,11 +121,18 @@ TEST_F(LearningCliTest, PerPoseLabelsMergeAndClear) {
   EXPECT_EQ(can["labels"]["rollable"]["per_pose"].get<std::string>().substr(0, 3), "01?");
   EXPECT_EQ(can["stable_poses"][0]["affordances"]["rollable"]["state"], "hidden");
   EXPECT_EQ(can["stable_poses"][1]["affordances"]["rollable"]["state"], "available");
-  EXPECT_EQ(can["stable_poses"][2]["affordances"]["rollable"]["source"], "predicted");
+  // Uncertain and untrained: the computed evidence answers.
+  EXPECT_EQ(can["stable_poses"][2]["affordances"]["rollable"]["source"], "computed");
   Json(server_->Ctl({"--json", "label", "can", "rollable", "--clear"}));
   can = Show("can");
   EXPECT_FALSE(can["labels"].contains("rollable"));
-  EXPECT_EQ(can["stable_poses"][1]["affordances"]["rollable"]["confidence"], 0.0);
+  // The demo can (axis +Z) rolls on its side and nowhere else.
+  for (const json& pose : can["stable_poses"]) {
+    const json& rollable = pose["affordances"]["rollable"];
+    const bool lying = std::abs(pose["up"][2].get<double>()) < 0.2;
+    EXPECT_EQ(rollable["source"], "computed");
+    EXPECT_EQ(rollable["state"], lying ? "available" : "hidden") << pose["index"];
+  }
 }
 
 TEST_F(LearningCliTest, BadLabelsAreRejectedAndChangeNothing) {

@@ -93,7 +93,8 @@ TEST(ResolveAffordanceTest, PredictionsFillUnlabelledPosesWithConfidence) {
 
 TEST(ResolveAffordanceTest, UnstableReportsGeometryAndPrediction) {
   AffordanceEvidence e;
-  e.computed_available = {false, true};
+  e.computed_probability = {0, 1};
+  e.computed_first = true;
   e.predicted_probability = {0.7, 0.8};
   const auto r = ResolveAffordance(e, 2);
   EXPECT_EQ(r[0].state, AffordanceState::kHidden);
@@ -104,6 +105,26 @@ TEST(ResolveAffordanceTest, UnstableReportsGeometryAndPrediction) {
   // An operator label still wins over geometry.
   e.labels = {PoseLabel::kAvailable, PoseLabel::kUnlabelled};
   EXPECT_EQ(ResolveAffordance(e, 2)[0].source, AffordanceSource::kLabel);
+}
+
+TEST(ResolveAffordanceTest, AServedClassifierDecidesBeforeTheComputedEvidenceWhichFillsIn) {
+  AffordanceEvidence e;
+  e.computed_probability = {0.9, 0.2};
+  e.predicted_probability = {0.3, 0.6};
+  auto r = ResolveAffordance(e, 2);
+  EXPECT_EQ(r[0].source, AffordanceSource::kPredicted);
+  EXPECT_EQ(r[0].state, AffordanceState::kHidden);
+  EXPECT_EQ(*r[0].computed_state, AffordanceState::kAvailable);
+  EXPECT_DOUBLE_EQ(*r[0].computed_confidence, 0.9);
+  // No classifier served: the computed evidence decides, with its own confidence.
+  e.predicted_probability.clear();
+  r = ResolveAffordance(e, 2);
+  EXPECT_EQ(r[0].source, AffordanceSource::kComputed);
+  EXPECT_EQ(r[0].state, AffordanceState::kAvailable);
+  EXPECT_DOUBLE_EQ(r[0].confidence, 0.9);
+  EXPECT_EQ(r[1].state, AffordanceState::kHidden);
+  EXPECT_DOUBLE_EQ(r[1].confidence, 0.8 * 0.9);
+  EXPECT_FALSE(r[1].predicted_state.has_value());
 }
 
 TEST(ResolveAffordanceTest, NoEvidenceIsAbsentWithZeroConfidence) {
