@@ -236,6 +236,68 @@ TEST_F(LearningCliTest, ImportTrainPredictVersionsAndRollback) {
   EXPECT_EQ(Show("big_mug")["classifier_version"], 1);
 }
 
+TEST_F(LearningCliTest, ANewMeshGetsComputedEvidenceAndTheServedChoicePerAffordance) {
+  Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  // With the evidence among the descriptors, the evidence itself competes with the classifiers.
+  const json job = Json(server_->Ctl({"--json", "train", "--wait", "--descriptors", "geom,evidence",
+                                      "--classifiers", "rf", "--no-combined"}));
+  ASSERT_EQ(job["state"], "succeeded") << job.dump();
+
+  // A cup never trained on: outer radius 4 cm, 3 mm walls, 9 cm tall.
+  const TriangleMesh cup =
+      MakeLathe({{0, 0}, {0.04, 0}, {0.04, 0.09}, {0.037, 0.09}, {0.037, 0.003}, {0, 0.003}}, 48);
+  const std::string file = dir_ + "/new_cup.ply";
+  std::ofstream(file, std::ios::binary) << WritePlyBinary(cup);
+  Json(server_->Ctl({"--json", "model", "add", file}));
+  const json shown = Show("new_cup");
+  EXPECT_EQ(shown["classifier_version"], 1);
+  const int upright = PoseNear(shown, 0, 0, 1);
+  for (const json& pose : shown["stable_poses"]) {
+    ASSERT_TRUE(pose.contains("evidence")) << pose["index"];
+    for (const char* name :
+         {"rollable", "containment", "liquid-containment", "stackable-onto", "sittable"}) {
+      const json& a = pose["affordances"][name];
+      EXPECT_TRUE(a.contains("computed_state")) << name;
+      // The served choice: a classifier (predicted) or, where training chose it, the
+      // evidence itself (computed, and then no predicted answer).
+      if (a["source"] == "predicted") {
+        EXPECT_EQ(a["state"], a["predicted_state"]) << name;
+      } else {
+        EXPECT_EQ(a["source"], "computed") << name;
+        EXPECT_EQ(a["state"], a["computed_state"]) << name;
+        EXPECT_FALSE(a.contains("predicted_state")) << name;
+      }
+    }
+  }
+  const json& up = shown["stable_poses"][upright];
+  const double inner = M_PI * 0.037 * 0.037 * 0.087;
+  EXPECT_NEAR(up["evidence"]["liquid_volume_m3"].get<double>(), inner, 0.2 * inner);
+  EXPECT_EQ(up["affordances"]["liquid-containment"]["computed_state"], "available");
+  EXPECT_EQ(up["affordances"]["containment"]["computed_state"], "available");
+  const int upside_down = PoseNear(shown, 0, 0, -1);
+  EXPECT_EQ(shown["stable_poses"][upside_down]["evidence"]["liquid_volume_m3"], 0.0);
+  EXPECT_EQ(shown["stable_poses"][upside_down]["affordances"]["containment"]["computed_state"],
+            "hidden");
+}
+
+TEST(FillSettingsTest, BadFillParametersAreRefusedAtStart) {
+  for (const std::vector<std::string>& flags :
+       {std::vector<std::string>{"--fill-voxels", "4"},
+        std::vector<std::string>{"--fill-small-object-mm", "-3"},
+        std::vector<std::string>{"--fill-min-liquid-depth-mm", "deep"}}) {
+    std::vector<std::string> argv = {afford::testing::AffordDPath(), "--listen", "127.0.0.1:0",
+                                     "--db", "/nonexistent/never-opened.db"};
+    argv.insert(argv.end(), flags.begin(), flags.end());
+    const CommandResult r = afford::testing::RunCommand(argv, 30);
+    EXPECT_NE(r.exit_code, 0) << flags[0];
+    EXPECT_THAT(r.err, HasSubstr(flags[0].substr(2, 4))) << r.err;
+  }
+  const CommandResult r = afford::testing::RunCommand(
+      {afford::testing::AffordDPath(), "--listen", "127.0.0.1:0", "--fill-voxels", "4"}, 30);
+  EXPECT_THAT(r.err, HasSubstr("'fill_voxels' = 4 refused: fill option voxels_along_longest is 4; "
+                               "it must be 8 to 256"));
+}
+
 TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
   Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
   // The full candidate set: a job of several seconds.
