@@ -12,10 +12,17 @@
 //   meshes missed.
 // Every run also prints the computed evidence alone on all models (it learns nothing) and its
 // time per mesh against the mesh size.
+// --procedural N: N models of each procedural family (sim/procedural_families.h) as a test:
+//   the computed evidence alone, and the classifiers trained on the shared models predicting
+//   them. --procedural-seed S picks them (default 202, which no rule was tuned on; 101 was
+//   looked at while the evidence was developed).
+// --procedural-train N: N models of each family (seed 7) join every training set.
 //
 // Usage: affordance_eval [--data DIR] [--split alternate|source|category] [--folds K]
 //                        [--seed S] [--png FILE] [--threads N] [--timing N]
 //                        [--classifiers svm,boost,rf] [--descriptors see,...]
+//                        [--procedural N] [--procedural-seed S] [--procedural-train N]
+//                        [--show TEXT]
 // --timing N trains on N models drawn in turn from all labelled ones (copies are separate
 // groups), prints the training time and stops: training time against the number of models.
 
@@ -81,7 +88,7 @@ double ComputedProbability(const afford::TrainingExample& e, Affordance a) {
 }
 
 // The computed evidence alone on every model (it is trained on nothing), and its time.
-void PrintComputedOnAll(const std::vector<afford::bench::LabelledMesh>& models) {
+void PrintComputedOnAll(const std::vector<afford::bench::LabelledMesh>& models, const char* title) {
   std::array<Tally, afford::kAffordanceCount> tally;
   std::map<int, std::string> missed;
   for (const auto& m : models) {
@@ -103,9 +110,10 @@ void PrintComputedOnAll(const std::vector<afford::bench::LabelledMesh>& models) 
     }
   }
   std::printf(
-      "**Computed evidence alone, every model** (nothing trained; thresholds fixed by "
-      "physics, docs/learning.md)\n\n| affordance | balanced accuracy, poses weighted | per "
-      "pose | positive / negative poses |\n|---|---|---|---|\n");
+      "**Computed evidence alone, %s** (nothing trained; thresholds fixed by physics, "
+      "docs/learning.md)\n\n| affordance | balanced accuracy, poses weighted | per pose | "
+      "positive / negative poses |\n|---|---|---|---|\n",
+      title);
   for (Affordance a : afford::kAllAffordances) {
     const Tally& t = tally[static_cast<int>(a)];
     std::printf("| %s | %.3f | %.3f | %d / %d |\n", afford::AffordanceName(a).c_str(), t.Weighted(),
@@ -158,6 +166,7 @@ void ShowEvidence(const std::vector<afford::bench::LabelledMesh>& models, const 
 
 // Holds out each source or category in turn; see the header.
 int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
+                    const std::vector<afford::bench::LabelledMesh>& extra_training,
                     const std::string& split, afford::TrainingOptions options) {
   std::map<std::string, std::vector<size_t>> groups;
   std::map<std::string, int64_t> category_id;
@@ -165,6 +174,9 @@ int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
     if (!models[i].error.empty()) continue;
     groups[split == "source" ? models[i].source : models[i].category].push_back(i);
     category_id.emplace(models[i].category, static_cast<int64_t>(category_id.size()));
+  }
+  for (const auto& m : extra_training) {
+    category_id.emplace(m.category, static_cast<int64_t>(category_id.size()));
   }
   std::array<Tally, afford::kAffordanceCount> served, computed;
   std::array<std::map<std::string, int>, afford::kAffordanceCount> served_by;
@@ -178,6 +190,13 @@ int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
         continue;
       for (afford::TrainingExample e : models[i].poses) {
         e.group = category_id[models[i].category];
+        train.push_back(std::move(e));
+      }
+    }
+    for (const auto& m : extra_training) {  // never the held-out category
+      if (!m.error.empty() || (split == "category" && m.category == name)) continue;
+      for (afford::TrainingExample e : m.poses) {
+        e.group = category_id[m.category];
         train.push_back(std::move(e));
       }
     }
@@ -216,10 +235,11 @@ int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
   }
   std::fprintf(stderr, "\n");
   std::printf(
-      "**Leave one %s out** (%zu %ss; each held out in turn, trained on the rest)\n\n| "
+      "**Leave one %s out** (%zu %ss; each held out in turn, trained on the rest%s)\n\n| "
       "affordance | served: balanced accuracy, poses weighted | per pose | computed alone: "
       "weighted | per pose | served by (folds) |\n|---|---|---|---|---|---|\n",
-      split.c_str(), groups.size(), split.c_str());
+      split.c_str(), groups.size(), split.c_str(),
+      extra_training.empty() ? "" : " and the procedural training models");
   for (Affordance a : afford::kAllAffordances) {
     const int ai = static_cast<int>(a);
     std::string by;
@@ -300,7 +320,8 @@ int main(int argc, char** argv) {
   std::string png, split = "alternate", show;
   afford::TrainingOptions options;
   options.keep_all_candidates = true;
-  int threads = 2, timing_models = 0;
+  int threads = 2, timing_models = 0, procedural_test = 0, procedural_train = 0;
+  uint64_t procedural_seed = 202;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--data") data = argv[i + 1];
@@ -309,6 +330,9 @@ int main(int argc, char** argv) {
     if (flag == "--png") png = argv[i + 1];
     if (flag == "--split") split = argv[i + 1];
     if (flag == "--show") show = argv[i + 1];
+    if (flag == "--procedural") procedural_test = std::max(0, std::atoi(argv[i + 1]));
+    if (flag == "--procedural-train") procedural_train = std::max(0, std::atoi(argv[i + 1]));
+    if (flag == "--procedural-seed") procedural_seed = std::strtoull(argv[i + 1], nullptr, 10);
     if (flag == "--threads") threads = options.threads = std::max(1, std::atoi(argv[i + 1]));
     if (flag == "--timing") timing_models = std::max(1, std::atoi(argv[i + 1]));
     if (flag == "--classifiers" || flag == "--descriptors") {
@@ -349,8 +373,60 @@ int main(int argc, char** argv) {
     ShowEvidence(models, show);
     return 0;
   }
-  PrintComputedOnAll(models);
-  if (split == "source" || split == "category") return RunGroupedSplit(models, split, options);
+  PrintComputedOnAll(models, "every shared model");
+  std::vector<afford::bench::LabelledMesh> extra_training;
+  if (procedural_train > 0) {
+    extra_training = afford::bench::MakeProceduralMeshes(procedural_train, 7, wanted, threads);
+  }
+  if (procedural_test > 0) {
+    // A source nobody tuned on: new seeds of the procedural families.
+    const auto test_models =
+        afford::bench::MakeProceduralMeshes(procedural_test, 101, wanted, threads);
+    PrintComputedOnAll(test_models, "procedural families (seed 101)");
+    std::vector<afford::TrainingExample> train;
+    std::map<std::string, int64_t> category_id;
+    const std::vector<afford::bench::LabelledMesh>* sets[] = {&models, &extra_training};
+    for (const auto* set : sets) {
+      for (const auto& m : *set) {
+        if (!m.error.empty()) continue;
+        const int64_t id =
+            category_id.emplace(m.category, static_cast<int64_t>(category_id.size())).first->second;
+        for (afford::TrainingExample e : m.poses) {
+          e.group = id;
+          train.push_back(std::move(e));
+        }
+      }
+    }
+    options.keep_all_candidates = false;
+    auto result = afford::TrainClassifiers(train, options);
+    if (!result.ok()) return 1;
+    std::array<Tally, afford::kAffordanceCount> served;
+    for (const auto& m : test_models) {
+      for (size_t k = 0; k < m.poses.size(); ++k) {
+        for (Affordance a : afford::kAllAffordances) {
+          const auto& target = m.poses[k].target[static_cast<int>(a)];
+          auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
+          if (target.has_value() && p.ok())
+            served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
+        }
+      }
+    }
+    std::printf(
+        "**Served, trained on the shared models%s, predicting the procedural families "
+        "(seed 101)**\n\n| affordance | balanced accuracy, poses weighted | per pose | "
+        "served by |\n|---|---|---|---|\n",
+        extra_training.empty() ? "" : " and procedural seed 7");
+    for (const afford::CandidateMetrics& c : result->classifiers.Selected()) {
+      const Tally& t = served[static_cast<int>(c.affordance)];
+      std::printf("| %s | %.3f | %.3f | %s+%s |\n", afford::AffordanceName(c.affordance).c_str(),
+                  t.Weighted(), t.PerPose(), c.descriptor.c_str(),
+                  afford::ClassifierKindName(c.classifier).c_str());
+    }
+    std::printf("\n");
+    options.keep_all_candidates = true;
+  }
+  if (split == "source" || split == "category")
+    return RunGroupedSplit(models, extra_training, split, options);
   if (split != "alternate") {
     std::fprintf(stderr, "--split must be alternate, source or category\n");
     return 2;

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -13,7 +14,9 @@
 
 #include "client/mesh_manifest.h"
 #include "core/affordance/computed_evidence.h"
+#include "core/geometry/mesh_io.h"
 #include "core/stable_poses/model_analysis.h"
+#include "sim/procedural_families.h"
 
 namespace afford::bench {
 namespace {
@@ -34,33 +37,34 @@ std::vector<LabelRule> RulesOf(const nlohmann::json& value, Affordance affordanc
   return rules;
 }
 
-LabelledMesh Load(const std::string& key, const nlohmann::json& entry, double tolerance_deg,
-                  const client::ManifestEntry& manifest, const std::string& source,
-                  const std::vector<PoseDescriptor>& descriptors, int64_t group) {
+// Analyses a mesh file's bytes and describes its training poses, labelled by `rules` (core
+// order) against the model's `up`.
+LabelledMesh Describe(const std::string& key, const std::string& category,
+                      const std::string& source, const std::string& bytes,
+                      const std::string& format, double scale_to_m, const Eigen::Vector3d& up,
+                      const std::array<std::vector<LabelRule>, kAffordanceCount>& rules,
+                      double tolerance_deg, const std::vector<PoseDescriptor>& descriptors,
+                      int64_t group) {
   LabelledMesh out;
   out.key = key;
-  out.category = entry.value("category", "");
+  out.category = category;
   out.source = source;
-  std::ifstream in(manifest.file, std::ios::binary);
-  std::stringstream bytes;
-  bytes << in.rdbuf();
   ModelAnalysisOptions options;
-  options.import.format = manifest.file.extension().string().substr(1);
-  options.import.scale_to_m = manifest.scale_to_m == 0 ? 1 : manifest.scale_to_m;
-  auto analysis = AnalyzeModel(bytes.str(), options);
+  options.import.format = format;
+  options.import.scale_to_m = scale_to_m;
+  auto analysis = AnalyzeModel(bytes, options);
   if (!analysis.ok()) {
     out.error = std::string(analysis.status().message());
     return out;
   }
   const TriangleMesh& mesh = analysis->imported.mesh;
   out.faces = static_cast<int>(mesh.faces.size());
-  const auto up = ParseUpAxis(entry.value("up_axis", manifest.up_axis));
   std::vector<Eigen::Vector3d> ups;
   for (const auto& p : analysis->stable.poses) ups.push_back(p.up);
   std::array<std::vector<PoseLabel>, kAffordanceCount> labels;
   for (Affordance a : kAllAffordances) {
-    const auto& value = entry["affordances"][AffordanceName(a)];
-    labels[static_cast<int>(a)] = ExpandRules({RulesOf(value, a), tolerance_deg, ""}, ups, *up);
+    const int ai = static_cast<int>(a);
+    labels[ai] = ExpandRules({rules[ai], tolerance_deg, ""}, ups, up);
   }
   std::vector<double> probabilities;
   for (const auto& p : analysis->stable.poses) probabilities.push_back(p.probability);
@@ -102,7 +106,70 @@ LabelledMesh Load(const std::string& key, const nlohmann::json& entry, double to
   return out;
 }
 
+LabelledMesh Load(const std::string& key, const nlohmann::json& entry, double tolerance_deg,
+                  const client::ManifestEntry& manifest, const std::string& source,
+                  const std::vector<PoseDescriptor>& descriptors, int64_t group) {
+  std::ifstream in(manifest.file, std::ios::binary);
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  std::array<std::vector<LabelRule>, kAffordanceCount> rules;
+  for (Affordance a : kAllAffordances) {
+    rules[static_cast<int>(a)] = RulesOf(entry["affordances"][AffordanceName(a)], a);
+  }
+  const auto up = ParseUpAxis(entry.value("up_axis", manifest.up_axis));
+  return Describe(key, entry.value("category", ""), source, bytes.str(),
+                  manifest.file.extension().string().substr(1),
+                  manifest.scale_to_m == 0 ? 1 : manifest.scale_to_m,
+                  up.ok() ? *up : Eigen::Vector3d::UnitZ(), rules, tolerance_deg, descriptors,
+                  group);
+}
+
+// Runs `describe(i)` for i in [0, n) on `threads` workers, with progress on stderr.
+std::vector<LabelledMesh> OnWorkers(size_t n, int threads, const char* what,
+                                    const std::function<LabelledMesh(size_t)>& describe) {
+  std::vector<LabelledMesh> models(n);
+  std::atomic<size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex print;
+  std::vector<std::thread> workers;
+  for (int t = 0; t < std::max(1, threads); ++t) {
+    workers.emplace_back([&] {
+      for (size_t i; (i = next++) < n;) {
+        models[i] = describe(i);
+        std::lock_guard<std::mutex> lock(print);
+        std::fprintf(stderr, "\r%s [%d/%zu] %-60.60s", what, ++done, n, models[i].key.c_str());
+      }
+    });
+  }
+  for (auto& w : workers) w.join();
+  std::fprintf(stderr, "\n");
+  return models;
+}
+
 }  // namespace
+
+std::vector<LabelledMesh> MakeProceduralMeshes(int per_family, uint64_t seed,
+                                               const std::vector<PoseDescriptor>& descriptors,
+                                               int threads) {
+  std::vector<ProceduralModel> made;
+  for (const std::string& family : ProceduralFamilies()) {
+    for (ProceduralModel& m : MakeProceduralFamily(family, per_family, seed)) {
+      made.push_back(std::move(m));
+    }
+  }
+  return OnWorkers(made.size(), threads, "procedural", [&](size_t i) {
+    std::array<std::vector<LabelRule>, kAffordanceCount> rules;
+    for (Affordance a : kAllAffordances) {
+      for (const std::string& name : made[i].rules[static_cast<int>(a)]) {
+        auto rule = ParseLabelRule(name, a);
+        if (rule.ok()) rules[static_cast<int>(a)].push_back(*rule);
+      }
+    }
+    return Describe("procedural/" + made[i].name, made[i].category, "procedural",
+                    WritePlyBinary(made[i].mesh), "ply", 1, Eigen::Vector3d::UnitZ(), rules, 25,
+                    descriptors, 100000 + static_cast<int64_t>(i));
+  });
+}
 
 std::vector<LabelledMesh> LoadLabelledMeshes(const fs::path& data,
                                              const std::vector<PoseDescriptor>& descriptors,
@@ -137,25 +204,10 @@ std::vector<LabelledMesh> LoadLabelledMeshes(const fs::path& data,
     }
   }
   std::sort(keys.begin(), keys.end());
-  std::vector<LabelledMesh> models(keys.size());
-  std::atomic<size_t> next{0};
-  std::atomic<int> done{0};
-  std::mutex print;
-  std::vector<std::thread> workers;
-  for (int t = 0; t < std::max(1, threads); ++t) {
-    workers.emplace_back([&] {
-      for (size_t i; (i = next++) < keys.size();) {
-        models[i] = Load(keys[i], labels["models"][keys[i]], tolerance, manifest[keys[i]],
-                         source[keys[i]], descriptors, static_cast<int64_t>(i));
-        std::lock_guard<std::mutex> lock(print);
-        std::fprintf(stderr, "\rdescriptors [%d/%zu] %-60.60s", ++done, keys.size(),
-                     keys[i].c_str());
-      }
-    });
-  }
-  for (auto& w : workers) w.join();
-  std::fprintf(stderr, "\n");
-  return models;
+  return OnWorkers(keys.size(), threads, "descriptors", [&](size_t i) {
+    return Load(keys[i], labels["models"][keys[i]], tolerance, manifest[keys[i]], source[keys[i]],
+                descriptors, static_cast<int64_t>(i));
+  });
 }
 
 }  // namespace afford::bench

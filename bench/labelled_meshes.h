@@ -4,6 +4,7 @@
 // server does, its category, its source (the manifest's creator; "YCB" for the YCB scans) and
 // the descriptors of its training poses.
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -29,5 +30,11 @@ struct LabelledMesh {
 std::vector<LabelledMesh> LoadLabelledMeshes(const std::filesystem::path& data,
                                              const std::vector<PoseDescriptor>& descriptors,
                                              int threads, std::string* error);
+
+// The procedural families (sim/procedural_families.h), `per_family` models of each from
+// `seed`, labelled by construction; source "procedural", category the family.
+std::vector<LabelledMesh> MakeProceduralMeshes(int per_family, uint64_t seed,
+                                               const std::vector<PoseDescriptor>& descriptors,
+                                               int threads);
 
 }  // namespace afford::bench

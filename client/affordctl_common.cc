@@ -176,7 +176,7 @@ json ModelJson(const pb::Model& m) {
                                               {"liquid_opening_m2", e.liquid_opening_m2()},
                                               {"contained_volume_m3", e.contained_volume_m3()},
                                               {"contained_depth_m", e.contained_depth_m()},
-                                              {"rolling_rise", e.rolling_rise()},
+                                              {"rolling_height_change", e.rolling_height_change()},
                                               {"flat_top_diameter_m", e.flat_top_diameter_m()},
                                               {"flat_top_height_m", e.flat_top_height_m()},
                                               {"seat_diameter_m", e.seat_diameter_m()},

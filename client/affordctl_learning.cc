@@ -340,8 +340,9 @@ int Train(Cli& cli) {
     request.set_seed(std::stoll(cli.args.Get("seed", "0")));
     request.set_pose_coverage(std::stod(cli.args.Get("pose-coverage", "0")));
     request.set_max_poses_per_model(std::stoi(cli.args.Get("max-poses", "0")));
+    request.set_procedural_per_family(std::stoi(cli.args.Get("procedural", "0")));
   } catch (const std::exception&) {
-    return Usage("--folds, --seed, --pose-coverage and --max-poses need numbers");
+    return Usage("--folds, --seed, --pose-coverage, --max-poses and --procedural need numbers");
   }
   for (const std::string& d : SplitComma(cli.args.Get("descriptors"))) request.add_descriptors(d);
   for (const std::string& c : SplitComma(cli.args.Get("classifiers"))) request.add_classifiers(c);

@@ -394,7 +394,7 @@ void ToProto(const storage::ModelRecord& record, affordance::v1::Model* model) {
       out->set_liquid_opening_m2(e->liquid_opening_m2);
       out->set_contained_volume_m3(e->contained_volume_m3);
       out->set_contained_depth_m(e->contained_depth_m);
-      out->set_rolling_rise(e->rolling_rise);
+      out->set_rolling_height_change(e->rolling_height_change);
       out->set_flat_top_diameter_m(e->flat_top_diameter_m);
       out->set_flat_top_height_m(e->flat_top_height_m);
       out->set_seat_diameter_m(e->seat_diameter_m);

@@ -239,6 +239,12 @@ absl::StatusOr<RetrainOptions> RetrainOptionsFromProto(const pb::RetrainRequest&
     return absl::InvalidArgumentError("max_poses_per_model must not be negative");
   }
   if (r.max_poses_per_model() > 0) o.poses.max_poses = r.max_poses_per_model();
+  if (r.procedural_per_family() < 0 || r.procedural_per_family() > kMaxProceduralPerFamily) {
+    return absl::InvalidArgumentError(absl::StrCat("procedural_per_family must be 0 to ",
+                                                   kMaxProceduralPerFamily, "; got ",
+                                                   r.procedural_per_family()));
+  }
+  o.procedural_per_family = r.procedural_per_family();
   return o;
 }
 

@@ -13,6 +13,7 @@
 #include "core/geometry/mesh_io.h"
 #include "core/stable_poses/model_analysis.h"
 #include "service/affordance_state.h"
+#include "sim/procedural_families.h"
 
 namespace afford {
 namespace {
@@ -60,6 +61,7 @@ std::string OptionsJson(const RetrainOptions& o) {
   j["combined_descriptor"] = o.training.combined_descriptor;
   j["pose_coverage"] = o.poses.coverage;
   j["max_poses_per_model"] = o.poses.max_poses;
+  j["procedural_per_family"] = o.procedural_per_family;
   return j.dump();
 }
 
@@ -251,6 +253,60 @@ absl::Status AffordanceLearner::PredictForNewModel(const TriangleMesh& mesh,
   return absl::OkStatus();
 }
 
+absl::StatusOr<std::vector<TrainingExample>> AffordanceLearner::ProceduralExamples(
+    const RetrainOptions& options, storage::JobRecord& job, std::string* training_identity) {
+  std::vector<ProceduralModel> models;
+  for (const std::string& family : ProceduralFamilies()) {
+    for (ProceduralModel& m :
+         MakeProceduralFamily(family, options.procedural_per_family, options.training.seed)) {
+      models.push_back(std::move(m));
+    }
+  }
+  std::vector<TrainingExample> out;
+  for (size_t m = 0; m < models.size(); ++m) {
+    if (cancel_running_.load()) return absl::CancelledError("cancelled");
+    ReportProgress(job, 0.3 * m / models.size(),
+                   absl::StrCat("descriptors of procedural ", models[m].name));
+    ModelAnalysisOptions analysis_options;
+    analysis_options.import.format = "ply";
+    ASSIGN_OR_RETURN(const ModelAnalysis analysis,
+                     AnalyzeModel(WritePlyBinary(models[m].mesh), analysis_options));
+    std::vector<Eigen::Vector3d> ups;
+    std::vector<double> probabilities;
+    for (const StablePose& p : analysis.stable.poses) {
+      ups.push_back(p.up);
+      probabilities.push_back(p.probability);
+    }
+    storage::ModelRecord as_record;  // for the group: the family is the category
+    as_record.category = models[m].category;
+    for (int i : SelectTrainingPoses(probabilities, options.poses)) {
+      const StablePose& pose = analysis.stable.poses[i];
+      TrainingExample e;
+      e.group = TrainingGroup(as_record);
+      for (Affordance a : kAllAffordances) {
+        RuleLabel rule;
+        for (const std::string& name : models[m].rules[static_cast<int>(a)]) {
+          ASSIGN_OR_RETURN(const LabelRule r, ParseLabelRule(name, a));
+          rule.rules.push_back(r);
+        }
+        const std::vector<PoseLabel> labels =
+            ExpandRules(rule, {pose.up}, Eigen::Vector3d::UnitZ());
+        e.target[static_cast<int>(a)] = TrainingTarget(a, labels[0], pose.tipping_angle_rad);
+      }
+      ASSIGN_OR_RETURN(const std::vector<std::vector<float>> values,
+                       ComputePoseDescriptors(analysis.imported.mesh, analysis.mass.center_of_mass,
+                                              pose.table_from_model.matrix(),
+                                              options.training.descriptors, descriptor_options_));
+      for (size_t d = 0; d < values.size(); ++d) {
+        e.features[static_cast<int>(options.training.descriptors[d])] = values[d];
+      }
+      absl::StrAppend(training_identity, "\nprocedural:", models[m].name, ":", i);
+      out.push_back(std::move(e));
+    }
+  }
+  return out;
+}
+
 absl::StatusOr<std::vector<PoseFeatures>> AffordanceLearner::FeaturesFor(
     const storage::ModelRecord& model, const std::vector<int>& poses,
     const std::vector<PoseDescriptor>& needed) {
@@ -393,6 +449,12 @@ absl::Status AffordanceLearner::RunRetrain(storage::JobRecord& job, const Retrai
         absl::StrAppend(&training_identity, t ? (*t ? "1" : "0") : "-");
       examples.push_back(std::move(e));
     }
+  }
+
+  if (options.procedural_per_family > 0) {
+    ASSIGN_OR_RETURN(std::vector<TrainingExample> procedural,
+                     ProceduralExamples(options, job, &training_identity));
+    for (TrainingExample& e : procedural) examples.push_back(std::move(e));
   }
 
   ASSIGN_OR_RETURN(TrainingResult result, TrainClassifiers(

@@ -48,7 +48,11 @@ struct LabelChange {
 struct RetrainOptions {
   TrainingOptions training;
   PoseSelection poses;
+  // Procedural models per family (sim/procedural_families.h) added to the training set, each
+  // family grouped with the registered models of its category; 0: none.
+  int procedural_per_family = 0;
 };
+inline constexpr int kMaxProceduralPerFamily = 20;
 
 class AffordanceLearner {
  public:
@@ -93,6 +97,10 @@ class AffordanceLearner {
   void WorkerLoop();
   absl::Status RunRetrain(storage::JobRecord& job, const RetrainOptions& options);
   // Per pose of `model`: the descriptors `needed` (cache, else computed from the mesh).
+  // Training examples of the procedural families (options.procedural_per_family each).
+  absl::StatusOr<std::vector<TrainingExample>> ProceduralExamples(const RetrainOptions& options,
+                                                                  storage::JobRecord& job,
+                                                                  std::string* training_identity);
   absl::StatusOr<std::vector<PoseFeatures>> FeaturesFor(const storage::ModelRecord& model,
                                                         const std::vector<int>& poses,
                                                         const std::vector<PoseDescriptor>& needed);

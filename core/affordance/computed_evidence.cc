@@ -16,13 +16,16 @@ namespace afford {
 namespace {
 
 // Bump when a measure changes its values.
-constexpr int kAlgorithmVersion = 1;
+constexpr int kAlgorithmVersion = 2;
 constexpr double kDeg = M_PI / 180;
 // Turning steps of the rolling test, and axis tilts and azimuths tried.
 constexpr double kTurnStepDeg = 5;
 constexpr double kMaxTiltDeg = 30, kTiltStepDeg = 3, kAzimuthStepDeg = 15;
 // A vessel's cavity reaches down at least this share of its height.
 constexpr double kVesselDepthShare = 0.25;
+// Liquid is poured in a stream about this wide: an opening seen from above narrower in area
+// than its cross-section (a sliver at the lip of a jar on its side) cannot be filled.
+constexpr double kPourStreamDiameterM = 0.01;
 
 double Logistic(double x) { return 1 / (1 + std::exp(-x)); }
 
@@ -58,12 +61,13 @@ bool InsideConvex(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vect
   return true;
 }
 
-// The least, over near-horizontal axes through the centre of mass, of the highest rise of the
-// centre while turning up to `turn` either way, as a share of its height `h0`. Rotating a
+// The least, over near-horizontal axes through the centre of mass, of the largest change of
+// the centre's height (up or down) while turning up to `turn` either way, as a share of its
+// height `h0`: rolling keeps the centre level, tipping over an edge does not. Rotating a
 // point v (relative to the centre) by t about unit axis a, its height becomes
 // v_z cos t + (a x v)_z sin t + a_z (a . v)(1 - cos t).
-double RollingRise(const std::vector<Eigen::Vector3d>& hull, const Eigen::Vector3d& centre,
-                   double turn_rad, const Eigen::Vector2d& long_axis) {
+double RollingHeightChange(const std::vector<Eigen::Vector3d>& hull, const Eigen::Vector3d& centre,
+                           double turn_rad, const Eigen::Vector2d& long_axis) {
   const double h0 = centre.z();
   if (h0 <= 0 || hull.empty()) return 1;
   std::vector<double> azimuths = {std::atan2(long_axis.y(), long_axis.x())};
@@ -94,7 +98,7 @@ double RollingRise(const std::vector<Eigen::Vector3d>& hull, const Eigen::Vector
             lowest = std::min(lowest,
                               vz[i] * cos_t[k] + sign * cz[i] * sin_t[k] + az[i] * (1 - cos_t[k]));
           }
-          worst = std::max(worst, (-lowest - h0) / h0);
+          worst = std::max(worst, std::abs(-lowest - h0) / h0);
         }
       }
       best = std::min(best, worst);
@@ -237,8 +241,8 @@ absl::Status ValidateEvidenceOptions(const EvidenceOptions& o) {
                   "above seat_height_min_m (>= 0) and at most 10 m");
   if (!(o.rolling_turn_deg >= kTurnStepDeg && o.rolling_turn_deg <= 180))
     return out_of("rolling_turn_deg", o.rolling_turn_deg, "5 to 180 degrees");
-  if (!(o.max_rolling_rise > 0 && o.max_rolling_rise < 1))
-    return out_of("max_rolling_rise", o.max_rolling_rise, "between 0 and 1");
+  if (!(o.max_rolling_change > 0 && o.max_rolling_change < 1))
+    return out_of("max_rolling_change", o.max_rolling_change, "between 0 and 1");
   return absl::OkStatus();
 }
 
@@ -247,7 +251,7 @@ std::string EvidenceParamsKey(const EvidenceOptions& o) {
                       ":ball=", o.small_object_diameter_m, ":liq=", o.min_liquid_depth_m,
                       ":level=", o.level_tolerance_deg, ":stack=", o.min_stack_diameter_m,
                       ":seat=", o.min_seat_diameter_m, ",", o.seat_height_min_m, ",",
-                      o.seat_height_max_m, ":roll=", o.rolling_turn_deg, ",", o.max_rolling_rise);
+                      o.seat_height_max_m, ":roll=", o.rolling_turn_deg, ",", o.max_rolling_change);
 }
 
 PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
@@ -282,11 +286,11 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
   const PourResult balls = Pour(grid, grid.GrownWall(ball_radius), 1);
   e.contained_volume_m3 = balls.held_voxels * h * h * h;
   e.contained_depth_m = balls.max_depth_voxels * h;
-  // Columns where a ball is held at least its diameter deep, widened by its radius: a load
-  // put there falls into the cavity.
+  // Columns where a ball is held (at least its radius deep), widened by its radius: a load put
+  // there falls into the cavity.
   const int nx = grid.nx(), ny = grid.ny();
   std::vector<uint8_t> cavity(static_cast<size_t>(nx * ny), 0);
-  const int deep = std::max(1, static_cast<int>(std::ceil(o.small_object_diameter_m / h - 1e-9)));
+  const int deep = std::max(1, static_cast<int>(std::ceil(ball_radius / h - 1e-9)));
   for (int z = 0; z < grid.nz(); ++z) {
     for (int i = 0; i < nx * ny; ++i) {
       const int level = balls.spill_level[z * nx * ny + i];
@@ -318,7 +322,7 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
     long_axis = solver.eigenvectors().col(1);
   }
 
-  e.rolling_rise = RollingRise(hull, centre, o.rolling_turn_deg * kDeg, long_axis);
+  e.rolling_height_change = RollingHeightChange(hull, centre, o.rolling_turn_deg * kDeg, long_axis);
 
   const TopSurface top =
       RasteriseTop(vertices, mesh.faces, grid, std::cos(o.level_tolerance_deg * kDeg));
@@ -335,13 +339,13 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
   p[static_cast<int>(Affordance::kContainment)] =
       balls.open_surface_voxels == 0
           ? 0
-          : Logistic((e.contained_depth_m - std::max(o.small_object_diameter_m, vessel_depth)) / h);
+          : Logistic((e.contained_depth_m - std::max(ball_radius, vessel_depth)) / h);
   p[static_cast<int>(Affordance::kLiquidContainment)] =
-      water.open_surface_voxels == 0
+      water.open_surface_voxels * h * h < M_PI / 4 * kPourStreamDiameterM * kPourStreamDiameterM
           ? 0
           : Logistic((e.liquid_depth_m - std::max(o.min_liquid_depth_m, vessel_depth)) / h);
   p[static_cast<int>(Affordance::kRollable)] =
-      Logistic((o.max_rolling_rise - e.rolling_rise) / (o.max_rolling_rise / 4));
+      Logistic((o.max_rolling_change - e.rolling_height_change) / (o.max_rolling_change / 4));
   p[static_cast<int>(Affordance::kStackableOnto)] = Logistic(discs.stack_score);
   p[static_cast<int>(Affordance::kSittable)] = Logistic(discs.seat_score);
   // Unstable: the tipping angle, to a degree.
@@ -403,7 +407,7 @@ std::vector<double> PackPoseEvidence(const PoseEvidence& e) {
                            e.liquid_opening_m2,
                            e.contained_volume_m3,
                            e.contained_depth_m,
-                           e.rolling_rise,
+                           e.rolling_height_change,
                            e.flat_top_diameter_m,
                            e.flat_top_height_m,
                            e.seat_diameter_m,
@@ -421,7 +425,7 @@ std::optional<PoseEvidence> UnpackPoseEvidence(const std::vector<double>& v) {
                                      &e.liquid_opening_m2,
                                      &e.contained_volume_m3,
                                      &e.contained_depth_m,
-                                     &e.rolling_rise,
+                                     &e.rolling_height_change,
                                      &e.flat_top_diameter_m,
                                      &e.flat_top_height_m,
                                      &e.seat_diameter_m,
@@ -438,7 +442,7 @@ std::vector<float> EvidenceFeatures(const PoseEvidence& e, const EvidenceOptions
   for (double p : e.available_probability) f.push_back(static_cast<float>(p));
   f.push_back(static_cast<float>(std::min(5.0, e.liquid_depth_m / o.min_liquid_depth_m)));
   f.push_back(static_cast<float>(std::min(5.0, e.contained_depth_m / o.small_object_diameter_m)));
-  f.push_back(static_cast<float>(std::min(1.0, e.rolling_rise)));
+  f.push_back(static_cast<float>(std::min(1.0, e.rolling_height_change)));
   f.push_back(static_cast<float>(std::min(5.0, e.flat_top_diameter_m / o.min_stack_diameter_m)));
   f.push_back(static_cast<float>(std::min(5.0, e.seat_diameter_m / o.min_seat_diameter_m)));
   f.push_back(static_cast<float>(std::min(5.0, e.seat_height_m / o.seat_height_max_m)));

@@ -3,19 +3,22 @@
 // one stable pose, with a probability. This is the third source of an affordance's state,
 // beside the operator's labels and the classifiers (which also read these measures).
 //
-//   containment         a small ball (small_object_diameter_m) poured in from above stays, at
-//                       least its own diameter below the lowest way out (fill.h, walls grown
-//                       by the ball's radius, so holes narrower than the ball hold it);
+//   containment         a small ball (small_object_diameter_m) poured in from above stays: its
+//                       centre must climb at least its radius to get out, so at least half of
+//                       it sits below the rim (fill.h, walls grown by the ball's radius, so
+//                       holes narrower than the ball hold it);
 //   liquid-containment  poured water stays in a basin at least min_liquid_depth_m deep: any
 //                       hole lets it out;
 //                       both need the cavity to open upwards (its free surface seen from
-//                       straight above: a jar on its side holds water but cannot be filled)
+//                       straight above, for water at least a 1 cm pour stream's cross-section:
+//                       a jar on its side holds water but cannot be filled)
 //                       and to reach down a quarter of the model's height (a vessel is mostly
 //                       cavity; the dip of a seat or the lip of a shelf is not one);
 //   rollable            turning the model a quarter turn either way about some axis through
 //                       its centre of mass, near-horizontal (a lying cone rolls about its own
-//                       tilted axis), raises the centre of mass by at most max_rolling_rise of
-//                       its height: the surface is round about that axis;
+//                       tilted axis), moves the centre of mass up or down by at most
+//                       max_rolling_change of its height: the surface is round about that
+//                       axis (tipping over an edge drops the centre: that is no roll);
 //   stackable-onto      a level (within level_tolerance_deg: below the friction angle of
 //                       ordinary materials) top region, outside any cavity of the model,
 //                       holds a disc of min_stack_diameter_m whose centre lies over the
@@ -56,7 +59,7 @@ struct EvidenceOptions {
   double seat_height_min_m = 0.30;
   double seat_height_max_m = 0.65;
   double rolling_turn_deg = 90;
-  double max_rolling_rise = 0.05;  // share of the centre of mass height
+  double max_rolling_change = 0.05;  // share of the centre of mass height
 };
 
 // INVALID_ARGUMENT naming the first option out of its range.
@@ -66,12 +69,12 @@ std::string EvidenceParamsKey(const EvidenceOptions& options);
 
 struct PoseEvidence {
   double liquid_volume_m3 = 0;
-  double liquid_depth_m = 0;       // deepest point of the held water below its spill level
-  double liquid_opening_m2 = 0;    // area of the held water's free surface
-  double contained_volume_m3 = 0;  // where the small ball's centre is held
-  double contained_depth_m = 0;    // deepest the ball lies below its way out
-  double rolling_rise = 1;         // least rise over the turn, share of the centre's height
-  double flat_top_diameter_m = 0;  // widest load disc on a level top over the support
+  double liquid_depth_m = 0;         // deepest point of the held water below its spill level
+  double liquid_opening_m2 = 0;      // area of the held water's free surface
+  double contained_volume_m3 = 0;    // where the small ball's centre is held
+  double contained_depth_m = 0;      // the most the ball's centre must climb to get out
+  double rolling_height_change = 1;  // least change over the turn, share of the centre's height
+  double flat_top_diameter_m = 0;    // widest load disc on a level top over the support
   double flat_top_height_m = 0;
   double seat_diameter_m = 0;  // the best seat: disc and height (sittable's candidate)
   double seat_height_m = 0;

@@ -363,6 +363,26 @@ TEST_F(LearningCliTest, TrainingWithoutLabelsFailsAndSaysWhy) {
   EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
   r = server_->Ctl({"--json", "train", "--folds", "1"});
   EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+  r = server_->Ctl({"--json", "train", "--procedural", "99"});
+  EXPECT_EQ(json::parse(r.out)["error"]["code"], "INVALID_ARGUMENT");
+  EXPECT_THAT(r.err, HasSubstr("procedural_per_family must be 0 to 20; got 99"));
+}
+
+TEST_F(LearningCliTest, ProceduralFamiliesJoinTheTrainingSetWhenAsked) {
+  Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  const json job = Json(Train({"--procedural", "1"}));
+  ASSERT_EQ(job["state"], "succeeded") << job.dump();
+  const json versions = Json(server_->Ctl({"--json", "classifiers", "list"}))["versions"];
+  ASSERT_EQ(versions.size(), 1u);
+  EXPECT_EQ(versions[0]["params"]["procedural_per_family"], 1);
+  EXPECT_EQ(versions[0]["model_count"], 9);  // the registered labelled models
+  // One model of each of the 12 families, at most 12 poses each, beside the 9 models' poses.
+  const int examples = versions[0]["example_count"];
+  const json without = Json(Train());
+  const json both = Json(server_->Ctl({"--json", "classifiers", "list"}))["versions"];
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_GE(examples - both[1]["example_count"].get<int>(), 12);
+  EXPECT_EQ(without["state"], "succeeded");
 }
 
 TEST_F(LearningCliTest, ARestartReloadsTheServingVersionAndFailsInterruptedJobs) {

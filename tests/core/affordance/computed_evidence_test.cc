@@ -10,6 +10,7 @@
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/primitives.h"
 #include "core/stable_poses/stable_poses.h"
+#include "sim/procedural_families.h"
 
 namespace afford {
 namespace {
@@ -161,12 +162,13 @@ TEST(ComputedEvidenceTest, AColanderContainsButHoldsNoLiquid) {
 TEST(ComputedEvidenceTest, ALyingCylinderRollsAStandingOneDoesNot) {
   const Model can = Prepare(MakeCylinder(0.035, 0.10, 32));
   const PoseEvidence lying = In(can, Eigen::Vector3d::UnitX());
-  // A 32-gon rises by 1/cos(180/32 deg) - 1 = 0.5% between facets.
-  EXPECT_THAT(lying.rolling_rise, Lt(0.006));
-  EXPECT_THAT(P(lying, Affordance::kRollable), Gt(0.98));
+  // A 32-gon's centre moves by 1/cos(180/32 deg) - 1 = 0.5% between facets, a tenth of the
+  // 5% allowed.
+  EXPECT_THAT(lying.rolling_height_change, Lt(0.006));
+  EXPECT_THAT(P(lying, Affordance::kRollable), Gt(0.95));
   EXPECT_THAT(P(lying, Affordance::kStackableOnto), Lt(0.01));
   const PoseEvidence standing = In(can, Eigen::Vector3d::UnitZ());
-  EXPECT_THAT(standing.rolling_rise, Gt(0.15));  // tipping over its rim
+  EXPECT_THAT(standing.rolling_height_change, Gt(0.15));  // it tips over its rim and falls
   EXPECT_THAT(P(standing, Affordance::kRollable), Lt(0.01));
   EXPECT_THAT(P(standing, Affordance::kStackableOnto), Gt(0.99));
 }
@@ -215,6 +217,24 @@ TEST(ComputedEvidenceTest, ATableTopCarriesALoadAndAStoolIsASeat) {
   // Lying on its side, its top is a leg's flank: too narrow to sit on.
   const PoseEvidence side = In(stool, Eigen::Vector3d::UnitX());
   EXPECT_THAT(P(side, Affordance::kSittable), Lt(0.01));
+}
+
+TEST(ComputedEvidenceTest, ProceduralFamiliesStandingUprightMeasureAsTheirLabelsSay) {
+  for (const std::string& family : ProceduralFamilies()) {
+    for (const ProceduralModel& made : MakeProceduralFamily(family, 3, /*seed=*/3)) {
+      const Model m = Prepare(made.mesh);
+      const PoseEvidence e = In(m, Eigen::Vector3d::UnitZ());
+      for (Affordance a : kAllAffordances) {
+        if (a == Affordance::kUnstable) continue;
+        const auto& rules = made.rules[static_cast<int>(a)];
+        const bool upright = std::count(rules.begin(), rules.end(), "upright") +
+                                 std::count(rules.begin(), rules.end(), "any") >
+                             0;
+        EXPECT_EQ(P(e, a) >= 0.5, upright)
+            << made.name << " " << AffordanceName(a) << " p=" << P(e, a);
+      }
+    }
+  }
 }
 
 TEST(ComputedEvidenceTest, OptionsOutOfRangeAreRefusedByName) {
