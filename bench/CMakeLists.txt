@@ -24,3 +24,6 @@ target_link_libraries(bench_shared_meshes PUBLIC afford::core afford::client aff
 
 add_executable(recall_eval recall_eval.cc)
 target_link_libraries(recall_eval PRIVATE bench_shared_meshes afford::sim afford_warnings)
+
+add_executable(evidence_picture evidence_picture.cc)
+target_link_libraries(evidence_picture PRIVATE afford::core ${OpenCV_LIBS} afford_warnings)

@@ -244,6 +244,13 @@ int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
     const int ai = static_cast<int>(a);
     std::string by;
     for (const auto& [what, n] : served_by[ai]) by += what + " " + std::to_string(n) + "; ";
+    if (a == Affordance::kUnstable) {  // the service answers it by its definition
+      std::printf(
+          "| unstable | 1.000 (the tipping angle, its definition; a classifier: %.3f) | "
+          "1.000 (%.3f) | | | %s |\n",
+          served[ai].Weighted(), served[ai].PerPose(), by.c_str());
+      continue;
+    }
     std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %s |\n", afford::AffordanceName(a).c_str(),
                 served[ai].Weighted(), served[ai].PerPose(), computed[ai].Weighted(),
                 computed[ai].PerPose(), by.c_str());
@@ -379,10 +386,10 @@ int main(int argc, char** argv) {
     extra_training = afford::bench::MakeProceduralMeshes(procedural_train, 7, wanted, threads);
   }
   if (procedural_test > 0) {
-    // A source nobody tuned on: new seeds of the procedural families.
     const auto test_models =
-        afford::bench::MakeProceduralMeshes(procedural_test, 101, wanted, threads);
-    PrintComputedOnAll(test_models, "procedural families (seed 101)");
+        afford::bench::MakeProceduralMeshes(procedural_test, procedural_seed, wanted, threads);
+    const std::string title = "procedural families (seed " + std::to_string(procedural_seed) + ")";
+    PrintComputedOnAll(test_models, title.c_str());
     std::vector<afford::TrainingExample> train;
     std::map<std::string, int64_t> category_id;
     const std::vector<afford::bench::LabelledMesh>* sets[] = {&models, &extra_training};
@@ -412,10 +419,9 @@ int main(int argc, char** argv) {
       }
     }
     std::printf(
-        "**Served, trained on the shared models%s, predicting the procedural families "
-        "(seed 101)**\n\n| affordance | balanced accuracy, poses weighted | per pose | "
-        "served by |\n|---|---|---|---|\n",
-        extra_training.empty() ? "" : " and procedural seed 7");
+        "**Served, trained on the shared models%s, predicting the %s**\n\n| affordance | "
+        "balanced accuracy, poses weighted | per pose | served by |\n|---|---|---|---|\n",
+        extra_training.empty() ? "" : " and procedural seed 7", title.c_str());
     for (const afford::CandidateMetrics& c : result->classifiers.Selected()) {
       const Tally& t = served[static_cast<int>(c.affordance)];
       std::printf("| %s | %.3f | %.3f | %s+%s |\n", afford::AffordanceName(c.affordance).c_str(),

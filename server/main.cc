@@ -6,6 +6,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -102,6 +103,20 @@ int main(int argc, char** argv) {
   std::cout << "affordd listening on " << host << ":" << port << std::endl;
   std::cerr << "affordd: model database " << config->db_path << "\n";
 
+  // Models stored before computed evidence existed get it in the background.
+  std::atomic<bool> stop_filling{false};
+  std::thread filler([&] {
+    const absl::StatusOr<int> filled =
+        afford::FillMissingEvidence(*store->get(), config->evidence, stop_filling);
+    if (!filled.ok()) {
+      std::cerr << "affordd: computing missing affordance evidence failed: " << filled.status()
+                << "\n";
+    } else if (*filled > 0) {
+      std::cerr << "affordd: computed the affordance evidence of " << *filled
+                << " models stored before it existed\n";
+    }
+  });
+
   std::thread stopper([&] {
     int signal_number = 0;
     sigwait(&stop_signals, &signal_number);
@@ -112,6 +127,8 @@ int main(int argc, char** argv) {
                      std::chrono::seconds(config->shutdown_grace_s));
   });
   server->Wait();
+  stop_filling = true;
+  filler.join();
   stopper.join();
   std::cerr << "affordd: stopped\n";
   return 0;

@@ -152,6 +152,45 @@ absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store) {
   return added;
 }
 
+absl::StatusOr<int> FillMissingEvidence(storage::ModelStore& store, const EvidenceOptions& options,
+                                        const std::atomic<bool>& stop) {
+  ASSIGN_OR_RETURN(const std::vector<storage::ModelRecord> models, store.ListModels(""));
+  int filled = 0;
+  for (const storage::ModelRecord& summary : models) {
+    if (stop.load()) break;
+    absl::StatusOr<storage::ModelRecord> model = store.GetModel(summary.name, /*with_mesh=*/true);
+    if (!model.ok()) continue;  // deleted meanwhile
+    bool missing = false;
+    for (const auto& p : model->stable_poses)
+      missing |= !UnpackPoseEvidence(p.evidence).has_value();
+    if (!missing) continue;
+    MeshImportOptions import;
+    import.format = model->mesh_format;
+    import.scale_to_m = model->scale_to_m;
+    absl::StatusOr<ImportedMesh> mesh = ImportMesh(model->mesh_bytes, import);
+    if (!mesh.ok()) continue;
+    ModelPoses poses;
+    for (const auto& p : model->stable_poses) {
+      poses.ups.push_back(p.up);
+      poses.table_from_model.push_back(p.table_from_model);
+      poses.probabilities.push_back(p.probability);
+    }
+    absl::StatusOr<std::vector<PoseEvidence>> evidence =
+        ComputeModelEvidence(mesh->mesh, model->center_of_mass, poses, options);
+    if (!evidence.ok()) continue;
+    std::vector<std::vector<double>> packed;
+    for (const PoseEvidence& e : *evidence) packed.push_back(PackPoseEvidence(e));
+    const absl::Status stored = store.PutPoseEvidence(model->id, model->mesh_sha256, packed);
+    if (stored.ok()) {
+      ++filled;
+    } else if (stored.code() != absl::StatusCode::kNotFound &&
+               stored.code() != absl::StatusCode::kFailedPrecondition) {
+      return stored;
+    }
+  }
+  return filled;
+}
+
 StablePose ToStablePose(const storage::StablePoseRecord& record) {
   StablePose pose;
   pose.up = record.up;

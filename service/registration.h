@@ -2,6 +2,7 @@
 // Registering a mesh: analyse it (core), then store it with its stable poses (storage) in one
 // transaction. Transport-free, so the gRPC service, the demo seeding and tests share it.
 
+#include <atomic>
 #include <functional>
 #include <string>
 
@@ -57,6 +58,12 @@ absl::Status ValidateModelName(const std::string& name);
 // Registers the procedural demo models once per database (a setting records it), so that a
 // user who deletes them does not get them back on restart. Returns how many were added.
 absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store);
+
+// Computes and stores the evidence of every stored model whose poses have none (stored before
+// evidence existed), checking `stop` between models. Returns how many were filled; a model
+// deleted or replaced meanwhile is skipped.
+absl::StatusOr<int> FillMissingEvidence(storage::ModelStore& store, const EvidenceOptions& options,
+                                        const std::atomic<bool>& stop);
 
 // Rebuilds a stable pose from its stored record (for rendering).
 StablePose ToStablePose(const storage::StablePoseRecord& record);

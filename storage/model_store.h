@@ -154,6 +154,12 @@ class ModelStore {
   virtual absl::StatusOr<std::string> GetSetting(const std::string& key) = 0;
   virtual absl::Status PutSetting(const std::string& key, const std::string& value) = 0;
 
+  // The computed evidence of every stable pose of a model (one packed vector per pose, in pose
+  // order), written only while the model still has the mesh `mesh_sha256` (FAILED_PRECONDITION
+  // once it was replaced; NOT_FOUND once deleted).
+  virtual absl::Status PutPoseEvidence(int64_t model_id, const std::string& mesh_sha256,
+                                       const std::vector<std::vector<double>>& evidence) = 0;
+
   // Labels. Sets `set` (replacing the affordance's previous label) and removes `clear`, all
   // or nothing. NOT_FOUND for an unknown model. Callers validate names and pose counts.
   virtual absl::Status UpdateLabels(const std::string& model_name,

@@ -292,6 +292,32 @@ class SqliteModelStore final : public ModelStore {
     return s.Bind(1, key).Bind(2, value).Run();
   }
 
+  absl::Status PutPoseEvidence(int64_t model_id, const std::string& mesh_sha256,
+                               const std::vector<std::vector<double>>& evidence) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(db_));
+    ASSIGN_OR_RETURN(Statement mesh,
+                     Statement::Prepare(db_, "SELECT mesh_sha256 FROM models WHERE id = ?"));
+    mesh.Bind(1, model_id);
+    ASSIGN_OR_RETURN(const bool found, mesh.Step());
+    if (!found) return absl::NotFoundError(absl::StrCat("no model with id ", model_id));
+    if (mesh.Text(0) != mesh_sha256) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("model ", model_id, " has another mesh now; evidence not stored"));
+    }
+    ASSIGN_OR_RETURN(Statement row, Statement::Prepare(db_,
+                                                       "UPDATE stable_poses SET evidence = ? "
+                                                       "WHERE model_id = ? AND pose_index = ?"));
+    for (size_t i = 0; i < evidence.size(); ++i) {
+      row.Reset();
+      const std::string packed = PackDoubles(evidence[i].data(), evidence[i].size());
+      row.BindBlob(1, packed.data(), packed.size());
+      row.Bind(2, model_id).Bind(3, static_cast<int64_t>(i));
+      RETURN_IF_ERROR(row.Run());
+    }
+    return txn.Commit();
+  }
+
   absl::Status UpdateLabels(const std::string& model_name,
                             const std::vector<AffordanceLabelRecord>& set,
                             const std::vector<std::string>& clear) override {

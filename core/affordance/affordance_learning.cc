@@ -579,6 +579,14 @@ absl::StatusOr<Dataset> BuildDataset(const std::vector<TrainingExample>& example
   return data;
 }
 
+// Standard error of a balanced accuracy b measured on `positives` and `examples - positives`
+// examples: half the root of the two rates' binomial variances, each taken at b.
+double BalancedStandardError(const CandidateMetrics& m) {
+  const double b = std::clamp(m.cv_balanced_accuracy, 0.0, 1.0);
+  const int pos = std::max(1, m.positives), neg = std::max(1, m.examples - m.positives);
+  return 0.5 * std::sqrt(b * (1 - b) / pos + b * (1 - b) / neg);
+}
+
 struct CandidateTask {
   Affordance affordance;
   FeatureSpec spec;
@@ -767,6 +775,20 @@ absl::StatusOr<TrainingResult> TrainClassifiers(const std::vector<TrainingExampl
     const CandidateMetrics& m = *outcomes[i].metrics;
     int& b = best[static_cast<int>(m.affordance)];
     if (b < 0 || rank(m) > rank(*outcomes[b].metrics)) b = static_cast<int>(i);
+  }
+  // The one-standard-error rule (Breiman): the computed evidence, which fits nothing, serves
+  // when its balanced accuracy is within one standard error of the best learned candidate's;
+  // with a handful of positive models per fold, a learned candidate's lead below that is
+  // noise, and the evidence does not depend on which models were trained on.
+  for (size_t i = 0; i < outcomes.size(); ++i) {
+    if (!outcomes[i].metrics.has_value() || outcomes[i].fitted == nullptr) continue;
+    const CandidateMetrics& m = *outcomes[i].metrics;
+    int& b = best[static_cast<int>(m.affordance)];
+    if (m.classifier != ClassifierKind::kComputed || b < 0 || m.params == "constant") continue;
+    const CandidateMetrics& leader = *outcomes[b].metrics;
+    if (m.cv_balanced_accuracy >= leader.cv_balanced_accuracy - BalancedStandardError(leader)) {
+      b = static_cast<int>(i);
+    }
   }
   for (int b : best) {
     if (b >= 0) outcomes[b].metrics->selected = true;

@@ -51,6 +51,43 @@ TEST(RegistrationTest, ReplaceSwapsTheMeshOfANamedModel) {
   EXPECT_EQ(replaced->model.stable_poses.size(), 4u);
 }
 
+TEST(RegistrationTest, ModelsStoredWithoutEvidenceGetItFilledIn) {
+  auto store = storage::OpenSqliteModelStore(":memory:");
+  ASSERT_THAT(store, IsOk());
+  RegistrationRequest cube{"cube", "box", "ply",
+                           WritePlyBinary(MakeBox({0, 0, 0}, {0.1, 0.1, 0.1}))};
+  auto added = RegisterModel(**store, cube);
+  ASSERT_THAT(added, IsOk());
+  const storage::ModelRecord& model = added->model;
+  ASSERT_EQ(model.stable_poses.size(), 6u);
+  for (const auto& p : model.stable_poses) EXPECT_TRUE(UnpackPoseEvidence(p.evidence).has_value());
+  // As a database written before evidence existed: empty evidence on every pose.
+  const std::vector<std::vector<double>> none(model.stable_poses.size());
+  ASSERT_THAT((*store)->PutPoseEvidence(model.id, model.mesh_sha256, none), IsOk());
+  EXPECT_FALSE(UnpackPoseEvidence((*store)->GetModel("cube", false)->stable_poses[0].evidence));
+  EXPECT_THAT((*store)->PutPoseEvidence(model.id, "another mesh", none),
+              StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT((*store)->PutPoseEvidence(model.id + 100, model.mesh_sha256, none),
+              StatusIs(absl::StatusCode::kNotFound));
+
+  const std::atomic<bool> stop{false};
+  auto count = FillMissingEvidence(**store, {}, stop);
+  ASSERT_THAT(count, IsOk());
+  EXPECT_EQ(*count, 1);
+  const auto filled = (*store)->GetModel("cube", false);
+  ASSERT_THAT(filled, IsOk());
+  for (const auto& p : filled->stable_poses) {
+    const auto evidence = UnpackPoseEvidence(p.evidence);
+    ASSERT_TRUE(evidence.has_value());
+    // A closed box carries a load in every pose (a 10 cm face) and holds nothing.
+    EXPECT_GT(evidence->available_probability[static_cast<int>(Affordance::kStackableOnto)], 0.99);
+    EXPECT_EQ(evidence->liquid_volume_m3, 0);
+  }
+  count = FillMissingEvidence(**store, {}, stop);
+  ASSERT_THAT(count, IsOk());
+  EXPECT_EQ(*count, 0);  // nothing left to fill
+}
+
 TEST(RegistrationTest, DemoModelsAreSeededOnce) {
   auto store = storage::OpenSqliteModelStore(":memory:");
   ASSERT_THAT(store, IsOk());
