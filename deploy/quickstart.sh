@@ -2,7 +2,7 @@
 # Installs, builds and starts affordd on its embedded default: a SQLite file at
 # ~/.local/share/affordd/models.db (or $AFFORDD_DB) seeded with procedural demo models.
 # Shows the models; on a database without classifiers, labels the demo models from
-# deploy/demo_labels.json and trains a first classifier version (about 20 s), then shows what the
+# deploy/demo_labels.json and trains a first classifier version (a few seconds), then shows what the
 # mug affords in each stable pose. Then the main job: a depth frame recognised — a real PoseCNN
 # frame of ../shared/data with its YCB models registered, or else a table-top frame of the demo
 # models that the project renders itself — with an overlay picture. Keeps serving until Ctrl-C.

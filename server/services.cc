@@ -215,6 +215,11 @@ absl::StatusOr<RetrainOptions> RetrainOptionsFromProto(const pb::RetrainRequest&
   RetrainOptions o;
   o.training.folds = r.folds() == 0 ? 2 : r.folds();
   o.training.seed = r.seed() == 0 ? 1 : static_cast<uint64_t>(r.seed());
+  // By default the candidates whose figures on held-out sources and categories are reported
+  // (docs/evaluation.md): 57 models train in about 3 s; the paper's full set on request.
+  o.training.descriptors = {PoseDescriptor::kGeometry, PoseDescriptor::kNds3,
+                            PoseDescriptor::kEvidence};
+  o.training.classifiers = {ClassifierKind::kSvm, ClassifierKind::kRandomForest};
   if (r.descriptors_size() > 0) {
     o.training.descriptors.clear();
     for (const std::string& d : r.descriptors()) {

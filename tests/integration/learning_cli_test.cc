@@ -31,6 +31,12 @@ const std::string kDemoLabels = std::string(AFFORD_SOURCE_DIR) + "/deploy/demo_l
 // Few candidates: the tests check the service, bench/affordance_eval the learning.
 const std::vector<std::string> kQuickTrain = {"--descriptors", "nds3,geom", "--classifiers",
                                               "svm,rf", "--no-combined"};
+// The paper's full candidate set: a job of several seconds, long enough to act on while it runs.
+std::vector<std::string> FullTrain() {
+  return {"--json",        "train",
+          "--descriptors", "see,nds3,nds5,shot,spin,pfh,geom,evidence",
+          "--classifiers", "svm,boost,rf"};
+}
 
 class LearningCliTest : public ::testing::Test {
  protected:
@@ -300,8 +306,7 @@ TEST(FillSettingsTest, BadFillParametersAreRefusedAtStart) {
 
 TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
   Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
-  // The full candidate set: a job of several seconds.
-  const json job = Json(server_->Ctl({"--json", "train"}));
+  const json job = Json(server_->Ctl(FullTrain()));
   ASSERT_EQ(job["state"], "queued");
   auto admin = Admin();
   int answered_while_running = 0, calls = 0;
@@ -331,8 +336,8 @@ TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
 
 TEST_F(LearningCliTest, CancelledJobsLeaveServingUntouched) {
   Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
-  const json first = Json(server_->Ctl({"--json", "train"}));
-  const json second = Json(server_->Ctl({"--json", "train"}));
+  const json first = Json(server_->Ctl(FullTrain()));
+  const json second = Json(server_->Ctl(FullTrain()));
   // The second waits behind the first: cancelled at once.
   json cancelled =
       Json(server_->Ctl({"--json", "job", "cancel", std::to_string(second["id"].get<int>())}));
@@ -388,7 +393,7 @@ TEST_F(LearningCliTest, ProceduralFamiliesJoinTheTrainingSetWhenAsked) {
 TEST_F(LearningCliTest, ARestartReloadsTheServingVersionAndFailsInterruptedJobs) {
   Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
   ASSERT_EQ(Json(Train())["classifier_version"], 1);
-  const json running = Json(server_->Ctl({"--json", "train"}));
+  const json running = Json(server_->Ctl(FullTrain()));
   for (int i = 0; i < 100; ++i) {
     if (Json(server_->Ctl({"--json", "jobs", std::to_string(running["id"].get<int>())}))["state"] ==
         "running") {
