@@ -60,6 +60,10 @@ void VoxelGrid::AddTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
     from[i] = std::clamp(static_cast<int>(std::floor(lo[i])), 0, dims[i] - 1);
     to[i] = std::clamp(static_cast<int>(std::floor(hi[i])), 0, dims[i] - 1);
   }
+  if (from[0] == to[0] && from[1] == to[1] && from[2] == to[2]) {
+    wall_[Index(from[0], from[1], from[2])] = 1;  // a small triangle inside one voxel
+    return;
+  }
   // A hair more than half a voxel: a triangle lying exactly on a voxel face marks both sides.
   const double half = 0.5 * voxel_m_ * (1 + 1e-9);
   for (int z = from[2]; z <= to[2]; ++z) {
