@@ -1,7 +1,8 @@
 // Registration cost against mesh size: parse (binary PLY), weld/clean, mass properties, convex
-// hull and stable poses, on one core. Two shapes per size: a sphere (every vertex on the hull:
-// the worst case for the hull and the face clustering) and a scan-like bumpy lathe (a mug-like
-// surface of revolution with noise: most vertices inside the hull, as in real scans).
+// hull, stable poses and the computed affordance evidence, on one core. Two shapes per size: a
+// sphere (every vertex on the hull: the worst case for the hull and the face clustering) and a
+// scan-like bumpy lathe (a mug-like surface of revolution with noise: most vertices inside the
+// hull, as in real scans).
 //
 // Usage: registration_bench [--max-faces N] [--repeats R] [--write DIR]
 // --write also saves each mesh as DIR/<shape>_<faces>.ply, for bench/server_registration.sh.
@@ -13,6 +14,7 @@
 #include <random>
 #include <string>
 
+#include "core/affordance/computed_evidence.h"
 #include "core/geometry/convex_hull.h"
 #include "core/geometry/mass_properties.h"
 #include "core/geometry/mesh_io.h"
@@ -53,8 +55,8 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "| shape | faces | vertices | hull tris | poses | parse+clean ms | mass ms | hull ms | poses "
-      "ms | total ms |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+      "ms | evidence ms | total ms |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   struct Case {
     const char* shape;
     afford::TriangleMesh mesh;
@@ -75,7 +77,7 @@ int main(int argc, char** argv) {
                     std::ios::binary)
           << bytes;
     }
-    double best[5] = {1e18, 1e18, 1e18, 1e18, 1e18};
+    double best[6] = {1e18, 1e18, 1e18, 1e18, 1e18, 1e18};
     size_t hull_tris = 0, poses = 0, vertices = 0;
     for (int r = 0; r < repeats; ++r) {
       const auto t0 = Clock::now();
@@ -90,15 +92,24 @@ int main(int argc, char** argv) {
       const afford::StablePoseResult result =
           afford::ComputeStablePoses(*hull, mass.center_of_mass);
       const auto t4 = Clock::now();
-      const double times[5] = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3), Ms(t3, t4), Ms(t0, t4)};
-      for (int k = 0; k < 5; ++k) best[k] = std::min(best[k], times[k]);
+      afford::ModelPoses all;
+      for (const afford::StablePose& p : result.poses) {
+        all.ups.push_back(p.up);
+        all.table_from_model.push_back(p.table_from_model.matrix());
+        all.probabilities.push_back(p.probability);
+      }
+      (void)afford::ComputeModelEvidence(imported->mesh, mass.center_of_mass, all, {});
+      const auto t5 = Clock::now();
+      const double times[6] = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3),
+                               Ms(t3, t4), Ms(t4, t5), Ms(t0, t5)};
+      for (int k = 0; k < 6; ++k) best[k] = std::min(best[k], times[k]);
       hull_tris = hull->mesh.faces.size();
       poses = result.poses.size();
       vertices = imported->mesh.vertices.size();
     }
-    std::printf("| %s | %zu | %zu | %zu | %zu | %.1f | %.1f | %.1f | %.1f | %.1f |\n", c.shape,
-                c.mesh.faces.size(), vertices, hull_tris, poses, best[0], best[1], best[2], best[3],
-                best[4]);
+    std::printf("| %s | %zu | %zu | %zu | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n",
+                c.shape, c.mesh.faces.size(), vertices, hull_tris, poses, best[0], best[1], best[2],
+                best[3], best[4], best[5]);
     std::fflush(stdout);
   }
   return 0;

@@ -21,6 +21,7 @@ constexpr double kDeg = M_PI / 180;
 // Turning steps of the rolling test, and axis tilts and azimuths tried.
 constexpr double kTurnStepDeg = 5;
 constexpr double kMaxTiltDeg = 30, kTiltStepDeg = 3, kAzimuthStepDeg = 15;
+constexpr size_t kMaxRollingVertices = 4096;
 // A vessel's cavity reaches down at least this share of its height.
 constexpr double kVesselDepthShare = 0.25;
 // Liquid is poured in a stream about this wide: an opening seen from above narrower in area
@@ -368,6 +369,13 @@ absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(
     const EvidenceOptions& options, int max_measured_poses) {
   RETURN_IF_ERROR(ValidateEvidenceOptions(options));
   ASSIGN_OR_RETURN(const ConvexHull hull, ComputeConvexHull(mesh.vertices));
+  // The rolling test turns every hull vertex: a fine sphere's 80k would cost seconds, and 4096
+  // of them spaced evenly through qhull's order keep its facets within a few degrees.
+  std::vector<Eigen::Vector3d> hull_vertices;
+  const size_t stride = (hull.mesh.vertices.size() + kMaxRollingVertices - 1) / kMaxRollingVertices;
+  for (size_t i = 0; i < hull.mesh.vertices.size(); i += std::max<size_t>(1, stride)) {
+    hull_vertices.push_back(hull.mesh.vertices[i]);
+  }
   const size_t n = poses.ups.size();
   std::vector<size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
@@ -381,8 +389,8 @@ absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(
     if (!measured.empty() &&
         (covered >= 0.99 || static_cast<int>(measured.size()) >= max_measured_poses))
       break;
-    out[i] = ComputePoseEvidence(mesh, hull.mesh.vertices, center_of_mass,
-                                 poses.table_from_model[i], options);
+    out[i] = ComputePoseEvidence(mesh, hull_vertices, center_of_mass, poses.table_from_model[i],
+                                 options);
     measured.push_back(i);
     covered += poses.probabilities[i];
   }
