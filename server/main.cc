@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (config->demo_models) {
-    absl::StatusOr<int> seeded = afford::SeedDemoModels(**store);
+    absl::StatusOr<int> seeded = afford::SeedDemoModels(**store, config->evidence);
     if (!seeded.ok()) {
       std::cerr << "affordd: seeding demo models failed: " << seeded.status() << "\n";
       return 1;

@@ -124,7 +124,7 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   return result;
 }
 
-absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store) {
+absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store, const EvidenceOptions& evidence) {
   constexpr char kSeeded[] = "demo_models_seeded";
   absl::StatusOr<std::string> seeded = store.GetSetting(kSeeded);
   if (seeded.ok()) return 0;
@@ -141,7 +141,9 @@ absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store) {
       request.mesh_bytes = WriteLabelledPlyBinary(demo.mesh, demo.part_labels);
       request.part_labels.kind = PartLabelSource::Kind::kPlyProperty;
     }
-    absl::StatusOr<RegistrationResult> result = RegisterModel(store, std::move(request));
+    RegistrationLimits limits;
+    limits.evidence = evidence;
+    absl::StatusOr<RegistrationResult> result = RegisterModel(store, std::move(request), limits);
     if (result.ok()) {
       ++added;
     } else if (result.status().code() != absl::StatusCode::kAlreadyExists) {
@@ -154,13 +156,21 @@ absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store) {
 
 absl::StatusOr<int> FillMissingEvidence(storage::ModelStore& store, const EvidenceOptions& options,
                                         const std::atomic<bool>& stop) {
+  // Evidence made under other settings (or an older algorithm) is made again.
+  constexpr char kEvidenceParams[] = "evidence_params";
+  const std::string params = EvidenceParamsKey(options);
+  const absl::StatusOr<std::string> stored_params = store.GetSetting(kEvidenceParams);
+  if (!stored_params.ok() && stored_params.status().code() != absl::StatusCode::kNotFound) {
+    return stored_params.status();
+  }
+  const bool all = stored_params.ok() && *stored_params != params;
   ASSIGN_OR_RETURN(const std::vector<storage::ModelRecord> models, store.ListModels(""));
   int filled = 0;
   for (const storage::ModelRecord& summary : models) {
-    if (stop.load()) break;
+    if (stop.load()) return filled;  // the setting stays: the next start goes on
     absl::StatusOr<storage::ModelRecord> model = store.GetModel(summary.name, /*with_mesh=*/true);
     if (!model.ok()) continue;  // deleted meanwhile
-    bool missing = false;
+    bool missing = all;
     for (const auto& p : model->stable_poses)
       missing |= !UnpackPoseEvidence(p.evidence).has_value();
     if (!missing) continue;
@@ -188,6 +198,7 @@ absl::StatusOr<int> FillMissingEvidence(storage::ModelStore& store, const Eviden
       return stored;
     }
   }
+  RETURN_IF_ERROR(store.PutSetting(kEvidenceParams, params));
   return filled;
 }
 

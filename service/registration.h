@@ -57,11 +57,14 @@ absl::Status ValidateModelName(const std::string& name);
 
 // Registers the procedural demo models once per database (a setting records it), so that a
 // user who deletes them does not get them back on restart. Returns how many were added.
-absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store);
+// Their evidence is computed with `evidence`, the server's settings.
+absl::StatusOr<int> SeedDemoModels(storage::ModelStore& store,
+                                   const EvidenceOptions& evidence = {});
 
 // Computes and stores the evidence of every stored model whose poses have none (stored before
-// evidence existed), checking `stop` between models. Returns how many were filled; a model
-// deleted or replaced meanwhile is skipped.
+// evidence existed), and of every model when the last run used other settings or an older
+// algorithm (a database setting records which), checking `stop` between models. Returns how
+// many were filled; a model deleted or replaced meanwhile is skipped.
 absl::StatusOr<int> FillMissingEvidence(storage::ModelStore& store, const EvidenceOptions& options,
                                         const std::atomic<bool>& stop);
 

@@ -86,6 +86,19 @@ TEST(RegistrationTest, ModelsStoredWithoutEvidenceGetItFilledIn) {
   count = FillMissingEvidence(**store, {}, stop);
   ASSERT_THAT(count, IsOk());
   EXPECT_EQ(*count, 0);  // nothing left to fill
+  // Other settings: every model is measured again, with them.
+  EvidenceOptions coarse;
+  coarse.voxels_along_longest = 16;
+  count = FillMissingEvidence(**store, coarse, stop);
+  ASSERT_THAT(count, IsOk());
+  EXPECT_EQ(*count, 1);
+  const auto again =
+      UnpackPoseEvidence((*store)->GetModel("cube", false)->stable_poses[0].evidence);
+  ASSERT_TRUE(again.has_value());
+  EXPECT_NEAR(again->voxel_m, 0.1 / 16, 1e-9);
+  count = FillMissingEvidence(**store, coarse, stop);
+  ASSERT_THAT(count, IsOk());
+  EXPECT_EQ(*count, 0);
 }
 
 TEST(RegistrationTest, DemoModelsAreSeededOnce) {
