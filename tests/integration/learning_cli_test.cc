@@ -373,6 +373,17 @@ TEST_F(LearningCliTest, TrainingWithoutLabelsFailsAndSaysWhy) {
   EXPECT_THAT(r.err, HasSubstr("procedural_per_family must be 0 to 20; got 99"));
 }
 
+TEST_F(LearningCliTest, DefaultTrainingServesTheCandidatesEvaluatedAcrossSources) {
+  Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
+  const json job = Json(server_->Ctl({"--json", "train", "--wait"}));
+  ASSERT_EQ(job["state"], "succeeded") << job.dump();
+  const json version = Json(server_->Ctl({"--json", "classifiers", "show", "1"}));
+  EXPECT_EQ(version["params"]["descriptors"], json::array({"geom", "nds3", "evidence"}));
+  EXPECT_EQ(version["params"]["classifiers"], json::array({"svm", "rf"}));
+  // Every candidate: 3 descriptors and their combination with 2 kinds, and the evidence itself.
+  EXPECT_EQ(version["metrics"].size(), 6u * (4 * 2 + 1));
+}
+
 TEST_F(LearningCliTest, ProceduralFamiliesJoinTheTrainingSetWhenAsked) {
   Json(server_->Ctl({"--json", "label", "import", kDemoLabels}));
   const json job = Json(Train({"--procedural", "1"}));
