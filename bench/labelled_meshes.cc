@@ -94,13 +94,8 @@ LabelledMesh Describe(const std::string& key, const std::string& category,
   }
   // What registration pays: evidence in every stable pose.
   const auto start = std::chrono::steady_clock::now();
-  ModelPoses all;
-  for (const StablePose& pose : analysis->stable.poses) {
-    all.ups.push_back(pose.up);
-    all.table_from_model.push_back(pose.table_from_model.matrix());
-    all.probabilities.push_back(pose.probability);
-  }
-  (void)ComputeModelEvidence(mesh, analysis->mass.center_of_mass, all, {});
+  (void)ComputeModelEvidence(mesh, analysis->mass.center_of_mass,
+                             ModelPosesOf(analysis->stable.poses), {});
   out.evidence_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

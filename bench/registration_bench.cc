@@ -92,13 +92,8 @@ int main(int argc, char** argv) {
       const afford::StablePoseResult result =
           afford::ComputeStablePoses(*hull, mass.center_of_mass);
       const auto t4 = Clock::now();
-      afford::ModelPoses all;
-      for (const afford::StablePose& p : result.poses) {
-        all.ups.push_back(p.up);
-        all.table_from_model.push_back(p.table_from_model.matrix());
-        all.probabilities.push_back(p.probability);
-      }
-      (void)afford::ComputeModelEvidence(imported->mesh, mass.center_of_mass, all, {});
+      (void)afford::ComputeModelEvidence(imported->mesh, mass.center_of_mass,
+                                         afford::ModelPosesOf(result.poses), {});
       const auto t5 = Clock::now();
       const double times[6] = {Ms(t0, t1), Ms(t1, t2), Ms(t2, t3),
                                Ms(t3, t4), Ms(t4, t5), Ms(t0, t5)};

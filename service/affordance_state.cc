@@ -68,6 +68,16 @@ std::vector<PoseAffordances> ResolveModelAffordances(const storage::ModelRecord&
   const int poses = static_cast<int>(model.stable_poses.size());
   const PoseLabelsByAffordance labels = ExpandModelLabels(model);
   std::vector<PoseAffordances> out(poses);
+  // The computed evidence of every pose, or none for a model stored before it existed.
+  std::vector<PoseEvidence> measured;
+  for (const auto& p : model.stable_poses) {
+    const std::optional<PoseEvidence> e = UnpackPoseEvidence(p.evidence);
+    if (!e.has_value()) {
+      measured.clear();
+      break;
+    }
+    measured.push_back(*e);
+  }
   for (Affordance a : kAllAffordances) {
     const int ai = static_cast<int>(a);
     AffordanceEvidence evidence;
@@ -90,13 +100,8 @@ std::vector<PoseAffordances> ResolveModelAffordances(const storage::ModelRecord&
         evidence.computed_probability.push_back(ComputedUnstable(p.tipping_angle_rad) ? 1 : 0);
       }
     } else {
-      for (const auto& p : model.stable_poses) {
-        const std::optional<PoseEvidence> measured = UnpackPoseEvidence(p.evidence);
-        if (!measured.has_value()) {  // stored before evidence was computed
-          evidence.computed_probability.clear();
-          break;
-        }
-        evidence.computed_probability.push_back(measured->available_probability[ai]);
+      for (const PoseEvidence& e : measured) {
+        evidence.computed_probability.push_back(e.available_probability[ai]);
       }
     }
     const std::vector<ResolvedAffordance> resolved = ResolveAffordance(evidence, poses);

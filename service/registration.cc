@@ -9,6 +9,7 @@
 #include "core/geometry/primitives.h"
 #include "core/stable_poses/model_analysis.h"
 #include "service/affordance_learner.h"
+#include "service/model_meshes.h"
 #include "sim/demo_models.h"
 
 namespace afford {
@@ -84,15 +85,9 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
     p.support_polygon = pose.support_polygon;
     record.stable_poses.push_back(std::move(p));
   }
-  ModelPoses poses;
-  for (const StablePose& pose : analysis.stable.poses) {
-    poses.ups.push_back(pose.up);
-    poses.table_from_model.push_back(pose.table_from_model.matrix());
-    poses.probabilities.push_back(pose.probability);
-  }
   ASSIGN_OR_RETURN(const std::vector<PoseEvidence> evidence,
-                   ComputeModelEvidence(analysis.imported.mesh, analysis.mass.center_of_mass, poses,
-                                        limits.evidence));
+                   ComputeModelEvidence(analysis.imported.mesh, analysis.mass.center_of_mass,
+                                        ModelPosesOf(analysis.stable.poses), limits.evidence));
   for (size_t i = 0; i < evidence.size(); ++i) {
     record.stable_poses[i].evidence = PackPoseEvidence(evidence[i]);
   }
@@ -174,19 +169,12 @@ absl::StatusOr<int> FillMissingEvidence(storage::ModelStore& store, const Eviden
     for (const auto& p : model->stable_poses)
       missing |= !UnpackPoseEvidence(p.evidence).has_value();
     if (!missing) continue;
-    MeshImportOptions import;
-    import.format = model->mesh_format;
-    import.scale_to_m = model->scale_to_m;
-    absl::StatusOr<ImportedMesh> mesh = ImportMesh(model->mesh_bytes, import);
+    const absl::StatusOr<TriangleMesh> mesh = ImportStoredMesh(*model);
     if (!mesh.ok()) continue;
-    ModelPoses poses;
-    for (const auto& p : model->stable_poses) {
-      poses.ups.push_back(p.up);
-      poses.table_from_model.push_back(p.table_from_model);
-      poses.probabilities.push_back(p.probability);
-    }
+    std::vector<StablePose> stable;
+    for (const auto& p : model->stable_poses) stable.push_back(ToStablePose(p));
     absl::StatusOr<std::vector<PoseEvidence>> evidence =
-        ComputeModelEvidence(mesh->mesh, model->center_of_mass, poses, options);
+        ComputeModelEvidence(*mesh, model->center_of_mass, ModelPosesOf(stable), options);
     if (!evidence.ok()) continue;
     std::vector<std::vector<double>> packed;
     for (const PoseEvidence& e : *evidence) packed.push_back(PackPoseEvidence(e));

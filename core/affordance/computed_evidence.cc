@@ -30,38 +30,6 @@ constexpr double kPourStreamDiameterM = 0.01;
 
 double Logistic(double x) { return 1 / (1 + std::exp(-x)); }
 
-// Counter-clockwise convex hull of 2D points (Andrew's monotone chain).
-std::vector<Eigen::Vector2d> ConvexPolygon(std::vector<Eigen::Vector2d> p) {
-  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  if (p.size() < 3) return p;
-  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-  };
-  std::vector<Eigen::Vector2d> hull(2 * p.size());
-  size_t k = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
-    hull[k++] = p[i];
-  }
-  for (size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i - 1]) <= 0) --k;
-    hull[k++] = p[i - 1];
-  }
-  hull.resize(k - 1);
-  return hull;
-}
-
-bool InsideConvex(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& q) {
-  if (polygon.size() < 3) return false;
-  for (size_t i = 0; i < polygon.size(); ++i) {
-    const Eigen::Vector2d a = polygon[i], b = polygon[(i + 1) % polygon.size()];
-    if ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x() < 0) return false;
-  }
-  return true;
-}
-
 // The least, over near-horizontal axes through the centre of mass, of the largest change of
 // the centre's height (up or down) while turning up to `turn` either way, as a share of its
 // height `h0`: rolling keeps the centre level, tipping over an edge does not. Rotating a
@@ -195,7 +163,7 @@ LoadDiscs FindLoadDiscs(const TopSurface& top, const std::vector<uint8_t>& cavit
     for (int i : cells) {
       const int x = i % nx, y = i / nx;
       const Eigen::Vector3d centre = grid.Centre(x, y, 0);
-      if (!InsideConvex(support, centre.head<2>())) continue;
+      if (support.size() < 3 || SignedDistanceInside(support, centre.head<2>()) < 0) continue;
       const double diameter = 2 * std::max(0.0, distance.at<float>(y + 1, x + 1) - 0.5) * h;
       const double z = top.height[i];
       const double stack = (diameter - o.min_stack_diameter_m) / (2 * h);
@@ -311,7 +279,7 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
   for (const Eigen::Vector3d& v : hull) {
     if (v.z() <= on_table) contact.push_back(v.head<2>());
   }
-  const std::vector<Eigen::Vector2d> support = ConvexPolygon(contact);
+  const std::vector<Eigen::Vector2d> support = ConvexHull2d(contact);
   Eigen::Vector2d long_axis(1, 0);
   if (contact.size() >= 2) {
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
@@ -350,18 +318,22 @@ PoseEvidence ComputePoseEvidence(const TriangleMesh& mesh,
   p[static_cast<int>(Affordance::kStackableOnto)] = Logistic(discs.stack_score);
   p[static_cast<int>(Affordance::kSittable)] = Logistic(discs.seat_score);
   // Unstable: the tipping angle, to a degree.
-  double margin = 1e9;
-  for (size_t i = 0; i < support.size(); ++i) {
-    const Eigen::Vector2d a = support[i], b = support[(i + 1) % support.size()];
-    const Eigen::Vector2d edge = (b - a).normalized();
-    const Eigen::Vector2d q = centre.head<2>() - a;
-    margin = std::min(margin, edge.x() * q.y() - edge.y() * q.x());
-  }
+  const double margin = SignedDistanceInside(support, centre.head<2>());
   const double tipping_deg =
       support.size() < 3 ? 0 : std::atan2(std::max(0.0, margin), centre.z()) / kDeg;
   p[static_cast<int>(Affordance::kUnstable)] =
       Logistic((kUnstableTippingAngleDeg - tipping_deg) / 1.0);
   return e;
+}
+
+ModelPoses ModelPosesOf(const std::vector<StablePose>& poses) {
+  ModelPoses out;
+  for (const StablePose& pose : poses) {
+    out.ups.push_back(pose.up);
+    out.table_from_model.push_back(pose.table_from_model.matrix());
+    out.probabilities.push_back(pose.probability);
+  }
+  return out;
 }
 
 absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(

@@ -46,6 +46,7 @@
 #include "absl/status/statusor.h"
 #include "core/affordance/affordances.h"
 #include "core/geometry/mesh.h"
+#include "core/stable_poses/stable_poses.h"
 
 namespace afford {
 
@@ -101,6 +102,9 @@ struct ModelPoses {
   std::vector<Eigen::Matrix4d> table_from_model;
   std::vector<double> probabilities;
 };
+// The ups, placements and probabilities of `poses`, in order.
+ModelPoses ModelPosesOf(const std::vector<StablePose>& poses);
+
 absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(
     const TriangleMesh& mesh, const Eigen::Vector3d& center_of_mass, const ModelPoses& poses,
     const EvidenceOptions& options, int max_measured_poses = 16);

@@ -1,6 +1,8 @@
 #include "core/geometry/convex_hull.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <unordered_map>
 
@@ -112,6 +114,41 @@ absl::StatusOr<ConvexHull> ComputeConvexHull(const std::vector<Eigen::Vector3d>&
     hull.volume_m3 += v[t[0]].dot(v[t[1]].cross(v[t[2]])) / 6.0;
   }
   return hull;
+}
+
+std::vector<Eigen::Vector2d> ConvexHull2d(std::vector<Eigen::Vector2d> pts) {
+  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+  if (pts.size() < 3) return pts;
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Eigen::Vector2d> hull(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i - 1]) <= 0) --k;
+    hull[k++] = pts[i - 1];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+double SignedDistanceInside(const std::vector<Eigen::Vector2d>& polygon, const Eigen::Vector2d& p) {
+  double inside = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const Eigen::Vector2d a = polygon[i];
+    const Eigen::Vector2d e = polygon[(i + 1) % polygon.size()] - a;
+    const double len = e.norm();
+    if (len == 0) continue;
+    inside = std::min(inside, (e.x() * (p.y() - a.y()) - e.y() * (p.x() - a.x())) / len);
+  }
+  return inside;
 }
 
 }  // namespace afford
