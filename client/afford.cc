@@ -42,8 +42,7 @@ const char kUsage[] =
     "      The part-label image of posed models (POSES.json: the `objects` of recognize --json,\n"
     "      or any {\"objects\": [{\"model\", \"camera_from_object\"}]}): rasterised, or with\n"
     "      --points the paper's vertex projection drawn far to near.\n"
-    "\n"
-    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+    "\n";
 }  // namespace afford::ctl
 
 namespace {
@@ -402,12 +401,12 @@ int main(int argc, char** argv) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {
-    std::cout << kUsage;
+    std::cout << kUsage << kConnectionUsage;
     return cli.args.positional.empty() && !cli.args.Has("help") ? 2 : 0;
   }
   cli.json_output = cli.args.Has("json");
   afford::client::ClientOptions options;
-  options.server = ServerAddress(cli);
+  if (!ConnectionOptions(cli, options, error)) return Usage(error);
   options.deadline_s = 60;
   cli.client = std::make_unique<AffordanceClient>(options);
   const std::string& command = cli.args.positional[0];

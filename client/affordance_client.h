@@ -16,6 +16,11 @@ struct ClientOptions {
   std::string server = "127.0.0.1:50051";
   int deadline_s = 600;          // per call
   size_t chunk_bytes = 1 << 20;  // mesh upload chunk size
+  std::string token;             // sent as `authorization: Bearer TOKEN` on every call
+  // TLS: any of these set makes the channel TLS. The CA that signed the server's certificate
+  // (empty: the system's roots); a client certificate and key for mutual TLS.
+  std::string tls_ca_pem, tls_cert_pem, tls_key_pem;
+  bool tls = false;
 };
 
 // Called during uploads with bytes sent so far and the total.

@@ -76,8 +76,8 @@ const char kUsage[] =
     "  job cancel ID\n"
     "  classifiers list | show VERSION | rollback VERSION\n"
     "\n"
-    "  AFFORDANCE: rollable, containment, liquid-containment, unstable, stackable-onto, sittable.\n"
-    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n";
+    "  AFFORDANCE: rollable, containment, liquid-containment, unstable, stackable-onto, "
+    "sittable.\n";
 }  // namespace afford::ctl
 
 namespace {
@@ -425,13 +425,13 @@ int main(int argc, char** argv) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {
-    std::cout << kUsage;
+    std::cout << kUsage << kConnectionUsage;
     return cli.args.positional.empty() && !cli.args.Has("help") ? 2 : 0;
   }
   cli.json_output = cli.args.Has("json");
   cli.quiet = cli.args.Has("quiet");
   afford::client::ClientOptions options;
-  options.server = ServerAddress(cli);
+  if (!ConnectionOptions(cli, options, error)) return Usage(error);
   // A recorded sequence of hundreds of frames streams over one call.
   if (cli.args.positional[0] == "annotate") options.deadline_s = 6 * 3600;
   cli.client = std::make_unique<AffordanceClient>(options);

@@ -221,8 +221,54 @@ std::string ServerAddress(const Cli& cli) {
       "server", env_server && *env_server ? env_server : afford::client::ClientOptions().server);
 }
 
+const char kConnectionUsage[] =
+    "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n"
+    "  --token-file FILE: the bearer token of a server started with --tokens (else\n"
+    "  $AFFORD_TOKEN). --tls-ca FILE: talk TLS, trusting the CA that signed the server's\n"
+    "  certificate; --tls-cert FILE --tls-key FILE: this client's certificate (mutual TLS).\n";
+
+bool ConnectionOptions(const Cli& cli, afford::client::ClientOptions& options, std::string& error) {
+  options.server = ServerAddress(cli);
+  if (cli.args.Has("token")) {
+    error =
+        "--token is not accepted: a token on the command line is visible to every user of this "
+        "machine; put it in a file for --token-file FILE or in $AFFORD_TOKEN";
+    return false;
+  }
+  if (cli.args.Has("token-file")) {
+    std::string text;
+    if (!ReadFile(cli.args.Get("token-file"), text, error)) return false;
+    options.token = text.substr(0, text.find_first_of("\r\n"));
+    if (options.token.empty()) {
+      error = "the token file '" + cli.args.Get("token-file") + "' is empty";
+      return false;
+    }
+  } else if (const char* env = std::getenv("AFFORD_TOKEN"); env && *env) {
+    options.token = env;
+  }
+  const std::pair<const char*, std::string*> pem_files[] = {{"tls-ca", &options.tls_ca_pem},
+                                                            {"tls-cert", &options.tls_cert_pem},
+                                                            {"tls-key", &options.tls_key_pem}};
+  for (const auto& [flag, pem] : pem_files) {
+    if (cli.args.Has(flag) && !ReadFile(cli.args.Get(flag), *pem, error)) return false;
+  }
+  if (options.tls_cert_pem.empty() != options.tls_key_pem.empty()) {
+    error = "--tls-cert and --tls-key go together";
+    return false;
+  }
+  options.tls = cli.args.Has("tls-ca") || cli.args.Has("tls-cert");
+  const std::string& host = options.server;
+  const bool loopback = host.rfind("127.", 0) == 0 || host.rfind("localhost", 0) == 0 ||
+                        host.rfind("[::1]", 0) == 0 || host.rfind("unix:", 0) == 0;
+  if (!options.token.empty() && !options.tls && !loopback) {
+    std::cerr << kProgram << ": warning: the token goes to " << host
+              << " unencrypted; give --tls-ca FILE where the server serves TLS\n";
+  }
+  return true;
+}
+
 int Usage(const std::string& message) {
-  std::cerr << kProgram << ": " << message << "\n\n" << kUsage;
+  std::cerr << kProgram << ": " << message << "\n\n" << kUsage << kConnectionUsage;
   return 2;
 }
 

@@ -46,6 +46,13 @@ int Fail(const Cli& cli, const std::string& what, const grpc::Status& status);
 int Usage(const std::string& message);
 // --server, else $AFFORD_SERVER, else the client's default (127.0.0.1:50051).
 std::string ServerAddress(const Cli& cli);
+// The connection options: ServerAddress, the token from --token-file FILE, else $AFFORD_TOKEN
+// (never from argv: a command line is visible to every user), TLS from --tls-ca FILE and, for
+// mutual TLS, --tls-cert FILE --tls-key FILE. False with `error` for unreadable files or
+// --token.
+bool ConnectionOptions(const Cli& cli, afford::client::ClientOptions& options, std::string& error);
+// The usage lines of those options, shared by the tools.
+extern const char kConnectionUsage[];
 void PrintModelText(const pb::Model& m);
 bool ReadFile(const std::filesystem::path& path, std::string& out, std::string& error);
 bool WriteBytes(const std::string& path, const std::string& bytes);

@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto libabsl-dev
   libeigen3-dev libpcl-dev libqhull-dev libdeflate-dev libopencv-dev libopencv-contrib-dev
-  libassimp-dev libnanoflann-dev libsqlite3-dev sqlite3 libssl-dev nlohmann-json3-dev
+  libassimp-dev libnanoflann-dev libsqlite3-dev sqlite3 libssl-dev openssl nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev clang-format clang-tidy
 )
 

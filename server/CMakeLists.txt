@@ -1,7 +1,8 @@
 # gRPC services (thin), proto <-> service conversion, config, main.
 afford_library(server
-  SOURCES config.cc conversions.cc services.cc
+  SOURCES access.cc config.cc conversions.cc services.cc
   PUBLIC afford::service afford::proto gRPC::grpc++
+  PRIVATE OpenSSL::Crypto
   PRIVATE absl::strings nlohmann_json::nlohmann_json)
 
 add_executable(affordd main.cc)

@@ -30,11 +30,22 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     config.listen = value;
   } else if (key == "db") {
     config.db_path = value;
-  } else if (key == "demo_models") {
-    if (!absl::SimpleAtob(value, &config.demo_models)) {
+  } else if (key == "demo_models" || key == "client_cert_roles" || key == "allow_insecure_remote") {
+    bool& flag = key == "demo_models"         ? config.demo_models
+                 : key == "client_cert_roles" ? config.client_cert_roles
+                                              : config.allow_insecure_remote;
+    if (!absl::SimpleAtob(value, &flag)) {
       return absl::InvalidArgumentError(
-          absl::StrCat("'demo_models' needs true or false; got '", value, "'"));
+          absl::StrCat("'", key, "' needs true or false; got '", value, "'"));
     }
+  } else if (key == "tokens") {
+    config.tokens_path = value;
+  } else if (key == "tls_cert") {
+    config.tls_cert_path = value;
+  } else if (key == "tls_key") {
+    config.tls_key_path = value;
+  } else if (key == "tls_client_ca") {
+    config.tls_client_ca_path = value;
   } else if (key == "max_mesh_mb") {
     RETURN_IF_ERROR(parse_int(config.max_mesh_mb));
   } else if (key == "max_message_mb") {
@@ -112,7 +123,9 @@ const char* ServerUsage() {
          "               [--demo-models | --no-demo-models] [--max-mesh-mb N]\n"
          "               [--max-message-mb N] [--shutdown-grace-s N] [--view-threads N]\n"
          "               [--fill-voxels N] [--fill-small-object-mm X]\n"
-         "               [--fill-min-liquid-depth-mm X]\n"
+         "               [--fill-min-liquid-depth-mm X] [--tokens FILE]\n"
+         "               [--tls-cert FILE --tls-key FILE [--tls-client-ca FILE]\n"
+         "                [--client-cert-roles]] [--allow-insecure-remote]\n"
          "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
          "             printed on the first line of output)\n"
          "  --db       SQLite model database (default $AFFORDD_DB, else\n"
@@ -123,7 +136,14 @@ const char* ServerUsage() {
          "  --fill-voxels N   resolution of the computed affordance evidence: voxels along a\n"
          "             model's longest side (default 64, 8 to 256)\n"
          "  --fill-small-object-mm X  the ball that must stay in a container (default 20)\n"
-         "  --fill-min-liquid-depth-mm X  the least depth of held water (default 20)\n";
+         "  --fill-min-liquid-depth-mm X  the least depth of held water (default 20)\n"
+         "  --tokens FILE     bearer tokens, lines 'admin SHA256HEX' or 'robot SHA256HEX' (the\n"
+         "             SHA-256 of each token); callers without one are UNAUTHENTICATED\n"
+         "  --tls-cert FILE --tls-key FILE  serve TLS with this PEM certificate chain and key\n"
+         "  --tls-client-ca FILE  mutual TLS: clients need a certificate this CA signed\n"
+         "  --client-cert-roles   the client certificate's OU (admin or robot) is its role\n"
+         "  --allow-insecure-remote  listen beyond loopback without tokens or client\n"
+         "             certificates (refused otherwise)\n";
 }
 
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args) {
@@ -151,6 +171,11 @@ absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& ar
       config.demo_models = false;
       continue;
     }
+    if (flag == "--client-cert-roles" || flag == "--allow-insecure-remote") {
+      (flag == "--client-cert-roles" ? config.client_cert_roles : config.allow_insecure_remote) =
+          true;
+      continue;
+    }
     std::string value;
     const size_t eq = flag.find('=');
     if (eq != std::string::npos) {
@@ -175,6 +200,17 @@ absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& ar
     }
   }
   if (config.db_path.empty()) config.db_path = DefaultDatabasePath();
+  if (config.tls_cert_path.empty() != config.tls_key_path.empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key go together: give both or neither");
+  }
+  if (!config.tls_client_ca_path.empty() && config.tls_cert_path.empty()) {
+    return absl::InvalidArgumentError(
+        "--tls-client-ca needs TLS: give the server's --tls-cert and --tls-key too");
+  }
+  if (config.client_cert_roles && config.tls_client_ca_path.empty()) {
+    return absl::InvalidArgumentError(
+        "--client-cert-roles needs client certificates: give --tls-client-ca");
+  }
   return config;
 }
 

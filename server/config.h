@@ -18,6 +18,13 @@ struct ServerConfig {
   int shutdown_grace_s = 10;               // in-flight calls get this long on SIGTERM
   int view_threads = 2;                    // recognition views in the background; 0: none
   EvidenceOptions evidence;  // fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm
+  // Access (server/access.h): a tokens file, TLS, mutual TLS.
+  std::string tokens_path;             // lines "admin SHA256HEX" / "robot SHA256HEX"
+  std::string tls_cert_path;           // PEM certificate chain of the server
+  std::string tls_key_path;            // its PEM private key
+  std::string tls_client_ca_path;      // clients must present a certificate this CA signed
+  bool client_cert_roles = false;      // the client certificate's OU (admin/robot) is its role
+  bool allow_insecure_remote = false;  // listen beyond loopback without credentials
 };
 
 // $AFFORDD_DB if set, else $XDG_DATA_HOME/affordd/models.db, else
@@ -27,14 +34,18 @@ std::string DefaultDatabasePath();
 // Applies "key = value" lines ('#' starts a comment). Keys are the flag names without dashes:
 // listen, db, demo_models (true/false), max_mesh_mb, max_message_mb, shutdown_grace_s,
 // view_threads, fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm (the computed
-// affordance evidence, core/affordance/computed_evidence.h; out of range is INVALID_ARGUMENT).
+// affordance evidence, core/affordance/computed_evidence.h; out of range is INVALID_ARGUMENT),
+// tokens, tls_cert, tls_key, tls_client_ca, client_cert_roles and allow_insecure_remote
+// (true/false).
 absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 
 // Parses argv: --config FILE, --listen HOST:PORT, --db PATH, --demo-models / --no-demo-models,
 // --max-mesh-mb N, --max-message-mb N, --shutdown-grace-s N, --view-threads N, --fill-voxels N,
-// --fill-small-object-mm X, --fill-min-liquid-depth-mm X, --help. A config
-// file is applied before the flags, wherever it appears. INVALID_ARGUMENT for unknown or malformed
-// flags; CANCELLED after printing --help.
+// --fill-small-object-mm X, --fill-min-liquid-depth-mm X, --tokens FILE, --tls-cert FILE,
+// --tls-key FILE, --tls-client-ca FILE, --client-cert-roles, --allow-insecure-remote, --help.
+// TLS settings that do not go together (a key without a certificate, ...) are INVALID_ARGUMENT. A
+// config file is applied before the flags, wherever it appears. INVALID_ARGUMENT for unknown or
+// malformed flags; CANCELLED after printing --help.
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args);
 
 const char* ServerUsage();

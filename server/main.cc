@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "grpc/health/v1/health.pb.h"
+#include "server/access.h"
 #include "server/config.h"
 #include "server/services.h"
 #include "service/affordance_learner.h"
@@ -28,6 +29,37 @@ int main(int argc, char** argv) {
     (help ? std::cout : std::cerr)
         << (help ? "" : "affordd: ") << config.status().message() << "\n";
     return help ? 0 : 2;
+  }
+
+  afford::AccessOptions access_options;
+  if (!config->tokens_path.empty()) {
+    absl::StatusOr<std::vector<afford::TokenEntry>> tokens =
+        afford::LoadTokenFile(config->tokens_path);
+    if (!tokens.ok()) {
+      std::cerr << "affordd: " << tokens.status().message() << "\n";
+      return 2;
+    }
+    access_options.tokens = *std::move(tokens);
+  }
+  access_options.client_certificates = !config->tls_client_ca_path.empty();
+  access_options.roles_from_client_certificate = config->client_cert_roles;
+  const afford::AccessPolicy access(access_options);
+  if (const std::string refusal =
+          afford::ListenRefusal(config->listen, !access.open(), config->allow_insecure_remote);
+      !refusal.empty()) {
+    std::cerr << "affordd: " << refusal << "\n";
+    return 2;
+  }
+  if (access.open() && !afford::IsLoopbackAddress(config->listen)) {
+    std::cerr << "affordd: WARNING: listening on " << config->listen
+              << " without credentials (--allow-insecure-remote): any caller is admin\n";
+  }
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      afford::MakeServerCredentials(
+          {config->tls_cert_path, config->tls_key_path, config->tls_client_ca_path});
+  if (!credentials.ok()) {
+    std::cerr << "affordd: " << credentials.status().message() << "\n";
+    return 2;
   }
 
   // Block the stop signals before gRPC starts its threads, so that only our waiter sees them.
@@ -80,8 +112,8 @@ int main(int argc, char** argv) {
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
   limits.evidence = config->evidence;
   afford::ModelMeshes meshes(store->get());
-  afford::ModelAdminService admin(store->get(), &learner, &catalog, &meshes, limits);
-  afford::PerceptionService perception(store->get(), &catalog, &meshes);
+  afford::ModelAdminService admin(store->get(), &learner, &catalog, &meshes, limits, &access);
+  afford::PerceptionService perception(store->get(), &catalog, &meshes, &access);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -90,7 +122,7 @@ int main(int argc, char** argv) {
 
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(config->listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(config->listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(config->max_message_mb << 20));
   builder.RegisterService(&admin);
   builder.RegisterService(&perception);

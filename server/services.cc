@@ -21,9 +21,15 @@ namespace pb = ::affordance::v1;
 
 }  // namespace
 
+// Every RPC starts by checking the caller's role (server/access.h); __func__ names the RPC.
+#define AFFORD_AUTHORIZE(role)                                                          \
+  if (grpc::Status denied = access_->Authorize(*context, role, __func__); !denied.ok()) \
+  return denied
+
 grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
                                          grpc::ServerReader<pb::AddModelRequest>* reader,
                                          pb::AddModelResponse* response) {
+  AFFORD_AUTHORIZE(Role::kAdmin);
   const auto start = std::chrono::steady_clock::now();
   pb::AddModelRequest message;
   if (!reader->Read(&message) || !message.has_header()) {
@@ -98,9 +104,10 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::ListModels(grpc::ServerContext*,
+grpc::Status ModelAdminService::ListModels(grpc::ServerContext* context,
                                            const pb::ListModelsRequest* request,
                                            pb::ListModelsResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<std::vector<storage::ModelRecord>> models =
       store_->ListModels(request->category());
   if (!models.ok()) return ToGrpcStatus(models.status());
@@ -112,8 +119,9 @@ grpc::Status ModelAdminService::ListModels(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::GetModel(grpc::ServerContext*, const pb::GetModelRequest* request,
-                                         pb::Model* response) {
+grpc::Status ModelAdminService::GetModel(grpc::ServerContext* context,
+                                         const pb::GetModelRequest* request, pb::Model* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
   ToProto(*model, response);
@@ -121,17 +129,19 @@ grpc::Status ModelAdminService::GetModel(grpc::ServerContext*, const pb::GetMode
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext*,
+grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext* context,
                                             const pb::DeleteModelRequest* request,
                                             pb::DeleteModelResponse*) {
+  AFFORD_AUTHORIZE(Role::kAdmin);
   const absl::Status deleted = store_->DeleteModel(request->name());
   if (deleted.ok()) catalog_->ModelChanged(request->name());
   return ToGrpcStatus(deleted);
 }
 
-grpc::Status ModelAdminService::RenderModel(grpc::ServerContext*,
+grpc::Status ModelAdminService::RenderModel(grpc::ServerContext* context,
                                             const pb::RenderModelRequest* request,
                                             pb::RenderModelResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
   const int pose_count = static_cast<int>(model->stable_poses.size());
@@ -255,9 +265,10 @@ absl::StatusOr<RetrainOptions> RetrainOptionsFromProto(const pb::RetrainRequest&
 
 }  // namespace
 
-grpc::Status ModelAdminService::LabelModel(grpc::ServerContext*,
+grpc::Status ModelAdminService::LabelModel(grpc::ServerContext* context,
                                            const pb::LabelModelRequest* request,
                                            pb::LabelModelResponse* response) {
+  AFFORD_AUTHORIZE(Role::kAdmin);
   absl::StatusOr<std::vector<LabelChange>> changes = LabelChangesFromProto(*request);
   if (!changes.ok()) return ToGrpcStatus(changes.status());
   absl::StatusOr<storage::ModelRecord> model = learner_->Label(request->name(), *changes);
@@ -266,8 +277,9 @@ grpc::Status ModelAdminService::LabelModel(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::Retrain(grpc::ServerContext*, const pb::RetrainRequest* request,
-                                        pb::Job* response) {
+grpc::Status ModelAdminService::Retrain(grpc::ServerContext* context,
+                                        const pb::RetrainRequest* request, pb::Job* response) {
+  AFFORD_AUTHORIZE(Role::kAdmin);
   absl::StatusOr<RetrainOptions> options = RetrainOptionsFromProto(*request);
   if (!options.ok()) return ToGrpcStatus(options.status());
   absl::StatusOr<storage::JobRecord> job = learner_->StartRetrain(*options);
@@ -276,24 +288,27 @@ grpc::Status ModelAdminService::Retrain(grpc::ServerContext*, const pb::RetrainR
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::GetJob(grpc::ServerContext*, const pb::GetJobRequest* request,
-                                       pb::Job* response) {
+grpc::Status ModelAdminService::GetJob(grpc::ServerContext* context,
+                                       const pb::GetJobRequest* request, pb::Job* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<storage::JobRecord> job = store_->GetJob(request->id());
   if (!job.ok()) return ToGrpcStatus(job.status());
   ToProto(*job, response);
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::ListJobs(grpc::ServerContext*, const pb::ListJobsRequest*,
+grpc::Status ModelAdminService::ListJobs(grpc::ServerContext* context, const pb::ListJobsRequest*,
                                          pb::ListJobsResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<std::vector<storage::JobRecord>> jobs = store_->ListJobs();
   if (!jobs.ok()) return ToGrpcStatus(jobs.status());
   for (const storage::JobRecord& j : *jobs) ToProto(j, response->add_jobs());
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::CancelJob(grpc::ServerContext*, const pb::CancelJobRequest* request,
-                                          pb::Job* response) {
+grpc::Status ModelAdminService::CancelJob(grpc::ServerContext* context,
+                                          const pb::CancelJobRequest* request, pb::Job* response) {
+  AFFORD_AUTHORIZE(Role::kAdmin);
   absl::StatusOr<storage::JobRecord> job = learner_->Cancel(request->id());
   if (!job.ok()) return ToGrpcStatus(job.status());
   ToProto(*job, response);
@@ -301,8 +316,9 @@ grpc::Status ModelAdminService::CancelJob(grpc::ServerContext*, const pb::Cancel
 }
 
 grpc::Status ModelAdminService::ListClassifierVersions(
-    grpc::ServerContext*, const pb::ListClassifierVersionsRequest*,
+    grpc::ServerContext* context, const pb::ListClassifierVersionsRequest*,
     pb::ListClassifierVersionsResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<std::vector<storage::ClassifierVersionRecord>> versions =
       store_->ListClassifierVersions();
   if (!versions.ok()) return ToGrpcStatus(versions.status());
@@ -310,9 +326,10 @@ grpc::Status ModelAdminService::ListClassifierVersions(
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::GetClassifierVersion(grpc::ServerContext*,
+grpc::Status ModelAdminService::GetClassifierVersion(grpc::ServerContext* context,
                                                      const pb::GetClassifierVersionRequest* request,
                                                      pb::ClassifierVersion* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<storage::ClassifierVersionRecord> version =
       store_->GetClassifierVersion(request->version());
   if (!version.ok()) return ToGrpcStatus(version.status());
@@ -320,9 +337,10 @@ grpc::Status ModelAdminService::GetClassifierVersion(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
-grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext*,
+grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext* context,
                                                     const pb::RollbackClassifiersRequest* request,
                                                     pb::ClassifierVersion* response) {
+  AFFORD_AUTHORIZE(Role::kAdmin);
   absl::StatusOr<storage::ClassifierVersionRecord> version = learner_->Rollback(request->version());
   if (!version.ok()) return ToGrpcStatus(version.status());
   ToProto(*version, /*all_metrics=*/false, response);
@@ -363,6 +381,7 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
 grpc::Status PerceptionService::Recognize(grpc::ServerContext* context,
                                           const pb::RecognizeRequest* request,
                                           pb::RecognizeResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   return RecognizeOne(context, *request, response);
 }
 
@@ -372,6 +391,7 @@ grpc::Status PerceptionService::Recognize(grpc::ServerContext* context,
 grpc::Status PerceptionService::RecognizeStream(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<pb::RecognizeResponse, pb::RecognizeRequest>* stream) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   pb::RecognizeRequest request;
   while (stream->Read(&request)) {
     pb::RecognizeResponse response;
@@ -385,9 +405,10 @@ grpc::Status PerceptionService::RecognizeStream(
   }
   return grpc::Status::OK;
 }
-grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*,
+grpc::Status PerceptionService::RenderLabels(grpc::ServerContext* context,
                                              const pb::RenderLabelsRequest* request,
                                              pb::RenderLabelsResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   absl::StatusOr<LabelImageRequest> render = FromProto(*request);
   if (!render.ok()) return ToGrpcStatus(render.status());
   absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*meshes_, *render);
@@ -396,9 +417,10 @@ grpc::Status PerceptionService::RenderLabels(grpc::ServerContext*,
   response->set_index_png(std::move(images->index_png));
   return grpc::Status::OK;
 }
-grpc::Status PerceptionService::RefinePose(grpc::ServerContext*,
+grpc::Status PerceptionService::RefinePose(grpc::ServerContext* context,
                                            const pb::RefinePoseRequest* request,
                                            pb::RefinePoseResponse* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   if (!request->has_frame() || !request->has_initial()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                         "RefinePose needs a depth frame and the initial pose of a model");
@@ -423,6 +445,7 @@ grpc::Status PerceptionService::RefinePose(grpc::ServerContext*,
 grpc::Status PerceptionService::AnnotateSequence(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<pb::AnnotateFrameResponse, pb::AnnotateFrameRequest>* stream) {
+  AFFORD_AUTHORIZE(Role::kRobot);
   pb::AnnotateFrameRequest request;
   if (!stream->Read(&request)) return grpc::Status::OK;
   if (!request.has_setup()) {

@@ -1,11 +1,13 @@
 #pragma once
 // The gRPC services: thin adapters that check the request, call registration/storage/core and
-// translate the Status. Thread-safe: the store is.
+// translate the Status. Every RPC first checks the caller's role (server/access.h).
+// Thread-safe: the store is.
 
 #include <atomic>
 #include <memory>
 
 #include "affordance/v1/affordance.grpc.pb.h"
+#include "server/access.h"
 #include "service/affordance_learner.h"
 #include "service/model_meshes.h"
 #include "service/model_records.h"
@@ -23,8 +25,13 @@ struct ServiceLimits {
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
  public:
   ModelAdminService(storage::ModelStore* store, AffordanceLearner* learner, ViewCatalog* catalog,
-                    ModelMeshes* meshes, ServiceLimits limits)
-      : store_(store), learner_(learner), catalog_(catalog), meshes_(meshes), limits_(limits) {}
+                    ModelMeshes* meshes, ServiceLimits limits, const AccessPolicy* access)
+      : store_(store),
+        learner_(learner),
+        catalog_(catalog),
+        meshes_(meshes),
+        limits_(limits),
+        access_(access) {}
 
   grpc::Status AddModel(grpc::ServerContext* context,
                         grpc::ServerReader<affordance::v1::AddModelRequest>* reader,
@@ -68,14 +75,16 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   ViewCatalog* catalog_;
   ModelMeshes* meshes_;
   ServiceLimits limits_;
+  const AccessPolicy* access_;
 };
 
 // Recognition in depth frames (server/recognition), part-label images (server/label_images)
 // and pose refinement.
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
-  PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes)
-      : store_(store), catalog_(catalog), meshes_(meshes), records_(store) {}
+  PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes,
+                    const AccessPolicy* access)
+      : store_(store), catalog_(catalog), meshes_(meshes), records_(store), access_(access) {}
 
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
@@ -103,6 +112,7 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   const ViewCatalog* catalog_;
   ModelMeshes* meshes_;
   ModelRecords records_;  // of the recognised models, until the database changes
+  const AccessPolicy* access_;
 };
 
 }  // namespace afford

@@ -57,7 +57,7 @@ target_link_libraries(afford_test_demo_models PUBLIC afford_test_server_process 
 afford_test(integration_test
   SOURCES integration/admin_cli_test.cc integration/learning_cli_test.cc
           integration/recognition_cli_test.cc integration/annotation_cli_test.cc
-          integration/floor_scene_test.cc
+          integration/floor_scene_test.cc integration/access_cli_test.cc
   LIBS afford_test_demo_models afford::core afford::sim afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
