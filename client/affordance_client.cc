@@ -11,6 +11,10 @@ namespace pb = ::affordance::v1;
 AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(options)) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
+  // A robot on Wi-Fi learns within 40 s that its connection is gone (affordd allows pings
+  // every 5 s).
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 30'000);
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10'000);
   std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
   if (options_.tls || !options_.tls_ca_pem.empty() || !options_.tls_cert_pem.empty()) {
     grpc::SslCredentialsOptions tls;

@@ -5,6 +5,11 @@ afford_library(server
   PRIVATE OpenSSL::Crypto
   PRIVATE absl::strings nlohmann_json::nlohmann_json)
 
+# Parses and measures one uploaded mesh in a child process with memory and time limits.
+add_executable(affordd-analyse analyse_main.cc)
+target_link_libraries(affordd-analyse PRIVATE afford::service afford_warnings)
+
 add_executable(affordd main.cc)
+add_dependencies(affordd affordd-analyse)
 target_link_libraries(affordd PRIVATE afford::server afford_health_proto gRPC::grpc++_reflection
   afford_warnings)

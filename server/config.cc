@@ -50,10 +50,26 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     RETURN_IF_ERROR(parse_int(config.max_mesh_mb));
   } else if (key == "max_message_mb") {
     RETURN_IF_ERROR(parse_int(config.max_message_mb));
+  } else if (key == "max_faces" || key == "max_vertices") {
+    RETURN_IF_ERROR(parse_int(key == "max_faces" ? config.max_faces : config.max_vertices));
+    if ((key == "max_faces" ? config.max_faces : config.max_vertices) < 4) {
+      return absl::InvalidArgumentError(absl::StrCat("'", key, "' must be at least 4"));
+    }
+  } else if (key == "analysis_memory_mb") {
+    RETURN_IF_ERROR(parse_int(config.analysis_memory_mb));
+  } else if (key == "analysis_timeout_s") {
+    RETURN_IF_ERROR(parse_int(config.analysis_timeout_s));
   } else if (key == "shutdown_grace_s") {
     int64_t v = 0;
     RETURN_IF_ERROR(parse_int(v));
     config.shutdown_grace_s = static_cast<int>(v);
+  } else if (key == "frames_in_work" || key == "frames_queued" || key == "keepalive_s") {
+    int64_t v = 0;
+    RETURN_IF_ERROR(parse_int(v));
+    const int clamped = static_cast<int>(std::min<int64_t>(v, 1 << 20));
+    (key == "frames_in_work"  ? config.frames_in_work
+     : key == "frames_queued" ? config.frames_queued
+                              : config.keepalive_s) = clamped;
   } else if (key == "view_threads") {
     int64_t v = 0;
     RETURN_IF_ERROR(parse_int(v));
@@ -122,6 +138,9 @@ const char* ServerUsage() {
   return "usage: affordd [--config FILE] [--listen HOST:PORT] [--db PATH]\n"
          "               [--demo-models | --no-demo-models] [--max-mesh-mb N]\n"
          "               [--max-message-mb N] [--shutdown-grace-s N] [--view-threads N]\n"
+         "               [--max-faces N] [--max-vertices N] [--analysis-memory-mb N]\n"
+         "               [--analysis-timeout-s N] [--frames-in-work N] [--frames-queued N]\n"
+         "               [--keepalive-s N]\n"
          "               [--fill-voxels N] [--fill-small-object-mm X]\n"
          "               [--fill-min-liquid-depth-mm X] [--tokens FILE]\n"
          "               [--tls-cert FILE --tls-key FILE [--tls-client-ca FILE]\n"
@@ -137,6 +156,16 @@ const char* ServerUsage() {
          "             model's longest side (default 64, 8 to 256)\n"
          "  --fill-small-object-mm X  the ball that must stay in a container (default 20)\n"
          "  --fill-min-liquid-depth-mm X  the least depth of held water (default 20)\n"
+         "  --max-faces N     largest mesh accepted, in triangles (default 2000000);\n"
+         "  --max-vertices N  and in vertices as the file gives them (default 6000000)\n"
+         "  --analysis-memory-mb N  memory limit of the child process that parses and\n"
+         "             measures an uploaded mesh (default 4096)\n"
+         "  --analysis-timeout-s N  its time limit (default 300)\n"
+         "  --frames-in-work N  frames recognised at once (default: the cores)\n"
+         "  --frames-queued N  frames waiting for a slot (default twice frames-in-work);\n"
+         "             beyond both a frame is RESOURCE_EXHAUSTED with a retry hint\n"
+         "  --keepalive-s N   ping idle connections every N s, drop them after N/2 s more\n"
+         "             without an answer (default 20; 0: never)\n"
          "  --tokens FILE     bearer tokens, lines 'admin SHA256HEX' or 'robot SHA256HEX' (the\n"
          "             SHA-256 of each token); callers without one are UNAUTHENTICATED\n"
          "  --tls-cert FILE --tls-key FILE  serve TLS with this PEM certificate chain and key\n"

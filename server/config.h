@@ -15,8 +15,15 @@ struct ServerConfig {
   bool demo_models = true;                 // seed the demo models into a new database
   int64_t max_mesh_mb = 512;               // largest mesh upload
   int64_t max_message_mb = 64;             // gRPC receive limit per message
+  int64_t max_faces = 2'000'000;           // of an uploaded mesh, after triangulation
+  int64_t max_vertices = 6'000'000;        // as the file gives them (an STL has 3 per face)
+  int64_t analysis_memory_mb = 4096;       // address space of the child that parses a mesh
+  int64_t analysis_timeout_s = 300;        // its wall-clock limit
   int shutdown_grace_s = 10;               // in-flight calls get this long on SIGTERM
   int view_threads = 2;                    // recognition views in the background; 0: none
+  int frames_in_work = 0;                  // frames recognised at once; 0: the cores
+  int frames_queued = -1;                  // frames waiting for a slot; -1: twice frames_in_work
+  int keepalive_s = 20;                    // ping idle connections this often (0: never)
   EvidenceOptions evidence;  // fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm
   // Access (server/access.h): a tokens file, TLS, mutual TLS.
   std::string tokens_path;             // lines "admin SHA256HEX" / "robot SHA256HEX"
@@ -32,7 +39,9 @@ struct ServerConfig {
 std::string DefaultDatabasePath();
 
 // Applies "key = value" lines ('#' starts a comment). Keys are the flag names without dashes:
-// listen, db, demo_models (true/false), max_mesh_mb, max_message_mb, shutdown_grace_s,
+// listen, db, demo_models (true/false), max_mesh_mb, max_message_mb, max_faces, max_vertices,
+// analysis_memory_mb, analysis_timeout_s, frames_in_work, frames_queued, keepalive_s,
+// shutdown_grace_s,
 // view_threads, fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm (the computed
 // affordance evidence, core/affordance/computed_evidence.h; out of range is INVALID_ARGUMENT),
 // tokens, tls_cert, tls_key, tls_client_ca, client_cert_roles and allow_insecure_remote
@@ -40,7 +49,9 @@ std::string DefaultDatabasePath();
 absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 
 // Parses argv: --config FILE, --listen HOST:PORT, --db PATH, --demo-models / --no-demo-models,
-// --max-mesh-mb N, --max-message-mb N, --shutdown-grace-s N, --view-threads N, --fill-voxels N,
+// --max-mesh-mb N, --max-message-mb N, --max-faces N, --max-vertices N, --analysis-memory-mb N,
+// --analysis-timeout-s N, --frames-in-work N, --frames-queued N, --keepalive-s N,
+// --shutdown-grace-s N, --view-threads N, --fill-voxels N,
 // --fill-small-object-mm X, --fill-min-liquid-depth-mm X, --tokens FILE, --tls-cert FILE,
 // --tls-key FILE, --tls-client-ca FILE, --client-cert-roles, --allow-insecure-remote, --help.
 // TLS settings that do not go together (a key without a certificate, ...) are INVALID_ARGUMENT. A

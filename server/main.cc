@@ -6,6 +6,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "server/config.h"
 #include "server/services.h"
 #include "service/affordance_learner.h"
+#include "service/isolated_analysis.h"
 #include "service/registration.h"
 #include "storage/model_store.h"
 
@@ -110,10 +112,33 @@ int main(int argc, char** argv) {
   }
   afford::ServiceLimits limits;
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
+  limits.max_faces = static_cast<size_t>(config->max_faces);
+  limits.max_vertices = static_cast<size_t>(config->max_vertices);
+  afford::IsolationOptions isolation;
+  isolation.helper_path = afford::ExecutableDir() + "/affordd-analyse";
+  isolation.memory_mb = config->analysis_memory_mb;
+  isolation.timeout_s = static_cast<int>(std::min<int64_t>(config->analysis_timeout_s, 1 << 30));
+  if (absl::Status valid = afford::ValidateIsolationOptions(isolation); !valid.ok()) {
+    std::cerr << "affordd: " << valid.message() << "\n";
+    return 2;
+  }
+  limits.analyser = afford::IsolatedAnalyser(isolation);
   limits.evidence = config->evidence;
   afford::ModelMeshes meshes(store->get());
   afford::ModelAdminService admin(store->get(), &learner, &catalog, &meshes, limits, &access);
-  afford::PerceptionService perception(store->get(), &catalog, &meshes, &access);
+  afford::AdmissionLimits admission_limits;
+  admission_limits.in_work =
+      config->frames_in_work > 0
+          ? config->frames_in_work
+          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  admission_limits.queued =
+      config->frames_queued >= 0 ? config->frames_queued : 2 * admission_limits.in_work;
+  if (absl::Status valid = afford::ValidateAdmissionLimits(admission_limits); !valid.ok()) {
+    std::cerr << "affordd: " << valid.message() << "\n";
+    return 2;
+  }
+  afford::FrameAdmission admission(admission_limits);
+  afford::PerceptionService perception(store->get(), &catalog, &meshes, &access, &admission);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -124,6 +149,14 @@ int main(int argc, char** argv) {
   int port = 0;
   builder.AddListeningPort(config->listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(config->max_message_mb << 20));
+  if (config->keepalive_s > 0) {
+    // Robots on Wi-Fi drop off without closing: a ping finds out, and frees their calls.
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, config->keepalive_s * 1000);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, config->keepalive_s * 500);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 5000);
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 0);
+  }
   builder.RegisterService(&admin);
   builder.RegisterService(&perception);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();

@@ -82,10 +82,22 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   }
   RegistrationLimits limits;
   limits.max_faces = limits_.max_faces;
+  limits.max_vertices = limits_.max_vertices;
+  limits.analyser = limits_.analyser;
   limits.evidence = limits_.evidence;
   const double receive_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   const size_t mesh_size = request.mesh_bytes.size();
+  // Each analysis may take its memory limit: only a few run at once.
+  struct InFlight {
+    std::atomic<int>& count;
+    ~InFlight() { --count; }
+  } in_flight{analyses_in_flight_};
+  if (++analyses_in_flight_ > limits_.max_concurrent_analyses) {
+    return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                        absl::StrCat(limits_.max_concurrent_analyses,
+                                     " meshes are being analysed already; retry in a few seconds"));
+  }
   absl::StatusOr<RegistrationResult> result =
       RegisterModel(*store_, std::move(request), limits, learner_);
   if (!result.ok()) {
@@ -95,8 +107,8 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   std::cerr << "affordd: registered '" << header.name() << "' (" << mesh_size << " bytes, "
             << result->model.face_count << " faces, " << result->model.stable_pose_count
             << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
-            << " ms, evidence " << result->evidence_ms << " ms, store " << result->store_ms
-            << " ms\n";
+            << " ms, evidence " << result->evidence_ms << " ms, isolation " << result->isolation_ms
+            << " ms, store " << result->store_ms << " ms\n";
   catalog_->ModelChanged(header.name());
   ToProto(result->model, response->mutable_model());
   response->mutable_model()->set_recognition_views(catalog_->StateOf(header.name()));
@@ -350,16 +362,29 @@ grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext* context
 grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
                                              const pb::RecognizeRequest& request,
                                              pb::RecognizeResponse* response) {
+  // The client's deadline, on the steady clock the pipeline polls.
+  auto deadline = std::chrono::steady_clock::time_point::max();
+  if (context->deadline() != std::chrono::system_clock::time_point::max()) {
+    deadline = std::chrono::steady_clock::now() +
+               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                   context->deadline() - std::chrono::system_clock::now());
+  }
+  const auto cancelled = [context] { return context->IsCancelled(); };
+  // A slot before the frame is decoded: waiting frames hold only their request bytes.
+  int retry_after_ms = 0;
+  absl::StatusOr<FrameAdmission::Ticket> ticket =
+      admission_->Admit(deadline, cancelled, &retry_after_ms);
+  if (!ticket.ok()) {
+    // gRPC clients with a retry policy wait this long before they try again.
+    if (retry_after_ms > 0) {
+      context->AddTrailingMetadata("grpc-retry-pushback-ms", std::to_string(retry_after_ms));
+    }
+    return ToGrpcStatus(ticket.status());
+  }
   absl::StatusOr<FrameRequest> frame = FromProto(request);
   if (!frame.ok()) return ToGrpcStatus(frame.status());
-  // The client's deadline, on the steady clock the pipeline polls.
-  const auto deadline = context->deadline();
-  if (deadline != std::chrono::system_clock::time_point::max()) {
-    frame->deadline = std::chrono::steady_clock::now() +
-                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                          deadline - std::chrono::system_clock::now());
-  }
-  frame->cancelled = [context] { return context->IsCancelled(); };
+  frame->deadline = deadline;
+  frame->cancelled = cancelled;
   absl::StatusOr<FrameResult> result = RecognizeFrame(*store_, *catalog_, records_, *frame);
   if (!result.ok()) return ToGrpcStatus(result.status());
   ToProto(*result, response);

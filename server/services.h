@@ -9,8 +9,10 @@
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "server/access.h"
 #include "service/affordance_learner.h"
+#include "service/frame_admission.h"
 #include "service/model_meshes.h"
 #include "service/model_records.h"
+#include "service/registration.h"
 #include "service/view_catalog.h"
 #include "storage/model_store.h"
 
@@ -19,7 +21,10 @@ namespace afford {
 struct ServiceLimits {
   int64_t max_mesh_bytes = 512ll << 20;  // an upload beyond this is RESOURCE_EXHAUSTED
   size_t max_faces = 20'000'000;
+  size_t max_vertices = 20'000'000;
   EvidenceOptions evidence;
+  UploadAnalyser analyser;          // empty: in this process
+  int max_concurrent_analyses = 2;  // more uploads at once are RESOURCE_EXHAUSTED
 };
 
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
@@ -76,6 +81,7 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   ModelMeshes* meshes_;
   ServiceLimits limits_;
   const AccessPolicy* access_;
+  std::atomic<int> analyses_in_flight_{0};
 };
 
 // Recognition in depth frames (server/recognition), part-label images (server/label_images)
@@ -83,8 +89,13 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
   PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes,
-                    const AccessPolicy* access)
-      : store_(store), catalog_(catalog), meshes_(meshes), records_(store), access_(access) {}
+                    const AccessPolicy* access, FrameAdmission* admission)
+      : store_(store),
+        catalog_(catalog),
+        meshes_(meshes),
+        records_(store),
+        access_(access),
+        admission_(admission) {}
 
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
@@ -113,6 +124,7 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   ModelMeshes* meshes_;
   ModelRecords records_;  // of the recognised models, until the database changes
   const AccessPolicy* access_;
+  FrameAdmission* admission_;  // bounds the frames in work and waiting
 };
 
 }  // namespace afford

@@ -29,36 +29,25 @@ absl::Status ValidateModelName(const std::string& name) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
-                                                 RegistrationRequest request,
-                                                 const RegistrationLimits& limits,
-                                                 const AffordanceLearner* learner) {
-  RETURN_IF_ERROR(ValidateModelName(request.name));
-  const std::string up_axis = request.up_axis.empty() ? "+Z" : request.up_axis;
-  RETURN_IF_ERROR(ParseUpAxis(up_axis).status());
-
+absl::StatusOr<UploadAnalysis> AnalyseUpload(std::string_view mesh_bytes,
+                                             const UploadAnalysisOptions& upload) {
   ModelAnalysisOptions options;
-  options.import.format = request.format;
-  options.import.scale_to_m = request.scale_to_m == 0 ? 1.0 : request.scale_to_m;
-  options.import.max_faces = limits.max_faces;
+  options.import.format = upload.format;
+  options.import.scale_to_m = upload.scale_to_m == 0 ? 1.0 : upload.scale_to_m;
+  options.import.max_faces = upload.max_faces;
+  options.import.max_vertices = upload.max_vertices;
   const auto start = std::chrono::steady_clock::now();
-  ASSIGN_OR_RETURN(const ModelAnalysis analysis, AnalyzeModel(request.mesh_bytes, options));
-  ASSIGN_OR_RETURN(
-      const std::vector<PartLabel> part_labels,
-      ImportPartLabels(request.mesh_bytes, options.import.format, options.import.scale_to_m,
-                       analysis.imported.mesh, request.part_labels));
+  ASSIGN_OR_RETURN(ModelAnalysis analysis, AnalyzeModel(mesh_bytes, options));
+  ASSIGN_OR_RETURN(const std::vector<PartLabel> part_labels,
+                   ImportPartLabels(mesh_bytes, options.import.format, options.import.scale_to_m,
+                                    analysis.imported.mesh, upload.part_labels));
   const auto analysed = std::chrono::steady_clock::now();
 
-  storage::ModelRecord record;
-  record.name = request.name;
-  record.category = request.category;
+  UploadAnalysis result;
+  storage::ModelRecord& record = result.record;
   record.mesh_format = options.import.format;
   for (char& c : record.mesh_format) c = static_cast<char>(std::tolower(c));
-  record.mesh_size = static_cast<int64_t>(request.mesh_bytes.size());
-  record.mesh_sha256 = Sha256Hex(request.mesh_bytes);
-  record.mesh_bytes = std::move(request.mesh_bytes);  // tens of MB for a scan: not copied
   record.scale_to_m = options.import.scale_to_m;
-  record.up_axis = up_axis;
   record.vertex_count = static_cast<int>(analysis.imported.mesh.vertices.size());
   record.face_count = static_cast<int>(analysis.imported.mesh.faces.size());
   record.watertight = analysis.mass.watertight;
@@ -87,14 +76,46 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
   }
   ASSIGN_OR_RETURN(const std::vector<PoseEvidence> evidence,
                    ComputeModelEvidence(analysis.imported.mesh, analysis.mass.center_of_mass,
-                                        ModelPosesOf(analysis.stable.poses), limits.evidence));
+                                        ModelPosesOf(analysis.stable.poses), upload.evidence));
   for (size_t i = 0; i < evidence.size(); ++i) {
     record.stable_poses[i].evidence = PackPoseEvidence(evidence[i]);
   }
   const auto measured = std::chrono::steady_clock::now();
+  result.mesh = std::move(analysis.imported.mesh);
+  result.analysis_ms = std::chrono::duration<double, std::milli>(analysed - start).count();
+  result.evidence_ms = std::chrono::duration<double, std::milli>(measured - analysed).count();
+  return result;
+}
 
+absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
+                                                 RegistrationRequest request,
+                                                 const RegistrationLimits& limits,
+                                                 const AffordanceLearner* learner) {
+  RETURN_IF_ERROR(ValidateModelName(request.name));
+  const std::string up_axis = request.up_axis.empty() ? "+Z" : request.up_axis;
+  RETURN_IF_ERROR(ParseUpAxis(up_axis).status());
+
+  UploadAnalysisOptions upload;
+  upload.format = request.format;
+  upload.scale_to_m = request.scale_to_m;
+  upload.max_faces = limits.max_faces;
+  upload.max_vertices = limits.max_vertices;
+  upload.part_labels = request.part_labels;
+  upload.evidence = limits.evidence;
+  ASSIGN_OR_RETURN(UploadAnalysis analysis, limits.analyser
+                                                ? limits.analyser(request.mesh_bytes, upload)
+                                                : AnalyseUpload(request.mesh_bytes, upload));
+  const auto measured = std::chrono::steady_clock::now();
+
+  storage::ModelRecord& record = analysis.record;
+  record.name = request.name;
+  record.category = request.category;
+  record.mesh_size = static_cast<int64_t>(request.mesh_bytes.size());
+  record.mesh_sha256 = Sha256Hex(request.mesh_bytes);
+  record.mesh_bytes = std::move(request.mesh_bytes);  // tens of MB for a scan: not copied
+  record.up_axis = up_axis;
   if (learner != nullptr) {
-    RETURN_IF_ERROR(learner->PredictForNewModel(analysis.imported.mesh, record));
+    RETURN_IF_ERROR(learner->PredictForNewModel(analysis.mesh, record));
   }
   const auto predicted = std::chrono::steady_clock::now();
 
@@ -111,8 +132,9 @@ absl::StatusOr<RegistrationResult> RegisterModel(storage::ModelStore& store,
     RETURN_IF_ERROR(store.AddModel(record).status());
   }
   const auto stored = std::chrono::steady_clock::now();
-  result.analysis_ms = std::chrono::duration<double, std::milli>(analysed - start).count();
-  result.evidence_ms = std::chrono::duration<double, std::milli>(measured - analysed).count();
+  result.analysis_ms = analysis.analysis_ms;
+  result.evidence_ms = analysis.evidence_ms;
+  result.isolation_ms = analysis.isolation_ms;
   result.predict_ms = std::chrono::duration<double, std::milli>(predicted - measured).count();
   result.store_ms = std::chrono::duration<double, std::milli>(stored - predicted).count();
   ASSIGN_OR_RETURN(result.model, store.GetModel(request.name, /*with_mesh=*/false));

@@ -30,18 +30,49 @@ struct RegistrationRequest {
   PartLabelSource part_labels{};  // where the file's per-vertex part labels are; default none
 };
 
+// How an uploaded file is parsed and measured.
+struct UploadAnalysisOptions {
+  std::string format;       // file extension
+  double scale_to_m = 1.0;  // 0 is taken as 1
+  size_t max_faces = 20'000'000;
+  size_t max_vertices = 20'000'000;  // as the file gives them, before welding
+  PartLabelSource part_labels{};
+  EvidenceOptions evidence;
+};
+
+// What an uploaded file gives before it is named and stored.
+struct UploadAnalysis {
+  // Format, scale, counts, mass properties, bounding box, warnings, part labels and the stable
+  // poses with their evidence; no name, category, upload bytes or predictions.
+  storage::ModelRecord record;
+  TriangleMesh mesh;        // as imported: welded, scaled to metres
+  double analysis_ms = 0;   // import, checks, mass properties, hull, stable poses, part labels
+  double evidence_ms = 0;   // computed affordance evidence in every stable pose
+  double isolation_ms = 0;  // starting the child process and passing files (0 in process)
+};
+
+// Parses and measures `mesh_bytes` in this process. INVALID_ARGUMENT for a bad mesh or labels.
+absl::StatusOr<UploadAnalysis> AnalyseUpload(std::string_view mesh_bytes,
+                                             const UploadAnalysisOptions& options);
+// AnalyseUpload or a stand-in for it (service/isolated_analysis.h runs it in a child process).
+using UploadAnalyser = std::function<absl::StatusOr<UploadAnalysis>(
+    std::string_view mesh_bytes, const UploadAnalysisOptions& options)>;
+
 struct RegistrationLimits {
   size_t max_faces = 20'000'000;
+  size_t max_vertices = 20'000'000;
   EvidenceOptions evidence;  // how each stable pose's affordance evidence is computed
+  UploadAnalyser analyser;   // empty: AnalyseUpload in this process
 };
 
 struct RegistrationResult {
   storage::ModelRecord model;  // as stored, without mesh bytes
   bool replaced = false;
-  double analysis_ms = 0;  // import, checks, mass properties, hull, stable poses
-  double evidence_ms = 0;  // computed affordance evidence in every stable pose
-  double predict_ms = 0;   // pose descriptors and classifiers (0 with none serving)
-  double store_ms = 0;     // the database transaction
+  double analysis_ms = 0;   // import, checks, mass properties, hull, stable poses
+  double evidence_ms = 0;   // computed affordance evidence in every stable pose
+  double isolation_ms = 0;  // the child process of an isolated analysis, beyond its work
+  double predict_ms = 0;    // pose descriptors and classifiers (0 with none serving)
+  double store_ms = 0;      // the database transaction
 };
 
 // INVALID_ARGUMENT for a bad name, axis, mesh or part labels (nothing stored); ALREADY_EXISTS for a

@@ -58,7 +58,8 @@ afford_test(integration_test
   SOURCES integration/admin_cli_test.cc integration/learning_cli_test.cc
           integration/recognition_cli_test.cc integration/annotation_cli_test.cc
           integration/floor_scene_test.cc integration/access_cli_test.cc
-  LIBS afford_test_demo_models afford::core afford::sim afford::proto afford_health_proto
+          integration/isolated_analysis_cli_test.cc integration/admission_cli_test.cc
+  LIBS afford_test_demo_models afford::client afford::core afford::sim afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -74,8 +75,12 @@ target_include_directories(realscenes_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(realscenes_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 afford_test(service_test
-  SOURCES service/service_test.cc
+  SOURCES service/service_test.cc service/isolated_analysis_test.cc
+          service/frame_admission_test.cc
   LIBS afford::service afford::sim)
+target_compile_definitions(service_test PRIVATE
+  AFFORD_ANALYSE_PATH="$<TARGET_FILE:affordd-analyse>")
+add_dependencies(service_test affordd-analyse)
 
 afford_test(server_test
   SOURCES server/server_test.cc

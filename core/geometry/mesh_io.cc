@@ -406,6 +406,12 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
     total_vertices += scene->mMeshes[m]->mNumVertices;
     total_faces += scene->mMeshes[m]->mNumFaces;
   }
+  // Before anything is collected: the importer's scene is the only copy so far.
+  if (total_faces > options.max_faces || total_vertices > options.max_vertices) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "mesh has ", total_vertices, " vertices and ", total_faces, " faces; at most ",
+        options.max_vertices, " vertices and ", options.max_faces, " faces are accepted"));
+  }
   out.mesh.vertices.reserve(total_vertices);
   out.mesh.faces.reserve(total_faces);
   bool bad_index = false;

@@ -17,6 +17,7 @@ struct MeshImportOptions {
   double scale_to_m = 1.0;
   // Limits that reject absurd input before the pipeline spends time on it.
   size_t max_faces = 20'000'000;
+  size_t max_vertices = 20'000'000;
   double max_extent_m = 50.0;  // largest bounding-box side after scaling
   double min_extent_m = 1e-3;  // smallest bounding-box diagonal after scaling
 };

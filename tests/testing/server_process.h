@@ -33,6 +33,7 @@ class ServerProcess {
   void Kill();   // SIGKILL: a crash, for recovery tests
   const std::string& address() const { return address_; }
   const std::string& db_path() const { return db_path_; }
+  pid_t pid() const { return pid_; }
 
   // affordctl --server ADDRESS args...
   CommandResult Ctl(const std::vector<std::string>& args, int timeout_s = 300,
