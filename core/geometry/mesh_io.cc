@@ -337,6 +337,17 @@ std::string ImporterError(const Assimp::Importer& importer, const std::string& f
   static const std::regex kIndexOutOfRange(
       R"(aiMesh::mFaces\[(\d+)\]::mIndices\[\d+\] is out of range)");
   std::smatch match;
+  // An upload is one file: a glTF whose buffers or images live beside it cannot be read.
+  static const std::regex kReferencedFile(R"(could not open referenced file \"([^"]*)\")");
+  if (std::regex_search(error, match, kReferencedFile)) {
+    return "it refers to the file '" + match[1].str() +
+           "' beside it, and an upload is one file: export a .glb, or a .gltf with its buffers "
+           "embedded as data: URIs";
+  }
+  // Nothing the importer recognised (text with a mesh's extension).
+  if (error.find("too small") != std::string::npos && format == "obj") {
+    return "it holds no vertex ('v') or face ('f') lines";
+  }
   if (std::regex_search(error, match, kIndexOutOfRange)) {
     return "face " + match[1].str() +
            " (counting from 0) refers to a vertex the file does not have: an index beyond its "

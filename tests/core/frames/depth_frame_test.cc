@@ -89,6 +89,12 @@ TEST(DecodeDepthFrameTest, MalformedFramesSayWhatWasExpected) {
   nan.cy_px = NAN;
   EXPECT_THAT(DecodeDepthFrame({nan, DepthEncoding::k16UC1, 1000, data}),
               StatusIs(absl::StatusCode::kInvalidArgument, "intrinsic cy is not finite"));
+  CameraModel other_resolution = Kinect(640, 480);
+  other_resolution.cx_px = 2000;
+  EXPECT_THAT(DecodeDepthFrame({other_resolution, DepthEncoding::k16UC1, 1000,
+                                Bytes(std::vector<uint16_t>(640 * 480, 1000))}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "the principal point (cx 2000, cy 1) lies outside the 640 x 480 image"));
   CameraModel distorted = Kinect();
   distorted.distortion = {0.1, 0.2, 0.3};
   EXPECT_THAT(DecodeDepthFrame({distorted, DepthEncoding::k16UC1, 1000, data}),
