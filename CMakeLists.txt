@@ -10,13 +10,18 @@ endif()
 
 option(AFFORD_BUILD_TESTS "Build the test suites" ON)
 option(AFFORD_BUILD_BENCH "Build the benchmarks" ON)
-set(AFFORD_SANITIZE "" CACHE STRING "Sanitizer to build with: address, undefined or thread")
+set(AFFORD_SANITIZE "" CACHE STRING
+    "Sanitizers to build with (-fsanitize=...): address, undefined, address,undefined or thread")
+option(AFFORD_FUZZ "Build the libFuzzer targets (clang; deploy/fuzz.sh)" OFF)
 
 include(cmake/warnings.cmake)
 include(cmake/afford_library.cmake)
 if(AFFORD_SANITIZE)
   add_compile_options(-fsanitize=${AFFORD_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${AFFORD_SANITIZE})
+endif()
+if(AFFORD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer, in every library
 endif()
 
 # The service renders with its own code: VTK is not needed, and Debian's VTK config breaks on

@@ -27,3 +27,6 @@ target_link_libraries(recall_eval PRIVATE bench_shared_meshes afford::sim afford
 
 add_executable(evidence_picture evidence_picture.cc)
 target_link_libraries(evidence_picture PRIVATE afford::core ${OpenCV_LIBS} afford_warnings)
+
+add_executable(load_gen load_gen.cc)
+target_link_libraries(load_gen PRIVATE afford::client afford::core afford::sim afford_warnings)

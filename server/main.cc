@@ -4,12 +4,14 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <malloc.h>
 #include <signal.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <thread>
@@ -24,6 +26,12 @@
 #include "storage/model_store.h"
 
 int main(int argc, char** argv) {
+  // One malloc arena per core, not eight: frames are large and come from many threads, and
+  // glibc's default keeps each thread's freed frames in its own arena (resident memory grew
+  // half again under four robots). MALLOC_ARENA_MAX in the environment still decides.
+  if (std::getenv("MALLOC_ARENA_MAX") == nullptr) {
+    mallopt(M_ARENA_MAX, static_cast<int>(std::max(2u, std::thread::hardware_concurrency())));
+  }
   const std::vector<std::string> args(argv + 1, argv + argc);
   absl::StatusOr<afford::ServerConfig> config = afford::ParseServerFlags(args);
   if (!config.ok()) {

@@ -32,7 +32,9 @@ afford_test(recognition_test
   SOURCES core/recognition/confidence_test.cc core/recognition/frame_recognition_test.cc
           core/recognition/icp_test.cc
           core/recognition/matching_test.cc core/recognition/verification_test.cc
-  LIBS afford::recognition afford::sim)
+          core/recognition/roll_alignment_test.cc
+  LIBS afford::recognition afford::sim ${PCL_LIBRARIES})
+target_include_directories(recognition_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 afford_test(parts_test
   SOURCES core/parts/part_labels_test.cc core/parts/annotation_test.cc
@@ -99,3 +101,4 @@ add_test(NAME StyleTest.EveryFileIsClangFormatted
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/style/check_format.sh)
 set_tests_properties(StyleTest.EveryFileIsClangFormatted PROPERTIES
                      ENVIRONMENT CLANG_FORMAT=${CLANG_FORMAT})
+add_subdirectory(fuzz)

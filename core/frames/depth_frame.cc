@@ -50,9 +50,9 @@ absl::Status CheckCamera(const CameraModel& c) {
   // The principal point lies in the image; outside it the intrinsics are another camera's or
   // another resolution's.
   if (c.cx_px < 0 || c.cx_px > c.width_px || c.cy_px < 0 || c.cy_px > c.height_px) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "the principal point (cx ", c.cx_px, ", cy ", c.cy_px, ") lies outside the ", c.width_px,
-        " x ", c.height_px, " image: intrinsics for another resolution?"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("the principal point (cx ", c.cx_px, ", cy ", c.cy_px, ") lies outside the ",
+                     c.width_px, " x ", c.height_px, " image: intrinsics for another resolution?"));
   }
   const size_t n = c.distortion.size();
   if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {

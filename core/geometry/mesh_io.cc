@@ -82,8 +82,26 @@ absl::Status CheckOffIndices(std::string_view bytes) {
   if (!next_line(line)) return absl::OkStatus();
   if (absl::StripAsciiWhitespace(std::string(line)) == "OFF" && !next_line(line))
     return absl::OkStatus();
-  long nv = 0, nf = 0;
-  if (std::sscanf(std::string(line).c_str(), "%ld %ld", &nv, &nf) != 2) return absl::OkStatus();
+  // The counts line: "NV NF [NE]", whole numbers. assimp loops for hours on a count that is
+  // not one, or on counts the file's lines cannot hold (found by fuzzing).
+  const std::vector<std::string> counts = absl::StrSplit(
+      absl::string_view(line.data(), line.size()), absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
+  long nv = 0, nf = 0, ne = 0;
+  if ((counts.size() != 2 && counts.size() != 3) || !absl::SimpleAtoi(counts[0], &nv) ||
+      !absl::SimpleAtoi(counts[1], &nf) ||
+      (counts.size() == 3 && !absl::SimpleAtoi(counts[2], &ne)) || nv < 0 || nf < 0 || ne < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("could not parse off file: its counts line '", std::string(line),
+                     "' is not 'VERTICES FACES [EDGES]' in whole numbers"));
+  }
+  const size_t rest = std::min(i, text.size());  // the counts line may be the last
+  const size_t lines_left = static_cast<size_t>(std::count(text.begin() + rest, text.end(), '\n')) +
+                            (rest == text.size() || text.back() == '\n' ? 0 : 1);
+  if (static_cast<size_t>(nv) > lines_left || static_cast<size_t>(nf) > lines_left - nv) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "could not parse off file: it declares ", nv, " vertices and ", nf,
+        " faces, one line each, but has only ", lines_left, " lines after its counts"));
+  }
   for (long v = 0; v < nv; ++v) {
     if (!next_line(line)) return absl::OkStatus();
   }
@@ -108,21 +126,42 @@ absl::Status CheckOffIndices(std::string_view bytes) {
   return absl::OkStatus();
 }
 
+bool IsPlyType(const std::string& type) {
+  static const char* kTypes[] = {"char",  "uchar",  "short",   "ushort", "int",   "uint",
+                                 "float", "double", "int8",    "uint8",  "int16", "uint16",
+                                 "int32", "uint32", "float32", "float64"};
+  return std::find(std::begin(kTypes), std::end(kTypes), type) != std::end(kTypes);
+}
+
 // assimp's PLY reader loops forever on some malformed headers (an element count that is not
-// a number); the header is small, so it is checked here first.
+// a number, a mangled property line); the header is small, so its grammar is checked here
+// first, line by line.
 absl::Status CheckPlyHeader(std::string_view bytes) {
-  const size_t end = bytes.substr(0, 1 << 16).find("end_header");
-  if (bytes.substr(0, 3) != "ply" || end == std::string_view::npos) {
+  const std::string_view head = bytes.substr(0, 1 << 16);
+  size_t end = head.find("\nend_header");
+  while (end != std::string_view::npos && end + 11 < head.size() && head[end + 11] != '\n' &&
+         head[end + 11] != '\r') {
+    end = head.find("\nend_header", end + 1);
+  }
+  if (end != std::string_view::npos) ++end;  // the start of the end_header line
+  const bool starts = bytes.substr(0, 4) == "ply\n" || bytes.substr(0, 5) == "ply\r\n";
+  if (!starts || end == std::string_view::npos) {
     return absl::InvalidArgumentError(
         "could not parse ply file: it must start with 'ply' and have an 'end_header' line "
         "within its first 64 KiB");
   }
   // What each element needs at least, so that a header claiming 100 million vertices in a
   // file of a few hundred bytes is refused before anything is allocated for them.
+  struct Property {
+    bool list = false;
+    uint64_t count_size = 0, item_size = 0;  // a scalar's size is item_size
+    std::string name;
+  };
   struct Element {
     std::string name;
     uint64_t count = 0;
     uint64_t min_bytes = 0;  // per element
+    std::vector<Property> properties;
   };
   std::vector<Element> elements;
   bool has_format = false, ascii = false;
@@ -132,10 +171,29 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
     if (type == "double" || type == "float64") return 8;
     return 4;  // int, uint, float and their sized names
   };
+  bool first = true;
   for (absl::string_view line : absl::StrSplit(absl::string_view(bytes.data(), end), '\n')) {
     const std::vector<std::string> words =
         absl::StrSplit(line, absl::ByAnyChar(" \t\r"), absl::SkipEmpty());
-    if (words.empty()) continue;
+    const bool magic = first;  // the "ply" line, checked above
+    first = false;
+    if (words.empty() || magic) continue;
+    auto bad_line = [&](const char* expected) {
+      return absl::InvalidArgumentError(absl::StrCat("could not parse ply file: header line '",
+                                                     std::string(line), "' is not ", expected));
+    };
+    if (words[0] == "comment" || words[0] == "obj_info") continue;
+    if (words[0] == "property") {
+      const bool list =
+          words.size() == 5 && words[1] == "list" && IsPlyType(words[2]) && IsPlyType(words[3]);
+      const bool scalar = words.size() == 3 && IsPlyType(words[1]);
+      if (elements.empty() || !(list || scalar)) {
+        return bad_line(
+            "'property TYPE NAME' or 'property list TYPE TYPE NAME' after an element line");
+      }
+    } else if (words[0] != "format" && words[0] != "element") {
+      return bad_line("a PLY header line (format, element, property, comment, end_header)");
+    }
     if (words[0] == "format") {
       has_format =
           words.size() >= 2 && (words[1] == "ascii" || words[1] == "binary_little_endian" ||
@@ -153,6 +211,9 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
       // ASCII: a value and a separator at least; binary: the type's size (a list: its count).
       const bool list = words[1] == "list";
       elements.back().min_bytes += ascii ? 2 : scalar_size(list ? words[2] : words[1]);
+      elements.back().properties.push_back(
+          list ? Property{true, scalar_size(words[2]), scalar_size(words[3]), words[4]}
+               : Property{false, 0, scalar_size(words[1]), words[2]});
     }
   }
   if (!has_format) {
@@ -173,6 +234,78 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
                        " bytes, but the file has ", body, " bytes after its header"));
     }
     needed += e.count * per;
+  }
+  // The body is walked once: every list must lie inside the file, and a face must have at
+  // least three corners (assimp's triangulation aborts the process on a face of none).
+  auto few_corners = [](const std::string& element, uint64_t item, uint64_t corners) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "could not parse ply file: ", element, " ", item, " has ", corners,
+        " corners; a face needs at least 3 (does the header's vertex count match the file's "
+        "vertices?)"));
+  };
+  if (ascii) {
+    size_t at = line_end + 1;
+    auto next_token = [&](std::string_view& token) {
+      at = bytes.find_first_not_of(" \t\r\n", at);
+      if (at == std::string_view::npos) return false;
+      const size_t end_token = std::min(bytes.find_first_of(" \t\r\n", at), bytes.size());
+      token = bytes.substr(at, end_token - at);
+      at = end_token;
+      return true;
+    };
+    std::string_view token;
+    for (const Element& e : elements) {
+      for (uint64_t item = 0; item < e.count; ++item) {
+        for (const Property& property : e.properties) {
+          if (!next_token(token)) return absl::OkStatus();  // short: assimp says so
+          if (!property.list) continue;
+          uint64_t corners = 0;
+          if (!absl::SimpleAtoi(absl::string_view(token.data(), token.size()), &corners)) {
+            return absl::InvalidArgumentError(absl::StrCat(
+                "could not parse ply file: ", e.name, " ", item, " starts its list with '",
+                std::string(token.substr(0, 32)), "', not a count"));
+          }
+          if (e.name == "face" && corners < 3) return few_corners(e.name, item, corners);
+          for (uint64_t k = 0; k < corners; ++k) {
+            if (!next_token(token)) return absl::OkStatus();
+          }
+        }
+      }
+    }
+    return absl::OkStatus();
+  }
+  const bool little = bytes.substr(0, 64).find("binary_little_endian") != std::string_view::npos;
+  const unsigned char* p = reinterpret_cast<const unsigned char*>(bytes.data()) + line_end + 1;
+  const unsigned char* const stop =
+      reinterpret_cast<const unsigned char*>(bytes.data()) + bytes.size();
+  auto read_count = [&](uint64_t size) {
+    uint64_t v = 0;
+    for (uint64_t b = 0; b < size; ++b) {
+      const uint64_t byte = p[little ? b : size - 1 - b];
+      v |= byte << (8 * b);
+    }
+    p += size;
+    return v;
+  };
+  for (const Element& e : elements) {
+    for (uint64_t item = 0; item < e.count; ++item) {
+      for (const Property& property : e.properties) {
+        if (!property.list) {
+          if (static_cast<uint64_t>(stop - p) < property.item_size) break;
+          p += property.item_size;
+          continue;
+        }
+        if (static_cast<uint64_t>(stop - p) < property.count_size) break;
+        const uint64_t corners = read_count(property.count_size);
+        if (e.name == "face" && corners < 3) return few_corners(e.name, item, corners);
+        if (corners > static_cast<uint64_t>(stop - p) / std::max<uint64_t>(property.item_size, 1)) {
+          return absl::InvalidArgumentError(
+              absl::StrCat("could not parse ply file: ", e.name, " ", item, " lists ", corners,
+                           " entries, more than the rest of the file holds"));
+        }
+        p += corners * property.item_size;
+      }
+    }
   }
   return absl::OkStatus();
 }
@@ -356,6 +489,22 @@ std::string ImporterError(const Assimp::Importer& importer, const std::string& f
   return error;
 }
 
+// The format a file's first bytes name, where they name one: "ply", "glb", "gltf", "off";
+// empty for OBJ, STL and anything else.
+std::string FormatByContent(std::string_view bytes) {
+  if (bytes.substr(0, 3) == "\xEF\xBB\xBF") bytes.remove_prefix(3);  // a UTF-8 byte order mark
+  if (bytes.substr(0, 4) == "glTF") return "glb";
+  const size_t first = bytes.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return "";
+  const std::string_view text = bytes.substr(first);
+  if (text.substr(0, 3) == "ply" && (text.size() == 3 || text[3] == '\n' || text[3] == '\r')) {
+    return "ply";
+  }
+  if (text.substr(0, 3) == "OFF") return "off";
+  if (text[0] == '{') return "gltf";
+  return "";
+}
+
 }  // namespace
 
 absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImportOptions& options) {
@@ -369,6 +518,14 @@ absl::StatusOr<ImportedMesh> ImportMesh(std::string_view bytes, const MeshImport
   if (!(options.scale_to_m > 0) || !std::isfinite(options.scale_to_m)) {
     return absl::InvalidArgumentError(
         absl::StrCat("scale_to_m must be a positive finite number; got ", options.scale_to_m));
+  }
+  // assimp reads a file by its content when the named reader declines it: a PLY sent as "gltf"
+  // would pass by the PLY checks below (and hang assimp's PLY reader, found by fuzzing).
+  if (const std::string by_content = FormatByContent(bytes);
+      !by_content.empty() && by_content != format) {
+    return absl::InvalidArgumentError(absl::StrCat("the file is a ", by_content,
+                                                   " file by its content but was sent as ", format,
+                                                   "; send it as ", by_content));
   }
   if (format == "off") {
     absl::Status s = CheckOffIndices(bytes);

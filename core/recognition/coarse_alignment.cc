@@ -1,38 +1,110 @@
 #include "core/recognition/coarse_alignment.h"
 
-#include <pcl/recognition/crh_alignment.h>
+#include <pcl/common/fft/kiss_fft.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 
 #include "core/recognition/icp.h"
-#include "core/recognition/pcl_cloud.h"
 
 namespace afford::recognition_internal {
 namespace {
 
-// The roll-aligned poses of one neighbour view onto the cluster (view frame -> camera). PCL
-// takes the clouds by non-const reference, hence the copies of the pointers.
-std::vector<Eigen::Isometry3f> RollAlignments(Cloud::Ptr scene, const ViewSignature& mine,
-                                              const ModelView& view, const ViewSignature& theirs) {
-  pcl::PointCloud<pcl::Histogram<90>> crh_scene(1, 1), crh_view(1, 1);
-  std::copy(mine.roll_histogram.begin(), mine.roll_histogram.end(), crh_scene[0].histogram);
-  std::copy(theirs.roll_histogram.begin(), theirs.roll_histogram.end(), crh_view[0].histogram);
-  pcl::CRHAlignment<pcl::PointXYZ, 90> alignment;
-  // CRHAlignment keeps the clouds but aligns from the histograms and centroids alone.
-  Cloud::Ptr view_cloud = ToCloud(view.points);
-  alignment.setInputAndTargetView(scene, view_cloud);
-  Eigen::Vector3f c_scene = mine.centroid, c_view = theirs.centroid;
-  alignment.setInputAndTargetCentroids(c_scene, c_view);
-  alignment.align(crh_scene, crh_view);
-  std::vector<Eigen::Matrix4f, Eigen::aligned_allocator<Eigen::Matrix4f>> rolls;
-  alignment.getTransforms(rolls);  // cluster -> view: inverted below
-  std::vector<Eigen::Isometry3f> out;
-  for (const Eigen::Matrix4f& r : rolls) out.emplace_back(Eigen::Matrix4f(r.inverse()));
-  if (out.empty()) out.push_back(Eigen::Isometry3f(Eigen::Translation3f(c_scene - c_view)));
-  return out;
+// The camera roll histogram (CRH) alignment of Aldoma et al., as PCL's CRHAlignment computes
+// it (same arithmetic, same peaks), without its leak: PCL 1.13 allocates an FFT plan and two
+// buffers per call and frees none (about 1 MB per recognised frame).
+constexpr int kRollBins = 90;
+constexpr int kPaddedBins = 180;  // the inverse transform's length: 2 degrees per bin
+
+// Roll angles (degrees) at which the two histograms correlate: the highest peaks of their
+// phase correlation, at least 0.8 of the highest, 5 bins apart, at most 5, from the top 20%.
+// The histograms hold the real FFT of each roll histogram (r0, r1, i1, r2, i2, ...).
+std::vector<float> RollPeaks(const std::array<float, kRollBins>& input,
+                             const std::array<float, kRollBins>& target) {
+  std::array<float, kRollBins> conjugate = input;
+  for (int i = 2; i < kRollBins; i += 2) conjugate[i] = -conjugate[i];
+  std::vector<kiss_fft_cpx> product(kPaddedBins, kiss_fft_cpx{0.f, 0.f});
+  int k = 0;
+  product[k].r = conjugate[0] * target[0];
+  ++k;
+  for (int i = 1; i < kRollBins - 1; i += 2, ++k) {
+    const float a = conjugate[i], b = conjugate[i + 1], c = target[i], d = target[i + 1];
+    product[k].r = a * c - b * d;
+    product[k].i = b * c + a * d;
+    const float magnitude = std::sqrt(product[k].r * product[k].r + product[k].i * product[k].i);
+    product[k].r /= magnitude;
+    product[k].i /= magnitude;
+  }
+  // PCL stores the last coefficient at the histogram's last index, not after the others;
+  // kept, so that the peaks are PCL's.
+  product[kRollBins - 1].r = conjugate[kRollBins - 1] * target[kRollBins - 1];
+
+  std::vector<kiss_fft_cpx> correlation(kPaddedBins);
+  const kiss_fft_cfg plan = kiss_fft_alloc(kPaddedBins, 1, nullptr, nullptr);
+  kiss_fft(plan, product.data(), correlation.data());
+  kiss_fft_free(plan);
+
+  std::vector<std::pair<float, int>> scored(kPaddedBins);
+  for (int i = 0; i < kPaddedBins; ++i) scored[i] = {correlation[i].r, i};
+  std::sort(scored.begin(), scored.end(),
+            [](const std::pair<float, int>& a, const std::pair<float, int>& b) {
+              return a.first > b.first;
+            });
+  constexpr int kMaxPeaks = 5, kPeakDistance = 5;
+  constexpr float kQuantile = 0.2f, kAcceptShare = 0.8f;
+  std::vector<int> taken;
+  std::vector<float> peaks;
+  for (int i = 0; i < static_cast<int>(kQuantile * static_cast<float>(kPaddedBins)) &&
+                  static_cast<int>(peaks.size()) < kMaxPeaks;
+       ++i) {
+    if (!(scored[i].first >= scored[0].first * kAcceptShare)) continue;
+    bool apart = true;
+    for (int t : taken) {
+      apart &= std::abs(t - scored[i].second) > kPeakDistance &&
+               std::abs(t - (scored[i].second - kPaddedBins)) > kPeakDistance;
+    }
+    if (!apart) continue;
+    taken.push_back(scored[i].second);
+    peaks.push_back(static_cast<float>(scored[i].second * (360 / kPaddedBins)));
+  }
+  return peaks;
+}
+
+// The rotation taking the direction of `centroid` to the optical axis.
+Eigen::Affine3f ToOpticalAxis(const Eigen::Vector3f& centroid) {
+  const Eigen::Vector3f direction = -centroid.normalized();
+  Eigen::Vector3f axis = direction.cross(Eigen::Vector3f::UnitZ());
+  const double rotation = -std::asin(axis.norm());
+  axis.normalize();
+  return Eigen::Affine3f(Eigen::AngleAxisf(static_cast<float>(rotation), axis));
 }
 
 }  // namespace
+
+// The roll-aligned poses of one neighbour view onto the cluster (view frame -> camera).
+std::vector<Eigen::Isometry3f> RollAlignments(const ViewSignature& mine,
+                                              const ViewSignature& theirs) {
+  const Eigen::Vector3f c_scene = mine.centroid, c_view = theirs.centroid;
+  std::vector<Eigen::Isometry3f> out;
+  for (const float roll_deg : RollPeaks(mine.roll_histogram, theirs.roll_histogram)) {
+    const Eigen::Affine3f roll(Eigen::AngleAxisf(
+        -static_cast<float>(static_cast<double>(roll_deg) * M_PI / 180), Eigen::Vector3f::UnitZ()));
+    const Eigen::Affine3f rotation =
+        ToOpticalAxis(c_scene).inverse() * roll * ToOpticalAxis(c_view);
+    Eigen::Matrix4f translation = Eigen::Matrix4f::Identity();
+    const Eigen::Vector3f moved = rotation * c_view;
+    translation(0, 3) = c_scene[0] - moved[0];
+    translation(1, 3) = c_scene[1] - moved[1];
+    translation(2, 3) = c_scene[2] - moved[2];
+    // PCL returns the cluster -> view transform (the inverse of this); its inverse is taken
+    // back here, as the code that called PCL did.
+    const Eigen::Matrix4f view_to_cluster = translation * rotation.matrix();
+    out.emplace_back(Eigen::Matrix4f(Eigen::Matrix4f(view_to_cluster.inverse()).inverse()));
+  }
+  if (out.empty()) out.push_back(Eigen::Isometry3f(Eigen::Translation3f(c_scene - c_view)));
+  return out;
+}
 
 double Overlap(const std::vector<Eigen::Vector3f>& probe, const Eigen::Isometry3f& camera_from_view,
                const NearestPoints& cluster, float within_m) {
@@ -48,7 +120,6 @@ std::vector<Candidate> RankCandidates(const FrameContext& frame, const Described
   const MatchingOptions& matching = frame.options().matching;
   const CandidateOptions& options = frame.options().candidates;
   const NearestPoints& scene_index = *d.index;
-  const Cloud::Ptr scene = ToCloud(scene_index.points());
   std::vector<Candidate> candidates;
   for (size_t si = 0; si < d.signatures.size(); ++si) {
     const ViewSignature& signature = d.signatures[si];
@@ -76,8 +147,8 @@ std::vector<Candidate> RankCandidates(const FrameContext& frame, const Described
           Subsample(view.points, static_cast<size_t>(options.overlap_points));
       const std::vector<Eigen::Vector3f> coarse_points =
           Subsample(probe, options.coarse_icp_points);
-      for (const Eigen::Isometry3f& roll : RollAlignments(
-               scene, signature, view, view.signatures[frame.kind()][neighbour.signature])) {
+      for (const Eigen::Isometry3f& roll :
+           RollAlignments(signature, view.signatures[frame.kind()][neighbour.signature])) {
         Candidate candidate{neighbour.model, neighbour.view, roll, 0};
         // A few coarse ICP steps first: the roll-aligned pose sits only where the centroids
         // say, and a large or partly hidden object's right view overlaps little from there.

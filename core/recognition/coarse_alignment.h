@@ -23,6 +23,12 @@ struct Candidate {
 double Overlap(const std::vector<Eigen::Vector3f>& probe, const Eigen::Isometry3f& camera_from_view,
                const NearestPoints& cluster, float within_m);
 
+// The poses (view frame -> camera) that roll-align a view onto a cluster by their camera roll
+// histograms and centroids (CRH, as PCL's CRHAlignment): one per correlation peak, or the
+// centroid shift alone when there is none.
+std::vector<Eigen::Isometry3f> RollAlignments(const ViewSignature& cluster,
+                                              const ViewSignature& view);
+
 // The candidate poses of a cluster from its signatures' matches (`matches[first_match + s]`
 // for its signature s): each model's best by coarse overlap first, then the rest by overlap.
 std::vector<Candidate> RankCandidates(const FrameContext& frame, const DescribedCluster& cluster,

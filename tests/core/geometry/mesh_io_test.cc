@@ -115,6 +115,71 @@ TEST(MeshIoTest, GlbIsRead) {
   EXPECT_NEAR(ComputeMassProperties(read->mesh).volume_m3, 0.001, 1e-9);
 }
 
+// Headers that made assimp's PLY reader loop forever (found by fuzzing): refused before it
+// sees them, naming the line.
+TEST(MeshIoTest, MangledPlyHeadersAreRefusedLineByLine) {
+  const MeshImportOptions ply{"ply", 1.0};
+  const std::string good_end = "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  const std::string start =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n";
+  EXPECT_THAT(ImportMesh(start +
+                             "proper\x86y float z\nelement face 1\nproperty list uchar int "
+                             "vertex_indices\n" +
+                             good_end,
+                         ply),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "header line 'proper\x86y float z' is not a PLY header line"));
+  EXPECT_THAT(ImportMesh(start +
+                             "property float z\nelement face 1\nproperty list uchar "
+                             "vertex_indices\n" +
+                             good_end,
+                         ply),
+              StatusIs(absl::StatusCode::kInvalidArgument, "is not 'property TYPE NAME'"));
+  EXPECT_THAT(ImportMesh(start + "property float z\nelement face 1\nprop" + good_end, ply),
+              StatusIs(absl::StatusCode::kInvalidArgument, "have an 'end_header' line"));
+  EXPECT_THAT(ImportMesh(start +
+                             "property float z\nelement face 1\nproperty list uchar int "
+                             "vertex_indices\n" +
+                             good_end,
+                         ply),
+              IsOk());
+}
+
+// assimp falls back to reading by content: a file must be of the format it is sent as, or a
+// PLY sent as glTF passes by the PLY checks (found by fuzzing: assimp's PLY reader hung).
+TEST(MeshIoTest, AFileMustBeOfTheFormatItIsSentAs) {
+  EXPECT_THAT(
+      ImportMesh("ply\nformat ascii 1.0\nelement vertex 4\n", MeshImportOptions{"gltf", 1.0}),
+      StatusIs(absl::StatusCode::kInvalidArgument,
+               "the file is a ply file by its content but was sent as gltf"));
+  EXPECT_THAT(ImportMesh("{\"asset\":{}}", MeshImportOptions{"obj", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "is a gltf file by its content"));
+  // A binary face of no corners (assimp's triangulation aborted the process on it).
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 2\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const float vertices[9] = {0, 0, 0, 0.1f, 0, 0, 0, 0.1f, 0};
+  ply.append(reinterpret_cast<const char*>(vertices), sizeof vertices);
+  const int32_t face[3] = {0, 1, 2};
+  ply += '\x03';
+  ply.append(reinterpret_cast<const char*>(face), sizeof face);
+  ply += '\x00';
+  EXPECT_THAT(ImportMesh(ply, MeshImportOptions{"ply", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "face 1 has 0 corners"));
+}
+
+// OFF counts assimp loops on (found by fuzzing): not numbers, or more than the lines hold.
+TEST(MeshIoTest, OffCountsMustBeNumbersTheFileCanHold) {
+  const MeshImportOptions off{"off", 1.0};
+  EXPECT_THAT(ImportMesh("OFF\n4 429496729\x0f\n0 0 0\n", off),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "is not 'VERTICES FACES [EDGES]' in whole numbers"));
+  EXPECT_THAT(ImportMesh("OFF\n4 4000000000 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n", off),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "declares 4 vertices and 4000000000 faces, one line each, but has only 5"));
+}
+
 TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
   EXPECT_THAT(ImportMesh("", Obj()), StatusIs(absl::StatusCode::kInvalidArgument, "empty"));
   MeshImportOptions xyz = Obj();
@@ -140,15 +205,16 @@ TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
               StatusIs(absl::StatusCode::kInvalidArgument, "m across"));
   EXPECT_THAT(ImportMesh("this is not a mesh\x01\x02", MeshImportOptions{"ply", 1.0}),
               StatusIs(absl::StatusCode::kInvalidArgument, "could not parse"));
-  // A PLY whose vertex count lies (3, with four vertex lines): the importer reads the fourth
-  // vertex as a face, and the face after refers to vertex 3. Said in the file's terms.
+  // A PLY whose vertex count lies (3, with four vertex lines): the fourth vertex would be read
+  // as a face of no corners. Said in the file's terms.
   const std::string lying_count =
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
       "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
       "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n";
   const absl::Status lying = ImportMesh(lying_count, MeshImportOptions{"ply", 1.0}).status();
   EXPECT_THAT(lying, StatusIs(absl::StatusCode::kInvalidArgument,
-                              "refers to a vertex the file does not have"));
+                              "face 0 has 0 corners; a face needs at least 3 (does the header's "
+                              "vertex count match the file's vertices?)"));
   EXPECT_THAT(std::string(lying.message()), ::testing::Not(::testing::HasSubstr("aiMesh")));
 }
 

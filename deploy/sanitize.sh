@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Builds the project and its tests with sanitizers into ./build-SANITIZER and runs the test
+# suite there. SANITIZER: asan (address and undefined behaviour, the default) or tsan (threads;
+# gRPC, protobuf and OpenMP from Debian are not instrumented, so its reports inside them are
+# not the project's, see docs/security.md).
+# Usage: deploy/sanitize.sh [asan|tsan] [CTEST ARGS...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+KIND="${1:-asan}"
+shift || true
+case "$KIND" in
+  asan) FLAGS="address,undefined" ;;
+  tsan) FLAGS="thread" ;;
+  *) echo "usage: deploy/sanitize.sh [asan|tsan] [CTEST ARGS...]" >&2; exit 2 ;;
+esac
+cmake -S . -B "build-$KIND" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DAFFORD_SANITIZE="$FLAGS" -DAFFORD_BUILD_BENCH=OFF >/dev/null
+cmake --build "build-$KIND" -j "$(nproc)"
+# Leaks are reported by LeakSanitizer at exit; gRPC's and OpenCV's static caches are not leaks.
+export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export TSAN_OPTIONS="halt_on_error=0:report_signal_unsafe=0"
+ctest --test-dir "build-$KIND" --output-on-failure -j 2 --timeout 1800 "$@"

@@ -1,0 +1,34 @@
+# Fuzz targets: frame decoding, mesh import, label and token parsing, request conversion.
+# In the normal build each target is linked with a replay driver and runs as a test over its
+# seed corpus and a fixed number of random mutations of it (a few seconds). The mesh target
+# imports in process: the regression seeds an importer once hung or crashed on must be refused
+# by the checks before it (a crash inside assimp itself is contained by the analysis child in
+# the server: tests/integration/isolated_analysis_cli_test.cc). With AFFORD_FUZZ (deploy/fuzz.sh,
+# Debian's clang) each is also a libFuzzer binary, fuzz_NAME, with coverage guidance.
+set(AFFORD_FUZZ_TARGETS frame_decode mesh_import label_parse request)
+set(AFFORD_FUZZ_LIBS_frame_decode afford::frames)
+set(AFFORD_FUZZ_LIBS_mesh_import afford::geometry)
+set(AFFORD_FUZZ_LIBS_label_parse afford::parts afford::server)
+set(AFFORD_FUZZ_LIBS_request afford::server)
+# Mutations per test run: a few seconds each on this project's CI machine.
+set(AFFORD_FUZZ_RUNS_frame_decode 40000)
+set(AFFORD_FUZZ_RUNS_mesh_import 20000)
+set(AFFORD_FUZZ_RUNS_label_parse 200000)
+set(AFFORD_FUZZ_RUNS_request 200000)
+
+foreach(target ${AFFORD_FUZZ_TARGETS})
+  add_executable(fuzz_${target}_replay ${target}_fuzz.cc fuzz_replay_main.cc)
+  target_include_directories(fuzz_${target}_replay PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fuzz_${target}_replay PRIVATE ${AFFORD_FUZZ_LIBS_${target}})
+  add_test(NAME FuzzReplay.${target}
+           COMMAND fuzz_${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target}
+                   --runs ${AFFORD_FUZZ_RUNS_${target}})
+  set_tests_properties(FuzzReplay.${target} PROPERTIES TIMEOUT 120)
+  if(AFFORD_FUZZ)
+    add_executable(fuzz_${target} ${target}_fuzz.cc)
+    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(fuzz_${target} PRIVATE ${AFFORD_FUZZ_LIBS_${target}})
+    target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()
