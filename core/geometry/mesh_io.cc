@@ -206,7 +206,7 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
                                                        std::string(line),
                                                        "' is not 'element NAME COUNT'"));
       }
-      elements.push_back({words[1], count, 0});
+      elements.push_back({words[1], count, 0, {}});
     } else if (words[0] == "property" && !elements.empty() && words.size() >= 3) {
       // ASCII: a value and a separator at least; binary: the type's size (a list: its count).
       const bool list = words[1] == "list";
