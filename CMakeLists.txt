@@ -39,9 +39,12 @@ find_package(assimp REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)
+find_package(toml11 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation
              features filters registration recognition)
 

@@ -1,8 +1,9 @@
-# Client library and command-line tools. Depends on the API (proto) only.
+# Client library and command-line tools. Depends on the API (proto, health) only.
 add_library(afford_client STATIC affordance_client.cc cli_args.cc mesh_manifest.cc)
 add_library(afford::client ALIAS afford_client)
 target_include_directories(afford_client PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(afford_client PUBLIC afford::proto gRPC::grpc++ PRIVATE afford_warnings)
+target_link_libraries(afford_client PUBLIC afford::proto gRPC::grpc++ PRIVATE afford_health_proto
+                      afford_warnings)
 
 add_executable(affordctl affordctl.cc affordctl_common.cc affordctl_learning.cc affordctl_parts.cc
                affordctl_annotate.cc frame_files.cc)
@@ -19,3 +20,5 @@ target_link_libraries(afford PRIVATE afford::client afford::frames nlohmann_json
                       ${PCL_LIBRARIES} afford_warnings)
 target_include_directories(afford SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(afford PRIVATE ${PCL_DEFINITIONS})
+
+add_subdirectory(python)

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <thread>
 
+#include "grpc/health/v1/health.grpc.pb.h"
+
 namespace afford::client {
 
 namespace pb = ::affordance::v1;
@@ -220,6 +222,18 @@ grpc::Status AffordanceClient::RollbackClassifiers(int64_t version, pb::Classifi
 bool AffordanceClient::WaitUntilServing(int timeout_s) {
   const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(timeout_s);
   return channel_->WaitForConnected(deadline);
+}
+
+grpc::Status AffordanceClient::Health(const std::string& service, std::string* status) {
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
+  grpc::health::v1::HealthCheckResponse response;
+  const grpc::Status answer = health->Check(NewContext().get(), request, &response);
+  if (answer.ok()) {
+    *status = grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status());
+  }
+  return answer;
 }
 
 const char* StatusCodeName(grpc::StatusCode code) {

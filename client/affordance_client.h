@@ -78,6 +78,9 @@ class AffordanceClient {
 
   // True when the server's health service answers SERVING within `timeout_s`.
   bool WaitUntilServing(int timeout_s);
+  // The standard health check (grpc.health.v1) of `service` ("" : the server as a whole):
+  // `status` is "SERVING", "NOT_SERVING" or "SERVICE_UNKNOWN".
+  grpc::Status Health(const std::string& service, std::string* status);
 
  private:
   std::unique_ptr<grpc::ClientContext> NewContext() const;

@@ -38,6 +38,7 @@ const char kUsage[] =
     "  model list [--category C]   with how many models' views are still pending\n"
     "  model show NAME          stable poses: index, up, probability, tipping angle\n"
     "  model rm NAME\n"
+    "  health [--service NAME]  the server's gRPC health: SERVING (exit 0) or NOT_SERVING (1)\n"
     "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
     "  model parts NAME [--out FILE.png] [--pose K]\n"
     "      Part labels per vertex (paper 001): counts, and a picture in the label palette.\n"
@@ -369,6 +370,20 @@ int ModelShow(Cli& cli) {
   return 0;
 }
 
+// Exit 0 when the server answers SERVING, 1 otherwise: for container and service health checks.
+int Health(Cli& cli) {
+  const std::string service = cli.args.Has("service") ? cli.args.Get("service") : "";
+  std::string status;
+  const grpc::Status answer = cli.client->Health(service, &status);
+  if (!answer.ok()) return Fail(cli, "health", answer);
+  if (cli.json_output) {
+    std::cout << json{{"status", status}}.dump(2) << "\n";
+  } else if (!cli.quiet) {
+    std::cout << status << "\n";
+  }
+  return status == "SERVING" ? 0 : 1;
+}
+
 int ModelRemove(Cli& cli) {
   if (cli.args.positional.size() < 3) return Usage("model rm needs NAME");
   const std::string name = cli.args.positional[2];
@@ -452,5 +467,6 @@ int main(int argc, char** argv) {
   if (p[0] == "jobs") return Jobs(cli);
   if (p[0] == "job" && p.size() >= 2 && p[1] == "cancel") return JobCancel(cli);
   if (p[0] == "classifiers") return Classifiers(cli);
+  if (p[0] == "health") return Health(cli);
   return Usage("unknown command '" + p[0] + (p.size() > 1 ? " " + p[1] : "") + "'");
 }

@@ -9,6 +9,8 @@ PACKAGES=(
   libeigen3-dev libpcl-dev libqhull-dev libdeflate-dev libopencv-dev libopencv-contrib-dev
   libassimp-dev libnanoflann-dev libsqlite3-dev sqlite3 libssl-dev openssl nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev clang-format clang-tidy
+  prometheus-cpp-dev libtoml11-dev libcpp-httplib-dev
+  python3-grpcio python3-protobuf python3-numpy python3-opencv
 )
 
 missing=()

@@ -1,8 +1,8 @@
 # gRPC services (thin), proto <-> service conversion, config, main.
 afford_library(server
-  SOURCES access.cc config.cc conversions.cc services.cc
+  SOURCES access.cc call_observer.cc config.cc conversions.cc metrics.cc services.cc
   PUBLIC afford::service afford::proto gRPC::grpc++
-  PRIVATE OpenSSL::Crypto
+  PRIVATE OpenSSL::Crypto prometheus-cpp::core PkgConfig::HTTPLIB toml11::toml11
   PRIVATE absl::strings nlohmann_json::nlohmann_json)
 
 # Parses and measures one uploaded mesh in a child process with memory and time limits.

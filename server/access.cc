@@ -4,7 +4,6 @@
 #include <openssl/evp.h>
 
 #include <fstream>
-#include <iostream>
 #include <optional>
 #include <sstream>
 
@@ -12,6 +11,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "core/logging/log.h"
 
 namespace afford {
 namespace {
@@ -122,8 +122,8 @@ grpc::Status AccessPolicy::Authorize(const grpc::ServerContext& context, Role ne
       }
     }
     if (!role) {
-      std::cerr << "affordd: " << method << " from " << context.peer()
-                << " refused: unknown token\n";
+      Log(LogLevel::kWarning).With("method", method).With("peer", context.peer())
+          << method << " from " << context.peer() << " refused: unknown token";
       return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
                           absl::StrCat(method,
                                        ": the bearer token is not one of this server's "
@@ -150,8 +150,8 @@ grpc::Status AccessPolicy::Authorize(const grpc::ServerContext& context, Role ne
                                          : ""));
   }
   if (*role < needed) {
-    std::cerr << "affordd: " << method << " from " << context.peer() << " refused: role "
-              << RoleName(*role) << "\n";
+    Log(LogLevel::kWarning).With("method", method).With("peer", context.peer())
+        << method << " from " << context.peer() << " refused: role " << RoleName(*role);
     return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
                         absl::StrCat(method, " needs the ", RoleName(needed),
                                      " role; the caller's role is ", RoleName(*role)));

@@ -1,15 +1,21 @@
 #include "server/config.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "core/base/status_macros.h"
+#include "core/logging/log.h"
+#include "toml.hpp"
 
 namespace afford {
 namespace {
@@ -46,6 +52,19 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     config.tls_key_path = value;
   } else if (key == "tls_client_ca") {
     config.tls_client_ca_path = value;
+  } else if (key == "metrics") {
+    if (!value.empty() && (value.rfind(':') == std::string::npos || value.rfind(':') == 0)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("metrics address '", value, "' is not HOST:PORT (e.g. 127.0.0.1:0)"));
+    }
+    config.metrics_listen = value;
+  } else if (key == "log_format") {
+    LogFormat format;
+    if (!ParseLogFormat(value, &format)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("'log_format' is text or json; got '", value, "'"));
+    }
+    config.log_format = value;
   } else if (key == "max_mesh_mb") {
     RETURN_IF_ERROR(parse_int(config.max_mesh_mb));
   } else if (key == "max_message_mb") {
@@ -65,7 +84,8 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     config.shutdown_grace_s = static_cast<int>(v);
   } else if (key == "frames_in_work" || key == "frames_queued" || key == "keepalive_s") {
     int64_t v = 0;
-    RETURN_IF_ERROR(parse_int(v));
+    if (!(key == "frames_queued" && value == "-1")) RETURN_IF_ERROR(parse_int(v));
+    if (key == "frames_queued" && value == "-1") v = -1;  // the default: twice frames_in_work
     const int clamped = static_cast<int>(std::min<int64_t>(v, 1 << 20));
     (key == "frames_in_work"  ? config.frames_in_work
      : key == "frames_queued" ? config.frames_queued
@@ -99,18 +119,9 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
   return absl::OkStatus();
 }
 
-}  // namespace
-
-std::string DefaultDatabasePath() {
-  if (const char* env = std::getenv("AFFORDD_DB"); env && *env) return env;
-  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg) {
-    return absl::StrCat(xdg, "/affordd/models.db");
-  }
-  const char* home = std::getenv("HOME");
-  return absl::StrCat(home && *home ? home : ".", "/.local/share/affordd/models.db");
-}
-
-absl::Status ApplyConfigText(const std::string& text, ServerConfig& config) {
+// The file format before TOML: "key = value" lines, strings unquoted. Still read, with a
+// warning, so that configs written for earlier versions keep working.
+absl::Status ApplyKeyValueLines(const std::string& text, ServerConfig& config) {
   int line_number = 0;
   for (absl::string_view raw : absl::StrSplit(text, '\n')) {
     ++line_number;
@@ -125,10 +136,100 @@ absl::Status ApplyConfigText(const std::string& text, ServerConfig& config) {
     std::string key = line.substr(0, eq), value = line.substr(eq + 1);
     absl::StripAsciiWhitespace(&key);
     absl::StripAsciiWhitespace(&value);
+    if (!value.empty() && (value[0] == '"' || value[0] == '\'' || value[0] == '[')) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("config line ", line_number, ": a TOML value, but the file is not TOML"));
+    }
     absl::Status s = SetKey(key, value, config);
     if (!s.ok()) {
       return absl::InvalidArgumentError(
           absl::StrCat("config line ", line_number, ": ", s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// A TOML value as the text SetKey parses; tables and arrays are not settings.
+std::optional<std::string> ScalarText(const toml::value& value) {
+  if (value.is_string()) return value.as_string().str;
+  if (value.is_integer()) return std::to_string(value.as_integer());
+  if (value.is_boolean()) return value.as_boolean() ? "true" : "false";
+  if (value.is_floating()) {
+    std::ostringstream text;
+    text.precision(17);
+    text << value.as_floating();
+    return text.str();
+  }
+  return std::nullopt;
+}
+
+// The first line of toml11's message, without its "[error] " prefix.
+std::string TomlReason(const std::string& what) {
+  std::string reason = what.substr(0, what.find('\n'));
+  if (absl::StartsWith(reason, "[error] ")) reason = reason.substr(8);
+  return reason;
+}
+
+}  // namespace
+
+std::string DefaultDatabasePath() {
+  if (const char* env = std::getenv("AFFORDD_DB"); env && *env) return env;
+  if (const char* xdg = std::getenv("XDG_DATA_HOME"); xdg && *xdg) {
+    return absl::StrCat(xdg, "/affordd/models.db");
+  }
+  const char* home = std::getenv("HOME");
+  return absl::StrCat(home && *home ? home : ".", "/.local/share/affordd/models.db");
+}
+
+const std::vector<std::string>& ConfigKeys() {
+  static const std::vector<std::string> kKeys = {
+      "listen", "db", "demo_models", "view_threads", "shutdown_grace_s",
+      // bounds
+      "max_mesh_mb", "max_message_mb", "max_faces", "max_vertices", "analysis_memory_mb",
+      "analysis_timeout_s", "frames_in_work", "frames_queued", "keepalive_s",
+      // computed affordance evidence
+      "fill_voxels", "fill_small_object_mm", "fill_min_liquid_depth_mm",
+      // access
+      "tokens", "tls_cert", "tls_key", "tls_client_ca", "client_cert_roles",
+      "allow_insecure_remote",
+      // observability
+      "metrics", "log_format"};
+  return kKeys;
+}
+
+absl::Status ApplyConfigText(const std::string& text, ServerConfig& config) {
+  toml::value document;
+  try {
+    std::istringstream in(text);
+    document = toml::parse(in, "config");
+  } catch (const toml::exception& e) {
+    // Not TOML: perhaps a config of the older "key = value" format.
+    ServerConfig legacy = config;
+    if (ApplyKeyValueLines(text, legacy).ok()) {
+      legacy.warnings.push_back(
+          "the config file is not TOML; read as the older 'key = value' format (quote strings "
+          "to make it TOML: db = \"/var/lib/affordd/models.db\")");
+      config = std::move(legacy);
+      return absl::OkStatus();
+    }
+    return absl::InvalidArgumentError(
+        absl::StrCat("config line ", e.location().line(), ": not TOML: ", TomlReason(e.what())));
+  }
+  if (!document.is_table())
+    return absl::InvalidArgumentError("the config file is not a TOML table");
+  // In file order, so that the first bad line is the one named.
+  std::vector<std::pair<size_t, std::string>> keys;
+  for (const auto& [key, value] : document.as_table())
+    keys.emplace_back(value.location().line(), key);
+  std::sort(keys.begin(), keys.end());
+  for (const auto& [line, key] : keys) {
+    const toml::value& value = document.as_table().at(key);
+    const std::optional<std::string> scalar = ScalarText(value);
+    absl::Status s = scalar ? SetKey(key, *scalar, config)
+                            : absl::InvalidArgumentError(absl::StrCat(
+                                  "'", key, "' needs a single value, not a table or an array"));
+    if (!s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("config line ", line, ": ", s.message()));
     }
   }
   return absl::OkStatus();
@@ -145,6 +246,7 @@ const char* ServerUsage() {
          "               [--fill-min-liquid-depth-mm X] [--tokens FILE]\n"
          "               [--tls-cert FILE --tls-key FILE [--tls-client-ca FILE]\n"
          "                [--client-cert-roles]] [--allow-insecure-remote]\n"
+         "               [--metrics HOST:PORT] [--log-format text|json]\n"
          "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
          "             printed on the first line of output)\n"
          "  --db       SQLite model database (default $AFFORDD_DB, else\n"
@@ -172,10 +274,35 @@ const char* ServerUsage() {
          "  --tls-client-ca FILE  mutual TLS: clients need a certificate this CA signed\n"
          "  --client-cert-roles   the client certificate's OU (admin or robot) is its role\n"
          "  --allow-insecure-remote  listen beyond loopback without tokens or client\n"
-         "             certificates (refused otherwise)\n";
+         "             certificates (refused otherwise)\n"
+         "  --metrics HOST:PORT  serve Prometheus metrics at http://HOST:PORT/metrics (port 0\n"
+         "             picks one; the second line of output says which)\n"
+         "  --log-format text|json  stderr lines as text (default) or one JSON object a\n"
+         "             line, with one line per call (request id, method, peer, code,\n"
+         "             duration)\n";
+}
+
+absl::Status ApplyEnvironment(const std::vector<std::string>& environment, ServerConfig& config) {
+  for (const std::string& entry : environment) {
+    if (!absl::StartsWith(entry, "AFFORDD_")) continue;
+    const size_t eq = entry.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string name = entry.substr(0, eq);
+    const std::string key = absl::AsciiStrToLower(name.substr(8));
+    absl::Status s = SetKey(key, entry.substr(eq + 1), config);
+    if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("$", name, ": ", s.message()));
+  }
+  return absl::OkStatus();
 }
 
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args) {
+  std::vector<std::string> environment;
+  for (char** e = environ; e != nullptr && *e != nullptr; ++e) environment.emplace_back(*e);
+  return ParseServerFlags(args, environment);
+}
+
+absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args,
+                                              const std::vector<std::string>& environment) {
   ServerConfig config;
   // The config file first, so that flags override it.
   for (size_t i = 0; i < args.size(); ++i) {
@@ -189,6 +316,8 @@ absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& ar
       RETURN_IF_ERROR(ApplyConfigText(text.str(), config));
     }
   }
+  // Then the environment ($AFFORDD_LISTEN, $AFFORDD_DB, ...), then the flags.
+  RETURN_IF_ERROR(ApplyEnvironment(environment, config));
   for (size_t i = 0; i < args.size(); ++i) {
     std::string flag = args[i];
     if (flag == "--help" || flag == "-h") return absl::CancelledError(ServerUsage());

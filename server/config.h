@@ -32,20 +32,30 @@ struct ServerConfig {
   std::string tls_client_ca_path;      // clients must present a certificate this CA signed
   bool client_cert_roles = false;      // the client certificate's OU (admin/robot) is its role
   bool allow_insecure_remote = false;  // listen beyond loopback without credentials
+  // Observability (server/metrics.h, core/logging/log.h).
+  std::string metrics_listen;         // HOST:PORT of the Prometheus endpoint; empty: none
+  std::string log_format = "text";    // "text" or "json" (one object a line)
+  std::vector<std::string> warnings;  // about the configuration, for the log once it is set up
 };
+
+// Every key of the config file (and of $AFFORDD_*), in the order deploy/affordd.toml documents.
+const std::vector<std::string>& ConfigKeys();
 
 // $AFFORDD_DB if set, else $XDG_DATA_HOME/affordd/models.db, else
 // ~/.local/share/affordd/models.db.
 std::string DefaultDatabasePath();
 
-// Applies "key = value" lines ('#' starts a comment). Keys are the flag names without dashes:
+// Applies a TOML file of top-level keys ('#' starts a comment; strings quoted). A file of
+// the older unquoted "key = value" lines is still read, with a warning in `config.warnings`.
+// Unknown keys and bad values are INVALID_ARGUMENT naming the line. Keys are the flag names
+// with '_' for '-':
 // listen, db, demo_models (true/false), max_mesh_mb, max_message_mb, max_faces, max_vertices,
 // analysis_memory_mb, analysis_timeout_s, frames_in_work, frames_queued, keepalive_s,
 // shutdown_grace_s,
 // view_threads, fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm (the computed
 // affordance evidence, core/affordance/computed_evidence.h; out of range is INVALID_ARGUMENT),
 // tokens, tls_cert, tls_key, tls_client_ca, client_cert_roles and allow_insecure_remote
-// (true/false).
+// (true/false), metrics (HOST:PORT), log_format (text/json).
 absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 
 // Parses argv: --config FILE, --listen HOST:PORT, --db PATH, --demo-models / --no-demo-models,
@@ -53,11 +63,21 @@ absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 // --analysis-timeout-s N, --frames-in-work N, --frames-queued N, --keepalive-s N,
 // --shutdown-grace-s N, --view-threads N, --fill-voxels N,
 // --fill-small-object-mm X, --fill-min-liquid-depth-mm X, --tokens FILE, --tls-cert FILE,
-// --tls-key FILE, --tls-client-ca FILE, --client-cert-roles, --allow-insecure-remote, --help.
+// --tls-key FILE, --tls-client-ca FILE, --client-cert-roles, --allow-insecure-remote,
+// --metrics HOST:PORT, --log-format text|json, --help. Precedence: defaults, the config file,
+// $AFFORDD_* variables, flags.
 // TLS settings that do not go together (a key without a certificate, ...) are INVALID_ARGUMENT. A
 // config file is applied before the flags, wherever it appears. INVALID_ARGUMENT for unknown or
 // malformed flags; CANCELLED after printing --help.
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args);
+// The same with the environment given (entries "NAME=value"): every key can be set as
+// $AFFORDD_<KEY> (upper case, e.g. AFFORDD_LISTEN, AFFORDD_MAX_MESH_MB), above the config file
+// and below the flags; an unknown AFFORDD_ name is INVALID_ARGUMENT.
+absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args,
+                                              const std::vector<std::string>& environment);
+
+// Applies the AFFORDD_* entries of `environment` to `config`.
+absl::Status ApplyEnvironment(const std::vector<std::string>& environment, ServerConfig& config);
 
 const char* ServerUsage();
 

@@ -16,14 +16,50 @@
 #include <iostream>
 #include <thread>
 
+#include "core/logging/log.h"
 #include "grpc/health/v1/health.pb.h"
 #include "server/access.h"
+#include "server/call_observer.h"
 #include "server/config.h"
+#include "server/grpc_status.h"
+#include "server/metrics.h"
 #include "server/services.h"
 #include "service/affordance_learner.h"
 #include "service/isolated_analysis.h"
 #include "service/registration.h"
 #include "storage/model_store.h"
+
+namespace {
+
+using afford::Log;
+using afford::LogLevel;
+
+// The gauges of the metrics endpoint, read when it is scraped.
+afford::LiveCounts SampleLiveCounts(afford::storage::ModelStore& store,
+                                    const afford::ViewCatalog& catalog,
+                                    const afford::AffordanceLearner& learner,
+                                    const afford::FrameAdmission& admission) {
+  afford::LiveCounts counts;
+  const afford::AdmissionCounts frames = admission.Counts();
+  counts.frames_in_flight = frames.in_work;
+  counts.frames_queued = frames.queued;
+  counts.frames_refused = frames.rejected;
+  if (absl::StatusOr<int64_t> models = store.CountModels(); models.ok()) counts.models = *models;
+  if (const auto not_ready = catalog.NotReady()) {
+    for (const std::string& name : *not_ready)
+      counts.views_pending += catalog.StateOf(name) == "pending";
+  }
+  if (const auto serving = learner.Serving()) counts.serving_classifier_version = serving->version;
+  if (absl::StatusOr<std::vector<afford::storage::JobRecord>> jobs = store.ListJobs(); jobs.ok()) {
+    for (const afford::storage::JobRecord& job : *jobs) {
+      counts.jobs_queued += job.state == "queued";
+      counts.jobs_running += job.state == "running";
+    }
+  }
+  return counts;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // One malloc arena per core, not eight: frames are large and come from many threads, and
@@ -32,6 +68,16 @@ int main(int argc, char** argv) {
   if (std::getenv("MALLOC_ARENA_MAX") == nullptr) {
     mallopt(M_ARENA_MAX, static_cast<int>(std::max(2u, std::thread::hardware_concurrency())));
   }
+  // A closed stdout or log pipe is not a reason to stop serving.
+  signal(SIGPIPE, SIG_IGN);
+  // Block the stop signals before anything starts a thread (gRPC starts its own as soon as
+  // credentials are made), so that every thread inherits the mask and only our waiter sees
+  // them; otherwise SIGTERM kills the process instead of draining it.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   const std::vector<std::string> args(argv + 1, argv + argc);
   absl::StatusOr<afford::ServerConfig> config = afford::ParseServerFlags(args);
   if (!config.ok()) {
@@ -40,13 +86,17 @@ int main(int argc, char** argv) {
         << (help ? "" : "affordd: ") << config.status().message() << "\n";
     return help ? 0 : 2;
   }
+  afford::LogFormat log_format = afford::LogFormat::kText;
+  afford::ParseLogFormat(config->log_format, &log_format);  // validated with the flags
+  afford::SetLogFormat(log_format);
+  for (const std::string& warning : config->warnings) Log(LogLevel::kWarning) << warning;
 
   afford::AccessOptions access_options;
   if (!config->tokens_path.empty()) {
     absl::StatusOr<std::vector<afford::TokenEntry>> tokens =
         afford::LoadTokenFile(config->tokens_path);
     if (!tokens.ok()) {
-      std::cerr << "affordd: " << tokens.status().message() << "\n";
+      Log(LogLevel::kError) << tokens.status().message();
       return 2;
     }
     access_options.tokens = *std::move(tokens);
@@ -57,27 +107,21 @@ int main(int argc, char** argv) {
   if (const std::string refusal =
           afford::ListenRefusal(config->listen, !access.open(), config->allow_insecure_remote);
       !refusal.empty()) {
-    std::cerr << "affordd: " << refusal << "\n";
+    Log(LogLevel::kError) << refusal;
     return 2;
   }
   if (access.open() && !afford::IsLoopbackAddress(config->listen)) {
-    std::cerr << "affordd: WARNING: listening on " << config->listen
-              << " without credentials (--allow-insecure-remote): any caller is admin\n";
+    Log(LogLevel::kWarning)
+        << "listening on " << config->listen
+        << " without credentials (--allow-insecure-remote): any caller is admin";
   }
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       afford::MakeServerCredentials(
           {config->tls_cert_path, config->tls_key_path, config->tls_client_ca_path});
   if (!credentials.ok()) {
-    std::cerr << "affordd: " << credentials.status().message() << "\n";
+    Log(LogLevel::kError) << credentials.status().message();
     return 2;
   }
-
-  // Block the stop signals before gRPC starts its threads, so that only our waiter sees them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   if (config->db_path != ":memory:") {
     const std::filesystem::path parent = std::filesystem::path(config->db_path).parent_path();
@@ -87,35 +131,35 @@ int main(int argc, char** argv) {
   absl::StatusOr<std::unique_ptr<afford::storage::ModelStore>> store =
       afford::storage::OpenSqliteModelStore(config->db_path);
   if (!store.ok()) {
-    std::cerr << "affordd: cannot open model database '" << config->db_path
-              << "': " << store.status() << "\n";
+    Log(LogLevel::kError) << "cannot open model database '" << config->db_path
+                          << "': " << store.status();
     return 1;
   }
   if (config->demo_models) {
     absl::StatusOr<int> seeded = afford::SeedDemoModels(**store, config->evidence);
     if (!seeded.ok()) {
-      std::cerr << "affordd: seeding demo models failed: " << seeded.status() << "\n";
+      Log(LogLevel::kError) << "seeding demo models failed: " << seeded.status();
       return 1;
     }
-    if (*seeded > 0) std::cerr << "affordd: registered " << *seeded << " demo models\n";
+    if (*seeded > 0) Log() << "registered " << *seeded << " demo models";
   }
 
   afford::PoseDescriptorOptions descriptor_options;
   descriptor_options.evidence = config->evidence;
   afford::AffordanceLearner learner(store->get(), descriptor_options);
   if (absl::Status started = learner.Start(); !started.ok()) {
-    std::cerr << "affordd: cannot load the serving classifiers: " << started << "\n";
+    Log(LogLevel::kError) << "cannot load the serving classifiers: " << started;
     return 1;
   }
   if (auto serving = learner.Serving()) {
-    std::cerr << "affordd: serving classifier version " << serving->version << "\n";
+    Log() << "serving classifier version " << serving->version;
   }
 
   afford::ViewOptions view_options;
   view_options.threads = config->view_threads;
   afford::ViewCatalog catalog(store->get(), view_options);
   if (absl::Status started = catalog.Start(); !started.ok()) {
-    std::cerr << "affordd: cannot load the recognition views: " << started << "\n";
+    Log(LogLevel::kError) << "cannot load the recognition views: " << started;
     return 1;
   }
   afford::ServiceLimits limits;
@@ -127,7 +171,7 @@ int main(int argc, char** argv) {
   isolation.memory_mb = config->analysis_memory_mb;
   isolation.timeout_s = static_cast<int>(std::min<int64_t>(config->analysis_timeout_s, 1 << 30));
   if (absl::Status valid = afford::ValidateIsolationOptions(isolation); !valid.ok()) {
-    std::cerr << "affordd: " << valid.message() << "\n";
+    Log(LogLevel::kError) << valid.message();
     return 2;
   }
   limits.analyser = afford::IsolatedAnalyser(isolation);
@@ -142,11 +186,26 @@ int main(int argc, char** argv) {
   admission_limits.queued =
       config->frames_queued >= 0 ? config->frames_queued : 2 * admission_limits.in_work;
   if (absl::Status valid = afford::ValidateAdmissionLimits(admission_limits); !valid.ok()) {
-    std::cerr << "affordd: " << valid.message() << "\n";
+    Log(LogLevel::kError) << valid.message();
     return 2;
   }
   afford::FrameAdmission admission(admission_limits);
-  afford::PerceptionService perception(store->get(), &catalog, &meshes, &access, &admission);
+
+  std::unique_ptr<afford::ServiceMetrics> metrics;
+  if (!config->metrics_listen.empty()) {
+    absl::StatusOr<std::unique_ptr<afford::ServiceMetrics>> served = afford::ServiceMetrics::Serve(
+        config->metrics_listen,
+        [&] { return SampleLiveCounts(*store->get(), catalog, learner, admission); });
+    if (!served.ok()) {
+      Log(LogLevel::kError) << served.status().message();
+      return 1;
+    }
+    metrics = *std::move(served);
+  }
+  afford::PerceptionService perception(store->get(), &catalog, &meshes, &access, &admission,
+                                       [&metrics](const afford::FrameTimings& timings) {
+                                         if (metrics) metrics->ObserveFrame(timings);
+                                       });
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -154,6 +213,21 @@ int main(int argc, char** argv) {
   (void)grpc::health::v1::HealthCheckRequest::descriptor();
 
   grpc::ServerBuilder builder;
+  // Every call, once it ends: to the metrics, and to the log as a JSON line.
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> observers;
+  observers.push_back(afford::MakeCallObserverFactory([&metrics](const afford::CallRecord& call) {
+    if (metrics) metrics->ObserveCall(call);
+    if (afford::GetLogFormat() == afford::LogFormat::kJson) {
+      Log(call.code == grpc::StatusCode::OK ? LogLevel::kInfo : LogLevel::kWarning)
+              .With("request_id", call.request_id)
+              .With("method", call.method)
+              .With("peer", call.peer)
+              .With("code", afford::StatusCodeName(call.code))
+              .With("duration_ms", call.duration_s * 1000)
+          << "call " << call.method;
+    }
+  }));
+  builder.experimental().SetInterceptorCreators(std::move(observers));
   int port = 0;
   builder.AddListeningPort(config->listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(config->max_message_mb << 20));
@@ -169,12 +243,13 @@ int main(int argc, char** argv) {
   builder.RegisterService(&perception);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
-    std::cerr << "affordd: cannot listen on " << config->listen << "\n";
+    Log(LogLevel::kError) << "cannot listen on " << config->listen;
     return 1;
   }
   const std::string host = config->listen.substr(0, config->listen.rfind(':'));
   std::cout << "affordd listening on " << host << ":" << port << std::endl;
-  std::cerr << "affordd: model database " << config->db_path << "\n";
+  if (metrics) std::cout << "affordd metrics on " << metrics->address() << std::endl;
+  Log() << "model database " << config->db_path;
 
   // Models stored before computed evidence existed get it in the background.
   std::atomic<bool> stop_filling{false};
@@ -182,19 +257,18 @@ int main(int argc, char** argv) {
     const absl::StatusOr<int> filled =
         afford::FillMissingEvidence(*store->get(), config->evidence, stop_filling);
     if (!filled.ok()) {
-      std::cerr << "affordd: computing missing affordance evidence failed: " << filled.status()
-                << "\n";
+      Log(LogLevel::kError) << "computing missing affordance evidence failed: " << filled.status();
     } else if (*filled > 0) {
-      std::cerr << "affordd: computed the affordance evidence of " << *filled
-                << " models stored before it existed\n";
+      Log() << "computed the affordance evidence of " << *filled
+            << " models stored before it existed";
     }
   });
 
   std::thread stopper([&] {
     int signal_number = 0;
     sigwait(&stop_signals, &signal_number);
-    std::cerr << "affordd: signal " << signal_number << ", draining for up to "
-              << config->shutdown_grace_s << " s\n";
+    Log() << "signal " << signal_number << ", draining for up to " << config->shutdown_grace_s
+          << " s";
     server->GetHealthCheckService()->SetServingStatus(false);
     server->Shutdown(std::chrono::system_clock::now() +
                      std::chrono::seconds(config->shutdown_grace_s));
@@ -203,6 +277,6 @@ int main(int argc, char** argv) {
   stop_filling = true;
   filler.join();
   stopper.join();
-  std::cerr << "affordd: stopped\n";
+  Log() << "stopped";
   return 0;
 }

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <iostream>
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
 #include "core/geometry/mesh_io.h"
+#include "core/logging/log.h"
 #include "core/render/pose_render.h"
 #include "server/conversions.h"
 #include "server/grpc_status.h"
@@ -101,14 +101,16 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
   absl::StatusOr<RegistrationResult> result =
       RegisterModel(*store_, std::move(request), limits, learner_);
   if (!result.ok()) {
-    std::cerr << "affordd: AddModel '" << header.name() << "' refused: " << result.status() << "\n";
+    Log(LogLevel::kWarning).With("model", header.name())
+        << "AddModel '" << header.name() << "' refused: " << result.status();
     return ToGrpcStatus(result.status());
   }
-  std::cerr << "affordd: registered '" << header.name() << "' (" << mesh_size << " bytes, "
-            << result->model.face_count << " faces, " << result->model.stable_pose_count
-            << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
-            << " ms, evidence " << result->evidence_ms << " ms, isolation " << result->isolation_ms
-            << " ms, store " << result->store_ms << " ms\n";
+  Log().With("model", header.name())
+      << "registered '" << header.name() << "' (" << mesh_size << " bytes, "
+      << result->model.face_count << " faces, " << result->model.stable_pose_count
+      << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
+      << " ms, evidence " << result->evidence_ms << " ms, isolation " << result->isolation_ms
+      << " ms, store " << result->store_ms << " ms";
   catalog_->ModelChanged(header.name());
   ToProto(result->model, response->mutable_model());
   response->mutable_model()->set_recognition_views(catalog_->StateOf(header.name()));
@@ -387,6 +389,7 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
   frame->cancelled = cancelled;
   absl::StatusOr<FrameResult> result = RecognizeFrame(*store_, *catalog_, records_, *frame);
   if (!result.ok()) return ToGrpcStatus(result.status());
+  if (on_frame_) on_frame_(result->timings);
   ToProto(*result, response);
   response->set_frame_id(request.frame_id());
   if (request.options().return_part_labels()) {

@@ -4,6 +4,7 @@
 // Thread-safe: the store is.
 
 #include <atomic>
+#include <functional>
 #include <memory>
 
 #include "affordance/v1/affordance.grpc.pb.h"
@@ -12,6 +13,7 @@
 #include "service/frame_admission.h"
 #include "service/model_meshes.h"
 #include "service/model_records.h"
+#include "service/recognition.h"
 #include "service/registration.h"
 #include "service/view_catalog.h"
 #include "storage/model_store.h"
@@ -88,14 +90,17 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
 // and pose refinement.
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
+  // `on_frame`, if set, sees the stage timings of every frame recognised (for the metrics).
   PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes,
-                    const AccessPolicy* access, FrameAdmission* admission)
+                    const AccessPolicy* access, FrameAdmission* admission,
+                    std::function<void(const FrameTimings&)> on_frame = {})
       : store_(store),
         catalog_(catalog),
         meshes_(meshes),
         records_(store),
         access_(access),
-        admission_(admission) {}
+        admission_(admission),
+        on_frame_(std::move(on_frame)) {}
 
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
@@ -125,6 +130,7 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   ModelRecords records_;  // of the recognised models, until the database changes
   const AccessPolicy* access_;
   FrameAdmission* admission_;  // bounds the frames in work and waiting
+  std::function<void(const FrameTimings&)> on_frame_;
 };
 
 }  // namespace afford

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <iostream>
 
 #include "absl/strings/str_cat.h"
+#include "core/logging/log.h"
 #include "service/model_meshes.h"
 
 namespace afford {
@@ -66,9 +66,9 @@ absl::Status ViewCatalog::Start() {
         ready_[model->name] = MakeEntry(*model, std::move(*views), std::move(*mesh));
         continue;
       }
-      std::cerr << "affordd: views of '" << model->name << "' are unreadable ("
-                << (views.ok() ? mesh.status() : views.status()).message()
-                << "); making them again\n";
+      Log(LogLevel::kWarning).With("model", model->name)
+          << "views of '" << model->name << "' are unreadable ("
+          << (views.ok() ? mesh.status() : views.status()).message() << "); making them again";
     }
     queue_.push_back(model->name);
   }
@@ -144,7 +144,7 @@ void ViewCatalog::Work() {
     }
     const std::string name = working_on_;
     if (absl::Status made = MakeViews(name); !made.ok()) {
-      std::cerr << "affordd: views of '" << name << "' failed: " << made << "\n";
+      Log(LogLevel::kWarning).With("model", name) << "views of '" << name << "' failed: " << made;
       std::lock_guard<std::mutex> lock(mutex_);
       failed_[name] = std::string(made.message());
     }
@@ -192,8 +192,8 @@ absl::Status ViewCatalog::MakeViews(const std::string& name) {
     // Changed again while we worked: the queued run will make the current views.
     if (std::find(queue_.begin(), queue_.end(), name) == queue_.end()) ready_[name] = entry;
   }
-  std::cerr << "affordd: views of '" << name << "' ready (" << entry->views->views.size()
-            << " views, " << absl::StrCat(static_cast<int>(seconds * 1000)) << " ms)\n";
+  Log().With("model", name) << "views of '" << name << "' ready (" << entry->views->views.size()
+                            << " views, " << static_cast<int>(seconds * 1000) << " ms)";
   return absl::OkStatus();
 }
 

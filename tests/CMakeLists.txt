@@ -61,8 +61,9 @@ afford_test(integration_test
           integration/recognition_cli_test.cc integration/annotation_cli_test.cc
           integration/floor_scene_test.cc integration/access_cli_test.cc
           integration/isolated_analysis_cli_test.cc integration/admission_cli_test.cc
+          integration/observability_cli_test.cc
   LIBS afford_test_demo_models afford::client afford::core afford::sim afford::proto afford_health_proto
-       nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+       nlohmann_json::nlohmann_json ${OpenCV_LIBS} PkgConfig::HTTPLIB)
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 afford_test(realdata_test
@@ -85,8 +86,9 @@ target_compile_definitions(service_test PRIVATE
 add_dependencies(service_test affordd-analyse)
 
 afford_test(server_test
-  SOURCES server/server_test.cc
-  LIBS afford::server)
+  SOURCES server/server_test.cc server/config_test.cc
+  LIBS afford::server nlohmann_json::nlohmann_json)
+target_compile_definitions(server_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 find_package(Bullet REQUIRED)
 afford_test(physics_test
@@ -102,3 +104,12 @@ add_test(NAME StyleTest.EveryFileIsClangFormatted
 set_tests_properties(StyleTest.EveryFileIsClangFormatted PROPERTIES
                      ENVIRONMENT CLANG_FORMAT=${CLANG_FORMAT})
 add_subdirectory(fuzz)
+
+# The Python client against the real server (Debian's python3: its grpcio, numpy and OpenCV).
+find_program(AFFORD_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+foreach(suite test_client test_ros)
+  add_test(NAME Python.${suite} COMMAND ${AFFORD_SYSTEM_PYTHON} -m unittest -v ${suite}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.${suite} PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;AFFORDD=$<TARGET_FILE:affordd>;AFFORD=$<TARGET_FILE:afford>;AFFORDCTL=$<TARGET_FILE:affordctl>")
+endforeach()

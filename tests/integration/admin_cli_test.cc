@@ -180,8 +180,9 @@ TEST_F(AdminCliTest, EveryKindOfBadMeshIsInvalidArgumentAndChangesNothing) {
     EXPECT_FALSE(error["message"].get<std::string>().empty()) << name;
     EXPECT_THAT(error["message"].get<std::string>(), Not(HasSubstr("$$$"))) << name;
     for (const auto& [hostile_name, hostile_bytes, expected] : hostile) {
-      if (hostile_name == name)
+      if (hostile_name == name) {
         EXPECT_THAT(error["message"].get<std::string>(), HasSubstr(expected)) << name;
+      }
     }
   }
   EXPECT_EQ(ModelCount(), 1);

@@ -101,42 +101,56 @@ ServerProcess::~ServerProcess() {
   Stop();
   if (owns_db_) std::filesystem::remove_all(std::filesystem::path(db_path_).parent_path());
   if (!log_path_.empty()) std::filesystem::remove(log_path_);
+  if (!out_path_.empty()) std::filesystem::remove(out_path_);
 }
 
 bool ServerProcess::Start() {
-  int out_pipe[2];
-  if (pipe(out_pipe) != 0) return false;
   log_path_ = db_path_ + ".log";
+  out_path_ = db_path_ + ".out";
   std::vector<std::string> argv = {AffordDPath(), "--listen", "127.0.0.1:0", "--db", db_path_};
   argv.insert(argv.end(), extra_flags_.begin(), extra_flags_.end());
+  // Emptied first: an earlier server on the same database wrote its own address there.
+  std::ofstream(out_path_, std::ios::trunc).close();
   pid_ = fork();
   if (pid_ == 0) {
-    dup2(out_pipe[1], STDOUT_FILENO);
+    // Files, not pipes: the server may write more lines after the test has read the first.
+    const int out = open(out_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, STDOUT_FILENO);
     const int log = open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(log, STDERR_FILENO);
-    close(out_pipe[0]);
     std::vector<char*> args = CArgs(argv);
     execv(args[0], args.data());
     _exit(127);
   }
-  close(out_pipe[1]);
   // The first line is "affordd listening on HOST:PORT".
-  std::string line;
-  pollfd fd = {out_pipe[0], POLLIN, 0};
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (line.find('\n') == std::string::npos && std::chrono::steady_clock::now() < deadline) {
-    if (poll(&fd, 1, 200) <= 0) continue;
-    char c[256];
-    const ssize_t n = read(out_pipe[0], c, sizeof c);
-    if (n <= 0) break;
-    line.append(c, n);
+  std::vector<std::string> lines;
+  while ((lines = StdoutLines()).empty() && std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
+      pid_ = -1;
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  close(out_pipe[0]);
-  const size_t nl = line.find('\n');
-  if (nl == std::string::npos) return false;
-  line = line.substr(0, nl);
-  address_ = line.substr(line.rfind(' ') + 1);
-  return line.rfind("affordd listening on ", 0) == 0;
+  if (lines.empty()) return false;
+  address_ = lines[0].substr(lines[0].rfind(' ') + 1);
+  return lines[0].rfind("affordd listening on ", 0) == 0;
+}
+
+std::vector<std::string> ServerProcess::StdoutLines() const {
+  std::ifstream in(out_path_);
+  std::vector<std::string> lines;
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  size_t start = 0;
+  for (size_t nl; (nl = text.find('\n', start)) != std::string::npos; start = nl + 1) {
+    lines.push_back(text.substr(start, nl - start));
+  }
+  return lines;
+}
+
+std::string ServerProcess::StderrText() const {
+  std::ifstream in(log_path_);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 void ServerProcess::Stop() {
@@ -153,6 +167,23 @@ void ServerProcess::Stop() {
   kill(pid_, SIGKILL);
   waitpid(pid_, &status, 0);
   pid_ = -1;
+}
+
+int ServerProcess::Terminate() {
+  if (pid_ <= 0) return -1;
+  kill(pid_, SIGTERM);
+  int status = 0;
+  for (int i = 0; i < 1200; ++i) {
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return status;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid_, SIGKILL);
+  waitpid(pid_, &status, 0);
+  pid_ = -1;
+  return status;
 }
 
 void ServerProcess::Kill() {

@@ -31,9 +31,15 @@ class ServerProcess {
   bool Start();  // false when the server did not print its address within 30 s
   void Stop();   // SIGTERM, then wait
   void Kill();   // SIGKILL: a crash, for recovery tests
+  // SIGTERM, and the wait status once it has exited (within 60 s; then it is killed).
+  int Terminate();
   const std::string& address() const { return address_; }
   const std::string& db_path() const { return db_path_; }
   pid_t pid() const { return pid_; }
+  // Its standard output so far, by complete lines (the first: "affordd listening on ...").
+  std::vector<std::string> StdoutLines() const;
+  // Its standard error (the log) so far.
+  std::string StderrText() const;
 
   // affordctl --server ADDRESS args...
   CommandResult Ctl(const std::vector<std::string>& args, int timeout_s = 300,
@@ -48,6 +54,7 @@ class ServerProcess {
   pid_t pid_ = -1;
   std::string address_;
   std::string log_path_;
+  std::string out_path_;
 };
 
 std::string AffordctlPath();

@@ -1,0 +1,55 @@
+"""Starts the real affordd on 127.0.0.1:0 with a temporary database, for the Python tests."""
+
+import os
+import select
+import shutil
+import subprocess
+import tempfile
+import time
+
+
+class Affordd:
+    """The affordd binary named by $AFFORDD, listening on a free loopback port."""
+
+    def __init__(self, *flags: str):
+        self.dir = tempfile.mkdtemp(prefix="afford_python_")
+        self.stderr_path = os.path.join(self.dir, "affordd.err")
+        with open(self.stderr_path, "wb") as log:
+            self.process = subprocess.Popen(
+                [os.environ["AFFORDD"], "--listen", "127.0.0.1:0", "--db",
+                 os.path.join(self.dir, "models.db"), *flags],
+                stdout=subprocess.PIPE, stderr=log, text=True)
+        ready, _, _ = select.select([self.process.stdout], [], [], 30)
+        line = self.process.stdout.readline() if ready else ""
+        if "listening on" not in line:
+            self.stop()
+            raise RuntimeError(f"affordd did not start: {line!r} {self.stderr()}")
+        self.address = line.split()[-1]
+
+    def stderr(self) -> str:
+        with open(self.stderr_path, encoding="utf-8", errors="replace") as f:
+            return f.read()
+
+    def stop(self) -> None:
+        self.process.stdout.close()
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(20)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def run(*command: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+
+
+def wait_until(predicate, timeout_s: float, poll_s: float = 0.2) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()
