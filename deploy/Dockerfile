@@ -27,7 +27,7 @@ RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
       $(cat /tmp/runtime-packages.txt) \
  && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt \
- && useradd --system --home-dir /var/lib/affordd --create-home --shell /usr/sbin/nologin affordd
+ && useradd --system --uid 10001 --home-dir /var/lib/affordd --create-home --shell /usr/sbin/nologin affordd
 COPY --from=build /out/bin/ /usr/local/bin/
 USER affordd
 VOLUME /var/lib/affordd

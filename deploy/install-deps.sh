@@ -9,7 +9,7 @@ PACKAGES=(
   libeigen3-dev libpcl-dev libqhull-dev libdeflate-dev libopencv-dev libopencv-contrib-dev
   libassimp-dev libnanoflann-dev libsqlite3-dev sqlite3 libssl-dev openssl nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev libbullet-dev clang-format clang-tidy
-  prometheus-cpp-dev libtoml11-dev libcpp-httplib-dev
+  prometheus-cpp-dev libtoml11-dev libcpp-httplib-dev nginx-light yamllint
   python3-grpcio python3-protobuf python3-numpy python3-opencv
 )
 

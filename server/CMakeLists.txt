@@ -1,6 +1,7 @@
 # gRPC services (thin), proto <-> service conversion, config, main.
 afford_library(server
-  SOURCES access.cc call_observer.cc config.cc conversions.cc metrics.cc services.cc
+  SOURCES access.cc call_observer.cc config.cc conversions.cc metrics.cc replica_follower.cc
+          serving_setup.cc services.cc
   PUBLIC afford::service afford::proto gRPC::grpc++
   PRIVATE OpenSSL::Crypto prometheus-cpp::core PkgConfig::HTTPLIB toml11::toml11
   PRIVATE absl::strings nlohmann_json::nlohmann_json)

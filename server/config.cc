@@ -52,6 +52,20 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     config.tls_key_path = value;
   } else if (key == "tls_client_ca") {
     config.tls_client_ca_path = value;
+  } else if (key == "replica_of") {
+    if (!value.empty() && value.rfind(':') == std::string::npos) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("replica_of '", value, "' is not the writer's HOST:PORT"));
+    }
+    config.replica_of = value;
+  } else if (key == "snapshots") {
+    config.snapshots_dir = value;
+  } else if (key == "publish_snapshots") {
+    config.publish_snapshots = value;
+  } else if (key == "replica_token_file") {
+    config.replica_token_file = value;
+  } else if (key == "replica_tls_ca") {
+    config.replica_tls_ca = value;
   } else if (key == "metrics") {
     if (!value.empty() && (value.rfind(':') == std::string::npos || value.rfind(':') == 0)) {
       return absl::InvalidArgumentError(
@@ -193,7 +207,9 @@ const std::vector<std::string>& ConfigKeys() {
       "tokens", "tls_cert", "tls_key", "tls_client_ca", "client_cert_roles",
       "allow_insecure_remote",
       // observability
-      "metrics", "log_format"};
+      "metrics", "log_format",
+      // read replicas
+      "replica_of", "snapshots", "publish_snapshots", "replica_token_file", "replica_tls_ca"};
   return kKeys;
 }
 
@@ -247,6 +263,7 @@ const char* ServerUsage() {
          "               [--tls-cert FILE --tls-key FILE [--tls-client-ca FILE]\n"
          "                [--client-cert-roles]] [--allow-insecure-remote]\n"
          "               [--metrics HOST:PORT] [--log-format text|json]\n"
+         "               [--replica-of HOST:PORT | --snapshots DIR] [--publish-snapshots DIR]\n"
          "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
          "             printed on the first line of output)\n"
          "  --db       SQLite model database (default $AFFORDD_DB, else\n"
@@ -279,7 +296,14 @@ const char* ServerUsage() {
          "             picks one; the second line of output says which)\n"
          "  --log-format text|json  stderr lines as text (default) or one JSON object a\n"
          "             line, with one line per call (request id, method, peer, code,\n"
-         "             duration)\n";
+         "             duration)\n"
+         "  --replica-of HOST:PORT  serve as a read replica of that writer: recognition and\n"
+         "             reads from its newest database snapshot (a local copy next to --db);\n"
+         "             calls that write are FAILED_PRECONDITION naming the writer\n"
+         "  --snapshots DIR   the same, from the snapshots a writer publishes to DIR\n"
+         "  --publish-snapshots DIR  a writer: publish each change to DIR for replicas\n"
+         "  --replica-token-file FILE  a replica's bearer token for the writer\n"
+         "  --replica-tls-ca FILE  the CA of the writer's TLS certificate\n";
 }
 
 absl::Status ApplyEnvironment(const std::vector<std::string>& environment, ServerConfig& config) {
@@ -364,6 +388,18 @@ absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& ar
   if (!config.tls_client_ca_path.empty() && config.tls_cert_path.empty()) {
     return absl::InvalidArgumentError(
         "--tls-client-ca needs TLS: give the server's --tls-cert and --tls-key too");
+  }
+  if (!config.replica_of.empty() && !config.snapshots_dir.empty()) {
+    return absl::InvalidArgumentError(
+        "--replica-of and --snapshots are two ways to follow a writer: give one");
+  }
+  if (config.replica() && !config.publish_snapshots.empty()) {
+    return absl::InvalidArgumentError(
+        "--publish-snapshots is for a writer; a replica (--replica-of, --snapshots) only reads");
+  }
+  if (!config.replica() && (!config.replica_token_file.empty() || !config.replica_tls_ca.empty())) {
+    return absl::InvalidArgumentError(
+        "--replica-token-file and --replica-tls-ca are for a replica: give --replica-of too");
   }
   if (config.client_cert_roles && config.tls_client_ca_path.empty()) {
     return absl::InvalidArgumentError(

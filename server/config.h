@@ -33,8 +33,15 @@ struct ServerConfig {
   bool client_cert_roles = false;      // the client certificate's OU (admin/robot) is its role
   bool allow_insecure_remote = false;  // listen beyond loopback without credentials
   // Observability (server/metrics.h, core/logging/log.h).
-  std::string metrics_listen;         // HOST:PORT of the Prometheus endpoint; empty: none
-  std::string log_format = "text";    // "text" or "json" (one object a line)
+  std::string metrics_listen;       // HOST:PORT of the Prometheus endpoint; empty: none
+  std::string log_format = "text";  // "text" or "json" (one object a line)
+  // Read replicas (docs/operations.md): a replica serves copies of a writer's database.
+  std::string replica_of;          // HOST:PORT of the writer (Replication RPC)
+  std::string snapshots_dir;       // or the directory a writer publishes snapshots to
+  std::string publish_snapshots;   // a writer: publish every change to this directory too
+  std::string replica_token_file;  // a replica: the bearer token it shows the writer
+  std::string replica_tls_ca;      // a replica: the writer serves TLS signed by this CA
+  bool replica() const { return !replica_of.empty() || !snapshots_dir.empty(); }
   std::vector<std::string> warnings;  // about the configuration, for the log once it is set up
 };
 
@@ -55,7 +62,8 @@ std::string DefaultDatabasePath();
 // view_threads, fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm (the computed
 // affordance evidence, core/affordance/computed_evidence.h; out of range is INVALID_ARGUMENT),
 // tokens, tls_cert, tls_key, tls_client_ca, client_cert_roles and allow_insecure_remote
-// (true/false), metrics (HOST:PORT), log_format (text/json).
+// (true/false), metrics (HOST:PORT), log_format (text/json), replica_of, snapshots,
+// publish_snapshots, replica_token_file and replica_tls_ca.
 absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 
 // Parses argv: --config FILE, --listen HOST:PORT, --db PATH, --demo-models / --no-demo-models,
@@ -64,11 +72,12 @@ absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 // --shutdown-grace-s N, --view-threads N, --fill-voxels N,
 // --fill-small-object-mm X, --fill-min-liquid-depth-mm X, --tokens FILE, --tls-cert FILE,
 // --tls-key FILE, --tls-client-ca FILE, --client-cert-roles, --allow-insecure-remote,
-// --metrics HOST:PORT, --log-format text|json, --help. Precedence: defaults, the config file,
-// $AFFORDD_* variables, flags.
-// TLS settings that do not go together (a key without a certificate, ...) are INVALID_ARGUMENT. A
-// config file is applied before the flags, wherever it appears. INVALID_ARGUMENT for unknown or
-// malformed flags; CANCELLED after printing --help.
+// --metrics HOST:PORT, --log-format text|json, --replica-of HOST:PORT, --snapshots DIR,
+// --publish-snapshots DIR, --replica-token-file FILE, --replica-tls-ca FILE, --help. Precedence:
+// defaults, the config file, $AFFORDD_* variables, flags. TLS settings that do not go together (a
+// key without a certificate, ...) are INVALID_ARGUMENT. A config file is applied before the flags,
+// wherever it appears. INVALID_ARGUMENT for unknown or malformed flags; CANCELLED after printing
+// --help.
 absl::StatusOr<ServerConfig> ParseServerFlags(const std::vector<std::string>& args);
 // The same with the environment given (entries "NAME=value"): every key can be set as
 // $AFFORDD_<KEY> (upper case, e.g. AFFORDD_LISTEN, AFFORDD_MAX_MESH_MB), above the config file

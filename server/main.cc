@@ -1,5 +1,6 @@
-// affordd: the affordance service. Serves ModelAdmin and Perception (affordance.v1), standard
-// health checking (grpc.health.v1) and server reflection on one port.
+// affordd: the affordance service. Serves ModelAdmin, Perception and Replication
+// (affordance.v1), standard health checking (grpc.health.v1) and server reflection on one port;
+// as the writer of its own database, or as a read replica of another affordd's.
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -23,40 +25,40 @@
 #include "server/config.h"
 #include "server/grpc_status.h"
 #include "server/metrics.h"
+#include "server/replica_follower.h"
 #include "server/services.h"
-#include "service/affordance_learner.h"
+#include "server/serving_setup.h"
 #include "service/isolated_analysis.h"
 #include "service/registration.h"
-#include "storage/model_store.h"
+#include "service/serving_models.h"
+#include "service/snapshots.h"
 
 namespace {
 
 using afford::Log;
 using afford::LogLevel;
 
-// The gauges of the metrics endpoint, read when it is scraped.
-afford::LiveCounts SampleLiveCounts(afford::storage::ModelStore& store,
-                                    const afford::ViewCatalog& catalog,
-                                    const afford::AffordanceLearner& learner,
-                                    const afford::FrameAdmission& admission) {
-  afford::LiveCounts counts;
-  const afford::AdmissionCounts frames = admission.Counts();
-  counts.frames_in_flight = frames.in_work;
-  counts.frames_queued = frames.queued;
-  counts.frames_refused = frames.rejected;
-  if (absl::StatusOr<int64_t> models = store.CountModels(); models.ok()) counts.models = *models;
-  if (const auto not_ready = catalog.NotReady()) {
-    for (const std::string& name : *not_ready)
-      counts.views_pending += catalog.StateOf(name) == "pending";
+// The bearer token a replica shows the writer: the first line of the file.
+absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string token;
+  if (!in || !std::getline(in, token) || token.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("cannot read a token from '", path, "'"));
   }
-  if (const auto serving = learner.Serving()) counts.serving_classifier_version = serving->version;
-  if (absl::StatusOr<std::vector<afford::storage::JobRecord>> jobs = store.ListJobs(); jobs.ok()) {
-    for (const afford::storage::JobRecord& job : *jobs) {
-      counts.jobs_queued += job.state == "queued";
-      counts.jobs_running += job.state == "running";
-    }
+  return token;
+}
+
+absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> WriterCredentials(
+    const afford::ServerConfig& config) {
+  if (config.replica_tls_ca.empty()) return grpc::InsecureChannelCredentials();
+  std::ifstream in(config.replica_tls_ca);
+  if (!in) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("cannot read the writer's CA '", config.replica_tls_ca, "'"));
   }
-  return counts;
+  grpc::SslCredentialsOptions tls;
+  tls.pem_root_certs.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return grpc::SslCredentials(tls);
 }
 
 }  // namespace
@@ -123,44 +125,26 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  if (config->db_path != ":memory:") {
-    const std::filesystem::path parent = std::filesystem::path(config->db_path).parent_path();
-    std::error_code ec;
-    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-  }
-  absl::StatusOr<std::unique_ptr<afford::storage::ModelStore>> store =
-      afford::storage::OpenSqliteModelStore(config->db_path);
-  if (!store.ok()) {
-    Log(LogLevel::kError) << "cannot open model database '" << config->db_path
-                          << "': " << store.status();
-    return 1;
-  }
-  if (config->demo_models) {
-    absl::StatusOr<int> seeded = afford::SeedDemoModels(**store, config->evidence);
-    if (!seeded.ok()) {
-      Log(LogLevel::kError) << "seeding demo models failed: " << seeded.status();
+  // What is served: the writer's own database, or (a replica) copies of the writer's.
+  const bool replica = config->replica();
+  afford::ServingSource serving;
+  std::unique_ptr<afford::SnapshotPublisher> publisher;
+  if (!replica) {
+    absl::StatusOr<std::shared_ptr<afford::ServingModels>> models =
+        afford::OpenWriterModels(*config);
+    if (!models.ok()) {
+      Log(LogLevel::kError) << models.status().message();
       return 1;
     }
-    if (*seeded > 0) Log() << "registered " << *seeded << " demo models";
-  }
-
-  afford::PoseDescriptorOptions descriptor_options;
-  descriptor_options.evidence = config->evidence;
-  afford::AffordanceLearner learner(store->get(), descriptor_options);
-  if (absl::Status started = learner.Start(); !started.ok()) {
-    Log(LogLevel::kError) << "cannot load the serving classifiers: " << started;
-    return 1;
-  }
-  if (auto serving = learner.Serving()) {
-    Log() << "serving classifier version " << serving->version;
-  }
-
-  afford::ViewOptions view_options;
-  view_options.threads = config->view_threads;
-  afford::ViewCatalog catalog(store->get(), view_options);
-  if (absl::Status started = catalog.Start(); !started.ok()) {
-    Log(LogLevel::kError) << "cannot load the recognition views: " << started;
-    return 1;
+    if (config->db_path != ":memory:") {
+      afford::SnapshotOptions snapshots;
+      snapshots.dir = config->publish_snapshots.empty() ? config->db_path + ".snapshots"
+                                                        : config->publish_snapshots;
+      publisher = std::make_unique<afford::SnapshotPublisher>((*models)->store.get(),
+                                                              config->db_path, snapshots);
+      if (!config->publish_snapshots.empty()) publisher->StartPublishing();
+    }
+    serving.Swap(*std::move(models));
   }
   afford::ServiceLimits limits;
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
@@ -176,8 +160,9 @@ int main(int argc, char** argv) {
   }
   limits.analyser = afford::IsolatedAnalyser(isolation);
   limits.evidence = config->evidence;
-  afford::ModelMeshes meshes(store->get());
-  afford::ModelAdminService admin(store->get(), &learner, &catalog, &meshes, limits, &access);
+  const std::string writer =
+      config->replica_of.empty() ? config->snapshots_dir : config->replica_of;
+  afford::ModelAdminService admin(&serving, limits, &access, replica ? writer : "");
   afford::AdmissionLimits admission_limits;
   admission_limits.in_work =
       config->frames_in_work > 0
@@ -195,17 +180,19 @@ int main(int argc, char** argv) {
   if (!config->metrics_listen.empty()) {
     absl::StatusOr<std::unique_ptr<afford::ServiceMetrics>> served = afford::ServiceMetrics::Serve(
         config->metrics_listen,
-        [&] { return SampleLiveCounts(*store->get(), catalog, learner, admission); });
+        [&] { return afford::SampleLiveCounts(serving, admission, publisher.get()); });
     if (!served.ok()) {
       Log(LogLevel::kError) << served.status().message();
       return 1;
     }
     metrics = *std::move(served);
   }
-  afford::PerceptionService perception(store->get(), &catalog, &meshes, &access, &admission,
+  afford::PerceptionService perception(&serving, &access, &admission,
                                        [&metrics](const afford::FrameTimings& timings) {
                                          if (metrics) metrics->ObserveFrame(timings);
                                        });
+  afford::ReplicationService replication(&serving, publisher.get(), &access,
+                                         {replica ? "replica" : "writer", replica ? writer : ""});
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -241,6 +228,7 @@ int main(int argc, char** argv) {
   }
   builder.RegisterService(&admin);
   builder.RegisterService(&perception);
+  builder.RegisterService(&replication);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {
     Log(LogLevel::kError) << "cannot listen on " << config->listen;
@@ -249,13 +237,52 @@ int main(int argc, char** argv) {
   const std::string host = config->listen.substr(0, config->listen.rfind(':'));
   std::cout << "affordd listening on " << host << ":" << port << std::endl;
   if (metrics) std::cout << "affordd metrics on " << metrics->address() << std::endl;
-  Log() << "model database " << config->db_path;
+  Log() << (replica ? "local copies of the writer's database at " : "model database ")
+        << config->db_path;
 
-  // Models stored before computed evidence existed get it in the background.
+  // A replica serves nothing until its first copy is in.
+  std::unique_ptr<afford::ReplicaFollower> follower;
+  if (replica) {
+    server->GetHealthCheckService()->SetServingStatus(false);
+    afford::FollowerOptions follow;
+    follow.writer_address = config->replica_of;
+    follow.snapshots_dir = config->snapshots_dir;
+    follow.local_db = config->db_path;
+    if (!config->replica_token_file.empty()) {
+      absl::StatusOr<std::string> token = ReadTokenFile(config->replica_token_file);
+      if (!token.ok()) {
+        Log(LogLevel::kError) << token.status().message();
+        return 2;
+      }
+      follow.token = *token;
+    }
+    absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> to_writer =
+        WriterCredentials(*config);
+    if (!to_writer.ok()) {
+      Log(LogLevel::kError) << to_writer.status().message();
+      return 2;
+    }
+    follow.credentials = *to_writer;
+    const afford::ServingOptions copy_options = afford::ServingOptionsFor(*config, true);
+    follow.on_snapshot = [&, copy_options](const std::string& path, int64_t version) {
+      absl::StatusOr<std::shared_ptr<afford::ServingModels>> copy =
+          afford::OpenReplicaCopy(path, version, copy_options);
+      if (!copy.ok()) return copy.status();
+      serving.Swap(*std::move(copy));
+      server->GetHealthCheckService()->SetServingStatus(true);
+      Log().With("snapshot_version", version) << "serving snapshot " << version << " of " << writer;
+      return absl::OkStatus();
+    };
+    follower = std::make_unique<afford::ReplicaFollower>(std::move(follow));
+    follower->Start();
+  }
+
+  // Models stored before computed evidence existed get it in the background (the writer).
   std::atomic<bool> stop_filling{false};
   std::thread filler([&] {
+    if (replica) return;
     const absl::StatusOr<int> filled =
-        afford::FillMissingEvidence(*store->get(), config->evidence, stop_filling);
+        afford::FillMissingEvidence(*serving.Current()->store, config->evidence, stop_filling);
     if (!filled.ok()) {
       Log(LogLevel::kError) << "computing missing affordance evidence failed: " << filled.status();
     } else if (*filled > 0) {
@@ -274,6 +301,7 @@ int main(int argc, char** argv) {
                      std::chrono::seconds(config->shutdown_grace_s));
   });
   server->Wait();
+  follower.reset();
   stop_filling = true;
   filler.join();
   stopper.join();

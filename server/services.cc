@@ -1,7 +1,10 @@
 #include "server/services.h"
 
+#include <openssl/evp.h>
+
 #include <algorithm>
 #include <chrono>
+#include <fstream>
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
@@ -19,6 +22,18 @@ namespace {
 
 namespace pb = ::affordance::v1;
 
+grpc::Status NotLoadedYet() {
+  return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                      "this replica has not loaded a snapshot of the writer's database yet; "
+                      "retry in a few seconds");
+}
+
+grpc::Status WriterOnly(const char* method, const std::string& writer) {
+  return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
+                      absl::StrCat(method, " changes the models: this server is a read replica of ",
+                                   writer, "; send it there"));
+}
+
 }  // namespace
 
 // Every RPC starts by checking the caller's role (server/access.h); __func__ names the RPC.
@@ -26,10 +41,21 @@ namespace pb = ::affordance::v1;
   if (grpc::Status denied = access_->Authorize(*context, role, __func__); !denied.ok()) \
   return denied
 
+// The models this call works on, to its end: a replica may swap in a newer copy meanwhile.
+#define AFFORD_SERVING(models)                                             \
+  const std::shared_ptr<const ServingModels> models = serving_->Current(); \
+  if (!models) return NotLoadedYet()
+
+// Calls that write go to the writer; a replica names it.
+#define AFFORD_WRITER_ONLY() \
+  if (!writer_.empty()) return WriterOnly(__func__, writer_)
+
 grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
                                          grpc::ServerReader<pb::AddModelRequest>* reader,
                                          pb::AddModelResponse* response) {
   AFFORD_AUTHORIZE(Role::kAdmin);
+  AFFORD_WRITER_ONLY();
+  AFFORD_SERVING(models);
   const auto start = std::chrono::steady_clock::now();
   pb::AddModelRequest message;
   if (!reader->Read(&message) || !message.has_header()) {
@@ -99,7 +125,7 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
                                      " meshes are being analysed already; retry in a few seconds"));
   }
   absl::StatusOr<RegistrationResult> result =
-      RegisterModel(*store_, std::move(request), limits, learner_);
+      RegisterModel(*models->store, std::move(request), limits, models->learner.get());
   if (!result.ok()) {
     Log(LogLevel::kWarning).With("model", header.name())
         << "AddModel '" << header.name() << "' refused: " << result.status();
@@ -111,9 +137,9 @@ grpc::Status ModelAdminService::AddModel(grpc::ServerContext* context,
       << " stable poses): receive " << receive_ms << " ms, analysis " << result->analysis_ms
       << " ms, evidence " << result->evidence_ms << " ms, isolation " << result->isolation_ms
       << " ms, store " << result->store_ms << " ms";
-  catalog_->ModelChanged(header.name());
+  models->catalog->ModelChanged(header.name());
   ToProto(result->model, response->mutable_model());
-  response->mutable_model()->set_recognition_views(catalog_->StateOf(header.name()));
+  response->mutable_model()->set_recognition_views(models->catalog->StateOf(header.name()));
   response->set_replaced(result->replaced);
   return grpc::Status::OK;
 }
@@ -122,13 +148,14 @@ grpc::Status ModelAdminService::ListModels(grpc::ServerContext* context,
                                            const pb::ListModelsRequest* request,
                                            pb::ListModelsResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
-  absl::StatusOr<std::vector<storage::ModelRecord>> models =
-      store_->ListModels(request->category());
-  if (!models.ok()) return ToGrpcStatus(models.status());
-  for (const storage::ModelRecord& m : *models) {
+  AFFORD_SERVING(models);
+  absl::StatusOr<std::vector<storage::ModelRecord>> listed =
+      models->store->ListModels(request->category());
+  if (!listed.ok()) return ToGrpcStatus(listed.status());
+  for (const storage::ModelRecord& m : *listed) {
     pb::ModelSummary* summary = response->add_models();
     ToProto(m, summary);
-    summary->set_recognition_views(catalog_->StateOf(m.name));
+    summary->set_recognition_views(models->catalog->StateOf(m.name));
   }
   return grpc::Status::OK;
 }
@@ -136,10 +163,11 @@ grpc::Status ModelAdminService::ListModels(grpc::ServerContext* context,
 grpc::Status ModelAdminService::GetModel(grpc::ServerContext* context,
                                          const pb::GetModelRequest* request, pb::Model* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
-  absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
+  AFFORD_SERVING(models);
+  absl::StatusOr<storage::ModelRecord> model = models->store->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
   ToProto(*model, response);
-  response->set_recognition_views(catalog_->StateOf(model->name));
+  response->set_recognition_views(models->catalog->StateOf(model->name));
   return grpc::Status::OK;
 }
 
@@ -147,8 +175,10 @@ grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext* context,
                                             const pb::DeleteModelRequest* request,
                                             pb::DeleteModelResponse*) {
   AFFORD_AUTHORIZE(Role::kAdmin);
-  const absl::Status deleted = store_->DeleteModel(request->name());
-  if (deleted.ok()) catalog_->ModelChanged(request->name());
+  AFFORD_WRITER_ONLY();
+  AFFORD_SERVING(models);
+  const absl::Status deleted = models->store->DeleteModel(request->name());
+  if (deleted.ok()) models->catalog->ModelChanged(request->name());
   return ToGrpcStatus(deleted);
 }
 
@@ -156,7 +186,8 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext* context,
                                             const pb::RenderModelRequest* request,
                                             pb::RenderModelResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
-  absl::StatusOr<storage::ModelRecord> model = store_->GetModel(request->name(), false);
+  AFFORD_SERVING(models);
+  absl::StatusOr<storage::ModelRecord> model = models->store->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
   const int pose_count = static_cast<int>(model->stable_poses.size());
   if (request->pose_index() < 0 || request->pose_index() >= pose_count) {
@@ -165,7 +196,7 @@ grpc::Status ModelAdminService::RenderModel(grpc::ServerContext* context,
         absl::StrCat("model '", request->name(), "' has ", pose_count, " stable poses (0..",
                      pose_count - 1, "); pose ", request->pose_index(), " does not exist"));
   }
-  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = meshes_->Get(request->name());
+  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = models->meshes->Get(request->name());
   if (!mesh.ok()) return ToGrpcStatus(mesh.status());
   if (request->part_labels() && (*mesh)->part_labels.empty()) {
     return grpc::Status(grpc::StatusCode::FAILED_PRECONDITION,
@@ -283,9 +314,11 @@ grpc::Status ModelAdminService::LabelModel(grpc::ServerContext* context,
                                            const pb::LabelModelRequest* request,
                                            pb::LabelModelResponse* response) {
   AFFORD_AUTHORIZE(Role::kAdmin);
+  AFFORD_WRITER_ONLY();
+  AFFORD_SERVING(models);
   absl::StatusOr<std::vector<LabelChange>> changes = LabelChangesFromProto(*request);
   if (!changes.ok()) return ToGrpcStatus(changes.status());
-  absl::StatusOr<storage::ModelRecord> model = learner_->Label(request->name(), *changes);
+  absl::StatusOr<storage::ModelRecord> model = models->learner->Label(request->name(), *changes);
   if (!model.ok()) return ToGrpcStatus(model.status());
   ToProto(*model, response->mutable_model());
   return grpc::Status::OK;
@@ -294,9 +327,11 @@ grpc::Status ModelAdminService::LabelModel(grpc::ServerContext* context,
 grpc::Status ModelAdminService::Retrain(grpc::ServerContext* context,
                                         const pb::RetrainRequest* request, pb::Job* response) {
   AFFORD_AUTHORIZE(Role::kAdmin);
+  AFFORD_WRITER_ONLY();
+  AFFORD_SERVING(models);
   absl::StatusOr<RetrainOptions> options = RetrainOptionsFromProto(*request);
   if (!options.ok()) return ToGrpcStatus(options.status());
-  absl::StatusOr<storage::JobRecord> job = learner_->StartRetrain(*options);
+  absl::StatusOr<storage::JobRecord> job = models->learner->StartRetrain(*options);
   if (!job.ok()) return ToGrpcStatus(job.status());
   ToProto(*job, response);
   return grpc::Status::OK;
@@ -305,7 +340,8 @@ grpc::Status ModelAdminService::Retrain(grpc::ServerContext* context,
 grpc::Status ModelAdminService::GetJob(grpc::ServerContext* context,
                                        const pb::GetJobRequest* request, pb::Job* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
-  absl::StatusOr<storage::JobRecord> job = store_->GetJob(request->id());
+  AFFORD_SERVING(models);
+  absl::StatusOr<storage::JobRecord> job = models->store->GetJob(request->id());
   if (!job.ok()) return ToGrpcStatus(job.status());
   ToProto(*job, response);
   return grpc::Status::OK;
@@ -314,7 +350,8 @@ grpc::Status ModelAdminService::GetJob(grpc::ServerContext* context,
 grpc::Status ModelAdminService::ListJobs(grpc::ServerContext* context, const pb::ListJobsRequest*,
                                          pb::ListJobsResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
-  absl::StatusOr<std::vector<storage::JobRecord>> jobs = store_->ListJobs();
+  AFFORD_SERVING(models);
+  absl::StatusOr<std::vector<storage::JobRecord>> jobs = models->store->ListJobs();
   if (!jobs.ok()) return ToGrpcStatus(jobs.status());
   for (const storage::JobRecord& j : *jobs) ToProto(j, response->add_jobs());
   return grpc::Status::OK;
@@ -323,7 +360,9 @@ grpc::Status ModelAdminService::ListJobs(grpc::ServerContext* context, const pb:
 grpc::Status ModelAdminService::CancelJob(grpc::ServerContext* context,
                                           const pb::CancelJobRequest* request, pb::Job* response) {
   AFFORD_AUTHORIZE(Role::kAdmin);
-  absl::StatusOr<storage::JobRecord> job = learner_->Cancel(request->id());
+  AFFORD_WRITER_ONLY();
+  AFFORD_SERVING(models);
+  absl::StatusOr<storage::JobRecord> job = models->learner->Cancel(request->id());
   if (!job.ok()) return ToGrpcStatus(job.status());
   ToProto(*job, response);
   return grpc::Status::OK;
@@ -333,8 +372,9 @@ grpc::Status ModelAdminService::ListClassifierVersions(
     grpc::ServerContext* context, const pb::ListClassifierVersionsRequest*,
     pb::ListClassifierVersionsResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  AFFORD_SERVING(models);
   absl::StatusOr<std::vector<storage::ClassifierVersionRecord>> versions =
-      store_->ListClassifierVersions();
+      models->store->ListClassifierVersions();
   if (!versions.ok()) return ToGrpcStatus(versions.status());
   for (const auto& v : *versions) ToProto(v, /*all_metrics=*/false, response->add_versions());
   return grpc::Status::OK;
@@ -344,8 +384,9 @@ grpc::Status ModelAdminService::GetClassifierVersion(grpc::ServerContext* contex
                                                      const pb::GetClassifierVersionRequest* request,
                                                      pb::ClassifierVersion* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  AFFORD_SERVING(models);
   absl::StatusOr<storage::ClassifierVersionRecord> version =
-      store_->GetClassifierVersion(request->version());
+      models->store->GetClassifierVersion(request->version());
   if (!version.ok()) return ToGrpcStatus(version.status());
   ToProto(*version, /*all_metrics=*/true, response);
   return grpc::Status::OK;
@@ -355,7 +396,10 @@ grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext* context
                                                     const pb::RollbackClassifiersRequest* request,
                                                     pb::ClassifierVersion* response) {
   AFFORD_AUTHORIZE(Role::kAdmin);
-  absl::StatusOr<storage::ClassifierVersionRecord> version = learner_->Rollback(request->version());
+  AFFORD_WRITER_ONLY();
+  AFFORD_SERVING(models);
+  absl::StatusOr<storage::ClassifierVersionRecord> version =
+      models->learner->Rollback(request->version());
   if (!version.ok()) return ToGrpcStatus(version.status());
   ToProto(*version, /*all_metrics=*/false, response);
   return grpc::Status::OK;
@@ -383,11 +427,13 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
     }
     return ToGrpcStatus(ticket.status());
   }
+  AFFORD_SERVING(models);
   absl::StatusOr<FrameRequest> frame = FromProto(request);
   if (!frame.ok()) return ToGrpcStatus(frame.status());
   frame->deadline = deadline;
   frame->cancelled = cancelled;
-  absl::StatusOr<FrameResult> result = RecognizeFrame(*store_, *catalog_, records_, *frame);
+  absl::StatusOr<FrameResult> result =
+      RecognizeFrame(*models->store, *models->catalog, *models->records, *frame);
   if (!result.ok()) return ToGrpcStatus(result.status());
   if (on_frame_) on_frame_(result->timings);
   ToProto(*result, response);
@@ -399,7 +445,7 @@ grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
     for (const RecognizedModelObject& o : result->objects) {
       labels.models.push_back({o.model, o.hypothesis.camera_from_object});
     }
-    absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*meshes_, labels);
+    absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*models->meshes, labels);
     if (!images.ok()) return ToGrpcStatus(images.status());
     response->set_part_labels_png(std::move(images->palette_png));
   }
@@ -437,9 +483,10 @@ grpc::Status PerceptionService::RenderLabels(grpc::ServerContext* context,
                                              const pb::RenderLabelsRequest* request,
                                              pb::RenderLabelsResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  AFFORD_SERVING(models);
   absl::StatusOr<LabelImageRequest> render = FromProto(*request);
   if (!render.ok()) return ToGrpcStatus(render.status());
-  absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*meshes_, *render);
+  absl::StatusOr<LabelImagePngs> images = RenderModelLabels(*models->meshes, *render);
   if (!images.ok()) return ToGrpcStatus(images.status());
   response->set_palette_png(std::move(images->palette_png));
   response->set_index_png(std::move(images->index_png));
@@ -449,6 +496,7 @@ grpc::Status PerceptionService::RefinePose(grpc::ServerContext* context,
                                            const pb::RefinePoseRequest* request,
                                            pb::RefinePoseResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  AFFORD_SERVING(models);
   if (!request->has_frame() || !request->has_initial()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                         "RefinePose needs a depth frame and the initial pose of a model");
@@ -460,7 +508,8 @@ grpc::Status PerceptionService::RefinePose(grpc::ServerContext* context,
   absl::StatusOr<Eigen::Isometry3d> initial =
       RigidFromProto(request->initial().camera_from_object(), "initial.camera_from_object");
   if (!initial.ok()) return ToGrpcStatus(initial.status());
-  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = meshes_->Get(request->initial().model());
+  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh =
+      models->meshes->Get(request->initial().model());
   if (!mesh.ok()) return ToGrpcStatus(mesh.status());
   absl::StatusOr<PoseRefinement> refined =
       RefineModelPose((*mesh)->mesh, *depth, frame->camera, *initial);
@@ -474,6 +523,7 @@ grpc::Status PerceptionService::AnnotateSequence(
     grpc::ServerContext* context,
     grpc::ServerReaderWriter<pb::AnnotateFrameResponse, pb::AnnotateFrameRequest>* stream) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  AFFORD_SERVING(models);
   pb::AnnotateFrameRequest request;
   if (!stream->Read(&request)) return grpc::Status::OK;
   if (!request.has_setup()) {
@@ -491,7 +541,7 @@ grpc::Status PerceptionService::AnnotateSequence(
   if (!frame.ok()) return frame_error(frame.status());
   AnnotatedFrame first;
   absl::StatusOr<SequenceAnnotator> annotator = SequenceAnnotator::Start(
-      *meshes_, *std::move(config), *frame, request.frame().rgb_png(), &first);
+      *models->meshes, *std::move(config), *frame, request.frame().rgb_png(), &first);
   if (!annotator.ok()) return frame_error(annotator.status());
   pb::AnnotateFrameResponse response;
   ToProto(first, &response);
@@ -511,6 +561,92 @@ grpc::Status PerceptionService::AnnotateSequence(
     ToProto(*annotated, &response);
     response.set_frame_id(request.frame_id());
     if (!stream->Write(response)) break;
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status ReplicationService::GetSnapshot(grpc::ServerContext* context,
+                                             const pb::GetSnapshotRequest* request,
+                                             grpc::ServerWriter<pb::SnapshotChunk>* writer) {
+  AFFORD_AUTHORIZE(Role::kRobot);
+  if (publisher_ == nullptr) {
+    return grpc::Status(
+        grpc::StatusCode::FAILED_PRECONDITION,
+        status_.role == "replica"
+            ? absl::StrCat("GetSnapshot: this server is a read replica of ", status_.writer,
+                           "; replicas copy from the writer only")
+            : "GetSnapshot: an in-memory database (--db :memory:) cannot be copied");
+  }
+  const int wait_s = std::clamp(request->wait_s(), 0, 60);
+  absl::StatusOr<SnapshotInfo> snapshot = publisher_->WaitNewer(
+      request->after_version(), std::chrono::steady_clock::now() + std::chrono::seconds(wait_s),
+      [context] { return context->IsCancelled(); });
+  if (!snapshot.ok()) return ToGrpcStatus(snapshot.status());
+  if (snapshot->version <= request->after_version()) return grpc::Status::OK;  // nothing newer
+  std::ifstream in(snapshot->path, std::ios::binary);
+  if (!in) {
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                        "the snapshot was replaced while it was being sent; ask again");
+  }
+  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> sha(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  EVP_DigestInit_ex(sha.get(), EVP_sha256(), nullptr);
+  std::string buffer(1 << 20, '\0');
+  int64_t sent = 0;
+  bool first = true;
+  while (true) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    const std::streamsize n = in.gcount();
+    if (n <= 0) break;
+    EVP_DigestUpdate(sha.get(), buffer.data(), static_cast<size_t>(n));
+    pb::SnapshotChunk chunk;
+    if (first) {
+      chunk.set_version(snapshot->version);
+      chunk.set_total_bytes(snapshot->bytes);
+      first = false;
+    }
+    chunk.set_data(buffer.data(), static_cast<size_t>(n));
+    sent += n;
+    if (!writer->Write(chunk)) return grpc::Status(grpc::StatusCode::CANCELLED, "caller went away");
+  }
+  if (sent != snapshot->bytes) {
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the snapshot changed while it was read");
+  }
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_DigestFinal_ex(sha.get(), digest, &length);
+  static const char kHex[] = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[digest[i] >> 4];
+    hex += kHex[digest[i] & 15];
+  }
+  pb::SnapshotChunk last;
+  if (first) {  // an empty file still says what it is
+    last.set_version(snapshot->version);
+    last.set_total_bytes(0);
+  }
+  last.set_sha256(hex);
+  writer->Write(last);
+  return grpc::Status::OK;
+}
+
+grpc::Status ReplicationService::GetServerStatus(grpc::ServerContext* context,
+                                                 const pb::GetServerStatusRequest*,
+                                                 pb::ServerStatus* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
+  response->set_role(status_.role);
+  response->set_writer(status_.writer);
+  const std::shared_ptr<const ServingModels> models = serving_->Current();
+  response->set_serving(models != nullptr);
+  if (publisher_ != nullptr) response->set_snapshot_version(publisher_->LatestVersion());
+  if (models) {
+    if (publisher_ == nullptr) {
+      response->set_snapshot_version(models->snapshot_version);
+      response->set_snapshot_loaded_at(models->loaded_at);
+    }
+    if (absl::StatusOr<int64_t> count = models->store->CountModels(); count.ok()) {
+      response->set_models(*count);
+    }
   }
   return grpc::Status::OK;
 }

@@ -1,7 +1,8 @@
 #pragma once
 // The gRPC services: thin adapters that check the request, call registration/storage/core and
 // translate the Status. Every RPC first checks the caller's role (server/access.h).
-// Thread-safe: the store is.
+// Thread-safe: the store is. Each call works on the ServingModels current when it began (a
+// replica swaps in a new copy of the writer's database while calls go on).
 
 #include <atomic>
 #include <functional>
@@ -15,6 +16,8 @@
 #include "service/model_records.h"
 #include "service/recognition.h"
 #include "service/registration.h"
+#include "service/serving_models.h"
+#include "service/snapshots.h"
 #include "service/view_catalog.h"
 #include "storage/model_store.h"
 
@@ -31,14 +34,11 @@ struct ServiceLimits {
 
 class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
  public:
-  ModelAdminService(storage::ModelStore* store, AffordanceLearner* learner, ViewCatalog* catalog,
-                    ModelMeshes* meshes, ServiceLimits limits, const AccessPolicy* access)
-      : store_(store),
-        learner_(learner),
-        catalog_(catalog),
-        meshes_(meshes),
-        limits_(limits),
-        access_(access) {}
+  // `writer` non-empty: this server is a read replica of it, and the calls that write are
+  // FAILED_PRECONDITION naming it.
+  ModelAdminService(const ServingSource* serving, ServiceLimits limits, const AccessPolicy* access,
+                    std::string writer = "")
+      : serving_(serving), limits_(limits), access_(access), writer_(std::move(writer)) {}
 
   grpc::Status AddModel(grpc::ServerContext* context,
                         grpc::ServerReader<affordance::v1::AddModelRequest>* reader,
@@ -77,12 +77,10 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
                                    affordance::v1::ClassifierVersion*) override;
 
  private:
-  storage::ModelStore* store_;
-  AffordanceLearner* learner_;
-  ViewCatalog* catalog_;
-  ModelMeshes* meshes_;
+  const ServingSource* serving_;
   ServiceLimits limits_;
   const AccessPolicy* access_;
+  const std::string writer_;
   std::atomic<int> analyses_in_flight_{0};
 };
 
@@ -91,16 +89,10 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
 class PerceptionService final : public affordance::v1::Perception::Service {
  public:
   // `on_frame`, if set, sees the stage timings of every frame recognised (for the metrics).
-  PerceptionService(storage::ModelStore* store, const ViewCatalog* catalog, ModelMeshes* meshes,
-                    const AccessPolicy* access, FrameAdmission* admission,
+  PerceptionService(const ServingSource* serving, const AccessPolicy* access,
+                    FrameAdmission* admission,
                     std::function<void(const FrameTimings&)> on_frame = {})
-      : store_(store),
-        catalog_(catalog),
-        meshes_(meshes),
-        records_(store),
-        access_(access),
-        admission_(admission),
-        on_frame_(std::move(on_frame)) {}
+      : serving_(serving), access_(access), admission_(admission), on_frame_(std::move(on_frame)) {}
 
   grpc::Status Recognize(grpc::ServerContext* context,
                          const affordance::v1::RecognizeRequest* request,
@@ -124,13 +116,36 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   grpc::Status RecognizeOne(grpc::ServerContext* context,
                             const affordance::v1::RecognizeRequest& request,
                             affordance::v1::RecognizeResponse* response);
-  storage::ModelStore* store_;
-  const ViewCatalog* catalog_;
-  ModelMeshes* meshes_;
-  ModelRecords records_;  // of the recognised models, until the database changes
+  const ServingSource* serving_;
   const AccessPolicy* access_;
   FrameAdmission* admission_;  // bounds the frames in work and waiting
   std::function<void(const FrameTimings&)> on_frame_;
+};
+
+// The writer's snapshots for read replicas, and every server's role and snapshot version.
+class ReplicationService final : public affordance::v1::Replication::Service {
+ public:
+  struct Status {
+    std::string role;    // "writer" or "replica"
+    std::string writer;  // a replica's source
+  };
+  // `publisher` null: a replica (GetSnapshot is FAILED_PRECONDITION).
+  ReplicationService(const ServingSource* serving, SnapshotPublisher* publisher,
+                     const AccessPolicy* access, Status status)
+      : serving_(serving), publisher_(publisher), access_(access), status_(std::move(status)) {}
+
+  grpc::Status GetSnapshot(grpc::ServerContext* context,
+                           const affordance::v1::GetSnapshotRequest* request,
+                           grpc::ServerWriter<affordance::v1::SnapshotChunk>* writer) override;
+  grpc::Status GetServerStatus(grpc::ServerContext* context,
+                               const affordance::v1::GetServerStatusRequest* request,
+                               affordance::v1::ServerStatus* response) override;
+
+ private:
+  const ServingSource* serving_;
+  SnapshotPublisher* publisher_;
+  const AccessPolicy* access_;
+  const Status status_;
 };
 
 }  // namespace afford

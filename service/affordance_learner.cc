@@ -11,6 +11,7 @@
 #include "core/affordance/computed_evidence.h"
 #include "core/base/status_macros.h"
 #include "core/geometry/mesh_io.h"
+#include "core/logging/log.h"
 #include "core/stable_poses/model_analysis.h"
 #include "service/affordance_state.h"
 #include "sim/procedural_families.h"
@@ -42,15 +43,6 @@ int64_t TrainingGroup(const storage::ModelRecord& model) {
 }
 
 using Clock = std::chrono::steady_clock;
-
-std::string NowIso() {
-  const std::time_t now = std::time(nullptr);
-  std::tm utc{};
-  gmtime_r(&now, &utc);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
-  return text;
-}
 
 std::string OptionsJson(const RetrainOptions& o) {
   nlohmann::json j;
@@ -110,10 +102,12 @@ AffordanceLearner::~AffordanceLearner() {
   if (worker_.joinable()) worker_.join();
 }
 
-absl::Status AffordanceLearner::Start() {
-  RETURN_IF_ERROR(
-      store_->FailUnfinishedJobs("interrupted: the server stopped before the job finished")
-          .status());
+absl::Status AffordanceLearner::Start(bool replica) {
+  if (!replica) {
+    RETURN_IF_ERROR(
+        store_->FailUnfinishedJobs("interrupted: the server stopped before the job finished")
+            .status());
+  }
   ASSIGN_OR_RETURN(const int64_t version, store_->GetServingClassifierVersion());
   if (version > 0) {
     ASSIGN_OR_RETURN(const storage::ClassifierVersionRecord record,
@@ -530,10 +524,10 @@ void AffordanceLearner::WorkerLoop() {
     absl::StatusOr<storage::JobRecord> job = store_->GetJob(next.id);
     if (job.ok()) {
       job->state = "running";
-      job->started_at = NowIso();
+      job->started_at = UtcIso8601Now();
       (void)store_->UpdateJob(*job);
       const absl::Status status = RunRetrain(*job, next.options);
-      job->finished_at = NowIso();
+      job->finished_at = UtcIso8601Now();
       if (status.ok()) {
         job->state = "succeeded";
         job->progress = 1.0;
@@ -579,7 +573,7 @@ absl::StatusOr<storage::JobRecord> AffordanceLearner::Cancel(int64_t job_id) {
       ASSIGN_OR_RETURN(storage::JobRecord job, store_->GetJob(job_id));
       job.state = "cancelled";
       job.message = "cancelled before it started";
-      job.finished_at = NowIso();
+      job.finished_at = UtcIso8601Now();
       RETURN_IF_ERROR(store_->UpdateJob(job));
       return job;
     }

@@ -62,8 +62,9 @@ class AffordanceLearner {
   AffordanceLearner& operator=(const AffordanceLearner&) = delete;
 
   // Loads the serving version, marks jobs a previous process left unfinished as failed, and
-  // starts the worker. DATA_LOSS when the serving version cannot be read back.
-  absl::Status Start();
+  // starts the worker. DATA_LOSS when the serving version cannot be read back. On a replica's
+  // copy of the writer's database (`replica`), jobs are the writer's: they are left alone.
+  absl::Status Start(bool replica = false);
 
   // The serving classifiers, or null before the first training.
   std::shared_ptr<const ServingClassifiers> Serving() const;

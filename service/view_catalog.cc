@@ -39,8 +39,11 @@ std::shared_ptr<const CatalogEntry> MakeEntry(const storage::ModelRecord& model,
 
 }  // namespace
 
-ViewCatalog::ViewCatalog(storage::ModelStore* store, ViewOptions options)
-    : store_(store), options_(options), options_key_(ViewOptionsKey(options)) {}
+ViewCatalog::ViewCatalog(storage::ModelStore* store, ViewOptions options, bool make_views)
+    : store_(store),
+      options_(options),
+      options_key_(ViewOptionsKey(options)),
+      make_views_(make_views) {}
 
 ViewCatalog::~ViewCatalog() {
   {
@@ -72,12 +75,12 @@ absl::Status ViewCatalog::Start() {
     }
     queue_.push_back(model->name);
   }
-  worker_ = std::thread(&ViewCatalog::Work, this);
+  if (make_views_) worker_ = std::thread(&ViewCatalog::Work, this);
   return absl::OkStatus();
 }
 
 void ViewCatalog::ModelChanged(const std::string& name) {
-  if (options_.threads == 0) return;
+  if (options_.threads == 0 || !make_views_) return;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ready_.erase(name);

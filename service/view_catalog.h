@@ -35,7 +35,10 @@ struct CatalogEntry {
 class ViewCatalog {
  public:
   // `options.threads` 0 turns views off: nothing is rendered, every model reports "off".
-  ViewCatalog(storage::ModelStore* store, ViewOptions options);
+  // Without `make_views` (a replica's copy of the writer's database) stored views are loaded
+  // and nothing is rendered: a model without current views stays "pending" until a later copy
+  // has them.
+  ViewCatalog(storage::ModelStore* store, ViewOptions options, bool make_views = true);
   ~ViewCatalog();
   ViewCatalog(const ViewCatalog&) = delete;
   ViewCatalog& operator=(const ViewCatalog&) = delete;
@@ -73,6 +76,7 @@ class ViewCatalog {
   storage::ModelStore* store_;
   const ViewOptions options_;
   const std::string options_key_;
+  const bool make_views_;
 
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;

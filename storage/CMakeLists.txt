@@ -1,6 +1,7 @@
 # The model database: an interface plus the SQLite implementation, schema and migrations.
 add_library(afford_storage STATIC
   schema.cc
+  snapshot.cc
   sqlite_model_store.cc
   sqlite_util.cc
 )

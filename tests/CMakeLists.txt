@@ -107,9 +107,16 @@ add_subdirectory(fuzz)
 
 # The Python client against the real server (Debian's python3: its grpcio, numpy and OpenCV).
 find_program(AFFORD_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
-foreach(suite test_client test_ros)
+foreach(suite test_client test_ros test_fleet)
   add_test(NAME Python.${suite} COMMAND ${AFFORD_SYSTEM_PYTHON} -m unittest -v ${suite}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python.${suite} PROPERTIES TIMEOUT 600 ENVIRONMENT
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;AFFORDD=$<TARGET_FILE:affordd>;AFFORD=$<TARGET_FILE:afford>;AFFORDCTL=$<TARGET_FILE:affordctl>")
+endforeach()
+
+# The deployment files, checked offline (skipped where systemd-analyze or kubectl is missing).
+foreach(check systemd k8s)
+  add_test(NAME Deploy.${check}
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh ${check} $<TARGET_FILE:affordd>)
+  set_tests_properties(Deploy.${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()

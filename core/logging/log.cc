@@ -26,20 +26,6 @@ const char* LevelName(LogLevel level) {
   return "info";
 }
 
-// ISO 8601 UTC with milliseconds.
-std::string Now() {
-  const auto now = std::chrono::system_clock::now();
-  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
-  const int ms = static_cast<int>(
-      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
-  std::tm utc{};
-  gmtime_r(&seconds, &utc);
-  char text[64];
-  std::snprintf(text, sizeof(text), "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", utc.tm_year + 1900,
-                utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec, ms);
-  return text;
-}
-
 void WriteAll(const std::string& line) {
   size_t done = 0;
   while (done < line.size()) {
@@ -50,6 +36,24 @@ void WriteAll(const std::string& line) {
 }
 
 }  // namespace
+
+std::string UtcIso8601Now(bool with_milliseconds) {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
+  const int ms = static_cast<int>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  char text[64];
+  std::snprintf(text, sizeof(text), "%04d-%02d-%02dT%02d:%02d:%02d", utc.tm_year + 1900,
+                utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec);
+  std::string out = text;
+  if (with_milliseconds) {
+    std::snprintf(text, sizeof(text), ".%03d", ms);
+    out += text;
+  }
+  return out + "Z";
+}
 
 void SetLogFormat(LogFormat format) { g_format = format; }
 LogFormat GetLogFormat() { return g_format; }
@@ -68,7 +72,7 @@ bool ParseLogFormat(std::string_view name, LogFormat* format) {
 std::string JsonLogLine(LogLevel level, const std::string& message,
                         const std::vector<std::pair<std::string, LogValue>>& fields) {
   nlohmann::ordered_json line;
-  line["time"] = Now();
+  line["time"] = UtcIso8601Now(true);
   line["level"] = LevelName(level);
   line["message"] = message;
   for (const auto& [key, value] : fields) {

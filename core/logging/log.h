@@ -56,6 +56,9 @@ class Log {
   std::vector<std::pair<std::string, LogValue>> fields_;
 };
 
+// The time now as ISO 8601 UTC, "2026-12-23T18:29:00Z" (with milliseconds: ".684Z").
+std::string UtcIso8601Now(bool with_milliseconds = false);
+
 // The JSON line of an event (without the newline), for tests and for Log itself.
 std::string JsonLogLine(LogLevel level, const std::string& message,
                         const std::vector<std::pair<std::string, LogValue>>& fields);

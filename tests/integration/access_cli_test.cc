@@ -91,7 +91,8 @@ TEST(AccessCli, EveryRpcChecksTheCallersRole) {
   auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
   const auto* pool = google::protobuf::DescriptorPool::generated_pool();
   int methods = 0;
-  for (const char* service : {"affordance.v1.ModelAdmin", "affordance.v1.Perception"}) {
+  for (const char* service :
+       {"affordance.v1.ModelAdmin", "affordance.v1.Perception", "affordance.v1.Replication"}) {
     const google::protobuf::ServiceDescriptor* descriptor = pool->FindServiceByName(service);
     ASSERT_NE(descriptor, nullptr) << service;
     for (int m = 0; m < descriptor->method_count(); ++m, ++methods) {
@@ -113,7 +114,7 @@ TEST(AccessCli, EveryRpcChecksTheCallersRole) {
       EXPECT_FALSE(IsAccessError(admin)) << admin.error_message();
     }
   }
-  EXPECT_EQ(methods, 18);  // a new RPC must be added to kAdminMethods or left to robots here
+  EXPECT_EQ(methods, 20);  // a new RPC must be added to kAdminMethods or left to robots here
 
   // Health stays open.
   grpc::ClientContext context;

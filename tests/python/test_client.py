@@ -135,7 +135,8 @@ class ClientAgainstServerTest(unittest.TestCase):
     def test_health_and_reflection_list_every_service(self):
         self.assertEqual(self.client.health(), "SERVING")
         self.assertEqual(self.client.services(), [
-            "affordance.v1.ModelAdmin", "affordance.v1.Perception", "grpc.health.v1.Health",
+            "affordance.v1.ModelAdmin", "affordance.v1.Perception", "affordance.v1.Replication",
+            "grpc.health.v1.Health",
             "grpc.reflection.v1alpha.ServerReflection"])
 
 

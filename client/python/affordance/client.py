@@ -76,6 +76,7 @@ class Client:
         self._admin = pb_grpc.ModelAdminStub(channel)
         self._perception = pb_grpc.PerceptionStub(channel)
         self._health = health_pb2_grpc.HealthStub(channel)
+        self._replication = pb_grpc.ReplicationStub(channel)
 
     def close(self) -> None:
         self._channel.close()
@@ -98,6 +99,15 @@ class Client:
         """"SERVING" or "NOT_SERVING" (grpc.health.v1, open to every caller)."""
         answer = self._call("Check", self._health.Check, health_pb2.HealthCheckRequest(), timeout)
         return health_pb2.HealthCheckResponse.ServingStatus.Name(answer.status)
+
+    def server_status(self, timeout: float = 10.0) -> dict:
+        """The server's role ("writer" or "replica"), the snapshot version it serves or made
+        last, its writer, its model count, whether it serves, when its copy was loaded."""
+        answer = self._call("GetServerStatus", self._replication.GetServerStatus,
+                            pb.GetServerStatusRequest(), timeout)
+        return {"role": answer.role, "snapshot_version": answer.snapshot_version,
+                "writer": answer.writer, "models": answer.models, "serving": answer.serving,
+                "snapshot_loaded_at": answer.snapshot_loaded_at}
 
     def services(self, timeout: float = 10.0) -> List[str]:
         """The services the server offers, by server reflection (grpc.reflection.v1alpha)."""
