@@ -117,6 +117,7 @@ endforeach()
 # The deployment files, checked offline (skipped where systemd-analyze or kubectl is missing).
 foreach(check systemd k8s)
   add_test(NAME Deploy.${check}
-           COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh ${check} $<TARGET_FILE:affordd>)
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/deploy/check_deploy.sh ${check} $<TARGET_FILE:affordd>
+                   ${PROJECT_BINARY_DIR}/npm)
   set_tests_properties(Deploy.${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endforeach()
