@@ -30,3 +30,8 @@ target_link_libraries(evidence_picture PRIVATE afford::core ${OpenCV_LIBS} affor
 
 add_executable(load_gen load_gen.cc)
 target_link_libraries(load_gen PRIVATE afford::client afford::core afford::sim afford_warnings)
+
+add_executable(shape_affordance_eval shape_affordance_eval.cc labelled_meshes.cc)
+target_link_libraries(shape_affordance_eval PRIVATE afford::core afford::sim afford::client
+                      nlohmann_json::nlohmann_json ${OpenCV_LIBS} ${PCL_LIBRARIES} afford_warnings)
+target_include_directories(shape_affordance_eval SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

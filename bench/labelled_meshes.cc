@@ -90,8 +90,11 @@ LabelledMesh Describe(const std::string& key, const std::string& category,
           TrainingTarget(a, labels[static_cast<int>(a)][i], pose.tipping_angle_rad);
     }
     out.poses.push_back(std::move(example));
+    out.pose_index.push_back(i);
     out.weight.push_back(covered > 0 ? probabilities[i] / covered : 1.0 / selected.size());
   }
+  out.mesh = std::make_shared<const TriangleMesh>(mesh);
+  out.stable = std::make_shared<const StablePoseResult>(analysis->stable);
   // What registration pays: evidence in every stable pose.
   const auto start = std::chrono::steady_clock::now();
   (void)ComputeModelEvidence(mesh, analysis->mass.center_of_mass,

@@ -6,10 +6,13 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/affordance/affordance_learning.h"
+#include "core/geometry/mesh.h"
+#include "core/stable_poses/stable_poses.h"
 
 namespace afford::bench {
 
@@ -19,7 +22,10 @@ struct LabelledMesh {
   int pose_count = 0;  // all stable poses; `poses` holds the selected ones
   // Per selected pose: its probability, normalised over the selected ones (a model weighs 1).
   std::vector<double> weight;
-  std::vector<TrainingExample> poses;  // group: the model's index
+  std::vector<TrainingExample> poses;        // group: the model's index
+  std::vector<int> pose_index;               // of each selected pose among the model's stable poses
+  std::shared_ptr<const TriangleMesh> mesh;  // as imported
+  std::shared_ptr<const StablePoseResult> stable;  // every stable pose
   // Computed evidence over every stable pose, one thread.
   double evidence_seconds = 0;
   std::string error;

@@ -55,6 +55,15 @@ json PlaneJson(const pb::Plane& plane) {
   return {{"normal", Vec(plane.normal())}, {"offset_m", plane.offset_m()}};
 }
 
+// An unknown object's estimated affordances, keyed by name, as the objects' are.
+json EstimatedAffordancesJson(const pb::UnknownObject& u) {
+  json affordances = json::object();
+  for (const pb::AffordanceValue& a : u.affordances()) {
+    affordances[AffordanceName(a.affordance())] = AffordanceValueJson(a);
+  }
+  return affordances;
+}
+
 json RecognitionJson(const pb::RecognizeResponse& r) {
   json j;
   j["frame_id"] = r.frame_id();
@@ -117,7 +126,8 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
          {"resembled_model", u.resembled_model().empty() ? json() : json(u.resembled_model())},
          {"resembled_score", u.resembled_score()},
          {"resembled_confidence", u.resembled_confidence()},
-         {"reason", u.reason()}});
+         {"reason", u.reason()},
+         {"affordances", EstimatedAffordancesJson(u)}});
   }
   return j;
 }
@@ -180,6 +190,15 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
                 u.box().centre().x(), u.box().centre().y(), u.box().centre().z(),
                 u.cluster_points());
     std::printf("    %s\n", u.reason().c_str());
+    std::string estimated;
+    for (const pb::AffordanceValue& a : u.affordances()) {
+      if (a.state() != pb::AVAILABLE) continue;
+      char text[96];
+      std::snprintf(text, sizeof(text), " %s (%.2f)", AffordanceName(a.affordance()).c_str(),
+                    a.confidence());
+      estimated += text;
+    }
+    std::printf("    affords by its shape:%s\n", estimated.empty() ? " none" : estimated.c_str());
   }
   if (r.models_without_views_size() > 0) {
     std::printf("  %d model(s) not recognisable yet (views pending)\n",

@@ -78,6 +78,8 @@ std::string SourceName(pb::AffordanceSource s) {
       return "predicted";
     case pb::COMPUTED:
       return "computed";
+    case pb::ESTIMATED:
+      return "estimated";
     default:
       return "unspecified";
   }

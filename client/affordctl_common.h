@@ -71,7 +71,7 @@ std::string AffordanceName(pb::Affordance a);
 // The API enum for a name; AFFORDANCE_UNSPECIFIED for an unknown one.
 pb::Affordance AffordanceFromName(const std::string& name);
 std::string StateName(pb::AffordanceState s);    // available, hidden, absent
-std::string SourceName(pb::AffordanceSource s);  // label, predicted, computed
+std::string SourceName(pb::AffordanceSource s);  // label, predicted, computed, estimated
 std::string JobStateName(pb::JobState s);        // queued, running, ...
 
 // The learning commands (affordctl_learning.cc).

@@ -17,9 +17,15 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
  && mkdir -p /out/bin \
  && cp /build/server/affordd /build/server/affordd-analyse /build/client/affordctl \
        /build/client/afford /out/bin/ \
- && strip --strip-debug /out/bin/* \
- && ldd /out/bin/* | awk '/=> \// {print $3}' | sort -u | xargs -r dpkg -S 2>/dev/null \
-      | cut -d: -f1 | sort -u > /out/runtime-packages.txt
+ && strip --strip-debug /out/bin/*
+# The packages that hold every shared library the binaries load (ldd names /lib paths that
+# dpkg knows under /usr, or by their real file); a library no package holds fails the build.
+RUN for lib in $(ldd /out/bin/* | awk '/=> \// {print $3}' | sort -u); do \
+      dpkg -S "$lib" 2>/dev/null || dpkg -S "/usr$lib" 2>/dev/null \
+        || dpkg -S "$(readlink -f "$lib")" 2>/dev/null \
+        || { echo "no package holds $lib" >&2; exit 1; }; \
+    done | cut -d: -f1 | sort -u > /out/runtime-packages.txt \
+ && wc -l /out/runtime-packages.txt
 
 FROM debian:12-slim
 COPY --from=build /out/runtime-packages.txt /tmp/runtime-packages.txt

@@ -339,6 +339,15 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_resembled_score(u.resembled_score);
     out->set_resembled_confidence(u.resembled_confidence);
     out->set_reason(u.reason);
+    for (Affordance a : kAllAffordances) {
+      const double p = u.available_probability[static_cast<int>(a)];
+      if (p < 0) continue;
+      affordance::v1::AffordanceValue* value = out->add_affordances();
+      value->set_affordance(ToProtoAffordance(a));
+      value->set_state(p >= 0.5 ? affordance::v1::AVAILABLE : affordance::v1::ABSENT);
+      value->set_source(affordance::v1::ESTIMATED);
+      value->set_confidence(p >= 0.5 ? p : 1 - p);
+    }
   }
   affordance::v1::StageTimings* t = response->mutable_timings();
   t->set_decode_ms(result.timings.decode_ms);

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "absl/strings/str_cat.h"
+#include "core/affordance/observed_shape.h"
 #include "core/base/status_macros.h"
 #include "core/render/recognition_overlay.h"
 #include "service/affordance_state.h"
@@ -129,6 +130,9 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
     u.y_max_px = std::max(u.y_max_px, y);
   }
   u.box = BoxOnSupport(points, u.support.normal.cast<double>());
+  u.available_probability =
+      PredictShapeAffordances(DefaultShapeAffordanceModel(),
+                              MeasureObservedShape(points, u.support.normal, u.support.offset_m));
   if (best_tried) {
     u.resembled_model = resembled;
     u.resembled_score = best_tried->score;

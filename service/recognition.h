@@ -5,6 +5,7 @@
 // would make it available. Transport-free: the gRPC service, benchmarks and tests share it.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <chrono>
 #include <functional>
 #include <optional>
@@ -67,6 +68,9 @@ struct UnknownObject {
   double resembled_score = 0;       // that fit's verification score
   double resembled_confidence = 0;  // and its confidence (0 when it was refused outright)
   std::string reason;               // why no model was named, in words
+  // The probability that each affordance is available as it stands, from its observed shape
+  // (core/affordance/observed_shape.h); -1 where there is no estimate.
+  std::array<double, kAffordanceCount> available_probability{-1, -1, -1, -1, -1, -1};
 };
 
 struct FrameTimings {

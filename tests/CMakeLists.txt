@@ -26,6 +26,7 @@ afford_test(stable_poses_test
 afford_test(affordance_test
   SOURCES core/affordance/affordances_test.cc core/affordance/pose_descriptors_test.cc
           core/affordance/affordance_learning_test.cc core/affordance/computed_evidence_test.cc
+          core/affordance/observed_shape_test.cc
   LIBS afford::affordance afford::sim)
 
 afford_test(recognition_test

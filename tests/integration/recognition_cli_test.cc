@@ -355,6 +355,18 @@ TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
   EXPECT_LT(pixels["x_max"].get<int>(), 320) << "the box stands left of the ball";
   EXPECT_GT(unknown["cluster_points"].get<int>(), 2000);
   EXPECT_FALSE(unknown["reason"].get<std::string>().empty());
+  // What its shape affords as it stands, estimated: every affordance, source "estimated", the
+  // confidence that of the state given; a box lying flat does not roll and carries a load.
+  const json& estimated = unknown["affordances"];
+  ASSERT_EQ(estimated.size(), 6u) << estimated.dump();
+  for (const auto& [name, value] : estimated.items()) {
+    EXPECT_EQ(value["source"], "estimated") << name;
+    EXPECT_GE(value["confidence"].get<double>(), 0.5) << name;
+    EXPECT_LE(value["confidence"].get<double>(), 1.0) << name;
+    EXPECT_TRUE(value["state"] == "available" || value["state"] == "absent") << name;
+  }
+  EXPECT_EQ(estimated["rollable"]["state"], "absent") << estimated.dump(1);
+  EXPECT_EQ(estimated["stackable-onto"]["state"], "available") << estimated.dump(1);
   // Drawn grey: the middle of its pixels has no colour.
   const cv::Mat picture = cv::imread(overlay, cv::IMREAD_COLOR);
   ASSERT_FALSE(picture.empty());

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -125,6 +125,8 @@ class UnknownObject:
     resembled_score: float
     resembled_confidence: float
     reason: str
+    # What its visible shape affords as it stands (source "estimated"), by name.
+    affordances: Dict[str, AffordanceAnswer] = field(default_factory=dict)
 
     @staticmethod
     def from_proto(u: pb.UnknownObject) -> "UnknownObject":
@@ -135,7 +137,10 @@ class UnknownObject:
             pixel_box=(u.pixel_box.x_min, u.pixel_box.y_min, u.pixel_box.x_max, u.pixel_box.y_max),
             cluster_points=u.cluster_points, resembled_model=u.resembled_model,
             resembled_score=u.resembled_score, resembled_confidence=u.resembled_confidence,
-            reason=u.reason)
+            reason=u.reason,
+            affordances={_affordance_name(v.affordance): AffordanceAnswer(
+                name=_affordance_name(v.affordance), state=_state_name(v.state),
+                source=_source_name(v.source), confidence=v.confidence) for v in u.affordances})
 
 
 @dataclass
