@@ -236,6 +236,11 @@ grpc::Status AffordanceClient::Health(const std::string& service, std::string* s
   return answer;
 }
 
+grpc::Status AffordanceClient::ServerStatus(pb::ServerStatus* out) {
+  auto replication = pb::Replication::NewStub(channel_);
+  return replication->GetServerStatus(NewContext().get(), pb::GetServerStatusRequest(), out);
+}
+
 const char* StatusCodeName(grpc::StatusCode code) {
   switch (code) {
     case grpc::StatusCode::OK:

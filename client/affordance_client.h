@@ -81,6 +81,8 @@ class AffordanceClient {
   // The standard health check (grpc.health.v1) of `service` ("" : the server as a whole):
   // `status` is "SERVING", "NOT_SERVING" or "SERVICE_UNKNOWN".
   grpc::Status Health(const std::string& service, std::string* status);
+  // The server's role (writer or replica), the snapshot version it serves, its writer.
+  grpc::Status ServerStatus(affordance::v1::ServerStatus* out);
 
  private:
   std::unique_ptr<grpc::ClientContext> NewContext() const;

@@ -376,10 +376,28 @@ int Health(Cli& cli) {
   std::string status;
   const grpc::Status answer = cli.client->Health(service, &status);
   if (!answer.ok()) return Fail(cli, "health", answer);
+  // What it serves, where the server says (a health check needs no credentials; this does).
+  pb::ServerStatus server;
+  const bool known = cli.client->ServerStatus(&server).ok();
   if (cli.json_output) {
-    std::cout << json{{"status", status}}.dump(2) << "\n";
+    json out = {{"status", status}};
+    if (known) {
+      out["role"] = server.role();
+      out["snapshot_version"] = server.snapshot_version();
+      out["writer"] = server.writer();
+      out["models"] = server.models();
+    }
+    std::cout << out.dump(2) << "\n";
   } else if (!cli.quiet) {
-    std::cout << status << "\n";
+    std::cout << status;
+    if (known && server.role() == "replica") {
+      std::cout << "  replica of " << server.writer() << ", snapshot " << server.snapshot_version()
+                << ", " << server.models() << " models";
+    } else if (known) {
+      std::cout << "  writer, " << server.models() << " models, newest snapshot "
+                << server.snapshot_version();
+    }
+    std::cout << "\n";
   }
   return status == "SERVING" ? 0 : 1;
 }

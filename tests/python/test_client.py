@@ -110,6 +110,21 @@ class ClientAgainstServerTest(unittest.TestCase):
         overlay = cv2.imdecode(np.frombuffer(answer.overlay_png, np.uint8), cv2.IMREAD_COLOR)
         self.assertEqual(overlay.shape, (box_scene.HEIGHT, box_scene.WIDTH, 3))
 
+    def test_unsure_answers_come_back_unknown_with_estimated_affordances(self):
+        answer = self.client.recognize(self.depth_mm, INTRINSICS, min_confidence=1.0)
+        self.assertEqual(answer.objects, [])
+        self.assertEqual(len(answer.unknown_objects), 1)
+        unknown = answer.unknown_objects[0]
+        self.assertEqual(unknown.resembled_model, "py_box")
+        self.assertEqual(sorted(unknown.affordances), sorted(affordance.AFFORDANCES))
+        for name, estimate in unknown.affordances.items():
+            self.assertEqual(estimate.source, "estimated", name)
+            self.assertIn(estimate.state, ("available", "absent"), name)
+            self.assertGreaterEqual(estimate.confidence, 0.5, name)
+            self.assertLessEqual(estimate.confidence, 1.0, name)
+        self.assertEqual(unknown.affordances["rollable"].state, "absent")
+        self.assertAlmostEqual(unknown.height_m, BOX_SIZE_M[2], delta=0.01)
+
     def test_refusals_raise_with_the_status_code(self):
         with self.assertRaises(affordance.AffordanceError) as raised:
             self.client.model("no_such_model")

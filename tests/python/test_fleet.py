@@ -181,6 +181,11 @@ class ReplicaFromADirectoryTest(unittest.TestCase):
             status = follower.server_status()
             self.assertEqual((status["role"], status["writer"], status["models"],
                               status["serving"]), ("replica", directory, 1, True))
+            health = subprocess.run([os.environ["AFFORDCTL"], "--server", replica.address,
+                                     "health"], capture_output=True, text=True, timeout=30)
+            self.assertEqual(health.returncode, 0, health.stderr)
+            self.assertEqual(health.stdout,
+                             f"SERVING  replica of {directory}, snapshot {published}, 1 models\n")
             mine = affordance.connect(writer.address).server_status()
             self.assertEqual((mine["role"], mine["snapshot_version"]), ("writer", published))
             # Old snapshots are pruned: at most three stay.
