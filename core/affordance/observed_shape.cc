@@ -143,6 +143,19 @@ ObservedShape MeasureObservedShape(const std::vector<Eigen::Vector3f>& points,
       }
     }
   }
+  // A seat: the top view's cells in the seat band that lie level with each other (within 2 cm
+  // of their median), as an area; a chair's seat sits below its back, so it is not the top.
+  std::vector<double> seat_band;
+  for (double t : tops) {
+    if (t >= 0.35 && t <= 0.60) seat_band.push_back(t);
+  }
+  if (!seat_band.empty()) {
+    const double seat_level = Percentile(seat_band, 0.5);
+    const auto level_with_seat = std::count_if(seat_band.begin(), seat_band.end(), [&](double t) {
+      return std::abs(t - seat_level) <= 0.02;
+    });
+    shape.seat_area_m2 = static_cast<double>(level_with_seat) * cell * cell;
+  }
   shape.top_level_share = static_cast<double>(level) / cells;
   shape.top_area_m2 = level * cell * cell;
   shape.basin_share = static_cast<double>(basin) / cells;
@@ -183,7 +196,8 @@ std::array<double, kShapeFeatureCount> ShapeFeatures(const ObservedShape& s) {
           s.lying_tangency,
           std::abs(std::log(std::max(s.lying_radius_ratio, 0.05))),
           s.tipping_rad,
-          std::exp(-seat * seat)};
+          std::exp(-seat * seat),
+          std::log(std::max(s.seat_area_m2, 1e-4))};
 }
 
 ShapeAffordanceModel FitShapeAffordanceModel(const std::vector<ShapeSample>& samples, double l2,

@@ -25,6 +25,7 @@ struct ObservedShape {
   double top_height_m = 0;           // the highest level the top view shows
   double top_level_share = 0;        // share of the top view's cells at that level
   double top_area_m2 = 0;            // their area
+  double seat_area_m2 = 0;           // a level patch of the top view at seat height (0.35-0.6 m)
   double basin_share = 0;            // share of the top view below a rim on both sides
   double basin_depth_m = 0;          // how far below the rim the basin lies (median)
   double outline_roundness = 0;      // circle fit residual of the top view's outline / radius
@@ -39,9 +40,9 @@ struct ObservedShape {
 ObservedShape MeasureObservedShape(const std::vector<Eigen::Vector3f>& points,
                                    const Eigen::Vector3f& support_normal, float support_offset);
 
-inline constexpr int kShapeFeatureCount = 16;
-// The classifier's inputs: the measures, their logs and ratios, and how near the top is to seat
-// height.
+inline constexpr int kShapeFeatureCount = 17;
+// The classifier's inputs: the measures, their logs and ratios, how near the top is to seat
+// height and the area of a level patch there.
 std::array<double, kShapeFeatureCount> ShapeFeatures(const ObservedShape& shape);
 
 // One logistic model per affordance on standardised features.

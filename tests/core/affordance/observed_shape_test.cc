@@ -90,6 +90,21 @@ TEST(ObservedShapeTest, ALyingCylinderIsRoundAcrossItsLongAxisAndTouchesTheSuppo
   EXPECT_GT(box.lying_roundness, 3 * lying.lying_roundness);
 }
 
+// A chair seen from above: a 0.4 m square seat at 0.45 m and a back rising to 0.9 m behind it.
+TEST(ObservedShapeTest, AChairsSeatIsFoundBelowItsBack) {
+  std::vector<Eigen::Vector3f> chair;
+  for (float x = -0.2f; x <= 0.2f; x += kStep) {
+    for (float y = -0.2f; y <= 0.15f; y += kStep) chair.emplace_back(x, y, 0.45f);
+    for (float y = 0.15f; y <= 0.2f; y += kStep) chair.emplace_back(x, y, 0.9f);
+    for (float z = 0; z < 0.45f; z += kStep) chair.emplace_back(x, -0.2f, z);  // the front
+  }
+  const ObservedShape seen = MeasureObservedShape(chair, kUp, 0);
+  EXPECT_NEAR(seen.height_m, 0.9, 0.01);
+  EXPECT_NEAR(seen.seat_area_m2, 0.4 * 0.35, 0.02);
+  // A table top at 0.75 m is no seat.
+  EXPECT_EQ(MeasureObservedShape(ClosedBox(0.8f, 0.6f, 0.75f), kUp, 0).seat_area_m2, 0);
+}
+
 TEST(ObservedShapeTest, TheSupportFrameComesFromThePlaneNotTheCamera) {
   // The same cup seen in a camera frame turned and moved: the same measures.
   const Eigen::Matrix3f turn =
