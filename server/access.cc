@@ -58,13 +58,49 @@ std::optional<Role> RoleOfCertificate(const grpc::AuthContext& auth) {
 const char* RoleName(Role role) { return role == Role::kAdmin ? "admin" : "robot"; }
 
 std::string Sha256Hex(const std::string& bytes) {
+  Sha256Stream sha;
+  sha.Update(bytes.data(), bytes.size());
+  return sha.HexDigest();
+}
+
+struct Sha256Stream::EvpContext {
+  EVP_MD_CTX* md = EVP_MD_CTX_new();
+};
+
+Sha256Stream::Sha256Stream() : context_(new EvpContext) {
+  EVP_DigestInit_ex(context_->md, EVP_sha256(), nullptr);
+}
+
+Sha256Stream::~Sha256Stream() {
+  EVP_MD_CTX_free(context_->md);
+  delete context_;
+}
+
+void Sha256Stream::Update(const char* data, size_t size) {
+  EVP_DigestUpdate(context_->md, data, size);
+}
+
+std::string Sha256Stream::HexDigest() {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_DigestFinal_ex(context_->md, digest, &length);
   static const char kDigits[] = "0123456789abcdef";
   std::string hex;
-  for (uint8_t b : Sha256(bytes)) {
-    hex += kDigits[b >> 4];
-    hex += kDigits[b & 15];
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kDigits[digest[i] >> 4];
+    hex += kDigits[digest[i] & 15];
   }
   return hex;
+}
+
+absl::StatusOr<std::string> ReadCredentialFile(const std::string& path, const char* what) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  if (!in || text.str().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("cannot read the ", what, " '", path, "'"));
+  }
+  return text.str();
 }
 
 absl::StatusOr<std::vector<TokenEntry>> ParseTokens(const std::string& text) {
@@ -162,15 +198,7 @@ grpc::Status AccessPolicy::Authorize(const grpc::ServerContext& context, Role ne
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
     const TlsFiles& files) {
   if (files.cert.empty()) return grpc::InsecureServerCredentials();
-  auto read = [](const std::string& path, const char* what) -> absl::StatusOr<std::string> {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    if (!in || text.str().empty()) {
-      return absl::InvalidArgumentError(absl::StrCat("cannot read the ", what, " '", path, "'"));
-    }
-    return text.str();
-  };
+  const auto read = ReadCredentialFile;
   grpc::SslServerCredentialsOptions options;
   grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
   absl::StatusOr<std::string> cert = read(files.cert, "TLS certificate");

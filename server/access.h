@@ -33,6 +33,25 @@ absl::StatusOr<std::vector<TokenEntry>> LoadTokenFile(const std::string& path);
 // Lower-case hex SHA-256 of `bytes`: what a tokens file holds for a token.
 std::string Sha256Hex(const std::string& bytes);
 
+// SHA-256 of bytes that come in pieces (a file streamed in chunks).
+class Sha256Stream {
+ public:
+  Sha256Stream();
+  ~Sha256Stream();
+  Sha256Stream(const Sha256Stream&) = delete;
+  Sha256Stream& operator=(const Sha256Stream&) = delete;
+  void Update(const char* data, size_t size);
+  std::string HexDigest();  // lower-case hex; ends the stream
+
+ private:
+  struct EvpContext;
+  EvpContext* context_;
+};
+
+// The whole of a PEM (or any) file; INVALID_ARGUMENT naming `what` when it is unreadable or
+// empty.
+absl::StatusOr<std::string> ReadCredentialFile(const std::string& path, const char* what);
+
 struct AccessOptions {
   std::vector<TokenEntry> tokens;
   // TLS client certificates are required and verified against a CA (mutual TLS).

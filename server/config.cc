@@ -98,8 +98,11 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
     config.shutdown_grace_s = static_cast<int>(v);
   } else if (key == "frames_in_work" || key == "frames_queued" || key == "keepalive_s") {
     int64_t v = 0;
-    if (!(key == "frames_queued" && value == "-1")) RETURN_IF_ERROR(parse_int(v));
-    if (key == "frames_queued" && value == "-1") v = -1;  // the default: twice frames_in_work
+    if (key == "frames_queued" && value == "-1") {
+      v = -1;  // the default: twice frames_in_work
+    } else {
+      RETURN_IF_ERROR(parse_int(v));
+    }
     const int clamped = static_cast<int>(std::min<int64_t>(v, 1 << 20));
     (key == "frames_in_work"  ? config.frames_in_work
      : key == "frames_queued" ? config.frames_queued

@@ -51,13 +51,10 @@ absl::StatusOr<std::string> ReadTokenFile(const std::string& path) {
 absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> WriterCredentials(
     const afford::ServerConfig& config) {
   if (config.replica_tls_ca.empty()) return grpc::InsecureChannelCredentials();
-  std::ifstream in(config.replica_tls_ca);
-  if (!in) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("cannot read the writer's CA '", config.replica_tls_ca, "'"));
-  }
+  absl::StatusOr<std::string> ca = afford::ReadCredentialFile(config.replica_tls_ca, "writer's CA");
+  if (!ca.ok()) return ca.status();
   grpc::SslCredentialsOptions tls;
-  tls.pem_root_certs.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  tls.pem_root_certs = *std::move(ca);
   return grpc::SslCredentials(tls);
 }
 

@@ -1,7 +1,5 @@
 #include "server/replica_follower.h"
 
-#include <openssl/evp.h>
-
 #include <filesystem>
 #include <fstream>
 
@@ -9,6 +7,7 @@
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "core/base/status_macros.h"
 #include "core/logging/log.h"
+#include "server/access.h"
 #include "service/snapshots.h"
 #include "storage/snapshot.h"
 
@@ -17,16 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace pb = ::affordance::v1;
-
-std::string Hex(const unsigned char* bytes, unsigned int length) {
-  static const char kHex[] = "0123456789abcdef";
-  std::string hex;
-  for (unsigned int i = 0; i < length; ++i) {
-    hex += kHex[bytes[i] >> 4];
-    hex += kHex[bytes[i] & 15];
-  }
-  return hex;
-}
 
 }  // namespace
 
@@ -113,8 +102,7 @@ absl::Status ReplicaFollower::FetchOnce(grpc::Channel& channel, bool* got_one) {
       stub->GetSnapshot(&context, request);
   const std::string incoming = options_.local_db + ".incoming";
   std::ofstream out;
-  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> sha(EVP_MD_CTX_new(), EVP_MD_CTX_free);
-  EVP_DigestInit_ex(sha.get(), EVP_sha256(), nullptr);
+  Sha256Stream sha;
   int64_t version = 0, total = -1, received = 0;
   std::string expected_sha;
   pb::SnapshotChunk chunk;
@@ -125,7 +113,7 @@ absl::Status ReplicaFollower::FetchOnce(grpc::Channel& channel, bool* got_one) {
       out.open(incoming, std::ios::binary | std::ios::trunc);
     }
     out.write(chunk.data().data(), static_cast<std::streamsize>(chunk.data().size()));
-    EVP_DigestUpdate(sha.get(), chunk.data().data(), chunk.data().size());
+    sha.Update(chunk.data().data(), chunk.data().size());
     received += static_cast<int64_t>(chunk.data().size());
     if (!chunk.sha256().empty()) expected_sha = chunk.sha256();
   }
@@ -142,10 +130,7 @@ absl::Status ReplicaFollower::FetchOnce(grpc::Channel& channel, bool* got_one) {
   }
   if (!out.is_open()) return absl::OkStatus();  // nothing newer within wait_s
   out.close();
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_DigestFinal_ex(sha.get(), digest, &length);
-  if (version <= version_ || received != total || Hex(digest, length) != expected_sha || !out) {
+  if (version <= version_ || received != total || sha.HexDigest() != expected_sha || !out) {
     fs::remove(incoming, ec);
     return absl::DataLossError(absl::StrCat("snapshot ", version, " arrived damaged (", received,
                                             " of ", total, " bytes)"));

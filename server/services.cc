@@ -1,7 +1,5 @@
 #include "server/services.h"
 
-#include <openssl/evp.h>
-
 #include <algorithm>
 #include <chrono>
 #include <fstream>
@@ -588,8 +586,7 @@ grpc::Status ReplicationService::GetSnapshot(grpc::ServerContext* context,
     return grpc::Status(grpc::StatusCode::UNAVAILABLE,
                         "the snapshot was replaced while it was being sent; ask again");
   }
-  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> sha(EVP_MD_CTX_new(), EVP_MD_CTX_free);
-  EVP_DigestInit_ex(sha.get(), EVP_sha256(), nullptr);
+  Sha256Stream sha;
   std::string buffer(1 << 20, '\0');
   int64_t sent = 0;
   bool first = true;
@@ -597,7 +594,7 @@ grpc::Status ReplicationService::GetSnapshot(grpc::ServerContext* context,
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     const std::streamsize n = in.gcount();
     if (n <= 0) break;
-    EVP_DigestUpdate(sha.get(), buffer.data(), static_cast<size_t>(n));
+    sha.Update(buffer.data(), static_cast<size_t>(n));
     pb::SnapshotChunk chunk;
     if (first) {
       chunk.set_version(snapshot->version);
@@ -611,21 +608,12 @@ grpc::Status ReplicationService::GetSnapshot(grpc::ServerContext* context,
   if (sent != snapshot->bytes) {
     return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the snapshot changed while it was read");
   }
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_DigestFinal_ex(sha.get(), digest, &length);
-  static const char kHex[] = "0123456789abcdef";
-  std::string hex;
-  for (unsigned int i = 0; i < length; ++i) {
-    hex += kHex[digest[i] >> 4];
-    hex += kHex[digest[i] & 15];
-  }
   pb::SnapshotChunk last;
   if (first) {  // an empty file still says what it is
     last.set_version(snapshot->version);
     last.set_total_bytes(0);
   }
-  last.set_sha256(hex);
+  last.set_sha256(sha.HexDigest());
   writer->Write(last);
   return grpc::Status::OK;
 }
