@@ -53,6 +53,7 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(storage)
 add_subdirectory(service)
+add_subdirectory(console)
 add_subdirectory(server)
 add_subdirectory(client)
 

@@ -2,7 +2,7 @@
 afford_library(server
   SOURCES access.cc call_observer.cc config.cc conversions.cc metrics.cc replica_follower.cc
           serving_setup.cc services.cc
-  PUBLIC afford::service afford::proto gRPC::grpc++
+  PUBLIC afford::service afford::proto afford::console gRPC::grpc++
   PRIVATE OpenSSL::Crypto prometheus-cpp::core PkgConfig::HTTPLIB toml11::toml11
   PRIVATE absl::strings nlohmann_json::nlohmann_json)
 

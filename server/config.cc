@@ -72,6 +72,12 @@ absl::Status SetKey(const std::string& key, const std::string& value, ServerConf
           absl::StrCat("metrics address '", value, "' is not HOST:PORT (e.g. 127.0.0.1:0)"));
     }
     config.metrics_listen = value;
+  } else if (key == "console") {
+    if (!value.empty() && (value.rfind(':') == std::string::npos || value.rfind(':') == 0)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("console address '", value, "' is not HOST:PORT (e.g. 127.0.0.1:0)"));
+    }
+    config.console_listen = value;
   } else if (key == "log_format") {
     LogFormat format;
     if (!ParseLogFormat(value, &format)) {
@@ -211,6 +217,8 @@ const std::vector<std::string>& ConfigKeys() {
       "allow_insecure_remote",
       // observability
       "metrics", "log_format",
+      // operator console
+      "console",
       // read replicas
       "replica_of", "snapshots", "publish_snapshots", "replica_token_file", "replica_tls_ca"};
   return kKeys;
@@ -265,7 +273,7 @@ const char* ServerUsage() {
          "               [--fill-min-liquid-depth-mm X] [--tokens FILE]\n"
          "               [--tls-cert FILE --tls-key FILE [--tls-client-ca FILE]\n"
          "                [--client-cert-roles]] [--allow-insecure-remote]\n"
-         "               [--metrics HOST:PORT] [--log-format text|json]\n"
+         "               [--metrics HOST:PORT] [--log-format text|json] [--console HOST:PORT]\n"
          "               [--replica-of HOST:PORT | --snapshots DIR] [--publish-snapshots DIR]\n"
          "  --listen   address to serve on (default 127.0.0.1:50051; port 0 picks a free one,\n"
          "             printed on the first line of output)\n"
@@ -300,6 +308,8 @@ const char* ServerUsage() {
          "  --log-format text|json  stderr lines as text (default) or one JSON object a\n"
          "             line, with one line per call (request id, method, peer, code,\n"
          "             duration)\n"
+         "  --console HOST:PORT  serve the operator console, a web page, at\n"
+         "             http://HOST:PORT/ (port 0 picks one; a line of output says which)\n"
          "  --replica-of HOST:PORT  serve as a read replica of that writer: recognition and\n"
          "             reads from its newest database snapshot (a local copy next to --db);\n"
          "             calls that write are FAILED_PRECONDITION naming the writer\n"

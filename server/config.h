@@ -35,6 +35,8 @@ struct ServerConfig {
   // Observability (server/metrics.h, core/logging/log.h).
   std::string metrics_listen;       // HOST:PORT of the Prometheus endpoint; empty: none
   std::string log_format = "text";  // "text" or "json" (one object a line)
+  // The operator console (console/console_server.h): a web page on its own HTTP port.
+  std::string console_listen;  // HOST:PORT; empty: none
   // Read replicas (docs/operations.md): a replica serves copies of a writer's database.
   std::string replica_of;          // HOST:PORT of the writer (Replication RPC)
   std::string snapshots_dir;       // or the directory a writer publishes snapshots to
@@ -62,7 +64,8 @@ std::string DefaultDatabasePath();
 // view_threads, fill_voxels, fill_small_object_mm, fill_min_liquid_depth_mm (the computed
 // affordance evidence, core/affordance/computed_evidence.h; out of range is INVALID_ARGUMENT),
 // tokens, tls_cert, tls_key, tls_client_ca, client_cert_roles and allow_insecure_remote
-// (true/false), metrics (HOST:PORT), log_format (text/json), replica_of, snapshots,
+// (true/false), metrics (HOST:PORT), log_format (text/json), console (HOST:PORT), replica_of,
+// snapshots,
 // publish_snapshots, replica_token_file and replica_tls_ca.
 absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 
@@ -72,7 +75,8 @@ absl::Status ApplyConfigText(const std::string& text, ServerConfig& config);
 // --shutdown-grace-s N, --view-threads N, --fill-voxels N,
 // --fill-small-object-mm X, --fill-min-liquid-depth-mm X, --tokens FILE, --tls-cert FILE,
 // --tls-key FILE, --tls-client-ca FILE, --client-cert-roles, --allow-insecure-remote,
-// --metrics HOST:PORT, --log-format text|json, --replica-of HOST:PORT, --snapshots DIR,
+// --metrics HOST:PORT, --log-format text|json, --console HOST:PORT, --replica-of HOST:PORT,
+// --snapshots DIR,
 // --publish-snapshots DIR, --replica-token-file FILE, --replica-tls-ca FILE, --help. Precedence:
 // defaults, the config file, $AFFORDD_* variables, flags. TLS settings that do not go together (a
 // key without a certificate, ...) are INVALID_ARGUMENT. A config file is applied before the flags,

@@ -18,6 +18,7 @@
 #include <iostream>
 #include <thread>
 
+#include "console/console_server.h"
 #include "core/logging/log.h"
 #include "grpc/health/v1/health.pb.h"
 #include "server/access.h"
@@ -113,6 +114,13 @@ int main(int argc, char** argv) {
     Log(LogLevel::kWarning)
         << "listening on " << config->listen
         << " without credentials (--allow-insecure-remote): any caller is admin";
+  }
+  if (!config->console_listen.empty() && access_options.tokens.empty() &&
+      access_options.client_certificates) {
+    Log(LogLevel::kError)
+        << "--console needs --tokens when clients show certificates "
+           "(--tls-client-ca): a browser's calls carry a token, not a certificate";
+    return 2;
   }
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       afford::MakeServerCredentials(
@@ -234,6 +242,31 @@ int main(int argc, char** argv) {
   const std::string host = config->listen.substr(0, config->listen.rfind(':'));
   std::cout << "affordd listening on " << host << ":" << port << std::endl;
   if (metrics) std::cout << "affordd metrics on " << metrics->address() << std::endl;
+
+  // The console calls the same RPCs as every client, on the in-process channel: through the
+  // same access checks, admission, metrics and call log.
+  std::unique_ptr<afford::ConsoleServer> console;
+  if (!config->console_listen.empty()) {
+    afford::ConsoleOptions console_options;
+    console_options.listen = config->console_listen;
+    console_options.max_body_bytes = static_cast<size_t>(config->max_message_mb << 20) * 4 / 3;
+    grpc::ChannelArguments in_process;
+    in_process.SetMaxReceiveMessageSize(-1);
+    absl::StatusOr<std::unique_ptr<afford::ConsoleServer>> served =
+        afford::ConsoleServer::Serve(console_options, server->InProcessChannel(in_process));
+    if (!served.ok()) {
+      Log(LogLevel::kError) << served.status().message();
+      server->Shutdown();
+      return 1;
+    }
+    console = *std::move(served);
+    std::cout << "affordd console on http://" << console->address() << "/" << std::endl;
+    if (!afford::IsLoopbackAddress(config->console_listen)) {
+      Log(LogLevel::kWarning) << "the console on " << console->address()
+                              << " is plain HTTP: tokens cross the network unencrypted; keep it "
+                                 "on loopback or put a TLS proxy in front";
+    }
+  }
   Log() << (replica ? "local copies of the writer's database at " : "model database ")
         << config->db_path;
 
@@ -298,6 +331,7 @@ int main(int argc, char** argv) {
                      std::chrono::seconds(config->shutdown_grace_s));
   });
   server->Wait();
+  console.reset();
   follower.reset();
   stop_filling = true;
   filler.join();

@@ -11,8 +11,8 @@
 #include <mutex>
 #include <thread>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "console/http_listen.h"
 #include "server/grpc_status.h"
 
 namespace afford {
@@ -139,16 +139,6 @@ struct ServiceMetrics::Impl {
 
 absl::StatusOr<std::unique_ptr<ServiceMetrics>> ServiceMetrics::Serve(
     const std::string& address, std::function<LiveCounts()> sample) {
-  const size_t colon = address.rfind(':');
-  int port = -1;
-  if (colon == std::string::npos || colon == 0 ||
-      !absl::SimpleAtoi(address.substr(colon + 1), &port) || port < 0 || port > 65535) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("metrics address '", address, "' is not HOST:PORT (e.g. 127.0.0.1:0)"));
-  }
-  std::string host = address.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']')
-    host = host.substr(1, host.size() - 2);
   auto impl = std::make_unique<Impl>(std::move(sample));
   Impl* raw = impl.get();
   // Scrapes are small GETs: nothing else is served, and no request body is read.
@@ -160,15 +150,10 @@ absl::StatusOr<std::unique_ptr<ServiceMetrics>> ServiceMetrics::Serve(
     response.set_content(prometheus::TextSerializer().Serialize(raw->registry->Collect()),
                          "text/plain; version=0.0.4");
   });
-  const int bound = port == 0 ? impl->http.bind_to_any_port(host)
-                              : (impl->http.bind_to_port(host, port) ? port : -1);
-  if (bound <= 0) {
-    return absl::UnavailableError(absl::StrCat("cannot serve metrics on ", address,
-                                               " (address in use or not this machine's)"));
-  }
+  absl::StatusOr<std::string> bound = BindHttp(impl->http, address, "metrics");
+  if (!bound.ok()) return bound.status();
   impl->serving = std::thread([raw] { raw->http.listen_after_bind(); });
-  return std::unique_ptr<ServiceMetrics>(
-      new ServiceMetrics(std::move(impl), absl::StrCat(address.substr(0, colon), ":", bound)));
+  return std::unique_ptr<ServiceMetrics>(new ServiceMetrics(std::move(impl), *std::move(bound)));
 }
 
 ServiceMetrics::ServiceMetrics(std::unique_ptr<Impl> impl, std::string address)

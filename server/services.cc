@@ -180,6 +180,29 @@ grpc::Status ModelAdminService::DeleteModel(grpc::ServerContext* context,
   return ToGrpcStatus(deleted);
 }
 
+grpc::Status ModelAdminService::GetModelMesh(grpc::ServerContext* context,
+                                             const pb::GetModelMeshRequest* request,
+                                             pb::ModelMesh* response) {
+  AFFORD_AUTHORIZE(Role::kRobot);
+  AFFORD_SERVING(models);
+  absl::StatusOr<std::shared_ptr<const StoredMesh>> mesh = models->meshes->Get(request->name());
+  if (!mesh.ok()) return ToGrpcStatus(mesh.status());
+  const TriangleMesh& triangles = (*mesh)->mesh;
+  response->set_name(request->name());
+  response->mutable_positions()->Reserve(static_cast<int>(3 * triangles.vertices.size()));
+  for (const Eigen::Vector3d& v : triangles.vertices) {
+    for (int k = 0; k < 3; ++k) response->add_positions(static_cast<float>(v[k]));
+  }
+  response->mutable_triangles()->Reserve(static_cast<int>(3 * triangles.faces.size()));
+  for (const Eigen::Vector3i& f : triangles.faces) {
+    for (int k = 0; k < 3; ++k) response->add_triangles(static_cast<uint32_t>(f[k]));
+  }
+  for (const PartLabel label : (*mesh)->part_labels) {
+    response->add_part_labels(static_cast<pb::PartAffordance>(label));
+  }
+  return grpc::Status::OK;
+}
+
 grpc::Status ModelAdminService::RenderModel(grpc::ServerContext* context,
                                             const pb::RenderModelRequest* request,
                                             pb::RenderModelResponse* response) {

@@ -52,6 +52,9 @@ class ModelAdminService final : public affordance::v1::ModelAdmin::Service {
   grpc::Status DeleteModel(grpc::ServerContext* context,
                            const affordance::v1::DeleteModelRequest* request,
                            affordance::v1::DeleteModelResponse* response) override;
+  grpc::Status GetModelMesh(grpc::ServerContext* context,
+                            const affordance::v1::GetModelMeshRequest* request,
+                            affordance::v1::ModelMesh* response) override;
   grpc::Status RenderModel(grpc::ServerContext* context,
                            const affordance::v1::RenderModelRequest* request,
                            affordance::v1::RenderModelResponse* response) override;

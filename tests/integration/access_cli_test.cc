@@ -114,7 +114,7 @@ TEST(AccessCli, EveryRpcChecksTheCallersRole) {
       EXPECT_FALSE(IsAccessError(admin)) << admin.error_message();
     }
   }
-  EXPECT_EQ(methods, 20);  // a new RPC must be added to kAdminMethods or left to robots here
+  EXPECT_EQ(methods, 21);  // a new RPC must be added to kAdminMethods or left to robots here
 
   // Health stays open.
   grpc::ClientContext context;
