@@ -66,3 +66,11 @@ export async function base64Of(blob) {
 export function pngDataUrl(base64) {
   return 'data:image/png;base64,' + base64;
 }
+
+// A PNG bytes field (base64) as a Blob, for createImageBitmap.
+export function pngBlob(base64) {
+  const text = atob(base64);
+  const bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; ++i) bytes[i] = text.charCodeAt(i);
+  return new Blob([bytes], {type: 'image/png'});
+}
