@@ -115,6 +115,15 @@ foreach(suite test_client test_ros test_fleet)
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;AFFORDD=$<TARGET_FILE:affordd>;AFFORD=$<TARGET_FILE:afford>;AFFORDCTL=$<TARGET_FILE:affordctl>")
 endforeach()
 
+# The operator console in a real browser: Debian's chromium, headless, driven by puppeteer-core
+# (console/web/package.json); skipped (77) only where chromium cannot start.
+find_program(AFFORD_NODE node)
+if(AFFORD_NODE)
+  add_test(NAME Console.browser COMMAND ${AFFORD_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/console/console.test.mjs)
+  set_tests_properties(Console.browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT
+    "AFFORDD=$<TARGET_FILE:affordd>;AFFORDCTL=$<TARGET_FILE:affordctl>;NODE_MODULES=${AFFORD_CONSOLE_NODE_MODULES};AFFORD_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
+endif()
+
 # The deployment files, checked offline (skipped where systemd-analyze or kubectl is missing).
 foreach(check systemd k8s)
   add_test(NAME Deploy.${check}

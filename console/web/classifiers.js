@@ -27,12 +27,17 @@ function comparison(a, b) {
 }
 
 export async function render(root) {
+  const lists = el('div');
+  root.append(el('h1', {}, 'Classifiers and jobs'), retrainControl(() => fill(lists).catch(showError)),
+              lists);
+  await fill(lists);
+}
+
+// The versions, their comparison and the jobs, filled anew after a retrain or rollback.
+async function fill(root) {
   const [{versions}, {jobs}] = await Promise.all([
     rpc('ModelAdmin', 'ListClassifierVersions', {}), rpc('ModelAdmin', 'ListJobs', {})]);
-  const rerender = async () => {
-    root.replaceChildren();
-    await render(root).catch(showError);
-  };
+  const rerender = () => fill(root).catch(showError);
   const pickA = el('select', {id: 'compare-a'}, ...versions.map((v) => el('option', {value: v.version}, v.version)));
   const pickB = el('select', {id: 'compare-b'}, ...versions.map((v) => el('option', {value: v.version}, v.version)));
   if (versions.length > 1) pickB.selectedIndex = 1;
@@ -61,9 +66,7 @@ export async function render(root) {
         showError(error);
       }
     }}, 'Serve this version'))));
-  root.append(
-    el('h1', {}, 'Classifiers and jobs'),
-    retrainControl(() => rerender()),
+  root.replaceChildren(
     el('h2', {}, 'Classifier versions'),
     versions.length
       ? el('table', {id: 'versions-table'},

@@ -1,0 +1,195 @@
+// The operator console in a real browser (Debian's chromium, headless, driven by puppeteer-core)
+// against the real affordd on loopback: every page, and the RPCs behind each action checked
+// through affordctl. Exits 77 (skipped) only where chromium is missing or cannot start.
+//
+// Environment: AFFORDD, AFFORDCTL, NODE_MODULES (the console's npm packages), CHROMIUM,
+// AFFORD_SHARED_DATA; CONSOLE_SCREENSHOTS=DIR also writes a screenshot of each page there.
+import assert from 'node:assert/strict';
+import {existsSync, mkdirSync} from 'node:fs';
+import {join} from 'node:path';
+import {after, before, test} from 'node:test';
+
+import {ADMIN_TOKEN, ROBOT_TOKEN, startAffordd} from './affordd.mjs';
+
+const {default: puppeteer} = await import(join(process.env.NODE_MODULES, 'puppeteer-core/lib/esm/puppeteer/puppeteer-core.js'));
+const DATA = process.env.AFFORD_SHARED_DATA;
+const POSECNN = join(DATA, 'scenes/posecnn');
+const SHOTS = process.env.CONSOLE_SCREENSHOTS;
+
+let browser;
+try {
+  browser = await puppeteer.launch({
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium', headless: true,
+    args: ['--no-sandbox', '--enable-unsafe-swiftshader', '--use-angle=swiftshader']});
+} catch (error) {
+  console.log(`SKIP: chromium cannot start here (${error.message.split('\n')[0]})`);
+  process.exit(77);
+}
+
+let server;
+let page;
+
+// The console's JSON API as a client that is not a browser.
+async function api(path, body, {token = ADMIN_TOKEN, headers = {}} = {}) {
+  const response = await fetch(server.console + path.replace(/^\//, ''), {
+    method: 'POST', body: JSON.stringify(body),
+    headers: {'Content-Type': 'application/json', ...(token ? {Authorization: `Bearer ${token}`} : {}), ...headers}});
+  return {status: response.status, body: await response.json()};
+}
+
+async function open(hash) {
+  await page.goto(server.console + hash);
+  await page.waitForSelector('body[data-ready="true"]', {timeout: 60000});
+}
+
+async function shoot(name) {
+  if (!SHOTS) return;
+  mkdirSync(SHOTS, {recursive: true});
+  await new Promise((resolve) => setTimeout(resolve, 1500));  // pose pictures and WebGL
+  await page.screenshot({path: join(SHOTS, `console-${name}.png`)});
+}
+
+async function messageText() {
+  await page.waitForSelector('#message:not([hidden])', {timeout: 30000});
+  return page.$eval('#message', (e) => e.textContent);
+}
+
+before(async () => {
+  // The shared YCB models only: the demo models are procedural look-alikes of them.
+  server = await startAffordd(['--no-demo-models']);
+  server.ctl(['model', 'add', join(DATA, 'meshes/ycb/manifest.csv'), '--wait']);
+  server.ctl(['label', 'import', join(DATA, 'labels/affordances.json')]);
+  page = await browser.newPage();
+  await page.setViewport({width: 1400, height: 1000});
+  page.on('pageerror', (error) => console.log(`page error: ${error.message}`));
+});
+
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+});
+
+test('the API refuses callers without a token, robots writing, and other sites', async () => {
+  const anonymous = await api('/api/ModelAdmin/ListModels', {}, {token: null});
+  assert.equal(anonymous.status, 401);
+  assert.equal(anonymous.body.code, 'UNAUTHENTICATED');
+  assert.match(anonymous.body.message, /ListModels needs credentials/);
+  const robot = await api('/api/ModelAdmin/LabelModel', {name: 'ycb_mug', labels: []}, {token: ROBOT_TOKEN});
+  assert.equal(robot.status, 403);
+  assert.match(robot.body.message, /needs the admin role/);
+  assert.equal((await api('/api/ModelAdmin/ListModels', {}, {token: ROBOT_TOKEN})).status, 200);
+  const typo = await api('/api/ModelAdmin/GetModel', {nam: 'mug'});
+  assert.equal(typo.status, 400);
+  assert.match(typo.body.message, /not a GetModelRequest in JSON: nam/);
+  const stream = await api('/api/Perception/RecognizeStream', {});
+  assert.equal(stream.status, 404);
+  const replication = await api('/api/Replication/GetServerStatus', {});
+  assert.equal(replication.status, 404);
+  const foreign = await api('/api/ModelAdmin/ListModels', {}, {headers: {Origin: 'http://example.org'}});
+  assert.equal(foreign.status, 403);
+  assert.match(foreign.body.message, /another origin/);
+  const plain = await fetch(server.console + 'api/ModelAdmin/DeleteModel', {
+    method: 'POST', body: '{"name": "ycb_mug"}', headers: {'Content-Type': 'text/plain', Authorization: `Bearer ${ADMIN_TOKEN}`}});
+  assert.equal(plain.status, 403);
+  assert.equal(server.ctl(['model', 'show', 'ycb_mug']).name, 'ycb_mug');  // nothing was deleted
+});
+
+test('the model list asks for the token, then lists and searches', async () => {
+  await open('#/models');
+  assert.match(await messageText(), /UNAUTHENTICATED/);
+  await page.type('#token', ADMIN_TOKEN);
+  await page.click('#token-form button');
+  await page.waitForSelector('tr[data-model="ycb_mug"]', {timeout: 30000});
+  const all = await page.$$eval('#model-table tbody tr', (rows) => rows.length);
+  assert.equal(all, server.ctl(['model', 'list']).models.length);
+  await page.type('#model-search', 'can');
+  const shown = await page.$$eval('#model-table tbody tr', (rows) => rows.map((r) => r.dataset.model));
+  assert.deepEqual(shown.sort(), ['YcbMasterChefCan', 'YcbTomatoSoupCan']);
+  await shoot('models');
+});
+
+test("the mug's page shows the mesh in 3D, its poses and their affordances", async () => {
+  await open('#/model/ycb_mug');
+  await page.waitForSelector('.pose[data-pose="2"] img[src^="data:image/png"]', {timeout: 30000});
+  const poses = server.ctl(['model', 'show', 'ycb_mug']).stable_poses;
+  assert.equal(await page.$$eval('.pose', (cards) => cards.length), Math.min(12, poses.length));
+  // The 3D view drew the mesh: its canvas is not one colour.
+  const colours = await page.$eval('#mesh-view', (canvas) => {
+    const gl = canvas.getContext('webgl2');
+    const pixels = new Uint8Array(4 * 64 * 64);
+    gl.readPixels(canvas.width / 2 - 32, canvas.height / 2 - 32, 64, 64, gl.RGBA, gl.UNSIGNED_BYTE, pixels);
+    return new Set(Array.from({length: 64 * 64}, (_, i) => pixels.slice(4 * i, 4 * i + 3).join(','))).size;
+  });
+  assert.ok(colours > 10, `the 3D view shows ${colours} colours`);
+  await shoot('model');
+});
+
+test('labelling pose 2 containment available is one LabelModel call', async () => {
+  await open('#/model/ycb_mug');
+  await page.select('select[data-pose="2"][data-affordance="CONTAINMENT"]', 'available');
+  await page.click('#save-labels');
+  assert.match(await messageText(), /labelled 1 affordance/);
+  const labels = server.ctl(['model', 'show', 'ycb_mug']).labels;
+  assert.equal(labels.containment.per_pose[2], '1');
+  const pose2 = server.ctl(['model', 'show', 'ycb_mug']).stable_poses[2].affordances.containment;
+  assert.equal(pose2.source, 'label');
+  assert.equal(pose2.state, 'available');
+});
+
+test('a bad rule tolerance gets the server\'s message and changes nothing', async () => {
+  const before = server.ctl(['model', 'show', 'ycb_mug']).labels;
+  await open('#/model/ycb_mug');
+  await page.select('#rules-affordance', 'ROLLABLE');
+  await page.click('#rules-form input[value="side"]');
+  await page.$eval('#rules-tolerance', (input) => { input.value = '200'; });
+  await page.click('#apply-rules');
+  const message = await messageText();
+  assert.match(message, /INVALID_ARGUMENT/);
+  assert.match(message, /tolerance for rollable must be in \(0, 90\] degrees/);
+  assert.deepEqual(server.ctl(['model', 'show', 'ycb_mug']).labels, before);
+});
+
+test('a retrain started on the page runs to its end, and its version is served', async () => {
+  const versionsBefore = server.ctl(['classifiers', 'list']).versions.length;
+  await open('#/classifiers');
+  await page.click('#retrain');
+  await page.waitForSelector('#job-status[data-state]', {timeout: 300000});
+  assert.equal(await page.$eval('#job-status', (e) => e.dataset.state), 'SUCCEEDED');
+  const versions = server.ctl(['classifiers', 'list']).versions;
+  assert.equal(versions.length, versionsBefore + 1);
+  await page.waitForSelector(`#versions-table tr[data-version="${versions[0].version}"]`, {timeout: 30000});
+  await shoot('classifiers');
+});
+
+test('a real PoseCNN frame recognised on the page shows the bowl', async () => {
+  await open('#/recognize');
+  await (await page.$('#depth-file')).uploadFile(join(POSECNN, '000003-depth.png'));
+  await (await page.$('#colour-file')).uploadFile(join(POSECNN, '000003-color.png'));
+  await page.select('#camera', 'posecnn');
+  await page.click('#recognize');
+  await page.waitForSelector('#objects-table', {timeout: 120000});
+  const named = await page.$$eval('#objects-table > tbody > tr', (rows) => rows.map((r) => r.dataset.model));
+  assert.ok(named.includes('ycb_bowl'), `named: ${named}`);
+  assert.ok(await page.$('#overlay[src^="data:image/png"]'));
+  await shoot('recognition');
+});
+
+test('a model placed in the annotation view is refined by ICP onto its object', async () => {
+  await open('#/annotate');
+  await (await page.$('#annotate-depth')).uploadFile(join(POSECNN, '000003-depth.png'));
+  await (await page.$('#annotate-colour')).uploadFile(join(POSECNN, '000003-color.png'));
+  await page.select('#annotate-camera', 'posecnn');
+  await page.select('#annotate-model', 'ycb_bowl');
+  await page.click('#annotate-load');
+  await page.waitForSelector('#annotate-cloud[data-points]', {timeout: 60000});
+  const image = await (await page.$('#annotate-image')).boundingBox();
+  // The bowl of frame 3 stands at about pixel (435, 335).
+  await page.mouse.click(image.x + 435 * image.width / 640, image.y + 335 * image.height / 480);
+  await page.waitForSelector('#annotate-image[data-labelled="1"]', {timeout: 30000});
+  await page.click('#nudge-x-plus');
+  await page.click('#refine');
+  await page.waitForSelector('#annotate-objects .icp', {timeout: 60000});
+  const fitness = Number((await page.$eval('#annotate-objects .icp', (e) => e.textContent)).match(/fitness ([\d.]+)/)[1]);
+  assert.ok(fitness > 0.8, `ICP fitness ${fitness}`);
+  await shoot('annotation');
+});
