@@ -143,9 +143,11 @@ grpc::Status AffordanceClient::ListModels(const std::string& category,
   return admin_->ListModels(NewContext().get(), request, response);
 }
 
-grpc::Status AffordanceClient::GetModel(const std::string& name, pb::Model* model) {
+grpc::Status AffordanceClient::GetModel(const std::string& name, pb::Model* model,
+                                        int64_t classifier_version) {
   pb::GetModelRequest request;
   request.set_name(name);
+  if (classifier_version > 0) request.set_classifier_version(classifier_version);
   return admin_->GetModel(NewContext().get(), request, model);
 }
 

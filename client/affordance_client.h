@@ -36,7 +36,9 @@ class AffordanceClient {
                         const ProgressCallback& progress = nullptr);
   grpc::Status ListModels(const std::string& category,
                           affordance::v1::ListModelsResponse* response);
-  grpc::Status GetModel(const std::string& name, affordance::v1::Model* model);
+  // `classifier_version` > 0: that version's predictions instead of the serving one's.
+  grpc::Status GetModel(const std::string& name, affordance::v1::Model* model,
+                        int64_t classifier_version = 0);
   grpc::Status DeleteModel(const std::string& name);
   grpc::Status RenderModel(const affordance::v1::RenderModelRequest& request, std::string* png);
   grpc::Status LabelModel(const affordance::v1::LabelModelRequest& request,

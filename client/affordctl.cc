@@ -36,7 +36,8 @@ const char kUsage[] =
     "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns. --wait waits (up\n"
     "      to S seconds, default 900) until the added models' recognition views are ready.\n"
     "  model list [--category C]   with how many models' views are still pending\n"
-    "  model show NAME          stable poses: index, up, probability, tipping angle\n"
+    "  model show NAME [--classifier-version V]  stable poses: index, up, probability,\n"
+    "      tipping angle, affordances (predicted by version V instead of the serving one)\n"
     "  model rm NAME\n"
     "  health [--service NAME]  the server's gRPC health: SERVING (exit 0) or NOT_SERVING (1)\n"
     "  model render NAME --pose K --out FILE.png [--width W] [--height H]\n"
@@ -359,8 +360,13 @@ int ModelList(Cli& cli) {
 
 int ModelShow(Cli& cli) {
   if (cli.args.positional.size() < 3) return Usage("model show needs NAME");
+  int64_t version = 0;
+  if (cli.args.Has("classifier-version") &&
+      (!ParseInt64(cli.args.Get("classifier-version"), version) || version <= 0)) {
+    return Usage("--classifier-version needs a version number (classifiers list shows them)");
+  }
   pb::Model model;
-  grpc::Status status = cli.client->GetModel(cli.args.positional[2], &model);
+  grpc::Status status = cli.client->GetModel(cli.args.positional[2], &model, version);
   if (!status.ok()) return Fail(cli, "model show", status);
   if (cli.json_output) {
     std::cout << ModelJson(model).dump(2) << "\n";

@@ -356,6 +356,16 @@ bool ReadFile(const fs::path& path, std::string& out, std::string& error) {
   return true;
 }
 
+bool ParseInt64(const std::string& s, int64_t& out) {
+  try {
+    size_t used = 0;
+    out = std::stoll(s, &used);
+    return used == s.size();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 bool ParseNumber(const Cli& cli, const std::string& name, std::optional<double>& out,
                  std::string& error) {
   if (!cli.args.Has(name)) return true;

@@ -57,6 +57,8 @@ void PrintModelText(const pb::Model& m);
 bool ReadFile(const std::filesystem::path& path, std::string& out, std::string& error);
 bool WriteBytes(const std::string& path, const std::string& bytes);
 // --NAME as a finite number into `out` (left unset when absent); false with `error` otherwise.
+// A whole decimal integer; false for anything else ("12x", "", out of range).
+bool ParseInt64(const std::string& s, int64_t& out);
 bool ParseNumber(const Cli& cli, const std::string& name, std::optional<double>& out,
                  std::string& error);
 // Reads {"objects": [{"model": NAME, "camera_from_object": 4x4 rows}, ...]}: what

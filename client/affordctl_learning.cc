@@ -34,16 +34,6 @@ std::vector<std::string> SplitComma(const std::string& s) {
   return out;
 }
 
-bool ParseInt64(const std::string& s, int64_t& out) {
-  try {
-    size_t used = 0;
-    out = std::stoll(s, &used);
-    return used == s.size();
-  } catch (const std::exception&) {
-    return false;
-  }
-}
-
 // The affordance table of a labelled model, or its JSON.
 int PrintLabelled(const Cli& cli, const pb::Model& model) {
   if (cli.json_output) {

@@ -164,6 +164,19 @@ grpc::Status ModelAdminService::GetModel(grpc::ServerContext* context,
   AFFORD_SERVING(models);
   absl::StatusOr<storage::ModelRecord> model = models->store->GetModel(request->name(), false);
   if (!model.ok()) return ToGrpcStatus(model.status());
+  if (request->has_classifier_version()) {
+    absl::StatusOr<storage::PredictionRecord> prediction =
+        models->store->GetPrediction(model->id, request->classifier_version());
+    if (!prediction.ok()) {
+      return grpc::Status(
+          ToGrpcStatus(prediction.status()).error_code(),
+          absl::StrCat("classifier version ", request->classifier_version(),
+                       " has no predictions for model '", request->name(),
+                       "' (not a version, or trained before the model was added; rolling back "
+                       "to it predicts the model)"));
+    }
+    model->prediction = *std::move(prediction);
+  }
   ToProto(*model, response);
   response->set_recognition_views(models->catalog->StateOf(model->name));
   return grpc::Status::OK;

@@ -13,9 +13,22 @@ function poseImage(model, pose) {
   return image;
 }
 
-function affordanceCell(object, a) {
+// The same affordance of the object's stable pose as another classifier version answers it.
+function comparedValue(object, affordance, compared) {
+  if (!compared || !object.has_stable_pose) return '';
+  if (compared.error) return el('div', {class: 'compare muted'}, compared.error);
+  const pose = compared.model.stable_poses[object.stable_pose];
+  const v = pose?.affordances.find((x) => x.affordance === affordance);
+  if (!v) return '';
+  return el('div', {class: 'compare', dataset: {version: compared.model.classifier_version}},
+    `version ${compared.model.classifier_version}: `, stateBadge(v.state),
+    ` ${sourceName(v.source)} ${fixed(v.confidence)}`);
+}
+
+function affordanceCell(object, a, compared) {
   const v = a.value;
-  const cell = el('div', {}, stateBadge(v.state), ` ${sourceName(v.source)} ${fixed(v.confidence)}`);
+  const cell = el('div', {}, stateBadge(v.state), ` ${sourceName(v.source)} ${fixed(v.confidence)}`,
+                  comparedValue(object, v.affordance, compared));
   if (v.state === 'HIDDEN' && object.has_stable_pose && a.target_stable_pose >= 0) {
     cell.append(el('div', {class: 'reorient', dataset: {hidden: v.affordance}},
       poseImage(object.model, object.stable_pose), ` turn ${degrees(a.reorientation_angle_rad)}° → `,
@@ -24,7 +37,7 @@ function affordanceCell(object, a) {
   return cell;
 }
 
-function objectsTable(objects) {
+function objectsTable(objects, comparedByModel) {
   if (!objects.length) return el('p', {class: 'muted'}, 'no registered model was named');
   return el('table', {id: 'objects-table'},
     el('thead', {}, el('tr', {}, ...['model', 'confidence', 'score', 'position (m, camera)',
@@ -38,7 +51,7 @@ function objectsTable(objects) {
         el('td', {}, o.has_stable_pose ? o.stable_pose : '-'),
         el('td', {}, el('table', {}, el('tbody', {}, ...o.affordances.map((a) =>
           el('tr', {}, el('td', {}, affordanceName(a.value.affordance)),
-             el('td', {}, affordanceCell(o, a))))))));
+             el('td', {}, affordanceCell(o, a, comparedByModel.get(o.model)))))))));
     })));
 }
 
@@ -71,6 +84,9 @@ export async function render(root) {
   fillCamera();
   const minConfidence = el('input', {id: 'min-confidence', type: 'number', step: 'any', min: 0, max: 1,
                                      placeholder: 'server default'});
+  const {versions} = await rpc('ModelAdmin', 'ListClassifierVersions', {});
+  const compareWith = el('select', {id: 'compare-version'}, el('option', {value: ''}, 'none'),
+    ...versions.map((v) => el('option', {value: v.version}, `version ${v.version}${v.serving ? ' (serving)' : ''}`)));
   const result = el('div', {id: 'recognition-result'});
   const run = el('button', {id: 'recognize', class: 'primary'}, 'Recognise');
   run.addEventListener('click', async () => {
@@ -86,6 +102,15 @@ export async function render(root) {
       if (minConfidence.value !== '') options.min_confidence = Number(minConfidence.value);
       const answer = await rpc('Perception', 'Recognize', {
         frame: await depthFrame(depth.files[0], colour.files[0], cam), options});
+      // Another version's answers for the same models, read with GetModel.
+      const comparedByModel = new Map();
+      if (compareWith.value) {
+        for (const name of new Set(answer.objects.map((o) => o.model))) {
+          comparedByModel.set(name, await rpc('ModelAdmin', 'GetModel', {
+            name, classifier_version: compareWith.value})
+            .then((model) => ({model}), (error) => ({error: error.message})));
+        }
+      }
       const t = answer.timings;
       result.replaceChildren(
         el('p', {}, `${answer.objects.length} named, ${answer.unknown_objects.length} unknown, ` +
@@ -94,7 +119,7 @@ export async function render(root) {
                     `${fixed(t.recognize_ms, 0)})`),
         answer.overlay_png ? el('div', {class: 'overlay'},
           el('img', {id: 'overlay', src: pngDataUrl(answer.overlay_png), alt: 'overlay'})) : '',
-        el('h2', {}, 'Objects'), objectsTable(answer.objects),
+        el('h2', {}, 'Objects'), objectsTable(answer.objects, comparedByModel),
         el('h2', {}, 'Unknown objects'), unknownTable(answer.unknown_objects),
         answer.models_without_views.length
           ? el('p', {class: 'muted'}, `models without views yet: ${answer.models_without_views.join(', ')}`) : '');
@@ -114,7 +139,8 @@ export async function render(root) {
       ...Object.entries({fx: 'fx (px)', fy: 'fy (px)', cx: 'cx (px)', cy: 'cy (px)',
                          units: 'depth units per metre'}).flatMap(([k, label]) =>
         [el('label', {for: `camera-${k}`}, label), fields[k]]),
-      el('label', {for: 'min-confidence'}, 'min confidence'), minConfidence),
+      el('label', {for: 'min-confidence'}, 'min confidence'), minConfidence,
+      el('label', {for: 'compare-version'}, 'compare with classifier'), compareWith),
     el('div', {style: 'margin: 10px 0'}, run),
     result);
 }

@@ -37,7 +37,9 @@ async function api(path, body, {token = ADMIN_TOKEN, headers = {}} = {}) {
   return {status: response.status, body: await response.json()};
 }
 
+// A fresh load of the page (a hash change alone would keep the page as it was).
 async function open(hash) {
+  await page.goto('about:blank');
   await page.goto(server.console + hash);
   await page.waitForSelector('body[data-ready="true"]', {timeout: 60000});
 }
@@ -161,8 +163,10 @@ test('a retrain started on the page runs to its end, and its version is served',
   await shoot('classifiers');
 });
 
-test('a real PoseCNN frame recognised on the page shows the bowl', async () => {
+test('a real PoseCNN frame recognised on the page shows the bowl, compared across versions', async () => {
+  server.ctl(['train', '--wait', '--seed', '7']);  // version 2 serves; compare with 1
   await open('#/recognize');
+  await page.select('#compare-version', '1');
   await (await page.$('#depth-file')).uploadFile(join(POSECNN, '000003-depth.png'));
   await (await page.$('#colour-file')).uploadFile(join(POSECNN, '000003-color.png'));
   await page.select('#camera', 'posecnn');
@@ -170,6 +174,18 @@ test('a real PoseCNN frame recognised on the page shows the bowl', async () => {
   await page.waitForSelector('#objects-table', {timeout: 120000});
   const named = await page.$$eval('#objects-table > tbody > tr', (rows) => rows.map((r) => r.dataset.model));
   assert.ok(named.includes('ycb_bowl'), `named: ${named}`);
+  // The bowl found resting in a stable pose (a second, partial match of it may have none).
+  const bowl = await page.$$eval('#objects-table > tbody > tr[data-model="ycb_bowl"]', (rows) => rows
+    .map((row) => ({pose: row.children[4].textContent,
+                    compared: [...row.querySelectorAll('.compare[data-version="1"]')].map((e) => e.textContent)}))
+    .find((b) => b.pose !== '-'));
+  const byVersion1 = server.ctl(['model', 'show', 'ycb_bowl', '--classifier-version', '1'])
+    .stable_poses[bowl.pose].affordances;
+  assert.deepEqual(bowl.compared, ['rollable', 'containment', 'liquid-containment', 'unstable',
+                                   'stackable-onto', 'sittable'].map((name) => {
+    const v = byVersion1[name];
+    return `version 1: ${v.state} ${v.source} ${v.confidence.toFixed(2)}`;
+  }));
   assert.ok(await page.$('#overlay[src^="data:image/png"]'));
   await shoot('recognition');
 });

@@ -220,7 +220,8 @@ TEST_F(LearningCliTest, ImportTrainPredictVersionsAndRollback) {
   // A second version (another seed) takes over; labelled models keep their labels' states.
   job = Json(Train({"--seed", "7"}));
   EXPECT_EQ(job["classifier_version"], 2);
-  EXPECT_EQ(Show("big_mug")["classifier_version"], 2);
+  const json big_by_version_2 = Show("big_mug");
+  EXPECT_EQ(big_by_version_2["classifier_version"], 2);
   json versions = Json(server_->Ctl({"--json", "classifiers", "list"}))["versions"];
   ASSERT_EQ(versions.size(), 2u);
   EXPECT_FALSE(versions[0]["serving"]);
@@ -235,6 +236,18 @@ TEST_F(LearningCliTest, ImportTrainPredictVersionsAndRollback) {
   EXPECT_TRUE(rolled["serving"]);
   EXPECT_EQ(Show("big_mug")["classifier_version"], 1);
   EXPECT_EQ(Show("mug")["stable_poses"][0]["affordances"]["containment"]["source"], "label");
+
+  // Version 2's answers stay readable beside the serving version's, to compare the two.
+  const json compared =
+      Json(server_->Ctl({"--json", "model", "show", "big_mug", "--classifier-version", "2"}));
+  EXPECT_EQ(compared["classifier_version"], 2);
+  EXPECT_EQ(compared["stable_poses"], big_by_version_2["stable_poses"]);
+  CommandResult unknown =
+      server_->Ctl({"--json", "model", "show", "big_mug", "--classifier-version", "99"});
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_EQ(json::parse(unknown.out)["error"]["code"], "NOT_FOUND");
+  EXPECT_THAT(json::parse(unknown.out)["error"]["message"].get<std::string>(),
+              HasSubstr("classifier version 99 has no predictions for model 'big_mug'"));
 
   CommandResult r = server_->Ctl({"--json", "classifiers", "rollback", "99"});
   EXPECT_EQ(r.exit_code, 1);
