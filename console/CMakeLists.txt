@@ -1,7 +1,8 @@
 # The operator console (console_server.h): HTTP and JSON beside the gRPC port, static files built
 # into the binary.
 
-# three.js from npm, installed once per build tree from the lock file (node and npm needed).
+# three.js and fflate from npm, installed once per build tree from the lock file (node and npm
+# needed).
 set(CONSOLE_NPM ${CMAKE_CURRENT_BINARY_DIR}/npm)
 set(CONSOLE_LOCK ${CMAKE_CURRENT_SOURCE_DIR}/web/package-lock.json)
 file(SHA256 ${CONSOLE_LOCK} console_lock_hash)
@@ -11,7 +12,7 @@ if(NOT EXISTS ${CONSOLE_NPM}/node_modules/three/package.json OR
   file(MAKE_DIRECTORY ${CONSOLE_NPM})
   configure_file(web/package.json ${CONSOLE_NPM}/package.json COPYONLY)
   configure_file(${CONSOLE_LOCK} ${CONSOLE_NPM}/package-lock.json COPYONLY)
-  message(STATUS "console: npm ci (three.js, puppeteer-core)")
+  message(STATUS "console: npm ci (three.js, fflate, puppeteer-core)")
   execute_process(COMMAND ${NPM} ci --no-audit --no-fund --silent
                   WORKING_DIRECTORY ${CONSOLE_NPM} RESULT_VARIABLE npm_result)
   if(NOT npm_result EQUAL 0)
@@ -39,7 +40,9 @@ endforeach()
 list(APPEND asset_args "three/three.module.js=${THREE}/build/three.module.js"
      "three/three.core.js=${THREE}/build/three.core.js"
      "three/OrbitControls.js=${CMAKE_CURRENT_BINARY_DIR}/OrbitControls.js"
-     "three/LICENSE=${THREE}/LICENSE")
+     "three/LICENSE=${THREE}/LICENSE"
+     "fflate/fflate.js=${CONSOLE_NPM}/node_modules/fflate/esm/browser.js"
+     "fflate/LICENSE=${CONSOLE_NPM}/node_modules/fflate/LICENSE")
 
 add_executable(afford_embed_assets embed_assets.cc)
 set(console_assets_cc ${CMAKE_CURRENT_BINARY_DIR}/console_assets.cc)
@@ -47,9 +50,10 @@ add_custom_command(OUTPUT ${console_assets_cc}
   COMMAND afford_embed_assets ${console_assets_cc} ${asset_args}
   DEPENDS afford_embed_assets ${console_pages} ${THREE}/build/three.module.js
           ${THREE}/build/three.core.js ${CMAKE_CURRENT_BINARY_DIR}/OrbitControls.js
+          ${CONSOLE_NPM}/node_modules/fflate/esm/browser.js
   COMMENT "Embedding the console's pages and three.js")
 
 afford_library(console
-  SOURCES console_server.cc http_listen.cc rpc_bridge.cc ${console_assets_cc}
+  SOURCES annotation_stream.cc console_server.cc http_listen.cc rpc_bridge.cc ${console_assets_cc}
   PUBLIC afford::proto gRPC::grpc++ absl::statusor
   PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json absl::strings)

@@ -9,6 +9,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "affordance/v1/affordance.pb.h"
+#include "console/annotation_stream.h"
 #include "console/assets.h"
 #include "console/http_listen.h"
 #include "console/rpc_bridge.h"
@@ -78,8 +79,12 @@ std::string PackMesh(const pb::ModelMesh& mesh) {
 }  // namespace
 
 struct ConsoleServer::Impl {
-  Impl(std::shared_ptr<grpc::Channel> channel, const ConsoleOptions& options)
-      : bridge(std::move(channel), options.call_deadline) {}
+  Impl(std::shared_ptr<grpc::Channel> channel_in, const ConsoleOptions& options)
+      : channel(std::move(channel_in)),
+        deadline(options.call_deadline),
+        bridge(channel, options.call_deadline) {}
+  std::shared_ptr<grpc::Channel> channel;
+  std::chrono::seconds deadline;
   RpcBridge bridge;
   httplib::Server http;
   std::thread serving;
@@ -126,6 +131,33 @@ absl::StatusOr<std::unique_ptr<ConsoleServer>> ConsoleServer::Serve(
            [serve_asset](const httplib::Request& request, httplib::Response& response) {
              serve_asset(request.matches[1], response);
            });
+  // Registered before the unary bridge's route, which would refuse a streaming RPC.
+  http.Post("/api/Perception/AnnotateSequence", [raw](const httplib::Request& request,
+                                                      httplib::Response& response) {
+    absl::StatusOr<std::vector<pb::AnnotateFrameRequest>> requests =
+        ParseAnnotationRequests(request.body);
+    if (!requests.ok()) {
+      SendError(response, grpc::StatusCode::INVALID_ARGUMENT,
+                std::string(requests.status().message()));
+      return;
+    }
+    auto frames = std::make_shared<std::vector<pb::AnnotateFrameRequest>>(*std::move(requests));
+    const std::string authorization = request.get_header_value("Authorization");
+    response.set_header("Cache-Control", "no-store");
+    response.set_chunked_content_provider(
+        "application/x-ndjson", [raw, frames, authorization](size_t, httplib::DataSink& sink) {
+          const grpc::Status status =
+              StreamAnnotation(raw->channel, authorization, raw->deadline, *frames,
+                               [&sink](const std::string& line) {
+                                 return sink.write(line.data(), line.size()) && sink.write("\n", 1);
+                               });
+          const std::string end =
+              "{\"status\": " + ErrorJson(status.error_code(), status.error_message()) + "}\n";
+          sink.write(end.data(), end.size());
+          sink.done();
+          return true;
+        });
+  });
   http.Post("/api/(\\w+)/(\\w+)",
             [raw](const httplib::Request& request, httplib::Response& response) {
               const BridgeReply reply =

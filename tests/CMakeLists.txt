@@ -121,7 +121,7 @@ find_program(AFFORD_NODE node)
 if(AFFORD_NODE)
   add_test(NAME Console.browser COMMAND ${AFFORD_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/console/console.test.mjs)
   set_tests_properties(Console.browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT
-    "AFFORDD=$<TARGET_FILE:affordd>;AFFORDCTL=$<TARGET_FILE:affordctl>;NODE_MODULES=${AFFORD_CONSOLE_NODE_MODULES};AFFORD_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
+    "AFFORDD=$<TARGET_FILE:affordd>;AFFORDCTL=$<TARGET_FILE:affordctl>;NODE_MODULES=${AFFORD_CONSOLE_NODE_MODULES};ANNOTATION_BENCH=$<$<TARGET_EXISTS:annotation_bench>:$<TARGET_FILE:annotation_bench>>;AFFORD_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
 endif()
 
 # The deployment files, checked offline (skipped where systemd-analyze or kubectl is missing).

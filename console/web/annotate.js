@@ -5,7 +5,8 @@
 // `affordctl annotate sequence --poses` takes for the rest of the sequence.
 import * as THREE from './three/three.module.js';
 import {modelMesh, pngBlob, rpc} from './api.js';
-import {CAMERAS, decodeDepthPng, depthFrame} from './frames.js';
+import {cameraFields, decodeDepthPng, depthFrame} from './frames.js';
+import {sequencePanel} from './sequence.js';
 import {el, fixed, showError, showMessage} from './ui.js';
 import {createView, meshGeometry} from './viewer3d.js';
 
@@ -59,8 +60,8 @@ function placePose(model, point, plane) {
 export async function render(root) {
   const colourFile = el('input', {type: 'file', id: 'annotate-colour', accept: 'image/png'});
   const depthFile = el('input', {type: 'file', id: 'annotate-depth', accept: 'image/png'});
-  const camera = el('select', {id: 'annotate-camera'},
-    ...Object.entries(CAMERAS).map(([key, c]) => el('option', {value: key}, c.label)));
+  const camera = cameraFields(el, 'annotate-');
+  const posesFile = el('input', {type: 'file', id: 'annotate-poses', accept: '.json,application/json'});
   const {models} = await rpc('ModelAdmin', 'ListModels', {});
   const modelPick = el('select', {id: 'annotate-model'},
     ...models.map((m) => el('option', {value: m.name}, m.name)));
@@ -161,7 +162,7 @@ export async function render(root) {
       showMessage('choose the colour and the depth PNG of the first frame', 'error');
       return;
     }
-    const cam = CAMERAS[camera.value];
+    const cam = camera.value();
     frameState.cam = cam;
     frameState.frame = await depthFrame(depthFile.files[0], colourFile.files[0], cam);
     frameState.colour = await createImageBitmap(colourFile.files[0]);
@@ -204,6 +205,11 @@ export async function render(root) {
     frameState.found = found.objects;
     fromRecognition.disabled = !found.objects.length;
     fromRecognition.textContent = `Start from recognition (${found.objects.length})`;
+    // A poses file (as annotate first writes it, or the rough one it reads) starts the objects.
+    if (posesFile.files.length) {
+      const poses = JSON.parse(await posesFile.files[0].text());
+      for (const o of poses.objects || []) await addObject(o.model, null, o.camera_from_object.flat());
+    }
     await draw2d();
     view.draw();
     cloud.dataset.points = String(positions.length / 3);
@@ -291,7 +297,8 @@ export async function render(root) {
     el('h1', {}, 'Annotation: the first frame'),
     el('form', {class: 'grid', onsubmit: (e) => e.preventDefault()},
       el('label', {}, 'colour PNG'), colourFile, el('label', {}, 'depth PNG (16-bit)'), depthFile,
-      el('label', {}, 'camera'), camera, el('label', {}, 'model to place'), modelPick),
+      ...camera.rows, el('label', {}, 'model to place'), modelPick,
+      el('label', {for: 'annotate-poses'}, 'start from poses.json'), posesFile),
     el('div', {style: 'margin: 8px 0'}, el('button', {id: 'annotate-load', class: 'primary',
       onclick: () => load().catch(showError)}, 'Load frame'), ' ', fromRecognition),
     el('p', {class: 'muted'}, 'Click the colour image to place the chosen model (Alt-click for ' +
@@ -299,5 +306,6 @@ export async function render(root) {
     el('div', {class: 'row annotate'}, image, cloud),
     el('div', {class: 'row', style: 'margin: 8px 0'}, refine, ...nudges,
        el('label', {}, ' step ', step, ' m '), el('label', {}, turn, '°'), save),
-    list);
+    list,
+    sequencePanel(() => ({objects: objects.map((o) => ({model: o.model, m: o.m})), camera: frameState.cam})));
 }

@@ -15,6 +15,11 @@ export function setToken(token) {
   else sessionStorage.removeItem(TOKEN_KEY);
 }
 
+// The JSON content type and the token, for a request the page makes itself.
+export function authorizationHeaders() {
+  return headers();
+}
+
 function headers() {
   const h = {'Content-Type': 'application/json'};
   const token = sessionStorage.getItem(TOKEN_KEY);

@@ -75,3 +75,22 @@ export async function decodeDepthPng(file, unitsPerMetre) {
   }
   return {width, height, metres};
 }
+
+// A camera chooser with editable intrinsics: {rows: [label, input, ...], value() -> camera}.
+export function cameraFields(el, prefix) {
+  const preset = el('select', {id: `${prefix}camera`},
+    ...Object.entries(CAMERAS).map(([key, c]) => el('option', {value: key}, c.label)));
+  const labels = {fx: 'fx (px)', fy: 'fy (px)', cx: 'cx (px)', cy: 'cy (px)', units: 'depth units per metre'};
+  const inputs = Object.fromEntries(Object.keys(labels).map((k) =>
+    [k, el('input', {id: `${prefix}camera-${k}`, type: 'number', step: 'any'})]));
+  const fill = () => {
+    for (const [k, input] of Object.entries(inputs)) input.value = CAMERAS[preset.value][k];
+  };
+  preset.addEventListener('change', fill);
+  fill();
+  return {
+    rows: [el('label', {for: preset.id}, 'camera'), preset,
+           ...Object.entries(labels).flatMap(([k, label]) => [el('label', {for: inputs[k].id}, label), inputs[k]])],
+    value: () => Object.fromEntries(Object.entries(inputs).map(([k, input]) => [k, Number(input.value)])),
+  };
+}

@@ -2,7 +2,7 @@
 // stable pose, affordances, the turn that un-hides a hidden one (drawn as the model resting
 // in its pose now and in the pose it would be turned into), and the unknown objects.
 import {pngDataUrl, rpc} from './api.js';
-import {CAMERAS, depthFrame} from './frames.js';
+import {cameraFields, depthFrame} from './frames.js';
 import {affordanceName, degrees, el, fixed, showError, sourceName, stateBadge} from './ui.js';
 
 function poseImage(model, pose) {
@@ -73,15 +73,7 @@ function unknownTable(unknown) {
 export async function render(root) {
   const depth = el('input', {type: 'file', id: 'depth-file', accept: 'image/png'});
   const colour = el('input', {type: 'file', id: 'colour-file', accept: 'image/png'});
-  const camera = el('select', {id: 'camera'},
-    ...Object.entries(CAMERAS).map(([key, c]) => el('option', {value: key}, c.label)));
-  const fields = Object.fromEntries(['fx', 'fy', 'cx', 'cy', 'units'].map((k) =>
-    [k, el('input', {id: `camera-${k}`, type: 'number', step: 'any'})]));
-  const fillCamera = () => {
-    for (const [k, input] of Object.entries(fields)) input.value = CAMERAS[camera.value][k];
-  };
-  camera.addEventListener('change', fillCamera);
-  fillCamera();
+  const camera = cameraFields(el, '');
   const minConfidence = el('input', {id: 'min-confidence', type: 'number', step: 'any', min: 0, max: 1,
                                      placeholder: 'server default'});
   const {versions} = await rpc('ModelAdmin', 'ListClassifierVersions', {});
@@ -97,7 +89,7 @@ export async function render(root) {
     run.disabled = true;
     result.replaceChildren(el('p', {class: 'muted'}, 'recognising...'));
     try {
-      const cam = Object.fromEntries(Object.entries(fields).map(([k, i]) => [k, Number(i.value)]));
+      const cam = camera.value();
       const options = {return_overlay: true};
       if (minConfidence.value !== '') options.min_confidence = Number(minConfidence.value);
       const answer = await rpc('Perception', 'Recognize', {
@@ -135,10 +127,7 @@ export async function render(root) {
     el('form', {class: 'grid', onsubmit: (e) => e.preventDefault()},
       el('label', {for: 'depth-file'}, 'depth PNG (16-bit)'), depth,
       el('label', {for: 'colour-file'}, 'colour PNG (optional)'), colour,
-      el('label', {for: 'camera'}, 'camera'), camera,
-      ...Object.entries({fx: 'fx (px)', fy: 'fy (px)', cx: 'cx (px)', cy: 'cy (px)',
-                         units: 'depth units per metre'}).flatMap(([k, label]) =>
-        [el('label', {for: `camera-${k}`}, label), fields[k]]),
+      ...camera.rows,
       el('label', {for: 'min-confidence'}, 'min confidence'), minConfidence,
       el('label', {for: 'compare-version'}, 'compare with classifier'), compareWith),
     el('div', {style: 'margin: 10px 0'}, run),

@@ -5,13 +5,16 @@
 // Environment: AFFORDD, AFFORDCTL, NODE_MODULES (the console's npm packages), CHROMIUM,
 // AFFORD_SHARED_DATA; CONSOLE_SCREENSHOTS=DIR also writes a screenshot of each page there.
 import assert from 'node:assert/strict';
-import {existsSync, mkdirSync} from 'node:fs';
-import {join} from 'node:path';
+import {spawnSync} from 'node:child_process';
+import {mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync} from 'node:fs';
+import {tmpdir} from 'node:os';
+import {join, relative} from 'node:path';
 import {after, before, test} from 'node:test';
 
 import {ADMIN_TOKEN, ROBOT_TOKEN, startAffordd} from './affordd.mjs';
 
 const {default: puppeteer} = await import(join(process.env.NODE_MODULES, 'puppeteer-core/lib/esm/puppeteer/puppeteer-core.js'));
+const {unzipSync} = await import(join(process.env.NODE_MODULES, 'fflate/esm/index.mjs'));
 const DATA = process.env.AFFORD_SHARED_DATA;
 const POSECNN = join(DATA, 'scenes/posecnn');
 const SHOTS = process.env.CONSOLE_SCREENSHOTS;
@@ -208,4 +211,82 @@ test('a model placed in the annotation view is refined by ICP onto its object', 
   const fitness = Number((await page.$eval('#annotate-objects .icp', (e) => e.textContent)).match(/fitness ([\d.]+)/)[1]);
   assert.ok(fitness > 0.8, `ICP fitness ${fitness}`);
   await shoot('annotation');
+});
+
+// Every file under `dir`, by path relative to it.
+function filesUnder(dir) {
+  const out = {};
+  const walk = (d) => {
+    for (const entry of readdirSync(d)) {
+      const path = join(d, entry);
+      if (statSync(path).isDirectory()) walk(path);
+      else out[relative(dir, path)] = new Uint8Array(readFileSync(path));
+    }
+  };
+  walk(dir);
+  return out;
+}
+
+test('a sequence annotated on the page is the dataset annotate sequence writes', async () => {
+  const work = mkdtempSync(join(tmpdir(), 'afford_console_sequence_'));
+  const sequence = join(work, 'sequence');
+  const written = spawnSync(process.env.ANNOTATION_BENCH, ['write', sequence, '--frames', '5'], {encoding: 'utf8'});
+  assert.equal(written.status, 0, written.stderr);
+  // The sequence's table holds the demo models; nothing is recognised, so no views are made.
+  const demo = await startAffordd(['--view-threads', '0']);
+  const tab = await browser.newPage();
+  try {
+    await tab.setViewport({width: 1400, height: 1000});
+    await tab.evaluateOnNewDocument((token) => sessionStorage.setItem('affordd-token', token), ADMIN_TOKEN);
+    await tab.goto(demo.console + '#/annotate');
+    await tab.waitForSelector('body[data-ready="true"]');
+    await (await tab.$('#annotate-colour')).uploadFile(join(sequence, 'rgb/000000.png'));
+    await (await tab.$('#annotate-depth')).uploadFile(join(sequence, 'depth/000000.png'));
+    await (await tab.$('#annotate-poses')).uploadFile(join(sequence, 'truth/first_poses.json'));
+    await tab.click('#annotate-load');
+    await tab.waitForSelector('#annotate-image[data-labelled="6"]', {timeout: 60000});
+    const names = readdirSync(join(sequence, 'rgb')).sort();
+    await (await tab.$('#sequence-colour')).uploadFile(...names.map((n) => join(sequence, 'rgb', n)));
+    await (await tab.$('#sequence-depth')).uploadFile(...names.map((n) => join(sequence, 'depth', n)));
+    await tab.type('#marker-length', '0.05');
+    await tab.click('#sequence-run');
+    await tab.waitForSelector('#sequence-status[data-annotated]', {timeout: 300000});
+    assert.equal(await tab.$eval('#sequence-status', (e) => e.dataset.annotated), '5');
+    await tab.click('#sequence-next');
+    assert.equal(await tab.$eval('#sequence-page', (e) => e.dataset.frame), '000001');
+    if (SHOTS) {
+      await new Promise((resolve) => setTimeout(resolve, 1500));
+      await tab.screenshot({path: join(SHOTS, 'console-sequence.png'), fullPage: true});
+    }
+    // The zip the page saves, against the folder the CLI writes from the same frames.
+    const downloads = join(work, 'downloads');
+    mkdirSync(downloads);
+    const cdp = await tab.createCDPSession();
+    await cdp.send('Browser.setDownloadBehavior', {behavior: 'allow', downloadPath: downloads});
+    await tab.click('#sequence-save');
+    const zipPath = join(downloads, 'annotation.zip');
+    for (let i = 0; i < 100 && !readdirSync(downloads).includes('annotation.zip'); ++i) {
+      await new Promise((resolve) => setTimeout(resolve, 100));
+    }
+    const fromPage = unzipSync(new Uint8Array(readFileSync(zipPath)));
+    demo.ctl(['annotate', 'sequence', sequence, '--poses', join(sequence, 'truth/first_poses.json'),
+              '--marker-length', '0.05', '--out', join(work, 'cli'), '--fx', '525', '--fy', '525',
+              '--cx', '319.5', '--cy', '239.5']);
+    const fromCli = filesUnder(join(work, 'cli'));
+    assert.deepEqual(Object.keys(fromPage).sort(), Object.keys(fromCli).sort());
+    const decode = (bytes) => JSON.parse(new TextDecoder().decode(bytes));
+    for (const path of Object.keys(fromCli)) {
+      if (!path.endsWith('.json')) {
+        assert.ok(Buffer.from(fromPage[path]).equals(Buffer.from(fromCli[path])), path);
+        continue;
+      }
+      const [page, cli] = [decode(fromPage[path]), decode(fromCli[path])];
+      if (path === 'annotation.json') delete page.seconds, delete cli.seconds;
+      assert.deepEqual(page, cli, path);
+    }
+  } finally {
+    await tab.close();
+    await demo.stop();
+    rmSync(work, {recursive: true, force: true});
+  }
 });
