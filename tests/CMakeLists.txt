@@ -115,6 +115,10 @@ foreach(suite test_client test_ros test_fleet)
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;AFFORDD=$<TARGET_FILE:affordd>;AFFORD=$<TARGET_FILE:afford>;AFFORDCTL=$<TARGET_FILE:affordctl>")
 endforeach()
 
+afford_test(console_test
+  SOURCES console/console_unit_test.cc
+  LIBS afford::console)
+
 # The operator console in a real browser: Debian's chromium, headless, driven by puppeteer-core
 # (console/web/package.json); skipped (77) only where chromium cannot start.
 find_program(AFFORD_NODE node)

@@ -191,6 +191,20 @@ test('a real PoseCNN frame recognised on the page shows the bowl, compared acros
   }));
   assert.ok(await page.$('#overlay[src^="data:image/png"]'));
   await shoot('recognition');
+  // A colour image given as the depth: the server's words on the page.
+  await (await page.$('#depth-file')).uploadFile(join(POSECNN, '000003-color.png'));
+  await page.click('#recognize');
+  assert.equal(await messageText(),
+               'INVALID_ARGUMENT: depth PNG has 3 channel(s) of 8 bits; expected one 16-bit channel');
+});
+
+test('an earlier classifier version is served again from the page', async () => {
+  await open('#/classifiers');
+  await page.click('#versions-table tr[data-version="1"] button.rollback');
+  await page.waitForSelector('#versions-table tr[data-version="1"] b', {timeout: 30000});
+  const versions = server.ctl(['classifiers', 'list']).versions;
+  assert.deepEqual(versions.filter((v) => v.serving).map((v) => v.version), [1]);
+  assert.equal(server.ctl(['model', 'show', 'ycb_bowl']).classifier_version, 1);
 });
 
 test('a model placed in the annotation view is refined by ICP onto its object', async () => {
