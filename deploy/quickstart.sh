@@ -12,8 +12,9 @@ cd "$(dirname "$0")/.."
 ./deploy/build.sh
 
 LISTEN="${AFFORDD_LISTEN:-127.0.0.1:50051}"
+CONSOLE="${AFFORDD_CONSOLE-127.0.0.1:8080}"  # the operator console; empty: none
 LOG="$(mktemp -t affordd.XXXXXX.out)"
-./build/server/affordd --listen "$LISTEN" "$@" >"$LOG" &
+./build/server/affordd --listen "$LISTEN" ${CONSOLE:+--console "$CONSOLE"} "$@" >"$LOG" &
 PID=$!
 trap 'kill "$PID" 2>/dev/null; wait "$PID" 2>/dev/null; rm -f "$LOG"' EXIT INT TERM
 for _ in $(seq 1 100); do
@@ -24,6 +25,10 @@ done
 ADDR="$(head -1 "$LOG" | awk '{print $NF}')"
 echo
 echo "affordd is serving on $ADDR"
+if [ -n "$CONSOLE" ]; then
+  for _ in $(seq 1 50); do grep -q "console on" "$LOG" && break; sleep 0.1; done
+  echo "the operator console: $(grep -m1 "console on" "$LOG" | awk '{print $NF}')"
+fi
 echo
 CTL=(./build/client/affordctl --server "$ADDR")
 "${CTL[@]}" model list
@@ -93,6 +98,8 @@ Try, in another terminal:
       --poses /tmp/seq/truth/first_poses.json --marker-length 0.05 --out /tmp/dataset \\
       --fx 525 --fy 525 --cx 319.5 --cy 239.5
   ./build/client/affordctl eval segmentation /tmp/dataset/labels /tmp/seq/truth/labels
+Or open the operator console in a browser: models, labelling, retraining, recognition and
+annotation ($(grep -m1 "console on" "$LOG" 2>/dev/null | awk '{print $NF}')).
 Stop the server with Ctrl-C.
 TOUR
 wait "$PID"

@@ -125,7 +125,7 @@ export async function render(root) {
   const addObject = async (name, point, m = null) => {
     const meta = await rpc('ModelAdmin', 'GetModel', {name});
     const mesh = await modelMesh(name);
-    const mesh3d = new THREE.Mesh(meshGeometry(mesh),
+    const mesh3d = new THREE.Mesh(meshGeometry(mesh, true),
       new THREE.MeshStandardMaterial({vertexColors: true, roughness: 0.7, side: THREE.DoubleSide}));
     mesh3d.matrixAutoUpdate = false;
     view.cameraFrame.add(mesh3d);
