@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -11,8 +12,42 @@ namespace afford {
 
 namespace pb = affordance::v1;
 
+namespace {
+
+// An AnnotateFrameRequest nests a few levels; a hostile body nests thousands, which would cost
+// the JSON reader its stack.
+constexpr int kMaxJsonDepth = 32;
+
+// How deep `json`'s arrays and objects nest (brackets inside strings do not count).
+int JsonDepth(const std::string& json) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+}  // namespace
+
 absl::StatusOr<std::vector<pb::AnnotateFrameRequest>> ParseAnnotationRequests(
     const std::string& json) {
+  if (JsonDepth(json) > kMaxJsonDepth) {
+    return absl::InvalidArgumentError(absl::StrCat("the body nests deeper than ", kMaxJsonDepth,
+                                                   " levels: not AnnotateFrameRequests"));
+  }
   const nlohmann::json body = nlohmann::json::parse(json, nullptr, false);
   if (body.is_discarded() || !body.is_object() || !body.contains("requests") ||
       !body["requests"].is_array()) {

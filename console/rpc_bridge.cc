@@ -74,7 +74,9 @@ int HttpStatusFor(grpc::StatusCode code) {
 }
 
 std::string ErrorJson(grpc::StatusCode code, const std::string& message) {
-  return nlohmann::json{{"code", CodeName(code)}, {"message", message}}.dump();
+  // A message may quote the caller's bytes, which need not be UTF-8.
+  return nlohmann::json{{"code", CodeName(code)}, {"message", message}}.dump(
+      -1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 grpc::Status RpcBridge::Call(const std::string& service, const std::string& method,

@@ -27,6 +27,8 @@ TEST(ConsoleBridge, GrpcCodesBecomeTheHttpStatusesOfGrpcGateway) {
   EXPECT_EQ(HttpStatusFor(grpc::StatusCode::DATA_LOSS), 500);
   EXPECT_EQ(ErrorJson(grpc::StatusCode::NOT_FOUND, "no model named 'x'"),
             R"({"code":"NOT_FOUND","message":"no model named 'x'"})");
+  EXPECT_EQ(ErrorJson(grpc::StatusCode::INVALID_ARGUMENT, "bad \xff byte"),
+            "{\"code\":\"INVALID_ARGUMENT\",\"message\":\"bad \xef\xbf\xbd byte\"}");
 }
 
 TEST(ConsoleAssets, ThePageItsScriptsAndThreeJsAreBuiltIn) {
@@ -57,6 +59,15 @@ TEST(ConsoleSequence, RequestsAreParsedOrRefusedNamingTheEntry) {
   EXPECT_EQ((*parsed)[1].frame_id(), 1);
   EXPECT_EQ(ParseAnnotationRequests("not json").status().message(),
             R"(the body is not {"requests": [AnnotateFrameRequest, ...]} in JSON)");
+  // 200,000 arrays deep: refused before the JSON reader recurses into it.
+  const std::string deep =
+      R"({"requests": )" + std::string(200000, '[') + std::string(200000, ']') + "}";
+  EXPECT_EQ(ParseAnnotationRequests(deep).status().message(),
+            "the body nests deeper than 32 levels: not AnnotateFrameRequests");
+  EXPECT_TRUE(
+      ParseAnnotationRequests(
+          R"({"requests": [{"setup": {"marker_dictionary": "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[\"[["}}]})")
+          .ok());
   EXPECT_EQ(ParseAnnotationRequests(R"({"requests": []})").status().message(),
             "no frames to annotate: 'requests' is empty");
   EXPECT_THAT(
