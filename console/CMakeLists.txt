@@ -54,6 +54,6 @@ add_custom_command(OUTPUT ${console_assets_cc}
   COMMENT "Embedding the console's pages and three.js")
 
 afford_library(console
-  SOURCES annotation_stream.cc console_server.cc http_listen.cc rpc_bridge.cc ${console_assets_cc}
+  SOURCES streaming_calls.cc console_server.cc http_listen.cc rpc_bridge.cc ${console_assets_cc}
   PUBLIC afford::proto gRPC::grpc++ absl::statusor
   PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json absl::strings)

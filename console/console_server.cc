@@ -9,10 +9,10 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "affordance/v1/affordance.pb.h"
-#include "console/annotation_stream.h"
 #include "console/assets.h"
 #include "console/http_listen.h"
 #include "console/rpc_bridge.h"
+#include "console/streaming_calls.h"
 
 namespace afford {
 namespace {
@@ -157,6 +157,24 @@ absl::StatusOr<std::unique_ptr<ConsoleServer>> ConsoleServer::Serve(
           sink.done();
           return true;
         });
+  });
+  http.Post("/api/ModelAdmin/AddModel", [raw](const httplib::Request& request,
+                                              httplib::Response& response) {
+    absl::StatusOr<MeshUpload> upload = ParseMeshUpload(request.body);
+    if (!upload.ok()) {
+      SendError(response, grpc::StatusCode::INVALID_ARGUMENT,
+                std::string(upload.status().message()));
+      return;
+    }
+    pb::AddModelResponse added;
+    const grpc::Status status = UploadMesh(raw->channel, request.get_header_value("Authorization"),
+                                           raw->deadline, *upload, &added);
+    if (!status.ok()) {
+      SendError(response, status.error_code(), status.error_message());
+      return;
+    }
+    response.set_header("Cache-Control", "no-store");
+    response.set_content(MessageJson(added), "application/json");
   });
   http.Post("/api/(\\w+)/(\\w+)",
             [raw](const httplib::Request& request, httplib::Response& response) {

@@ -73,6 +73,15 @@ int HttpStatusFor(grpc::StatusCode code) {
   }
 }
 
+std::string MessageJson(const gp::Message& message) {
+  gp::util::JsonPrintOptions print;
+  print.preserve_proto_field_names = true;
+  print.always_print_primitive_fields = true;
+  std::string json;
+  if (!gp::util::MessageToJsonString(message, &json, print).ok()) json.clear();
+  return json;
+}
+
 std::string ErrorJson(grpc::StatusCode code, const std::string& message) {
   // A message may quote the caller's bytes, which need not be UTF-8.
   return nlohmann::json{{"code", CodeName(code)}, {"message", message}}.dump(
@@ -143,11 +152,9 @@ BridgeReply RpcBridge::CallJson(const std::string& service, const std::string& m
     return {HttpStatusFor(status.error_code()),
             ErrorJson(status.error_code(), status.error_message())};
   }
-  gp::util::JsonPrintOptions print;
-  print.preserve_proto_field_names = true;
-  print.always_print_primitive_fields = true;
   BridgeReply reply;
-  if (!gp::util::MessageToJsonString(*response, &reply.json, print).ok()) {
+  reply.json = MessageJson(*response);
+  if (reply.json.empty()) {
     return {500, ErrorJson(grpc::StatusCode::INTERNAL, "the answer could not be written as JSON")};
   }
   return reply;

@@ -25,6 +25,9 @@ struct BridgeReply {
 // UNAUTHENTICATED 401, PERMISSION_DENIED 403, NOT_FOUND 404, RESOURCE_EXHAUSTED 429, ...).
 int HttpStatusFor(grpc::StatusCode code);
 
+// A message in the console's JSON (above); empty if it cannot be written.
+std::string MessageJson(const google::protobuf::Message& message);
+
 // {"code": "...", "message": "..."}: the body of every error the console answers.
 std::string ErrorJson(grpc::StatusCode code, const std::string& message);
 

@@ -2,7 +2,7 @@
 // labelling of paper 000 (per pose, or rules for the whole model) as one LabelModel call.
 import {modelMesh, pngDataUrl, rpc} from './api.js';
 import {retrainControl} from './jobs.js';
-import {AFFORDANCES, PART_PALETTE, affordanceName, degrees, el, fixed, showError, showMessage,
+import {AFFORDANCES, PART_PALETTE, affordanceName, degrees, el, fixed, flashMessage, showError, showMessage,
         sourceName, stateBadge} from './ui.js';
 import {showModel} from './viewer3d.js';
 
@@ -157,7 +157,17 @@ export async function render(root, [name]) {
         el('h2', {}, 'Part labels'), legend,
         el('h2', {}, 'Operator labels'), labels)),
     el('h2', {}, 'Labelling'), rulesForm(name, () => rerender()),
-    el('div', {class: 'row', style: 'margin: 10px 0'}, save, retrainControl(() => rerender())),
+    el('div', {class: 'row', style: 'margin: 10px 0'}, save, retrainControl(() => rerender()),
+       el('button', {id: 'delete-model', onclick: async () => {
+         if (!confirm(`Delete ${name} and everything stored with it?`)) return;
+         try {
+           await rpc('ModelAdmin', 'DeleteModel', {name});
+           flashMessage(`deleted ${name}`);
+           location.hash = '#/models';
+         } catch (error) {
+           showError(error);
+         }
+       }}, 'Delete the model')),
     el('h2', {}, `Stable poses (${model.stable_poses.length})`), poses, more);
   const mesh = await modelMesh(name);
   const view = showModel(canvas, mesh, model.up_axis);

@@ -29,8 +29,18 @@ export function showMessage(text, kind = 'info') {
   if (kind === 'info') messageTimer = setTimeout(() => { box.hidden = true; }, 6000);
 }
 
+let flashed = null;
+
+// A message for the page that the next navigation opens (which clears the one shown).
+export function flashMessage(text) {
+  flashed = text;
+}
+
+// Hides the message, or shows the one flashed for this page.
 export function clearMessage() {
   document.getElementById('message').hidden = true;
+  if (flashed) showMessage(flashed);
+  flashed = null;
 }
 
 // An RpcError as the page shows it: the status code and the server's own words.

@@ -113,6 +113,44 @@ test('the model list asks for the token, then lists and searches', async () => {
   await shoot('models');
 });
 
+test('a mesh added from the page is registered; a bad one is refused; delete removes it', async () => {
+  const bowl = join(DATA, 'meshes/furniture/bowl/katorlegaz__bowl.obj');
+  await open('#/models');
+  await page.click('#add-form summary');
+  await (await page.$('#add-file')).uploadFile(join(POSECNN, '000003-color.png'));
+  await page.type('#add-name', 'not_a_mesh');
+  // A PNG sent as an OBJ: the server's words, and nothing added.
+  await page.evaluate(() => {
+    const input = document.getElementById('add-file');
+    const renamed = new File([input.files[0]], 'picture.obj');
+    const files = new DataTransfer();
+    files.items.add(renamed);
+    input.files = files.files;
+  });
+  await page.click('#add-model');
+  assert.match(await messageText(), /^INVALID_ARGUMENT: /);
+  assert.equal(server.ctl(['model', 'list']).models.some((m) => m.name === 'not_a_mesh'), false);
+  await open('#/models');
+  await page.click('#add-form summary');
+  await (await page.$('#add-file')).uploadFile(bowl);
+  await page.type('#add-name', 'page_bowl');
+  await page.type('#add-category', 'bowl');
+  await page.type('#add-scale', '0.428212');
+  await page.select('#add-up', '+Y');
+  await page.click('#add-model');
+  await page.waitForSelector('body[data-page="model"][data-ready="true"] #mesh-view', {timeout: 120000});
+  assert.match(await messageText(), /^added page_bowl: \d+ stable poses$/);
+  const added = server.ctl(['model', 'show', 'page_bowl']);
+  assert.equal(added.category, 'bowl');
+  assert.equal(added.up_axis, '+Y');
+  assert.ok(Math.abs(added.bbox_max[1] - added.bbox_min[1] - 0.17) < 0.01, 'height 17 cm');
+  page.once('dialog', (dialog) => dialog.accept());
+  await page.click('#delete-model');
+  await page.waitForSelector('body[data-page="models"][data-ready="true"]');
+  assert.equal(await messageText(), 'deleted page_bowl');
+  assert.equal(server.ctl(['model', 'list']).models.some((m) => m.name === 'page_bowl'), false);
+});
+
 test("the mug's page shows the mesh in 3D, its poses and their affordances", async () => {
   await open('#/model/ycb_mug');
   await page.waitForSelector('.pose[data-pose="2"] img[src^="data:image/png"]', {timeout: 30000});

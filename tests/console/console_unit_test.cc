@@ -4,9 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "console/annotation_stream.h"
 #include "console/assets.h"
 #include "console/rpc_bridge.h"
+#include "console/streaming_calls.h"
 
 namespace afford {
 namespace {
@@ -74,6 +74,24 @@ TEST(ConsoleSequence, RequestsAreParsedOrRefusedNamingTheEntry) {
       std::string(
           ParseAnnotationRequests(R"({"requests": [{}, {"frame": 3}]})").status().message()),
       HasSubstr("requests[1] is not an AnnotateFrameRequest in JSON"));
+}
+
+TEST(ConsoleUpload, AMeshUploadIsAHeaderAndTheFileInBase64) {
+  absl::StatusOr<MeshUpload> upload = ParseMeshUpload(
+      R"({"header": {"name": "cup", "format": "ply", "up_axis": "+Y"}, "mesh": "cGx5Cg=="})");
+  ASSERT_TRUE(upload.ok()) << upload.status();
+  EXPECT_EQ(upload->header.name(), "cup");
+  EXPECT_EQ(upload->header.up_axis(), "+Y");
+  EXPECT_EQ(upload->mesh, "ply\n");
+  EXPECT_EQ(ParseMeshUpload(R"({"header": {"name": "cup"}})").status().message(),
+            R"(the body is not {"header": MeshHeader, "mesh": "<base64>"} in JSON)");
+  EXPECT_EQ(ParseMeshUpload(R"({"header": {}, "mesh": "x", "more": 1})").status().message(),
+            R"(the body is not {"header": MeshHeader, "mesh": "<base64>"} in JSON)");
+  EXPECT_THAT(
+      std::string(ParseMeshUpload(R"({"header": {"nme": "cup"}, "mesh": ""})").status().message()),
+      HasSubstr("header is not a MeshHeader in JSON"));
+  EXPECT_EQ(ParseMeshUpload(R"({"header": {}, "mesh": "***"})").status().message(),
+            "mesh is not the file's bytes in base64");
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "console/annotation_stream.h"
+#include "console/streaming_calls.h"
 
 #include <google/protobuf/util/json_util.h>
 
@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "affordance/v1/affordance.grpc.pb.h"
+#include "console/rpc_bridge.h"
 
 namespace afford {
 
@@ -72,6 +73,62 @@ absl::StatusOr<std::vector<pb::AnnotateFrameRequest>> ParseAnnotationRequests(
   return requests;
 }
 
+absl::StatusOr<MeshUpload> ParseMeshUpload(const std::string& json) {
+  // {"header": {...}, "mesh": "..."} is the JSON of a message with those two fields; the
+  // protobuf reader checks it (and its depth) field by field.
+  pb::AddModelRequest header_only;
+  MeshUpload upload;
+  if (JsonDepth(json) > kMaxJsonDepth) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("the body nests deeper than ", kMaxJsonDepth, " levels: not a mesh upload"));
+  }
+  const nlohmann::json body = nlohmann::json::parse(json, nullptr, false);
+  if (body.is_discarded() || !body.is_object() || !body.contains("header") ||
+      !body.contains("mesh") || !body["mesh"].is_string() || body.size() != 2) {
+    return absl::InvalidArgumentError(
+        "the body is not {\"header\": MeshHeader, \"mesh\": \"<base64>\"} in JSON");
+  }
+  google::protobuf::util::JsonParseOptions strict;
+  strict.ignore_unknown_fields = false;
+  if (const auto parsed = google::protobuf::util::JsonStringToMessage(body["header"].dump(),
+                                                                      &upload.header, strict);
+      !parsed.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("header is not a MeshHeader in JSON: ", std::string(parsed.message())));
+  }
+  // base64 of the file, through the bytes field of a message.
+  const std::string wrapped = nlohmann::json{{"chunk", body["mesh"]}}.dump();
+  if (const auto parsed = google::protobuf::util::JsonStringToMessage(wrapped, &header_only);
+      !parsed.ok()) {
+    return absl::InvalidArgumentError("mesh is not the file's bytes in base64");
+  }
+  upload.mesh = std::move(*header_only.mutable_chunk());
+  return upload;
+}
+
+grpc::Status UploadMesh(const std::shared_ptr<grpc::Channel>& channel,
+                        const std::string& authorization, std::chrono::seconds deadline,
+                        const MeshUpload& upload, pb::AddModelResponse* response,
+                        size_t chunk_bytes) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + deadline);
+  if (!authorization.empty()) context.AddMetadata("authorization", authorization);
+  std::unique_ptr<pb::ModelAdmin::Stub> stub = pb::ModelAdmin::NewStub(channel);
+  std::unique_ptr<grpc::ClientWriter<pb::AddModelRequest>> writer =
+      stub->AddModel(&context, response);
+  pb::AddModelRequest message;
+  *message.mutable_header() = upload.header;
+  message.mutable_header()->set_total_bytes(static_cast<int64_t>(upload.mesh.size()));
+  bool open = writer->Write(message);
+  for (size_t sent = 0; open && sent < upload.mesh.size(); sent += chunk_bytes) {
+    message.set_chunk(upload.mesh.substr(sent, chunk_bytes));
+    open = writer->Write(message);
+  }
+  // A server that refused early closed the stream: Finish() carries its reason.
+  writer->WritesDone();
+  return writer->Finish();
+}
+
 grpc::Status StreamAnnotation(const std::shared_ptr<grpc::Channel>& channel,
                               const std::string& authorization, std::chrono::seconds deadline,
                               const std::vector<pb::AnnotateFrameRequest>& requests,
@@ -81,15 +138,11 @@ grpc::Status StreamAnnotation(const std::shared_ptr<grpc::Channel>& channel,
   if (!authorization.empty()) context.AddMetadata("authorization", authorization);
   std::unique_ptr<pb::Perception::Stub> stub = pb::Perception::NewStub(channel);
   auto stream = stub->AnnotateSequence(&context);
-  google::protobuf::util::JsonPrintOptions print;
-  print.preserve_proto_field_names = true;
-  print.always_print_primitive_fields = true;
   pb::AnnotateFrameResponse answer;
   for (const pb::AnnotateFrameRequest& request : requests) {
     if (!stream->Write(request) || !stream->Read(&answer)) break;
-    std::string line;
-    if (!google::protobuf::util::MessageToJsonString(answer, &line, print).ok() ||
-        !on_answer(line)) {
+    const std::string line = MessageJson(answer);
+    if (line.empty() || !on_answer(line)) {
       context.TryCancel();
       break;
     }
