@@ -9,7 +9,7 @@
 
 FROM debian:12 AS build
 COPY deploy/install-deps.sh /src/deploy/install-deps.sh
-RUN /src/deploy/install-deps.sh
+RUN /src/deploy/install-deps.sh --no-browser
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DAFFORD_BUILD_TESTS=OFF -DAFFORD_BUILD_BENCH=OFF \

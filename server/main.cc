@@ -104,11 +104,15 @@ int main(int argc, char** argv) {
   access_options.client_certificates = !config->tls_client_ca_path.empty();
   access_options.roles_from_client_certificate = config->client_cert_roles;
   const afford::AccessPolicy access(access_options);
-  if (const std::string refusal =
-          afford::ListenRefusal(config->listen, !access.open(), config->allow_insecure_remote);
-      !refusal.empty()) {
-    Log(LogLevel::kError) << refusal;
-    return 2;
+  // The console is a way in too: the same rule for its address.
+  for (const std::string& address : {config->listen, config->console_listen}) {
+    if (address.empty()) continue;
+    if (const std::string refusal =
+            afford::ListenRefusal(address, !access.open(), config->allow_insecure_remote);
+        !refusal.empty()) {
+      Log(LogLevel::kError) << refusal;
+      return 2;
+    }
   }
   if (access.open() && !afford::IsLoopbackAddress(config->listen)) {
     Log(LogLevel::kWarning)

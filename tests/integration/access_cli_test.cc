@@ -276,6 +276,19 @@ TEST(AccessCli, CredentialSettingsThatCannotWorkAreRefusedAtStart) {
   EXPECT_EQ(remote.exit_code, 2);
   EXPECT_THAT(remote.err, HasSubstr("refusing to listen on 0.0.0.0:0 without credentials"));
   EXPECT_THAT(remote.err, HasSubstr("--allow-insecure-remote"));
+  // The console is held to the same rule.
+  const CommandResult remote_console = RunCommand(
+      {AffordDPath(), "--listen", "127.0.0.1:0", "--console", "0.0.0.0:0", "--db", db}, 30);
+  EXPECT_EQ(remote_console.exit_code, 2);
+  EXPECT_THAT(remote_console.err, HasSubstr("refusing to listen on 0.0.0.0:0 without credentials"));
+  // Mutual TLS alone gives a browser no way to show its role.
+  const CommandResult console_without_tokens =
+      RunCommand({AffordDPath(), "--listen", "127.0.0.1:0", "--console", "127.0.0.1:0", "--db", db,
+                  "--tls-cert", dir + "/none.pem", "--tls-key", dir + "/none.key",
+                  "--tls-client-ca", dir + "/none.pem"},
+                 30);
+  EXPECT_EQ(console_without_tokens.exit_code, 2);
+  EXPECT_THAT(console_without_tokens.err, HasSubstr("--console needs --tokens"));
 
   std::ofstream(dir + "/bad_tokens") << "admin 1234\n";
   const CommandResult bad_tokens = RunCommand(
