@@ -10,6 +10,28 @@ namespace afford::client {
 
 namespace pb = ::affordance::v1;
 
+namespace {
+
+// Calls that only read are retried on UNAVAILABLE by gRPC's own retry policy (a replica going
+// away behind nginx, which answers its graceful GOAWAY with 502); calls that write never are.
+constexpr char kRetryReads[] = R"({"methodConfig": [{
+  "name": [{"service": "affordance.v1.Perception", "method": "Recognize"},
+           {"service": "affordance.v1.Perception", "method": "RenderLabels"},
+           {"service": "affordance.v1.Perception", "method": "RefinePose"},
+           {"service": "affordance.v1.ModelAdmin", "method": "ListModels"},
+           {"service": "affordance.v1.ModelAdmin", "method": "GetModel"},
+           {"service": "affordance.v1.ModelAdmin", "method": "GetModelMesh"},
+           {"service": "affordance.v1.ModelAdmin", "method": "RenderModel"},
+           {"service": "affordance.v1.ModelAdmin", "method": "GetJob"},
+           {"service": "affordance.v1.ModelAdmin", "method": "ListJobs"},
+           {"service": "affordance.v1.ModelAdmin", "method": "ListClassifierVersions"},
+           {"service": "affordance.v1.ModelAdmin", "method": "GetClassifierVersion"},
+           {"service": "grpc.health.v1.Health", "method": "Check"}],
+  "retryPolicy": {"maxAttempts": 3, "initialBackoff": "0.05s", "maxBackoff": "0.5s",
+                  "backoffMultiplier": 2, "retryableStatusCodes": ["UNAVAILABLE"]}}]})";
+
+}  // namespace
+
 AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(options)) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
@@ -17,6 +39,9 @@ AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(o
   // every 5 s).
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 30'000);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10'000);
+  args.SetServiceConfigJSON(kRetryReads);
+  // A frame must be kept whole to be sent again.
+  args.SetInt(GRPC_ARG_PER_RPC_RETRY_BUFFER_SIZE, 256 << 20);
   std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
   if (options_.tls || !options_.tls_ca_pem.empty() || !options_.tls_cert_pem.empty()) {
     grpc::SslCredentialsOptions tls;

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
@@ -39,6 +40,21 @@ def _read_token(token: Optional[str], token_file: Optional[str]) -> Optional[str
     return os.environ.get("AFFORD_TOKEN", "").strip() or None
 
 
+# Calls that only read are retried on UNAVAILABLE (a replica going away behind a balancer, a
+# connection dropped on Wi-Fi) by gRPC's own retry policy; calls that write never are.
+_READS = {"affordance.v1.Perception": ["Recognize", "RenderLabels", "RefinePose"],
+          "affordance.v1.ModelAdmin": ["ListModels", "GetModel", "GetModelMesh", "RenderModel",
+                                       "GetJob", "ListJobs", "ListClassifierVersions",
+                                       "GetClassifierVersion"],
+          "affordance.v1.Replication": ["GetServerStatus"],
+          "grpc.health.v1.Health": ["Check"]}
+_RETRY_READS = json.dumps({"methodConfig": [{
+    "name": [{"service": service, "method": method}
+             for service, methods in _READS.items() for method in methods],
+    "retryPolicy": {"maxAttempts": 3, "initialBackoff": "0.05s", "maxBackoff": "0.5s",
+                    "backoffMultiplier": 2, "retryableStatusCodes": ["UNAVAILABLE"]}}]})
+
+
 def connect(address: str = "127.0.0.1:50051", *, token: Optional[str] = None,
             token_file: Optional[str] = None, tls_ca: Optional[str] = None,
             tls_cert: Optional[str] = None, tls_key: Optional[str] = None,
@@ -47,10 +63,14 @@ def connect(address: str = "127.0.0.1:50051", *, token: Optional[str] = None,
 
     The bearer token comes from `token`, else `token_file`, else $AFFORD_TOKEN (as the CLIs).
     `tls_ca` (PEM file) turns on TLS; `tls_cert` and `tls_key` add a client certificate for
-    mutual TLS. Connecting is lazy: the first call reaches the server.
+    mutual TLS. Connecting is lazy: the first call reaches the server. Calls that only read
+    (recognition, model reads, health) are retried up to twice on UNAVAILABLE.
     """
     options = [("grpc.max_receive_message_length", max_message_mb << 20),
-               ("grpc.max_send_message_length", max_message_mb << 20)]
+               ("grpc.max_send_message_length", max_message_mb << 20),
+               ("grpc.enable_retries", 1), ("grpc.service_config", _RETRY_READS),
+               # A frame must be kept whole to be sent again.
+               ("grpc.per_rpc_retry_buffer_size", max_message_mb << 20)]
     if keepalive_s > 0:
         options += [("grpc.keepalive_time_ms", keepalive_s * 1000),
                     ("grpc.keepalive_timeout_ms", keepalive_s * 500)]
