@@ -6,6 +6,8 @@
 //
 //   GET  /                         the page (index.html); /assets/... its scripts and styles
 //   POST /api/ModelAdmin/GetModel  any unary RPC of ModelAdmin or Perception, JSON in and out
+//   POST /api/ModelAdmin/AddModel, /api/Perception/AnnotateSequence  the two streaming calls
+//                                  the page makes, each from one body (console/streaming_calls.h)
 //   GET  /api/mesh/NAME            GetModelMesh as little-endian binary for the 3D view:
 //                                  uint32 vertices, triangles, labels; float32 xyz per vertex;
 //                                  uint32 per triangle corner; uint8 part label per vertex
