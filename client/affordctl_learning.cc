@@ -217,13 +217,14 @@ int Label(Cli& cli) {
       int64_t index = 0;
       const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
       if (eq == std::string::npos || !ParseInt64(item.substr(0, eq), index) ||
-          (value != "1" && value != "0" && value != "?")) {
-        return Usage("--poses takes INDEX=1|0|? items, comma-separated; got '" + item + "'");
+          (value != "1" && value != "0" && value != "?" && value != ".")) {
+        return Usage("--poses takes INDEX=1|0|?|. items, comma-separated; got '" + item + "'");
       }
       pb::PoseLabel* pose = label->mutable_per_pose()->add_poses();
       pose->set_pose_index(static_cast<int32_t>(index));
       pose->set_available(value == "1");
       pose->set_uncertain(value == "?");
+      pose->set_clear(value == ".");
     }
   } else {
     if (p.size() < 4) return Usage("label needs RULES (e.g. upright or side,upside_down)");

@@ -282,7 +282,8 @@ absl::StatusOr<std::vector<LabelChange>> LabelChangesFromProto(const pb::LabelMo
       case pb::AffordanceLabel::kPerPose:
         change.kind = LabelChange::Kind::kPerPose;
         for (const pb::PoseLabel& p : label.per_pose().poses()) {
-          change.per_pose.emplace_back(p.pose_index(), p.uncertain()   ? PoseLabel::kUncertain
+          change.per_pose.emplace_back(p.pose_index(), p.clear()       ? PoseLabel::kUnlabelled
+                                                       : p.uncertain() ? PoseLabel::kUncertain
                                                        : p.available() ? PoseLabel::kAvailable
                                                                        : PoseLabel::kNotAvailable);
         }

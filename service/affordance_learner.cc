@@ -183,7 +183,12 @@ absl::StatusOr<storage::ModelRecord> AffordanceLearner::Label(
           }
           per_pose[index] = PoseLabelChar(label);
         }
-        set.push_back({name, {}, 25.0, "", per_pose});
+        // Every pose's label cleared: the affordance has none left.
+        if (per_pose.find_first_not_of('.') == std::string::npos) {
+          clear.push_back(name);
+        } else {
+          set.push_back({name, {}, 25.0, "", per_pose});
+        }
         break;
       }
     }

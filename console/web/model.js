@@ -38,7 +38,8 @@ function poseCard(model, pose) {
     const value = pose.affordances.find((a) => a.affordance === affordance) || {};
     const select = el('select', {dataset: {pose: pose.index, affordance}},
       el('option', {value: ''}, 'keep'), el('option', {value: 'available'}, 'available'),
-      el('option', {value: 'not'}, 'not available'), el('option', {value: 'uncertain'}, 'uncertain'));
+      el('option', {value: 'not'}, 'not available'), el('option', {value: 'uncertain'}, 'uncertain'),
+      el('option', {value: 'clear'}, 'clear'));
     return el('tr', {},
       el('td', {}, affordanceName(affordance)), el('td', {}, stateBadge(value.state)),
       el('td', {}, sourceName(value.source)), el('td', {}, fixed(value.confidence)),
@@ -62,7 +63,7 @@ function poseLabelsOf(root) {
     if (!select.value) continue;
     const poses = byAffordance.get(select.dataset.affordance) || [];
     poses.push({pose_index: Number(select.dataset.pose), available: select.value === 'available',
-                uncertain: select.value === 'uncertain'});
+                uncertain: select.value === 'uncertain', clear: select.value === 'clear'});
     byAffordance.set(select.dataset.affordance, poses);
   }
   return [...byAffordance].map(([affordance, poses]) => ({affordance, per_pose: {poses}}));
@@ -128,7 +129,7 @@ export async function render(root, [name]) {
   const save = el('button', {id: 'save-labels', class: 'primary', onclick: async () => {
     const labelsToSend = poseLabelsOf(poses);
     if (!labelsToSend.length) {
-      showMessage('no pose labels chosen: pick available, not available or uncertain first', 'error');
+      showMessage('no pose labels chosen: pick available, not available, uncertain or clear first', 'error');
       return;
     }
     try {

@@ -177,6 +177,15 @@ test('labelling pose 2 containment available is one LabelModel call', async () =
   const pose2 = server.ctl(['model', 'show', 'ycb_mug']).stable_poses[2].affordances.containment;
   assert.equal(pose2.source, 'label');
   assert.equal(pose2.state, 'available');
+  // Cleared again from the page: pose 2's label was the only one, so none is left.
+  await open('#/model/ycb_mug');
+  await page.select('select[data-pose="2"][data-affordance="CONTAINMENT"]', 'clear');
+  await page.click('#save-labels');
+  assert.match(await messageText(), /labelled 1 affordance/);
+  const mug = server.ctl(['model', 'show', 'ycb_mug']);
+  assert.equal(mug.labels.containment, undefined);
+  assert.notEqual(mug.stable_poses[2].affordances.containment.source, 'label');
+  assert.ok(mug.labels.rollable, 'the other affordances keep their labels');
 });
 
 test('a bad rule tolerance gets the server\'s message and changes nothing', async () => {

@@ -129,6 +129,12 @@ TEST_F(LearningCliTest, PerPoseLabelsMergeAndClear) {
   EXPECT_EQ(can["stable_poses"][1]["affordances"]["rollable"]["state"], "available");
   // Uncertain and untrained: the computed evidence answers.
   EXPECT_EQ(can["stable_poses"][2]["affordances"]["rollable"]["source"], "computed");
+  // One pose's label cleared, the others kept; the last one cleared leaves no label.
+  Json(server_->Ctl({"--json", "label", "can", "rollable", "--poses", "1=."}));
+  EXPECT_EQ(Show("can")["labels"]["rollable"]["per_pose"].get<std::string>().substr(0, 3), "0.?");
+  Json(server_->Ctl({"--json", "label", "can", "rollable", "--poses", "0=.,2=."}));
+  EXPECT_FALSE(Show("can")["labels"].contains("rollable"));
+  Json(server_->Ctl({"--json", "label", "can", "rollable", "--poses", "0=0"}));
   Json(server_->Ctl({"--json", "label", "can", "rollable", "--clear"}));
   can = Show("can");
   EXPECT_FALSE(can["labels"].contains("rollable"));
