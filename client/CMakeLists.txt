@@ -3,7 +3,7 @@ add_library(afford_client STATIC affordance_client.cc cli_args.cc mesh_manifest.
 add_library(afford::client ALIAS afford_client)
 target_include_directories(afford_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(afford_client PUBLIC afford::proto gRPC::grpc++ PRIVATE afford_health_proto
-                      afford_warnings)
+                      absl::status afford_warnings)
 
 add_executable(affordctl affordctl.cc affordctl_common.cc affordctl_learning.cc affordctl_parts.cc
                affordctl_annotate.cc frame_files.cc)

@@ -216,7 +216,7 @@ bool WaitForViews(Cli& cli, const std::vector<std::string>& names, double wait_s
     pb::ListModelsResponse response;
     const grpc::Status status = cli.client->ListModels("", &response);
     if (!status.ok()) {
-      error = std::string(StatusCodeName(status.error_code())) + ": " + status.error_message();
+      error = StatusCodeName(status.error_code()) + ": " + status.error_message();
       return false;
     }
     size_t pending = 0;
@@ -294,8 +294,8 @@ int ModelAdd(Cli& cli) {
           std::fprintf(stderr, "    warning: %s\n", w.c_str());
         }
       } else {
-        std::fprintf(stderr, "%s: %s: %s\n", name.c_str(), StatusCodeName(status.error_code()),
-                     status.error_message().c_str());
+        std::fprintf(stderr, "%s: %s: %s\n", name.c_str(),
+                     StatusCodeName(status.error_code()).c_str(), status.error_message().c_str());
       }
     }
     if (cli.json_output) {

@@ -305,7 +305,7 @@ int LabelImport(Cli& cli) {
     } else if (!status.ok()) {
       failed.push_back({{"entry", key}, {"model", name}, {"error", ErrorJson(status)}});
       std::fprintf(stderr, "[%zu/%zu] %s: failed: %s: %s\n", index, models.size(), key.c_str(),
-                   StatusCodeName(status.error_code()), status.error_message().c_str());
+                   StatusCodeName(status.error_code()).c_str(), status.error_message().c_str());
     } else {
       labelled.push_back(name);
       if (!cli.quiet) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "console/rpc_bridge.h"
@@ -74,9 +75,6 @@ absl::StatusOr<std::vector<pb::AnnotateFrameRequest>> ParseAnnotationRequests(
 }
 
 absl::StatusOr<MeshUpload> ParseMeshUpload(const std::string& json) {
-  // {"header": {...}, "mesh": "..."} is the JSON of a message with those two fields; the
-  // protobuf reader checks it (and its depth) field by field.
-  pb::AddModelRequest header_only;
   MeshUpload upload;
   if (JsonDepth(json) > kMaxJsonDepth) {
     return absl::InvalidArgumentError(
@@ -96,13 +94,9 @@ absl::StatusOr<MeshUpload> ParseMeshUpload(const std::string& json) {
     return absl::InvalidArgumentError(
         absl::StrCat("header is not a MeshHeader in JSON: ", std::string(parsed.message())));
   }
-  // base64 of the file, through the bytes field of a message.
-  const std::string wrapped = nlohmann::json{{"chunk", body["mesh"]}}.dump();
-  if (const auto parsed = google::protobuf::util::JsonStringToMessage(wrapped, &header_only);
-      !parsed.ok()) {
+  if (!absl::Base64Unescape(body["mesh"].get_ref<const std::string&>(), &upload.mesh)) {
     return absl::InvalidArgumentError("mesh is not the file's bytes in base64");
   }
-  upload.mesh = std::move(*header_only.mutable_chunk());
   return upload;
 }
 

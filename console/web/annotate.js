@@ -4,8 +4,8 @@
 // poses are saved as the poses file `affordctl annotate first --out` writes, which
 // `affordctl annotate sequence --poses` takes for the rest of the sequence.
 import * as THREE from './three/three.module.js';
-import {modelMesh, pngBlob, rpc} from './api.js';
-import {cameraFields, decodeDepthPng, depthFrame} from './frames.js';
+import {modelMesh, rpc} from './api.js';
+import {cameraFields, decodeDepthPng, depthFrame, drawLabelsOver} from './frames.js';
 import {sequencePanel} from './sequence.js';
 import {el, fixed, showError, showMessage} from './ui.js';
 import {createView, meshGeometry} from './viewer3d.js';
@@ -85,18 +85,7 @@ export async function render(root) {
       intrinsics: frameState.frame.intrinsics, width_px: frameState.frame.width_px,
       height_px: frameState.frame.height_px,
       models: objects.map((o) => ({model: o.model, camera_from_object: {m: o.m}}))});
-    const palette = await createImageBitmap(pngBlob(labels.palette_png));
-    const index = await createImageBitmap(pngBlob(labels.index_png));
-    // The label colours where a model covers the image (index > 0), half over the colour.
-    const scratch = new OffscreenCanvas(image.width, image.height);
-    const s = scratch.getContext('2d', {willReadFrequently: true});
-    s.drawImage(index, 0, 0);
-    const mask = s.getImageData(0, 0, image.width, image.height);
-    s.drawImage(palette, 0, 0);
-    const colours = s.getImageData(0, 0, image.width, image.height);
-    for (let i = 0; i < mask.data.length; i += 4) colours.data[i + 3] = mask.data[i] > 0 ? 140 : 0;
-    s.putImageData(colours, 0, 0);
-    context.drawImage(scratch, 0, 0);
+    await drawLabelsOver(context, labels.palette_png, labels.index_png, 140);
     image.dataset.labelled = String(objects.length);
   };
   const scheduleOverlay = () => {

@@ -1,7 +1,7 @@
 // Depth frames as the page reads them from files: the request's DepthFrame, and (for the 3D
 // view) the depth values of a 16-bit PNG, decoded here because a browser's image decoder
 // keeps only 8 bits a channel.
-import {base64Of} from './api.js';
+import {base64Of, pngBlob} from './api.js';
 
 // Known cameras: fx, fy, cx, cy and depth units per metre of their depth PNGs.
 export const CAMERAS = {
@@ -93,4 +93,19 @@ export function cameraFields(el, prefix) {
            ...Object.entries(labels).flatMap(([k, label]) => [el('label', {for: inputs[k].id}, label), inputs[k]])],
     value: () => Object.fromEntries(Object.entries(inputs).map(([k, input]) => [k, Number(input.value)])),
   };
+}
+
+// A label image (RenderLabels' or AnnotateSequence's palette and index PNGs, base64) drawn
+// over what `context` shows: the palette's colours where a model covers the image (index > 0),
+// with opacity `alpha` (0-255).
+export async function drawLabelsOver(context, palettePng, indexPng, alpha) {
+  const {width, height} = context.canvas;
+  const scratch = new OffscreenCanvas(width, height).getContext('2d', {willReadFrequently: true});
+  scratch.drawImage(await createImageBitmap(pngBlob(indexPng)), 0, 0);
+  const mask = scratch.getImageData(0, 0, width, height);
+  scratch.drawImage(await createImageBitmap(pngBlob(palettePng)), 0, 0);
+  const labels = scratch.getImageData(0, 0, width, height);
+  for (let i = 0; i < mask.data.length; i += 4) labels.data[i + 3] = mask.data[i] > 0 ? alpha : 0;
+  scratch.putImageData(labels, 0, 0);
+  context.drawImage(scratch.canvas, 0, 0);
 }

@@ -1,9 +1,9 @@
 // One model: its mesh in 3D, its stable poses as pictures with their affordances, and the
 // labelling of paper 000 (per pose, or rules for the whole model) as one LabelModel call.
-import {modelMesh, pngDataUrl, rpc} from './api.js';
+import {modelMesh, rpc} from './api.js';
 import {retrainControl} from './jobs.js';
-import {AFFORDANCES, PART_PALETTE, affordanceName, degrees, el, fixed, flashMessage, showError, showMessage,
-        sourceName, stateBadge} from './ui.js';
+import {AFFORDANCES, PART_PALETTE, affordanceName, degrees, el, fixed, flashMessage, posePicture, showError,
+        showMessage, sourceName, stateBadge} from './ui.js';
 import {showModel} from './viewer3d.js';
 
 const POSES_PER_PAGE = 12;
@@ -29,11 +29,8 @@ function storedLabelText(label) {
 }
 
 function poseCard(model, pose) {
-  const image = el('img', {alt: `pose ${pose.index}`, 'data-pose-image': pose.index});
-  rpc('ModelAdmin', 'RenderModel', {name: model.summary.name, pose_index: pose.index,
-                                    width_px: 480, height_px: 360})
-    .then((answer) => { image.src = pngDataUrl(answer.png); })
-    .catch(() => { image.alt = 'no picture'; });
+  const image = posePicture(model.summary.name, pose.index, 480, 360,
+                            {'data-pose-image': pose.index});
   const rows = AFFORDANCES.map((affordance) => {
     const value = pose.affordances.find((a) => a.affordance === affordance) || {};
     const select = el('select', {dataset: {pose: pose.index, affordance}},

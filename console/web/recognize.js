@@ -3,15 +3,7 @@
 // in its pose now and in the pose it would be turned into), and the unknown objects.
 import {pngDataUrl, rpc} from './api.js';
 import {cameraFields, depthFrame} from './frames.js';
-import {affordanceName, degrees, el, fixed, showError, sourceName, stateBadge} from './ui.js';
-
-function poseImage(model, pose) {
-  const image = el('img', {alt: `${model} pose ${pose}`});
-  rpc('ModelAdmin', 'RenderModel', {name: model, pose_index: pose, width_px: 320, height_px: 240})
-    .then((answer) => { image.src = pngDataUrl(answer.png); })
-    .catch(() => { image.alt = 'no picture'; });
-  return image;
-}
+import {affordanceName, degrees, el, fixed, posePicture, showError, sourceName, stateBadge} from './ui.js';
 
 // The same affordance of the object's stable pose as another classifier version answers it.
 function comparedValue(object, affordance, compared) {
@@ -31,8 +23,8 @@ function affordanceCell(object, a, compared) {
                   comparedValue(object, v.affordance, compared));
   if (v.state === 'HIDDEN' && object.has_stable_pose && a.target_stable_pose >= 0) {
     cell.append(el('div', {class: 'reorient', dataset: {hidden: v.affordance}},
-      poseImage(object.model, object.stable_pose), ` turn ${degrees(a.reorientation_angle_rad)}° → `,
-      poseImage(object.model, a.target_stable_pose)));
+      posePicture(object.model, object.stable_pose, 320, 240), ` turn ${degrees(a.reorientation_angle_rad)}° → `,
+      posePicture(object.model, a.target_stable_pose, 320, 240)));
   }
   return cell;
 }

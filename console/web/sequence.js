@@ -4,7 +4,7 @@
 // sequence --out` writes: rgb/, depth/, labels/, label_index/, poses/NAME.json, annotation.json.
 import {zipSync} from './fflate/fflate.js';
 import {RpcError, authorizationHeaders, pngBlob} from './api.js';
-import {depthFrame} from './frames.js';
+import {depthFrame, drawLabelsOver} from './frames.js';
 import {el, fixed, showError, showMessage} from './ui.js';
 
 const MOTION = {joint: 'JOINT_PNP', mean: 'ROTATION_MEAN', paper: 'PAPER_EULER'};
@@ -73,14 +73,7 @@ export function sequencePanel(firstFrame) {
       const context = canvas.getContext('2d');
       context.drawImage(colour, 0, 0);
       if (!r.answer.camera_found) return;
-      const scratch = new OffscreenCanvas(colour.width, colour.height).getContext('2d', {willReadFrequently: true});
-      scratch.drawImage(await createImageBitmap(pngBlob(r.answer.index_png)), 0, 0);
-      const mask = scratch.getImageData(0, 0, colour.width, colour.height);
-      scratch.drawImage(await createImageBitmap(pngBlob(r.answer.palette_png)), 0, 0);
-      const labels = scratch.getImageData(0, 0, colour.width, colour.height);
-      for (let i = 0; i < mask.data.length; i += 4) labels.data[i + 3] = mask.data[i] > 0 ? 150 : 0;
-      scratch.putImageData(labels, 0, 0);
-      context.drawImage(scratch.canvas, 0, 0);
+      await drawLabelsOver(context, r.answer.palette_png, r.answer.index_png, 150);
     })().catch(showError);
     const a = r.answer;
     pager.replaceChildren(

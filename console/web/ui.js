@@ -1,4 +1,5 @@
 // Small DOM helpers shared by the pages.
+import {pngDataUrl, rpc} from './api.js';
 
 // el('td', {class: 'x', onclick: f}, 'text', child, ...)
 export function el(tag, attributes = {}, ...children) {
@@ -81,3 +82,13 @@ export const PART_PALETTE = [
   ['Grasp', [0, 255, 0]], ['Pound', [160, 160, 160]], ['Scoop', [0, 255, 255]],
   ['Stick', [0, 150, 0]], ['Support', [255, 0, 255]], ['Wrap-grasp', [0, 0, 255]],
   ['None', [255, 255, 255]]];
+
+// A picture of a model resting in one of its stable poses (RenderModel), filled in when it
+// arrives.
+export function posePicture(name, pose, width, height, attributes = {}) {
+  const image = el('img', {alt: `${name} pose ${pose}`, ...attributes});
+  rpc('ModelAdmin', 'RenderModel', {name, pose_index: pose, width_px: width, height_px: height})
+    .then((answer) => { image.src = pngDataUrl(answer.png); })
+    .catch(() => { image.alt = 'no picture'; });
+  return image;
+}
