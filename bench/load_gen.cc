@@ -7,6 +7,7 @@
 //          [--depth-scale S] [--robots N] [--seconds T] [--add-every-s A] [--retrain-every-s R]
 //          [--memory-csv FILE]
 // DIR holds 16-bit depth PNGs (*-depth.png or *.png); each robot cycles through them.
+// --robots 0 runs the admin alone (what model changes and retrains cost the server's memory).
 
 #include <algorithm>
 #include <atomic>
@@ -68,7 +69,7 @@ bool ParseArgs(int argc, char** argv, Args& a) {
     else
       return false;
   }
-  return !a.server.empty() && !a.frames_dir.empty() && a.fx > 0 && a.robots > 0 && a.seconds > 0 &&
+  return !a.server.empty() && !a.frames_dir.empty() && a.fx > 0 && a.robots >= 0 && a.seconds > 0 &&
          a.robots <= 256 && a.seconds <= 24 * 3600;
 }
 

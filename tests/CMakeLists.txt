@@ -33,7 +33,7 @@ afford_test(recognition_test
   SOURCES core/recognition/confidence_test.cc core/recognition/frame_recognition_test.cc
           core/recognition/icp_test.cc
           core/recognition/matching_test.cc core/recognition/verification_test.cc
-          core/recognition/roll_alignment_test.cc
+          core/recognition/roll_alignment_test.cc core/recognition/roll_histogram_test.cc
   LIBS afford::recognition afford::sim ${PCL_LIBRARIES})
 target_include_directories(recognition_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 

@@ -1,6 +1,7 @@
 # Recognition of modelled objects in depth frames (paper 000 §IV), one file per stage:
 #   segmentation       the support plane and the clusters above it
 #   view_descriptors   CVFH / VFH / ESF signatures of a partial view
+#   roll_histogram     the camera roll histogram (CRH) of a view
 #   model_views        a model's rendered views, stored and indexed
 #   matching           a cluster's signatures against the catalogue
 #   coarse_alignment   roll-aligned candidate poses ranked by overlap
@@ -14,8 +15,8 @@
 #   confidence         the probability that an answer is right, calibrated
 afford_library(recognition
   SOURCES coarse_alignment.cc confidence.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
-          model_views.cc parallel.cc pose_search.cc segmentation.cc set_down.cc symmetry.cc
-          verification.cc view_descriptors.cc
+          model_views.cc parallel.cc pose_search.cc roll_histogram.cc segmentation.cc set_down.cc
+          symmetry.cc verification.cc view_descriptors.cc
   PUBLIC afford::frames afford::render afford::stable_poses
   PRIVATE opencv_core opencv_calib3d OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
 # PCL stays inside the .cc files (and the folder's internal pcl_cloud.h): its include path is

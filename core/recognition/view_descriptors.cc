@@ -1,7 +1,6 @@
 #include "core/recognition/view_descriptors.h"
 
 #include <pcl/common/centroid.h>
-#include <pcl/features/crh.h>
 #include <pcl/features/esf.h>
 #include <pcl/features/vfh.h>
 #include <pcl/filters/voxel_grid.h>
@@ -17,9 +16,11 @@
 #include "core/base/stopwatch.h"
 #include "core/geometry/nearest_points.h"
 #include "core/recognition/pcl_cloud.h"
+#include "core/recognition/roll_histogram.h"
 
 namespace afford {
 
+using recognition_internal::CameraRollHistogram;
 using recognition_internal::Cloud;
 using recognition_internal::Normals;
 using recognition_internal::ToCloud;
@@ -143,22 +144,6 @@ std::vector<std::vector<int>> SmoothRegions(const Cloud& cloud, const Normals& n
   return regions;
 }
 
-std::array<float, 90> RollHistogram(const Cloud::Ptr& cloud, const Normals::Ptr& normals,
-                                    const Eigen::Vector3f& centroid,
-                                    const pcl::search::Search<pcl::PointXYZ>::Ptr& no_search) {
-  pcl::CRHEstimation<pcl::PointXYZ, pcl::Normal, pcl::Histogram<90>> crh;
-  crh.setSearchMethod(no_search);
-  crh.setInputCloud(cloud);
-  crh.setInputNormals(normals);
-  Eigen::Vector4f c(centroid.x(), centroid.y(), centroid.z(), 1);
-  crh.setCentroid(c);
-  pcl::PointCloud<pcl::Histogram<90>> out;
-  crh.compute(out);
-  std::array<float, 90> h{};
-  if (!out.empty()) std::copy(out[0].histogram, out[0].histogram + 90, h.begin());
-  return h;
-}
-
 }  // namespace
 
 ViewSignatures DescribeView(const std::vector<Eigen::Vector3f>& points, double voxel_m,
@@ -177,7 +162,7 @@ ViewSignatures DescribeView(const std::vector<Eigen::Vector3f>& points, double v
   NormalsOf(cloud, normals, normal_radius_m, near);
   t.normals_s += SecondsSince(start);
   if (cloud->size() < 20) return out;
-  // VFH and CRH take every point and never search, but PCL's features index their cloud for
+  // VFH takes every point and never searches, but PCL's features index their cloud for
   // the search they are given, or build a k-d tree when given none: brute force is given,
   // which only keeps the cloud.
   const auto no_search = std::make_shared<pcl::search::BruteForce<pcl::PointXYZ>>();
@@ -193,7 +178,7 @@ ViewSignatures DescribeView(const std::vector<Eigen::Vector3f>& points, double v
   whole.normal = mean_normal;
   if (wanted(ViewDescriptor::kVfh) || wanted(ViewDescriptor::kEsf)) {
     start = std::chrono::steady_clock::now();
-    whole.roll_histogram = RollHistogram(cloud, normals, centroid, no_search);
+    whole.roll_histogram = CameraRollHistogram(*normals, centroid);
     t.crh_s += SecondsSince(start);
   }
 
@@ -235,7 +220,7 @@ ViewSignatures DescribeView(const std::vector<Eigen::Vector3f>& points, double v
       s.histogram.assign(histogram[0].histogram, histogram[0].histogram + 308);
       s.centroid = region_centroid;
       s.normal = region_normal;
-      s.roll_histogram = RollHistogram(cloud, normals, s.centroid, no_search);
+      s.roll_histogram = CameraRollHistogram(*normals, s.centroid);
       out[static_cast<int>(ViewDescriptor::kCvfh)].push_back(std::move(s));
     }
     t.cvfh_s += SecondsSince(start);
