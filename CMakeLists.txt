@@ -19,6 +19,12 @@ include(cmake/afford_library.cmake)
 if(AFFORD_SANITIZE)
   add_compile_options(-fsanitize=${AFFORD_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${AFFORD_SANITIZE})
+  if(AFFORD_SANITIZE MATCHES "address")
+    # Eigen stops trusting malloc's 16-byte alignment under AddressSanitizer and frees with its
+    # own scheme, while Debian's PCL (not instrumented) allocates with plain malloc: PCL's
+    # clouds freed here would be freed wrongly. ASan's malloc aligns to 16 bytes as glibc's.
+    add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  endif()
 endif()
 if(AFFORD_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer, in every library

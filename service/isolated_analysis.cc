@@ -20,6 +20,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "core/base/sanitizers.h"
 #include "core/base/status_macros.h"
 
 namespace afford {
@@ -264,7 +265,7 @@ absl::StatusOr<UploadAnalysis> AnalyseInChild(const IsolationOptions& isolation,
     }
     close_range(3, ~0U, 0);  // not the server's sockets or database
     const rlimit as_limit{memory, memory}, cpu_limit{cpu, cpu + 5}, no_core{0, 0};
-    setrlimit(RLIMIT_AS, &as_limit);
+    if (!kUnderAddressSanitizer) setrlimit(RLIMIT_AS, &as_limit);
     setrlimit(RLIMIT_CPU, &cpu_limit);
     setrlimit(RLIMIT_CORE, &no_core);
     prctl(PR_SET_PDEATHSIG, SIGKILL);  // dies with the server

@@ -24,13 +24,13 @@ std::string PackDoubles(const double* values, size_t n) {
 
 std::vector<double> UnpackDoubles(const std::string& blob) {
   std::vector<double> values(blob.size() / sizeof(double));
-  std::memcpy(values.data(), blob.data(), values.size() * sizeof(double));
+  if (!values.empty()) std::memcpy(values.data(), blob.data(), values.size() * sizeof(double));
   return values;
 }
 
 std::vector<float> UnpackFloats(const std::string& blob) {
   std::vector<float> values(blob.size() / sizeof(float));
-  std::memcpy(values.data(), blob.data(), values.size() * sizeof(float));
+  if (!values.empty()) std::memcpy(values.data(), blob.data(), values.size() * sizeof(float));
   return values;
 }
 

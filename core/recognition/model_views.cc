@@ -52,7 +52,7 @@ class Reader {
   bool GetArray(T* values, size_t count) {
     const size_t size = sizeof(T) * count;
     if (count > bytes_.size() || size > bytes_.size() - at_) return false;
-    std::memcpy(values, bytes_.data() + at_, size);
+    if (size > 0) std::memcpy(values, bytes_.data() + at_, size);  // an empty array may be null
     at_ += size;
     return true;
   }

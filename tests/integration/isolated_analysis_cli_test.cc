@@ -10,6 +10,7 @@
 #include <fstream>
 #include <thread>
 
+#include "core/base/sanitizers.h"
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
 #include "tests/testing/server_process.h"
@@ -56,6 +57,10 @@ TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsTimeLimitIsRefused) {
 }
 
 TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsMemoryLimitIsRefused) {
+  if (kUnderAddressSanitizer) {
+    GTEST_SKIP() << "AddressSanitizer's shadow memory leaves no room for an address-space limit; "
+                    "the uninstrumented suite checks it";
+  }
   const std::string dir = MakeTempDir("isolation_memory");
   ServerProcess server("", {"--no-demo-models", "--analysis-memory-mb", "256"});
   ASSERT_TRUE(server.Start());
