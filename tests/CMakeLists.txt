@@ -62,7 +62,7 @@ afford_test(integration_test
           integration/recognition_cli_test.cc integration/annotation_cli_test.cc
           integration/floor_scene_test.cc integration/access_cli_test.cc
           integration/isolated_analysis_cli_test.cc integration/admission_cli_test.cc
-          integration/observability_cli_test.cc
+          integration/observability_cli_test.cc integration/keepalive_cli_test.cc
   LIBS afford_test_demo_models afford::client afford::core afford::sim afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS} PkgConfig::HTTPLIB)
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
