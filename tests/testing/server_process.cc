@@ -13,6 +13,8 @@
 #include <sstream>
 #include <thread>
 
+#include "core/base/sanitizers.h"
+
 namespace afford::testing {
 namespace {
 
@@ -122,8 +124,10 @@ bool ServerProcess::Start() {
     execv(args[0], args.data());
     _exit(127);
   }
-  // The first line is "affordd listening on HOST:PORT".
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  // The first line is "affordd listening on HOST:PORT" (a sanitized server making its demo
+  // models takes several times longer).
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(kUnderSlowSanitizer ? 300 : 30);
   std::vector<std::string> lines;
   while ((lines = StdoutLines()).empty() && std::chrono::steady_clock::now() < deadline) {
     if (waitpid(pid_, nullptr, WNOHANG) == pid_) {

@@ -28,7 +28,7 @@ class ServerProcess {
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
 
-  bool Start();  // false when the server did not print its address within 30 s
+  bool Start();  // false when the server did not print its address within 30 s (sanitized: 300)
   void Stop();   // SIGTERM, then wait
   void Kill();   // SIGKILL: a crash, for recovery tests
   // SIGTERM, and the wait status once it has exited (within 60 s; then it is killed).
