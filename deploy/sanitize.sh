@@ -14,7 +14,7 @@ case "$KIND" in
   *) echo "usage: deploy/sanitize.sh [asan|tsan] [CTEST ARGS...]" >&2; exit 2 ;;
 esac
 cmake -S . -B "build-$KIND" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DAFFORD_SANITIZE="$FLAGS" -DAFFORD_BUILD_BENCH=OFF >/dev/null
+  -DAFFORD_SANITIZE="$FLAGS" >/dev/null  # benchmarks too: the console's test uses one
 cmake --build "build-$KIND" -j "$(nproc)"
 # Leaks are reported by LeakSanitizer at exit; gRPC's and OpenCV's static caches are not leaks.
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"

@@ -291,6 +291,7 @@ function filesUnder(dir) {
 test('a sequence annotated on the page is the dataset annotate sequence writes', async () => {
   const work = mkdtempSync(join(tmpdir(), 'afford_console_sequence_'));
   const sequence = join(work, 'sequence');
+  assert.ok(process.env.ANNOTATION_BENCH, 'ANNOTATION_BENCH is not set: build with AFFORD_BUILD_BENCH=ON');
   const written = spawnSync(process.env.ANNOTATION_BENCH, ['write', sequence, '--frames', '5'], {encoding: 'utf8'});
   assert.equal(written.status, 0, written.stderr);
   // The sequence's table holds the demo models; nothing is recognised, so no views are made.

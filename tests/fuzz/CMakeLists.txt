@@ -31,7 +31,12 @@ foreach(target ${AFFORD_FUZZ_TARGETS})
   add_test(NAME FuzzReplay.${target}
            COMMAND fuzz_${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${corpus}
                    --runs ${AFFORD_FUZZ_RUNS_${target}})
-  set_tests_properties(FuzzReplay.${target} PROPERTIES TIMEOUT 120)
+  # A sanitized build runs the same mutations several times slower.
+  if(AFFORD_SANITIZE)
+    set_tests_properties(FuzzReplay.${target} PROPERTIES TIMEOUT 900)
+  else()
+    set_tests_properties(FuzzReplay.${target} PROPERTIES TIMEOUT 120)
+  endif()
   if(AFFORD_FUZZ)
     add_executable(fuzz_${target} ${target}_fuzz.cc)
     target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR})
