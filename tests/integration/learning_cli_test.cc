@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "affordance/v1/affordance.grpc.pb.h"
+#include "core/base/sanitizers.h"
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
 #include "sim/demo_models.h"
@@ -330,7 +331,10 @@ TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
   auto admin = Admin();
   int answered_while_running = 0, calls = 0;
   pb::Job state;
-  for (int i = 0; i < 2000; ++i) {  // bounded: the job ends long before
+  // Bounded: the job ends long before (a sanitized build trains several times slower).
+  const auto give_up =
+      std::chrono::steady_clock::now() + std::chrono::seconds(kUnderSlowSanitizer ? 1200 : 300);
+  while (std::chrono::steady_clock::now() < give_up) {
     grpc::ClientContext job_context;
     pb::GetJobRequest get_job;
     get_job.set_id(job["id"]);
