@@ -136,6 +136,18 @@ bool IsPlyType(const std::string& type) {
 // assimp's PLY reader loops forever on some malformed headers (an element count that is not
 // a number, a mangled property line); the header is small, so its grammar is checked here
 // first, line by line.
+// A PLY element or property name: a letter or '_', then letters, digits, '_' or '-'. assimp
+// reads a name that starts with digits as a count (an element named "4294967295vertex"
+// reserved 96 GB for it).
+bool IsPlyName(const std::string& name) {
+  auto letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; };
+  if (name.empty() || !letter(name[0])) return false;
+  for (const char c : name) {
+    if (!letter(c) && !(c >= '0' && c <= '9') && c != '-') return false;
+  }
+  return true;
+}
+
 absl::Status CheckPlyHeader(std::string_view bytes) {
   const std::string_view head = bytes.substr(0, 1 << 16);
   size_t end = head.find("\nend_header");
@@ -184,9 +196,9 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
     };
     if (words[0] == "comment" || words[0] == "obj_info") continue;
     if (words[0] == "property") {
-      const bool list =
-          words.size() == 5 && words[1] == "list" && IsPlyType(words[2]) && IsPlyType(words[3]);
-      const bool scalar = words.size() == 3 && IsPlyType(words[1]);
+      const bool list = words.size() == 5 && words[1] == "list" && IsPlyType(words[2]) &&
+                        IsPlyType(words[3]) && IsPlyName(words[4]);
+      const bool scalar = words.size() == 3 && IsPlyType(words[1]) && IsPlyName(words[2]);
       if (elements.empty() || !(list || scalar)) {
         return bad_line(
             "'property TYPE NAME' or 'property list TYPE TYPE NAME' after an element line");
@@ -201,7 +213,7 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
       ascii = words.size() >= 2 && words[1] == "ascii";
     } else if (words[0] == "element") {
       uint64_t count = 0;
-      if (words.size() != 3 || !absl::SimpleAtoi(words[2], &count)) {
+      if (words.size() != 3 || !IsPlyName(words[1]) || !absl::SimpleAtoi(words[2], &count)) {
         return absl::InvalidArgumentError(absl::StrCat("could not parse ply file: header line '",
                                                        std::string(line),
                                                        "' is not 'element NAME COUNT'"));

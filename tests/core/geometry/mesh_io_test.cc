@@ -221,6 +221,20 @@ TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
 // Input from anyone who can reach the port: refused in the service's words before the
 // importer spends stack or memory on it.
 TEST(MeshIoTest, HostileFilesAreRefusedBeforeTheImporterSeesThem) {
+  // A PLY element whose name starts with digits: assimp reads them as its count (found by the
+  // ASan fuzz replay: 96 GB asked for a 266-byte file).
+  const std::string digits_name =
+      "ply\nformat ascii 1.0\nelement 4294967295vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_THAT(ImportMesh(digits_name, MeshImportOptions{"ply", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "header line 'element 4294967295vertex 3' is not 'element NAME COUNT'"));
+  std::string bad_property = digits_name;
+  bad_property.replace(bad_property.find("4294967295vertex"), 16, "vertex");
+  bad_property.replace(bad_property.find("vertex_indices"), 14, "4294967295_indices");
+  EXPECT_THAT(ImportMesh(bad_property, MeshImportOptions{"ply", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument, "is not 'property TYPE NAME'"));
   // glTF JSON nesting 200,000 arrays deep (assimp's recursive parser overflows the stack).
   const std::string deep =
       "{\"asset\":" + std::string(200000, '[') + std::string(200000, ']') + "}";
