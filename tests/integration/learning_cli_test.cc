@@ -116,7 +116,8 @@ TEST_F(LearningCliTest, RuleLabelsMarkPosesAvailableOrHidden) {
   }
   // "never" makes it absent everywhere.
   Json(server_->Ctl({"--json", "label", "mug", "sittable", "never"}));
-  for (const json& pose : Show("mug")["stable_poses"]) {
+  const json never = Show("mug");  // kept: a range-for over a temporary's member reads freed memory
+  for (const json& pose : never["stable_poses"]) {
     EXPECT_EQ(pose["affordances"]["sittable"]["state"], "absent");
   }
 }
