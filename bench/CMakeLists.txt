@@ -35,3 +35,6 @@ add_executable(shape_affordance_eval shape_affordance_eval.cc labelled_meshes.cc
 target_link_libraries(shape_affordance_eval PRIVATE afford::core afford::sim afford::client
                       nlohmann_json::nlohmann_json ${OpenCV_LIBS} ${PCL_LIBRARIES} afford_warnings)
 target_include_directories(shape_affordance_eval SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+
+add_executable(recognition_probe recognition_probe.cc)
+target_link_libraries(recognition_probe PRIVATE bench_shared_meshes afford::sim afford_warnings)

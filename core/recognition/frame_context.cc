@@ -39,12 +39,12 @@ FrameContext::FrameContext(const OrganizedCloud& cloud, const SceneSegmentation&
   for (const RecognitionModel& m : models) directions_.push_back(DirectionsOf(*m.views));
   frame_check_.inlier_m = options.acceptance.inlier_distance_m;
   frame_check_.depth_tolerance_at_1m =
-      std::max(frame_check_.depth_tolerance_at_1m, kNoiseInliers * segmentation.depth_noise_at_1m);
+      std::max(frame_check_.depth_tolerance_at_1m, kNoiseInliers * segmentation.axial_noise_at_1m);
   frame_check_.rmse = false;  // measured for the answers only
 }
 
 float FrameContext::DistanceScale(float depth_m) const {
-  const double noise = segmentation_.depth_noise_at_1m * depth_m * depth_m;
+  const double noise = segmentation_.axial_noise_at_1m * depth_m * depth_m;
   return static_cast<float>(
       std::max(1.0, kNoiseInliers * noise / options_.acceptance.inlier_distance_m));
 }

@@ -1,10 +1,12 @@
 #include "core/recognition/model_views.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <optional>
 
 #include "absl/strings/str_cat.h"
@@ -21,9 +23,45 @@ namespace afford {
 using recognition_internal::RunInParallel;
 
 std::string ViewOptionsKey(const ViewOptions& o) {
-  return absl::StrCat("views-v2 subdiv=", o.sphere_subdivisions, " dist=", o.min_distance_m,
+  return absl::StrCat("views-v3 subdiv=", o.sphere_subdivisions, " dist=", o.min_distance_m,
                       " voxel=", o.voxel_m, " normal=", o.normal_radius_m,
                       " width=", o.render_width_px, " points=", o.max_view_points);
+}
+
+std::vector<Eigen::Vector3f> ThinEvenly(const std::vector<Eigen::Vector3f>& points, double voxel_m,
+                                        int max_points) {
+  const size_t most = static_cast<size_t>(std::max(max_points, 1));
+  if (points.size() <= most) return points;
+  // A surface's points grow with the square of the grid's inverse: start there, and coarsen
+  // by 10% until few enough cells are left. Each cell keeps its point nearest the cell's mean
+  // (a point of the surface: a mean is pulled inside at edges and corners).
+  double cell = voxel_m * std::sqrt(static_cast<double>(points.size()) / most);
+  while (true) {
+    std::map<std::array<int64_t, 3>, std::vector<size_t>> cells;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3f& p = points[i];
+      cells[{static_cast<int64_t>(std::floor(p.x() / cell)),
+             static_cast<int64_t>(std::floor(p.y() / cell)),
+             static_cast<int64_t>(std::floor(p.z() / cell))}]
+          .push_back(i);
+    }
+    if (cells.size() <= most) {
+      std::vector<Eigen::Vector3f> kept;
+      kept.reserve(cells.size());
+      for (const auto& [key, members] : cells) {
+        Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+        for (const size_t i : members) mean += points[i];
+        mean /= static_cast<float>(members.size());
+        size_t nearest = members[0];
+        for (const size_t i : members)
+          if ((points[i] - mean).squaredNorm() < (points[nearest] - mean).squaredNorm())
+            nearest = i;
+        kept.push_back(points[nearest]);
+      }
+      return kept;
+    }
+    cell *= 1.1;
+  }
 }
 
 namespace {
@@ -257,11 +295,7 @@ absl::StatusOr<ModelViews> RenderModelViews(const TriangleMesh& mesh, const View
     if (points.size() < 50) return;
     start = std::chrono::steady_clock::now();
     const std::vector<Eigen::Vector3f> downsampled = DownsampleToVoxels(points, options.voxel_m);
-    const size_t stride =
-        (downsampled.size() + options.max_view_points - 1) / std::max(options.max_view_points, 1);
-    for (size_t p = 0; p < downsampled.size(); p += std::max<size_t>(stride, 1)) {
-      view.points.push_back(downsampled[p]);
-    }
+    view.points = ThinEvenly(downsampled, options.voxel_m, options.max_view_points);
     t.downsample_s += SecondsSince(start);
     view.signatures = DescribeView(downsampled, options.voxel_m, options.normal_radius_m,
                                    {kAllViewDescriptors.begin(), kAllViewDescriptors.end()}, &t);

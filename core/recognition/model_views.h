@@ -27,9 +27,17 @@ struct ViewOptions {
   // 320 px a pixel spans 3 mm at 0.8 m, finer than the voxel grid, at a quarter of the work.
   int render_width_px = 320;
   int threads = 2;  // views are rendered and described in parallel
-  // Each view keeps at most this many of its points (evenly strided) for ICP and verification.
+  // Each view keeps at most this many of its points for ICP and verification (ThinEvenly).
   int max_view_points = 1000;
 };
+
+// At most `max_points` of `points` (already on a `voxel_m` grid), spread evenly over the
+// surface: the centroids of the finest coarser grid that leaves few enough. Every surface point
+// is then within about one cell of a kept one, so a kept point explains the frame's points
+// within ModelViews::spacing_m of it (every k-th point of the grid's list, which runs along one
+// axis, would leave rows several cells apart however small the median spacing).
+std::vector<Eigen::Vector3f> ThinEvenly(const std::vector<Eigen::Vector3f>& points, double voxel_m,
+                                        int max_points);
 
 // Names every option that changes the views (not `threads`) and the algorithm's version:
 // stored views made with another key are stale.

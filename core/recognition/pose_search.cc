@@ -8,6 +8,7 @@
 #include "core/base/status_macros.h"
 #include "core/geometry/point_sets.h"
 #include "core/recognition/icp.h"
+#include "core/recognition/size_prior.h"
 
 namespace afford::recognition_internal {
 
@@ -38,11 +39,8 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
   planar.iterations = options.refinement.icp_iterations;
   planar.max_distance_m = options.refinement.icp_max_distance_m * cluster.distance_scale;
   planar.plane_normal = support.normal;
-  for (const Candidate& candidate : candidates) {
-    const int m = candidate.model;
-    if (searched[m] || models_searched >= search.models) continue;
-    searched[m] = 1;
-    ++models_searched;
+  // One model searched in `searched_poses`.
+  auto search_model = [&](const int m, const std::vector<size_t>& searched_poses) -> absl::Status {
     const RecognitionModel& model = models[m];
     const ModelShape& shape = frame.ShapeOf(m);
     struct Start {
@@ -51,7 +49,6 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
     };
     std::vector<Start> starts;
     const RoundAxes& round = model.views->round;
-    const std::vector<size_t>& searched_poses = frame.SearchedPosesOf(m);
     for (const size_t i : searched_poses) {
       RETURN_IF_ERROR(frame.CheckBudget());
       if (round.Everywhere() && i != searched_poses.front()) break;  // every pose the same
@@ -94,6 +91,21 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
         best.camera_from_object = r->camera_from_object;
       }
     }
+    return absl::OkStatus();
+  };
+  for (const Candidate& candidate : candidates) {
+    const int m = candidate.model;
+    if (searched[m] || models_searched >= search.models) continue;
+    searched[m] = 1;
+    ++models_searched;
+    RETURN_IF_ERROR(search_model(m, frame.SearchedPosesOf(m)));
+  }
+  // The descriptors of a noisy or distant cluster can miss its model altogether; models of its
+  // size are searched too, in the poses that give it.
+  for (const SizeFit& fit : SizeCompatibleModels(frame, cluster, search.size_models)) {
+    if (searched[fit.model]) continue;
+    searched[fit.model] = 1;
+    RETURN_IF_ERROR(search_model(fit.model, fit.poses));
   }
   return absl::OkStatus();
 }

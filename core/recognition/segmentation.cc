@@ -144,6 +144,10 @@ struct PlaneOutline {
 // there (noise_at_1m z^2) where that is larger.
 constexpr float kNoiseSigmas = 3;
 constexpr int kNoiseRounds = 3;
+// Below this sine of the angle between a ray and the plane, a plane pixel's distance to it
+// says too little of the depth's error (SceneSegmentation::axial_noise_at_1m).
+constexpr float kMinRayIncidence = 0.15f;
+
 float NoiseBand(double base, float noise_at_1m, float z) {
   return std::max(static_cast<float>(base), kNoiseSigmas * noise_at_1m * z * z);
 }
@@ -449,6 +453,26 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     noise = 1.4826f * spread[spread.size() / 2];
   }
   out.depth_noise_at_1m = noise;
+  // Along the rays: a depth error dz moves a plane point off the plane by dz |n.p| / z, and
+  // |n.p| is the camera's height over the plane, so dz = h z / height. A floor seen at a low
+  // angle spreads across itself a third of what the sensor's depth does. Pixels seen nearly
+  // along the plane say little about the depth, and are left out.
+  {
+    const float height = std::abs(plane.offset_m);
+    std::vector<float> along;
+    for (const int i : sampled) {
+      const Eigen::Vector3f& p = cloud.points[i];
+      const float h = std::abs(plane.SignedDistance(p));
+      if (h > NoiseBand(options.plane_distance_m, noise, p.z())) continue;
+      if (height < kMinRayIncidence * p.norm()) continue;
+      along.push_back(h / (height * p.z()));
+    }
+    out.axial_noise_at_1m = noise;
+    if (along.size() >= 100) {
+      std::nth_element(along.begin(), along.begin() + along.size() / 2, along.end());
+      out.axial_noise_at_1m = std::max(noise, 1.4826f * along[along.size() / 2]);
+    }
+  }
 
   // The table's outline (from the sampled pixels: the hull of every inlier pixel is the same up
   // to a few pixels, well inside the outline margin), and the points above the table, in one
@@ -479,7 +503,7 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
     const float z = depths[depths.size() / 2];
     tolerance = std::max({tolerance, 3 * z / static_cast<float>(cloud.camera.fx_px),
-                          std::sqrt(2.0f) * NoiseBand(0, noise, z)});
+                          std::sqrt(2.0f) * NoiseBand(0, out.axial_noise_at_1m, z)});
   }
 
   // Raised surfaces first, in clusters of the points well above the table whether inside its

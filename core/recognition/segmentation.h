@@ -46,11 +46,15 @@ struct SceneSegmentation {
   // standing on it. Clusters past the end of this list stand on `plane`.
   std::vector<TablePlane> cluster_supports;
   int raised_supports = 0;  // how many raised surfaces carry clusters
-  // The sensor's depth noise in this frame, scaled to 1 m (it grows with the square of the
-  // depth): the robust spread (1.4826 x median) of the dominant plane's inliers' distances to
-  // it over z^2. Measured, not assumed: a RealSense is noisier than a Kinect at the same
-  // distance. 0 when too few inliers were sampled.
+  // The sensor's noise in this frame across the dominant plane, scaled to 1 m (it grows with
+  // the square of the depth): the robust spread (1.4826 x median) of the plane's inliers'
+  // distances to it over z^2. Measured, not assumed: a RealSense is noisier than a Kinect at
+  // the same distance. 0 when too few inliers were sampled.
   float depth_noise_at_1m = 0;
+  // The same along the camera's rays (the sensor's depth error, what clusters and verification
+  // allow for): the plane's spread scaled by each pixel's depth over the camera's height above
+  // the plane. At least depth_noise_at_1m.
+  float axial_noise_at_1m = 0;
 
   const TablePlane& SupportOf(size_t cluster) const {
     return cluster < cluster_supports.size() ? cluster_supports[cluster] : plane;

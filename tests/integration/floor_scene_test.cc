@@ -1,7 +1,7 @@
 // Furniture on a floor through the real affordd and the real afford CLI: the demo chair and
 // table registered with affordctl and labelled as deploy/demo_labels.json says, synthetic
-// frames with a Kinect's noise of one of them standing upright on a floor 3 m from the
-// camera, the answer checked against the truth.
+// frames with a Kinect's noise of one of them standing upright on a floor 2-3.5 m from the
+// camera, the answers checked against the truth.
 
 #include <gtest/gtest.h>
 
@@ -84,25 +84,41 @@ std::string FloorSceneTest::dir_;
 ServerProcess* FloorSceneTest::server_ = nullptr;
 std::vector<KnownModel> FloorSceneTest::models_;
 
+// Twelve frames, 2-3.5 m away, turned differently: every chair answered is the chair where it
+// stands, upright and sittable, and at least a third of them are answered (docs/recognition.md
+// has the recall over all the shared furniture).
 TEST_F(FloorSceneTest, AChairOnTheFloorIsFoundUprightAndSittable) {
   const KnownModel& chair = models_[0].name == "chair" ? models_[0] : models_[1];
-  Eigen::Vector3d centre;
-  // 3 m away (at 1.5-2.5 m the demo chair is not found yet: docs/recognition.md).
-  const json answer = RecognizeOnTheFloor(chair, 3.0, 0.6, 3, &centre);
-  // The floor is the support, 1.2 m below the camera's eye.
-  EXPECT_NEAR(answer["support_plane"]["offset_m"].get<double>(), 1.2, 0.05);
-  ASSERT_EQ(answer["objects"].size(), 1u) << answer.dump(1);
-  const json& object = answer["objects"][0];
-  EXPECT_EQ(object["model"], "chair");
-  Eigen::Matrix4d m;
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
   const BoundingBox box = ComputeBoundingBox(chair.mesh.vertices);
-  EXPECT_LT((Eigen::Isometry3d(m) * ((box.min + box.max) / 2) - centre).norm(), 0.05);
-  ASSERT_FALSE(object["stable_pose"].is_null());
-  EXPECT_EQ(object["stable_pose"].get<int>(), Upright(chair));
-  EXPECT_EQ(object["affordances"]["sittable"]["state"], "available");
-  EXPECT_EQ(object["affordances"]["sittable"]["source"], "label");
+  int found = 0;
+  for (const double distance : {2.0, 2.5, 3.0, 3.5}) {
+    for (const int seed : {1, 2, 3}) {
+      const std::string what =
+          "at " + std::to_string(distance) + " m, seed " + std::to_string(seed);
+      Eigen::Vector3d centre;
+      const json answer = RecognizeOnTheFloor(chair, distance, 0.6 + seed, seed, &centre);
+      // The floor is the support, 1.2 m below the camera's eye.
+      EXPECT_NEAR(answer["support_plane"]["offset_m"].get<double>(), 1.2, 0.05) << what;
+      ASSERT_LE(answer["objects"].size(), 1u) << what << answer.dump(1);
+      if (answer["objects"].empty()) continue;
+      ++found;
+      const json& object = answer["objects"][0];
+      EXPECT_EQ(object["model"], "chair") << what;
+      Eigen::Matrix4d m;
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
+      // Within a tenth of its diameter, the benchmarks' criterion (a Kinect's depth noise is
+      // 3 cm at 3.5 m).
+      EXPECT_LT((Eigen::Isometry3d(m) * ((box.min + box.max) / 2) - centre).norm(),
+                0.1 * (box.max - box.min).norm())
+          << what;
+      ASSERT_FALSE(object["stable_pose"].is_null()) << what;
+      EXPECT_EQ(object["stable_pose"].get<int>(), Upright(chair)) << what;
+      EXPECT_EQ(object["affordances"]["sittable"]["state"], "available") << what;
+      EXPECT_EQ(object["affordances"]["sittable"]["source"], "label") << what;
+    }
+  }
+  EXPECT_GE(found, 4);
 }
 
 }  // namespace

@@ -1,0 +1,42 @@
+#pragma once
+// Internal to core/recognition: which models could be the object a cluster shows, by size. An
+// object resting on its support in a stable pose stands as high as the model does in that pose,
+// and its footprint is no larger than the model's: both hold whatever the viewpoint and however
+// noisy the descriptors of a cluster 3 m away are. The stable-pose search tries such models
+// besides the descriptors' candidates.
+
+#include <vector>
+
+#include "core/recognition/frame_context.h"
+
+namespace afford::recognition_internal {
+
+// A model whose size fits the cluster in `poses` (indices into its stable poses, best fit
+// first); `mismatch` 0 when exact, 1 at the tolerance.
+struct SizeFit {
+  int model = -1;
+  std::vector<size_t> poses;
+  double mismatch = 0;
+};
+
+// The height over the support (the 98th percentile) and the footprint's two extents (along its
+// principal axes, longest first, the 10th to the 90th percentile) of `points` on `support`.
+struct StandingSize {
+  double height_m = 0;
+  double long_m = 0, short_m = 0;
+  double inner_long_m = 0;  // the long extent from the 10th to the 90th percentile
+};
+StandingSize SizeOnSupport(const std::vector<Eigen::Vector3f>& points, const TablePlane& support);
+// The same of a model resting in the stable pose whose up (model frame) is `up`, from its
+// surface samples (the whole range).
+StandingSize SizeInPose(const std::vector<Eigen::Vector3f>& samples, const Eigen::Vector3d& up);
+
+// The models (of those searched in stable poses, FrameContext::SearchedPosesOf) whose height
+// in some searched pose is the cluster's within 10% and the noise's allowance (the cluster's
+// distance scale times the inlier distance), and whose footprint there is at least the
+// cluster's inner 80% less the same; closest first (in height, then in the footprint's inner
+// long extent), at most `most`.
+std::vector<SizeFit> SizeCompatibleModels(const FrameContext& frame, const ClusterInFrame& cluster,
+                                          int most);
+
+}  // namespace afford::recognition_internal
