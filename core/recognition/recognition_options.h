@@ -110,9 +110,9 @@ struct PoseSearchOptions {
   double below_score = 0.9;
   int turns = 12;
   int models = 2;
-  // And up to this many more whose size fits the cluster's (size_prior.h), in the poses that
-  // give that size.
-  int size_models = 2;
+  // And up to this many more whose size fits the cluster's (size_prior.h), in the (at most
+  // two) poses that give that size best.
+  int size_models = 8;
   int refined = 2;
   double min_score = 0.8;
 };

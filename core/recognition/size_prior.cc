@@ -10,6 +10,7 @@ namespace {
 
 constexpr double kHeightShare = 0.1;  // of the model's height: meshes and poses are not exact
 constexpr double kFootprintLogTolerance = 0.25;  // a part of the footprint may be hidden
+constexpr size_t kPosesPerModel = 2;  // the closest fits: a model's other poses rarely give it
 
 // The values' q-quantile (q in [0, 1]); 0 for none.
 double Quantile(std::vector<double> values, double q) {
@@ -116,7 +117,9 @@ std::vector<SizeFit> SizeCompatibleModels(const FrameContext& frame, const Clust
     SizeFit fit;
     fit.model = model;
     fit.mismatch = poses.front().first;
-    for (const auto& [off, pose] : poses) fit.poses.push_back(pose);
+    for (const auto& [off, pose] : poses) {
+      if (fit.poses.size() < kPosesPerModel) fit.poses.push_back(pose);
+    }
     fits.push_back(std::move(fit));
   }
   std::stable_sort(fits.begin(), fits.end(),

@@ -11,8 +11,8 @@
 
 namespace afford::recognition_internal {
 
-// A model whose size fits the cluster in `poses` (indices into its stable poses, best fit
-// first); `mismatch` 0 when exact, 1 at the tolerance.
+// A model whose size fits the cluster in `poses` (indices into its stable poses, the two best
+// fits, best first); `mismatch` 0 when exact, 1 at the height's tolerance.
 struct SizeFit {
   int model = -1;
   std::vector<size_t> poses;
