@@ -200,7 +200,7 @@ int Run(const std::map<std::string, std::string>& flags) {
   const ri::StandingSize seen = ri::SizeOnSupport(index.points(), cluster.support);
   std::printf("  cluster stands %.3f m high, footprint %.3f x %.3f m; by size:", seen.height_m,
               seen.long_m, seen.short_m);
-  for (const ri::SizeFit& fit : ri::SizeCompatibleModels(frame, cluster, 5))
+  for (const ri::SizeFit& fit : ri::SizeCompatibleModels(ri::PoseSizes(frame), cluster, 5))
     std::printf(" %s (%.2f, pose %zu)", chosen[fit.model]->name.c_str(), fit.mismatch,
                 fit.poses[0]);
   {

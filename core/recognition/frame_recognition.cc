@@ -66,6 +66,7 @@ class FrameRecognition {
   FrameRecognition(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
                    const std::vector<RecognitionModel>& models, const RecognitionOptions& options)
       : frame_(cloud, segmentation, models, options),
+        pose_sizes_(frame_),
         threads_(std::max(1, options.threads)),
         per_thread_(threads_) {}
 
@@ -112,6 +113,7 @@ class FrameRecognition {
                                                                    RecognitionTimings& t) const;
 
   FrameContext frame_;
+  PoseSizes pose_sizes_;
   const int threads_;
   std::vector<RecognitionTimings> per_thread_;
 };
@@ -255,7 +257,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   t.set_down_s += SecondsSince(stage);
   if (best.score < options.search.below_score && options.search.turns > 0) {
     stage = std::chrono::steady_clock::now();
-    RETURN_IF_ERROR(SearchStablePoses(frame_, cluster, candidates, best));
+    RETURN_IF_ERROR(SearchStablePoses(frame_, pose_sizes_, cluster, candidates, best));
     if (best.model >= 0) best.cluster = static_cast<int>(c);
     t.search_s += SecondsSince(stage);
   }

@@ -8,7 +8,6 @@
 #include "core/base/status_macros.h"
 #include "core/geometry/point_sets.h"
 #include "core/recognition/icp.h"
-#include "core/recognition/size_prior.h"
 
 namespace afford::recognition_internal {
 
@@ -19,7 +18,8 @@ namespace afford::recognition_internal {
 // stable poses themselves: each probable pose of each candidate model, stood on the table under
 // the cluster, turned about the normal in `search_turns` steps, a few coarse planar ICP steps,
 // and the model's best by overlap refined and verified.
-absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& cluster,
+absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes,
+                               const ClusterInFrame& cluster,
                                const std::vector<Candidate>& candidates, ObjectHypothesis& best) {
   const RecognitionOptions& options = frame.options();
   const PoseSearchOptions& search = options.search;
@@ -102,7 +102,7 @@ absl::Status SearchStablePoses(const FrameContext& frame, const ClusterInFrame& 
   }
   // The descriptors of a noisy or distant cluster can miss its model altogether; models of its
   // size are searched too, in the poses that give it.
-  for (const SizeFit& fit : SizeCompatibleModels(frame, cluster, search.size_models)) {
+  for (const SizeFit& fit : SizeCompatibleModels(sizes, cluster, search.size_models)) {
     if (searched[fit.model]) continue;
     searched[fit.model] = 1;
     RETURN_IF_ERROR(search_model(fit.model, fit.poses));

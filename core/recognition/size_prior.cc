@@ -86,18 +86,33 @@ StandingSize SizeInPose(const std::vector<Eigen::Vector3f>& samples, const Eigen
   return size;
 }
 
-std::vector<SizeFit> SizeCompatibleModels(const FrameContext& frame, const ClusterInFrame& cluster,
+PoseSizes::PoseSizes(const FrameContext& frame)
+    : frame_(frame), sizes_(frame.models().size()), measured_(frame.models().size()) {}
+
+const std::vector<StandingSize>& PoseSizes::Of(int model) const {
+  std::call_once(measured_[model], [&] {
+    const ModelShape& shape = frame_.ShapeOf(model);
+    for (const size_t pose : frame_.SearchedPosesOf(model))
+      sizes_[model].push_back(SizeInPose(shape.samples, frame_.models()[model].stable_ups[pose]));
+  });
+  return sizes_[model];
+}
+
+std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
                                           int most) {
   std::vector<SizeFit> fits;
   if (most <= 0) return fits;
+  const FrameContext& frame = sizes.frame();
   const StandingSize seen = SizeOnSupport(cluster.points.points(), cluster.support);
   const double noise = cluster.distance_scale * frame.options().acceptance.inlier_distance_m;
   for (size_t m = 0; m < frame.models().size(); ++m) {
     const int model = static_cast<int>(m);
-    const ModelShape& shape = frame.ShapeOf(model);
+    const std::vector<size_t>& searched = frame.SearchedPosesOf(model);
+    const std::vector<StandingSize>& in_pose = sizes.Of(model);
     std::vector<std::pair<double, size_t>> poses;
-    for (const size_t pose : frame.SearchedPosesOf(model)) {
-      const StandingSize size = SizeInPose(shape.samples, frame.models()[m].stable_ups[pose]);
+    for (size_t k = 0; k < searched.size(); ++k) {
+      const size_t pose = searched[k];
+      const StandingSize& size = in_pose[k];
       const double height_tolerance = kHeightShare * size.height_m + noise;
       const double height_off = std::abs(seen.height_m - size.height_m) / height_tolerance;
       // The camera sees the front of a footprint: the cluster's may be smaller, not larger

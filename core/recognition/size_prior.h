@@ -5,6 +5,7 @@
 // noisy the descriptors of a cluster 3 m away are. The stable-pose search tries such models
 // besides the descriptors' candidates.
 
+#include <mutex>
 #include <vector>
 
 #include "core/recognition/frame_context.h"
@@ -31,12 +32,26 @@ StandingSize SizeOnSupport(const std::vector<Eigen::Vector3f>& points, const Tab
 // surface samples (the whole range).
 StandingSize SizeInPose(const std::vector<Eigen::Vector3f>& samples, const Eigen::Vector3d& up);
 
-// The models (of those searched in stable poses, FrameContext::SearchedPosesOf) whose height
-// in some searched pose is the cluster's within 10% and the noise's allowance (the cluster's
-// distance scale times the inlier distance), and whose footprint there is at least the
-// cluster's inner 80% less the same; closest first (in height, then in the footprint's inner
-// long extent), at most `most`.
-std::vector<SizeFit> SizeCompatibleModels(const FrameContext& frame, const ClusterInFrame& cluster,
+// Each model's size in each of its searched poses (FrameContext::SearchedPosesOf, in that
+// order), measured once per frame when first needed, by any thread: every unsure cluster
+// compares itself with all of them.
+class PoseSizes {
+ public:
+  explicit PoseSizes(const FrameContext& frame);
+  const FrameContext& frame() const { return frame_; }
+  const std::vector<StandingSize>& Of(int model) const;
+
+ private:
+  const FrameContext& frame_;
+  mutable std::vector<std::vector<StandingSize>> sizes_;
+  mutable std::vector<std::once_flag> measured_;
+};
+
+// The models (of those searched in stable poses) whose height in some searched pose is the
+// cluster's within 10% and the noise's allowance (the cluster's distance scale times the
+// inlier distance), and whose footprint there is at least the cluster's inner 80% less the
+// same; closest first (in height, then in the footprint's inner long extent), at most `most`.
+std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
                                           int most);
 
 }  // namespace afford::recognition_internal
