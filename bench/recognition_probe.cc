@@ -21,6 +21,7 @@
 #include "core/recognition/frame_context.h"
 #include "core/recognition/frame_recognition.h"
 #include "core/recognition/model_views.h"
+#include "core/recognition/pose_search.h"
 #include "core/recognition/segmentation.h"
 #include "core/recognition/size_prior.h"
 #include "core/stable_poses/stable_poses.h"
@@ -218,6 +219,30 @@ int Run(const std::map<std::string, std::string>& flags) {
     PrintVerification("as placed", *r);
   if (auto r = frame.RefineAndVerifyPose(0, cluster, true_pose, icp, ri::IcpSource::kInImage))
     PrintVerification("after ICP from it", *r);
+  // How far the stable-pose search's basin reaches: the truth turned about the support's
+  // normal, started and refined as the search starts and refines each of its turns.
+  afford::IcpOptions planar = icp;
+  planar.plane_normal = cluster.support.normal;
+  const Eigen::Vector3d normal = cluster.support.normal.cast<double>();
+  std::printf("  the search's steps from the truth turned by:");
+  for (const double degrees : {0.0, 5.0, 10.0, 15.0, 20.0, 30.0}) {
+    Eigen::Isometry3d turned = true_pose;
+    const Eigen::Vector3d centre = true_pose * frame.ShapeOf(0).centroid;
+    turned.pretranslate(-centre);
+    turned.prerotate(Eigen::AngleAxisd(degrees * M_PI / 180, normal));
+    turned.pretranslate(centre);
+    const std::optional<ri::SearchStart> start = ri::StartSearchAt(frame, cluster, 0, turned);
+    const std::optional<ri::Refined> r =
+        start ? frame.RefineAndVerifyPose(0, cluster, start->camera_from_object, planar,
+                                          ri::IcpSource::kInImage)
+              : std::nullopt;
+    std::printf(" %.0f: %s", degrees,
+                r ? (std::to_string(start->overlap).substr(0, 5) + " -> " +
+                     std::to_string(r->verification.score).substr(0, 5))
+                        .c_str()
+                  : "none");
+  }
+  std::printf("\n");
   return 0;
 }
 

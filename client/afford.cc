@@ -33,7 +33,8 @@ const char kUsage[] =
     "      the part-label image (paper 001 palette) of the models in the poses found.\n"
     "      --min-confidence: answers less likely right than C (0..1, default 0.5) come back\n"
     "      as unknown objects. --explain: what came of every cluster: the model named with\n"
-    "      its confidence and evidence, or the model that fitted best and why it was refused.\n"
+    "      its confidence and evidence, or the model that fitted best and why it was refused;\n"
+    "      under each, the other models tried on it and why they were not the answer.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
@@ -56,6 +57,18 @@ json PlaneJson(const pb::Plane& plane) {
 }
 
 // An unknown object's estimated affordances, keyed by name, as the objects' are.
+json OtherFitsJson(const google::protobuf::RepeatedPtrField<pb::OtherFit>& fits) {
+  json out = json::array();
+  for (const pb::OtherFit& f : fits) {
+    out.push_back({{"model", f.model()},
+                   {"score", f.score()},
+                   {"model_support", f.model_support()},
+                   {"cluster_explained", f.cluster_explained()},
+                   {"reason", f.reason()}});
+  }
+  return out;
+}
+
 json EstimatedAffordancesJson(const pb::UnknownObject& u) {
   json affordances = json::object();
   for (const pb::AffordanceValue& a : u.affordances()) {
@@ -104,7 +117,8 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                             {"support_plane", PlaneJson(o.support_plane())},
                             {"camera_from_object", MatrixJson(o.camera_from_object())},
                             {"stable_pose", o.has_stable_pose() ? json(o.stable_pose()) : json()},
-                            {"affordances", affordances}});
+                            {"affordances", affordances},
+                            {"other_fits", OtherFitsJson(o.other_fits())}});
   }
   j["unknown_objects"] = json::array();
   for (const pb::UnknownObject& u : r.unknown_objects()) {
@@ -127,13 +141,23 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
          {"resembled_score", u.resembled_score()},
          {"resembled_confidence", u.resembled_confidence()},
          {"reason", u.reason()},
-         {"affordances", EstimatedAffordancesJson(u)}});
+         {"affordances", EstimatedAffordancesJson(u)},
+         {"other_fits", OtherFitsJson(u.other_fits())}});
   }
   return j;
 }
 
+void PrintOtherFits(const google::protobuf::RepeatedPtrField<pb::OtherFit>& fits) {
+  for (const pb::OtherFit& f : fits) {
+    std::printf("      also tried %s: score %.3f (support %.3f, explained %.3f): %s\n",
+                f.model().c_str(), f.score(), f.model_support(), f.cluster_explained(),
+                f.reason().c_str());
+  }
+}
+
 // Every cluster and what came of it: a named object with the two halves of its score, or an
-// unknown one with the best fit and why it was refused.
+// unknown one with the best fit and why it was refused; under each, the other models tried
+// on it and why they were not the answer.
 void PrintExplanation(const pb::RecognizeResponse& r) {
   std::printf("  what came of the %d cluster(s):\n", r.clusters());
   for (const pb::RecognizedObject& o : r.objects()) {
@@ -143,9 +167,11 @@ void PrintExplanation(const pb::RecognizeResponse& r) {
         o.model().c_str(), o.confidence(), o.score(), o.model_support(), o.cluster_explained(),
         o.evidence().score_margin(), o.evidence().rmse_to_noise(), o.evidence().extents_mismatch(),
         o.cluster_points());
+    PrintOtherFits(o.other_fits());
   }
   for (const pb::UnknownObject& u : r.unknown_objects()) {
     std::printf("    refused, %d points: %s\n", u.cluster_points(), u.reason().c_str());
+    PrintOtherFits(u.other_fits());
   }
 }
 

@@ -71,6 +71,14 @@ void SetPlane(const TablePlane& plane, affordance::v1::Plane* out) {
   out->set_offset_m(plane.offset_m);
 }
 
+void SetOtherFit(const OtherFit& fit, affordance::v1::OtherFit* out) {
+  out->set_model(fit.model);
+  out->set_score(fit.score);
+  out->set_model_support(fit.model_support);
+  out->set_cluster_explained(fit.cluster_explained);
+  out->set_reason(fit.reason);
+}
+
 }  // namespace
 
 absl::StatusOr<PartLabelSource> FromProto(const affordance::v1::PartLabelImport& import) {
@@ -307,6 +315,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->mutable_evidence()->set_rmse_to_noise(o.evidence.rmse_to_noise);
     out->mutable_evidence()->set_extents_mismatch(o.evidence.extents_mismatch);
     out->set_cluster_points(o.cluster_points);
+    for (const OtherFit& fit : o.other_fits) SetOtherFit(fit, out->add_other_fits());
     SetPlane(o.support, out->mutable_support_plane());
     SetTransform(o.hypothesis.camera_from_object.matrix(), out->mutable_camera_from_object());
     out->set_has_stable_pose(o.stable_pose.has_value());
@@ -338,6 +347,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_resembled_model(u.resembled_model);
     out->set_resembled_score(u.resembled_score);
     out->set_resembled_confidence(u.resembled_confidence);
+    for (const OtherFit& fit : u.other_fits) SetOtherFit(fit, out->add_other_fits());
     out->set_reason(u.reason);
     for (Affordance a : kAllAffordances) {
       const double p = u.available_probability[static_cast<int>(a)];

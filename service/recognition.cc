@@ -106,11 +106,45 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
 
 }  // namespace
 
+std::string RivalReason(const RivalFit& rival, const ObjectHypothesis& best,
+                        const std::string& best_model, const AcceptanceOptions& acceptance) {
+  if (rival.model_support < acceptance.min_model_support) {
+    return absl::StrCat("the frame contradicts it: support ", absl::SixDigits(rival.model_support),
+                        " < ", acceptance.min_model_support);
+  }
+  if (rival.cluster_explained < acceptance.min_cluster_explained) {
+    return absl::StrCat("explains too little of it: ", absl::SixDigits(rival.cluster_explained),
+                        " < ", acceptance.min_cluster_explained);
+  }
+  if (rival.score < acceptance.min_score) {
+    return absl::StrCat("below the minimum score ", acceptance.min_score);
+  }
+  return absl::StrCat(best_model, " fitted better (score ", absl::SixDigits(best.score), ")");
+}
+
+namespace {
+
+std::vector<OtherFit> OtherFits(const ObjectHypothesis& best,
+                                const std::vector<std::string>& model_names,
+                                const AcceptanceOptions& acceptance) {
+  std::vector<OtherFit> out;
+  for (const RivalFit& rival : best.rivals) {
+    out.push_back({model_names[rival.model], rival.score, rival.model_support,
+                   rival.cluster_explained,
+                   RivalReason(rival, best, model_names[best.model], acceptance)});
+  }
+  return out;
+}
+
+}  // namespace
+
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
                               int cluster, const ClusterOutcome& outcome,
-                              const std::string& resembled, const AcceptanceOptions& acceptance,
-                              bool no_models, double min_confidence) {
+                              const std::vector<std::string>& model_names,
+                              const AcceptanceOptions& acceptance, bool no_models,
+                              double min_confidence) {
   const std::optional<ObjectHypothesis>& best_tried = outcome.best_tried;
+  const std::string resembled = best_tried ? model_names[best_tried->model] : std::string();
   UnknownObject u;
   u.cluster = cluster;
   u.pixels = segmentation.clusters[cluster];
@@ -141,6 +175,7 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
   }
   u.reason = RefusalReason(best_tried, outcome.refusal, resembled, acceptance, no_models,
                            u.resembled_confidence, min_confidence);
+  if (best_tried) u.other_fits = OtherFits(*best_tried, model_names, acceptance);
   return u;
 }
 
@@ -181,7 +216,9 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
 
   stage = std::chrono::steady_clock::now();
   std::vector<RecognitionModel> recognition_models;
+  std::vector<std::string> model_names;
   for (const auto& entry : models) {
+    model_names.push_back(entry->name);
     recognition_models.push_back({entry->views.get(), entry->stable_ups,
                                   entry->stable_probabilities, entry->stable_pose_groups});
   }
@@ -233,6 +270,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     object.affordances =
         AffordancesInPose(*record, h.camera_from_object.linear(),
                           object.support.normal.cast<double>(), object.stable_pose);
+    object.other_fits = OtherFits(h, model_names, options.acceptance);
     if (record->prediction) result.classifier_version = record->prediction->classifier_version;
     named[h.cluster] = true;
     result.objects.push_back(std::move(object));
@@ -246,10 +284,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       outcome.best_tried = unsure->second;
       outcome.refusal = Refusal::kUnsure;
     }
-    const std::string resembled =
-        outcome.best_tried ? models[outcome.best_tried->model]->name : std::string();
     UnknownObject unknown =
-        DescribeUnknown(cloud, *segmentation, static_cast<int>(c), outcome, resembled,
+        DescribeUnknown(cloud, *segmentation, static_cast<int>(c), outcome, model_names,
                         options.acceptance, recognition_models.empty(), request.min_confidence);
     result.unknown_objects.push_back(std::move(unknown));
   }

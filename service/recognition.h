@@ -43,6 +43,14 @@ struct FrameRequest {
   std::string rgb_png;   // optional colour image of the frame, for the overlay
 };
 
+// Another model tried on the same cluster, and why it was not the answer (for a user asking
+// why a visible object came back as another or as none).
+struct OtherFit {
+  std::string model;
+  double score = 0, model_support = 0, cluster_explained = 0;  // as ObjectHypothesis's
+  std::string reason;
+};
+
 struct RecognizedModelObject {
   int64_t model_id = 0;
   std::string model;
@@ -53,6 +61,7 @@ struct RecognizedModelObject {
   TablePlane support;  // the surface it stands on (stable pose and affordances are judged on it)
   std::optional<int> stable_pose;
   std::vector<ObjectAffordanceResult> affordances;  // kAllAffordances order
+  std::vector<OtherFit> other_fits;                 // best first (ObjectHypothesis::rivals)
 };
 
 // A cluster above a support that no model explains: what a robot should treat as an obstacle,
@@ -64,10 +73,11 @@ struct UnknownObject {
   TablePlane support;
   double height_m = 0;  // of its highest point above the support
   int x_min_px = 0, y_min_px = 0, x_max_px = 0, y_max_px = 0;  // its pixels' bounding box
-  std::string resembled_model;      // the model that fitted it best, none when no model came close
-  double resembled_score = 0;       // that fit's verification score
-  double resembled_confidence = 0;  // and its confidence (0 when it was refused outright)
-  std::string reason;               // why no model was named, in words
+  std::string resembled_model;       // the model that fitted it best, none when no model came close
+  double resembled_score = 0;        // that fit's verification score
+  double resembled_confidence = 0;   // and its confidence (0 when it was refused outright)
+  std::string reason;                // why no model was named, in words
+  std::vector<OtherFit> other_fits;  // other models tried on it, best first
   // The probability that each affordance is available as it stands, from its observed shape
   // (core/affordance/observed_shape.h); -1 where there is no estimate.
   std::array<double, kAffordanceCount> available_probability{-1, -1, -1, -1, -1, -1};
@@ -94,12 +104,19 @@ struct FrameResult {
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
                                            ModelRecords& records, const FrameRequest& request);
 
-// The unknown object that `cluster` is, with the best hypothesis tried on it (if any, named
-// `resembled`) and why it was refused (kUnsure: its confidence was below `min_confidence`).
+// The unknown object that `cluster` is, with the best hypothesis tried on it (if any) and why
+// it was refused (kUnsure: its confidence was below `min_confidence`), and the other models
+// tried. `model_names`: of the models recognition was given, by index.
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
                               int cluster, const ClusterOutcome& outcome,
-                              const std::string& resembled, const AcceptanceOptions& acceptance,
-                              bool no_models, double min_confidence = kDefaultMinConfidence);
+                              const std::vector<std::string>& model_names,
+                              const AcceptanceOptions& acceptance, bool no_models,
+                              double min_confidence = kDefaultMinConfidence);
+
+// Why `rival` was not the answer on a cluster where `best` (named `best_model`) was tried, in
+// words: the bound of AcceptanceOptions it fails, or the better fit's score.
+std::string RivalReason(const RivalFit& rival, const ObjectHypothesis& best,
+                        const std::string& best_model, const AcceptanceOptions& acceptance);
 
 // AffordancesInPose (core/affordance/reorientation.h) of a stored model: its labels, the
 // serving version's predictions and its stable poses.

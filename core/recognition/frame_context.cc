@@ -129,28 +129,45 @@ std::vector<Eigen::Vector3f> FrameContext::SeenSurface(
 }
 
 // Turned about a pivot on the seen side, the model's seen surface leaves the cluster: it is
-// slid back along the support until the two centroids meet. Only the surface inside the image
-// counts: of an object cut by the image border the cluster holds only the part in it (and as
-// the slide moves the cut, it is repeated a few times).
-Eigen::Isometry3d FrameContext::CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
-                                            const Eigen::Vector3d& normal,
+// slid back along the support until the two centroids meet. Only the surface the cluster could
+// hold counts: inside the image (of an object cut by the image border the cluster holds only
+// the part in it), not behind what the frame shows there (a view is the nearest rendered one,
+// and of a large object it shows much the camera does not: the centroid of an upside-down
+// bed's view lay 22 cm from that of the frame's bed), and above the cluster's lowest points
+// (the segmentation leaves the support's noise band out of every cluster). As the slide moves
+// what is compared, it is repeated a few times.
+Eigen::Isometry3d FrameContext::CentredOver(int model, const ClusterInFrame& cluster,
                                             Eigen::Isometry3d start) const {
   constexpr int kSlides = 4;
   constexpr double kCloseEnoughM = 0.002;
-  constexpr size_t kFewestInImage = 10;  // fewer: the whole surface, as nothing better is known
+  constexpr size_t kFewestCompared = 10;  // fewer: the whole surface, as nothing better is known
+  constexpr double kLowestShare = 0.02;   // of the cluster's points, below its "lowest"
+  const std::vector<Eigen::Vector3f>& points = cluster.points.points();
+  const Eigen::Vector3d cluster_centroid = Centroid(points);
+  const Eigen::Vector3d normal = cluster.support.normal.cast<double>();
+  std::vector<float> heights;
+  heights.reserve(points.size());
+  for (const Eigen::Vector3f& p : points) heights.push_back(cluster.support.SignedDistance(p));
+  float lowest = std::numeric_limits<float>::lowest();
+  if (!heights.empty()) {
+    const auto at = heights.begin() + static_cast<std::ptrdiff_t>(kLowestShare * heights.size());
+    std::nth_element(heights.begin(), at, heights.end());
+    lowest = *at;
+  }
   for (int slide = 0; slide < kSlides; ++slide) {
     const ModelView& view = SeenView(model, start);
     const std::vector<Eigen::Vector3f> surface =
         Transformed(view.points, (start * view.view_from_model.inverse()).cast<float>());
-    std::vector<Eigen::Vector3f> in_image;
+    std::vector<Eigen::Vector3f> compared;
     for (const Eigen::Vector3f& p : surface) {
-      if (InImage(p)) in_image.push_back(p);
+      if (InImage(p) && cluster.support.SignedDistance(p) >= lowest) compared.push_back(p);
     }
-    const bool cut = in_image.size() >= kFewestInImage && in_image.size() < surface.size();
-    Eigen::Vector3d shift = cluster_centroid - Centroid(cut ? in_image : surface);
+    compared = UnoccludedInFrame(cloud_, compared, CheckFor(model, cluster));
+    const bool enough = compared.size() >= kFewestCompared;
+    Eigen::Vector3d shift = cluster_centroid - Centroid(enough ? compared : surface);
     shift -= shift.dot(normal) * normal;
     start.pretranslate(shift);
-    if (!cut || shift.norm() < kCloseEnoughM) break;
+    if (!enough || shift.norm() < kCloseEnoughM) break;
   }
   return start;
 }
@@ -183,9 +200,18 @@ const std::vector<size_t>& FrameContext::SearchedPosesOf(int model) const {
     const RecognitionModel& m = models_[model];
     std::vector<StablePoseGroup> grouped;  // only when the catalogue did not group them
     if (!m.stable_pose_groups) grouped = GroupStablePoses(m.stable_ups, m.stable_probabilities);
+    const double share = options_.set_down.probable_pose_share;
+    std::vector<size_t>& searched = searched_poses_[model];
     for (const StablePoseGroup& group : m.stable_pose_groups ? *m.stable_pose_groups : grouped) {
-      if (group.share >= options_.set_down.probable_pose_share)
-        searched_poses_[model].push_back(group.likeliest);
+      if (group.share >= share) searched.push_back(group.likeliest);
+    }
+    // And every pose probable on its own: a group links poses up to 20 degrees apart in a
+    // chain, and an upside-down bed tilted one way on its posts is not the same pose as the
+    // bed tilted the other way (the search turns a pose about the support's normal only).
+    for (size_t i = 0; i < m.stable_ups.size() && i < m.stable_probabilities.size(); ++i) {
+      if (m.stable_probabilities[i] >= share &&
+          std::find(searched.begin(), searched.end(), i) == searched.end())
+        searched.push_back(i);
     }
   });
   return searched_poses_[model];

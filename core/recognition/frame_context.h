@@ -114,10 +114,10 @@ class FrameContext {
   std::vector<Eigen::Vector3f> SeenSurface(int model,
                                            const Eigen::Isometry3d& camera_from_object) const;
 
-  // `start` slid along the support (normal) until its seen surface's centroid is over the
-  // cluster's.
-  Eigen::Isometry3d CentredOver(int model, const Eigen::Vector3d& cluster_centroid,
-                                const Eigen::Vector3d& normal, Eigen::Isometry3d start) const;
+  // `start` slid along the cluster's support until the centroid of its seen surface (the part
+  // the cluster could hold) is over the cluster's.
+  Eigen::Isometry3d CentredOver(int model, const ClusterInFrame& cluster,
+                                Eigen::Isometry3d start) const;
   // The lowest point of the model at `camera_from_object` over `support` (negative: below).
   float LowestOver(const TablePlane& support, int model,
                    const Eigen::Isometry3d& camera_from_object) const;
@@ -139,7 +139,8 @@ class FrameContext {
 
   // Made when first needed, by any thread: the model's surface samples and principal axes; the
   // stable poses worth searching (the likeliest pose of each group at least
-  // SetDownOptions::probable_pose_share probable, largest first).
+  // SetDownOptions::probable_pose_share probable, largest first, then every other pose that
+  // probable itself).
   const ModelShape& ShapeOf(int model) const;
   const std::vector<size_t>& SearchedPosesOf(int model) const;
 

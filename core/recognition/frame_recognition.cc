@@ -207,8 +207,9 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   ObjectHypothesis best;
   const Candidate* best_candidate = nullptr;
   Eigen::Isometry3f best_camera_from_view = Eigen::Isometry3f::Identity();
-  // Each model's best score on this cluster: the margin of the answer over the next model.
-  std::vector<double> best_of_model(frame_.models().size(), 0.0);
+  // Each model's best fit on this cluster: the margin of the answer over the next model, and
+  // the rivals an explanation lists.
+  std::vector<RivalFit> best_of_model(frame_.models().size());
   IcpOptions icp;
   icp.iterations = options.refinement.icp_iterations;
   icp.max_distance_m = options.refinement.icp_max_distance_m * d.distance_scale;
@@ -218,9 +219,9 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
     const std::optional<Refined> r =
         frame_.RefineAndVerify(candidate.model, cluster, view, candidate.camera_from_view, icp,
                                IcpSource::kSubsampled, {}, &t);
-    if (r) {
-      double& of_model = best_of_model[candidate.model];
-      of_model = std::max(of_model, r->verification.score);
+    if (r && r->verification.score > best_of_model[candidate.model].score) {
+      best_of_model[candidate.model] = {candidate.model, r->verification.score,
+                                        r->verification.precision, r->verification.recall};
     }
     if (r && r->verification.score > best.score) {
       TakeVerification(r->verification, best);
@@ -262,10 +263,14 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
     t.search_s += SecondsSince(stage);
   }
   if (best.model < 0) return std::optional<ObjectHypothesis>();
-  for (size_t m = 0; m < best_of_model.size(); ++m) {
-    if (static_cast<int>(m) != best.model)
-      best.runner_up_score = std::max(best.runner_up_score, best_of_model[m]);
+  for (const RivalFit& fit : best_of_model) {
+    if (fit.model >= 0 && fit.model != best.model) best.rivals.push_back(fit);
   }
+  const size_t rivals = std::min<size_t>(best.rivals.size(), kMaxRivals);
+  std::partial_sort(best.rivals.begin(), best.rivals.begin() + rivals, best.rivals.end(),
+                    [](const RivalFit& a, const RivalFit& b) { return a.score > b.score; });
+  best.rivals.resize(rivals);
+  best.runner_up_score = best.rivals.empty() ? 0 : best.rivals[0].score;
   if (frame_.in_frame()) {  // as its verification would have measured it
     stage = std::chrono::steady_clock::now();
     const std::vector<Eigen::Vector3f> seen =

@@ -17,6 +17,12 @@
 
 namespace afford {
 
+// Another model's best fit on a cluster, for saying why it was not the answer.
+struct RivalFit {
+  int model = -1;                                              // index into the models given
+  double score = 0, model_support = 0, cluster_explained = 0;  // as ObjectHypothesis's
+};
+
 struct ObjectHypothesis {
   int model = -1;    // index into the models given
   int cluster = -1;  // index into the segmentation's clusters
@@ -33,7 +39,12 @@ struct ObjectHypothesis {
   // surface (ExtentsMismatch; measured only with a camera, else 0).
   double runner_up_score = 0;
   double extents_mismatch = 0;
+  // The other models that fitted the cluster best among its candidates, best first (at most
+  // kMaxRivals; runner_up_score is the first's score).
+  std::vector<RivalFit> rivals;
 };
+
+inline constexpr int kMaxRivals = 3;
 
 // The evidence of `h` as the confidence model reads it; its residual is compared with the
 // frame's measured depth noise (SceneSegmentation::depth_noise_at_1m) at the object's distance.

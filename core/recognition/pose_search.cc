@@ -11,6 +11,31 @@
 
 namespace afford::recognition_internal {
 
+std::optional<SearchStart> StartSearchAt(const FrameContext& frame, const ClusterInFrame& cluster,
+                                         int model, Eigen::Isometry3d start) {
+  const CandidateOptions& options = frame.options().candidates;
+  const Eigen::Vector3d normal = cluster.support.normal.cast<double>();
+  IcpOptions coarse;
+  coarse.iterations = options.coarse_icp_iterations;
+  coarse.max_distance_m = options.coarse_icp_max_distance_m * cluster.distance_scale;
+  coarse.plane_normal = cluster.support.normal;
+  start.pretranslate(-static_cast<double>(frame.LowestOver(cluster.support, model, start)) *
+                     normal);
+  start = frame.CentredOver(model, cluster, start);
+  const ModelView& view = frame.SeenView(model, start);
+  const Eigen::Isometry3f camera_from_view = (start * view.view_from_model.inverse()).cast<float>();
+  const IcpResult moved = AlignIcp(
+      frame.PointsInImage(view, camera_from_view, static_cast<size_t>(options.coarse_icp_points)),
+      cluster.points, camera_from_view, coarse);
+  if (!moved.converged) return std::nullopt;
+  const std::vector<Eigen::Vector3f> probe = frame.PointsInImage(
+      view, moved.target_from_source, static_cast<size_t>(options.overlap_points));
+  if (probe.empty()) return std::nullopt;
+  return SearchStart{Overlap(probe, moved.target_from_source, cluster.points,
+                             options.overlap_distance_m * cluster.distance_scale),
+                     moved.target_from_source.cast<double>() * view.view_from_model};
+}
+
 // The candidates' views come from the descriptors' k nearest, and those can all miss the
 // object's side: a lying mug seen from its handle's side matches the can's and the bottle's
 // views, and ICP from a view 30 degrees off stops short of the true pose, which then scores
@@ -29,12 +54,6 @@ absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes
   const Eigen::Vector3d normal = support.normal.cast<double>();
   std::vector<char> searched(models.size(), 0);
   int models_searched = 0;
-  IcpOptions coarse;
-  coarse.iterations = options.candidates.coarse_icp_iterations;
-  coarse.max_distance_m = options.candidates.coarse_icp_max_distance_m * cluster.distance_scale;
-  coarse.plane_normal = support.normal;
-  const size_t coarse_points = static_cast<size_t>(options.candidates.coarse_icp_points);
-  const size_t overlap_points = static_cast<size_t>(options.candidates.overlap_points);
   IcpOptions planar;
   planar.iterations = options.refinement.icp_iterations;
   planar.max_distance_m = options.refinement.icp_max_distance_m * cluster.distance_scale;
@@ -43,11 +62,7 @@ absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes
   auto search_model = [&](const int m, const std::vector<size_t>& searched_poses) -> absl::Status {
     const RecognitionModel& model = models[m];
     const ModelShape& shape = frame.ShapeOf(m);
-    struct Start {
-      double overlap;
-      Eigen::Isometry3d camera_from_object;
-    };
-    std::vector<Start> starts;
+    std::vector<SearchStart> starts;
     const RoundAxes& round = model.views->round;
     for (const size_t i : searched_poses) {
       RETURN_IF_ERROR(frame.CheckBudget());
@@ -61,26 +76,15 @@ absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes
         start.linear() =
             Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
         start.translation() = cluster_centroid - start.linear() * shape.centroid;
-        start.pretranslate(-static_cast<double>(frame.LowestOver(support, m, start)) * normal);
-        start = frame.CentredOver(m, cluster_centroid, normal, start);
-        const ModelView& view = frame.SeenView(m, start);
-        const Eigen::Isometry3f camera_from_view =
-            (start * view.view_from_model.inverse()).cast<float>();
-        const IcpResult moved = AlignIcp(frame.PointsInImage(view, camera_from_view, coarse_points),
-                                         cluster.points, camera_from_view, coarse);
-        if (!moved.converged) continue;
-        const std::vector<Eigen::Vector3f> probe =
-            frame.PointsInImage(view, moved.target_from_source, overlap_points);
-        if (probe.empty()) continue;
-        starts.push_back({Overlap(probe, moved.target_from_source, cluster.points,
-                                  options.candidates.overlap_distance_m * cluster.distance_scale),
-                          moved.target_from_source.cast<double>() * view.view_from_model});
+        if (std::optional<SearchStart> s = StartSearchAt(frame, cluster, m, start))
+          starts.push_back(*s);
       }
     }
     const size_t refined =
         std::min<size_t>(starts.size(), static_cast<size_t>(std::max(search.refined, 0)));
-    std::partial_sort(starts.begin(), starts.begin() + refined, starts.end(),
-                      [](const Start& a, const Start& b) { return a.overlap > b.overlap; });
+    std::partial_sort(
+        starts.begin(), starts.begin() + refined, starts.end(),
+        [](const SearchStart& a, const SearchStart& b) { return a.overlap > b.overlap; });
     for (size_t i = 0; i < refined; ++i) {
       RETURN_IF_ERROR(frame.CheckBudget());
       const std::optional<Refined> r = frame.RefineAndVerifyPose(

@@ -152,6 +152,12 @@ float NoiseBand(double base, float noise_at_1m, float z) {
   return std::max(static_cast<float>(base), kNoiseSigmas * noise_at_1m * z * z);
 }
 
+// The same bound for a point's distance to a plane seen from `height` above it: a depth error dz
+// moves a plane point across the plane by dz height / z.
+float PlaneBand(double base, float axial_noise_at_1m, float height, float z) {
+  return std::max(static_cast<float>(base), kNoiseSigmas * axial_noise_at_1m * height * z);
+}
+
 // The share of a part of furniture that must stand on a raised surface for the part to be an
 // object on it (a few of its points may reach past the outline or down to the surface).
 constexpr double kStandingShare = 0.9;
@@ -457,8 +463,8 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
   // |n.p| is the camera's height over the plane, so dz = h z / height. A floor seen at a low
   // angle spreads across itself a third of what the sensor's depth does. Pixels seen nearly
   // along the plane say little about the depth, and are left out.
+  const float height = std::abs(plane.offset_m);
   {
-    const float height = std::abs(plane.offset_m);
     std::vector<float> along;
     for (const int i : sampled) {
       const Eigen::Vector3f& p = cloud.points[i];
@@ -473,6 +479,14 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
       out.axial_noise_at_1m = std::max(noise, 1.4826f * along[along.size() / 2]);
     }
   }
+  // A pixel is the plane's within the noise's band, and above the plane beyond it: the larger
+  // of the plane's spread (growing with z^2, as it was measured) and the axial noise's spread
+  // across the plane (growing with z: z^2 along the ray, times height / z). The spread alone
+  // left a near floor's noise above the band (4% of the pixels 1 m away), and the axial
+  // noise's alone cut the bottoms off objects lying on a table near a RealSense.
+  const auto plane_band = [&](double base, float z) {
+    return std::max(NoiseBand(base, noise, z), PlaneBand(base, out.axial_noise_at_1m, height, z));
+  };
 
   // The table's outline (from the sampled pixels: the hull of every inlier pixel is the same up
   // to a few pixels, well inside the outline margin), and the points above the table, in one
@@ -483,10 +497,10 @@ absl::StatusOr<SceneSegmentation> SegmentScene(const OrganizedCloud& cloud,
     const Eigen::Vector3f& p = cloud.points[i];
     if (!std::isfinite(p.z())) continue;
     const float h = plane.SignedDistance(p);
-    if (h >= NoiseBand(options.min_height_m, noise, p.z()) && h <= options.max_height_m) {
+    if (h >= plane_band(options.min_height_m, p.z()) && h <= options.max_height_m) {
       above_pixels.push_back(static_cast<int>(i));
     }
-    if (std::abs(h) > NoiseBand(options.plane_distance_m, noise, p.z())) continue;
+    if (std::abs(h) > plane_band(options.plane_distance_m, p.z())) continue;
     out.labels[i] = 0;
     const int x = static_cast<int>(i % cloud.width_px), y = static_cast<int>(i / cloud.width_px);
     if (x % hull_step == 0 && y % hull_step == 0) table_points.push_back(p);

@@ -28,7 +28,6 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
   const std::vector<Eigen::Vector3f> placed =
       Transformed(model.views->views[best_view].points, best_camera_from_view);
   const Eigen::Vector3d pivot = Centroid(placed);
-  const Eigen::Vector3d cluster_centroid = Centroid(cluster.points.points());
   const Eigen::Vector3d normal = support.normal.cast<double>();
   // A pose sunk into the table is wrong however well it fits (a mug tilted by 50 degrees
   // explains its visible side): then the nearest stable poses are tried however far, set onto
@@ -63,7 +62,7 @@ absl::Status SetDown(const FrameContext& frame, const ClusterInFrame& cluster, s
     poses[i].turned = poses[i].turned || (i == 0 && poses[i].near);
   }
   auto centred = [&](const Eigen::Isometry3d& start) {
-    return frame.CentredOver(best.model, cluster_centroid, normal, start);
+    return frame.CentredOver(best.model, cluster, start);
   };
   std::vector<Eigen::Isometry3d> starts;  // camera_from_object to start planar ICP from
   const RoundAxes& round = model.views->round;

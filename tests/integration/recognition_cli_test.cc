@@ -385,6 +385,27 @@ TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
   EXPECT_THAT(explained.out,
               HasSubstr("refused, " + std::to_string(unknown["cluster_points"].get<int>()) +
                         " points: " + unknown["reason"].get<std::string>()));
+  // Under each cluster, the other model tried on it (of the two asked for), with its score and
+  // why it was not the answer; the JSON carries the same.
+  size_t other_fits = 0;
+  auto check_fits = [&](const json& fits, const std::string& answer_model) {
+    double previous = 2;
+    for (const json& fit : fits) {
+      ++other_fits;
+      const std::string model = fit["model"];
+      EXPECT_TRUE(model == "ball" || model == "mug") << fit.dump();
+      EXPECT_NE(model, answer_model) << fit.dump();
+      EXPECT_LE(fit["score"].get<double>(), previous) << fits.dump(1);
+      previous = fit["score"].get<double>();
+      const std::string reason = fit["reason"];
+      EXPECT_FALSE(reason.empty());
+      EXPECT_THAT(explained.out, HasSubstr("also tried " + model + ": score ")) << explained.out;
+      EXPECT_THAT(explained.out, HasSubstr(reason)) << explained.out;
+    }
+  };
+  check_fits(answer["objects"][0]["other_fits"], "ball");
+  check_fits(unknown["other_fits"], unknown["resembled_model"]);
+  EXPECT_GE(other_fits, 1u) << answer.dump(1);
   // A frame of only unknown objects names none.
   args = {"--json", "recognize", frame, "--models", "mug"};
   args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
