@@ -193,9 +193,9 @@ int Run(const std::map<std::string, std::string>& flags) {
   afford::NearestPoints index(std::move(down));
   std::vector<int> piece_of(cloud.points.size(), -1);
   for (int pixel : segmentation->clusters[biggest]) piece_of[pixel] = 0;
-  const ri::ClusterInFrame cluster{
+  const ri::ClusterInFrame cluster = ri::ClusterInFrame::Of(
       index, segmentation->SupportOf(static_cast<int>(biggest)), afford::OwnPixels{&piece_of, 0},
-      frame.DistanceScale(z / static_cast<float>(std::max<size_t>(kept, 1)))};
+      frame.DistanceScale(z / static_cast<float>(std::max<size_t>(kept, 1))));
   std::printf("truth on cluster %zu (distance scale %.2f, support height %.3f m):\n", biggest,
               cluster.distance_scale, frame.LowestOver(cluster.support, 0, true_pose));
   const ri::StandingSize seen = ri::SizeOnSupport(index.points(), cluster.support);

@@ -56,7 +56,7 @@ json PlaneJson(const pb::Plane& plane) {
   return {{"normal", Vec(plane.normal())}, {"offset_m", plane.offset_m()}};
 }
 
-// An unknown object's estimated affordances, keyed by name, as the objects' are.
+// The other models tried on a cluster, best first.
 json OtherFitsJson(const google::protobuf::RepeatedPtrField<pb::OtherFit>& fits) {
   json out = json::array();
   for (const pb::OtherFit& f : fits) {
@@ -69,6 +69,7 @@ json OtherFitsJson(const google::protobuf::RepeatedPtrField<pb::OtherFit>& fits)
   return out;
 }
 
+// An unknown object's estimated affordances, keyed by name, as the objects' are.
 json EstimatedAffordancesJson(const pb::UnknownObject& u) {
   json affordances = json::object();
   for (const pb::AffordanceValue& a : u.affordances()) {

@@ -69,6 +69,19 @@ std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord
 
 namespace {
 
+// The AcceptanceOptions bounds a fit fails, in words.
+std::string Contradicted(double model_support, const AcceptanceOptions& acceptance) {
+  return absl::StrCat("the frame contradicts it: support ", absl::SixDigits(model_support), " < ",
+                      acceptance.min_model_support);
+}
+std::string ExplainsTooLittle(double cluster_explained, const AcceptanceOptions& acceptance) {
+  return absl::StrCat("explains too little of it: ", absl::SixDigits(cluster_explained), " < ",
+                      acceptance.min_cluster_explained);
+}
+std::string BelowMinimumScore(const AcceptanceOptions& acceptance) {
+  return absl::StrCat("below the minimum score ", acceptance.min_score);
+}
+
 // Why a cluster got no answer, in words, from the best hypothesis tried on it and the reason
 // recognition recorded when it refused it.
 std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal refusal,
@@ -80,9 +93,7 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
       absl::StrCat(model, " fitted best (score ", absl::SixDigits(best->score), ")");
   switch (refusal) {
     case Refusal::kContradicted:
-      return absl::StrCat(fit, " but the frame contradicts it: support ",
-                          absl::SixDigits(best->model_support), " < ",
-                          acceptance.min_model_support);
+      return absl::StrCat(fit, " but ", Contradicted(best->model_support, acceptance));
     case Refusal::kSinks:
       return absl::StrCat(fit, " but its pose sinks more than ", acceptance.max_sink_m,
                           " m into the support");
@@ -90,11 +101,9 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
       return absl::StrCat(fit,
                           " but only on a part of the cluster that does not rest on the support");
     case Refusal::kExplainsTooLittle:
-      return absl::StrCat(
-          fit, " but explains too little of it: ", absl::SixDigits(best->cluster_explained), " < ",
-          acceptance.min_cluster_explained);
+      return absl::StrCat(fit, " but ", ExplainsTooLittle(best->cluster_explained, acceptance));
     case Refusal::kLowScore:
-      return absl::StrCat(fit, " below the minimum score ", acceptance.min_score);
+      return absl::StrCat(fit, " ", BelowMinimumScore(acceptance));
     case Refusal::kUnsure:
       return absl::StrCat(fit, " but is not sure enough: confidence ", absl::SixDigits(confidence),
                           " < min_confidence ", min_confidence);
@@ -104,25 +113,17 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
   return fit;
 }
 
-}  // namespace
-
+// Why `rival` was not the answer on a cluster where `best` (named `best_model`) was tried: the
+// bound it fails, or the better fit's score.
 std::string RivalReason(const RivalFit& rival, const ObjectHypothesis& best,
                         const std::string& best_model, const AcceptanceOptions& acceptance) {
-  if (rival.model_support < acceptance.min_model_support) {
-    return absl::StrCat("the frame contradicts it: support ", absl::SixDigits(rival.model_support),
-                        " < ", acceptance.min_model_support);
-  }
-  if (rival.cluster_explained < acceptance.min_cluster_explained) {
-    return absl::StrCat("explains too little of it: ", absl::SixDigits(rival.cluster_explained),
-                        " < ", acceptance.min_cluster_explained);
-  }
-  if (rival.score < acceptance.min_score) {
-    return absl::StrCat("below the minimum score ", acceptance.min_score);
-  }
+  if (rival.model_support < acceptance.min_model_support)
+    return Contradicted(rival.model_support, acceptance);
+  if (rival.cluster_explained < acceptance.min_cluster_explained)
+    return ExplainsTooLittle(rival.cluster_explained, acceptance);
+  if (rival.score < acceptance.min_score) return BelowMinimumScore(acceptance);
   return absl::StrCat(best_model, " fitted better (score ", absl::SixDigits(best.score), ")");
 }
-
-namespace {
 
 std::vector<OtherFit> OtherFits(const ObjectHypothesis& best,
                                 const std::vector<std::string>& model_names,

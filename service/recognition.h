@@ -113,11 +113,6 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
                               const AcceptanceOptions& acceptance, bool no_models,
                               double min_confidence = kDefaultMinConfidence);
 
-// Why `rival` was not the answer on a cluster where `best` (named `best_model`) was tried, in
-// words: the bound of AcceptanceOptions it fails, or the better fit's score.
-std::string RivalReason(const RivalFit& rival, const ObjectHypothesis& best,
-                        const std::string& best_model, const AcceptanceOptions& acceptance);
-
 // AffordancesInPose (core/affordance/reorientation.h) of a stored model: its labels, the
 // serving version's predictions and its stable poses.
 std::vector<ObjectAffordanceResult> AffordancesInPose(const storage::ModelRecord& model,

@@ -128,6 +128,23 @@ std::vector<Eigen::Vector3f> FrameContext::SeenSurface(
   return VisibleSurface(*models_[model].views, directions_[model], camera_from_object);
 }
 
+ClusterInFrame ClusterInFrame::Of(const NearestPoints& points, const TablePlane& support,
+                                  OwnPixels own, float distance_scale) {
+  constexpr double kLowestShare = 0.02;  // of the cluster's points, below its "lowest"
+  ClusterInFrame cluster{points, support, own, distance_scale};
+  cluster.centroid = Centroid(points.points());
+  std::vector<float> heights;
+  heights.reserve(points.points().size());
+  for (const Eigen::Vector3f& p : points.points()) heights.push_back(support.SignedDistance(p));
+  cluster.lowest_m = std::numeric_limits<float>::lowest();
+  if (!heights.empty()) {
+    const auto at = heights.begin() + static_cast<std::ptrdiff_t>(kLowestShare * heights.size());
+    std::nth_element(heights.begin(), at, heights.end());
+    cluster.lowest_m = *at;
+  }
+  return cluster;
+}
+
 // Turned about a pivot on the seen side, the model's seen surface leaves the cluster: it is
 // slid back along the support until the two centroids meet. Only the surface the cluster could
 // hold counts: inside the image (of an object cut by the image border the cluster holds only
@@ -141,30 +158,19 @@ Eigen::Isometry3d FrameContext::CentredOver(int model, const ClusterInFrame& clu
   constexpr int kSlides = 4;
   constexpr double kCloseEnoughM = 0.002;
   constexpr size_t kFewestCompared = 10;  // fewer: the whole surface, as nothing better is known
-  constexpr double kLowestShare = 0.02;   // of the cluster's points, below its "lowest"
-  const std::vector<Eigen::Vector3f>& points = cluster.points.points();
-  const Eigen::Vector3d cluster_centroid = Centroid(points);
   const Eigen::Vector3d normal = cluster.support.normal.cast<double>();
-  std::vector<float> heights;
-  heights.reserve(points.size());
-  for (const Eigen::Vector3f& p : points) heights.push_back(cluster.support.SignedDistance(p));
-  float lowest = std::numeric_limits<float>::lowest();
-  if (!heights.empty()) {
-    const auto at = heights.begin() + static_cast<std::ptrdiff_t>(kLowestShare * heights.size());
-    std::nth_element(heights.begin(), at, heights.end());
-    lowest = *at;
-  }
   for (int slide = 0; slide < kSlides; ++slide) {
     const ModelView& view = SeenView(model, start);
     const std::vector<Eigen::Vector3f> surface =
         Transformed(view.points, (start * view.view_from_model.inverse()).cast<float>());
     std::vector<Eigen::Vector3f> compared;
     for (const Eigen::Vector3f& p : surface) {
-      if (InImage(p) && cluster.support.SignedDistance(p) >= lowest) compared.push_back(p);
+      if (InImage(p) && cluster.support.SignedDistance(p) >= cluster.lowest_m)
+        compared.push_back(p);
     }
     compared = UnoccludedInFrame(cloud_, compared, CheckFor(model, cluster));
     const bool enough = compared.size() >= kFewestCompared;
-    Eigen::Vector3d shift = cluster_centroid - Centroid(enough ? compared : surface);
+    Eigen::Vector3d shift = cluster.centroid - Centroid(enough ? compared : surface);
     shift -= shift.dot(normal) * normal;
     start.pretranslate(shift);
     if (!enough || shift.norm() < kCloseEnoughM) break;

@@ -39,6 +39,13 @@ struct ClusterInFrame {
   // The options' distances (ICP cut-offs, inlier and overlap distances, sinking and resting
   // bounds) are multiplied by this at the cluster's depth (FrameContext::DistanceScale).
   float distance_scale = 1;
+  // Measured once by Of: its points' centroid, and the height over `support` that all but its
+  // lowest 2% stand above (every start of the pose search is centred with both).
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  float lowest_m = 0;
+
+  static ClusterInFrame Of(const NearestPoints& points, const TablePlane& support, OwnPixels own,
+                           float distance_scale);
 };
 
 // A hypothesis's score and its halves from its verification.

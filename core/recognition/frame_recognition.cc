@@ -196,10 +196,10 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   RETURN_IF_ERROR(frame_.CheckBudget());
   const DescribedCluster& d = pass.described[c];
   if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
-  const ClusterInFrame cluster{
+  const ClusterInFrame cluster = ClusterInFrame::Of(
       *d.index, frame_.segmentation().SupportOf(pass.owners[c]),
       OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)},
-      d.distance_scale};
+      d.distance_scale);
   auto stage = std::chrono::steady_clock::now();
   const std::vector<Candidate> candidates = RankCandidates(frame_, d, pass.matches);
   t.match_s += SecondsSince(stage);

@@ -33,10 +33,10 @@ struct ViewOptions {
 
 // At most `max_points` of `points` (already on a `voxel_m` grid), spread evenly over the
 // surface: per cell of the finest coarser grid that leaves few enough, the point nearest the
-// cell's mean. Every surface point
-// is then within about one cell of a kept one, so a kept point explains the frame's points
-// within ModelViews::spacing_m of it (every k-th point of the grid's list, which runs along one
-// axis, would leave rows several cells apart however small the median spacing).
+// cell's mean. Every surface point is then within about one cell of a kept one, so a kept
+// point explains the frame's points within ModelViews::spacing_m of it (every k-th point of
+// the grid's list, which runs along one axis, would leave rows several cells apart however
+// small the median spacing).
 std::vector<Eigen::Vector3f> ThinEvenly(const std::vector<Eigen::Vector3f>& points, double voxel_m,
                                         int max_points);
 

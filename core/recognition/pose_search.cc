@@ -50,7 +50,6 @@ absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes
   const PoseSearchOptions& search = options.search;
   const TablePlane& support = cluster.support;
   const std::vector<RecognitionModel>& models = frame.models();
-  const Eigen::Vector3d cluster_centroid = Centroid(cluster.points.points());
   const Eigen::Vector3d normal = support.normal.cast<double>();
   std::vector<char> searched(models.size(), 0);
   int models_searched = 0;
@@ -75,7 +74,7 @@ absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes
         Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
         start.linear() =
             Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
-        start.translation() = cluster_centroid - start.linear() * shape.centroid;
+        start.translation() = cluster.centroid - start.linear() * shape.centroid;
         if (std::optional<SearchStart> s = StartSearchAt(frame, cluster, m, start))
           starts.push_back(*s);
       }
