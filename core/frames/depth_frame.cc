@@ -81,8 +81,11 @@ absl::StatusOr<DepthImage> DecodeDepthFrame(const EncodedDepthFrame& frame) {
   DepthImage out;
   out.width_px = c.width_px;
   out.height_px = c.height_px;
-  out.depth_m.assign(pixels, kNoDepth);
+  // Allocated only once the data is known to hold the frame: a request of a few bytes claiming
+  // 8192 x 8192 pixels must not cost 256 MB before it is refused.
+  auto allocate = [&] { out.depth_m.assign(pixels, kNoDepth); };
   auto store16 = [&](const uint16_t* values) {
+    allocate();
     const float scale = static_cast<float>(1.0 / frame.depth_units_per_m);
     for (size_t i = 0; i < pixels; ++i) {
       if (values[i] == 0) continue;
@@ -106,6 +109,7 @@ absl::StatusOr<DepthImage> DecodeDepthFrame(const EncodedDepthFrame& frame) {
       } else {
         std::vector<float> values(pixels);
         std::memcpy(values.data(), frame.data.data(), expected);
+        allocate();
         for (size_t i = 0; i < pixels; ++i) {
           if (!(std::isfinite(values[i]) && values[i] > 0)) continue;
           out.depth_m[i] = values[i];

@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/escaping.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -265,11 +266,25 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
       at = end_token;
       return true;
     };
+    // Every value of an ASCII body is a number: assimp's reader stops at a NUL byte inside a
+    // value and its triangulation then aborts the process (found by fuzzing).
+    auto number_like = [](std::string_view t) {
+      return std::all_of(t.begin(), t.end(), [](char ch) {
+        return (ch >= '0' && ch <= '9') || std::strchr("+-.eEnaifNAIF", ch) != nullptr;
+      });
+    };
+    auto not_number = [](const std::string& element, uint64_t item, std::string_view t) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "could not parse ply file: ", element, " ", item, " holds '",
+          absl::CHexEscape(absl::string_view(t.data(), std::min<size_t>(t.size(), 32))),
+          "', not a number"));
+    };
     std::string_view token;
     for (const Element& e : elements) {
       for (uint64_t item = 0; item < e.count; ++item) {
         for (const Property& property : e.properties) {
           if (!next_token(token)) return absl::OkStatus();  // short: assimp says so
+          if (!number_like(token)) return not_number(e.name, item, token);
           if (!property.list) continue;
           uint64_t corners = 0;
           if (!absl::SimpleAtoi(absl::string_view(token.data(), token.size()), &corners)) {
@@ -280,6 +295,7 @@ absl::Status CheckPlyHeader(std::string_view bytes) {
           if (e.name == "face" && corners < 3) return few_corners(e.name, item, corners);
           for (uint64_t k = 0; k < corners; ++k) {
             if (!next_token(token)) return absl::OkStatus();
+            if (!number_like(token)) return not_number(e.name, item, token);
           }
         }
       }

@@ -221,6 +221,16 @@ TEST(MeshIoTest, RejectsBadInputWithClearMessages) {
 // Input from anyone who can reach the port: refused in the service's words before the
 // importer spends stack or memory on it.
 TEST(MeshIoTest, HostileFilesAreRefusedBeforeTheImporterSeesThem) {
+  // An ASCII value with a NUL byte in it: assimp's reader stopped there and its triangulation
+  // aborted the process (found by fuzzing).
+  std::string nul_value =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2";
+  nul_value += std::string("\xff\0\x03", 3) + "\n";
+  EXPECT_THAT(ImportMesh(nul_value, MeshImportOptions{"ply", 1.0}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       "could not parse ply file: face 0 holds '2\\xff\\x00\\x03', not a number"));
   // A PLY element whose name starts with digits: assimp reads them as its count (found by the
   // ASan fuzz replay: 96 GB asked for a 266-byte file).
   const std::string digits_name =
