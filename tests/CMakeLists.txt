@@ -34,7 +34,7 @@ afford_test(recognition_test
           core/recognition/icp_test.cc
           core/recognition/matching_test.cc core/recognition/verification_test.cc
           core/recognition/roll_alignment_test.cc core/recognition/roll_histogram_test.cc
-          core/recognition/size_and_noise_test.cc
+          core/recognition/size_and_noise_test.cc core/recognition/stacking_test.cc
   LIBS afford::recognition afford::sim ${PCL_LIBRARIES})
 target_include_directories(recognition_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 

@@ -11,13 +11,14 @@
 #   pose_search        an unsure cluster searched in stable poses
 #   size_prior         the models a cluster's size allows
 #   symmetry           the axes a model is round about
+#   stacking           where a cluster may be one object standing on another
 #   frame_context      the frame and the steps the stages share (refine and verify)
 #   frame_recognition  the whole, in rounds that split touching objects
 #   confidence         the probability that an answer is right, calibrated
 afford_library(recognition
   SOURCES coarse_alignment.cc confidence.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
           model_views.cc parallel.cc pose_search.cc roll_histogram.cc segmentation.cc set_down.cc
-          size_prior.cc symmetry.cc verification.cc view_descriptors.cc
+          size_prior.cc stacking.cc symmetry.cc verification.cc view_descriptors.cc
   PUBLIC afford::frames afford::render afford::stable_poses
   PRIVATE opencv_core opencv_calib3d OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
 # PCL stays inside the .cc files (and the folder's internal pcl_cloud.h): its include path is

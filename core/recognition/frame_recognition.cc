@@ -16,6 +16,7 @@
 #include "core/recognition/parallel.h"
 #include "core/recognition/pose_search.h"
 #include "core/recognition/set_down.h"
+#include "core/recognition/stacking.h"
 #include "core/recognition/view_descriptors.h"
 
 namespace afford {
@@ -93,6 +94,9 @@ class FrameRecognition {
   // split is credited to the object it was split from only when the part split off is an
   // object too: a model explaining part of an unknown object (a mug on a box's face) is not
   // judged on that part alone.
+  // A stack's lower object (StackingOptions) is recognised on the part of its cluster below
+  // the height tried and judged on the whole cluster; it stands for the whole cluster's own
+  // answer (`replaces`, -1 when there is none), and its parts count only with it.
   struct Piece {
     ObjectHypothesis h;
     int parent = -1;
@@ -101,10 +105,52 @@ class FrameRecognition {
     size_t taken_by_parts = 0;        // pixels of parts split off that were accepted as objects
     std::vector<int> cluster_pixels;  // ascending
     std::vector<int> taken_pixels;    // of the accepted parts
+    bool stack_base = false;
+    int replaces = -1;
+  };
+  // A cluster of a round tried as a stack's lower object, or split off one.
+  struct StackTry {
+    enum class Role { kNone, kBase, kPart } role = Role::kNone;
+    float height_m = 0;      // a base: where it is cut
+    int replaces = -1;       // a base: the whole cluster's piece
+    std::vector<int> whole;  // a base: the whole cluster, ascending
+  };
+
+  // The clusters of a round, each with the segmentation's cluster it is (part of), the piece it
+  // was split off (-1: none) and what it is tried as.
+  struct Round {
+    std::vector<std::vector<int>> clusters;
+    std::vector<int> owners, parents;
+    std::vector<StackTry> tries;
+    void Add(std::vector<int> pixels, int owner, int parent, StackTry tried) {
+      clusters.push_back(std::move(pixels));
+      owners.push_back(owner);
+      parents.push_back(parent);
+      tries.push_back(std::move(tried));
+    }
+  };
+  // The pixels of a cluster farther than SplitOptions::unexplained_inliers from a model's
+  // `seen` surface, and the highest of them over `support`.
+  struct Unexplained {
+    std::vector<int> pixels;
+    float highest_m = std::numeric_limits<float>::lowest();
   };
 
   PassResult RecognizePass(const std::vector<std::vector<int>>& clusters,
                            const std::vector<int>& owners);
+  float DistanceScaleOf(const std::vector<int>& pixels) const;
+  Unexplained UnexplainedBy(std::vector<Eigen::Vector3f> seen, const std::vector<int>& pixels,
+                            const TablePlane& support, float scale) const;
+  // The parts of `unexplained` big enough, to the next round as split off piece `parent`.
+  void SplitOff(const std::vector<int>& unexplained, int owner, int parent, StackTry::Role role,
+                Round& next) const;
+  // When no answer on the cluster `pixels` is likely right (`whole_piece`: its piece, -1 when
+  // refused), its parts below the heights where it may be a stack, to the next round.
+  void TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
+                  const std::vector<Piece>& pieces, Round& next) const;
+  // The pieces answered, their clusters' outcomes completed.
+  std::vector<ObjectHypothesis> Decide(std::vector<Piece>& pieces,
+                                       std::vector<ClusterOutcome>& outcome) const;
   void DescribeClusters(Pass& pass);
   void MatchClusters(Pass& pass);
   // The candidates of one cluster through ICP and verification, the best set down and, when
@@ -284,130 +330,78 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   return std::optional<ObjectHypothesis>(best);
 }
 
-// Touching objects make one cluster, which the first object found explains only in part. When
-// the frame supports that object well, the cluster's points it does not explain are clustered
-// again and each part big enough is recognised in the next pass; the first object is then
-// judged on what is left of the cluster for it.
-absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
-    std::vector<ClusterOutcome>* outcomes) {
-  const AcceptanceOptions& acceptance = frame_.options().acceptance;
+float FrameRecognition::DistanceScaleOf(const std::vector<int>& pixels) const {
+  double depth = 0;
+  for (const int pixel : pixels) depth += frame_.cloud().points[pixel].z();
+  return frame_.DistanceScale(static_cast<float>(depth / std::max<size_t>(pixels.size(), 1)));
+}
+
+FrameRecognition::Unexplained FrameRecognition::UnexplainedBy(std::vector<Eigen::Vector3f> seen,
+                                                              const std::vector<int>& pixels,
+                                                              const TablePlane& support,
+                                                              float scale) const {
   const SplitOptions& split = frame_.options().split;
-  std::vector<Piece> pieces;
-  std::vector<std::vector<int>> pending = frame_.segmentation().clusters;
-  std::vector<int> owner(pending.size());  // the segmentation's cluster
-  for (size_t c = 0; c < owner.size(); ++c) owner[c] = static_cast<int>(c);
-  std::vector<int> parent_piece(pending.size(), -1);
-  std::vector<ClusterOutcome> outcome(pending.size());
-  for (int pass = 0; !pending.empty(); ++pass) {
-    PassResult found = RecognizePass(pending, owner);
-    std::vector<std::vector<int>> next;
-    std::vector<int> next_owner, next_parent;
-    for (size_t c = 0; c < pending.size(); ++c) {
-      if (!found[c].ok()) return found[c].status();
-      if (!found[c]->has_value()) continue;
-      Piece piece;
-      piece.h = **found[c];
-      piece.h.cluster = owner[c];
-      ClusterOutcome& cluster_outcome = outcome[owner[c]];
-      // Whether this piece is its cluster's best so far: then a refusal of it is the cluster's.
-      const bool best =
-          !cluster_outcome.best_tried || piece.h.score > cluster_outcome.best_tried->score;
-      if (best) {
-        cluster_outcome.best_tried = piece.h;
-        cluster_outcome.best_piece = static_cast<int>(pieces.size());  // if it is kept
-      }
-      auto refuse = [&](Refusal why) {
-        if (best) {
-          cluster_outcome.refusal = why;
-          cluster_outcome.best_piece = -1;
-        }
-      };
-      piece.parent = parent_piece[c];
-      piece.pixels = pending[c].size();
-      piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
-      const ObjectHypothesis& h = piece.h;
-      double depth = 0;
-      for (const int pixel : pending[c]) depth += frame_.cloud().points[pixel].z();
-      const float scale =
-          frame_.DistanceScale(static_cast<float>(depth / std::max<size_t>(pending[c].size(), 1)));
-      if (h.model_support < acceptance.min_model_support) {
-        refuse(Refusal::kContradicted);
-        continue;
-      }
-      const bool wants_split =
-          h.cluster_explained < split.below_explained && pass < split.max_passes;
-      const float lowest = frame_.LowestOver(frame_.segmentation().SupportOf(h.cluster), h.model,
-                                             h.camera_from_object);
-      if (lowest < -acceptance.max_sink_m * scale) {
-        refuse(Refusal::kSinks);
-        continue;
-      }
-      // Only objects that rest are split off a cluster or out of one: on the table, or, split
-      // off, on the object they were split from, or, found first, on what they leave
-      // unexplained (a mug on a can: the can is split off below it). Otherwise a small model
-      // tiles a large unknown object (mugs along a box), and pieces of furniture far beyond
-      // the table are explained part by part.
-      std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
-      bool rests = false, may_top_a_stack = false;
-      const TablePlane& support = frame_.segmentation().SupportOf(h.cluster);
-      const float resting = static_cast<float>(split.resting_m) * scale;
-      if (pass > 0 || wants_split) {
-        rests = std::abs(lowest) <= resting;
-        if (!rests && piece.parent >= 0) {
-          const ObjectHypothesis& below = pieces[piece.parent].h;
-          const float top =
-              frame_.HeightsOver(support, below.model, below.camera_from_object).second;
-          rests = std::abs(lowest - top) <= resting;
-        }
-        may_top_a_stack = !rests && pass == 0 && wants_split && lowest > resting;
-        if (rests || may_top_a_stack) {
-          seen = frame_.SeenSurface(h.model, h.camera_from_object);
-          if (!frame_.SeenWhole(seen)) rests = may_top_a_stack = false;
-        }
-      }
-      if (pass > 0 && !rests) {
-        refuse(Refusal::kPartNotResting);
-        continue;
-      }
-      if (wants_split && (rests || may_top_a_stack)) {
-        const NearestPoints surface(std::move(seen));
-        const float limit =
-            static_cast<float>(split.unexplained_inliers * acceptance.inlier_distance_m * scale);
-        std::vector<int> unexplained;
-        float highest_unexplained = std::numeric_limits<float>::lowest();
-        for (const int pixel : pending[c]) {
-          const Eigen::Vector3f& p = frame_.cloud().points[pixel];
-          if (surface.AnyWithin(p, limit * limit)) continue;
-          unexplained.push_back(pixel);
-          highest_unexplained = std::max(highest_unexplained, support.SignedDistance(p));
-        }
-        // On top of a stack, it stands where what it leaves unexplained ends.
-        const bool splits = !may_top_a_stack || std::abs(highest_unexplained - lowest) <= resting;
-        if (splits) {
-          piece.explained = static_cast<double>(piece.pixels - unexplained.size());
-          for (std::vector<int>& part :
-               ClusterPixels(frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m),
-                             split.min_pixels)) {
-            next.push_back(std::move(part));
-            next_owner.push_back(owner[c]);
-            next_parent.push_back(static_cast<int>(pieces.size()));
-          }
-        }
-      }
-      piece.cluster_pixels = pending[c];
-      pieces.push_back(std::move(piece));
-    }
-    pending = std::move(next);
-    owner = std::move(next_owner);
-    parent_piece = std::move(next_parent);
+  const NearestPoints surface(std::move(seen));
+  const float limit = static_cast<float>(split.unexplained_inliers *
+                                         frame_.options().acceptance.inlier_distance_m * scale);
+  Unexplained out;
+  for (const int pixel : pixels) {
+    const Eigen::Vector3f& p = frame_.cloud().points[pixel];
+    if (surface.AnyWithin(p, limit * limit)) continue;
+    out.pixels.push_back(pixel);
+    out.highest_m = std::max(out.highest_m, support.SignedDistance(p));
   }
-  // Parts come after what they were split from: decided last first, each object is judged on
-  // its cluster less the parts accepted as objects.
-  std::vector<ObjectHypothesis> out;
+  return out;
+}
+
+void FrameRecognition::SplitOff(const std::vector<int>& unexplained, int owner, int parent,
+                                StackTry::Role role, Round& next) const {
+  const SplitOptions& split = frame_.options().split;
+  for (std::vector<int>& part : ClusterPixels(
+           frame_.cloud(), unexplained, static_cast<float>(split.tolerance_m), split.min_pixels)) {
+    StackTry tried;
+    tried.role = role;
+    next.Add(std::move(part), owner, parent, std::move(tried));
+  }
+}
+
+void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
+                                  const std::vector<Piece>& pieces, Round& next) const {
+  const StackingOptions& stacking = frame_.options().stacking;
+  if (stacking.most <= 0) return;
+  if (whole_piece >= 0 && Confidence(ConfidenceFeaturesOf(
+                              pieces[whole_piece].h, frame_.segmentation().depth_noise_at_1m)) >=
+                              stacking.below_confidence)
+    return;
+  const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
+  const float scale = DistanceScaleOf(pixels);
+  std::vector<int> whole = pixels;
+  std::sort(whole.begin(), whole.end());
+  for (const float height : StackingHeights(frame_.cloud(), pixels, support, scale, stacking)) {
+    std::vector<int> lower;
+    for (const int pixel : pixels) {
+      if (support.SignedDistance(frame_.cloud().points[pixel]) < height) lower.push_back(pixel);
+    }
+    if (static_cast<int>(lower.size()) < frame_.options().split.min_pixels) continue;
+    StackTry tried;
+    tried.role = StackTry::Role::kBase;
+    tried.height_m = height;
+    tried.replaces = whole_piece;
+    tried.whole = whole;
+    next.Add(std::move(lower), owner, -1, std::move(tried));
+  }
+}
+
+// Parts come after what they were split from: decided last first, each object is judged on
+// its cluster less the parts accepted as objects.
+std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& pieces,
+                                                       std::vector<ClusterOutcome>& outcome) const {
+  const AcceptanceOptions& acceptance = frame_.options().acceptance;
+  std::vector<bool> accepted(pieces.size(), false);
   for (size_t i = pieces.size(); i-- > 0;) {
     Piece& piece = pieces[i];
     ObjectHypothesis& h = piece.h;
-    if (piece.taken_by_parts > 0) {
+    if (piece.taken_by_parts > 0 || piece.stack_base) {
       const size_t own = piece.pixels - piece.taken_by_parts;
       h.cluster_explained = std::min(1.0, piece.explained / static_cast<double>(own));
       h.score = FScore(h.model_support, h.cluster_explained);
@@ -443,8 +437,175 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       parent.taken_pixels.insert(parent.taken_pixels.end(), piece.cluster_pixels.begin(),
                                  piece.cluster_pixels.end());
     }
-    out.push_back(h);
+    accepted[i] = true;
   }
+  // A stack stands for its cluster's own answer when its lower object and what stands on it
+  // are likely right, the lower object likelier than that answer; else its parts go with it (a
+  // pot's lid and body are no stack). Of a cluster tried as a stack at two heights, the likelier
+  // lower object stands.
+  const double noise = frame_.segmentation().depth_noise_at_1m;
+  const double likely = frame_.options().stacking.below_confidence;
+  auto confidence = [&](int i) { return Confidence(ConfidenceFeaturesOf(pieces[i].h, noise)); };
+  std::vector<int> parts_likely(pieces.size(), 0), parts_unlikely(pieces.size(), 0);
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const int parent = pieces[i].parent;
+    if (!accepted[i] || parent < 0 || !pieces[parent].stack_base) continue;
+    ++(confidence(static_cast<int>(i)) >= likely ? parts_likely : parts_unlikely)[parent];
+  }
+  std::vector<bool> dropped(pieces.size(), false);
+  std::vector<int> stack_of(outcome.size(), -1);  // per cluster: the lower object standing
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const Piece& piece = pieces[i];
+    if (piece.parent >= 0 && dropped[piece.parent]) dropped[i] = true;
+    if (!piece.stack_base) continue;
+    const int whole = piece.replaces;
+    const int rival = stack_of[piece.h.cluster];
+    const int at = static_cast<int>(i);
+    if (!accepted[i] || parts_likely[i] == 0 || parts_unlikely[i] > 0 || confidence(at) < likely ||
+        (whole >= 0 && accepted[whole] && confidence(at) <= confidence(whole)) ||
+        (rival >= 0 && confidence(at) <= confidence(rival))) {
+      dropped[i] = true;
+      continue;
+    }
+    if (whole >= 0) dropped[whole] = true;
+    if (rival >= 0) dropped[rival] = true;
+    stack_of[piece.h.cluster] = at;
+  }
+  std::vector<ObjectHypothesis> out;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    if (accepted[i] && !dropped[i]) out.push_back(pieces[i].h);
+  }
+  return out;
+}
+
+// Touching objects make one cluster, which the first object found explains only in part. When
+// the frame supports that object well, the cluster's points it does not explain are clustered
+// again and each part big enough is recognised in the next pass; the first object is then
+// judged on what is left of the cluster for it. A cluster no answer is likely right for is
+// tried as a stack too (StackingOptions).
+absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
+    std::vector<ClusterOutcome>* outcomes) {
+  const AcceptanceOptions& acceptance = frame_.options().acceptance;
+  const SplitOptions& split = frame_.options().split;
+  std::vector<Piece> pieces;
+  Round round;
+  for (size_t c = 0; c < frame_.segmentation().clusters.size(); ++c) {
+    round.Add(frame_.segmentation().clusters[c], static_cast<int>(c), -1, {});
+  }
+  const std::vector<std::vector<int>>& pending = round.clusters;
+  std::vector<ClusterOutcome> outcome(pending.size());
+  for (int pass = 0; !pending.empty(); ++pass) {
+    PassResult found = RecognizePass(pending, round.owners);
+    Round next;
+    std::vector<int> piece_of_entry(pending.size(), -1);
+    std::vector<bool> was_split(pending.size(), false);
+    for (size_t c = 0; c < pending.size(); ++c) {
+      if (!found[c].ok()) return found[c].status();
+      if (!found[c]->has_value()) continue;
+      const StackTry& tried = round.tries[c];
+      Piece piece;
+      piece.h = **found[c];
+      piece.h.cluster = round.owners[c];
+      ClusterOutcome& cluster_outcome = outcome[round.owners[c]];
+      // Whether this piece is its cluster's best so far: then a refusal of it is the cluster's.
+      // A stack tried is the cluster's only once its lower object is accepted.
+      const bool best =
+          tried.role == StackTry::Role::kNone &&
+          (!cluster_outcome.best_tried || piece.h.score > cluster_outcome.best_tried->score);
+      if (best) {
+        cluster_outcome.best_tried = piece.h;
+        cluster_outcome.best_piece = static_cast<int>(pieces.size());  // if it is kept
+      }
+      auto refuse = [&](Refusal why) {
+        if (best) {
+          cluster_outcome.refusal = why;
+          cluster_outcome.best_piece = -1;
+        }
+      };
+      piece.parent = round.parents[c];
+      piece.pixels = pending[c].size();
+      piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
+      const ObjectHypothesis& h = piece.h;
+      const float scale = DistanceScaleOf(pending[c]);
+      if (h.model_support < acceptance.min_model_support) {
+        refuse(Refusal::kContradicted);
+        continue;
+      }
+      const TablePlane& support = frame_.segmentation().SupportOf(h.cluster);
+      const float resting = static_cast<float>(split.resting_m) * scale;
+      // A stack's lower object rests and reaches up to where it was cut; the whole cluster is
+      // split by it.
+      if (tried.role == StackTry::Role::kBase) {
+        const auto [low, high] = frame_.HeightsOver(support, h.model, h.camera_from_object);
+        if (std::abs(low) > resting || std::abs(high - tried.height_m) > resting) continue;
+        std::vector<Eigen::Vector3f> seen = frame_.SeenSurface(h.model, h.camera_from_object);
+        if (!frame_.SeenWhole(seen)) continue;
+        const Unexplained rest = UnexplainedBy(std::move(seen), tried.whole, support, scale);
+        piece.stack_base = true;
+        piece.replaces = tried.replaces;
+        piece.pixels = tried.whole.size();
+        piece.explained = static_cast<double>(piece.pixels - rest.pixels.size());
+        piece.cluster_pixels = tried.whole;
+        SplitOff(rest.pixels, round.owners[c], static_cast<int>(pieces.size()),
+                 StackTry::Role::kPart, next);
+        piece_of_entry[c] = static_cast<int>(pieces.size());
+        pieces.push_back(std::move(piece));
+        continue;
+      }
+      const bool wants_split =
+          h.cluster_explained < split.below_explained && pass < split.max_passes;
+      const float lowest = frame_.LowestOver(support, h.model, h.camera_from_object);
+      if (lowest < -acceptance.max_sink_m * scale) {
+        refuse(Refusal::kSinks);
+        continue;
+      }
+      // Only objects that rest are split off a cluster or out of one: on the table, or, split
+      // off, on the object they were split from, or, found first, on what they leave
+      // unexplained (a mug on a can: the can is split off below it). Otherwise a small model
+      // tiles a large unknown object (mugs along a box), and pieces of furniture far beyond
+      // the table are explained part by part.
+      std::vector<Eigen::Vector3f> seen;  // the model's surface seen from the camera
+      bool rests = false, may_top_a_stack = false;
+      if (pass > 0 || wants_split) {
+        rests = std::abs(lowest) <= resting;
+        if (!rests && piece.parent >= 0) {
+          const ObjectHypothesis& below = pieces[piece.parent].h;
+          const float top =
+              frame_.HeightsOver(support, below.model, below.camera_from_object).second;
+          rests = std::abs(lowest - top) <= resting;
+        }
+        may_top_a_stack = !rests && pass == 0 && wants_split && lowest > resting;
+        if (rests || may_top_a_stack) {
+          seen = frame_.SeenSurface(h.model, h.camera_from_object);
+          if (!frame_.SeenWhole(seen)) rests = may_top_a_stack = false;
+        }
+      }
+      if (pass > 0 && !rests) {
+        refuse(Refusal::kPartNotResting);
+        continue;
+      }
+      if (wants_split && (rests || may_top_a_stack)) {
+        const Unexplained rest = UnexplainedBy(std::move(seen), pending[c], support, scale);
+        // On top of a stack, it stands where what it leaves unexplained ends.
+        const bool splits = !may_top_a_stack || std::abs(rest.highest_m - lowest) <= resting;
+        if (splits) {
+          piece.explained = static_cast<double>(piece.pixels - rest.pixels.size());
+          SplitOff(rest.pixels, round.owners[c], static_cast<int>(pieces.size()), tried.role, next);
+          was_split[c] = true;
+        }
+      }
+      piece.cluster_pixels = pending[c];
+      piece_of_entry[c] = static_cast<int>(pieces.size());
+      pieces.push_back(std::move(piece));
+    }
+    if (pass == 0) {
+      for (size_t c = 0; c < pending.size(); ++c) {
+        if (!was_split[c]) TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
+      }
+    }
+    round = std::move(next);
+  }
+  std::vector<ObjectHypothesis> out = Decide(pieces, outcome);
   std::sort(out.begin(), out.end(),
             [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });
   for (const ObjectHypothesis& h : out) outcome[h.cluster].answered = true;
