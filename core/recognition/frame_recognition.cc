@@ -79,15 +79,6 @@ class FrameRecognition {
   }
 
  private:
-  // One round's clusters of pixels; `owners[c]`: the segmentation's cluster that clusters[c]
-  // is (part of).
-  struct Pass {
-    const std::vector<std::vector<int>>& clusters;
-    const std::vector<int>& owners;
-    std::vector<int> piece_of;  // per pixel: its cluster in this pass (when in the frame)
-    std::vector<DescribedCluster> described;
-    std::vector<SignatureMatches> matches;
-  };
   // Per cluster of a round: its best hypothesis, whatever its score.
   using PassResult = std::vector<absl::StatusOr<std::optional<ObjectHypothesis>>>;
   // A cluster or part recognised, with the part it was split off (-1: a whole cluster). A
@@ -129,6 +120,13 @@ class FrameRecognition {
       tries.push_back(std::move(tried));
     }
   };
+  // One round's clusters as recognition works on them.
+  struct Pass {
+    const Round& round;
+    std::vector<int> piece_of;  // per pixel: its cluster in this pass (when in the frame)
+    std::vector<DescribedCluster> described;
+    std::vector<SignatureMatches> matches;
+  };
   // The pixels of a cluster farther than SplitOptions::unexplained_inliers from a model's
   // `seen` surface, and the highest of them over `support`.
   struct Unexplained {
@@ -136,8 +134,7 @@ class FrameRecognition {
     float highest_m = std::numeric_limits<float>::lowest();
   };
 
-  PassResult RecognizePass(const std::vector<std::vector<int>>& clusters,
-                           const std::vector<int>& owners);
+  PassResult RecognizePass(const Round& round);
   float DistanceScaleOf(const std::vector<int>& pixels) const;
   Unexplained UnexplainedBy(std::vector<Eigen::Vector3f> seen, const std::vector<int>& pixels,
                             const TablePlane& support, float scale) const;
@@ -164,9 +161,9 @@ class FrameRecognition {
   std::vector<RecognitionTimings> per_thread_;
 };
 
-FrameRecognition::PassResult FrameRecognition::RecognizePass(
-    const std::vector<std::vector<int>>& clusters, const std::vector<int>& owners) {
-  Pass pass{clusters, owners, {}, {}, {}};
+FrameRecognition::PassResult FrameRecognition::RecognizePass(const Round& round) {
+  const std::vector<std::vector<int>>& clusters = round.clusters;
+  Pass pass{round, {}, {}, {}};
   if (frame_.in_frame()) {
     pass.piece_of.assign(frame_.cloud().points.size(), -1);
     for (size_t c = 0; c < clusters.size(); ++c) {
@@ -189,13 +186,13 @@ FrameRecognition::PassResult FrameRecognition::RecognizePass(
 
 void FrameRecognition::DescribeClusters(Pass& pass) {
   const RecognitionOptions& options = frame_.options();
-  pass.described.resize(pass.clusters.size());
-  const std::vector<size_t> order = LargestFirst(pass.clusters);
-  RunInParallel(pass.clusters.size(), threads_, [&](size_t i, int thread) {
+  pass.described.resize(pass.round.clusters.size());
+  const std::vector<size_t> order = LargestFirst(pass.round.clusters);
+  RunInParallel(pass.round.clusters.size(), threads_, [&](size_t i, int thread) {
     const size_t c = order[i];
     const auto stage = std::chrono::steady_clock::now();
     std::vector<Eigen::Vector3f> points;
-    for (int pixel : pass.clusters[c]) points.push_back(frame_.cloud().points[pixel]);
+    for (int pixel : pass.round.clusters[c]) points.push_back(frame_.cloud().points[pixel]);
     DescribedCluster& d = pass.described[c];
     std::vector<Eigen::Vector3f> scene_points = DownsampleToVoxels(points, options.views.voxel_m);
     // Only the descriptor asked for: the cluster is described once per request.
@@ -243,7 +240,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   const DescribedCluster& d = pass.described[c];
   if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
   const ClusterInFrame cluster = ClusterInFrame::Of(
-      *d.index, frame_.segmentation().SupportOf(pass.owners[c]),
+      *d.index, frame_.segmentation().SupportOf(pass.round.owners[c]),
       OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)},
       d.distance_scale);
   auto stage = std::chrono::steady_clock::now();
@@ -368,28 +365,44 @@ void FrameRecognition::SplitOff(const std::vector<int>& unexplained, int owner, 
 void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
                                   const std::vector<Piece>& pieces, Round& next) const {
   const StackingOptions& stacking = frame_.options().stacking;
-  if (stacking.most <= 0) return;
-  if (whole_piece >= 0 && Confidence(ConfidenceFeaturesOf(
-                              pieces[whole_piece].h, frame_.segmentation().depth_noise_at_1m)) >=
-                              stacking.below_confidence)
+  const double noise_at_1m = frame_.segmentation().depth_noise_at_1m;
+  const double whole_confidence =
+      whole_piece < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole_piece].h, noise_at_1m));
+  // The lower object and what stands on it take two more rounds.
+  if (whole_confidence >= stacking.below_confidence || frame_.options().split.max_passes < 2)
     return;
   const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
   const float scale = DistanceScaleOf(pixels);
-  std::vector<int> whole = pixels;
-  std::sort(whole.begin(), whole.end());
-  for (const float height : StackingHeights(frame_.cloud(), pixels, support, scale, stacking)) {
-    std::vector<int> lower;
-    for (const int pixel : pixels) {
-      if (support.SignedDistance(frame_.cloud().points[pixel]) < height) lower.push_back(pixel);
+  const std::optional<float> height =
+      StackingHeight(frame_.cloud(), pixels, support, scale, stacking);
+  if (!height) return;
+  std::vector<int> lower;
+  std::vector<Eigen::Vector3f> lower_points, upper_points;
+  for (const int pixel : pixels) {
+    const Eigen::Vector3f& p = frame_.cloud().points[pixel];
+    if (support.SignedDistance(p) < *height) {
+      lower.push_back(pixel);
+      lower_points.push_back(p);
+    } else {
+      upper_points.push_back(p);
     }
-    if (static_cast<int>(lower.size()) < frame_.options().split.min_pixels) continue;
-    StackTry tried;
-    tried.role = StackTry::Role::kBase;
-    tried.height_m = height;
-    tried.replaces = whole_piece;
-    tried.whole = whole;
-    next.Add(std::move(lower), owner, -1, std::move(tried));
   }
+  // Both parts must be objects for the pair to stand: each as high as some model standing on
+  // what is below it, with a footprint that holds the part's.
+  TablePlane cut = support;
+  cut.offset_m -= *height;
+  const double noise = scale * frame_.options().acceptance.inlier_distance_m;
+  if (static_cast<int>(lower.size()) < frame_.options().split.min_pixels ||
+      ModelsOfSize(pose_sizes_, SizeOnSupport(lower_points, support), noise, 1).empty() ||
+      ModelsOfSize(pose_sizes_, SizeOnSupport(upper_points, cut), noise, 1).empty())
+    return;
+  StackTry tried;
+  tried.role = StackTry::Role::kBase;
+  tried.height_m = *height;
+  tried.replaces = whole_piece;
+  tried.whole = pixels;
+  std::sort(tried.whole.begin(), tried.whole.end());
+  next.Add(std::move(lower), owner, -1, std::move(tried));
 }
 
 // Parts come after what they were split from: decided last first, each object is judged on
@@ -441,8 +454,7 @@ std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& piece
   }
   // A stack stands for its cluster's own answer when its lower object and what stands on it
   // are likely right, the lower object likelier than that answer; else its parts go with it (a
-  // pot's lid and body are no stack). Of a cluster tried as a stack at two heights, the likelier
-  // lower object stands.
+  // pot's lid and body are no stack).
   const double noise = frame_.segmentation().depth_noise_at_1m;
   const double likely = frame_.options().stacking.below_confidence;
   auto confidence = [&](int i) { return Confidence(ConfidenceFeaturesOf(pieces[i].h, noise)); };
@@ -453,23 +465,19 @@ std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& piece
     ++(confidence(static_cast<int>(i)) >= likely ? parts_likely : parts_unlikely)[parent];
   }
   std::vector<bool> dropped(pieces.size(), false);
-  std::vector<int> stack_of(outcome.size(), -1);  // per cluster: the lower object standing
   for (size_t i = 0; i < pieces.size(); ++i) {
     const Piece& piece = pieces[i];
     if (piece.parent >= 0 && dropped[piece.parent]) dropped[i] = true;
     if (!piece.stack_base) continue;
-    const int whole = piece.replaces;
-    const int rival = stack_of[piece.h.cluster];
-    const int at = static_cast<int>(i);
-    if (!accepted[i] || parts_likely[i] == 0 || parts_unlikely[i] > 0 || confidence(at) < likely ||
-        (whole >= 0 && accepted[whole] && confidence(at) <= confidence(whole)) ||
-        (rival >= 0 && confidence(at) <= confidence(rival))) {
+    const int at = static_cast<int>(i), whole = piece.replaces;
+    const bool stands = accepted[i] && parts_likely[i] > 0 && parts_unlikely[i] == 0 &&
+                        confidence(at) >= likely &&
+                        (whole < 0 || !accepted[whole] || confidence(at) > confidence(whole));
+    if (!stands) {
       dropped[i] = true;
-      continue;
+    } else if (whole >= 0) {
+      dropped[whole] = true;
     }
-    if (whole >= 0) dropped[whole] = true;
-    if (rival >= 0) dropped[rival] = true;
-    stack_of[piece.h.cluster] = at;
   }
   std::vector<ObjectHypothesis> out;
   for (size_t i = 0; i < pieces.size(); ++i) {
@@ -495,7 +503,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
   const std::vector<std::vector<int>>& pending = round.clusters;
   std::vector<ClusterOutcome> outcome(pending.size());
   for (int pass = 0; !pending.empty(); ++pass) {
-    PassResult found = RecognizePass(pending, round.owners);
+    PassResult found = RecognizePass(round);
     Round next;
     std::vector<int> piece_of_entry(pending.size(), -1);
     std::vector<bool> was_split(pending.size(), false);

@@ -85,14 +85,17 @@ struct SplitOptions {
 
 // Two objects stacked make one cluster, which no single model explains well: a cluster whose
 // best answer is less than `below_confidence` likely right is also tried as two, split at the
-// heights where its outline changes width (a soup can on a wider can; as wide objects are not
-// told apart). Below such a height the lower object stands alone; recognised there, resting
-// and reaching up to that height, it is split off the whole cluster as touching objects are,
-// and the pair replaces the whole's answer when the lower object is likelier right. The
-// outline is measured in slices `slice_m` thick, its width (across the camera's view, the 5th
-// to the 95th percentile) compared over `window_m` above and below each height at least
-// `margin_m` from the cluster's bottom and top; a step is at least `min_step_m` (times the
-// distance scale) and `min_step_share` of the wider side; the `most` largest are tried.
+// height where its outline changes width most (a soup can on a wider can; as wide objects are
+// not told apart), when some model stands as high as each part. Below that height the lower
+// object stands alone; recognised there, resting and reaching up to that height, it is split
+// off the whole cluster as touching objects are, and the pair replaces the whole's answer when
+// both are likely right and the lower one likelier than the whole's answer. The outline is
+// measured in slices `slice_m` thick, its width (across the camera's view, the 5th to the 95th
+// percentile) compared over `window_m` above and below each height at least `margin_m` from
+// the cluster's bottom and top; a step is at least `min_step_m` (times the distance scale) and
+// `min_step_share` of the wider side, and each edge moves by at least `min_edge_shift_m` (times
+// the distance scale): beside a taller object, a shorter one's top leaves the taller one's edge
+// straight. `below_confidence` 0, or fewer than two split rounds: no cluster is tried.
 struct StackingOptions {
   double below_confidence = 0.5;
   double slice_m = 0.01;
@@ -100,8 +103,8 @@ struct StackingOptions {
   double window_m = 0.03;
   double min_step_m = 0.012;
   double min_step_share = 0.15;
+  double min_edge_shift_m = 0.005;
   int min_slice_pixels = 20;  // a slice with fewer pixels gives no width
-  int most = 2;
 };
 
 // The best hypothesis set down in the stable poses nearest to it (within `near_angle_deg`, at

@@ -100,11 +100,16 @@ const std::vector<StandingSize>& PoseSizes::Of(int model) const {
 
 std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
                                           int most) {
+  return ModelsOfSize(sizes, SizeOnSupport(cluster.points.points(), cluster.support),
+                      cluster.distance_scale * sizes.frame().options().acceptance.inlier_distance_m,
+                      most);
+}
+
+std::vector<SizeFit> ModelsOfSize(const PoseSizes& sizes, const StandingSize& seen, double noise,
+                                  int most) {
   std::vector<SizeFit> fits;
   if (most <= 0) return fits;
   const FrameContext& frame = sizes.frame();
-  const StandingSize seen = SizeOnSupport(cluster.points.points(), cluster.support);
-  const double noise = cluster.distance_scale * frame.options().acceptance.inlier_distance_m;
   for (size_t m = 0; m < frame.models().size(); ++m) {
     const int model = static_cast<int>(m);
     const std::vector<size_t>& searched = frame.SearchedPosesOf(model);

@@ -53,5 +53,8 @@ class PoseSizes {
 // same; closest first (in height, then in the footprint's inner long extent), at most `most`.
 std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
                                           int most);
+// The same for a size measured on the support, `noise` the allowance.
+std::vector<SizeFit> ModelsOfSize(const PoseSizes& sizes, const StandingSize& seen, double noise,
+                                  int most);
 
 }  // namespace afford::recognition_internal

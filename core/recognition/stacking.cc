@@ -16,9 +16,9 @@ float Quantile(std::vector<float>& values, double q) {
 
 }  // namespace
 
-std::vector<float> StackingHeights(const OrganizedCloud& cloud, const std::vector<int>& pixels,
-                                   const TablePlane& support, float distance_scale,
-                                   const StackingOptions& options) {
+std::optional<float> StackingHeight(const OrganizedCloud& cloud, const std::vector<int>& pixels,
+                                    const TablePlane& support, float distance_scale,
+                                    const StackingOptions& options) {
   if (pixels.empty() || options.slice_m <= 0) return {};
   const Eigen::Vector3f& up = support.normal;
   // Across the camera's view, in the support's plane: the camera's x axis, or any when the
@@ -38,54 +38,51 @@ std::vector<float> StackingHeights(const OrganizedCloud& cloud, const std::vecto
     if (s < 0 || s >= slices) continue;
     along[static_cast<size_t>(s)].push_back(across.dot(cloud.points[pixels[i]]));
   }
-  std::vector<float> width(static_cast<size_t>(slices), -1);  // -1: too few pixels
+  // Per slice its outline's two edges across the view; none with too few pixels.
+  std::vector<std::optional<std::pair<float, float>>> edges(static_cast<size_t>(slices));
   for (int s = 0; s < slices; ++s) {
     std::vector<float>& a = along[static_cast<size_t>(s)];
     if (static_cast<int>(a.size()) < options.min_slice_pixels) continue;
     const float high = Quantile(a, 0.95);
-    width[static_cast<size_t>(s)] = high - Quantile(a, 0.05);
+    edges[static_cast<size_t>(s)] = std::make_pair(Quantile(a, 0.05), high);
   }
-  // The median width of the slices [from, to) that have one; -1 when none does.
-  auto median_width = [&](int from, int to) {
-    std::vector<float> w;
+  // The median edges of the slices [from, to) that have them.
+  auto median_edges = [&](int from, int to) -> std::optional<std::pair<float, float>> {
+    std::vector<float> low, high;
     for (int s = std::max(from, 0); s < std::min(to, slices); ++s) {
-      if (width[static_cast<size_t>(s)] >= 0) w.push_back(width[static_cast<size_t>(s)]);
+      if (!edges[static_cast<size_t>(s)]) continue;
+      low.push_back(edges[static_cast<size_t>(s)]->first);
+      high.push_back(edges[static_cast<size_t>(s)]->second);
     }
-    return w.empty() ? -1.0f : Quantile(w, 0.5);
+    if (low.empty()) return std::nullopt;
+    return std::make_pair(Quantile(low, 0.5), Quantile(high, 0.5));
   };
   const int window = std::max(1, static_cast<int>(std::lround(options.window_m / options.slice_m)));
   const int margin = static_cast<int>(std::ceil(options.margin_m / options.slice_m));
-  struct Step {
-    int boundary;  // the slice the upper object starts in
-    float size;
-  };
-  std::vector<Step> steps;
+  const float shift = static_cast<float>(options.min_edge_shift_m) * distance_scale;
+  // The largest step; the lowest of equal ones.
+  int best_boundary = -1;
+  float best_size = 0;
   for (int b = margin; b <= slices - margin; ++b) {
-    const float below = median_width(b - window, b);
-    const float above = median_width(b, b + window);
-    if (below < 0 || above < 0) continue;
-    const float size = std::abs(above - below);
-    if (size < options.min_step_m * distance_scale ||
-        size < options.min_step_share * std::max(above, below))
+    const auto below = median_edges(b - window, b);
+    const auto above = median_edges(b, b + window);
+    if (!below || !above) continue;
+    // Both edges move where one object stands on another; beside a taller one, a shorter
+    // object's top leaves the taller one's edge straight.
+    if (std::abs(above->first - below->first) < shift ||
+        std::abs(above->second - below->second) < shift)
       continue;
-    steps.push_back({b, size});
+    const float width_below = below->second - below->first;
+    const float width_above = above->second - above->first;
+    const float size = std::abs(width_above - width_below);
+    if (size < options.min_step_m * distance_scale ||
+        size < options.min_step_share * std::max(width_above, width_below) || size <= best_size)
+      continue;
+    best_boundary = b;  // the slice the upper object starts in
+    best_size = size;
   }
-  // The largest steps, each the largest within a window of it.
-  std::sort(steps.begin(), steps.end(), [](const Step& a, const Step& b) {
-    return a.size != b.size ? a.size > b.size : a.boundary < b.boundary;
-  });
-  std::vector<float> out;
-  std::vector<int> taken;
-  for (const Step& step : steps) {
-    if (static_cast<int>(out.size()) >= options.most) break;
-    const bool near_taken = std::any_of(
-        taken.begin(), taken.end(), [&](int b) { return std::abs(b - step.boundary) < window; });
-    if (near_taken) continue;
-    taken.push_back(step.boundary);
-    out.push_back(static_cast<float>(step.boundary * options.slice_m));
-  }
-  std::sort(out.begin(), out.end());
-  return out;
+  if (best_boundary < 0) return {};
+  return static_cast<float>(best_boundary * options.slice_m);
 }
 
 }  // namespace afford::recognition_internal

@@ -2,6 +2,7 @@
 // Internal to core/recognition: where a cluster may be one object standing on another
 // (StackingOptions says why and how).
 
+#include <optional>
 #include <vector>
 
 #include "core/frames/depth_frame.h"
@@ -10,13 +11,13 @@
 
 namespace afford::recognition_internal {
 
-// Heights over `support`, lowest first, at which the cluster `pixels` may be one object
-// standing on another: those of its outline's largest steps in width (across the camera's
-// view, from the 5th to the 95th percentile), at least `margin_m` from its bottom and its top.
-// `distance_scale` widens the smallest step as the depth noise grows
+// The height over `support` at which the cluster `pixels` may be one object standing on
+// another: that of its outline's largest step in width (across the camera's view, from the
+// 5th to the 95th percentile), at least `margin_m` from its bottom and its top; none without
+// such a step. `distance_scale` widens the smallest step as the depth noise grows
 // (FrameContext::DistanceScale).
-std::vector<float> StackingHeights(const OrganizedCloud& cloud, const std::vector<int>& pixels,
-                                   const TablePlane& support, float distance_scale,
-                                   const StackingOptions& options);
+std::optional<float> StackingHeight(const OrganizedCloud& cloud, const std::vector<int>& pixels,
+                                    const TablePlane& support, float distance_scale,
+                                    const StackingOptions& options);
 
 }  // namespace afford::recognition_internal

@@ -16,7 +16,7 @@
 namespace afford {
 namespace {
 
-using recognition_internal::StackingHeights;
+using recognition_internal::StackingHeight;
 
 constexpr double kWideRadius = 0.05, kWideHeight = 0.14;      // a master chef can
 constexpr double kNarrowRadius = 0.033, kNarrowHeight = 0.1;  // a soup can
@@ -58,8 +58,8 @@ Stack RenderStack(const std::vector<TriangleMesh>& bottom_to_top,
   return stack;
 }
 
-// The heights a cluster of the given cylinders, stacked, may be cut at.
-std::vector<float> HeightsOfStack(const std::vector<std::pair<double, double>>& radius_height) {
+// The height a cluster of the given cylinders, stacked, may be cut at.
+std::optional<float> HeightOfStack(const std::vector<std::pair<double, double>>& radius_height) {
   std::vector<TriangleMesh> meshes;
   std::vector<double> heights;
   for (const auto& [radius, height] : radius_height) {
@@ -68,25 +68,25 @@ std::vector<float> HeightsOfStack(const std::vector<std::pair<double, double>>& 
   }
   const Stack stack = RenderStack(meshes, heights);
   EXPECT_EQ(stack.segmentation.clusters.size(), 1u);
-  if (stack.segmentation.clusters.size() != 1) return {};
-  return StackingHeights(stack.cloud, stack.segmentation.clusters[0], stack.segmentation.plane, 1,
-                         {});
+  if (stack.segmentation.clusters.size() != 1) return std::nullopt;
+  return StackingHeight(stack.cloud, stack.segmentation.clusters[0], stack.segmentation.plane, 1,
+                        {});
 }
 
-TEST(StackingHeightsTest, AStackStepsInWidthWhereTheLowerCanEnds) {
-  const std::vector<float> narrow_on_wide =
-      HeightsOfStack({{kWideRadius, kWideHeight}, {kNarrowRadius, kNarrowHeight}});
-  ASSERT_EQ(narrow_on_wide.size(), 1u);
-  EXPECT_NEAR(narrow_on_wide[0], kWideHeight, 0.01);
-  const std::vector<float> wide_on_narrow =
-      HeightsOfStack({{kNarrowRadius, kNarrowHeight}, {kWideRadius, kWideHeight}});
-  ASSERT_EQ(wide_on_narrow.size(), 1u);
-  EXPECT_NEAR(wide_on_narrow[0], kNarrowHeight, 0.01);
+TEST(StackingHeightTest, AStackStepsInWidthWhereTheLowerCanEnds) {
+  const std::optional<float> narrow_on_wide =
+      HeightOfStack({{kWideRadius, kWideHeight}, {kNarrowRadius, kNarrowHeight}});
+  ASSERT_TRUE(narrow_on_wide.has_value());
+  EXPECT_NEAR(*narrow_on_wide, kWideHeight, 0.01);
+  const std::optional<float> wide_on_narrow =
+      HeightOfStack({{kNarrowRadius, kNarrowHeight}, {kWideRadius, kWideHeight}});
+  ASSERT_TRUE(wide_on_narrow.has_value());
+  EXPECT_NEAR(*wide_on_narrow, kNarrowHeight, 0.01);
 }
 
-TEST(StackingHeightsTest, OneCanOrTwoAsWideGiveNone) {
-  EXPECT_TRUE(HeightsOfStack({{kWideRadius, kWideHeight}}).empty());
-  EXPECT_TRUE(HeightsOfStack({{kWideRadius, kWideHeight}, {kWideRadius, kWideHeight}}).empty());
+TEST(StackingHeightTest, OneCanOrTwoAsWideGiveNone) {
+  EXPECT_FALSE(HeightOfStack({{kWideRadius, kWideHeight}}).has_value());
+  EXPECT_FALSE(HeightOfStack({{kWideRadius, kWideHeight}, {kWideRadius, kWideHeight}}).has_value());
 }
 
 // Three cans registered: the two of the stack and a tall one as wide as the lower, which fits
@@ -139,11 +139,13 @@ TEST_F(StackRecognitionTest, ASoupCanOnAWiderCanIsFoundAsTwo) {
   ASSERT_EQ(stack.segmentation.clusters.size(), 1u);
   // Tried as one object only, the cluster gets no answer or the tall can.
   RecognitionOptions whole_only;
-  whole_only.stacking.most = 0;
+  whole_only.stacking.below_confidence = 0;
   auto whole = RecognizeClusters(stack.cloud, stack.segmentation, models_, whole_only);
   ASSERT_TRUE(whole.ok()) << whole.status();
   ASSERT_LE(whole->size(), 1u);
-  if (!whole->empty()) EXPECT_EQ((*whole)[0].model, 2);
+  if (!whole->empty()) {
+    EXPECT_EQ((*whole)[0].model, 2);
+  }
 
   auto found = RecognizeClusters(stack.cloud, stack.segmentation, models_, {});
   ASSERT_TRUE(found.ok()) << found.status();
