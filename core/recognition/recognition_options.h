@@ -90,7 +90,7 @@ struct SplitOptions {
 // object stands alone; recognised there, resting and reaching up to that height, it is split
 // off the whole cluster as touching objects are, and the pair replaces the whole's answer when
 // both are likely right and the lower one likelier than the whole's answer. The outline is
-// measured in slices `slice_m` thick, its width (across the camera's view, the 5th to the 95th
+// measured in slices `slice_m` thick, its width (across the camera's view, the 2nd to the 98th
 // percentile) compared over `window_m` above and below each height at least `margin_m` from
 // the cluster's bottom and top; a step is at least `min_step_m` (times the distance scale) and
 // `min_step_share` of the wider side, and each edge moves by at least `min_edge_shift_m` (times

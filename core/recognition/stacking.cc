@@ -43,8 +43,8 @@ std::optional<float> StackingHeight(const OrganizedCloud& cloud, const std::vect
   for (int s = 0; s < slices; ++s) {
     std::vector<float>& a = along[static_cast<size_t>(s)];
     if (static_cast<int>(a.size()) < options.min_slice_pixels) continue;
-    const float high = Quantile(a, 0.95);
-    edges[static_cast<size_t>(s)] = std::make_pair(Quantile(a, 0.05), high);
+    const float high = Quantile(a, 0.98);
+    edges[static_cast<size_t>(s)] = std::make_pair(Quantile(a, 0.02), high);
   }
   // The median edges of the slices [from, to) that have them.
   auto median_edges = [&](int from, int to) -> std::optional<std::pair<float, float>> {

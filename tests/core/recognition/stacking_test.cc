@@ -22,8 +22,8 @@ constexpr double kWideRadius = 0.05, kWideHeight = 0.14;      // a master chef c
 constexpr double kNarrowRadius = 0.033, kNarrowHeight = 0.1;  // a soup can
 
 // Objects standing upright on each other at the table's centre (z = 0), seen by a Kinect 0.9 m
-// away and 30 degrees above the table. `table_from_model`: how each stands on its base (none:
-// as it is, its base at z = 0).
+// away and 30 degrees above the table, or, `beside_x` given, side by side on the table at
+// those x. `table_from_model`: how each stands on its base (none: as it is, its base at z = 0).
 struct Stack {
   OrganizedCloud cloud;
   SceneSegmentation segmentation;
@@ -31,7 +31,8 @@ struct Stack {
 };
 Stack RenderStack(const std::vector<TriangleMesh>& bottom_to_top,
                   const std::vector<double>& heights,
-                  std::vector<Eigen::Isometry3d> table_from_model = {}) {
+                  std::vector<Eigen::Isometry3d> table_from_model = {},
+                  const std::vector<double>& beside_x = {}) {
   table_from_model.resize(bottom_to_top.size(), Eigen::Isometry3d::Identity());
   Stack stack;
   const Eigen::Isometry3d camera_from_world =
@@ -43,7 +44,8 @@ Stack RenderStack(const std::vector<TriangleMesh>& bottom_to_top,
   double z = 0;
   for (size_t i = 0; i < bottom_to_top.size(); ++i) {
     Eigen::Isometry3d world_from_table = Eigen::Isometry3d::Identity();
-    world_from_table.translation() = Eigen::Vector3d(0, 0, z);
+    world_from_table.translation() =
+        beside_x.empty() ? Eigen::Vector3d(0, 0, z) : Eigen::Vector3d(beside_x[i], 0, 0);
     stack.camera_from_object.push_back(camera_from_world * world_from_table * table_from_model[i]);
     RasterizeMesh(bottom_to_top[i], stack.camera_from_object.back(), camera,
                   static_cast<int>(i) + 1, buffers);
@@ -73,15 +75,30 @@ std::optional<float> HeightOfStack(const std::vector<std::pair<double, double>>&
                         {});
 }
 
+// Within one slice of the outline.
+const double kSlice = StackingOptions().slice_m + 1e-6;
+
 TEST(StackingHeightTest, AStackStepsInWidthWhereTheLowerCanEnds) {
   const std::optional<float> narrow_on_wide =
       HeightOfStack({{kWideRadius, kWideHeight}, {kNarrowRadius, kNarrowHeight}});
   ASSERT_TRUE(narrow_on_wide.has_value());
-  EXPECT_NEAR(*narrow_on_wide, kWideHeight, 0.01);
+  EXPECT_NEAR(*narrow_on_wide, kWideHeight, kSlice);
   const std::optional<float> wide_on_narrow =
       HeightOfStack({{kNarrowRadius, kNarrowHeight}, {kWideRadius, kWideHeight}});
   ASSERT_TRUE(wide_on_narrow.has_value());
-  EXPECT_NEAR(*wide_on_narrow, kNarrowHeight, 0.01);
+  EXPECT_NEAR(*wide_on_narrow, kNarrowHeight, kSlice);
+}
+
+TEST(StackingHeightTest, AShortCanBesideATallOneGivesNone) {
+  // Touching: one cluster, whose outline narrows where the short can ends, on one side only.
+  const Stack beside = RenderStack({MakeCylinder(kWideRadius, kWideHeight, 48),
+                                    MakeCylinder(kNarrowRadius, kWideHeight + kNarrowHeight, 48)},
+                                   {kWideHeight, kWideHeight + kNarrowHeight}, {},
+                                   {-kWideRadius - 0.002, kNarrowRadius + 0.002});
+  ASSERT_EQ(beside.segmentation.clusters.size(), 1u);
+  EXPECT_FALSE(StackingHeight(beside.cloud, beside.segmentation.clusters[0],
+                              beside.segmentation.plane, 1, {})
+                   .has_value());
 }
 
 TEST(StackingHeightTest, OneCanOrTwoAsWideGiveNone) {
