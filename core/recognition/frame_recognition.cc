@@ -452,17 +452,24 @@ std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& piece
     }
     accepted[i] = true;
   }
-  // A stack stands for its cluster's own answer when its lower object and what stands on it
-  // are likely right, the lower object likelier than that answer; else its parts go with it (a
-  // pot's lid and body are no stack).
+  // A stack stands for its cluster's own answer when its lower object is likely right, and
+  // likelier than that answer, and what stands on it is likely an object of a model's shape:
+  // as likely right as its fit would be were no other model as close (a catalogue glass fits
+  // a soup can as well, which says nothing against a can standing there). Else its parts go
+  // with it (a pot's lid and body are no stack).
   const double noise = frame_.segmentation().depth_noise_at_1m;
   const double likely = frame_.options().stacking.below_confidence;
   auto confidence = [&](int i) { return Confidence(ConfidenceFeaturesOf(pieces[i].h, noise)); };
+  auto fit_confidence = [&](int i) {
+    ConfidenceFeatures f = ConfidenceFeaturesOf(pieces[i].h, noise);
+    f.score_margin = pieces[i].h.score;
+    return Confidence(f);
+  };
   std::vector<int> parts_likely(pieces.size(), 0), parts_unlikely(pieces.size(), 0);
   for (size_t i = 0; i < pieces.size(); ++i) {
     const int parent = pieces[i].parent;
     if (!accepted[i] || parent < 0 || !pieces[parent].stack_base) continue;
-    ++(confidence(static_cast<int>(i)) >= likely ? parts_likely : parts_unlikely)[parent];
+    ++(fit_confidence(static_cast<int>(i)) >= likely ? parts_likely : parts_unlikely)[parent];
   }
   std::vector<bool> dropped(pieces.size(), false);
   for (size_t i = 0; i < pieces.size(); ++i) {
