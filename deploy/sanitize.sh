@@ -13,11 +13,12 @@ case "$KIND" in
   tsan) FLAGS="thread" ;;
   *) echo "usage: deploy/sanitize.sh [asan|tsan] [CTEST ARGS...]" >&2; exit 2 ;;
 esac
-cmake -S . -B "build-$KIND" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DAFFORD_SANITIZE="$FLAGS" >/dev/null  # benchmarks too: the console's test uses one
-cmake --build "build-$KIND" -j "$(nproc)"
 # Leaks are reported by LeakSanitizer at exit; gRPC's and OpenCV's static caches are not leaks.
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-export TSAN_OPTIONS="halt_on_error=0:report_signal_unsafe=0"
+# Set before the build too: listing a test binary's tests runs it.
+export TSAN_OPTIONS="halt_on_error=0:report_signal_unsafe=0:suppressions=$PWD/deploy/tsan.supp"
+cmake -S . -B "build-$KIND" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DAFFORD_SANITIZE="$FLAGS" >/dev/null  # benchmarks too: the console's test uses one
+cmake --build "build-$KIND" -j "$(nproc)"
 ctest --test-dir "build-$KIND" --output-on-failure -j 2 --timeout 1800 "$@"

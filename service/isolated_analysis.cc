@@ -265,7 +265,7 @@ absl::StatusOr<UploadAnalysis> AnalyseInChild(const IsolationOptions& isolation,
     }
     close_range(3, ~0U, 0);  // not the server's sockets or database
     const rlimit as_limit{memory, memory}, cpu_limit{cpu, cpu + 5}, no_core{0, 0};
-    if (!kUnderAddressSanitizer) setrlimit(RLIMIT_AS, &as_limit);
+    if (!kUnderShadowMemorySanitizer) setrlimit(RLIMIT_AS, &as_limit);
     setrlimit(RLIMIT_CPU, &cpu_limit);
     setrlimit(RLIMIT_CORE, &no_core);
     prctl(PR_SET_PDEATHSIG, SIGKILL);  // dies with the server

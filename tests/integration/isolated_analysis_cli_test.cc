@@ -57,8 +57,8 @@ TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsTimeLimitIsRefused) {
 }
 
 TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsMemoryLimitIsRefused) {
-  if (kUnderAddressSanitizer) {
-    GTEST_SKIP() << "AddressSanitizer's shadow memory leaves no room for an address-space limit; "
+  if (kUnderShadowMemorySanitizer) {
+    GTEST_SKIP() << "a sanitizer's shadow memory leaves no room for an address-space limit; "
                     "the uninstrumented suite checks it";
   }
   const std::string dir = MakeTempDir("isolation_memory");
