@@ -198,15 +198,15 @@ int Run(const std::map<std::string, std::string>& flags) {
       frame.DistanceScale(z / static_cast<float>(std::max<size_t>(kept, 1))));
   std::printf("truth on cluster %zu (distance scale %.2f, support height %.3f m):\n", biggest,
               cluster.distance_scale, frame.LowestOver(cluster.support, 0, true_pose));
-  const ri::StandingSize seen = ri::SizeOnSupport(index.points(), cluster.support);
+  const afford::StandingSize seen = afford::SizeOnSupport(index.points(), cluster.support);
   std::printf("  cluster stands %.3f m high, footprint %.3f x %.3f m; by size:", seen.height_m,
               seen.long_m, seen.short_m);
   for (const ri::SizeFit& fit : ri::SizeCompatibleModels(ri::PoseSizes(frame), cluster, 5))
     std::printf(" %s (%.2f, pose %zu)", chosen[fit.model]->name.c_str(), fit.mismatch,
                 fit.poses[0]);
   {
-    const ri::StandingSize own =
-        ri::SizeInPose(frame.ShapeOf(0).samples, models[0].stable_ups[static_cast<size_t>(pose)]);
+    const afford::StandingSize own = afford::SizeInPose(
+        frame.ShapeOf(0).samples, models[0].stable_ups[static_cast<size_t>(pose)]);
     std::printf("\n  the model stands %.3f m high, footprint %.3f x %.3f m\n", own.height_m,
                 own.long_m, own.short_m);
   }

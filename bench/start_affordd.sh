@@ -1,10 +1,11 @@
 # Sourced by the benchmark scripts: start_affordd [AFFORDD FLAGS...] makes a scratch folder
 # WORK (removed on exit), starts a fresh affordd on a free loopback port with a database there
-# (stopped on exit) and sets PID, ADDR and CTL (affordctl talking to it, quietly).
+# (stopped on exit) and sets PID, ADDR and CTL (affordctl talking to it, quietly). $AFFORDD, when
+# set, is the server binary (to compare two builds); ./build/server/affordd otherwise.
 start_affordd() {
   WORK="$(mktemp -d)"
   trap 'kill "$PID" 2>/dev/null || true; rm -rf "$WORK"' EXIT
-  ./build/server/affordd --listen 127.0.0.1:0 --db "$WORK/models.db" "$@" \
+  "${AFFORDD:-./build/server/affordd}" --listen 127.0.0.1:0 --db "$WORK/models.db" "$@" \
     >"$WORK/out" 2>"$WORK/log" &
   PID=$!
   for _ in $(seq 1 100); do grep -q listening "$WORK/out" 2>/dev/null && break; sleep 0.1; done

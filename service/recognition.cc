@@ -221,7 +221,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   for (const auto& entry : models) {
     model_names.push_back(entry->name);
     recognition_models.push_back({entry->views.get(), entry->stable_ups,
-                                  entry->stable_probabilities, entry->stable_pose_groups});
+                                  entry->stable_probabilities, entry->stable_pose_groups,
+                                  entry->measures});
   }
   std::vector<ObjectHypothesis> hypotheses;
   std::vector<ClusterOutcome> outcomes;

@@ -34,6 +34,8 @@ std::shared_ptr<const CatalogEntry> MakeEntry(const storage::ModelRecord& model,
   }
   entry->stable_pose_groups = std::make_shared<const std::vector<StablePoseGroup>>(
       GroupStablePoses(entry->stable_ups, entry->stable_probabilities));
+  entry->measures = MeasureModel({entry->views.get(), entry->stable_ups,
+                                  entry->stable_probabilities, entry->stable_pose_groups});
   return entry;
 }
 

@@ -18,6 +18,7 @@
 #include "absl/status/status.h"
 #include "core/geometry/mesh.h"
 #include "core/recognition/frame_recognition.h"
+#include "core/recognition/model_measures.h"
 #include "storage/model_store.h"
 
 namespace afford {
@@ -30,6 +31,7 @@ struct CatalogEntry {
   std::vector<Eigen::Vector3d> stable_ups;   // model frame, by pose index
   std::vector<double> stable_probabilities;  // by pose index
   std::shared_ptr<const std::vector<StablePoseGroup>> stable_pose_groups;  // of the two above
+  std::shared_ptr<const ModelMeasures> measures;  // of the views and poses (MeasureModel)
 };
 
 class ViewCatalog {

@@ -3,6 +3,7 @@
 #   view_descriptors   CVFH / VFH / ESF signatures of a partial view
 #   roll_histogram     the camera roll histogram (CRH) of a view
 #   model_views        a model's rendered views, stored and indexed
+#   model_measures     a model's shape and sizes, measured once
 #   matching           a cluster's signatures against the catalogue
 #   coarse_alignment   roll-aligned candidate poses ranked by overlap
 #   icp                rigid and planar ICP
@@ -17,7 +18,7 @@
 #   confidence         the probability that an answer is right, calibrated
 afford_library(recognition
   SOURCES coarse_alignment.cc confidence.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
-          model_views.cc parallel.cc pose_search.cc roll_histogram.cc segmentation.cc set_down.cc
+          model_measures.cc model_views.cc parallel.cc pose_search.cc roll_histogram.cc segmentation.cc set_down.cc
           size_prior.cc stacking.cc symmetry.cc verification.cc view_descriptors.cc
   PUBLIC afford::frames afford::render afford::stable_poses
   PRIVATE opencv_core opencv_calib3d OpenMP::OpenMP_CXX ${PCL_LIBRARIES})

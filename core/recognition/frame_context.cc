@@ -1,6 +1,5 @@
 #include "core/recognition/frame_context.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,7 +7,6 @@
 
 #include "core/base/stopwatch.h"
 #include "core/geometry/point_sets.h"
-#include "core/stable_poses/pose_groups.h"
 
 namespace afford::recognition_internal {
 
@@ -178,47 +176,23 @@ Eigen::Isometry3d FrameContext::CentredOver(int model, const ClusterInFrame& clu
   return start;
 }
 
+const ModelMeasures* FrameContext::MeasuresOf(int model) const {
+  const ModelMeasures* measures = models_[model].measures.get();
+  return measures != nullptr && measures->probable_share == options_.set_down.probable_pose_share
+             ? measures
+             : nullptr;
+}
+
 const ModelShape& FrameContext::ShapeOf(int model) const {
-  ModelShape& shape = shapes_[model];
-  std::call_once(shaped_[model], [&] {
-    // Every twelfth view or so, 60 points of each: enough to find how low a pose reaches.
-    const std::vector<ModelView>& views = models_[model].views->views;
-    const size_t step = std::max<size_t>(1, views.size() / 12);
-    for (size_t v = 0; v < views.size(); v += step) {
-      const std::vector<Eigen::Vector3f> points = Transformed(
-          Subsample(views[v].points, 60), views[v].view_from_model.inverse().cast<float>());
-      shape.samples.insert(shape.samples.end(), points.begin(), points.end());
-    }
-    if (shape.samples.empty()) return;
-    shape.centroid = Centroid(shape.samples);
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (const Eigen::Vector3f& p : shape.samples) {
-      const Eigen::Vector3d q = p.cast<double>() - shape.centroid;
-      scatter += q * q.transpose();
-    }
-    shape.axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
-  });
-  return shape;
+  if (const ModelMeasures* measures = models_[model].measures.get()) return measures->shape;
+  std::call_once(shaped_[model], [&] { shapes_[model] = MeasureShape(*models_[model].views); });
+  return shapes_[model];
 }
 
 const std::vector<size_t>& FrameContext::SearchedPosesOf(int model) const {
+  if (const ModelMeasures* measures = MeasuresOf(model)) return measures->searched_poses;
   std::call_once(poses_grouped_[model], [&] {
-    const RecognitionModel& m = models_[model];
-    std::vector<StablePoseGroup> grouped;  // only when the catalogue did not group them
-    if (!m.stable_pose_groups) grouped = GroupStablePoses(m.stable_ups, m.stable_probabilities);
-    const double share = options_.set_down.probable_pose_share;
-    std::vector<size_t>& searched = searched_poses_[model];
-    for (const StablePoseGroup& group : m.stable_pose_groups ? *m.stable_pose_groups : grouped) {
-      if (group.share >= share) searched.push_back(group.likeliest);
-    }
-    // And every pose probable on its own: a group links poses up to 20 degrees apart in a
-    // chain, and an upside-down bed tilted one way on its posts is not the same pose as the
-    // bed tilted the other way (the search turns a pose about the support's normal only).
-    for (size_t i = 0; i < m.stable_ups.size() && i < m.stable_probabilities.size(); ++i) {
-      if (m.stable_probabilities[i] >= share &&
-          std::find(searched.begin(), searched.end(), i) == searched.end())
-        searched.push_back(i);
-    }
+    searched_poses_[model] = PosesToSearch(models_[model], options_.set_down.probable_pose_share);
   });
   return searched_poses_[model];
 }

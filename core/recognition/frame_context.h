@@ -16,6 +16,7 @@
 #include "core/geometry/nearest_points.h"
 #include "core/recognition/frame_recognition.h"
 #include "core/recognition/icp.h"
+#include "core/recognition/model_measures.h"
 #include "core/recognition/model_views.h"
 #include "core/recognition/recognition_options.h"
 #include "core/recognition/segmentation.h"
@@ -60,13 +61,6 @@ struct Refined {
   Eigen::Isometry3f camera_from_view = Eigen::Isometry3f::Identity();
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
   Verification verification;
-};
-
-// Points of a model's surface (model frame) and their principal axes.
-struct ModelShape {
-  std::vector<Eigen::Vector3f> samples;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // columns
 };
 
 // Thread-safe: every method is const, and what is made when first needed is made once.
@@ -148,8 +142,12 @@ class FrameContext {
   // stable poses worth searching (the likeliest pose of each group at least
   // SetDownOptions::probable_pose_share probable, largest first, then every other pose that
   // probable itself).
+  // The model's own measures (RecognitionModel::measures) are taken when they were made with
+  // these options.
   const ModelShape& ShapeOf(int model) const;
   const std::vector<size_t>& SearchedPosesOf(int model) const;
+  // The model's measures when they were made with these options; null otherwise.
+  const ModelMeasures* MeasuresOf(int model) const;
 
  private:
   const OrganizedCloud& cloud_;

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <utility>
 
 #include "core/base/status_macros.h"
 #include "core/base/stopwatch.h"
@@ -148,12 +149,28 @@ class FrameRecognition {
   // The pieces answered, their clusters' outcomes completed.
   std::vector<ObjectHypothesis> Decide(std::vector<Piece>& pieces,
                                        std::vector<ClusterOutcome>& outcome) const;
+  // One cluster of a pass as its recognition goes: its candidates through ICP and
+  // verification and the best set down (FitCandidates); when unsure, searched in stable poses,
+  // one model at a time on any thread (pose_search.h); then the search's finds taken in order
+  // and the answer measured (Finish). A frame of one object keeps every thread busy so.
+  struct ClusterWork {
+    absl::Status status;
+    std::optional<ClusterInFrame> cluster;  // none: nothing to recognise (no signatures)
+    std::vector<Candidate> candidates;
+    ObjectHypothesis best;
+    // Each model's best fit on this cluster: the margin of the answer over the next model, and
+    // the rivals an explanation lists.
+    std::vector<RivalFit> best_of_model;
+    std::vector<SearchedModel> searched;
+    std::vector<absl::StatusOr<std::vector<Refined>>> finds;  // per searched model
+  };
   void DescribeClusters(Pass& pass);
   void MatchClusters(Pass& pass);
-  // The candidates of one cluster through ICP and verification, the best set down and, when
-  // unsure, searched in stable poses.
-  absl::StatusOr<std::optional<ObjectHypothesis>> RecognizeCluster(const Pass& pass, size_t c,
-                                                                   RecognitionTimings& t) const;
+  absl::Status FitCandidates(const Pass& pass, size_t c, ClusterWork& work,
+                             RecognitionTimings& t) const;
+  absl::StatusOr<std::optional<ObjectHypothesis>> Finish(const Pass& pass, size_t c,
+                                                         ClusterWork& work,
+                                                         RecognitionTimings& t) const;
 
   FrameContext frame_;
   PoseSizes pose_sizes_;
@@ -174,12 +191,29 @@ FrameRecognition::PassResult FrameRecognition::RecognizePass(const Round& round)
   if (absl::Status budget = frame_.CheckBudget(); !budget.ok())
     return PassResult(clusters.size(), budget);
   MatchClusters(pass);
-  PassResult found(clusters.size(), std::optional<ObjectHypothesis>());
-  // Largest first: the threads take the next cluster as they finish, and a large cluster
-  // taken last would leave the other thread idle (the work grows with the cluster's points).
+  // Largest first: the threads take the next cluster (or model searched) as they finish, and a
+  // large cluster taken last would leave the other thread idle (the work grows with the
+  // cluster's points).
   const std::vector<size_t> order = LargestFirst(clusters);
+  std::vector<ClusterWork> work(clusters.size());
   RunInParallel(clusters.size(), threads_, [&](size_t i, int thread) {
-    found[order[i]] = RecognizeCluster(pass, order[i], per_thread_[thread]);
+    const size_t c = order[i];
+    work[c].status = FitCandidates(pass, c, work[c], per_thread_[thread]);
+  });
+  std::vector<std::pair<size_t, size_t>> searches;  // (cluster, its searched model)
+  for (const size_t c : order) {
+    for (size_t j = 0; j < work[c].searched.size(); ++j) searches.emplace_back(c, j);
+  }
+  RunInParallel(searches.size(), threads_, [&](size_t i, int thread) {
+    const auto [c, j] = searches[i];
+    const auto stage = std::chrono::steady_clock::now();
+    work[c].finds[j] = SearchModel(frame_, *work[c].cluster, work[c].searched[j]);
+    per_thread_[thread].search_s += SecondsSince(stage);
+  });
+  PassResult found(clusters.size(), std::optional<ObjectHypothesis>());
+  RunInParallel(clusters.size(), threads_, [&](size_t i, int thread) {
+    const size_t c = order[i];
+    found[c] = Finish(pass, c, work[c], per_thread_[thread]);
   });
   return found;
 }
@@ -233,26 +267,26 @@ void FrameRecognition::MatchClusters(Pass& pass) {
   per_thread_[0].match_s += SecondsSince(stage);
 }
 
-absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeCluster(
-    const Pass& pass, size_t c, RecognitionTimings& t) const {
+absl::Status FrameRecognition::FitCandidates(const Pass& pass, size_t c, ClusterWork& work,
+                                             RecognitionTimings& t) const {
   const RecognitionOptions& options = frame_.options();
   RETURN_IF_ERROR(frame_.CheckBudget());
   const DescribedCluster& d = pass.described[c];
-  if (d.signatures.empty()) return std::optional<ObjectHypothesis>();
-  const ClusterInFrame cluster = ClusterInFrame::Of(
+  if (d.signatures.empty()) return absl::OkStatus();
+  const ClusterInFrame& cluster = work.cluster.emplace(ClusterInFrame::Of(
       *d.index, frame_.segmentation().SupportOf(pass.round.owners[c]),
       OwnPixels{frame_.in_frame() ? &pass.piece_of : nullptr, static_cast<int>(c)},
-      d.distance_scale);
+      d.distance_scale));
   auto stage = std::chrono::steady_clock::now();
-  const std::vector<Candidate> candidates = RankCandidates(frame_, d, pass.matches);
+  work.candidates = RankCandidates(frame_, d, pass.matches);
+  const std::vector<Candidate>& candidates = work.candidates;
   t.match_s += SecondsSince(stage);
 
-  ObjectHypothesis best;
+  ObjectHypothesis& best = work.best;
   const Candidate* best_candidate = nullptr;
   Eigen::Isometry3f best_camera_from_view = Eigen::Isometry3f::Identity();
-  // Each model's best fit on this cluster: the margin of the answer over the next model, and
-  // the rivals an explanation lists.
-  std::vector<RivalFit> best_of_model(frame_.models().size());
+  std::vector<RivalFit>& best_of_model = work.best_of_model;
+  best_of_model.resize(frame_.models().size());
   IcpOptions icp;
   icp.iterations = options.refinement.icp_iterations;
   icp.max_distance_m = options.refinement.icp_max_distance_m * d.distance_scale;
@@ -301,12 +335,27 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   t.set_down_s += SecondsSince(stage);
   if (best.score < options.search.below_score && options.search.turns > 0) {
     stage = std::chrono::steady_clock::now();
-    RETURN_IF_ERROR(SearchStablePoses(frame_, pose_sizes_, cluster, candidates, best));
-    if (best.model >= 0) best.cluster = static_cast<int>(c);
+    work.searched = ModelsToSearch(frame_, pose_sizes_, cluster, candidates);
+    work.finds.resize(work.searched.size(), std::vector<Refined>());
     t.search_s += SecondsSince(stage);
   }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::Finish(
+    const Pass& pass, size_t c, ClusterWork& work, RecognitionTimings& t) const {
+  RETURN_IF_ERROR(work.status);
+  if (!work.cluster) return std::optional<ObjectHypothesis>();
+  const ClusterInFrame& cluster = *work.cluster;
+  const DescribedCluster& d = pass.described[c];
+  ObjectHypothesis& best = work.best;
+  for (size_t j = 0; j < work.searched.size(); ++j) {
+    RETURN_IF_ERROR(work.finds[j].status());
+    TakeSearchFinds(frame_, work.searched[j].model, *work.finds[j], best);
+  }
+  if (!work.searched.empty() && best.model >= 0) best.cluster = static_cast<int>(c);
   if (best.model < 0) return std::optional<ObjectHypothesis>();
-  for (const RivalFit& fit : best_of_model) {
+  for (const RivalFit& fit : work.best_of_model) {
     if (fit.model >= 0 && fit.model != best.model) best.rivals.push_back(fit);
   }
   const size_t rivals = std::min<size_t>(best.rivals.size(), kMaxRivals);
@@ -315,7 +364,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
   best.rivals.resize(rivals);
   best.runner_up_score = best.rivals.empty() ? 0 : best.rivals[0].score;
   if (frame_.in_frame()) {  // as its verification would have measured it
-    stage = std::chrono::steady_clock::now();
+    const auto stage = std::chrono::steady_clock::now();
     const std::vector<Eigen::Vector3f> seen =
         frame_.SeenSurface(best.model, best.camera_from_object);
     const FrameVerificationOptions check = frame_.CheckFor(best.model, cluster);
@@ -324,7 +373,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::RecognizeClust
         d.index->points(), UnoccludedInFrame(frame_.cloud(), seen, check), cluster.support.normal);
     t.verify_s += SecondsSince(stage);
   }
-  return std::optional<ObjectHypothesis>(best);
+  return std::optional<ObjectHypothesis>(std::move(best));
 }
 
 float FrameRecognition::DistanceScaleOf(const std::vector<int>& pixels) const {

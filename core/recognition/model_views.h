@@ -105,6 +105,8 @@ std::vector<Eigen::Vector3f> VisibleSurface(const ModelViews& views,
                                             const ViewDirections& directions,
                                             const Eigen::Isometry3d& camera_from_object);
 
+struct ModelMeasures;  // model_measures.h
+
 // A model given to recognition.
 struct RecognitionModel {
   const ModelViews* views = nullptr;
@@ -115,6 +117,9 @@ struct RecognitionModel {
   std::vector<double> stable_probabilities{};  // per stable pose, as stable_ups (may be empty)
   // GroupStablePoses of the two above; when not given, grouped in each frame that needs it.
   std::shared_ptr<const std::vector<StablePoseGroup>> stable_pose_groups{};
+  // MeasureModel of this model (model_measures.h); when not given, measured in each frame
+  // that needs it.
+  std::shared_ptr<const ModelMeasures> measures{};
 };
 
 }  // namespace afford

@@ -43,74 +43,87 @@ std::optional<SearchStart> StartSearchAt(const FrameContext& frame, const Cluste
 // stable poses themselves: each probable pose of each candidate model, stood on the table under
 // the cluster, turned about the normal in `search_turns` steps, a few coarse planar ICP steps,
 // and the model's best by overlap refined and verified.
-absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes,
-                               const ClusterInFrame& cluster,
-                               const std::vector<Candidate>& candidates, ObjectHypothesis& best) {
-  const RecognitionOptions& options = frame.options();
-  const PoseSearchOptions& search = options.search;
-  const TablePlane& support = cluster.support;
-  const std::vector<RecognitionModel>& models = frame.models();
-  const Eigen::Vector3d normal = support.normal.cast<double>();
-  std::vector<char> searched(models.size(), 0);
+std::vector<SearchedModel> ModelsToSearch(const FrameContext& frame, const PoseSizes& sizes,
+                                          const ClusterInFrame& cluster,
+                                          const std::vector<Candidate>& candidates) {
+  const PoseSearchOptions& search = frame.options().search;
+  std::vector<char> searched(frame.models().size(), 0);
+  std::vector<SearchedModel> out;
   int models_searched = 0;
-  IcpOptions planar;
-  planar.iterations = options.refinement.icp_iterations;
-  planar.max_distance_m = options.refinement.icp_max_distance_m * cluster.distance_scale;
-  planar.plane_normal = support.normal;
-  // One model searched in `searched_poses`.
-  auto search_model = [&](const int m, const std::vector<size_t>& searched_poses) -> absl::Status {
-    const RecognitionModel& model = models[m];
-    const ModelShape& shape = frame.ShapeOf(m);
-    std::vector<SearchStart> starts;
-    const RoundAxes& round = model.views->round;
-    for (const size_t i : searched_poses) {
-      RETURN_IF_ERROR(frame.CheckBudget());
-      if (round.Everywhere() && i != searched_poses.front()) break;  // every pose the same
-      const Eigen::Matrix3d upright =
-          Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal)
-              .toRotationMatrix();
-      const int turns = round.About(model.stable_ups[i]) ? 1 : search.turns;
-      for (int k = 0; k < turns; ++k) {
-        Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
-        start.linear() =
-            Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
-        start.translation() = cluster.centroid - start.linear() * shape.centroid;
-        if (std::optional<SearchStart> s = StartSearchAt(frame, cluster, m, start))
-          starts.push_back(*s);
-      }
-    }
-    const size_t refined =
-        std::min<size_t>(starts.size(), static_cast<size_t>(std::max(search.refined, 0)));
-    std::partial_sort(
-        starts.begin(), starts.begin() + refined, starts.end(),
-        [](const SearchStart& a, const SearchStart& b) { return a.overlap > b.overlap; });
-    for (size_t i = 0; i < refined; ++i) {
-      RETURN_IF_ERROR(frame.CheckBudget());
-      const std::optional<Refined> r = frame.RefineAndVerifyPose(
-          m, cluster, starts[i].camera_from_object, planar, IcpSource::kInImage);
-      if (r && r->verification.score > best.score && r->verification.score >= search.min_score) {
-        TakeVerification(r->verification, best);
-        best.model = m;
-        best.camera_from_object = r->camera_from_object;
-      }
-    }
-    return absl::OkStatus();
-  };
   for (const Candidate& candidate : candidates) {
     const int m = candidate.model;
     if (searched[m] || models_searched >= search.models) continue;
     searched[m] = 1;
     ++models_searched;
-    RETURN_IF_ERROR(search_model(m, frame.SearchedPosesOf(m)));
+    out.push_back({m, frame.SearchedPosesOf(m)});
   }
   // The descriptors of a noisy or distant cluster can miss its model altogether; models of its
   // size are searched too, in the poses that give it.
   for (const SizeFit& fit : SizeCompatibleModels(sizes, cluster, search.size_models)) {
     if (searched[fit.model]) continue;
     searched[fit.model] = 1;
-    RETURN_IF_ERROR(search_model(fit.model, fit.poses));
+    out.push_back({fit.model, fit.poses});
   }
-  return absl::OkStatus();
+  return out;
+}
+
+absl::StatusOr<std::vector<Refined>> SearchModel(const FrameContext& frame,
+                                                 const ClusterInFrame& cluster,
+                                                 const SearchedModel& searched) {
+  const RecognitionOptions& options = frame.options();
+  const PoseSearchOptions& search = options.search;
+  const Eigen::Vector3d normal = cluster.support.normal.cast<double>();
+  const int m = searched.model;
+  const RecognitionModel& model = frame.models()[m];
+  const ModelShape& shape = frame.ShapeOf(m);
+  std::vector<SearchStart> starts;
+  const RoundAxes& round = model.views->round;
+  for (const size_t i : searched.poses) {
+    RETURN_IF_ERROR(frame.CheckBudget());
+    if (round.Everywhere() && i != searched.poses.front()) break;  // every pose the same
+    const Eigen::Matrix3d upright =
+        Eigen::Quaterniond::FromTwoVectors(model.stable_ups[i].normalized(), normal)
+            .toRotationMatrix();
+    const int turns = round.About(model.stable_ups[i]) ? 1 : search.turns;
+    for (int k = 0; k < turns; ++k) {
+      Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+      start.linear() =
+          Eigen::AngleAxisd(2 * M_PI * k / search.turns, normal).toRotationMatrix() * upright;
+      start.translation() = cluster.centroid - start.linear() * shape.centroid;
+      if (std::optional<SearchStart> s = StartSearchAt(frame, cluster, m, start))
+        starts.push_back(*s);
+    }
+  }
+  const size_t refined =
+      std::min<size_t>(starts.size(), static_cast<size_t>(std::max(search.refined, 0)));
+  std::partial_sort(
+      starts.begin(), starts.begin() + refined, starts.end(),
+      [](const SearchStart& a, const SearchStart& b) { return a.overlap > b.overlap; });
+  IcpOptions planar;
+  planar.iterations = options.refinement.icp_iterations;
+  planar.max_distance_m = options.refinement.icp_max_distance_m * cluster.distance_scale;
+  planar.plane_normal = cluster.support.normal;
+  std::vector<Refined> finds;
+  for (size_t i = 0; i < refined; ++i) {
+    RETURN_IF_ERROR(frame.CheckBudget());
+    if (std::optional<Refined> r = frame.RefineAndVerifyPose(
+            m, cluster, starts[i].camera_from_object, planar, IcpSource::kInImage)) {
+      finds.push_back(*std::move(r));
+    }
+  }
+  return finds;
+}
+
+void TakeSearchFinds(const FrameContext& frame, int model, const std::vector<Refined>& finds,
+                     ObjectHypothesis& best) {
+  for (const Refined& r : finds) {
+    if (r.verification.score > best.score &&
+        r.verification.score >= frame.options().search.min_score) {
+      TakeVerification(r.verification, best);
+      best.model = model;
+      best.camera_from_object = r.camera_from_object;
+    }
+  }
 }
 
 }  // namespace afford::recognition_internal

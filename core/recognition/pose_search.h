@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "core/recognition/coarse_alignment.h"
 #include "core/recognition/frame_context.h"
 #include "core/recognition/size_prior.h"
@@ -24,11 +25,26 @@ struct SearchStart {
 std::optional<SearchStart> StartSearchAt(const FrameContext& frame, const ClusterInFrame& cluster,
                                          int model, Eigen::Isometry3d start);
 
-// `best` replaced if a pose found scores higher (and at least PoseSearchOptions::min_score).
+// One model a cluster is searched in, and the poses tried (indices into its stable poses).
+struct SearchedModel {
+  int model = -1;
+  std::vector<size_t> poses;
+};
+// The models an unconfident cluster is searched in, in the order their finds are taken: the
+// first PoseSearchOptions::models of its candidates' models in their probable poses, then the
+// models of its size (`sizes`, the frame's) in the poses that give it.
+std::vector<SearchedModel> ModelsToSearch(const FrameContext& frame, const PoseSizes& sizes,
+                                          const ClusterInFrame& cluster,
+                                          const std::vector<Candidate>& candidates);
+// One model searched: its best starts refined and verified, in the order they are taken.
+// Each model's search is independent of the others', so they may run on any threads.
 // CANCELLED or DEADLINE_EXCEEDED when the budget runs out.
-// `sizes` are the frame's (size_prior.h), for the models searched by size.
-absl::Status SearchStablePoses(const FrameContext& frame, const PoseSizes& sizes,
-                               const ClusterInFrame& cluster,
-                               const std::vector<Candidate>& candidates, ObjectHypothesis& best);
+absl::StatusOr<std::vector<Refined>> SearchModel(const FrameContext& frame,
+                                                 const ClusterInFrame& cluster,
+                                                 const SearchedModel& searched);
+// `best` replaced by each find of `model`, in order, that scores higher than it and at least
+// PoseSearchOptions::min_score.
+void TakeSearchFinds(const FrameContext& frame, int model, const std::vector<Refined>& finds,
+                     ObjectHypothesis& best);
 
 }  // namespace afford::recognition_internal

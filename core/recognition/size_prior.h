@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/recognition/frame_context.h"
+#include "core/recognition/model_measures.h"
 
 namespace afford::recognition_internal {
 
@@ -19,18 +20,6 @@ struct SizeFit {
   std::vector<size_t> poses;
   double mismatch = 0;
 };
-
-// The height over the support (the 98th percentile) and the footprint's two extents (along its
-// principal axes, longest first, the 10th to the 90th percentile) of `points` on `support`.
-struct StandingSize {
-  double height_m = 0;
-  double long_m = 0, short_m = 0;
-  double inner_long_m = 0;  // the long extent from the 10th to the 90th percentile
-};
-StandingSize SizeOnSupport(const std::vector<Eigen::Vector3f>& points, const TablePlane& support);
-// The same of a model resting in the stable pose whose up (model frame) is `up`, from its
-// surface samples (the whole range).
-StandingSize SizeInPose(const std::vector<Eigen::Vector3f>& samples, const Eigen::Vector3d& up);
 
 // Each model's size in each of its searched poses (FrameContext::SearchedPosesOf, in that
 // order), measured once per frame when first needed, by any thread: every unsure cluster

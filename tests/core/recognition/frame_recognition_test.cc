@@ -9,11 +9,13 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
 #include "core/geometry/surface_sampling.h"
 #include "core/recognition/matching.h"
+#include "core/recognition/model_measures.h"
 #include "core/recognition/segmentation.h"
 #include "core/render/rasterizer.h"
 #include "core/stable_poses/model_analysis.h"
@@ -610,6 +612,57 @@ TEST(RoundAxesTest, ABallIsRoundAboutEveryAxis) {
     return;
   }
   FAIL() << "no ball among the demo models";
+}
+
+// The stable-pose search runs model by model on any thread, and the service measures each
+// model once (MeasureModel) instead of in every frame: neither may change the best fit tried
+// on any cluster. Only the bottle of kBoxMugBottle is registered, and every cluster is searched
+// with any better fit taken, so that the search's finds decide the box's and the mug's fits.
+TEST_F(ViewRecognitionTest, FitsDoNotDependOnTheThreadsNorOnModelsMeasuredBefore) {
+  const Scene scene = Render(meshes_, analyses_, kBoxMugBottle);
+  auto seg = SegmentScene(scene.cloud);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->clusters.size(), 3u);
+  std::vector<RecognitionModel> measured = RecognitionModels({2});
+  for (RecognitionModel& m : measured) m.measures = MeasureModel(m);
+  // Each cluster's best fit tried, with the search on `threads` threads (none: no search).
+  auto best_tried = [&](int threads, bool with_measures) {
+    RecognitionOptions options;
+    options.threads = std::max(threads, 1);
+    options.search.turns = threads == 0 ? 0 : options.search.turns;
+    options.search.below_score = 1.01;
+    options.search.min_score = 0;
+    std::vector<ClusterOutcome> outcomes;
+    auto found =
+        RecognizeClusters(scene.cloud, *seg, with_measures ? measured : RecognitionModels({2}),
+                          options, nullptr, &outcomes);
+    EXPECT_TRUE(found.ok()) << found.status();
+    std::vector<ObjectHypothesis> fits;
+    for (const ClusterOutcome& outcome : outcomes) fits.push_back(outcome.best_tried.value());
+    return fits;
+  };
+  const std::vector<ObjectHypothesis> unsearched = best_tried(0, false);
+  const std::vector<ObjectHypothesis> first = best_tried(1, false);
+  ASSERT_EQ(first.size(), 3u);
+  ASSERT_EQ(unsearched.size(), 3u);
+  int changed_by_search = 0;
+  for (size_t c = 0; c < 3; ++c) changed_by_search += first[c].score != unsearched[c].score;
+  EXPECT_GT(changed_by_search, 0) << "the search found nothing better anywhere";
+  for (const auto& [threads, with_measures] :
+       std::vector<std::pair<int, bool>>{{1, true}, {2, false}, {2, true}}) {
+    const std::vector<ObjectHypothesis> again = best_tried(threads, with_measures);
+    ASSERT_EQ(again.size(), 3u);
+    for (size_t c = 0; c < 3; ++c) {
+      const std::string what = std::to_string(threads) + " threads, measures " +
+                               (with_measures ? "given" : "made") + ", cluster " +
+                               std::to_string(c);
+      EXPECT_EQ(again[c].model, first[c].model) << what;
+      EXPECT_EQ(again[c].score, first[c].score) << what;
+      EXPECT_EQ(again[c].runner_up_score, first[c].runner_up_score) << what;
+      EXPECT_TRUE(again[c].camera_from_object.matrix() == first[c].camera_from_object.matrix())
+          << what;
+    }
+  }
 }
 
 TEST_F(ViewRecognitionTest, DeadlineAndCancelStopWork) {

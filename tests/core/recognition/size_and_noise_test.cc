@@ -8,16 +8,13 @@
 #include <random>
 
 #include "core/geometry/nearest_points.h"
+#include "core/recognition/model_measures.h"
 #include "core/recognition/model_views.h"
 #include "core/recognition/segmentation.h"
 #include "core/recognition/size_prior.h"
 
 namespace afford {
 namespace {
-
-using recognition_internal::SizeInPose;
-using recognition_internal::SizeOnSupport;
-using recognition_internal::StandingSize;
 
 // A 1 m square on a 6 mm grid (27889 points) kept to 1000: at most 1000, all of them points of
 // the square, and every point of the square within 1.5 spacings (the median distance between
