@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <optional>
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
@@ -440,28 +441,40 @@ grpc::Status ModelAdminService::RollbackClassifiers(grpc::ServerContext* context
   return grpc::Status::OK;
 }
 
+namespace {
+
+// The client's deadline, on the steady clock the pipeline polls.
+std::chrono::steady_clock::time_point SteadyDeadline(const grpc::ServerContext& context) {
+  if (context.deadline() == std::chrono::system_clock::time_point::max()) {
+    return std::chrono::steady_clock::time_point::max();
+  }
+  return std::chrono::steady_clock::now() +
+         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+             context.deadline() - std::chrono::system_clock::now());
+}
+
+}  // namespace
+
+absl::StatusOr<FrameAdmission::Ticket> PerceptionService::AdmitFrame(
+    grpc::ServerContext* context) const {
+  int retry_after_ms = 0;
+  absl::StatusOr<FrameAdmission::Ticket> ticket = admission_->Admit(
+      SteadyDeadline(*context), [context] { return context->IsCancelled(); }, &retry_after_ms);
+  // gRPC clients with a retry policy wait this long before they try again.
+  if (!ticket.ok() && retry_after_ms > 0) {
+    context->AddTrailingMetadata("grpc-retry-pushback-ms", std::to_string(retry_after_ms));
+  }
+  return ticket;
+}
+
 grpc::Status PerceptionService::RecognizeOne(grpc::ServerContext* context,
                                              const pb::RecognizeRequest& request,
                                              pb::RecognizeResponse* response) {
-  // The client's deadline, on the steady clock the pipeline polls.
-  auto deadline = std::chrono::steady_clock::time_point::max();
-  if (context->deadline() != std::chrono::system_clock::time_point::max()) {
-    deadline = std::chrono::steady_clock::now() +
-               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                   context->deadline() - std::chrono::system_clock::now());
-  }
+  const auto deadline = SteadyDeadline(*context);
   const auto cancelled = [context] { return context->IsCancelled(); };
   // A slot before the frame is decoded: waiting frames hold only their request bytes.
-  int retry_after_ms = 0;
-  absl::StatusOr<FrameAdmission::Ticket> ticket =
-      admission_->Admit(deadline, cancelled, &retry_after_ms);
-  if (!ticket.ok()) {
-    // gRPC clients with a retry policy wait this long before they try again.
-    if (retry_after_ms > 0) {
-      context->AddTrailingMetadata("grpc-retry-pushback-ms", std::to_string(retry_after_ms));
-    }
-    return ToGrpcStatus(ticket.status());
-  }
+  absl::StatusOr<FrameAdmission::Ticket> ticket = AdmitFrame(context);
+  if (!ticket.ok()) return ToGrpcStatus(ticket.status());
   AFFORD_SERVING(models);
   absl::StatusOr<FrameRequest> frame = FromProto(request);
   if (!frame.ok()) return ToGrpcStatus(frame.status());
@@ -518,6 +531,9 @@ grpc::Status PerceptionService::RenderLabels(grpc::ServerContext* context,
                                              const pb::RenderLabelsRequest* request,
                                              pb::RenderLabelsResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  // Label images are frames' work too: they wait for a slot among the frames in work.
+  absl::StatusOr<FrameAdmission::Ticket> ticket = AdmitFrame(context);
+  if (!ticket.ok()) return ToGrpcStatus(ticket.status());
   AFFORD_SERVING(models);
   absl::StatusOr<LabelImageRequest> render = FromProto(*request);
   if (!render.ok()) return ToGrpcStatus(render.status());
@@ -531,6 +547,8 @@ grpc::Status PerceptionService::RefinePose(grpc::ServerContext* context,
                                            const pb::RefinePoseRequest* request,
                                            pb::RefinePoseResponse* response) {
   AFFORD_AUTHORIZE(Role::kRobot);
+  absl::StatusOr<FrameAdmission::Ticket> ticket = AdmitFrame(context);
+  if (!ticket.ok()) return ToGrpcStatus(ticket.status());
   AFFORD_SERVING(models);
   if (!request->has_frame() || !request->has_initial()) {
     return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
@@ -572,12 +590,22 @@ grpc::Status PerceptionService::AnnotateSequence(
     return grpc::Status(g.error_code(),
                         absl::StrCat("frame ", request.frame_id(), ": ", g.error_message()));
   };
+  // Each frame waits for a slot among the frames in work, as a recognised frame does.
+  std::optional<FrameAdmission::Ticket> ticket;
+  auto admit = [&]() -> absl::Status {
+    absl::StatusOr<FrameAdmission::Ticket> admitted = AdmitFrame(context);
+    if (!admitted.ok()) return admitted.status();
+    ticket.emplace(*std::move(admitted));
+    return absl::OkStatus();
+  };
+  if (absl::Status admitted = admit(); !admitted.ok()) return frame_error(admitted);
   absl::StatusOr<EncodedDepthFrame> frame = FromProto(request.frame());
   if (!frame.ok()) return frame_error(frame.status());
   AnnotatedFrame first;
   absl::StatusOr<SequenceAnnotator> annotator = SequenceAnnotator::Start(
       *models->meshes, *std::move(config), *frame, request.frame().rgb_png(), &first);
   if (!annotator.ok()) return frame_error(annotator.status());
+  ticket.reset();  // not held while the answer is written and the next frame read
   pb::AnnotateFrameResponse response;
   ToProto(first, &response);
   response.set_frame_id(request.frame_id());
@@ -588,10 +616,12 @@ grpc::Status PerceptionService::AnnotateSequence(
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
                           "only the first AnnotateFrameRequest carries a setup");
     }
+    if (absl::Status admitted = admit(); !admitted.ok()) return frame_error(admitted);
     frame = FromProto(request.frame());
     if (!frame.ok()) return frame_error(frame.status());
     absl::StatusOr<AnnotatedFrame> annotated = annotator->Next(*frame, request.frame().rgb_png());
     if (!annotated.ok()) return frame_error(annotated.status());
+    ticket.reset();
     response.Clear();
     ToProto(*annotated, &response);
     response.set_frame_id(request.frame_id());

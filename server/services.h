@@ -119,6 +119,10 @@ class PerceptionService final : public affordance::v1::Perception::Service {
   grpc::Status RecognizeOne(grpc::ServerContext* context,
                             const affordance::v1::RecognizeRequest& request,
                             affordance::v1::RecognizeResponse* response);
+  // A slot among the frames in work for one frame of this call (recognised, refined, annotated
+  // or rendered), or why there is none: RESOURCE_EXHAUSTED with a retry hint in the trailing
+  // metadata when the queue is full, or the call's deadline or cancellation.
+  absl::StatusOr<FrameAdmission::Ticket> AdmitFrame(grpc::ServerContext* context) const;
   const ServingSource* serving_;
   const AccessPolicy* access_;
   FrameAdmission* admission_;  // bounds the frames in work and waiting

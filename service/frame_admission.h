@@ -1,8 +1,8 @@
 #pragma once
-// Admission control for recognition: at most `in_work` frames are recognised at once and at most
-// `queued` more wait for a slot; a frame beyond both is refused at once with a retry hint, so
-// that a burst of robots raises nobody's latency without bound and holds no unbounded memory.
-// Thread-safe.
+// Admission control for frame work (recognition, pose refinement, annotation, label images):
+// at most `in_work` frames are worked on at once and at most `queued` more wait for a slot; a
+// frame beyond both is refused at once with a retry hint, so that a burst of robots raises
+// nobody's latency without bound and holds no unbounded memory. Thread-safe.
 
 #include <chrono>
 #include <condition_variable>

@@ -1,16 +1,20 @@
 // Admission control through the real server: with one frame in work and none queued, frames
-// sent while another is recognised are refused at once with a retry hint, and go through once
-// the server is free.
+// (recognised, refined, annotated or rendered into label images) sent while another is
+// recognised are refused at once with a retry hint, and go through once the server is free.
 
 #include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "client/affordance_client.h"
 #include "tests/testing/demo_models_in_server.h"
+#include "tests/testing/metrics_scrape.h"
 #include "tests/testing/server_process.h"
 
 namespace afford::testing {
@@ -104,6 +108,86 @@ TEST(AdmissionCli, AFrameBeyondTheLimitsIsRefusedWithARetryHint) {
   pb::RecognizeResponse response;
   // Free again: the same frame goes through.
   EXPECT_TRUE(client.Recognize(FloorFrame(64), &response).ok());
+}
+
+// Pose refinement, label images and annotated frames are frames' work too: while a frame is
+// recognised (one in work, none queued) each is refused with the same retry hint; once the
+// server is free, each gets its own answer (here: what its empty request lacks).
+TEST(AdmissionCli, EveryKindOfFrameWorkWaitsForASlot) {
+  ServerProcess server("", {"--no-demo-models", "--frames-in-work", "1", "--frames-queued", "0",
+                            "--metrics", "127.0.0.1:0"});
+  ASSERT_TRUE(server.Start());
+  const std::vector<std::string> lines = server.StdoutLines();
+  ASSERT_GE(lines.size(), 2u);
+  const std::string metrics = lines[1].substr(lines[1].rfind(' ') + 1);
+  std::string error;
+  std::vector<KnownModel> models;
+  ASSERT_TRUE(RegisterDemoModels(server, MakeTempDir("admission_kinds"), {"box"}, {"--wait"},
+                                 &models, &error))
+      << error;
+  auto channel = grpc::CreateChannel(server.address(), grpc::InsecureChannelCredentials());
+  auto perception = pb::Perception::NewStub(channel);
+  // Each of the three calls with an empty request: its status.
+  auto refine = [&] {
+    grpc::ClientContext context;
+    pb::RefinePoseResponse response;
+    return perception->RefinePose(&context, pb::RefinePoseRequest(), &response);
+  };
+  auto render = [&] {
+    grpc::ClientContext context;
+    pb::RenderLabelsResponse response;
+    return perception->RenderLabels(&context, pb::RenderLabelsRequest(), &response);
+  };
+  auto annotate = [&] {
+    grpc::ClientContext context;
+    auto stream = perception->AnnotateSequence(&context);
+    pb::AnnotateFrameRequest first;
+    first.set_frame_id(7);
+    first.mutable_setup()->set_marker_length_m(0.05);
+    stream->Write(first);
+    stream->WritesDone();
+    pb::AnnotateFrameResponse response;
+    while (stream->Read(&response)) {
+    }
+    return stream->Finish();
+  };
+
+  grpc::Status recognised;
+  std::thread robot([&] {
+    client::ClientOptions options;
+    options.server = server.address();
+    client::AffordanceClient client(options);
+    pb::RecognizeResponse response;
+    recognised = client.Recognize(FloorFrame(3000), &response);
+  });
+  // Until the frame is in work (at most 30 s).
+  bool in_work = false;
+  for (int i = 0; i < 300 && !in_work; ++i) {
+    in_work = Samples(Scrape(metrics))["affordd_frames_in_flight"] == 1;
+    if (!in_work) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(in_work) << "the frame never went into work";
+  const std::string busy =
+      "the server is busy: 1 frames in work and 0 waiting, its limits (affordd --frames-in-work "
+      "1, --frames-queued 0); retry in about";
+  const grpc::Status refine_busy = refine(), render_busy = render(), annotate_busy = annotate();
+  robot.join();
+  ASSERT_TRUE(recognised.ok()) << recognised.error_message();
+  EXPECT_EQ(refine_busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(refine_busy.error_message(), HasSubstr(busy));
+  EXPECT_EQ(render_busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(render_busy.error_message(), HasSubstr(busy));
+  EXPECT_EQ(annotate_busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(annotate_busy.error_message(), HasSubstr("frame 7: " + busy));
+
+  const grpc::Status refine_free = refine(), render_free = render(), annotate_free = annotate();
+  EXPECT_EQ(refine_free.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refine_free.error_message(), HasSubstr("needs a depth frame"));
+  EXPECT_EQ(render_free.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(render_free.error_message(), HasSubstr("camera intrinsics need fx_px > 0"));
+  EXPECT_EQ(annotate_free.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(annotate_free.error_message(), HasSubstr("frame 7: "));
+  EXPECT_THAT(annotate_free.error_message(), ::testing::Not(HasSubstr("busy")));
 }
 
 TEST(AdmissionCli, LimitsOutOfRangeStopTheServerAtStart) {

@@ -15,6 +15,7 @@
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "nlohmann/json.hpp"
 #include "opencv2/imgcodecs.hpp"
+#include "tests/testing/metrics_scrape.h"
 #include "tests/testing/server_process.h"
 
 namespace afford::testing {
@@ -24,29 +25,6 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 namespace pb = ::affordance::v1;
-
-// "name{labels} value" lines of a scrape, by "name{labels}".
-std::map<std::string, double> Samples(const std::string& text) {
-  std::map<std::string, double> samples;
-  std::istringstream lines(text);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.empty() || line[0] == '#') continue;
-    const size_t space = line.rfind(' ');
-    samples[line.substr(0, space)] = std::stod(line.substr(space + 1));
-  }
-  return samples;
-}
-
-std::string Scrape(const std::string& address) {
-  const size_t colon = address.rfind(':');
-  httplib::Client http(address.substr(0, colon), std::stoi(address.substr(colon + 1)));
-  http.set_read_timeout(10, 0);
-  auto response = http.Get("/metrics");
-  EXPECT_TRUE(response) << "no answer from " << address;
-  if (!response) return "";
-  EXPECT_EQ(response->status, 200);
-  return response->body;
-}
 
 std::vector<json> JsonLines(const std::string& text) {
   std::vector<json> lines;
