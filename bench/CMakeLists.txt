@@ -23,7 +23,8 @@ add_library(bench_shared_meshes STATIC shared_meshes.cc)
 target_link_libraries(bench_shared_meshes PUBLIC afford::core afford::client afford_warnings)
 
 add_executable(recall_eval recall_eval.cc)
-target_link_libraries(recall_eval PRIVATE bench_shared_meshes afford::sim afford_warnings)
+target_link_libraries(recall_eval PRIVATE bench_shared_meshes afford::sim nlohmann_json::nlohmann_json
+                      afford_warnings)
 
 add_executable(evidence_picture evidence_picture.cc)
 target_link_libraries(evidence_picture PRIVATE afford::core ${OpenCV_LIBS} afford_warnings)

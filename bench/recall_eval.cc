@@ -16,9 +16,12 @@
 // Usage:
 //   recall_eval run --server ADDR [--data DIR] [--settings table_near,...] [--sensors
 //       kinect,realsense] [--frames N] [--seed S] [--misses 1]
-//       [--save-dir DIR]
+//       [--save-dir DIR] [--samples FILE.jsonl]
 //       one markdown row per setting and sensor; --misses 1 prints why each miss was missed;
-//       --save-dir writes each frame there as SETTING_SENSOR_N-depth.png (millimetres)
+//       --save-dir writes each frame there as SETTING_SENSOR_N-depth.png (millimetres);
+//       --samples appends every answer (its confidence, its evidence, whether it is right) and
+//       every scored object (whether it was named right) in the lines `confidence_eval report`
+//       reads, with SETTING_SENSOR as the world: the calibration of the confidence per setting
 
 #include <algorithm>
 #include <cmath>
@@ -32,6 +35,7 @@
 #include "absl/strings/str_split.h"
 #include "bench/shared_meshes.h"
 #include "client/affordance_client.h"
+#include "nlohmann/json.hpp"
 #include "sim/pose_error.h"
 #include "sim/synthetic_scene.h"
 
@@ -263,6 +267,14 @@ int Run(const std::map<std::string, std::string>& flags) {
   const uint64_t seed = std::stoull(flag("seed", "1"));
   const bool misses = flag("misses", "0") == "1";
   const std::string save_dir = flag("save-dir", "");
+  std::ofstream samples;
+  if (const std::string path = flag("samples", ""); !path.empty()) {
+    samples.open(path, std::ios::app);
+    if (!samples) {
+      std::fprintf(stderr, "recall_eval: cannot write %s\n", path.c_str());
+      return 1;
+    }
+  }
   afford::client::ClientOptions client_options;
   client_options.server = flag("server", "127.0.0.1:50051");
   afford::client::AffordanceClient client(client_options);
@@ -328,6 +340,37 @@ int Run(const std::map<std::string, std::string>& flags) {
           return 1;
         }
         tally.ms.push_back(response.timings().total_ms());
+        // Whether an answer puts an object's model at its place (ADD-S under 10% of its
+        // diameter), whether that object is scored or not.
+        auto names_right = [&](const pb::RecognizedObject& o, size_t k) {
+          const Truth& t = f.objects[k];
+          return o.model() == t.mesh->name &&
+                 afford::AddS(t.mesh->samples, afford::bench::FromProto(o.camera_from_object()),
+                              scene->camera_from_object[k]) < 0.1 * t.mesh->diameter_m;
+        };
+        const std::string world = setting + "_" + sensor;
+        if (samples.is_open()) {
+          for (const pb::RecognizedObject& o : response.objects()) {
+            nlohmann::json truth;  // the object it names right, if any
+            for (size_t k = 0; k < f.objects.size(); ++k)
+              if (names_right(o, k)) truth = f.objects[k].mesh->name;
+            samples << nlohmann::json{{"kind", "answer"},
+                                      {"world", world},
+                                      {"seed", seed},
+                                      {"scene", fi},
+                                      {"model", o.model()},
+                                      {"truth", truth},
+                                      {"right", !truth.is_null()},
+                                      {"confidence", o.confidence()},
+                                      {"model_support", o.model_support()},
+                                      {"cluster_explained", o.cluster_explained()},
+                                      {"score_margin", o.evidence().score_margin()},
+                                      {"rmse_to_noise", o.evidence().rmse_to_noise()},
+                                      {"extents_mismatch", o.evidence().extents_mismatch()}}
+                           .dump()
+                    << "\n";
+          }
+        }
         for (size_t k = 0; k < f.objects.size(); ++k) {
           const Truth& t = f.objects[k];
           const int alone = PixelsAlone(models[k], placed[k], f.options);
@@ -339,11 +382,19 @@ int Run(const std::map<std::string, std::string>& flags) {
           tally.upright_scored += upright;
           const pb::RecognizedObject* found = nullptr;
           for (const pb::RecognizedObject& o : response.objects()) {
-            if (o.model() != t.mesh->name) continue;
-            const double add_s =
-                afford::AddS(t.mesh->samples, afford::bench::FromProto(o.camera_from_object()),
-                             scene->camera_from_object[k]);
-            if (add_s < 0.1 * t.mesh->diameter_m) found = &o;
+            if (names_right(o, k)) found = &o;
+          }
+          if (samples.is_open()) {
+            samples << nlohmann::json{{"kind", "registered"},
+                                      {"world", world},
+                                      {"seed", seed},
+                                      {"scene", fi},
+                                      {"object", t.mesh->name},
+                                      {"named", found != nullptr && found->confidence() >= 0.5},
+                                      {"named_right",
+                                       found != nullptr && found->confidence() >= 0.5}}
+                           .dump()
+                    << "\n";
           }
           if (found != nullptr) {
             ++tally.named_any_confidence;
