@@ -12,9 +12,11 @@ PACKAGES=(
   prometheus-cpp-dev libtoml11-dev libcpp-httplib-dev nginx-light yamllint
   python3-grpcio python3-protobuf python3-numpy python3-opencv
 )
-# The browser for the console's tests; a build that runs no tests (the container's) passes
-# --no-browser.
-[ "${1:-}" = "--no-browser" ] || PACKAGES+=(chromium fonts-dejavu-core)
+# The browser for the console's tests and a ROS 1 graph (rosmaster, rospy, sensor_msgs) for the
+# ROS node's; a build that runs no tests (the container's) passes --no-browser.
+[ "${1:-}" = "--no-browser" ] ||
+  PACKAGES+=(chromium fonts-dejavu-core python3-rospy python3-rosmaster python3-sensor-msgs
+             python3-std-msgs)
 # The console's three.js and the browser tests' puppeteer-core come from npm: Debian's node and
 # npm where the machine has none of its own.
 if ! command -v npm >/dev/null || ! command -v node >/dev/null; then
