@@ -145,13 +145,13 @@ Calibration MeasureCalibration(const std::vector<double>& confidences,
 }
 
 const ConfidenceModel& DefaultConfidenceModel() {
-  // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1605 answers of both
-  // worlds' scenes of seeds 11-20 (docs/confidence.md); checked on other seeds and across the
-  // worlds.
+  // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1801 answers of both
+  // worlds' scenes of seeds 11-20 (docs/confidence.md); checked on other seeds, across the
+  // worlds and on recall_eval's settings.
   static const ConfidenceModel model = [] {
     ConfidenceModel m;
-    m.bias = -4.8958;
-    m.weights = {1.0364, 0.8580, 8.3790, -0.3426, -4.1205};
+    m.bias = -4.5483;
+    m.weights = {0.7315, 1.2204, 6.9680, -0.7724, -5.0716};
     return m;
   }();
   return model;

@@ -41,7 +41,8 @@ ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_
   // The noise at the object's origin's distance from the camera (near its depth for objects
   // in front of the camera; the fitted coefficients are for this measure).
   const double distance = std::max(0.1, h.camera_from_object.translation().norm());
-  f.rmse_to_noise = h.rmse_m / (std::max(depth_noise_at_1m, kNoiseFloorM) * distance * distance);
+  const double noise_m = std::max(depth_noise_at_1m, kNoiseFloorM) * distance * distance;
+  f.rmse_to_noise = h.rmse_m / std::hypot(noise_m, h.sampling_rmse_m);
   f.extents_mismatch = h.extents_mismatch;
   return f;
 }
@@ -363,6 +364,7 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::Finish(
                     [](const RivalFit& a, const RivalFit& b) { return a.score > b.score; });
   best.rivals.resize(rivals);
   best.runner_up_score = best.rivals.empty() ? 0 : best.rivals[0].score;
+  best.sampling_rmse_m = frame_.models()[best.model].views->spacing_m / std::sqrt(6.0);
   if (frame_.in_frame()) {  // as its verification would have measured it
     const auto stage = std::chrono::steady_clock::now();
     const std::vector<Eigen::Vector3f> seen =

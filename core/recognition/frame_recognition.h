@@ -39,6 +39,10 @@ struct ObjectHypothesis {
   // surface (ExtentsMismatch; measured only with a camera, else 0).
   double runner_up_score = 0;
   double extents_mismatch = 0;
+  // The residual even the right pose leaves: the model's surface is kept as points
+  // ModelViews::spacing_m apart, and a point of the object's surface lies on average (RMS)
+  // spacing / sqrt(6) from the nearest of them.
+  double sampling_rmse_m = 0;
   // The other models that fitted the cluster best among its candidates, best first (at most
   // kMaxRivals; runner_up_score is the first's score).
   std::vector<RivalFit> rivals;
@@ -47,7 +51,10 @@ struct ObjectHypothesis {
 inline constexpr int kMaxRivals = 3;
 
 // The evidence of `h` as the confidence model reads it; its residual is compared with the
-// frame's measured depth noise (SceneSegmentation::depth_noise_at_1m) at the object's distance.
+// residual a right pose leaves: the frame's measured depth noise
+// (SceneSegmentation::depth_noise_at_1m) at the object's distance and the model's sampling
+// (ObjectHypothesis::sampling_rmse_m) together. Near the camera the noise is small and the
+// sampling dominates.
 ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_noise_at_1m);
 
 // Where RecognizeClusters spent its time, in seconds (summed over threads).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "core/recognition/frame_recognition.h"
 #include "core/recognition/verification.h"
 
 namespace afford {
@@ -132,6 +133,29 @@ std::vector<Eigen::Vector3f> BoxPoints(float x, float y, float z) {
     }
   }
   return out;
+}
+
+// The residual is read against what a right pose leaves: the depth noise at the object's
+// distance (growing with its square) and the model's sampling together. A fit leaving exactly
+// that reads 1 near the camera, where the sampling dominates, as far away, where the noise does.
+TEST(ConfidenceFeaturesTest, TheResidualIsReadAgainstNoiseAndSamplingTogether) {
+  constexpr double kNoiseAt1m = 0.003, kSampling = 0.002;
+  for (const double distance : {0.4, 1.0, 2.5}) {
+    ObjectHypothesis h;
+    h.camera_from_object.translation() = Eigen::Vector3d(0, 0, distance);
+    h.sampling_rmse_m = kSampling;
+    const double noise = kNoiseAt1m * distance * distance;
+    h.rmse_m = std::sqrt(noise * noise + kSampling * kSampling);
+    EXPECT_NEAR(ConfidenceFeaturesOf(h, kNoiseAt1m).rmse_to_noise, 1.0, 1e-12) << distance;
+    h.rmse_m *= 2;
+    EXPECT_NEAR(ConfidenceFeaturesOf(h, kNoiseAt1m).rmse_to_noise, 2.0, 1e-12) << distance;
+  }
+  // A rendered frame (no noise measured) still has the sampling and a 1 mm noise floor.
+  ObjectHypothesis clean;
+  clean.camera_from_object.translation() = Eigen::Vector3d(0, 0, 1);
+  clean.sampling_rmse_m = kSampling;
+  clean.rmse_m = std::hypot(0.001, kSampling);
+  EXPECT_NEAR(ConfidenceFeaturesOf(clean, 0).rmse_to_noise, 1.0, 1e-12);
 }
 
 TEST(ExtentsMismatchTest, ZeroForTheSameSizeAndTheLogRatioOfTheWorstAxis) {
