@@ -376,8 +376,17 @@ void DrawReliability(const std::map<std::string, afford::Calibration>& worlds,
   }
   cv::rectangle(img, at(0, 1), at(1, 0), cv::Scalar(0, 0, 0), 1);
   cv::line(img, at(0, 0), at(1, 1), cv::Scalar(120, 120, 120), 1, cv::LINE_AA);
-  const cv::Scalar colours[] = {cv::Scalar(200, 90, 30), cv::Scalar(30, 110, 220),
-                                cv::Scalar(40, 40, 40)};
+  // Told apart by colour (BGR), up to seven; "both" in black.
+  const cv::Scalar colours[] = {cv::Scalar(200, 90, 30),  cv::Scalar(30, 110, 220),
+                                cv::Scalar(60, 160, 40),  cv::Scalar(150, 60, 170),
+                                cv::Scalar(20, 180, 220), cv::Scalar(120, 120, 0),
+                                cv::Scalar(90, 90, 200)};
+  constexpr int kColours = static_cast<int>(sizeof(colours) / sizeof(colours[0]));
+  // The legend in the lower right, below the diagonal, on white.
+  const int legend_lines = static_cast<int>(worlds.size());
+  const cv::Point legend(margin + size / 4, margin + size - 12 - 22 * legend_lines);
+  cv::rectangle(img, legend + cv::Point(-6, -6), cv::Point(margin + size - 4, margin + size - 4),
+                cv::Scalar(255, 255, 255), cv::FILLED);
   for (int t = 0; t <= 10; t += 5) {
     char tick[8];
     std::snprintf(tick, sizeof(tick), "%.1f", t / 10.0);
@@ -388,7 +397,8 @@ void DrawReliability(const std::map<std::string, afford::Calibration>& worlds,
   }
   int w = 0;
   for (const auto& [world, calibration] : worlds) {
-    const cv::Scalar colour = colours[std::min(w, 2)];
+    const cv::Scalar colour =
+        world == "both" ? cv::Scalar(0, 0, 0) : colours[std::min(w, kColours - 1)];
     cv::Point previous(-1, -1);
     for (const afford::CalibrationBin& bin : calibration.bins) {
       if (bin.count == 0) continue;
@@ -402,8 +412,8 @@ void DrawReliability(const std::map<std::string, afford::Calibration>& worlds,
     for (const afford::CalibrationBin& bin : calibration.bins) answers += bin.count;
     std::snprintf(text, sizeof(text), "%s%s: ECE %.3f, %d answers", world == "both" ? "" : "world ",
                   world.c_str(), calibration.expected_error, answers);
-    cv::putText(img, text, cv::Point(margin + 10, margin + 20 + 22 * w), cv::FONT_HERSHEY_SIMPLEX,
-                0.55, colour, 1, cv::LINE_AA);
+    cv::putText(img, text, legend + cv::Point(0, 14 + 22 * w), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                colour, 1, cv::LINE_AA);
     ++w;
   }
   cv::putText(img, "confidence", cv::Point(margin + size / 2 - 45, margin + size + 40),
