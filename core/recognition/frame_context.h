@@ -138,12 +138,10 @@ class FrameContext {
                                              const Eigen::Isometry3f& camera_from_view,
                                              size_t max_points) const;
 
-  // Made when first needed, by any thread: the model's surface samples and principal axes; the
-  // stable poses worth searching (the likeliest pose of each group at least
-  // SetDownOptions::probable_pose_share probable, largest first, then every other pose that
-  // probable itself).
-  // The model's own measures (RecognitionModel::measures) are taken when they were made with
-  // these options.
+  // The model's surface samples and principal axes (MeasureShape); the stable poses worth
+  // searching (PosesToSearch at SetDownOptions::probable_pose_share). From the model's own
+  // measures (RecognitionModel::measures) when they were made with these options, else made
+  // when first needed, by any thread.
   const ModelShape& ShapeOf(int model) const;
   const std::vector<size_t>& SearchedPosesOf(int model) const;
   // The model's measures when they were made with these options; null otherwise.

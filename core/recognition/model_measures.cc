@@ -125,13 +125,20 @@ std::vector<size_t> PosesToSearch(const RecognitionModel& m, double probable_sha
   return searched;
 }
 
+std::vector<StandingSize> SizesInPoses(const RecognitionModel& model, const ModelShape& shape,
+                                       const std::vector<size_t>& poses) {
+  std::vector<StandingSize> sizes;
+  for (const size_t pose : poses)
+    sizes.push_back(SizeInPose(shape.samples, model.stable_ups[pose]));
+  return sizes;
+}
+
 ModelMeasures MeasureModel(const RecognitionModel& model, double probable_share) {
   ModelMeasures measures;
   measures.shape = MeasureShape(*model.views);
   measures.probable_share = probable_share;
   measures.searched_poses = PosesToSearch(model, probable_share);
-  for (const size_t pose : measures.searched_poses)
-    measures.sizes.push_back(SizeInPose(measures.shape.samples, model.stable_ups[pose]));
+  measures.sizes = SizesInPoses(model, measures.shape, measures.searched_poses);
   return measures;
 }
 

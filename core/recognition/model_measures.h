@@ -37,6 +37,9 @@ StandingSize SizeOnSupport(const std::vector<Eigen::Vector3f>& points, const Tab
 // The same of a model resting in the stable pose whose up (model frame) is `up`, from its
 // surface samples (the whole range).
 StandingSize SizeInPose(const std::vector<Eigen::Vector3f>& samples, const Eigen::Vector3d& up);
+// SizeInPose of the model's `shape` in each of `poses` (indices into its stable poses).
+std::vector<StandingSize> SizesInPoses(const RecognitionModel& model, const ModelShape& shape,
+                                       const std::vector<size_t>& poses);
 
 struct ModelMeasures {
   ModelShape shape;

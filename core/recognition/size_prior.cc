@@ -18,9 +18,8 @@ PoseSizes::PoseSizes(const FrameContext& frame)
 const std::vector<StandingSize>& PoseSizes::Of(int model) const {
   if (const ModelMeasures* measures = frame_.MeasuresOf(model)) return measures->sizes;
   std::call_once(measured_[model], [&] {
-    const ModelShape& shape = frame_.ShapeOf(model);
-    for (const size_t pose : frame_.SearchedPosesOf(model))
-      sizes_[model].push_back(SizeInPose(shape.samples, frame_.models()[model].stable_ups[pose]));
+    sizes_[model] =
+        SizesInPoses(frame_.models()[model], frame_.ShapeOf(model), frame_.SearchedPosesOf(model));
   });
   return sizes_[model];
 }
