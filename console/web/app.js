@@ -1,6 +1,6 @@
 // The console's router: #/models, #/model/NAME, #/recognize, #/annotate, #/classifiers.
 import {setToken} from './api.js';
-import {clearMessage, showError} from './ui.js';
+import {clearMessage, showError, showFlashedMessage} from './ui.js';
 import * as models from './models.js';
 import * as model from './model.js';
 import * as recognize from './recognize.js';
@@ -25,6 +25,7 @@ async function route() {
   } catch (error) {
     showError(error);
   }
+  showFlashedMessage();
   document.body.dataset.ready = 'true';
 }
 

@@ -37,10 +37,15 @@ export function flashMessage(text) {
   flashed = text;
 }
 
-// Hides the message, or shows the one flashed for this page.
+// Hides the message shown on the page being left.
 export function clearMessage() {
   document.getElementById('message').hidden = true;
-  if (flashed) showMessage(flashed);
+}
+
+// Shows the message flashed for this page, once the page is drawn: a slow page (a mesh in
+// 3D, many pose pictures) would otherwise use up the message's time on screen before it shows.
+export function showFlashedMessage() {
+  if (flashed && document.getElementById('message').hidden) showMessage(flashed);
   flashed = null;
 }
 
