@@ -61,9 +61,8 @@ class RealMeshesTest : public ::testing::TestWithParam<std::string> {};
 // polyhedron, has a face 2.5 degrees from +Y). Bounding-box height matches the catalogue.
 TEST_P(RealMeshesTest, EveryMeshRegistersAndCanStandUpright) {
   const fs::path folder = DataDir() / "meshes" / GetParam();
-  if (!fs::exists(folder / "manifest.csv")) {
-    GTEST_SKIP() << "real data not found at " << folder << " (set AFFORD_SHARED_DATA)";
-  }
+  ASSERT_TRUE(fs::exists(folder / "manifest.csv"))
+      << "real data not found at " << folder << " (set AFFORD_SHARED_DATA)";
   ServerProcess server("", {"--no-demo-models", "--view-threads", "0"});
   ASSERT_TRUE(server.Start());
   CommandResult r =

@@ -114,7 +114,7 @@ class MosdTest : public ::testing::TestWithParam<const char*> {};
 TEST_P(MosdTest, TableAndObjectsAreSegmented) {
   bool ok = false;
   const SceneScore s = SegmentAndScore(GetParam(), &ok);
-  if (!ok) GTEST_SKIP() << "no mOSD scene " << GetParam() << " (shared data absent)";
+  ASSERT_TRUE(ok) << "no mOSD scene " << GetParam() << " (set AFFORD_SHARED_DATA)";
   EXPECT_GE(s.plane_precision, 0.97);
   EXPECT_GE(s.plane_recall, 0.97);
   EXPECT_GE(s.part_completeness.size(), 3u);
@@ -130,7 +130,7 @@ INSTANTIATE_TEST_SUITE_P(CylindricObjects, MosdTest,
 TEST(MosdStackTest, StackedBoxesFormOneCluster) {
   bool ok = false;
   const SceneScore s = SegmentAndScore("test16", &ok);
-  if (!ok) GTEST_SKIP() << "no mOSD scene test16 (shared data absent)";
+  ASSERT_TRUE(ok) << "no mOSD scene test16 (set AFFORD_SHARED_DATA)";
   EXPECT_GE(s.plane_precision, 0.97);
   EXPECT_GE(s.plane_recall, 0.97);
   ASSERT_EQ(s.cluster_purity.size(), 1u);
