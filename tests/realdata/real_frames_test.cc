@@ -78,7 +78,8 @@ fs::path PoseCnnFramesTest::data_;
 ServerProcess* PoseCnnFramesTest::server_ = nullptr;
 
 TEST_P(PoseCnnFramesTest, TablePlaneClustersAndAnswersFromRegisteredModels) {
-  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn" << " (set AFFORD_SHARED_DATA)";
+  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn"
+                              << " (set AFFORD_SHARED_DATA)";
   const std::string overlay =
       (fs::temp_directory_path() / (std::to_string(GetParam()) + "-overlay.png")).string();
   const CommandResult r = Recognize(GetParam(), overlay);
@@ -116,7 +117,8 @@ struct SeenObject {
 class ChairDeskFramesTest : public PoseCnnFramesTest {};
 
 TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
-  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn" << " (set AFFORD_SHARED_DATA)";
+  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn"
+                              << " (set AFFORD_SHARED_DATA)";
   const std::map<int, std::vector<SeenObject>> seen = {
       {3,
        {{"ycb_bowl", 335, 535, 260, 410, "liquid-containment", "rollable"},        // upright
