@@ -16,12 +16,13 @@
 // Usage:
 //   recall_eval run --server ADDR [--data DIR] [--settings table_near,...] [--sensors
 //       kinect,realsense] [--frames N] [--seed S] [--misses 1]
-//       [--save-dir DIR] [--samples FILE.jsonl]
+//       [--save-dir DIR] [--samples FILE.jsonl] [--stacks-without-step 1]
 //       one markdown row per setting and sensor; --misses 1 prints why each miss was missed;
 //       --save-dir writes each frame there as SETTING_SENSOR_N-depth.png (millimetres);
 //       --samples appends every answer (its confidence, its evidence, whether it is right) and
 //       every scored object (whether it was named right) in the lines `confidence_eval report`
-//       reads, with SETTING_SENSOR as the world: the calibration of the confidence per setting
+//       reads, with SETTING_SENSOR as the world: the calibration of the confidence per setting;
+//       --stacks-without-step 1 asks for stacks of objects as wide as each other too
 
 #include <algorithm>
 #include <cmath>
@@ -266,6 +267,7 @@ int Run(const std::map<std::string, std::string>& flags) {
   const int frames = std::stoi(flag("frames", "20"));
   const uint64_t seed = std::stoull(flag("seed", "1"));
   const bool misses = flag("misses", "0") == "1";
+  const bool stacks_without_step = flag("stacks-without-step", "0") == "1";
   const std::string save_dir = flag("save-dir", "");
   std::ofstream samples;
   if (const std::string path = flag("samples", ""); !path.empty()) {
@@ -333,6 +335,7 @@ int Run(const std::map<std::string, std::string>& flags) {
         }
         pb::RecognizeRequest request = afford::bench::DepthFrameRequest(png, f.options.camera);
         request.mutable_options()->set_min_confidence(0);  // the gate is applied here
+        request.mutable_options()->set_stacks_without_step(stacks_without_step);
         pb::RecognizeResponse response;
         const grpc::Status status = client.Recognize(request, &response);
         if (!status.ok()) {

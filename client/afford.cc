@@ -25,7 +25,7 @@ const char kUsage[] =
     "  recognize FRAME --fx F --fy F --cx C --cy C [--depth-scale S] [--rgb IMAGE]\n"
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
     "            [--deadline-ms MS] [--min-confidence C] [--overlay OUT.png] [--labels OUT.png]\n"
-    "            [--explain]\n"
+    "            [--explain] [--stacks-without-step]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
     "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
     "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
@@ -35,6 +35,8 @@ const char kUsage[] =
     "      as unknown objects. --explain: what came of every cluster: the model named with\n"
     "      its confidence and evidence, or the model that fitted best and why it was refused;\n"
     "      under each, the other models tried on it and why they were not the answer.\n"
+    "      --stacks-without-step: also look for objects stacked on one as wide (a can on the\n"
+    "      same can), which show no step in their outline; slower on cluttered frames.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
@@ -246,6 +248,7 @@ bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::Re
     return false;
   }
   if (min_confidence) o.set_min_confidence(*min_confidence);
+  o.set_stacks_without_step(cli.args.Has("stacks-without-step"));
   if (scale && !(*scale > 0 && std::isfinite(*scale))) {
     // The server reads 0 as "not given" (millimetres): refused here, not silently changed.
     error =
@@ -442,8 +445,9 @@ int Stream(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(argc, argv, {"json", "help", "points", "explain"}, cli.args,
-                                    error)) {
+  if (!afford::client::ParseCliArgs(argc, argv,
+                                    {"json", "help", "points", "explain", "stacks-without-step"},
+                                    cli.args, error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {

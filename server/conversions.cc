@@ -290,6 +290,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
   out.descriptor = *descriptor;
   out.k_neighbours = o.k_neighbours() == 0 ? 5 : o.k_neighbours();
   if (o.has_min_confidence()) out.min_confidence = o.min_confidence();
+  out.stacks_without_step = o.stacks_without_step();
   out.overlay = o.return_overlay();
   out.rgb_png = f.rgb_png();
   return out;

@@ -39,6 +39,8 @@ struct FrameRequest {
   // Answers less likely right than this (RecognizedModelObject::confidence) are returned as
   // unknown objects instead.
   double min_confidence = kDefaultMinConfidence;
+  // Stacks of objects as wide as each other tried too (StackingOptions::by_size).
+  bool stacks_without_step = false;
   bool overlay = false;  // draw FrameResult::overlay_png
   std::string rgb_png;   // optional colour image of the frame, for the overlay
 };

@@ -99,14 +99,16 @@ class FrameRecognition {
     std::vector<int> cluster_pixels;  // ascending
     std::vector<int> taken_pixels;    // of the accepted parts
     bool stack_base = false;
+    bool stack_without_step = false;  // a base cut by size (StackingOptions::by_size)
     int replaces = -1;
   };
   // A cluster of a round tried as a stack's lower object, or split off one.
   struct StackTry {
     enum class Role { kNone, kBase, kPart } role = Role::kNone;
-    float height_m = 0;      // a base: where it is cut
-    int replaces = -1;       // a base: the whole cluster's piece
-    std::vector<int> whole;  // a base: the whole cluster, ascending
+    float height_m = 0;         // a base: where it is cut
+    bool without_step = false;  // a base: cut where a model ends, the outline showing no step
+    int replaces = -1;          // a base: the whole cluster's piece
+    std::vector<int> whole;     // a base: the whole cluster, ascending
   };
 
   // The clusters of a round, each with the segmentation's cluster it is (part of), the piece it
@@ -424,8 +426,15 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
     return;
   const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
   const float scale = DistanceScaleOf(pixels);
-  const std::optional<float> height =
-      StackingHeight(frame_.cloud(), pixels, support, scale, stacking);
+  const double noise = scale * frame_.options().acceptance.inlier_distance_m;
+  std::optional<float> height = StackingHeight(frame_.cloud(), pixels, support, scale, stacking);
+  const bool without_step = !height;
+  if (!height && stacking.by_size) {
+    std::vector<Eigen::Vector3f> points;
+    points.reserve(pixels.size());
+    for (const int pixel : pixels) points.push_back(frame_.cloud().points[pixel]);
+    height = StackingHeightBySize(points, support, pose_sizes_, scale, noise, stacking);
+  }
   if (!height) return;
   std::vector<int> lower;
   std::vector<Eigen::Vector3f> lower_points, upper_points;
@@ -442,7 +451,6 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   // what is below it, with a footprint that holds the part's.
   TablePlane cut = support;
   cut.offset_m -= *height;
-  const double noise = scale * frame_.options().acceptance.inlier_distance_m;
   if (static_cast<int>(lower.size()) < frame_.options().split.min_pixels ||
       ModelsOfSize(pose_sizes_, SizeOnSupport(lower_points, support), noise, 1).empty() ||
       ModelsOfSize(pose_sizes_, SizeOnSupport(upper_points, cut), noise, 1).empty())
@@ -450,6 +458,7 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   StackTry tried;
   tried.role = StackTry::Role::kBase;
   tried.height_m = *height;
+  tried.without_step = without_step;
   tried.replaces = whole_piece;
   tried.whole = pixels;
   std::sort(tried.whole.begin(), tried.whole.end());
@@ -507,7 +516,9 @@ std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& piece
   // likelier than that answer, and what stands on it is likely an object of a model's shape:
   // as likely right as its fit would be were no other model as close (a catalogue glass fits
   // a soup can as well, which says nothing against a can standing there). Else its parts go
-  // with it (a pot's lid and body are no stack).
+  // with it (a pot's lid and body are no stack). Cut where no step shows, the stack has only
+  // its objects' evidence (any tall cylinder is two shorter ones): what stands on the lower
+  // one must be likely right itself.
   const double noise = frame_.segmentation().depth_noise_at_1m;
   const double likely = frame_.options().stacking.below_confidence;
   auto confidence = [&](int i) { return Confidence(ConfidenceFeaturesOf(pieces[i].h, noise)); };
@@ -520,7 +531,9 @@ std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& piece
   for (size_t i = 0; i < pieces.size(); ++i) {
     const int parent = pieces[i].parent;
     if (!accepted[i] || parent < 0 || !pieces[parent].stack_base) continue;
-    ++(fit_confidence(static_cast<int>(i)) >= likely ? parts_likely : parts_unlikely)[parent];
+    const int at = static_cast<int>(i);
+    const double part = pieces[parent].stack_without_step ? confidence(at) : fit_confidence(at);
+    ++(part >= likely ? parts_likely : parts_unlikely)[parent];
   }
   std::vector<bool> dropped(pieces.size(), false);
   for (size_t i = 0; i < pieces.size(); ++i) {
@@ -608,6 +621,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         if (!frame_.SeenWhole(seen)) continue;
         const Unexplained rest = UnexplainedBy(std::move(seen), tried.whole, support, scale);
         piece.stack_base = true;
+        piece.stack_without_step = tried.without_step;
         piece.replaces = tried.replaces;
         piece.pixels = tried.whole.size();
         piece.explained = static_cast<double>(piece.pixels - rest.pixels.size());

@@ -96,8 +96,14 @@ struct SplitOptions {
 // `min_step_share` of the wider side, and each edge moves by at least `min_edge_shift_m` (times
 // the distance scale): beside a taller object, a shorter one's top leaves the taller one's edge
 // straight. `below_confidence` 0, or fewer than two split rounds: no cluster is tried.
+// Objects as wide as each other (a can on the same can) show no step; with `by_size` such a
+// cluster is cut where a registered model would end (StackingHeightBySize), and the pair
+// stands only when what stands on the lower object is likely right on its own evidence: any
+// tall cylinder is two shorter ones. Off by default: it costs frames with unsure clusters of
+// touching objects time, and only scenes that hold such stacks gain.
 struct StackingOptions {
   double below_confidence = 0.5;
+  bool by_size = false;
   double slice_m = 0.01;
   double margin_m = 0.03;
   double window_m = 0.03;

@@ -274,6 +274,54 @@ TEST_F(RecognitionCliTest, ACanStackedOnABoxIsFoundOnIt) {
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("box", "can"));
 }
 
+TEST_F(RecognitionCliTest, ACanOnTheSameCanIsFoundAsTwoWhenStacksWithoutAStepAreAskedFor) {
+  // Two of the same can show no step in their outline: asked for, the cluster is cut where the
+  // can ends and both cans are named, each at its place.
+  const int can = ModelIndex("can");
+  const int can_upright = PoseWithUp("can", {0, 0, 1});
+  ASSERT_GE(can_upright, 0);
+  double height = 0;
+  for (const Eigen::Vector3d& v : models_[can].mesh.vertices)
+    height = std::max(height, (models_[can].poses.poses[can_upright].table_from_model * v).z());
+  std::vector<PlacedObject> placed = {{can, can_upright, 0.0, 0.0, 0.3, 0}};
+  PlacedObject top{can, can_upright, 0.0, 0.0, 0.3, 0};
+  top.z_m = height;
+  placed.push_back(top);
+  const std::string frame = dir_ + "/cans.png";
+  const SyntheticScene scene = WriteScene(placed, frame, 12);
+  auto cans_named = [&](bool stacks_without_step) {
+    std::vector<std::string> args = {"--json", "recognize", frame};
+    args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+    if (stacks_without_step) args.push_back("--stacks-without-step");
+    const CommandResult r = server_->Afford(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+    const json answer = json::parse(r.out);
+    EXPECT_EQ(answer["clusters"], 1);
+    std::vector<int> which_can;  // of each can named: the placed can it is at (0 lower)
+    for (const json& object : answer["objects"]) {
+      if (object["model"] != "can") continue;
+      Eigen::Matrix4d m;
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
+      const BoundingBox bounds = ComputeBoundingBox(models_[can].mesh.vertices);
+      const Eigen::Vector3d centre = (bounds.min + bounds.max) / 2;
+      const Eigen::Vector3d at = Eigen::Isometry3d(m) * centre;
+      double nearest = INFINITY;
+      int which = -1;
+      for (int k = 0; k < 2; ++k) {
+        const double d = (at - scene.camera_from_object[k] * centre).norm();
+        if (d < nearest) nearest = d, which = k;
+      }
+      EXPECT_LT(nearest, 0.02);
+      which_can.push_back(which);
+    }
+    std::sort(which_can.begin(), which_can.end());
+    return which_can;
+  };
+  EXPECT_LT(cans_named(false).size(), 2u);
+  EXPECT_EQ(cans_named(true), (std::vector<int>{0, 1})) << "the lower can and the upper";
+}
+
 TEST_F(RecognitionCliTest, StreamsAFolderOfFramesInOrder) {
   const std::string frames = dir_ + "/stream";
   fs::create_directories(frames);

@@ -179,5 +179,51 @@ TEST_F(StackRecognitionTest, ASoupCanOnAWiderCanIsFoundAsTwo) {
   }
 }
 
+// Two of the same can show no step in the outline. Registered beside the cans, a tall
+// narrower cylinder fits the whole stack loosely (a bottle on a can-on-can, as in recall_eval's
+// stacked frames), so the cluster is no touching pair that a can's fit would split. Cut where
+// the can ends (StackingOptions::by_size), both cans are found at their places; without that
+// cut, one object at most.
+TEST_F(StackRecognitionTest, ACanOnTheSameCanIsFoundAsTwo) {
+  const Stack stack =
+      RenderStack({meshes_[0], meshes_[0]}, {kWideHeight, kWideHeight}, {Upright(0), Upright(0)});
+  ASSERT_EQ(stack.segmentation.clusters.size(), 1u);
+  ModelAnalysisOptions import;
+  import.import.format = "ply";
+  auto bottle =
+      AnalyzeModel(WritePlyBinary(MakeCylinder(0.8 * kWideRadius, 2 * kWideHeight, 48)), import);
+  ASSERT_TRUE(bottle.ok()) << bottle.status();
+  auto bottle_views = RenderModelViews(bottle->imported.mesh);
+  ASSERT_TRUE(bottle_views.ok()) << bottle_views.status();
+  RecognitionModel tall{&*bottle_views, {}, {}};
+  for (const auto& pose : bottle->stable.poses) {
+    tall.stable_ups.push_back(pose.up);
+    tall.stable_probabilities.push_back(pose.probability);
+  }
+  const std::vector<RecognitionModel> cans = {models_[0], models_[1], tall};
+  auto whole = RecognizeClusters(stack.cloud, stack.segmentation, cans, {});  // by step only
+  ASSERT_TRUE(whole.ok()) << whole.status();
+  EXPECT_LE(whole->size(), 1u);
+
+  RecognitionOptions by_size;
+  by_size.stacking.by_size = true;
+  auto found = RecognizeClusters(stack.cloud, stack.segmentation, cans, by_size);
+  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_EQ(found->size(), 2u);
+  const BoundingBox box = ComputeBoundingBox(meshes_[0].vertices);
+  const Eigen::Vector3d centre = (box.min + box.max) / 2;
+  std::vector<double> heights;  // of each answer's centre over the table, lowest first
+  for (const ObjectHypothesis& h : *found) {
+    EXPECT_EQ(h.model, 0) << "score " << h.score;
+    const Eigen::Vector3d at = h.camera_from_object * centre;
+    const double lower = (at - stack.camera_from_object[0] * centre).norm();
+    const double upper = (at - stack.camera_from_object[1] * centre).norm();
+    EXPECT_LT(std::min(lower, upper), 0.01);
+    heights.push_back(lower < upper ? 0 : 1);
+  }
+  std::sort(heights.begin(), heights.end());
+  EXPECT_EQ(heights, (std::vector<double>{0, 1})) << "both answers on the same can";
+}
+
 }  // namespace
 }  // namespace afford
