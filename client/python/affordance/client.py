@@ -219,11 +219,13 @@ class Client:
                           depth_units_per_m: float = 1000.0, models: Sequence[str] = (),
                           max_objects: int = 0, min_confidence: Optional[float] = None,
                           return_overlay: bool = False, return_part_labels: bool = False,
+                          stacks_without_step: bool = False,
                           frame_id: int = 0) -> pb.RecognizeRequest:
         """The RecognizeRequest that recognize() sends (for custom streams)."""
         options = pb.RecognizeOptions(models=list(models), max_objects=max_objects,
                                       return_overlay=return_overlay,
-                                      return_part_labels=return_part_labels)
+                                      return_part_labels=return_part_labels,
+                                      stacks_without_step=stacks_without_step)
         if min_confidence is not None:
             options.min_confidence = min_confidence
         return pb.RecognizeRequest(frame=depth_frame(depth, intrinsics, rgb, depth_units_per_m),
@@ -233,17 +235,21 @@ class Client:
                   depth_units_per_m: float = 1000.0, models: Sequence[str] = (),
                   max_objects: int = 0, min_confidence: Optional[float] = None,
                   return_overlay: bool = False, return_part_labels: bool = False,
+                  stacks_without_step: bool = False,
                   timeout: Optional[float] = 30.0) -> Recognition:
         """Recognises the objects in one depth frame.
 
         depth: H x W uint16 (value / depth_units_per_m metres) or float metres; intrinsics: an
         Intrinsics, a 3x3 camera matrix or (fx, fy, cx, cy); rgb: H x W x 3 uint8 RGB or PNG
         bytes. min_confidence: answers below it come back as unknown objects (server default 0.5).
+        stacks_without_step: also look for objects stacked on one as wide (a can on the same
+        can); slower on cluttered frames.
         """
         request = self.recognize_request(
             depth, intrinsics, rgb, depth_units_per_m=depth_units_per_m, models=models,
             max_objects=max_objects, min_confidence=min_confidence,
-            return_overlay=return_overlay, return_part_labels=return_part_labels)
+            return_overlay=return_overlay, return_part_labels=return_part_labels,
+            stacks_without_step=stacks_without_step)
         return self.recognize_proto(request, timeout)
 
     def recognize_proto(self, request: pb.RecognizeRequest,
@@ -254,7 +260,7 @@ class Client:
 
     def recognize_stream(self, frames: Iterable, *, models: Sequence[str] = (),
                          max_objects: int = 0, min_confidence: Optional[float] = None,
-                         return_overlay: bool = False,
+                         return_overlay: bool = False, stacks_without_step: bool = False,
                          timeout: Optional[float] = None) -> Iterator[Recognition]:
         """Recognises a sequence of frames over one streaming call, answers in order.
 
@@ -272,7 +278,7 @@ class Client:
                     item.depth, item.intrinsics, item.rgb,
                     depth_units_per_m=item.depth_units_per_m, models=models,
                     max_objects=max_objects, min_confidence=min_confidence,
-                    return_overlay=return_overlay,
+                    return_overlay=return_overlay, stacks_without_step=stacks_without_step,
                     frame_id=position if item.frame_id is None else item.frame_id)
 
         try:
