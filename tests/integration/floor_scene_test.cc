@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sim/synthetic_scene.h"
+#include "tests/testing/answer_json.h"
 #include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
 
@@ -104,13 +105,11 @@ TEST_F(FloorSceneTest, AChairOnTheFloorIsFoundUprightAndSittable) {
       ++found;
       const json& object = answer["objects"][0];
       EXPECT_EQ(object["model"], "chair") << what;
-      Eigen::Matrix4d m;
-      for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
       // Within a tenth of its diameter, the benchmarks' criterion (a Kinect's depth noise is
       // 3 cm at 3.5 m).
-      EXPECT_LT((Eigen::Isometry3d(m) * ((box.min + box.max) / 2) - centre).norm(),
-                0.1 * (box.max - box.min).norm())
+      EXPECT_LT(
+          (afford::testing::CameraFromObject(object) * ((box.min + box.max) / 2) - centre).norm(),
+          0.1 * (box.max - box.min).norm())
           << what;
       ASSERT_FALSE(object["stable_pose"].is_null()) << what;
       EXPECT_EQ(object["stable_pose"].get<int>(), Upright(chair)) << what;

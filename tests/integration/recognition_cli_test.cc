@@ -24,12 +24,14 @@
 #include "core/geometry/primitives.h"
 #include "core/parts/part_label_import.h"
 #include "sim/synthetic_scene.h"
+#include "tests/testing/answer_json.h"
 #include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
 
 namespace afford {
 namespace {
 
+using ::afford::testing::CameraFromObject;
 using ::afford::testing::CommandResult;
 using ::afford::testing::KnownModel;
 using ::afford::testing::RegisterDemoModels;
@@ -146,15 +148,13 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
   EXPECT_GT(answer["support_plane"]["offset_m"].get<double>(), 0.6);
 
   for (const json& object : answer["objects"]) {
-    Eigen::Matrix4d m;
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
-    }
+    const Eigen::Isometry3d camera_from_object = CameraFromObject(object);
     // Which placed object: the one whose true origin is nearest.
     int truth = -1;
     double nearest = 1e9;
     for (size_t i = 0; i < placed.size(); ++i) {
-      const double d = (scene.camera_from_object[i].translation() - m.block<3, 1>(0, 3)).norm();
+      const double d =
+          (scene.camera_from_object[i].translation() - camera_from_object.translation()).norm();
       if (d < nearest) {
         nearest = d;
         truth = static_cast<int>(i);
@@ -257,12 +257,9 @@ TEST_F(RecognitionCliTest, ACanStackedOnABoxIsFoundOnIt) {
     const int truth = object["model"] == "box" ? 0 : 1;
     const KnownModel& model = models_[placed[truth].model];
     // Where its centre is: a can upside down is the can upright, its origin elsewhere.
-    Eigen::Matrix4d m;
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
     const BoundingBox bounds = ComputeBoundingBox(model.mesh.vertices);
     const Eigen::Vector3d centre = (bounds.min + bounds.max) / 2;
-    EXPECT_LT((Eigen::Isometry3d(m) * centre - scene.camera_from_object[truth] * centre).norm(),
+    EXPECT_LT((CameraFromObject(object) * centre - scene.camera_from_object[truth] * centre).norm(),
               0.02)
         << model.name;
     // In the pose it was placed in (the box's, up to its symmetry: the same support area).
@@ -300,12 +297,9 @@ TEST_F(RecognitionCliTest, ACanOnTheSameCanIsFoundAsTwoWhenStacksWithoutAStepAre
     std::vector<int> which_can;  // of each can named: the placed can it is at (0 lower)
     for (const json& object : answer["objects"]) {
       if (object["model"] != "can") continue;
-      Eigen::Matrix4d m;
-      for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) m(i, j) = object["camera_from_object"][i][j];
       const BoundingBox bounds = ComputeBoundingBox(models_[can].mesh.vertices);
       const Eigen::Vector3d centre = (bounds.min + bounds.max) / 2;
-      const Eigen::Vector3d at = Eigen::Isometry3d(m) * centre;
+      const Eigen::Vector3d at = CameraFromObject(object) * centre;
       double nearest = INFINITY;
       int which = -1;
       for (int k = 0; k < 2; ++k) {
