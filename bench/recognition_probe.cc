@@ -48,6 +48,8 @@ const char* RefusalName(afford::Refusal r) {
       return "low score";
     case afford::Refusal::kUnsure:
       return "unsure";
+    case afford::Refusal::kColourDisagrees:
+      return "colour disagrees";
   }
   return "?";
 }

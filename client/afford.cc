@@ -25,7 +25,7 @@ const char kUsage[] =
     "  recognize FRAME --fx F --fy F --cx C --cy C [--depth-scale S] [--rgb IMAGE]\n"
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
     "            [--deadline-ms MS] [--min-confidence C] [--overlay OUT.png] [--labels OUT.png]\n"
-    "            [--explain] [--stacks-without-step]\n"
+    "            [--explain] [--stacks-without-step] [--min-colour-agreement A]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
     "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
     "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
@@ -37,6 +37,9 @@ const char kUsage[] =
     "      under each, the other models tried on it and why they were not the answer.\n"
     "      --stacks-without-step: also look for objects stacked on one as wide (a can on the\n"
     "      same can), which show no step in their outline; slower on cluttered frames.\n"
+    "      --min-colour-agreement: with --rgb (registered to the depth), an answer whose model's\n"
+    "      mesh has vertex colours must have them on at least share A of its surface seen\n"
+    "      (0..1, default 0.5; 0: no check), else it comes back as an unknown object.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
@@ -53,6 +56,12 @@ namespace {
 namespace fs = std::filesystem;
 using afford::client::AffordanceClient;
 using namespace afford::ctl;  // NOLINT: the command helpers
+
+// Null where the colours were not compared.
+json ColourCheckJson(bool measured, const pb::ColourCheck& c) {
+  if (!measured) return json();
+  return {{"pixels_compared", c.pixels_compared()}, {"agreement", c.agreement()}};
+}
 
 json PlaneJson(const pb::Plane& plane) {
   return {{"normal", Vec(plane.normal())}, {"offset_m", plane.offset_m()}};
@@ -121,6 +130,7 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                             {"camera_from_object", MatrixJson(o.camera_from_object())},
                             {"stable_pose", o.has_stable_pose() ? json(o.stable_pose()) : json()},
                             {"affordances", affordances},
+                            {"colour", ColourCheckJson(o.has_colour(), o.colour())},
                             {"other_fits", OtherFitsJson(o.other_fits())}});
   }
   j["unknown_objects"] = json::array();
@@ -145,6 +155,7 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
          {"resembled_confidence", u.resembled_confidence()},
          {"reason", u.reason()},
          {"affordances", EstimatedAffordancesJson(u)},
+         {"resembled_colour", ColourCheckJson(u.has_resembled_colour(), u.resembled_colour())},
          {"other_fits", OtherFitsJson(u.other_fits())}});
   }
   return j;
@@ -170,6 +181,10 @@ void PrintExplanation(const pb::RecognizeResponse& r) {
         o.model().c_str(), o.confidence(), o.score(), o.model_support(), o.cluster_explained(),
         o.evidence().score_margin(), o.evidence().rmse_to_noise(), o.evidence().extents_mismatch(),
         o.cluster_points());
+    if (o.has_colour()) {
+      std::printf("      colour: %.3f of %d pixels of its surface have its colour\n",
+                  o.colour().agreement(), o.colour().pixels_compared());
+    }
     PrintOtherFits(o.other_fits());
   }
   for (const pb::UnknownObject& u : r.unknown_objects()) {
@@ -238,16 +253,18 @@ void PrintRecognitionText(const std::string& frame, const pb::RecognizeResponse&
 // Frame-file options and recognition options from the command line.
 bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::RecognizeOptions& o,
                  int& deadline_ms, std::string& error) {
-  std::optional<double> scale, max_objects, k, deadline, min_confidence;
+  std::optional<double> scale, max_objects, k, deadline, min_confidence, min_colour;
   if (!ParseNumber(cli, "fx", files.fx_px, error) || !ParseNumber(cli, "fy", files.fy_px, error) ||
       !ParseNumber(cli, "cx", files.cx_px, error) || !ParseNumber(cli, "cy", files.cy_px, error) ||
       !ParseNumber(cli, "depth-scale", scale, error) ||
       !ParseNumber(cli, "max-objects", max_objects, error) || !ParseNumber(cli, "k", k, error) ||
       !ParseNumber(cli, "deadline-ms", deadline, error) ||
-      !ParseNumber(cli, "min-confidence", min_confidence, error)) {
+      !ParseNumber(cli, "min-confidence", min_confidence, error) ||
+      !ParseNumber(cli, "min-colour-agreement", min_colour, error)) {
     return false;
   }
   if (min_confidence) o.set_min_confidence(*min_confidence);
+  if (min_colour) o.set_min_colour_agreement(*min_colour);
   o.set_stacks_without_step(cli.args.Has("stacks-without-step"));
   if (scale && !(*scale > 0 && std::isfinite(*scale))) {
     // The server reads 0 as "not given" (millimetres): refused here, not silently changed.

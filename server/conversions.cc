@@ -79,6 +79,13 @@ void SetOtherFit(const OtherFit& fit, affordance::v1::OtherFit* out) {
   out->set_reason(fit.reason);
 }
 
+void SetColourCheck(const std::optional<ColourAgreement>& colour,
+                    affordance::v1::ColourCheck* out) {
+  if (!colour) return;
+  out->set_pixels_compared(colour->compared);
+  out->set_agreement(colour->share());
+}
+
 }  // namespace
 
 absl::StatusOr<PartLabelSource> FromProto(const affordance::v1::PartLabelImport& import) {
@@ -290,6 +297,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
   out.descriptor = *descriptor;
   out.k_neighbours = o.k_neighbours() == 0 ? 5 : o.k_neighbours();
   if (o.has_min_confidence()) out.min_confidence = o.min_confidence();
+  if (o.has_min_colour_agreement()) out.min_colour_agreement = o.min_colour_agreement();
   out.stacks_without_step = o.stacks_without_step();
   out.overlay = o.return_overlay();
   out.rgb_png = f.rgb_png();
@@ -317,6 +325,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->mutable_evidence()->set_extents_mismatch(o.evidence.extents_mismatch);
     out->set_cluster_points(o.cluster_points);
     for (const OtherFit& fit : o.other_fits) SetOtherFit(fit, out->add_other_fits());
+    if (o.colour) SetColourCheck(o.colour, out->mutable_colour());
     SetPlane(o.support, out->mutable_support_plane());
     SetTransform(o.hypothesis.camera_from_object.matrix(), out->mutable_camera_from_object());
     out->set_has_stable_pose(o.stable_pose.has_value());
@@ -349,6 +358,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->set_resembled_score(u.resembled_score);
     out->set_resembled_confidence(u.resembled_confidence);
     for (const OtherFit& fit : u.other_fits) SetOtherFit(fit, out->add_other_fits());
+    if (u.resembled_colour) SetColourCheck(u.resembled_colour, out->mutable_resembled_colour());
     out->set_reason(u.reason);
     for (Affordance a : kAllAffordances) {
       const double p = u.available_probability[static_cast<int>(a)];

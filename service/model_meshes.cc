@@ -1,7 +1,10 @@
 #include "service/model_meshes.h"
 
+#include <algorithm>
+
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
+#include "core/geometry/file_vertices.h"
 #include "core/geometry/mesh_io.h"
 
 namespace afford {
@@ -16,6 +19,20 @@ absl::StatusOr<TriangleMesh> ImportStoredMesh(const storage::ModelRecord& model)
                                             "' no longer imports: ", mesh.status().message()));
   }
   return std::move(mesh->mesh);
+}
+
+std::vector<Rgb> SurfaceColours(const storage::ModelRecord& model, const TriangleMesh& mesh) {
+  absl::StatusOr<std::vector<Rgb>> colours =
+      VertexColours(model.mesh_bytes, model.mesh_format, model.scale_to_m, mesh);
+  if (!colours.ok() || colours->empty()) return {};
+  if (!model.part_labels.empty()) {
+    constexpr int kPaletteTolerance = 8;  // PartLabelSource's default
+    const bool all_labels = std::all_of(colours->begin(), colours->end(), [](const Rgb& c) {
+      return PartLabelFromColour(c, kPaletteTolerance).has_value();
+    });
+    if (all_labels) return {};
+  }
+  return *std::move(colours);
 }
 
 absl::StatusOr<std::shared_ptr<const StoredMesh>> ModelMeshes::Get(const std::string& name) {

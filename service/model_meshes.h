@@ -28,6 +28,12 @@ struct StoredMesh {
 // Imports a stored model's mesh as registration did. DATA_LOSS when it no longer imports.
 absl::StatusOr<TriangleMesh> ImportStoredMesh(const storage::ModelRecord& model);
 
+// The colour of each vertex of a stored model's `mesh` (ImportStoredMesh) as its file gives
+// it, when those are its surface's colours: empty when the file has none or they cannot be
+// matched, and when they are its part labels (a part-labelled model whose every vertex colour
+// is a colour of the labels' palette).
+std::vector<Rgb> SurfaceColours(const storage::ModelRecord& model, const TriangleMesh& mesh);
+
 class ModelMeshes {
  public:
   explicit ModelMeshes(storage::ModelStore* store) : store_(store) {}

@@ -86,7 +86,8 @@ std::string BelowMinimumScore(const AcceptanceOptions& acceptance) {
 // recognition recorded when it refused it.
 std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal refusal,
                           const std::string& model, const AcceptanceOptions& acceptance,
-                          bool no_models, double confidence, double min_confidence) {
+                          bool no_models, double confidence, const AnswerBounds& bounds,
+                          const std::optional<ColourAgreement>& colour) {
   if (no_models) return "no model with recognition views to compare with";
   if (!best) return "no model view matched it";
   const std::string fit =
@@ -106,7 +107,13 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
       return absl::StrCat(fit, " ", BelowMinimumScore(acceptance));
     case Refusal::kUnsure:
       return absl::StrCat(fit, " but is not sure enough: confidence ", absl::SixDigits(confidence),
-                          " < min_confidence ", min_confidence);
+                          " < min_confidence ", bounds.min_confidence);
+    case Refusal::kColourDisagrees:
+      if (!colour) break;
+      return absl::StrCat(fit, " but the frame's colours are not its: ", colour->agreeing, " of ",
+                          colour->compared, " pixels of its surface have its colour (",
+                          absl::SixDigits(colour->share()), " < min_colour_agreement ",
+                          bounds.min_colour_agreement, ")");
     case Refusal::kNone:
       break;
   }
@@ -143,7 +150,7 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
                               int cluster, const ClusterOutcome& outcome,
                               const std::vector<std::string>& model_names,
                               const AcceptanceOptions& acceptance, bool no_models,
-                              double min_confidence) {
+                              const AnswerBounds& bounds, std::optional<ColourAgreement> colour) {
   const std::optional<ObjectHypothesis>& best_tried = outcome.best_tried;
   const std::string resembled = best_tried ? model_names[best_tried->model] : std::string();
   UnknownObject u;
@@ -175,7 +182,8 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
         Confidence(ConfidenceFeaturesOf(*best_tried, segmentation.depth_noise_at_1m));
   }
   u.reason = RefusalReason(best_tried, outcome.refusal, resembled, acceptance, no_models,
-                           u.resembled_confidence, min_confidence);
+                           u.resembled_confidence, bounds, colour);
+  u.resembled_colour = colour;
   if (best_tried) u.other_fits = OtherFits(*best_tried, model_names, acceptance);
   return u;
 }
@@ -190,6 +198,11 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   if (!(request.min_confidence >= 0 && request.min_confidence <= 1)) {
     return absl::InvalidArgumentError(absl::StrCat("min_confidence is ", request.min_confidence,
                                                    "; expected 0..1 (a probability)"));
+  }
+  if (!(request.min_colour_agreement >= 0 && request.min_colour_agreement <= 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_colour_agreement is ", request.min_colour_agreement,
+                     "; expected 0..1 (a share of the surface seen; 0: no colour check)"));
   }
   if (request.max_objects < 0) {
     return absl::InvalidArgumentError(
@@ -240,21 +253,43 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
 
   stage = std::chrono::steady_clock::now();
   const double noise = segmentation->depth_noise_at_1m;
-  // Clusters whose best answer was less likely right than asked: they become unknown objects
-  // unless another answer stands on them.
-  std::map<int, ObjectHypothesis> doubtful;
+  // Clusters whose best answer was less likely right than asked, or not of the model's colour:
+  // they become unknown objects unless another answer stands on them.
+  struct Doubtful {
+    ObjectHypothesis hypothesis;
+    Refusal refusal = Refusal::kUnsure;
+    std::optional<ColourAgreement> colour;
+  };
+  std::map<int, Doubtful> doubtful;
+  std::optional<ColourImage> colour_image;  // decoded when a model with colours is first checked
   std::vector<bool> named(segmentation->clusters.size(), false);
   for (const ObjectHypothesis& h : hypotheses) {
     const ConfidenceFeatures evidence = ConfidenceFeaturesOf(h, noise);
     const double confidence = Confidence(evidence);
     if (confidence < request.min_confidence) {
-      doubtful.emplace(h.cluster, h);  // the first is the best: hypotheses are best first
+      // The first is the best: hypotheses are best first.
+      doubtful.emplace(h.cluster, Doubtful{h, Refusal::kUnsure, std::nullopt});
+      continue;
+    }
+    const CatalogEntry& entry = *models[h.model];
+    std::optional<ColourAgreement> colour;
+    if (!request.rgb_png.empty() && entry.vertex_colours) {
+      if (!colour_image) {
+        ASSIGN_OR_RETURN(colour_image,
+                         DecodeColourImage(request.rgb_png, depth.width_px, depth.height_px));
+      }
+      const ColourCheckOptions check;
+      colour = MeasureColourAgreement(*entry.mesh, *entry.vertex_colours, h.camera_from_object,
+                                      request.frame.camera, depth, noise, *colour_image, check);
+      if (!colour->measured(check)) colour.reset();
+    }
+    if (colour && colour->share() < request.min_colour_agreement) {
+      doubtful.emplace(h.cluster, Doubtful{h, Refusal::kColourDisagrees, colour});
       continue;
     }
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {
       break;
     }
-    const CatalogEntry& entry = *models[h.model];
     absl::StatusOr<std::shared_ptr<const storage::ModelRecord>> found = records.Get(entry.name);
     if (absl::IsNotFound(found.status())) continue;  // deleted since the snapshot
     if (!found.ok()) return found.status();
@@ -274,6 +309,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
         AffordancesInPose(*record, h.camera_from_object.linear(),
                           object.support.normal.cast<double>(), object.stable_pose);
     object.other_fits = OtherFits(h, model_names, options.acceptance);
+    object.colour = colour;
     if (record->prediction) result.classifier_version = record->prediction->classifier_version;
     named[h.cluster] = true;
     result.objects.push_back(std::move(object));
@@ -283,13 +319,15 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     const auto unsure = doubtful.find(static_cast<int>(c));
     if (named[c] || (outcomes[c].answered && unsure == doubtful.end())) continue;
     ClusterOutcome outcome = outcomes[c];
+    std::optional<ColourAgreement> colour;
     if (unsure != doubtful.end()) {
-      outcome.best_tried = unsure->second;
-      outcome.refusal = Refusal::kUnsure;
+      outcome.best_tried = unsure->second.hypothesis;
+      outcome.refusal = unsure->second.refusal;
+      colour = unsure->second.colour;
     }
-    UnknownObject unknown =
-        DescribeUnknown(cloud, *segmentation, static_cast<int>(c), outcome, model_names,
-                        options.acceptance, recognition_models.empty(), request.min_confidence);
+    UnknownObject unknown = DescribeUnknown(
+        cloud, *segmentation, static_cast<int>(c), outcome, model_names, options.acceptance,
+        recognition_models.empty(), {request.min_confidence, request.min_colour_agreement}, colour);
     result.unknown_objects.push_back(std::move(unknown));
   }
   result.timings.affordances_ms = MsSince(stage);

@@ -17,6 +17,7 @@
 #include "core/affordance/reorientation.h"
 #include "core/frames/depth_frame.h"
 #include "core/geometry/oriented_box.h"
+#include "core/recognition/colour_check.h"
 #include "core/recognition/frame_recognition.h"
 #include "core/recognition/segmentation.h"
 #include "service/model_records.h"
@@ -27,6 +28,14 @@ namespace afford {
 
 // An answer must be more likely right than wrong to be given by name.
 inline constexpr double kDefaultMinConfidence = 0.5;
+// An answer whose model has colours must have them on at least half of the surface seen.
+inline constexpr double kDefaultMinColourAgreement = 0.5;
+
+// The bounds a request sets on the answers it is given by name.
+struct AnswerBounds {
+  double min_confidence = kDefaultMinConfidence;
+  double min_colour_agreement = kDefaultMinColourAgreement;
+};
 
 struct FrameRequest {
   EncodedDepthFrame frame;
@@ -39,10 +48,14 @@ struct FrameRequest {
   // Answers less likely right than this (RecognizedModelObject::confidence) are returned as
   // unknown objects instead.
   double min_confidence = kDefaultMinConfidence;
+  // Where `rgb_png` is given and a model's mesh has colours: answers whose colours agree on
+  // less of the surface seen (core/recognition/colour_check.h) are returned as unknown objects
+  // instead; 0 turns the check off.
+  double min_colour_agreement = kDefaultMinColourAgreement;
   // Stacks of objects as wide as each other tried too (StackingOptions::by_size).
   bool stacks_without_step = false;
   bool overlay = false;  // draw FrameResult::overlay_png
-  std::string rgb_png;   // optional colour image of the frame, for the overlay
+  std::string rgb_png;   // optional colour image of the frame (registered to the depth)
 };
 
 // Another model tried on the same cluster, and why it was not the answer (for a user asking
@@ -64,6 +77,9 @@ struct RecognizedModelObject {
   std::optional<int> stable_pose;
   std::vector<ObjectAffordanceResult> affordances;  // kAllAffordances order
   std::vector<OtherFit> other_fits;                 // best first (ObjectHypothesis::rivals)
+  // The frame's colours against the model's, where the request has a colour image and the
+  // model's mesh colours.
+  std::optional<ColourAgreement> colour;
 };
 
 // A cluster above a support that no model explains: what a robot should treat as an obstacle,
@@ -80,6 +96,7 @@ struct UnknownObject {
   double resembled_confidence = 0;   // and its confidence (0 when it was refused outright)
   std::string reason;                // why no model was named, in words
   std::vector<OtherFit> other_fits;  // other models tried on it, best first
+  std::optional<ColourAgreement> resembled_colour;  // where measured (RecognizedModelObject)
   // The probability that each affordance is available as it stands, from its observed shape
   // (core/affordance/observed_shape.h); -1 where there is no estimate.
   std::array<double, kAffordanceCount> available_probability{-1, -1, -1, -1, -1, -1};
@@ -107,13 +124,15 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
                                            ModelRecords& records, const FrameRequest& request);
 
 // The unknown object that `cluster` is, with the best hypothesis tried on it (if any) and why
-// it was refused (kUnsure: its confidence was below `min_confidence`), and the other models
-// tried. `model_names`: of the models recognition was given, by index.
+// it was refused (kUnsure: its confidence was below `bounds.min_confidence`; kColourDisagrees:
+// `colour`, its colour check, below `bounds.min_colour_agreement`), and the other models tried.
+// `model_names`: of the models recognition was given, by index.
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
                               int cluster, const ClusterOutcome& outcome,
                               const std::vector<std::string>& model_names,
                               const AcceptanceOptions& acceptance, bool no_models,
-                              double min_confidence = kDefaultMinConfidence);
+                              const AnswerBounds& bounds = {},
+                              std::optional<ColourAgreement> colour = std::nullopt);
 
 // AffordancesInPose (core/affordance/reorientation.h) of a stored model: its labels, the
 // serving version's predictions and its stable poses.

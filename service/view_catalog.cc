@@ -27,6 +27,9 @@ std::shared_ptr<const CatalogEntry> MakeEntry(const storage::ModelRecord& model,
   entry->model_id = model.id;
   entry->name = model.name;
   entry->views = std::make_shared<const ModelViews>(std::move(views));
+  std::vector<Rgb> colours = SurfaceColours(model, mesh);
+  if (!colours.empty())
+    entry->vertex_colours = std::make_shared<const std::vector<Rgb>>(std::move(colours));
   entry->mesh = std::make_shared<const TriangleMesh>(std::move(mesh));
   entry->stable_ups = StableUps(model);
   for (const storage::StablePoseRecord& pose : model.stable_poses) {

@@ -17,6 +17,7 @@
 
 #include "absl/status/status.h"
 #include "core/geometry/mesh.h"
+#include "core/geometry/part_labels.h"
 #include "core/recognition/frame_recognition.h"
 #include "core/recognition/model_measures.h"
 #include "storage/model_store.h"
@@ -28,6 +29,8 @@ struct CatalogEntry {
   std::string name;
   std::shared_ptr<const ModelViews> views;
   std::shared_ptr<const TriangleMesh> mesh;  // model frame, metres (for pictures)
+  // The colour of each vertex of `mesh` (SurfaceColours); none when its file carries none.
+  std::shared_ptr<const std::vector<Rgb>> vertex_colours;
   std::vector<Eigen::Vector3d> stable_ups;   // model frame, by pose index
   std::vector<double> stable_probabilities;  // by pose index
   std::shared_ptr<const std::vector<StablePoseGroup>> stable_pose_groups;  // of the two above

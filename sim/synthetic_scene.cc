@@ -110,6 +110,41 @@ void AddDepthNoise(const DepthNoiseModel& noise, uint64_t seed, DepthImage& dept
   }
 }
 
+namespace {
+// Each drawn surface's colour, shaded by the cosine of its slant to the ray: the camera lights
+// the scene (a Lambertian surface lit from the viewpoint), with a quarter of ambient light.
+ColourImage ShadedColours(const std::vector<SceneModel>& models,
+                          const std::vector<PlacedObject>& objects,
+                          const std::vector<Eigen::Isometry3d>& camera_from_object,
+                          const Eigen::Vector3d& table_up_in_camera, const CameraModel& camera,
+                          const RenderBuffers& buffers) {
+  constexpr Rgb kTable{200, 180, 150}, kUncoloured{160, 160, 160};
+  ColourImage out{buffers.width_px, buffers.height_px,
+                  std::vector<Rgb>(buffers.depth_m.size(), Rgb{})};
+  for (int y = 0; y < buffers.height_px; ++y) {
+    for (int x = 0; x < buffers.width_px; ++x) {
+      const size_t p = buffers.Index(x, y);
+      const int32_t face = buffers.face[p], object = buffers.object[p];
+      if (face < 0) continue;
+      Rgb colour = kTable;
+      Eigen::Vector3d normal = table_up_in_camera;
+      if (object >= 0) {
+        const SceneModel& m = models[objects[object].model];
+        colour = m.face_colours != nullptr ? (*m.face_colours)[face] : kUncoloured;
+        normal = camera_from_object[object].linear() * m.mesh->FaceNormal(face);
+      }
+      const Eigen::Vector3d ray =
+          Eigen::Vector3d((x - camera.cx_px) / camera.fx_px, (y - camera.cy_px) / camera.fy_px, 1)
+              .normalized();
+      const double shade = 0.25 + 0.75 * std::abs(normal.dot(ray));
+      auto scaled = [&](uint8_t c) { return static_cast<uint8_t>(std::lround(c * shade)); };
+      out.pixels[p] = {scaled(colour.r), scaled(colour.g), scaled(colour.b)};
+    }
+  }
+  return out;
+}
+}  // namespace
+
 absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models,
                                            const std::vector<PlacedObject>& objects,
                                            const SceneOptions& options) {
@@ -127,6 +162,11 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
           absl::StrCat("object ", i, " names model ", p.model, " of ", models.size()));
     }
     const SceneModel& m = models[p.model];
+    if (m.face_colours != nullptr && m.face_colours->size() != m.mesh->faces.size()) {
+      return absl::InvalidArgumentError(absl::StrCat("model ", p.model, " has ",
+                                                     m.face_colours->size(), " face colours for ",
+                                                     m.mesh->faces.size(), " faces"));
+    }
     const int pose = p.stable_pose.value_or(0);
     if (pose < 0 || pose >= static_cast<int>(m.poses->poses.size())) {
       return absl::InvalidArgumentError(
@@ -150,6 +190,9 @@ absl::StatusOr<SyntheticScene> RenderScene(const std::vector<SceneModel>& models
       ++scene.visible_pixels[buffers.object[p]];
     }
   }
+  scene.colour =
+      ShadedColours(models, objects, scene.camera_from_object,
+                    scene.camera_from_world.linear() * Eigen::Vector3d::UnitZ(), camera, buffers);
   if (options.noise.enabled) AddDepthNoise(options.noise, options.seed, scene.depth);
   scene.depth_mm.assign(scene.depth.depth_m.size(), 0);
   for (size_t p = 0; p < scene.depth.depth_m.size(); ++p) {

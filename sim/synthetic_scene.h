@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/frames/colour_image.h"
 #include "core/frames/depth_frame.h"
 #include "core/geometry/camera.h"
 #include "core/geometry/mesh.h"
@@ -20,6 +21,7 @@ namespace afford {
 struct SceneModel {
   const TriangleMesh* mesh = nullptr;
   const StablePoseResult* poses = nullptr;
+  const std::vector<Rgb>* face_colours = nullptr;  // per face; none: grey
 };
 
 struct PlacedObject {
@@ -63,6 +65,10 @@ struct SyntheticScene {
   std::vector<Eigen::Isometry3d> camera_from_object;  // per placed object
   std::vector<int> visible_pixels;                    // per placed object, after occlusion
   std::vector<int32_t> object_index;  // per pixel: placed object, -1 table or nothing
+  // The colour image registered to the depth: each surface's colour (objects without face
+  // colours grey, the table beige) shaded by its slant to the camera, which lights the scene;
+  // black where nothing was drawn. Free of noise.
+  ColourImage colour;
 };
 
 // The objects must not intersect (the caller spaces them); a placed object's bottom rests on

@@ -11,7 +11,8 @@ endfunction()
 
 # Unit suites, one per library, mirroring the folders.
 afford_test(geometry_test
-  SOURCES core/geometry/camera_test.cc core/geometry/mesh_io_test.cc core/geometry/nearest_points_test.cc
+  SOURCES core/geometry/camera_test.cc core/geometry/file_vertices_test.cc
+          core/geometry/mesh_io_test.cc core/geometry/nearest_points_test.cc
           core/geometry/oriented_box_test.cc
   LIBS afford::geometry afford::sim assimp::assimp)
 
@@ -31,7 +32,7 @@ afford_test(affordance_test
 
 afford_test(recognition_test
   SOURCES core/recognition/confidence_test.cc core/recognition/frame_recognition_test.cc
-          core/recognition/icp_test.cc
+          core/recognition/colour_check_test.cc core/recognition/icp_test.cc
           core/recognition/matching_test.cc core/recognition/verification_test.cc
           core/recognition/roll_alignment_test.cc core/recognition/roll_histogram_test.cc
           core/recognition/size_and_noise_test.cc core/recognition/stacking_test.cc
@@ -64,6 +65,7 @@ afford_test(integration_test
           integration/floor_scene_test.cc integration/access_cli_test.cc
           integration/isolated_analysis_cli_test.cc integration/admission_cli_test.cc
           integration/observability_cli_test.cc integration/keepalive_cli_test.cc
+          integration/colour_cli_test.cc
   LIBS afford_test_demo_models afford::client afford::core afford::sim afford::proto afford_health_proto
        nlohmann_json::nlohmann_json ${OpenCV_LIBS} PkgConfig::HTTPLIB)
 target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -81,7 +83,7 @@ target_compile_definitions(realscenes_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_
 
 afford_test(service_test
   SOURCES service/service_test.cc service/isolated_analysis_test.cc
-          service/frame_admission_test.cc
+          service/frame_admission_test.cc service/model_meshes_test.cc
   LIBS afford::service afford::sim)
 target_compile_definitions(service_test PRIVATE
   AFFORD_ANALYSE_PATH="$<TARGET_FILE:affordd-analyse>")

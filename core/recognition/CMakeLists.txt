@@ -16,10 +16,12 @@
 #   frame_context      the frame and the steps the stages share (refine and verify)
 #   frame_recognition  the whole, in rounds that split touching objects
 #   confidence         the probability that an answer is right, calibrated
+#   colour_check       a model's colours against the frame's colour image
 afford_library(recognition
-  SOURCES coarse_alignment.cc confidence.cc frame_context.cc frame_recognition.cc icp.cc matching.cc
-          model_measures.cc model_views.cc parallel.cc pose_search.cc roll_histogram.cc segmentation.cc set_down.cc
-          size_prior.cc stacking.cc symmetry.cc verification.cc view_descriptors.cc
+  SOURCES coarse_alignment.cc colour_check.cc confidence.cc frame_context.cc frame_recognition.cc
+          icp.cc matching.cc model_measures.cc model_views.cc parallel.cc pose_search.cc
+          roll_histogram.cc segmentation.cc set_down.cc size_prior.cc stacking.cc symmetry.cc
+          verification.cc view_descriptors.cc
   PUBLIC afford::frames afford::render afford::stable_poses
   PRIVATE opencv_core opencv_calib3d OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
 # PCL stays inside the .cc files (and the folder's internal pcl_cloud.h): its include path is

@@ -68,7 +68,8 @@ struct RecognitionTimings {
 // supported), its pose sinks into the support, it is a part split off a cluster that does not
 // rest on the support, it explains too little of its cluster, or its score is too low (the
 // AcceptanceOptions and SplitOptions bounds); kUnsure: it was accepted, but the service found
-// it less likely right than the request asks (service/recognition.h).
+// it less likely right than the request asks, kColourDisagrees: or the frame's colours are not
+// the model's (service/recognition.h).
 enum class Refusal {
   kNone,
   kContradicted,
@@ -76,7 +77,8 @@ enum class Refusal {
   kPartNotResting,
   kExplainsTooLittle,
   kLowScore,
-  kUnsure
+  kUnsure,
+  kColourDisagrees
 };
 
 // What recognition made of one of the segmentation's clusters.

@@ -8,6 +8,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/base/status_macros.h"
+#include "core/frames/colour_image.h"
 #include "core/frames/png.h"
 #include "core/render/rasterizer.h"
 
@@ -39,12 +41,6 @@ cv::Mat ShadeDepth(const DepthImage& depth) {
 const cv::Scalar kObjectColours[] = {{230, 160, 70}, {90, 90, 230},  {200, 90, 200},
                                      {70, 200, 230}, {230, 230, 90}, {150, 110, 60}};
 
-absl::Status NotTheDepthsSize(uint64_t width, uint64_t height, const DepthImage& depth) {
-  return absl::InvalidArgumentError(absl::StrCat("the colour image is ", width, "x", height,
-                                                 "; expected the depth's ", depth.width_px, "x",
-                                                 depth.height_px));
-}
-
 }  // namespace
 
 absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
@@ -55,19 +51,15 @@ absl::StatusOr<std::string> RenderRecognitionOverlay(const DepthImage& depth,
   try {
     cv::Mat image;
     if (!rgb_png.empty()) {
-      // Its declared size before any decoding: a header claiming 100,000 x 100,000 pixels is
-      // refused here, not by OpenCV's allocator.
-      if (const auto size = PngSize(rgb_png);
-          size && (size->first != static_cast<uint32_t>(depth.width_px) ||
-                   size->second != static_cast<uint32_t>(depth.height_px))) {
-        return NotTheDepthsSize(size->first, size->second, depth);
+      ASSIGN_OR_RETURN(const ColourImage colour,
+                       DecodeColourImage(rgb_png, depth.width_px, depth.height_px));
+      image.create(colour.height_px, colour.width_px, CV_8UC3);
+      for (int y = 0; y < colour.height_px; ++y) {
+        for (int x = 0; x < colour.width_px; ++x) {
+          const Rgb& c = colour.At(x, y);
+          image.at<cv::Vec3b>(y, x) = cv::Vec3b(c.b, c.g, c.r);
+        }
       }
-      const std::vector<uchar> bytes(rgb_png.begin(), rgb_png.end());
-      image = cv::imdecode(bytes, cv::IMREAD_COLOR);
-      if (image.empty())
-        return absl::InvalidArgumentError("the frame's colour image does not decode");
-      if (image.cols != depth.width_px || image.rows != depth.height_px)
-        return NotTheDepthsSize(image.cols, image.rows, depth);
     } else {
       image = ShadeDepth(depth);
     }

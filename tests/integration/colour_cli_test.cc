@@ -1,0 +1,193 @@
+// Colour through the real affordd and the real afford CLI: a tin registered from a PLY whose
+// vertices carry its colour (red), frames of it and of a look-alike of the same shape in blue,
+// each sent with its colour image. Depth alone cannot tell them
+// apart; the colours can.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "absl/strings/str_cat.h"
+#include "core/geometry/primitives.h"
+#include "core/stable_poses/model_analysis.h"
+#include "sim/synthetic_scene.h"
+#include "tests/testing/server_process.h"
+
+namespace afford {
+namespace {
+
+using ::afford::testing::CommandResult;
+using ::afford::testing::ServerProcess;
+using nlohmann::json;
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kIntrinsics = {"--fx",  "525",  "--fy",  "525",           "--cx",
+                                              "319.5", "--cy", "239.5", "--depth-scale", "1000"};
+constexpr Rgb kRed{200, 40, 40}, kBlue{40, 60, 200};
+
+// ASCII PLY of `mesh` with a colour per vertex.
+std::string ColouredPly(const TriangleMesh& mesh, const std::vector<Rgb>& colours) {
+  std::string out =
+      absl::StrCat("ply\nformat ascii 1.0\nelement vertex ", mesh.vertices.size(),
+                   "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+                   "property uchar green\nproperty uchar blue\nelement face ",
+                   mesh.faces.size(), "\nproperty list uchar int vertex_indices\nend_header\n");
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    const Eigen::Vector3d& p = mesh.vertices[v];
+    absl::StrAppend(&out, p.x(), " ", p.y(), " ", p.z(), " ", colours[v].r, " ", colours[v].g, " ",
+                    colours[v].b, "\n");
+  }
+  for (const Eigen::Vector3i& f : mesh.faces)
+    absl::StrAppend(&out, "3 ", f[0], " ", f[1], " ", f[2], "\n");
+  return out;
+}
+
+class ColourCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = afford::testing::MakeTempDir("afford_colour_");
+    server_ = new ServerProcess("", {"--no-demo-models"});
+    ASSERT_TRUE(server_->Start());
+    const TriangleMesh cylinder = MakeCylinder(0.04, 0.12, 48);
+    const std::string ply = ColouredPly(cylinder, std::vector<Rgb>(cylinder.vertices.size(), kRed));
+    std::ofstream(dir_ + "/red_tin.ply", std::ios::binary) << ply;
+    const CommandResult added = server_->Ctl({"model", "add", dir_ + "/red_tin.ply", "--wait"});
+    ASSERT_EQ(added.exit_code, 0) << added.err;
+    ModelAnalysisOptions options;
+    options.import.format = "ply";
+    auto analysis = AnalyzeModel(ply, options);
+    ASSERT_TRUE(analysis.ok()) << analysis.status();
+    mesh_ = analysis->imported.mesh;
+    poses_ = analysis->stable;
+    for (size_t i = 0; i < poses_.poses.size(); ++i)
+      if (poses_.poses[i].up.z() > 0.98) upright_ = static_cast<int>(i);
+    ASSERT_GE(upright_, 0);
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    server_ = nullptr;
+    fs::remove_all(dir_);
+  }
+
+  // A frame of the tin upright, painted `paint`, with a Kinect's noise: writes NAME-depth.png
+  // and NAME-colour.png.
+  static void WriteFrame(const std::string& name, Rgb paint) {
+    const std::vector<Rgb> faces(mesh_.faces.size(), paint);
+    SceneOptions options;
+    options.seed = 5;
+    auto scene = RenderScene({{&mesh_, &poses_, &faces}}, {{0, upright_, 0, 0, 0.4, 0}}, options);
+    ASSERT_TRUE(scene.ok()) << scene.status();
+    auto png = EncodeDepthPng(scene->depth_mm, 640, 480);
+    ASSERT_TRUE(png.ok());
+    std::ofstream(Path(name, "depth"), std::ios::binary) << *png;
+    cv::Mat bgr(480, 640, CV_8UC3);
+    for (int y = 0; y < 480; ++y) {
+      for (int x = 0; x < 640; ++x) {
+        const Rgb& c = scene->colour.At(x, y);
+        bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(c.b, c.g, c.r);
+      }
+    }
+    ASSERT_TRUE(cv::imwrite(Path(name, "colour"), bgr));
+  }
+  static std::string Path(const std::string& name, const std::string& kind) {
+    return dir_ + "/" + name + "-" + kind + ".png";
+  }
+
+  // `afford --json recognize` of frame `name`, with its colour image unless `colour` is false.
+  static json Recognize(const std::string& name, bool colour,
+                        const std::vector<std::string>& flags = {}) {
+    std::vector<std::string> args = {"--json", "recognize", Path(name, "depth")};
+    args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+    if (colour) args.insert(args.end(), {"--rgb", Path(name, "colour")});
+    args.insert(args.end(), flags.begin(), flags.end());
+    const CommandResult r = server_->Afford(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0 ? json::parse(r.out) : json();
+  }
+
+  static std::string dir_;
+  static ServerProcess* server_;
+  static TriangleMesh mesh_;
+  static StablePoseResult poses_;
+  static int upright_;
+};
+std::string ColourCliTest::dir_;
+ServerProcess* ColourCliTest::server_ = nullptr;
+TriangleMesh ColourCliTest::mesh_;
+StablePoseResult ColourCliTest::poses_;
+int ColourCliTest::upright_ = -1;
+
+TEST_F(ColourCliTest, TheTinSeenInItsColoursIsNamedWithTheirAgreement) {
+  WriteFrame("red", kRed);
+  const json answer = Recognize("red", true);
+  ASSERT_EQ(answer["objects"].size(), 1u) << answer.dump(1);
+  const json& tin = answer["objects"][0];
+  EXPECT_EQ(tin["model"], "red_tin");
+  EXPECT_GT(tin["colour"]["pixels_compared"].get<int>(), 500);
+  EXPECT_GT(tin["colour"]["agreement"].get<double>(), 0.95);
+  EXPECT_TRUE(answer["unknown_objects"].empty());
+}
+
+TEST_F(ColourCliTest, ALookAlikeOfAnotherColourComesBackUnknownSayingSo) {
+  WriteFrame("blue", kBlue);
+  const json answer = Recognize("blue", true);
+  EXPECT_TRUE(answer["objects"].empty()) << answer.dump(1);
+  ASSERT_EQ(answer["unknown_objects"].size(), 1u);
+  const json& unknown = answer["unknown_objects"][0];
+  EXPECT_EQ(unknown["resembled_model"], "red_tin");
+  EXPECT_THAT(unknown["reason"].get<std::string>(),
+              HasSubstr("but the frame's colours are not its"));
+  EXPECT_THAT(unknown["reason"].get<std::string>(), HasSubstr("< min_colour_agreement 0.5)"));
+  EXPECT_GT(unknown["resembled_colour"]["pixels_compared"].get<int>(), 500);
+  EXPECT_EQ(unknown["resembled_colour"]["agreement"].get<double>(), 0);
+}
+
+TEST_F(ColourCliTest, DepthAloneOrWithTheCheckOffNamesTheLookAlike) {
+  WriteFrame("blue", kBlue);
+  const json depth_only = Recognize("blue", false);
+  ASSERT_EQ(depth_only["objects"].size(), 1u) << depth_only.dump(1);
+  EXPECT_EQ(depth_only["objects"][0]["model"], "red_tin");
+  EXPECT_TRUE(depth_only["objects"][0]["colour"].is_null());
+  const json unchecked = Recognize("blue", true, {"--min-colour-agreement", "0"});
+  ASSERT_EQ(unchecked["objects"].size(), 1u) << unchecked.dump(1);
+  EXPECT_EQ(unchecked["objects"][0]["colour"]["agreement"].get<double>(), 0)
+      << "measured and reported, not acted on";
+}
+
+TEST_F(ColourCliTest, ExplainSaysHowMuchOfTheSurfaceHasTheModelsColour) {
+  WriteFrame("red", kRed);
+  std::vector<std::string> args = {"recognize", Path("red", "depth"), "--rgb",
+                                   Path("red", "colour"), "--explain"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  const CommandResult r = server_->Afford(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("named red_tin"));
+  EXPECT_THAT(r.out, HasSubstr("pixels of its surface have its colour")) << r.out;
+}
+
+TEST_F(ColourCliTest, BadColourOptionsAndImagesAreRefusedInWords) {
+  WriteFrame("red", kRed);
+  std::vector<std::string> args = {"recognize",           Path("red", "depth"),     "--rgb",
+                                   Path("red", "colour"), "--min-colour-agreement", "1.5"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  CommandResult r = server_->Afford(args);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("min_colour_agreement is 1.5; expected 0..1"));
+  EXPECT_THAT(r.err, HasSubstr("INVALID_ARGUMENT"));
+  // A colour image of another size than the depth, checked when a model with colours is.
+  const cv::Mat small(240, 320, CV_8UC3, cv::Scalar(40, 40, 200));
+  ASSERT_TRUE(cv::imwrite(dir_ + "/small.png", small));
+  args = {"recognize", Path("red", "depth"), "--rgb", dir_ + "/small.png"};
+  args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+  r = server_->Afford(args);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr("the colour image is 320x240; expected the depth's 640x480"));
+}
+
+}  // namespace
+}  // namespace afford
