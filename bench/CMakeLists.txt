@@ -39,3 +39,6 @@ target_include_directories(shape_affordance_eval SYSTEM PRIVATE ${PCL_INCLUDE_DI
 
 add_executable(recognition_probe recognition_probe.cc)
 target_link_libraries(recognition_probe PRIVATE bench_shared_meshes afford::sim afford_warnings)
+
+add_executable(colour_eval colour_eval.cc)
+target_link_libraries(colour_eval PRIVATE bench_shared_meshes afford::sim ${OpenCV_LIBS} afford_warnings)

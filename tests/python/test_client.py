@@ -109,6 +109,14 @@ class ClientAgainstServerTest(unittest.TestCase):
         answer = self.client.recognize(self.depth_mm, INTRINSICS, rgb, return_overlay=True)
         overlay = cv2.imdecode(np.frombuffer(answer.overlay_png, np.uint8), cv2.IMREAD_COLOR)
         self.assertEqual(overlay.shape, (box_scene.HEIGHT, box_scene.WIDTH, 3))
+        # The box's mesh has no colours: nothing to compare them with.
+        self.assertEqual([o.colour_agreement for o in answer.objects], [None])
+
+    def test_a_colour_agreement_outside_0_to_1_is_refused(self):
+        with self.assertRaises(affordance.AffordanceError) as raised:
+            self.client.recognize(self.depth_mm, INTRINSICS, min_colour_agreement=2.0)
+        self.assertEqual(raised.exception.code.name, "INVALID_ARGUMENT")
+        self.assertIn("min_colour_agreement is 2", raised.exception.details)
 
     def test_unsure_answers_come_back_unknown_with_estimated_affordances(self):
         answer = self.client.recognize(self.depth_mm, INTRINSICS, min_confidence=1.0)

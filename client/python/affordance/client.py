@@ -220,6 +220,7 @@ class Client:
                           max_objects: int = 0, min_confidence: Optional[float] = None,
                           return_overlay: bool = False, return_part_labels: bool = False,
                           stacks_without_step: bool = False,
+                          min_colour_agreement: Optional[float] = None,
                           frame_id: int = 0) -> pb.RecognizeRequest:
         """The RecognizeRequest that recognize() sends (for custom streams)."""
         options = pb.RecognizeOptions(models=list(models), max_objects=max_objects,
@@ -228,6 +229,8 @@ class Client:
                                       stacks_without_step=stacks_without_step)
         if min_confidence is not None:
             options.min_confidence = min_confidence
+        if min_colour_agreement is not None:
+            options.min_colour_agreement = min_colour_agreement
         return pb.RecognizeRequest(frame=depth_frame(depth, intrinsics, rgb, depth_units_per_m),
                                    options=options, frame_id=frame_id)
 
@@ -236,6 +239,7 @@ class Client:
                   max_objects: int = 0, min_confidence: Optional[float] = None,
                   return_overlay: bool = False, return_part_labels: bool = False,
                   stacks_without_step: bool = False,
+                  min_colour_agreement: Optional[float] = None,
                   timeout: Optional[float] = 30.0) -> Recognition:
         """Recognises the objects in one depth frame.
 
@@ -243,13 +247,15 @@ class Client:
         Intrinsics, a 3x3 camera matrix or (fx, fy, cx, cy); rgb: H x W x 3 uint8 RGB or PNG
         bytes. min_confidence: answers below it come back as unknown objects (server default 0.5).
         stacks_without_step: also look for objects stacked on one as wide (a can on the same
-        can); slower on cluttered frames.
+        can); slower on cluttered frames. min_colour_agreement: with rgb, an answer whose model's
+        mesh has vertex colours must have them on this share of its seen surface (server default
+        0.5; 0: no check), else it comes back as an unknown object.
         """
         request = self.recognize_request(
             depth, intrinsics, rgb, depth_units_per_m=depth_units_per_m, models=models,
             max_objects=max_objects, min_confidence=min_confidence,
             return_overlay=return_overlay, return_part_labels=return_part_labels,
-            stacks_without_step=stacks_without_step)
+            stacks_without_step=stacks_without_step, min_colour_agreement=min_colour_agreement)
         return self.recognize_proto(request, timeout)
 
     def recognize_proto(self, request: pb.RecognizeRequest,
@@ -261,6 +267,7 @@ class Client:
     def recognize_stream(self, frames: Iterable, *, models: Sequence[str] = (),
                          max_objects: int = 0, min_confidence: Optional[float] = None,
                          return_overlay: bool = False, stacks_without_step: bool = False,
+                         min_colour_agreement: Optional[float] = None,
                          timeout: Optional[float] = None) -> Iterator[Recognition]:
         """Recognises a sequence of frames over one streaming call, answers in order.
 
@@ -279,6 +286,7 @@ class Client:
                     depth_units_per_m=item.depth_units_per_m, models=models,
                     max_objects=max_objects, min_confidence=min_confidence,
                     return_overlay=return_overlay, stacks_without_step=stacks_without_step,
+                    min_colour_agreement=min_colour_agreement,
                     frame_id=position if item.frame_id is None else item.frame_id)
 
         try:

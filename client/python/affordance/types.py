@@ -93,6 +93,9 @@ class RecognizedObject:
     rmse_m: float
     cluster_points: int
     support_plane: Optional[Plane]
+    # Share of its seen surface with the model's colour, where the frame had a colour image and
+    # the model's mesh colours; None where not compared.
+    colour_agreement: Optional[float] = None
 
     @staticmethod
     def from_proto(o: pb.RecognizedObject) -> "RecognizedObject":
@@ -102,7 +105,8 @@ class RecognizedObject:
             score=o.score, confidence=o.confidence, has_stable_pose=o.has_stable_pose,
             stable_pose=o.stable_pose, affordances={a.name: a for a in answers}, rmse_m=o.rmse_m,
             cluster_points=o.cluster_points,
-            support_plane=Plane.from_proto(o.support_plane) if o.HasField("support_plane") else None)
+            support_plane=Plane.from_proto(o.support_plane) if o.HasField("support_plane") else None,
+            colour_agreement=o.colour.agreement if o.HasField("colour") else None)
 
     def available(self) -> List[str]:
         return [name for name, a in self.affordances.items() if a.state == "available"]
@@ -127,6 +131,8 @@ class UnknownObject:
     reason: str
     # What its visible shape affords as it stands (source "estimated"), by name.
     affordances: Dict[str, AffordanceAnswer] = field(default_factory=dict)
+    # The resembled model's colour check (RecognizedObject.colour_agreement), where measured.
+    resembled_colour_agreement: Optional[float] = None
 
     @staticmethod
     def from_proto(u: pb.UnknownObject) -> "UnknownObject":
@@ -140,7 +146,9 @@ class UnknownObject:
             reason=u.reason,
             affordances={_affordance_name(v.affordance): AffordanceAnswer(
                 name=_affordance_name(v.affordance), state=_state_name(v.state),
-                source=_source_name(v.source), confidence=v.confidence) for v in u.affordances})
+                source=_source_name(v.source), confidence=v.confidence) for v in u.affordances},
+            resembled_colour_agreement=(u.resembled_colour.agreement
+                                        if u.HasField("resembled_colour") else None))
 
 
 @dataclass
