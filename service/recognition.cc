@@ -147,7 +147,7 @@ std::vector<OtherFit> OtherFits(const ObjectHypothesis& best,
 }  // namespace
 
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-                              int cluster, const ClusterOutcome& outcome,
+                              int cluster, std::vector<int> pixels, const ClusterOutcome& outcome,
                               const std::vector<std::string>& model_names,
                               const AcceptanceOptions& acceptance, bool no_models,
                               const AnswerBounds& bounds, std::optional<ColourAgreement> colour) {
@@ -155,7 +155,7 @@ UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentati
   const std::string resembled = best_tried ? model_names[best_tried->model] : std::string();
   UnknownObject u;
   u.cluster = cluster;
-  u.pixels = segmentation.clusters[cluster];
+  u.pixels = std::move(pixels);
   u.support = segmentation.SupportOf(cluster);
   std::vector<Eigen::Vector3f> points;
   points.reserve(u.pixels.size());
@@ -260,7 +260,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     Refusal refusal = Refusal::kUnsure;
     std::optional<ColourAgreement> colour;
   };
-  std::map<int, Doubtful> doubtful;
+  std::map<int, Doubtful> doubtful;         // the best per cluster
+  std::vector<Doubtful> doubtful_parts;     // the others: parts split off a cluster
   std::optional<ColourImage> colour_image;  // decoded when a model with colours is first checked
   std::vector<bool> named(segmentation->clusters.size(), false);
   for (const ObjectHypothesis& h : hypotheses) {
@@ -268,7 +269,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     const double confidence = Confidence(evidence);
     if (confidence < request.min_confidence) {
       // The first is the best: hypotheses are best first.
-      doubtful.emplace(h.cluster, Doubtful{h, Refusal::kUnsure, std::nullopt});
+      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kUnsure, std::nullopt}).second)
+        doubtful_parts.push_back({h, Refusal::kUnsure, std::nullopt});
       continue;
     }
     const CatalogEntry& entry = *models[h.model];
@@ -284,7 +286,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       if (!colour->measured(check)) colour.reset();
     }
     if (colour && colour->share() < request.min_colour_agreement) {
-      doubtful.emplace(h.cluster, Doubtful{h, Refusal::kColourDisagrees, colour});
+      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kColourDisagrees, colour}).second)
+        doubtful_parts.push_back({h, Refusal::kColourDisagrees, colour});
       continue;
     }
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {
@@ -315,9 +318,28 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     result.objects.push_back(std::move(object));
   }
   outcomes.resize(segmentation->clusters.size());
+  const AnswerBounds bounds{request.min_confidence, request.min_colour_agreement};
+  auto describe = [&](int cluster, std::vector<int> pixels, const ClusterOutcome& outcome,
+                      std::optional<ColourAgreement> colour) {
+    return DescribeUnknown(cloud, *segmentation, cluster, std::move(pixels), outcome, model_names,
+                           options.acceptance, recognition_models.empty(), bounds, colour);
+  };
   for (size_t c = 0; c < outcomes.size(); ++c) {
-    const auto unsure = doubtful.find(static_cast<int>(c));
-    if (named[c] || (outcomes[c].answered && unsure == doubtful.end())) continue;
+    const int cluster = static_cast<int>(c);
+    const auto unsure = doubtful.find(cluster);
+    if (named[c]) {
+      // What its answers left unexplained, and answers not sure enough, beside them.
+      for (const std::vector<int>& part : outcomes[c].unexplained_parts) {
+        UnknownObject u = describe(cluster, part, ClusterOutcome{}, std::nullopt);
+        u.reason =
+            "left over beside an answer on its cluster, which explains the rest; no model "
+            "explained it";
+        result.unknown_objects.push_back(std::move(u));
+      }
+      if (unsure != doubtful.end()) doubtful_parts.push_back(unsure->second);
+      continue;
+    }
+    if (outcomes[c].answered && unsure == doubtful.end()) continue;  // beyond max_objects
     ClusterOutcome outcome = outcomes[c];
     std::optional<ColourAgreement> colour;
     if (unsure != doubtful.end()) {
@@ -325,11 +347,20 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       outcome.refusal = unsure->second.refusal;
       colour = unsure->second.colour;
     }
-    UnknownObject unknown = DescribeUnknown(
-        cloud, *segmentation, static_cast<int>(c), outcome, model_names, options.acceptance,
-        recognition_models.empty(), {request.min_confidence, request.min_colour_agreement}, colour);
-    result.unknown_objects.push_back(std::move(unknown));
+    result.unknown_objects.push_back(describe(cluster, segmentation->clusters[c], outcome, colour));
   }
+  for (const Doubtful& part : doubtful_parts) {
+    if (!named[part.hypothesis.cluster]) continue;  // its whole cluster is unknown
+    ClusterOutcome outcome;
+    outcome.best_tried = part.hypothesis;
+    outcome.refusal = part.refusal;
+    result.unknown_objects.push_back(
+        describe(part.hypothesis.cluster, part.hypothesis.pixels, outcome, part.colour));
+  }
+  std::stable_sort(result.unknown_objects.begin(), result.unknown_objects.end(),
+                   [](const UnknownObject& a, const UnknownObject& b) {
+                     return a.pixels.size() > b.pixels.size();
+                   });
   result.timings.affordances_ms = MsSince(stage);
   if (request.overlay) {
     std::map<std::string, const CatalogEntry*> by_name;

@@ -123,12 +123,13 @@ struct FrameResult {
 absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const ViewCatalog& catalog,
                                            ModelRecords& records, const FrameRequest& request);
 
-// The unknown object that `cluster` is, with the best hypothesis tried on it (if any) and why
-// it was refused (kUnsure: its confidence was below `bounds.min_confidence`; kColourDisagrees:
-// `colour`, its colour check, below `bounds.min_colour_agreement`), and the other models tried.
-// `model_names`: of the models recognition was given, by index.
+// The unknown object that `cluster` (or a part of it) is, with the best hypothesis tried on it
+// (if any) and why it was refused (kUnsure: its confidence was below `bounds.min_confidence`;
+// kColourDisagrees: `colour`, its colour check, below `bounds.min_colour_agreement`), and the other
+// models tried. `model_names`: of the models recognition was given, by index. `pixels`: the
+// object's (row-major), the whole cluster's or a part of it.
 UnknownObject DescribeUnknown(const OrganizedCloud& cloud, const SceneSegmentation& segmentation,
-                              int cluster, const ClusterOutcome& outcome,
+                              int cluster, std::vector<int> pixels, const ClusterOutcome& outcome,
                               const std::vector<std::string>& model_names,
                               const AcceptanceOptions& acceptance, bool no_models,
                               const AnswerBounds& bounds = {},

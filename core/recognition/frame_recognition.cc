@@ -149,9 +149,8 @@ class FrameRecognition {
   // refused), its parts below the heights where it may be a stack, to the next round.
   void TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
                   const std::vector<Piece>& pieces, Round& next) const;
-  // The pieces answered, their clusters' outcomes completed.
-  std::vector<ObjectHypothesis> Decide(std::vector<Piece>& pieces,
-                                       std::vector<ClusterOutcome>& outcome) const;
+  // The pieces answered (indices into `pieces`), their clusters' outcomes completed.
+  std::vector<int> Decide(std::vector<Piece>& pieces, std::vector<ClusterOutcome>& outcome) const;
   // One cluster of a pass as its recognition goes: its candidates through ICP and
   // verification and the best set down (FitCandidates); when unsure, searched in stable poses,
   // one model at a time on any thread (pose_search.h); then the search's finds taken in order
@@ -467,8 +466,8 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
 
 // Parts come after what they were split from: decided last first, each object is judged on
 // its cluster less the parts accepted as objects.
-std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& pieces,
-                                                       std::vector<ClusterOutcome>& outcome) const {
+std::vector<int> FrameRecognition::Decide(std::vector<Piece>& pieces,
+                                          std::vector<ClusterOutcome>& outcome) const {
   const AcceptanceOptions& acceptance = frame_.options().acceptance;
   std::vector<bool> accepted(pieces.size(), false);
   for (size_t i = pieces.size(); i-- > 0;) {
@@ -550,9 +549,9 @@ std::vector<ObjectHypothesis> FrameRecognition::Decide(std::vector<Piece>& piece
       dropped[whole] = true;
     }
   }
-  std::vector<ObjectHypothesis> out;
+  std::vector<int> out;
   for (size_t i = 0; i < pieces.size(); ++i) {
-    if (accepted[i] && !dropped[i]) out.push_back(pieces[i].h);
+    if (accepted[i] && !dropped[i]) out.push_back(static_cast<int>(i));
   }
   return out;
 }
@@ -567,6 +566,12 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
   const AcceptanceOptions& acceptance = frame_.options().acceptance;
   const SplitOptions& split = frame_.options().split;
   std::vector<Piece> pieces;
+  // Each part split off a piece, and the piece it became (-1: none).
+  struct SplitPart {
+    std::vector<int> pixels;
+    int owner = -1, parent = -1, piece = -1;
+  };
+  std::vector<SplitPart> split_parts;
   Round round;
   for (size_t c = 0; c < frame_.segmentation().clusters.size(); ++c) {
     round.Add(frame_.segmentation().clusters[c], static_cast<int>(c), -1, {});
@@ -683,9 +688,32 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         if (!was_split[c]) TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
       }
     }
+    for (size_t c = 0; c < pending.size(); ++c) {
+      if (round.parents[c] >= 0)
+        split_parts.push_back({pending[c], round.owners[c], round.parents[c], piece_of_entry[c]});
+    }
     round = std::move(next);
   }
-  std::vector<ObjectHypothesis> out = Decide(pieces, outcome);
+  const std::vector<int> answered = Decide(pieces, outcome);
+  std::vector<bool> is_answer(pieces.size(), false);
+  std::vector<ObjectHypothesis> out;
+  for (const int i : answered) {
+    is_answer[i] = true;
+    Piece& piece = pieces[i];
+    std::vector<int> own = piece.cluster_pixels, taken = piece.taken_pixels;
+    std::sort(own.begin(), own.end());
+    std::sort(taken.begin(), taken.end());
+    std::set_difference(own.begin(), own.end(), taken.begin(), taken.end(),
+                        std::back_inserter(piece.h.pixels));
+    out.push_back(std::move(piece.h));
+  }
+  // What an answer left unexplained and no answer stands on is an object no model explains.
+  for (SplitPart& part : split_parts) {
+    if (is_answer[part.parent] && (part.piece < 0 || !is_answer[part.piece])) {
+      std::sort(part.pixels.begin(), part.pixels.end());
+      outcome[part.owner].unexplained_parts.push_back(std::move(part.pixels));
+    }
+  }
   std::sort(out.begin(), out.end(),
             [](const ObjectHypothesis& a, const ObjectHypothesis& b) { return a.score > b.score; });
   for (const ObjectHypothesis& h : out) outcome[h.cluster].answered = true;

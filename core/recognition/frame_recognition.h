@@ -31,8 +31,10 @@ struct ObjectHypothesis {
   double model_support = 0;      // verification's precision: the model's surface the frame confirms
   double cluster_explained = 0;  // verification's recall: the cluster's points the model explains
   // Pixels of the cluster that are this object's: all of them, or what is left when other
-  // objects were split off it (see SplitOptions).
+  // objects were split off it (see SplitOptions); `pixels` lists them (row-major indices,
+  // ascending) in the answers RecognizeClusters returns.
   int cluster_pixels = 0;
+  std::vector<int> pixels;
   Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
   // Evidence for its confidence (core/recognition/confidence.h): the best score another model
   // reached on the same points, and how far the cluster's size is from the model's seen
@@ -89,6 +91,10 @@ struct ClusterOutcome {
   std::optional<ObjectHypothesis> best_tried;
   Refusal refusal = Refusal::kNone;
   int best_piece = -1;  // internal: where the best tried waits for the final acceptance
+  // Parts split off an answer on it (the points that answer does not explain, clustered; see
+  // SplitOptions) that no answer stands on: objects no model explains, beside or on a named
+  // one. Row-major pixel indices.
+  std::vector<std::vector<int>> unexplained_parts;
 };
 
 // One hypothesis per recognised cluster, best score first; `outcomes` (given) gets one entry per

@@ -109,6 +109,30 @@ class RecognitionCliTest : public ::testing::Test {
     return *scene;
   }
 
+  // The can upright on the box (placed 0 the box, 1 the can), one cluster.
+  static SyntheticScene WriteCanOnBox(const std::string& path, std::vector<PlacedObject>* placed) {
+    const int can = ModelIndex("can"), box = ModelIndex("box");
+    const int can_upright = PoseWithUp("can", {0, 0, 1});
+    EXPECT_GE(can_upright, 0);
+    double height = 0;
+    for (const Eigen::Vector3d& v : models_[box].mesh.vertices)
+      height = std::max(height, (models_[box].poses.poses[0].table_from_model * v).z());
+    *placed = {{box, 0, 0.0, 0.0, 0.3, 0}};
+    PlacedObject top{can, can_upright, 0.01, -0.005, 1.1, 0};
+    top.z_m = height;
+    placed->push_back(top);
+    return WriteScene(*placed, path, 11);
+  }
+
+  static json RecognizeJson(const std::string& frame, const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"--json", "recognize", frame};
+    args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CommandResult r = server_->Afford(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0 ? json::parse(r.out) : json();
+  }
+
   static std::string dir_;
   static ServerProcess* server_;
   static std::vector<KnownModel> models_;
@@ -231,18 +255,9 @@ TEST_F(RecognitionCliTest, FindsModelsPosesStablePosesAndAffordances) {
 TEST_F(RecognitionCliTest, ACanStackedOnABoxIsFoundOnIt) {
   // One cluster holds both. Whichever is found first, the other is split off and found resting
   // on the box's top or under the can, not beside them on the table.
-  const int can = ModelIndex("can"), box = ModelIndex("box");
-  const int can_upright = PoseWithUp("can", {0, 0, 1});
-  ASSERT_GE(can_upright, 0);
-  double height = 0;
-  for (const Eigen::Vector3d& v : models_[box].mesh.vertices)
-    height = std::max(height, (models_[box].poses.poses[0].table_from_model * v).z());
-  std::vector<PlacedObject> placed = {{box, 0, 0.0, 0.0, 0.3, 0}};
-  PlacedObject top{can, can_upright, 0.01, -0.005, 1.1, 0};
-  top.z_m = height;
-  placed.push_back(top);
   const std::string frame = dir_ + "/stacked.png";
-  const SyntheticScene scene = WriteScene(placed, frame, 11);
+  std::vector<PlacedObject> placed;
+  const SyntheticScene scene = WriteCanOnBox(frame, &placed);
 
   std::vector<std::string> args = {"--json", "recognize", frame};
   args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end());
@@ -269,6 +284,57 @@ TEST_F(RecognitionCliTest, ACanStackedOnABoxIsFoundOnIt) {
         << model.name;
   }
   EXPECT_THAT(names, ::testing::UnorderedElementsAre("box", "can"));
+}
+
+TEST_F(RecognitionCliTest, AnAnswerLessSureThanAskedOnANamedClusterComesBackUnknown) {
+  // The can on the box: both named at min_confidence 0; asked for more than the less sure is,
+  // it comes back unknown beside the other, as its own part of the cluster.
+  const std::string frame = dir_ + "/stacked_unsure.png";
+  std::vector<PlacedObject> placed;
+  WriteCanOnBox(frame, &placed);
+  const json everything = RecognizeJson(frame, {"--min-confidence", "0"});
+  ASSERT_EQ(everything["objects"].size(), 2u) << everything.dump(1);
+  std::map<std::string, double> confidence;
+  std::map<std::string, int> points;
+  for (const json& o : everything["objects"]) {
+    confidence[o["model"]] = o["confidence"];
+    points[o["model"]] = o["cluster_points"];
+  }
+  ASSERT_EQ(confidence.size(), 2u);
+  const auto [surer, less_sure] = confidence["box"] >= confidence["can"]
+                                      ? std::make_pair("box", "can")
+                                      : std::make_pair("can", "box");
+  ASSERT_GT(confidence[surer], confidence[less_sure]);
+  char threshold[32];
+  std::snprintf(threshold, sizeof(threshold), "%.17g",
+                (confidence[surer] + confidence[less_sure]) / 2);
+  const json split = RecognizeJson(frame, {"--min-confidence", threshold});
+  ASSERT_EQ(split["objects"].size(), 1u) << split.dump(1);
+  EXPECT_EQ(split["objects"][0]["model"], surer);
+  ASSERT_EQ(split["unknown_objects"].size(), 1u) << split.dump(1);
+  const json& unknown = split["unknown_objects"][0];
+  EXPECT_EQ(unknown["resembled_model"], less_sure);
+  EXPECT_EQ(unknown["cluster_points"], points[less_sure]) << "its own part, not the cluster";
+  EXPECT_THAT(unknown["reason"].get<std::string>(), HasSubstr("not sure enough: confidence"));
+}
+
+TEST_F(RecognitionCliTest, WhatAnAnswerLeavesUnexplainedIsAnUnknownObjectBesideIt) {
+  // Only the box asked for: the can on it is what the box leaves unexplained of the cluster.
+  const std::string frame = dir_ + "/stacked_box_only.png";
+  std::vector<PlacedObject> placed;
+  const SyntheticScene scene = WriteCanOnBox(frame, &placed);
+  const json answer = RecognizeJson(frame, {"--models", "box"});
+  ASSERT_EQ(answer["objects"].size(), 1u) << answer.dump(1);
+  EXPECT_EQ(answer["objects"][0]["model"], "box");
+  ASSERT_EQ(answer["unknown_objects"].size(), 1u) << answer.dump(1);
+  const json& can = answer["unknown_objects"][0];
+  EXPECT_THAT(can["reason"].get<std::string>(), HasSubstr("left over beside an answer"));
+  // It stands where the can stands, as high as the can's top.
+  const BoundingBox bounds = ComputeBoundingBox(models_[placed[1].model].mesh.vertices);
+  const Eigen::Vector3d centre = scene.camera_from_object[1] * ((bounds.min + bounds.max) / 2);
+  const json& at = can["box"]["centre"];
+  EXPECT_LT((Eigen::Vector3d(at[0], at[1], at[2]) - centre).norm(), 0.05) << can.dump(1);
+  EXPECT_GT(can["cluster_points"].get<int>(), 100);
 }
 
 TEST_F(RecognitionCliTest, ACanOnTheSameCanIsFoundAsTwoWhenStacksWithoutAStepAreAskedFor) {
