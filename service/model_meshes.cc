@@ -4,7 +4,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/base/status_macros.h"
-#include "core/geometry/file_vertices.h"
+#include "core/geometry/mesh_colours.h"
 #include "core/geometry/mesh_io.h"
 
 namespace afford {

@@ -11,10 +11,10 @@ endfunction()
 
 # Unit suites, one per library, mirroring the folders.
 afford_test(geometry_test
-  SOURCES core/geometry/camera_test.cc core/geometry/file_vertices_test.cc
+  SOURCES core/geometry/camera_test.cc core/geometry/mesh_colours_test.cc
           core/geometry/mesh_io_test.cc core/geometry/nearest_points_test.cc
           core/geometry/oriented_box_test.cc
-  LIBS afford::geometry afford::sim assimp::assimp)
+  LIBS afford::geometry afford::sim assimp::assimp ${OpenCV_LIBS})
 
 afford_test(frames_test
   SOURCES core/frames/depth_frame_test.cc core/frames/png_test.cc

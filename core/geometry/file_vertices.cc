@@ -208,25 +208,4 @@ absl::StatusOr<std::vector<int>> MatchFileVertices(const std::vector<Eigen::Vect
   return file_vertex;
 }
 
-absl::StatusOr<std::vector<Rgb>> VertexColours(std::string_view mesh_bytes,
-                                               std::string_view format_in, double scale_to_m,
-                                               const TriangleMesh& mesh) {
-  const std::string format = absl::AsciiStrToLower(std::string(format_in));
-  FileVertices file;
-  if (format == "ply") {
-    ASSIGN_OR_RETURN(file, ReadPlyVertices(mesh_bytes, ""));
-  } else if (format == "obj") {
-    file = ReadObjVertices(mesh_bytes);
-  } else {
-    return std::vector<Rgb>{};
-  }
-  if (file.colours.empty() || file.colours.size() != file.positions.size())
-    return std::vector<Rgb>{};
-  ASSIGN_OR_RETURN(const std::vector<int> file_vertex,
-                   MatchFileVertices(file.positions, scale_to_m, mesh));
-  std::vector<Rgb> colours(mesh.vertices.size());
-  for (size_t v = 0; v < colours.size(); ++v) colours[v] = file.colours[file_vertex[v]];
-  return colours;
-}
-
 }  // namespace afford

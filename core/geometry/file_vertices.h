@@ -36,9 +36,4 @@ FileVertices ReadObjVertices(std::string_view bytes);
 absl::StatusOr<std::vector<int>> MatchFileVertices(const std::vector<Eigen::Vector3d>& positions,
                                                    double scale_to_m, const TriangleMesh& mesh);
 
-// The colour of each vertex of `mesh` as the file `mesh_bytes` gives it (PLY and OBJ vertex
-// colours); empty when the file has none or is of another format.
-absl::StatusOr<std::vector<Rgb>> VertexColours(std::string_view mesh_bytes, std::string_view format,
-                                               double scale_to_m, const TriangleMesh& mesh);
-
 }  // namespace afford
