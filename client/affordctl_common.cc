@@ -201,6 +201,7 @@ json ModelJson(const pb::Model& m) {
   }
   j["classifier_version"] = m.classifier_version();
   j["recognition_views"] = m.recognition_views();
+  j["coloured_vertices"] = m.coloured_vertices();
   j["part_labels"] = PartCountsJson(m);
   return j;
 }
@@ -291,6 +292,10 @@ void PrintModelText(const pb::Model& m) {
       mass.center_of_mass().x(), mass.center_of_mass().y(), mass.center_of_mass().z(),
       mass.center_of_mass_method().c_str());
   for (const std::string& w : m.warnings()) std::printf("  warning: %s\n", w.c_str());
+  if (m.coloured_vertices() > 0) {
+    std::printf("  colours: %d vertices, checked against frames' colour images\n",
+                m.coloured_vertices());
+  }
   if (m.part_labels_size() > 0) {
     std::printf("  part labels (vertices):");
     for (const pb::PartLabelCount& c : m.part_labels()) {

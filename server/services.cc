@@ -180,6 +180,7 @@ grpc::Status ModelAdminService::GetModel(grpc::ServerContext* context,
   }
   ToProto(*model, response);
   response->set_recognition_views(models->catalog->StateOf(model->name));
+  response->set_coloured_vertices(models->catalog->ColouredVertices(model->name));
   return grpc::Status::OK;
 }
 

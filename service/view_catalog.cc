@@ -122,6 +122,13 @@ std::string ViewCatalog::StateOf(const std::string& name) const {
   return "pending";
 }
 
+int ViewCatalog::ColouredVertices(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = ready_.find(name);
+  if (it == ready_.end() || !it->second->vertex_colours) return 0;
+  return static_cast<int>(it->second->vertex_colours->size());
+}
+
 std::optional<std::string> ViewCatalog::BeingMade() const {
   std::lock_guard<std::mutex> lock(mutex_);
   if (working_on_.empty()) return std::nullopt;

@@ -63,6 +63,8 @@ class ViewCatalog {
 
   // "ready", "pending", "failed: <why>" or "off"; "pending" also for a name never seen.
   std::string StateOf(const std::string& name) const;
+  // The vertices with colours (CatalogEntry::vertex_colours) of a ready model; 0 otherwise.
+  int ColouredVertices(const std::string& name) const;
 
   // The model whose views are being made now, if any.
   std::optional<std::string> BeingMade() const;

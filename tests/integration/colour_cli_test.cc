@@ -122,6 +122,15 @@ TriangleMesh ColourCliTest::mesh_;
 StablePoseResult ColourCliTest::poses_;
 int ColourCliTest::upright_ = -1;
 
+TEST_F(ColourCliTest, ModelShowSaysTheMeshsColoursAreUsed) {
+  const CommandResult shown = server_->Ctl({"--json", "model", "show", "red_tin"});
+  ASSERT_EQ(shown.exit_code, 0) << shown.err;
+  EXPECT_EQ(json::parse(shown.out)["coloured_vertices"], mesh_.vertices.size());
+  const CommandResult text = server_->Ctl({"model", "show", "red_tin"});
+  EXPECT_THAT(text.out, HasSubstr("colours: " + std::to_string(mesh_.vertices.size()) +
+                                  " vertices, checked against frames' colour images"));
+}
+
 TEST_F(ColourCliTest, TheTinSeenInItsColoursIsNamedWithTheirAgreement) {
   WriteFrame("red", kRed);
   const json answer = Recognize("red", true);
