@@ -134,6 +134,27 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // Settings out of range stop the server before it opens (or seeds) a database.
+  afford::IsolationOptions isolation;
+  isolation.helper_path = afford::ExecutableDir() + "/affordd-analyse";
+  isolation.memory_mb = config->analysis_memory_mb;
+  isolation.timeout_s = static_cast<int>(std::min<int64_t>(config->analysis_timeout_s, 1 << 30));
+  if (absl::Status valid = afford::ValidateIsolationOptions(isolation); !valid.ok()) {
+    Log(LogLevel::kError) << valid.message();
+    return 2;
+  }
+  afford::AdmissionLimits admission_limits;
+  admission_limits.in_work =
+      config->frames_in_work > 0
+          ? config->frames_in_work
+          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  admission_limits.queued =
+      config->frames_queued >= 0 ? config->frames_queued : 2 * admission_limits.in_work;
+  if (absl::Status valid = afford::ValidateAdmissionLimits(admission_limits); !valid.ok()) {
+    Log(LogLevel::kError) << valid.message();
+    return 2;
+  }
+
   // What is served: the writer's own database, or (a replica) copies of the writer's.
   const bool replica = config->replica();
   afford::ServingSource serving;
@@ -159,30 +180,11 @@ int main(int argc, char** argv) {
   limits.max_mesh_bytes = config->max_mesh_mb << 20;
   limits.max_faces = static_cast<size_t>(config->max_faces);
   limits.max_vertices = static_cast<size_t>(config->max_vertices);
-  afford::IsolationOptions isolation;
-  isolation.helper_path = afford::ExecutableDir() + "/affordd-analyse";
-  isolation.memory_mb = config->analysis_memory_mb;
-  isolation.timeout_s = static_cast<int>(std::min<int64_t>(config->analysis_timeout_s, 1 << 30));
-  if (absl::Status valid = afford::ValidateIsolationOptions(isolation); !valid.ok()) {
-    Log(LogLevel::kError) << valid.message();
-    return 2;
-  }
   limits.analyser = afford::IsolatedAnalyser(isolation);
   limits.evidence = config->evidence;
   const std::string writer =
       config->replica_of.empty() ? config->snapshots_dir : config->replica_of;
   afford::ModelAdminService admin(&serving, limits, &access, replica ? writer : "");
-  afford::AdmissionLimits admission_limits;
-  admission_limits.in_work =
-      config->frames_in_work > 0
-          ? config->frames_in_work
-          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  admission_limits.queued =
-      config->frames_queued >= 0 ? config->frames_queued : 2 * admission_limits.in_work;
-  if (absl::Status valid = afford::ValidateAdmissionLimits(admission_limits); !valid.ok()) {
-    Log(LogLevel::kError) << valid.message();
-    return 2;
-  }
   afford::FrameAdmission admission(admission_limits);
 
   std::unique_ptr<afford::ServiceMetrics> metrics;

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <string>
 #include <thread>
 #include <vector>
@@ -197,6 +198,8 @@ TEST(AdmissionCli, LimitsOutOfRangeStopTheServerAtStart) {
       30);
   EXPECT_EQ(zero.exit_code, 2);
   EXPECT_THAT(zero.err, HasSubstr("frames in work is 300; it must be 1 to 256"));
+  // Refused before anything is opened or seeded.
+  EXPECT_FALSE(std::filesystem::exists(dir + "/m.db"));
 }
 
 }  // namespace
