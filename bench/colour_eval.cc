@@ -135,17 +135,11 @@ struct Tally {
   int alike_kept_same_hue = 0;  // look-alikes kept whose paint has the model's chromaticities
 };
 
-double ChromaDistance(const Rgb& a, const Rgb& b) {
-  const double sa = std::max(1, a.r + a.g + a.b), sb = std::max(1, b.r + b.g + b.b);
-  const double dr = a.r / sa - b.r / sb, dg = a.g / sa - b.g / sb;
-  return std::sqrt(dr * dr + dg * dg + (dr + dg) * (dr + dg));
-}
-
 // Both colours of one paint within the check's chromaticity tolerance of the other's.
 bool SameChromaticities(const Paint& a, const Paint& b) {
   const double tolerance = afford::ColourCheckOptions{}.max_chromaticity_distance;
-  return ChromaDistance(a.lower, b.lower) <= tolerance &&
-         ChromaDistance(a.upper, b.upper) <= tolerance;
+  return afford::ChromaticityDistance(a.lower, b.lower) <= tolerance &&
+         afford::ChromaticityDistance(a.upper, b.upper) <= tolerance;
 }
 
 void Print(const std::string& what, const Tally& t) {

@@ -44,7 +44,17 @@ Rgb Interpolated(const TriangleMesh& mesh, const std::vector<Rgb>& colours, int 
   return {mix(x.r, y.r, z.r), mix(x.g, y.g, z.g), mix(x.b, y.b, z.b)};
 }
 
+double Distance(const Chroma& a, const Chroma& b) {
+  const double dr = a.r - b.r, dg = a.g - b.g;
+  // The third coordinate is 1 - r - g: its difference is -(dr + dg).
+  return std::sqrt(dr * dr + dg * dg + (dr + dg) * (dr + dg));
+}
+
 }  // namespace
+
+double ChromaticityDistance(const Rgb& a, const Rgb& b) {
+  return Distance(ChromaOf(a.r, a.g, a.b), ChromaOf(b.r, b.g, b.b));
+}
 
 ColourAgreement MeasureColourAgreement(const TriangleMesh& mesh,
                                        const std::vector<Rgb>& vertex_colours,
@@ -74,7 +84,6 @@ ColourAgreement MeasureColourAgreement(const TriangleMesh& mesh,
     }
     return true;
   };
-  const double max_sq = options.max_chromaticity_distance * options.max_chromaticity_distance;
   for (int y = 0; y < drawn.height_px; ++y) {
     for (int x = 0; x < drawn.width_px; ++x) {
       const size_t p = drawn.Index(x, y);
@@ -98,9 +107,7 @@ ColourAgreement MeasureColourAgreement(const TriangleMesh& mesh,
         continue;
       }
       ++out.compared;
-      const double dr = expected.r - seen.r, dg = expected.g - seen.g;
-      // The third coordinate is 1 - r - g: its difference is -(dr + dg).
-      if (dr * dr + dg * dg + (dr + dg) * (dr + dg) <= max_sq) ++out.agreeing;
+      if (Distance(expected, seen) <= options.max_chromaticity_distance) ++out.agreeing;
     }
   }
   return out;

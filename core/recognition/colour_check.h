@@ -42,6 +42,10 @@ struct ColourAgreement {
   double share() const { return compared > 0 ? static_cast<double>(agreeing) / compared : 0; }
 };
 
+// The Euclidean distance of two colours' chromaticities, (r, g, b) / (r + g + b); black is at
+// the origin.
+double ChromaticityDistance(const Rgb& a, const Rgb& b);
+
 // `mesh` drawn at `camera_from_object` (`camera`: the depth's size, pinhole part), each pixel
 // of the colour interpolated between its face's corners' `vertex_colours`, against `depth` (metres,
 // NaN missing; `depth_noise_at_1m`: the frame's noise, growing with the square of the distance) and
