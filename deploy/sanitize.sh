@@ -2,7 +2,10 @@
 # Builds the project and its tests with sanitizers into ./build-SANITIZER and runs the test
 # suite there. SANITIZER: asan (address and undefined behaviour, the default) or tsan (threads;
 # gRPC, protobuf and OpenMP from Debian are not instrumented, so its reports inside them are
-# not the project's, see docs/security.md).
+# not the project's, see docs/security.md). Under tsan a report does not fail the process that
+# printed it: every process logs its reports to build-tsan/tsan-reports, and
+# deploy/tsan_reports.py sorts them by whose code they are in and fails when any is the
+# project's.
 # Usage: deploy/sanitize.sh [asan|tsan] [CTEST ARGS...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,8 +20,16 @@ esac
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # Set before the build too: listing a test binary's tests runs it.
-export TSAN_OPTIONS="halt_on_error=0:report_signal_unsafe=0:suppressions=$PWD/deploy/tsan.supp"
+REPORTS="$PWD/build-$KIND/tsan-reports"
+export TSAN_OPTIONS="halt_on_error=0:report_signal_unsafe=0:exitcode=0:log_path=$REPORTS/tsan:\
+suppressions=$PWD/deploy/tsan.supp"
 cmake -S . -B "build-$KIND" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DAFFORD_SANITIZE="$FLAGS" >/dev/null  # benchmarks too: the console's test uses one
+if [ "$KIND" = tsan ]; then rm -rf "$REPORTS" && mkdir -p "$REPORTS"; fi
 cmake --build "build-$KIND" -j "$(nproc)"
-ctest --test-dir "build-$KIND" --output-on-failure -j 2 --timeout 1800 "$@"
+status=0
+ctest --test-dir "build-$KIND" --output-on-failure -j 2 --timeout 1800 "$@" || status=$?
+if [ "$KIND" = tsan ]; then
+  python3 deploy/tsan_reports.py "$REPORTS" "$PWD" || status=1
+fi
+exit "$status"

@@ -1,0 +1,91 @@
+#!/usr/bin/env python3
+"""Sorts ThreadSanitizer's reports (deploy/sanitize.sh tsan writes them to LOG_DIR) by whose
+code they are in, and exits 1 when any is the project's.
+
+A report names the stacks of the accesses (or locks) that race. For each stack the first frame
+that is neither a sanitizer interceptor nor a system header (inlined into its caller, so it says
+nothing of whose code ran) decides: a file under SOURCE_DIR is the project's, anything else
+(Debian's gRPC, protobuf, absl, OpenMP, the C++ runtime) is a system library's. A report is the
+project's when any of its stacks is; reports with a project frame lower down only (the project
+calling into gRPC, which synchronises where TSan cannot see) are counted apart.
+
+Usage: tsan_reports.py LOG_DIR SOURCE_DIR
+"""
+import collections
+import os
+import re
+import sys
+
+FRAME = re.compile(r"^\s+#\d+ (?P<function>.*?) (?P<file>\S+?)(:\d+(:\d+)?)? \((?P<module>[^)]*)\)$")
+STACK_HEAD = re.compile(r"^  \S.*:$")  # "  Write of size 8 at 0x... by thread T2:"
+
+
+def reports_in(path):
+    """Yields (kind, [stacks of frames]) for each report of one log file."""
+    kind, stacks = None, []
+    with open(path, errors="replace") as log:
+        for line in log:
+            line = line.rstrip("\n")
+            if line.startswith("WARNING: ThreadSanitizer:"):
+                kind = re.sub(r" \(pid=\d+\)", "", line.split(":", 2)[2].strip())
+                stacks = []
+            elif line.startswith("SUMMARY: ThreadSanitizer") and kind:
+                yield kind, stacks
+                kind, stacks = None, []
+            elif kind is None:
+                continue
+            elif STACK_HEAD.match(line):
+                # Where a thread, a mutex or a block was made says nothing of the race.
+                made = line.startswith(("  Location", "  Thread")) or "created at" in line
+                stacks.append(None if made else [])
+            elif stacks and stacks[-1] is not None and (m := FRAME.match(line)):
+                stacks[-1].append(m.groupdict())
+
+
+def deciding_frame(stack):
+    for frame in stack:
+        if "libtsan" in frame["module"] or frame["file"].startswith("/usr/include/"):
+            continue
+        return frame
+    return None
+
+
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    log_dir, source = sys.argv[1], os.path.realpath(sys.argv[2]) + os.sep
+    kinds = collections.Counter()
+    by_library = collections.Counter()
+    theirs_through_project = 0
+    project = []
+    files = sorted(os.listdir(log_dir)) if os.path.isdir(log_dir) else []
+    for name in files:
+        for kind, stacks in reports_in(os.path.join(log_dir, name)):
+            kinds[kind] += 1
+            stacks = [s for s in stacks if s]
+            deciding = [f for f in map(deciding_frame, stacks) if f]
+            if any(f["file"].startswith(source) for f in deciding):
+                project.append((name, kind, [f"{f['function']} {f['file']}" for f in deciding]))
+                continue
+            libraries = {os.path.basename(f["module"].split("+")[0]) for f in deciding}
+            by_library[", ".join(sorted(libraries)) or "unknown"] += 1
+            if any(f["file"].startswith(source) for s in stacks for f in s):
+                theirs_through_project += 1
+    total = sum(kinds.values())
+    print(f"{total} ThreadSanitizer reports in {len(files)} process logs")
+    for kind, n in kinds.most_common():
+        print(f"  {n:6d}  {kind}")
+    print(f"the project's (a stack's first own frame in {source}): {len(project)}")
+    for name, kind, frames in project:
+        print(f"  {name}: {kind}")
+        for frame in frames:
+            print(f"      {frame}")
+    print(f"in system libraries: {total - len(project)}, of which {theirs_through_project} "
+          "called from the project's code")
+    for libraries, n in by_library.most_common():
+        print(f"  {n:6d}  {libraries}")
+    sys.exit(1 if project else 0)
+
+
+if __name__ == "__main__":
+    main()
