@@ -72,10 +72,13 @@ LabelledMesh Describe(const std::string& key, const std::string& category,
   const std::vector<int> selected = SelectTrainingPoses(probabilities);
   double covered = 0;
   for (int i : selected) covered += probabilities[i];
+  PoseDescriptorOptions descriptor_options;
+  descriptor_options.canonical_up = up;  // as the service takes the model's up axis
   for (int i : selected) {
     const StablePose& pose = analysis->stable.poses[i];
-    auto values = ComputePoseDescriptors(mesh, analysis->mass.center_of_mass,
-                                         pose.table_from_model.matrix(), descriptors, {});
+    auto values =
+        ComputePoseDescriptors(mesh, analysis->mass.center_of_mass, pose.table_from_model.matrix(),
+                               descriptors, descriptor_options);
     if (!values.ok()) {
       out.error = std::string(values.status().message());
       return out;

@@ -24,10 +24,20 @@ namespace {
 // The evidence descriptor from the evidence registration stored with the pose (computing it
 // again is the slowest descriptor); nullopt for a pose stored before evidence existed.
 std::optional<std::vector<float>> StoredEvidence(const storage::StablePoseRecord& pose,
-                                                 const EvidenceOptions& options) {
+                                                 const PoseDescriptorOptions& options) {
   const std::optional<PoseEvidence> evidence = UnpackPoseEvidence(pose.evidence);
   if (!evidence.has_value()) return std::nullopt;
-  return EvidenceFeatures(*evidence, options);
+  return EvidenceFeatures(*evidence, options.evidence,
+                          PostureOf(pose.up, options.canonical_up, pose.com_height_m));
+}
+
+// The service's descriptor options with the model's declared up, which the evidence
+// descriptor's posture is measured against (a model stored with a bad axis stands as +Z).
+PoseDescriptorOptions OptionsFor(const storage::ModelRecord& model, PoseDescriptorOptions options) {
+  const absl::StatusOr<Eigen::Vector3d> up =
+      ParseUpAxis(model.up_axis.empty() ? "+Z" : model.up_axis);
+  options.canonical_up = up.ok() ? *up : Eigen::Vector3d::UnitZ();
+  return options;
 }
 
 bool ServedByEvidence(const ClassifierSet& set, Affordance affordance) {
@@ -222,14 +232,13 @@ absl::Status AffordanceLearner::PredictForNewModel(const TriangleMesh& mesh,
   const std::shared_ptr<const ServingClassifiers> serving = Serving();
   if (serving == nullptr) return absl::OkStatus();
   const std::vector<PoseDescriptor> needed = serving->classifiers.RequiredDescriptors();
+  const PoseDescriptorOptions options = OptionsFor(record, descriptor_options_);
   std::vector<PoseFeatures> features(record.stable_poses.size());
   for (size_t i = 0; i < record.stable_poses.size(); ++i) {
     std::vector<PoseDescriptor> compute;
     for (PoseDescriptor d : needed) {
       std::optional<std::vector<float>> stored;
-      if (d == PoseDescriptor::kEvidence) {
-        stored = StoredEvidence(record.stable_poses[i], descriptor_options_.evidence);
-      }
+      if (d == PoseDescriptor::kEvidence) stored = StoredEvidence(record.stable_poses[i], options);
       if (stored.has_value()) {
         features[i][static_cast<int>(d)] = *std::move(stored);
       } else {
@@ -240,15 +249,24 @@ absl::Status AffordanceLearner::PredictForNewModel(const TriangleMesh& mesh,
     ASSIGN_OR_RETURN(
         const std::vector<std::vector<float>> values,
         ComputePoseDescriptors(mesh, record.center_of_mass, record.stable_poses[i].table_from_model,
-                               compute, descriptor_options_));
+                               compute, options));
     for (size_t d = 0; d < compute.size(); ++d) {
       features[i][static_cast<int>(compute[d])] = values[d];
       record.descriptors.push_back(
-          {DescriptorCacheKey(record, static_cast<int>(i), compute[d], descriptor_options_),
-           values[d]});
+          {DescriptorCacheKey(record, static_cast<int>(i), compute[d], options), values[d]});
     }
   }
-  ASSIGN_OR_RETURN(record.prediction, Predict(*serving, features));
+  absl::StatusOr<storage::PredictionRecord> prediction = Predict(*serving, features);
+  if (absl::IsFailedPrecondition(prediction.status())) {
+    // Classifiers trained on an earlier version's descriptors: the model is registered with
+    // its labels and computed evidence, and the next retraining predicts it.
+    Log(LogLevel::kWarning).With("model", record.name)
+        << "no learned affordances until the classifiers are retrained: "
+        << prediction.status().message();
+    return absl::OkStatus();
+  }
+  RETURN_IF_ERROR(prediction.status());
+  record.prediction = *std::move(prediction);
   return absl::OkStatus();
 }
 
@@ -309,20 +327,21 @@ absl::StatusOr<std::vector<TrainingExample>> AffordanceLearner::ProceduralExampl
 absl::StatusOr<std::vector<PoseFeatures>> AffordanceLearner::FeaturesFor(
     const storage::ModelRecord& model, const std::vector<int>& poses,
     const std::vector<PoseDescriptor>& needed) {
+  const PoseDescriptorOptions options = OptionsFor(model, descriptor_options_);
   std::vector<PoseFeatures> out(poses.size());
   std::vector<std::pair<size_t, PoseDescriptor>> missing;
   for (size_t i = 0; i < poses.size(); ++i) {
     for (PoseDescriptor d : needed) {
       if (d == PoseDescriptor::kEvidence) {
         std::optional<std::vector<float>> stored =
-            StoredEvidence(model.stable_poses[poses[i]], descriptor_options_.evidence);
+            StoredEvidence(model.stable_poses[poses[i]], options);
         if (stored.has_value()) {
           out[i][static_cast<int>(d)] = *std::move(stored);
           continue;
         }
       }
       absl::StatusOr<std::vector<float>> cached =
-          store_->GetCachedDescriptor(DescriptorCacheKey(model, poses[i], d, descriptor_options_));
+          store_->GetCachedDescriptor(DescriptorCacheKey(model, poses[i], d, options));
       if (cached.ok()) {
         out[i][static_cast<int>(d)] = *std::move(cached);
       } else if (cached.status().code() == absl::StatusCode::kNotFound) {
@@ -345,14 +364,13 @@ absl::StatusOr<std::vector<PoseFeatures>> AffordanceLearner::FeaturesFor(
       if (pose == i) uncached.push_back(d);
     }
     if (uncached.empty()) continue;
-    ASSIGN_OR_RETURN(const std::vector<std::vector<float>> values,
-                     ComputePoseDescriptors(mesh.mesh, model.center_of_mass,
-                                            model.stable_poses[poses[i]].table_from_model, uncached,
-                                            descriptor_options_));
+    ASSIGN_OR_RETURN(
+        const std::vector<std::vector<float>> values,
+        ComputePoseDescriptors(mesh.mesh, model.center_of_mass,
+                               model.stable_poses[poses[i]].table_from_model, uncached, options));
     for (size_t k = 0; k < uncached.size(); ++k) {
       out[i][static_cast<int>(uncached[k])] = values[k];
-      entries.push_back(
-          {DescriptorCacheKey(model, poses[i], uncached[k], descriptor_options_), values[k]});
+      entries.push_back({DescriptorCacheKey(model, poses[i], uncached[k], options), values[k]});
     }
   }
   RETURN_IF_ERROR(store_->PutCachedDescriptors(model.id, entries));

@@ -84,9 +84,11 @@ absl::Status CvError(const cv::Exception& e, const std::string& what) {
   return absl::InternalError(absl::StrCat(what, ": OpenCV: ", e.what()));
 }
 
-// Raw features of one pose under `blocks`, concatenated.
+// Raw features of one pose under `blocks`, concatenated, as `affordance`'s classifier reads
+// them (the evidence's posture only for affordances of use).
 absl::StatusOr<std::vector<float>> RawFeatures(const PoseFeatures& features,
-                                               const std::vector<PoseDescriptor>& blocks) {
+                                               const std::vector<PoseDescriptor>& blocks,
+                                               Affordance affordance) {
   std::vector<float> row;
   for (PoseDescriptor d : blocks) {
     const std::vector<float>& v = features[static_cast<int>(d)];
@@ -94,7 +96,9 @@ absl::StatusOr<std::vector<float>> RawFeatures(const PoseFeatures& features,
       return absl::FailedPreconditionError(
           absl::StrCat("descriptor ", PoseDescriptorName(d), " was not computed for the pose"));
     }
-    row.insert(row.end(), v.begin(), v.end());
+    const bool without_posture = d == PoseDescriptor::kEvidence && !ReadsPosture(affordance) &&
+                                 v.size() >= static_cast<size_t>(kPostureFeatureCount);
+    row.insert(row.end(), v.begin(), without_posture ? v.end() - kPostureFeatureCount : v.end());
   }
   return row;
 }
@@ -388,7 +392,7 @@ bool ClassifierSet::Has(Affordance affordance) const {
 }
 
 absl::StatusOr<double> PredictWith(const AffordanceClassifier& c, const PoseFeatures& features) {
-  ASSIGN_OR_RETURN(const std::vector<float> raw, RawFeatures(features, c.blocks));
+  ASSIGN_OR_RETURN(const std::vector<float> raw, RawFeatures(features, c.blocks, c.affordance));
   if (raw.size() != c.mean.size()) {
     return absl::FailedPreconditionError(
         absl::StrCat("classifier for ", AffordanceName(c.affordance), " reads ", c.mean.size(),
@@ -560,13 +564,19 @@ absl::StatusOr<Dataset> BuildDataset(const std::vector<TrainingExample>& example
   }
   Dataset data;
   for (PoseDescriptor d : blocks) {
-    data.block_sizes.push_back(
-        static_cast<int>(usable.empty() ? 0 : usable[0]->features[static_cast<int>(d)].size()));
+    if (usable.empty()) {
+      data.block_sizes.push_back(0);
+      continue;
+    }
+    ASSIGN_OR_RETURN(const std::vector<float> block,
+                     RawFeatures(usable[0]->features, {d}, affordance));
+    data.block_sizes.push_back(static_cast<int>(block.size()));
   }
   const int dims = std::accumulate(data.block_sizes.begin(), data.block_sizes.end(), 0);
   data.raw = cv::Mat(static_cast<int>(usable.size()), std::max(dims, 1), CV_32F, cv::Scalar(0));
   for (size_t i = 0; i < usable.size(); ++i) {
-    ASSIGN_OR_RETURN(const std::vector<float> row, RawFeatures(usable[i]->features, blocks));
+    ASSIGN_OR_RETURN(const std::vector<float> row,
+                     RawFeatures(usable[i]->features, blocks, affordance));
     if (static_cast<int>(row.size()) != dims) {
       return absl::InvalidArgumentError(absl::StrCat("descriptor ", spec.Name(), " has ",
                                                      row.size(), " values in one example and ",

@@ -416,7 +416,17 @@ std::optional<PoseEvidence> UnpackPoseEvidence(const std::vector<double>& v) {
   return e;
 }
 
-std::vector<float> EvidenceFeatures(const PoseEvidence& e, const EvidenceOptions& o) {
+Posture PostureOf(const Eigen::Vector3d& up_in_model, const Eigen::Vector3d& canonical_up,
+                  double com_height_m) {
+  Posture p;
+  const double norms = up_in_model.norm() * canonical_up.norm();
+  p.up_cosine = norms > 0 ? std::clamp(up_in_model.dot(canonical_up) / norms, -1.0, 1.0) : 1.0;
+  p.com_height_m = com_height_m;
+  return p;
+}
+
+std::vector<float> EvidenceFeatures(const PoseEvidence& e, const EvidenceOptions& o,
+                                    const Posture& posture) {
   std::vector<float> f;
   f.reserve(kEvidenceFeatureCount);
   for (double p : e.available_probability) f.push_back(static_cast<float>(p));
@@ -430,6 +440,11 @@ std::vector<float> EvidenceFeatures(const PoseEvidence& e, const EvidenceOptions
   f.push_back(static_cast<float>(std::min(5.0, opening / o.min_stack_diameter_m)));
   f.push_back(
       static_cast<float>(std::min(5.0, std::cbrt(e.liquid_volume_m3) / o.min_liquid_depth_m)));
+  f.push_back(static_cast<float>(posture.up_cosine));
+  // Scale spans orders of magnitude (a 3 cm cup's centre to a 40 cm sofa's): its logarithm,
+  // 0 at 10 cm.
+  constexpr double kScaleM = 0.1;
+  f.push_back(static_cast<float>(std::log(std::max(posture.com_height_m, 1e-3) / kScaleM)));
   return f;
 }
 

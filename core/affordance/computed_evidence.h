@@ -114,8 +114,28 @@ absl::StatusOr<std::vector<PoseEvidence>> ComputeModelEvidence(
 std::vector<double> PackPoseEvidence(const PoseEvidence& evidence);
 std::optional<PoseEvidence> UnpackPoseEvidence(const std::vector<double>& packed);
 
-// The measures as classifier features, scale-free where the measure has a natural unit.
-inline constexpr int kEvidenceFeatureCount = 14;
-std::vector<float> EvidenceFeatures(const PoseEvidence& evidence, const EvidenceOptions& options);
+// How a stable pose stands against the model's design, beside what its surface does: stacking
+// onto and sitting on are uses, offered by a chair upright and not by the same chair knocked
+// onto its side, though a level panel may carry a load in both, and they are uses at a scale
+// (a seat is furniture-sized, a cup is stacked onto upside down).
+struct Posture {
+  // The pose's up against the model's canonical up: 1 upright, 0 on its side, -1 upside down.
+  double up_cosine = 1;
+  double com_height_m = 0;  // the centre of mass above the support
+};
+// `up_in_model`: the pose's up in the model frame; `canonical_up`: the model's declared up.
+Posture PostureOf(const Eigen::Vector3d& up_in_model, const Eigen::Vector3d& canonical_up,
+                  double com_height_m);
+
+// The measures as classifier features, scale-free where the measure has a natural unit, then
+// the posture (its last kPostureFeatureCount values), which only the affordances of use read:
+// rolling and tipping over are physics alone.
+inline constexpr int kPostureFeatureCount = 2;
+inline constexpr int kEvidenceFeatureCount = 14 + kPostureFeatureCount;
+inline bool ReadsPosture(Affordance a) {
+  return a != Affordance::kRollable && a != Affordance::kUnstable;
+}
+std::vector<float> EvidenceFeatures(const PoseEvidence& evidence, const EvidenceOptions& options,
+                                    const Posture& posture);
 
 }  // namespace afford

@@ -390,7 +390,9 @@ std::string PoseDescriptorParamsKey(PoseDescriptor descriptor, const PoseDescrip
       absl::StrAppend(&key, ":size=", kGeometrySize);
       break;
     case PoseDescriptor::kEvidence:
-      return EvidenceParamsKey(o.evidence);  // reads the mesh itself, not the samples
+      // Reads the mesh itself, not the samples; the posture against the canonical up.
+      return absl::StrCat(EvidenceParamsKey(o.evidence), ":posture1:up=", o.canonical_up.x(), ",",
+                          o.canonical_up.y(), ",", o.canonical_up.z());
   }
   // Every descriptor sees the samples (SEE through the canonical yaw).
   absl::StrAppend(&key, ":n=", o.sample_count, ":seed=", o.seed);
@@ -446,7 +448,11 @@ absl::StatusOr<std::vector<std::vector<float>>> ComputePoseDescriptors(
         ASSIGN_OR_RETURN(const ConvexHull hull, ComputeConvexHull(mesh.vertices));
         const PoseEvidence evidence = ComputePoseEvidence(mesh, hull.mesh.vertices, center_of_mass,
                                                           table_from_model, options.evidence);
-        out.push_back(EvidenceFeatures(evidence, options.evidence));
+        const Eigen::Vector3d up_in_model =
+            table_from_model.topLeftCorner<3, 3>().transpose() * Eigen::Vector3d::UnitZ();
+        out.push_back(
+            EvidenceFeatures(evidence, options.evidence,
+                             PostureOf(up_in_model, options.canonical_up, rest.com_height_m)));
         break;
       }
     }

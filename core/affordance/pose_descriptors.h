@@ -48,6 +48,9 @@ struct PoseDescriptorOptions {
   double spin_sweep_deg = 10;  // the plane's angular step; see pose_descriptors.cc
   int pfh_bins = 45;           // per histogram, five histograms
   EvidenceOptions evidence;
+  // The model's declared up (its up axis, model frame), which the evidence descriptor's posture
+  // is measured against (computed_evidence.h): per model, not per service.
+  Eigen::Vector3d canonical_up = Eigen::Vector3d::UnitZ();
 };
 
 // Number of values of a descriptor under `options`.

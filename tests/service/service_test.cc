@@ -211,6 +211,47 @@ TEST(AffordanceLearnerTest, RetrainCachesDescriptorsServesAndPredictsNewModels) 
       IsOk());
 }
 
+// A database whose serving classifiers read an earlier version's evidence descriptor (14
+// values, before the posture): a model added after the upgrade is registered, with its labels
+// and computed evidence, and no learned prediction until the next retraining.
+TEST(AffordanceLearnerTest, ClassifiersOfAnEarlierDescriptorDoNotStopRegistration) {
+  auto store = storage::OpenSqliteModelStore(":memory:");
+  ASSERT_THAT(store, IsOk());
+  std::vector<TrainingExample> examples;
+  for (int m = 0; m < 8; ++m) {
+    for (int p = 0; p < 2; ++p) {
+      TrainingExample e;
+      e.group = m;
+      std::vector<float> f(14, 0.1f * m);
+      f[0] = p == 0 ? 1.0f : 0.0f;
+      e.features[static_cast<int>(PoseDescriptor::kEvidence)] = f;
+      e.target[static_cast<int>(Affordance::kContainment)] = p == 0;
+      examples.push_back(e);
+    }
+  }
+  TrainingOptions training;
+  training.descriptors = {PoseDescriptor::kEvidence};
+  training.classifiers = {ClassifierKind::kSvm};
+  auto trained = TrainClassifiers(examples, training);
+  ASSERT_THAT(trained, IsOk());
+  ASSERT_TRUE(trained->classifiers.Has(Affordance::kContainment));
+  storage::ClassifierVersionRecord version;
+  auto text = trained->classifiers.Serialize();
+  ASSERT_THAT(text, IsOk());
+  version.classifiers = *text;
+  ASSERT_THAT((*store)->AddClassifierVersion(version, {}, /*serve=*/true), IsOk());
+  AffordanceLearner learner(store->get());
+  ASSERT_THAT(learner.Start(), IsOk());
+  ASSERT_NE(learner.Serving(), nullptr);
+
+  RegistrationRequest cup{"cup", "cup", "ply", WritePlyBinary(MakeCylinder(0.04, 0.1, 32))};
+  auto added = RegisterModel(**store, cup, {}, &learner);
+  ASSERT_THAT(added, IsOk());
+  EXPECT_FALSE(added->model.prediction.has_value());
+  EXPECT_FALSE(added->model.stable_poses.empty());
+  EXPECT_FALSE(added->model.stable_poses[0].evidence.empty());
+}
+
 TEST(ModelRecordsTest, KeepsRecordsUntilTheDatabaseChanges) {
   auto store = storage::OpenSqliteModelStore(":memory:");
   ASSERT_THAT(store, IsOk());

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/affordance/computed_evidence.h"
 #include "core/geometry/surface_sampling.h"
 
 namespace afford {
@@ -142,6 +143,52 @@ TEST(AffordanceLearningTest, RejectsBadInput) {
   see.descriptors = {PoseDescriptor::kSee};  // not in the examples
   EXPECT_EQ(TrainClassifiers(SyntheticExamples(1), see).status().code(),
             absl::StatusCode::kFailedPrecondition);
+}
+
+// Evidence descriptors whose measures are noise and whose posture says whether the pose is
+// upright (cosine 1) or upside down (-1).
+TrainingExample EvidenceExample(SplitMix64& rng, int64_t group, bool upright) {
+  TrainingExample e;
+  e.group = group;
+  std::vector<float> f(kEvidenceFeatureCount);
+  for (float& v : f) v = static_cast<float>(rng.Uniform());
+  f[kEvidenceFeatureCount - kPostureFeatureCount] = upright ? 1.0f : -1.0f;
+  e.features[static_cast<int>(PoseDescriptor::kEvidence)] = f;
+  return e;
+}
+
+// Stacking onto is a use, which the posture tells; rolling is physics, which it must not.
+TEST(AffordanceLearningTest, OnlyAffordancesOfUseReadThePosture) {
+  SplitMix64 rng(5);
+  std::vector<TrainingExample> examples;
+  for (int m = 0; m < 24; ++m) {
+    for (const bool upright : {true, false}) {
+      TrainingExample e = EvidenceExample(rng, m, upright);
+      e.target[static_cast<int>(Affordance::kRollable)] = upright;
+      e.target[static_cast<int>(Affordance::kStackableOnto)] = upright;
+      examples.push_back(e);
+    }
+  }
+  TrainingOptions options;
+  options.descriptors = {PoseDescriptor::kEvidence};
+  options.classifiers = {ClassifierKind::kSvm};
+  const auto result = TrainClassifiers(examples, options);
+  ASSERT_TRUE(result.ok()) << result.status();
+  const ClassifierSet& set = result->classifiers;
+  for (int trial = 0; trial < 10; ++trial) {
+    TrainingExample upright = EvidenceExample(rng, 100, true);
+    TrainingExample upside_down = upright;
+    upside_down.features[static_cast<int>(PoseDescriptor::kEvidence)]
+                        [kEvidenceFeatureCount - kPostureFeatureCount] = -1.0f;
+    auto stack_up = set.PredictAvailable(Affordance::kStackableOnto, upright.features);
+    auto stack_down = set.PredictAvailable(Affordance::kStackableOnto, upside_down.features);
+    auto roll_up = set.PredictAvailable(Affordance::kRollable, upright.features);
+    auto roll_down = set.PredictAvailable(Affordance::kRollable, upside_down.features);
+    ASSERT_TRUE(stack_up.ok() && stack_down.ok() && roll_up.ok() && roll_down.ok());
+    EXPECT_GE(*stack_up, 0.5);
+    EXPECT_LT(*stack_down, 0.5);
+    EXPECT_EQ(*roll_up, *roll_down);
+  }
 }
 
 TEST(AffordanceLearningTest, MissingDescriptorAtPredictionIsFailedPrecondition) {

@@ -109,6 +109,29 @@ TEST(PoseDescriptorTest, ParamsKeyChangesWithEveryParameter) {
             PoseDescriptorParamsKey(PoseDescriptor::kSpin, c));
   EXPECT_NE(PoseDescriptorParamsKey(PoseDescriptor::kNds3, a),
             PoseDescriptorParamsKey(PoseDescriptor::kNds5, a));
+  PoseDescriptorOptions d = a;
+  d.canonical_up = Eigen::Vector3d::UnitY();
+  EXPECT_NE(PoseDescriptorParamsKey(PoseDescriptor::kEvidence, a),
+            PoseDescriptorParamsKey(PoseDescriptor::kEvidence, d));
+  EXPECT_EQ(PoseDescriptorParamsKey(PoseDescriptor::kNds3, a),
+            PoseDescriptorParamsKey(PoseDescriptor::kNds3, d));  // only the evidence reads it
+}
+
+// The evidence descriptor ends with the posture: the pose's up against the model's declared
+// up, and the centre of mass's height (its logarithm against 10 cm).
+TEST(PoseDescriptorTest, EvidenceEndsWithThePostureAgainstTheDeclaredUp) {
+  const TriangleMesh box = MakeBox({-0.1, -0.1, 0}, {0.1, 0.1, 0.4});  // centre 0.2 m up
+  auto posture = [&](const Eigen::Vector3d& canonical_up) {
+    PoseDescriptorOptions options;
+    options.canonical_up = canonical_up;
+    const std::vector<float> v = Describe(box, PoseDescriptor::kEvidence, options);
+    return std::make_pair(v[v.size() - 2], v[v.size() - 1]);
+  };
+  EXPECT_FLOAT_EQ(posture(Eigen::Vector3d::UnitZ()).first, 1);  // standing as declared
+  EXPECT_FLOAT_EQ(posture(-Eigen::Vector3d::UnitZ()).first, -1);
+  EXPECT_NEAR(posture(Eigen::Vector3d::UnitY()).first, 0, 1e-6);  // on its side
+  EXPECT_NEAR(posture(Eigen::Vector3d::UnitZ()).second, std::log(2.0), 1e-5);
+  EXPECT_EQ(PoseDescriptorSize(PoseDescriptor::kEvidence, {}), kEvidenceFeatureCount);
 }
 
 // SEE of a box resting on a face: from the centre of the bottom face, each ray leaves the box
