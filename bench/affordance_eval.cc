@@ -408,13 +408,20 @@ int main(int argc, char** argv) {
     auto result = afford::TrainClassifiers(train, options);
     if (!result.ok()) return 1;
     std::array<Tally, afford::kAffordanceCount> served;
+    std::array<std::string, afford::kAffordanceCount> missed;
     for (const auto& m : test_models) {
       for (size_t k = 0; k < m.poses.size(); ++k) {
         for (Affordance a : afford::kAllAffordances) {
           const auto& target = m.poses[k].target[static_cast<int>(a)];
           auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
-          if (target.has_value() && p.ok())
-            served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
+          if (!target.has_value() || !p.ok()) continue;
+          served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
+          if ((*p >= 0.5) != *target && a != Affordance::kUnstable) {
+            char item[160];
+            std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", *p >= 0.5 ? "+" : "-",
+                          m.key.c_str(), k, m.weight[k]);
+            missed[static_cast<int>(a)] += item;
+          }
         }
       }
     }
@@ -427,6 +434,12 @@ int main(int argc, char** argv) {
       std::printf("| %s | %.3f | %.3f | %s+%s |\n", afford::AffordanceName(c.affordance).c_str(),
                   t.Weighted(), t.PerPose(), c.descriptor.c_str(),
                   afford::ClassifierKindName(c.classifier).c_str());
+    }
+    std::printf("\nServed answer missed (+ false available, - false not available):\n");
+    for (Affordance a : afford::kAllAffordances) {
+      if (!missed[static_cast<int>(a)].empty())
+        std::printf("- %s:%s\n", afford::AffordanceName(a).c_str(),
+                    missed[static_cast<int>(a)].c_str());
     }
     std::printf("\n");
     options.keep_all_candidates = true;
