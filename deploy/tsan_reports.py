@@ -4,10 +4,16 @@ code they are in, and exits 1 when any is the project's.
 
 A report names the stacks of the accesses (or locks) that race. For each stack the first frame
 that is neither a sanitizer interceptor nor a system header (inlined into its caller, so it says
-nothing of whose code ran) decides: a file under SOURCE_DIR is the project's, anything else
-(Debian's gRPC, protobuf, absl, OpenMP, the C++ runtime) is a system library's. A report is the
-project's when any of its stacks is; reports with a project frame lower down only (the project
-calling into gRPC, which synchronises where TSan cannot see) are counted apart.
+nothing of whose code ran) decides: a file under SOURCE_DIR is the project's (its generated
+protobuf code included), anything else (Debian's gRPC, protobuf, absl, TBB, OpenMP, GDAL, the
+C++ runtime) is a system library's. A report is
+- the project's when every stack is: both sides run instrumented code, so TSan sees all the
+  synchronisation there is and the race is real;
+- at the boundary when some stacks are the project's and some a library's: an object handed
+  between threads inside an uninstrumented library (a call gRPC allocates on one thread and
+  gives its handler on another through its completion queue) looks unsynchronised to TSan,
+  which cannot see that library's locks; these are listed by the project's function, not failed;
+- a system library's when no stack is the project's.
 
 Usage: tsan_reports.py LOG_DIR SOURCE_DIR
 """
@@ -35,8 +41,10 @@ def reports_in(path):
             elif kind is None:
                 continue
             elif STACK_HEAD.match(line):
-                # Where a thread, a mutex or a block was made says nothing of the race.
-                made = line.startswith(("  Location", "  Thread")) or "created at" in line
+                # Where a thread, a mutex or a block was made, or a sleep TSan took for
+                # synchronisation, says nothing of whose code races.
+                made = (line.startswith(("  Location", "  Thread", "  As if synchronized")) or
+                        "created at" in line)
                 stacks.append(None if made else [])
             elif stacks and stacks[-1] is not None and (m := FRAME.match(line)):
                 stacks[-1].append(m.groupdict())
@@ -56,32 +64,39 @@ def main():
     log_dir, source = sys.argv[1], os.path.realpath(sys.argv[2]) + os.sep
     kinds = collections.Counter()
     by_library = collections.Counter()
-    theirs_through_project = 0
+    boundary = collections.Counter()  # by the project's file
+    boundary_functions = collections.defaultdict(collections.Counter)
     project = []
     files = sorted(os.listdir(log_dir)) if os.path.isdir(log_dir) else []
     for name in files:
         for kind, stacks in reports_in(os.path.join(log_dir, name)):
             kinds[kind] += 1
-            stacks = [s for s in stacks if s]
-            deciding = [f for f in map(deciding_frame, stacks) if f]
-            if any(f["file"].startswith(source) for f in deciding):
-                project.append((name, kind, [f"{f['function']} {f['file']}" for f in deciding]))
-                continue
-            libraries = {os.path.basename(f["module"].split("+")[0]) for f in deciding}
-            by_library[", ".join(sorted(libraries)) or "unknown"] += 1
-            if any(f["file"].startswith(source) for s in stacks for f in s):
-                theirs_through_project += 1
+            deciding = [f for f in map(deciding_frame, [s for s in stacks if s]) if f]
+            own = [f for f in deciding if f["file"].startswith(source)]
+            if own and len(own) == len(deciding):
+                project.append((name, kind, [f"{f['function']} {f['file']}" for f in own]))
+            elif own:
+                for f in own:
+                    boundary[os.path.relpath(f["file"], source)] += 1
+                    boundary_functions[os.path.relpath(f["file"], source)][f["function"]] += 1
+            else:
+                libraries = {os.path.basename(f["module"].rsplit("+", 1)[0]) for f in deciding}
+                by_library[", ".join(sorted(libraries)) or "unknown"] += 1
     total = sum(kinds.values())
     print(f"{total} ThreadSanitizer reports in {len(files)} process logs")
     for kind, n in kinds.most_common():
         print(f"  {n:6d}  {kind}")
-    print(f"the project's (a stack's first own frame in {source}): {len(project)}")
+    print(f"the project's (every stack's first own frame in {source}): {len(project)}")
     for name, kind, frames in project:
         print(f"  {name}: {kind}")
         for frame in frames:
             print(f"      {frame}")
-    print(f"in system libraries: {total - len(project)}, of which {theirs_through_project} "
-          "called from the project's code")
+    print(f"at the boundary with an uninstrumented library: {sum(boundary.values())}, "
+          "by the project's file (its most frequent functions)")
+    for file, n in boundary.most_common():
+        functions = [f.split("(")[0] for f, _ in boundary_functions[file].most_common(2)]
+        print(f"  {n:6d}  {file}: {'; '.join(functions)}")
+    print(f"in system libraries only: {sum(by_library.values())}")
     for libraries, n in by_library.most_common():
         print(f"  {n:6d}  {libraries}")
     sys.exit(1 if project else 0)
