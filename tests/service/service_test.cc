@@ -239,7 +239,8 @@ TEST(AffordanceLearnerTest, ClassifiersOfAnEarlierDescriptorDoNotStopRegistratio
   auto text = trained->classifiers.Serialize();
   ASSERT_THAT(text, IsOk());
   version.classifiers = *text;
-  ASSERT_THAT((*store)->AddClassifierVersion(version, {}, /*serve=*/true), IsOk());
+  auto stored = (*store)->AddClassifierVersion(version, {}, /*serve=*/true);
+  ASSERT_THAT(stored, IsOk());
   AffordanceLearner learner(store->get());
   ASSERT_THAT(learner.Start(), IsOk());
   ASSERT_NE(learner.Serving(), nullptr);
@@ -250,6 +251,8 @@ TEST(AffordanceLearnerTest, ClassifiersOfAnEarlierDescriptorDoNotStopRegistratio
   EXPECT_FALSE(added->model.prediction.has_value());
   EXPECT_FALSE(added->model.stable_poses.empty());
   EXPECT_FALSE(added->model.stable_poses[0].evidence.empty());
+  // Serving that version again would need a prediction for the cup it cannot make.
+  EXPECT_THAT(learner.Rollback(*stored), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 TEST(ModelRecordsTest, KeepsRecordsUntilTheDatabaseChanges) {
