@@ -14,6 +14,7 @@
 #include "sim/demo_models.h"
 #include "sim/synthetic_sequence.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -40,17 +41,21 @@ std::vector<std::string> Concat(std::vector<std::string> a, const std::vector<st
 class AnnotationCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(afford::testing::MakeTempDir("afford_annotation_"));
-    server_ = new ServerProcess("", {"--view-threads", "0"});
-    ASSERT_TRUE(server_->Start());
-    demos_ = new std::vector<DemoModel>(MakeDemoModels());
-    absl::StatusOr<SyntheticSequence> sequence = SyntheticSequence::Make(DemoToolTable(*demos_));
-    ASSERT_TRUE(sequence.ok()) << sequence.status();
-    const std::vector<Eigen::Isometry3d> cameras =
-        OrbitCameras(kFrames, 0.75, 50 * M_PI / 180, 65 * M_PI / 180, -M_PI / 2, M_PI / 2);
-    const absl::Status written = WriteSequenceFiles(*sequence, cameras, Sequence(), 11);
-    ASSERT_TRUE(written.ok()) << written;
+    suite_set_up_.Run([] {
+      dir_ = new std::string(afford::testing::MakeTempDir("afford_annotation_"));
+      server_ = new ServerProcess("", {"--view-threads", "0"});
+      ASSERT_TRUE(server_->Start());
+      demos_ = new std::vector<DemoModel>(MakeDemoModels());
+      absl::StatusOr<SyntheticSequence> sequence = SyntheticSequence::Make(DemoToolTable(*demos_));
+      ASSERT_TRUE(sequence.ok()) << sequence.status();
+      const std::vector<Eigen::Isometry3d> cameras =
+          OrbitCameras(kFrames, 0.75, 50 * M_PI / 180, 65 * M_PI / 180, -M_PI / 2, M_PI / 2);
+      const absl::Status written = WriteSequenceFiles(*sequence, cameras, Sequence(), 11);
+      ASSERT_TRUE(written.ok()) << written;
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   static void TearDownTestSuite() {
     delete server_;
     fs::remove_all(*dir_);

@@ -16,6 +16,7 @@
 #include "core/stable_poses/model_analysis.h"
 #include "sim/synthetic_scene.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -50,24 +51,29 @@ std::string ColouredPly(const TriangleMesh& mesh, const std::vector<Rgb>& colour
 class ColourCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = afford::testing::MakeTempDir("afford_colour_");
-    server_ = new ServerProcess("", {"--no-demo-models"});
-    ASSERT_TRUE(server_->Start());
-    const TriangleMesh cylinder = MakeCylinder(0.04, 0.12, 48);
-    const std::string ply = ColouredPly(cylinder, std::vector<Rgb>(cylinder.vertices.size(), kRed));
-    std::ofstream(dir_ + "/red_tin.ply", std::ios::binary) << ply;
-    const CommandResult added = server_->Ctl({"model", "add", dir_ + "/red_tin.ply", "--wait"});
-    ASSERT_EQ(added.exit_code, 0) << added.err;
-    ModelAnalysisOptions options;
-    options.import.format = "ply";
-    auto analysis = AnalyzeModel(ply, options);
-    ASSERT_TRUE(analysis.ok()) << analysis.status();
-    mesh_ = analysis->imported.mesh;
-    poses_ = analysis->stable;
-    for (size_t i = 0; i < poses_.poses.size(); ++i)
-      if (poses_.poses[i].up.z() > 0.98) upright_ = static_cast<int>(i);
-    ASSERT_GE(upright_, 0);
+    suite_set_up_.Run([] {
+      dir_ = afford::testing::MakeTempDir("afford_colour_");
+      server_ = new ServerProcess("", {"--no-demo-models"});
+      ASSERT_TRUE(server_->Start());
+      const TriangleMesh cylinder = MakeCylinder(0.04, 0.12, 48);
+      const std::string ply =
+          ColouredPly(cylinder, std::vector<Rgb>(cylinder.vertices.size(), kRed));
+      std::ofstream(dir_ + "/red_tin.ply", std::ios::binary) << ply;
+      const CommandResult added = server_->Ctl({"model", "add", dir_ + "/red_tin.ply", "--wait"});
+      ASSERT_EQ(added.exit_code, 0) << added.err;
+      ModelAnalysisOptions options;
+      options.import.format = "ply";
+      auto analysis = AnalyzeModel(ply, options);
+      ASSERT_TRUE(analysis.ok()) << analysis.status();
+      mesh_ = analysis->imported.mesh;
+      poses_ = analysis->stable;
+      for (size_t i = 0; i < poses_.poses.size(); ++i)
+        if (poses_.poses[i].up.z() > 0.98) upright_ = static_cast<int>(i);
+      ASSERT_GE(upright_, 0);
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   static void TearDownTestSuite() {
     delete server_;
     server_ = nullptr;

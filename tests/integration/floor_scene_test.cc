@@ -14,6 +14,7 @@
 #include "tests/testing/answer_json.h"
 #include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -31,13 +32,18 @@ const std::vector<std::string> kModels = {"chair", "table"};
 class FloorSceneTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = afford::testing::MakeTempDir("afford_floor_");
-    server_ = new ServerProcess("", {"--no-demo-models"});
-    ASSERT_TRUE(server_->Start());
-    std::string error;
-    ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {"--wait"}, &models_, &error)) << error;
-    ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
+    suite_set_up_.Run([] {
+      dir_ = afford::testing::MakeTempDir("afford_floor_");
+      server_ = new ServerProcess("", {"--no-demo-models"});
+      ASSERT_TRUE(server_->Start());
+      std::string error;
+      ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {"--wait"}, &models_, &error))
+          << error;
+      ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   static void TearDownTestSuite() {
     delete server_;
     server_ = nullptr;

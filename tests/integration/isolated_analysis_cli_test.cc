@@ -58,7 +58,8 @@ TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsTimeLimitIsRefused) {
 
 TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsMemoryLimitIsRefused) {
   if (kUnderShadowMemorySanitizer) {
-    GTEST_SKIP() << "a sanitizer's shadow memory leaves no room for an address-space limit; "
+    GTEST_SKIP() << "skipped on purpose: a sanitizer's shadow memory leaves no room for an "
+                    "address-space limit; "
                     "the uninstrumented suite checks it";
   }
   const std::string dir = MakeTempDir("isolation_memory");

@@ -27,6 +27,7 @@
 #include "tests/testing/answer_json.h"
 #include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -49,28 +50,33 @@ const std::vector<std::string> kIntrinsics = {"--fx",  "525",  "--fy",  "525",  
 class RecognitionCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = afford::testing::MakeTempDir("afford_recognition_");
-    server_ = new ServerProcess("", {"--no-demo-models"});
-    ASSERT_TRUE(server_->Start());
-    // With their part labels, for the label image of a recognised frame.
-    std::string error;
-    ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {}, &models_, &error)) << error;
-    ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
-    // Views are made in the background after registration: wait for them (bounded).
-    for (const std::string& name : kModels) {
-      std::string state;
-      for (int i = 0; i < 600 && state != "ready"; ++i) {
-        const json shown = json::parse(server_->Ctl({"--json", "model", "show", name}).out);
-        state = shown["recognition_views"];
-        if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    suite_set_up_.Run([] {
+      dir_ = afford::testing::MakeTempDir("afford_recognition_");
+      server_ = new ServerProcess("", {"--no-demo-models"});
+      ASSERT_TRUE(server_->Start());
+      // With their part labels, for the label image of a recognised frame.
+      std::string error;
+      ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {}, &models_, &error)) << error;
+      ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
+      // Views are made in the background after registration: wait for them (bounded).
+      for (const std::string& name : kModels) {
+        std::string state;
+        for (int i = 0; i < 600 && state != "ready"; ++i) {
+          const json shown = json::parse(server_->Ctl({"--json", "model", "show", name}).out);
+          state = shown["recognition_views"];
+          if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        }
+        ASSERT_EQ(state, "ready") << name;
       }
-      ASSERT_EQ(state, "ready") << name;
-    }
-    // The list says the same per model.
-    const json listed = json::parse(server_->Ctl({"--json", "model", "list"}).out);
-    ASSERT_EQ(listed["models"].size(), kModels.size());
-    for (const json& m : listed["models"]) EXPECT_EQ(m["recognition_views"], "ready") << m["name"];
+      // The list says the same per model.
+      const json listed = json::parse(server_->Ctl({"--json", "model", "list"}).out);
+      ASSERT_EQ(listed["models"].size(), kModels.size());
+      for (const json& m : listed["models"])
+        EXPECT_EQ(m["recognition_views"], "ready") << m["name"];
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   static void TearDownTestSuite() {
     delete server_;
     server_ = nullptr;

@@ -18,6 +18,7 @@
 
 #include "tests/testing/server_process.h"
 #include "tests/testing/shared_data.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -34,25 +35,30 @@ const std::set<std::string> kYcb = {"YcbMasterChefCan",    "YcbMustardBottle", "
 class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
  protected:
   static void SetUpTestSuite() {
-    data_ = afford::testing::SharedDataDir();
-    if (!fs::exists(data_ / "scenes" / "posecnn")) return;
-    server_ = new ServerProcess("", {"--no-demo-models"});
-    ASSERT_TRUE(server_->Start());
-    ASSERT_EQ(
-        server_->Ctl({"model", "add", (data_ / "meshes/ycb/manifest.csv").string()}).exit_code, 0);
-    ASSERT_EQ(
-        server_->Ctl({"label", "import", (data_ / "labels/affordances.json").string()}).exit_code,
-        0);
-    for (const std::string& name : kYcb) {
-      std::string state;
-      for (int i = 0; i < 600 && state != "ready"; ++i) {
-        state =
-            json::parse(server_->Ctl({"--json", "model", "show", name}).out)["recognition_views"];
-        if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    suite_set_up_.Run([] {
+      data_ = afford::testing::SharedDataDir();
+      if (!fs::exists(data_ / "scenes" / "posecnn")) return;
+      server_ = new ServerProcess("", {"--no-demo-models"});
+      ASSERT_TRUE(server_->Start());
+      ASSERT_EQ(
+          server_->Ctl({"model", "add", (data_ / "meshes/ycb/manifest.csv").string()}).exit_code,
+          0);
+      ASSERT_EQ(
+          server_->Ctl({"label", "import", (data_ / "labels/affordances.json").string()}).exit_code,
+          0);
+      for (const std::string& name : kYcb) {
+        std::string state;
+        for (int i = 0; i < 600 && state != "ready"; ++i) {
+          state =
+              json::parse(server_->Ctl({"--json", "model", "show", name}).out)["recognition_views"];
+          if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
+        }
+        ASSERT_EQ(state, "ready") << name;
       }
-      ASSERT_EQ(state, "ready") << name;
-    }
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   static void TearDownTestSuite() {
     delete server_;
     server_ = nullptr;

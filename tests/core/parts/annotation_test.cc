@@ -14,6 +14,7 @@
 #include "sim/demo_models.h"
 #include "sim/synthetic_sequence.h"
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -25,21 +26,25 @@ using ::afford::testing::StatusIs;
 class AnnotationTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    demos_ = new std::vector<DemoModel>(MakeDemoModels());
-    const SequenceSetup setup = DemoToolTable(*demos_);
-    ASSERT_EQ(setup.objects.size(), 6u);
-    absl::StatusOr<SyntheticSequence> sequence = SyntheticSequence::Make(setup);
-    ASSERT_THAT(sequence.status(), IsOk());
-    sequence_ = new SyntheticSequence(*std::move(sequence));
-    cameras_ = new std::vector<Eigen::Isometry3d>(
-        OrbitCameras(12, 0.75, 50 * M_PI / 180, 65 * M_PI / 180, -M_PI / 2, M_PI));
-    frames_ = new std::vector<SequenceFrame>();
-    for (size_t i = 0; i < cameras_->size(); ++i) {
-      absl::StatusOr<SequenceFrame> frame = sequence_->Render((*cameras_)[i], 100 + i);
-      ASSERT_THAT(frame.status(), IsOk());
-      frames_->push_back(*std::move(frame));
-    }
+    suite_set_up_.Run([] {
+      demos_ = new std::vector<DemoModel>(MakeDemoModels());
+      const SequenceSetup setup = DemoToolTable(*demos_);
+      ASSERT_EQ(setup.objects.size(), 6u);
+      absl::StatusOr<SyntheticSequence> sequence = SyntheticSequence::Make(setup);
+      ASSERT_THAT(sequence.status(), IsOk());
+      sequence_ = new SyntheticSequence(*std::move(sequence));
+      cameras_ = new std::vector<Eigen::Isometry3d>(
+          OrbitCameras(12, 0.75, 50 * M_PI / 180, 65 * M_PI / 180, -M_PI / 2, M_PI));
+      frames_ = new std::vector<SequenceFrame>();
+      for (size_t i = 0; i < cameras_->size(); ++i) {
+        absl::StatusOr<SequenceFrame> frame = sequence_->Render((*cameras_)[i], 100 + i);
+        ASSERT_THAT(frame.status(), IsOk());
+        frames_->push_back(*std::move(frame));
+      }
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   static void TearDownTestSuite() {
     delete frames_;
     delete cameras_;

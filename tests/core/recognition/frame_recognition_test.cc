@@ -21,6 +21,7 @@
 #include "core/stable_poses/model_analysis.h"
 #include "sim/demo_models.h"
 #include "sim/pose_error.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -108,21 +109,25 @@ double AddS(const TriangleMesh& mesh, const Eigen::Isometry3d& estimate,
 class ViewRecognitionTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    for (const DemoModel& demo : MakeDemoModels()) {
-      if (demo.name != "mug" && demo.name != "box" && demo.name != "bottle") continue;
-      names_.push_back(demo.name);
-      meshes_.push_back(demo.mesh);
-      ModelAnalysisOptions options;
-      options.import.format = "ply";
-      auto analysis = AnalyzeModel(WritePlyBinary(demo.mesh), options);
-      ASSERT_TRUE(analysis.ok());
-      meshes_.back() = analysis->imported.mesh;
-      analyses_.push_back(*analysis);
-      auto views = RenderModelViews(meshes_.back());
-      ASSERT_TRUE(views.ok()) << views.status();
-      views_.push_back(*views);
-    }
+    suite_set_up_.Run([] {
+      for (const DemoModel& demo : MakeDemoModels()) {
+        if (demo.name != "mug" && demo.name != "box" && demo.name != "bottle") continue;
+        names_.push_back(demo.name);
+        meshes_.push_back(demo.mesh);
+        ModelAnalysisOptions options;
+        options.import.format = "ply";
+        auto analysis = AnalyzeModel(WritePlyBinary(demo.mesh), options);
+        ASSERT_TRUE(analysis.ok());
+        meshes_.back() = analysis->imported.mesh;
+        analyses_.push_back(*analysis);
+        auto views = RenderModelViews(meshes_.back());
+        ASSERT_TRUE(views.ok()) << views.status();
+        views_.push_back(*views);
+      }
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   // The given models' views and stable poses' ups and probabilities, for RecognizeClusters.
   static std::vector<RecognitionModel> RecognitionModels(const std::vector<int>& which) {
     std::vector<RecognitionModel> models;

@@ -12,6 +12,7 @@
 #include "core/recognition/frame_recognition.h"
 #include "core/render/rasterizer.h"
 #include "core/stable_poses/model_analysis.h"
+#include "tests/testing/suite_set_up.h"
 
 namespace afford {
 namespace {
@@ -111,27 +112,31 @@ TEST(StackingHeightTest, OneCanOrTwoAsWideGiveNone) {
 class StackRecognitionTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    for (const double height : {kWideHeight, kNarrowHeight, kWideHeight + kNarrowHeight}) {
-      const double radius = height == kNarrowHeight ? kNarrowRadius : kWideRadius;
-      ModelAnalysisOptions options;
-      options.import.format = "ply";
-      auto analysis = AnalyzeModel(WritePlyBinary(MakeCylinder(radius, height, 48)), options);
-      ASSERT_TRUE(analysis.ok()) << analysis.status();
-      meshes_.push_back(analysis->imported.mesh);
-      analyses_.push_back(*analysis);
-      auto views = RenderModelViews(meshes_.back());
-      ASSERT_TRUE(views.ok()) << views.status();
-      views_.push_back(*views);
-    }
-    for (size_t m = 0; m < meshes_.size(); ++m) {
-      RecognitionModel model{&views_[m], {}, {}};
-      for (const auto& pose : analyses_[m].stable.poses) {
-        model.stable_ups.push_back(pose.up);
-        model.stable_probabilities.push_back(pose.probability);
+    suite_set_up_.Run([] {
+      for (const double height : {kWideHeight, kNarrowHeight, kWideHeight + kNarrowHeight}) {
+        const double radius = height == kNarrowHeight ? kNarrowRadius : kWideRadius;
+        ModelAnalysisOptions options;
+        options.import.format = "ply";
+        auto analysis = AnalyzeModel(WritePlyBinary(MakeCylinder(radius, height, 48)), options);
+        ASSERT_TRUE(analysis.ok()) << analysis.status();
+        meshes_.push_back(analysis->imported.mesh);
+        analyses_.push_back(*analysis);
+        auto views = RenderModelViews(meshes_.back());
+        ASSERT_TRUE(views.ok()) << views.status();
+        views_.push_back(*views);
       }
-      models_.push_back(model);
-    }
+      for (size_t m = 0; m < meshes_.size(); ++m) {
+        RecognitionModel model{&views_[m], {}, {}};
+        for (const auto& pose : analyses_[m].stable.poses) {
+          model.stable_ups.push_back(pose.up);
+          model.stable_probabilities.push_back(pose.probability);
+        }
+        models_.push_back(model);
+      }
+    });
   }
+  void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }
+  inline static afford::testing::SuiteSetUp suite_set_up_;
   // How model `m` stands on its base (its up the cylinder's axis).
   static Eigen::Isometry3d Upright(int m) {
     for (const auto& pose : analyses_[m].stable.poses) {
