@@ -87,6 +87,25 @@ double ComputedProbability(const afford::TrainingExample& e, Affordance a) {
   return evidence.empty() ? -1 : evidence[static_cast<int>(a)];
 }
 
+// One pose missed, as the runs list them: "+" falsely available, "-" falsely not, model#pose and
+// the pose's weight.
+std::string MissedPose(const afford::bench::LabelledMesh& m, size_t k, bool predicted) {
+  char item[160];
+  std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", predicted ? "+" : "-", m.key.c_str(), k,
+                m.weight[k]);
+  return item;
+}
+
+// The served answer's misses, per affordance.
+void PrintServedMisses(const std::array<std::string, afford::kAffordanceCount>& missed) {
+  std::printf("\nServed answer missed (+ false available, - false not available):\n");
+  for (Affordance a : afford::kAllAffordances) {
+    if (!missed[static_cast<int>(a)].empty())
+      std::printf("- %s:%s\n", afford::AffordanceName(a).c_str(),
+                  missed[static_cast<int>(a)].c_str());
+  }
+}
+
 // The computed evidence alone on every model (it is trained on nothing), and its time.
 void PrintComputedOnAll(const std::vector<afford::bench::LabelledMesh>& models, const char* title) {
   std::array<Tally, afford::kAffordanceCount> tally;
@@ -100,12 +119,7 @@ void PrintComputedOnAll(const std::vector<afford::bench::LabelledMesh>& models, 
         // Unstable's label is the tipping angle itself: nothing to score.
         if (!target.has_value() || p < 0 || a == Affordance::kUnstable) continue;
         tally[static_cast<int>(a)].Add(*target, p >= 0.5, m.weight[k]);
-        if ((p >= 0.5) != *target) {
-          char item[160];
-          std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", p >= 0.5 ? "+" : "-", m.key.c_str(),
-                        k, m.weight[k]);
-          missed[static_cast<int>(a)] += item;
-        }
+        if ((p >= 0.5) != *target) missed[static_cast<int>(a)] += MissedPose(m, k, p >= 0.5);
       }
     }
   }
@@ -223,12 +237,7 @@ int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
           auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
           if (!p.ok()) continue;
           served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
-          if ((*p >= 0.5) != *target) {
-            char item[160];
-            std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", *p >= 0.5 ? "+" : "-",
-                          m.key.c_str(), k, m.weight[k]);
-            missed[static_cast<int>(a)] += item;
-          }
+          if ((*p >= 0.5) != *target) missed[static_cast<int>(a)] += MissedPose(m, k, *p >= 0.5);
         }
       }
     }
@@ -255,12 +264,7 @@ int RunGroupedSplit(const std::vector<afford::bench::LabelledMesh>& models,
                 served[ai].Weighted(), served[ai].PerPose(), computed[ai].Weighted(),
                 computed[ai].PerPose(), by.c_str());
   }
-  std::printf("\nServed answer missed (+ false available, - false not available):\n");
-  for (Affordance a : afford::kAllAffordances) {
-    if (!missed[static_cast<int>(a)].empty())
-      std::printf("- %s:%s\n", afford::AffordanceName(a).c_str(),
-                  missed[static_cast<int>(a)].c_str());
-  }
+  PrintServedMisses(missed);
   return 0;
 }
 
@@ -416,12 +420,8 @@ int main(int argc, char** argv) {
           auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
           if (!target.has_value() || !p.ok()) continue;
           served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
-          if ((*p >= 0.5) != *target && a != Affordance::kUnstable) {
-            char item[160];
-            std::snprintf(item, sizeof(item), " %s%s#%zu(%.2f)", *p >= 0.5 ? "+" : "-",
-                          m.key.c_str(), k, m.weight[k]);
-            missed[static_cast<int>(a)] += item;
-          }
+          if ((*p >= 0.5) != *target && a != Affordance::kUnstable)
+            missed[static_cast<int>(a)] += MissedPose(m, k, *p >= 0.5);
         }
       }
     }
@@ -435,12 +435,7 @@ int main(int argc, char** argv) {
                   t.Weighted(), t.PerPose(), c.descriptor.c_str(),
                   afford::ClassifierKindName(c.classifier).c_str());
     }
-    std::printf("\nServed answer missed (+ false available, - false not available):\n");
-    for (Affordance a : afford::kAllAffordances) {
-      if (!missed[static_cast<int>(a)].empty())
-        std::printf("- %s:%s\n", afford::AffordanceName(a).c_str(),
-                    missed[static_cast<int>(a)].c_str());
-    }
+    PrintServedMisses(missed);
     std::printf("\n");
     options.keep_all_candidates = true;
   }

@@ -64,8 +64,7 @@ def main():
     log_dir, source = sys.argv[1], os.path.realpath(sys.argv[2]) + os.sep
     kinds = collections.Counter()
     by_library = collections.Counter()
-    boundary = collections.Counter()  # by the project's file
-    boundary_functions = collections.defaultdict(collections.Counter)
+    boundary = collections.defaultdict(collections.Counter)  # the project's file: functions
     project = []
     files = sorted(os.listdir(log_dir)) if os.path.isdir(log_dir) else []
     for name in files:
@@ -77,8 +76,7 @@ def main():
                 project.append((name, kind, [f"{f['function']} {f['file']}" for f in own]))
             elif own:
                 for f in own:
-                    boundary[os.path.relpath(f["file"], source)] += 1
-                    boundary_functions[os.path.relpath(f["file"], source)][f["function"]] += 1
+                    boundary[os.path.relpath(f["file"], source)][f["function"]] += 1
             else:
                 libraries = {os.path.basename(f["module"].rsplit("+", 1)[0]) for f in deciding}
                 by_library[", ".join(sorted(libraries)) or "unknown"] += 1
@@ -91,11 +89,13 @@ def main():
         print(f"  {name}: {kind}")
         for frame in frames:
             print(f"      {frame}")
-    print(f"at the boundary with an uninstrumented library: {sum(boundary.values())}, "
-          "by the project's file (its most frequent functions)")
-    for file, n in boundary.most_common():
-        functions = [f.split("(")[0] for f, _ in boundary_functions[file].most_common(2)]
-        print(f"  {n:6d}  {file}: {'; '.join(functions)}")
+    by_file = sorted(boundary.items(), key=lambda item: -sum(item[1].values()))
+    print(f"at the boundary with an uninstrumented library: "
+          f"{sum(sum(f.values()) for _, f in by_file)}, by the project's file (its most frequent "
+          "functions)")
+    for file, functions in by_file:
+        top = [f.split("(")[0] for f, _ in functions.most_common(2)]
+        print(f"  {sum(functions.values()):6d}  {file}: {'; '.join(top)}")
     print(f"in system libraries only: {sum(by_library.values())}")
     for libraries, n in by_library.most_common():
         print(f"  {n:6d}  {libraries}")
