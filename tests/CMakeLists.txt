@@ -1,12 +1,26 @@
 include(GoogleTest)
 
+# The tests' waits and time limits are for a plain build; a sanitizer build multiplies them
+# (tests/testing/time_scale.h): AddressSanitizer ran the suite about 3 times slower here,
+# ThreadSanitizer 30 to 60 times.
+if(AFFORD_SANITIZE MATCHES "thread")
+  set(AFFORD_TEST_TIME_SCALE 60)
+elseif(AFFORD_SANITIZE)
+  set(AFFORD_TEST_TIME_SCALE 4)
+else()
+  set(AFFORD_TEST_TIME_SCALE 1)
+endif()
+math(EXPR AFFORD_TEST_TIMEOUT "600 * ${AFFORD_TEST_TIME_SCALE}")
+
 # One test executable per module (style.md).
 function(afford_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE AFFORD_TEST_TIME_SCALE=${AFFORD_TEST_TIME_SCALE})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gmock GTest::gtest_main afford_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${AFFORD_TEST_TIMEOUT}
+                       PROPERTIES TIMEOUT ${AFFORD_TEST_TIMEOUT})
 endfunction()
 
 # Unit suites, one per library, mirroring the folders.
@@ -49,10 +63,13 @@ afford_test(storage_test
 
 add_library(afford_test_server_process STATIC testing/server_process.cc)
 target_include_directories(afford_test_server_process PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_definitions(afford_test_server_process PRIVATE
+target_compile_definitions(afford_test_server_process
+  PUBLIC AFFORD_TEST_TIME_SCALE=${AFFORD_TEST_TIME_SCALE}
+  PRIVATE
   AFFORD_AFFORDCTL_PATH="$<TARGET_FILE:affordctl>"
   AFFORD_AFFORDD_PATH="$<TARGET_FILE:affordd>"
   AFFORD_AFFORD_PATH="$<TARGET_FILE:afford>")
+target_link_libraries(afford_test_server_process PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(afford_test_server_process affordd affordctl afford)
 
 add_library(afford_test_demo_models STATIC testing/demo_models_in_server.cc)
@@ -114,8 +131,8 @@ find_program(AFFORD_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRE
 foreach(suite test_client test_ros test_ros1 test_fleet)
   add_test(NAME Python.${suite} COMMAND ${AFFORD_SYSTEM_PYTHON} -m unittest -v ${suite}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties(Python.${suite} PROPERTIES TIMEOUT 600 ENVIRONMENT
-    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;AFFORDD=$<TARGET_FILE:affordd>;AFFORD=$<TARGET_FILE:afford>;AFFORDCTL=$<TARGET_FILE:affordctl>")
+  set_tests_properties(Python.${suite} PROPERTIES TIMEOUT ${AFFORD_TEST_TIMEOUT} ENVIRONMENT
+    "AFFORD_TEST_TIME_SCALE=${AFFORD_TEST_TIME_SCALE};PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;AFFORDD=$<TARGET_FILE:affordd>;AFFORD=$<TARGET_FILE:afford>;AFFORDCTL=$<TARGET_FILE:affordctl>")
 endforeach()
 
 afford_test(console_test
@@ -127,8 +144,10 @@ afford_test(console_test
 find_program(AFFORD_NODE node)
 if(AFFORD_NODE)
   add_test(NAME Console.browser COMMAND ${AFFORD_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/console/console.test.mjs)
-  set_tests_properties(Console.browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT
-    "AFFORDD=$<TARGET_FILE:affordd>;AFFORDCTL=$<TARGET_FILE:affordctl>;NODE_MODULES=${AFFORD_CONSOLE_NODE_MODULES};ANNOTATION_BENCH=$<$<TARGET_EXISTS:annotation_bench>:$<TARGET_FILE:annotation_bench>>;AFFORD_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
+  math(EXPR AFFORD_BROWSER_TIMEOUT "900 * ${AFFORD_TEST_TIME_SCALE}")
+  set_tests_properties(Console.browser PROPERTIES SKIP_RETURN_CODE 77
+    TIMEOUT ${AFFORD_BROWSER_TIMEOUT} ENVIRONMENT
+    "AFFORD_TEST_TIME_SCALE=${AFFORD_TEST_TIME_SCALE};AFFORDD=$<TARGET_FILE:affordd>;AFFORDCTL=$<TARGET_FILE:affordctl>;NODE_MODULES=${AFFORD_CONSOLE_NODE_MODULES};ANNOTATION_BENCH=$<$<TARGET_EXISTS:annotation_bench>:$<TARGET_FILE:annotation_bench>>;AFFORD_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data")
 endif()
 
 # The deployment files, checked offline (skipped where systemd-analyze or kubectl is missing).

@@ -12,12 +12,4 @@ inline constexpr bool kUnderShadowMemorySanitizer = true;
 inline constexpr bool kUnderShadowMemorySanitizer = false;
 #endif
 
-// Whether any sanitizer that slows the program several times instruments this build (address
-// or thread): waits for a server to come up are longer there.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-inline constexpr bool kUnderSlowSanitizer = true;
-#else
-inline constexpr bool kUnderSlowSanitizer = false;
-#endif
-
 }  // namespace afford

@@ -7,6 +7,13 @@ import {tmpdir} from 'node:os';
 import {join} from 'node:path';
 import {createInterface} from 'node:readline';
 
+// The waits here are for a plain build; a sanitizer build runs many times slower and multiplies
+// them (tests/CMakeLists.txt sets the factor, tests/testing/time_scale.h says why).
+const TIME_SCALE = Number(process.env.AFFORD_TEST_TIME_SCALE || 1);
+export function scaled(milliseconds) {
+  return milliseconds * TIME_SCALE;
+}
+
 export const ADMIN_TOKEN = 'console-test-admin-token';
 export const ROBOT_TOKEN = 'console-test-robot-token';
 
@@ -24,7 +31,7 @@ export async function startAffordd(flags = []) {
   const lines = createInterface({input: child.stdout});
   const found = {};
   await new Promise((resolve, reject) => {
-    const timer = setTimeout(() => reject(new Error(`affordd did not start: ${stderr}`)), 30000);
+    const timer = setTimeout(() => reject(new Error(`affordd did not start: ${stderr}`)), scaled(30000));
     lines.on('line', (line) => {
       const listening = line.match(/^affordd listening on (\S+)$/);
       const console = line.match(/^affordd console on (http:\/\/\S+\/)$/);
@@ -41,7 +48,7 @@ export async function startAffordd(flags = []) {
     ...found, dir,
     stderr: () => stderr,
     // affordctl with the admin token from the environment; its JSON output parsed.
-    ctl(args, {json = true, timeout = 300000} = {}) {
+    ctl(args, {json = true, timeout = scaled(300000)} = {}) {
       const result = spawnSync(process.env.AFFORDCTL,
                                ['--server', found.address, ...(json ? ['--json'] : []), ...args],
                                {env: {...process.env, AFFORD_TOKEN: ADMIN_TOKEN}, encoding: 'utf8', timeout,

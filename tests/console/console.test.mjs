@@ -11,7 +11,7 @@ import {tmpdir} from 'node:os';
 import {join, relative} from 'node:path';
 import {after, before, test} from 'node:test';
 
-import {ADMIN_TOKEN, ROBOT_TOKEN, startAffordd} from './affordd.mjs';
+import {ADMIN_TOKEN, ROBOT_TOKEN, scaled, startAffordd} from './affordd.mjs';
 
 const {default: puppeteer} = await import(join(process.env.NODE_MODULES, 'puppeteer-core/lib/esm/puppeteer/puppeteer-core.js'));
 const {unzipSync} = await import(join(process.env.NODE_MODULES, 'fflate/esm/index.mjs'));
@@ -44,7 +44,7 @@ async function api(path, body, {token = ADMIN_TOKEN, headers = {}} = {}) {
 async function open(hash) {
   await page.goto('about:blank');
   await page.goto(server.console + hash);
-  await page.waitForSelector('body[data-ready="true"]', {timeout: 60000});
+  await page.waitForSelector('body[data-ready="true"]', {timeout: scaled(60000)});
 }
 
 async function shoot(name) {
@@ -55,7 +55,7 @@ async function shoot(name) {
 }
 
 async function messageText() {
-  await page.waitForSelector('#message:not([hidden])', {timeout: 30000});
+  await page.waitForSelector('#message:not([hidden])', {timeout: scaled(30000)});
   return page.$eval('#message', (e) => e.textContent);
 }
 
@@ -65,6 +65,7 @@ before(async () => {
   server.ctl(['model', 'add', join(DATA, 'meshes/ycb/manifest.csv'), '--wait']);
   server.ctl(['label', 'import', join(DATA, 'labels/affordances.json')]);
   page = await browser.newPage();
+  page.setDefaultTimeout(scaled(30000));
   await page.setViewport({width: 1400, height: 1000});
   page.on('pageerror', (error) => console.log(`page error: ${error.message}`));
 });
@@ -104,7 +105,7 @@ test('the model list asks for the token, then lists and searches', async () => {
   assert.match(await messageText(), /UNAUTHENTICATED/);
   await page.type('#token', ADMIN_TOKEN);
   await page.click('#token-form button');
-  await page.waitForSelector('tr[data-model="ycb_mug"]', {timeout: 30000});
+  await page.waitForSelector('tr[data-model="ycb_mug"]', {timeout: scaled(30000)});
   const all = await page.$$eval('#model-table tbody tr', (rows) => rows.length);
   assert.equal(all, server.ctl(['model', 'list']).models.length);
   await page.type('#model-search', 'can');
@@ -138,7 +139,7 @@ test('a mesh added from the page is registered; a bad one is refused; delete rem
   await page.type('#add-scale', '0.428212');
   await page.select('#add-up', '+Y');
   await page.click('#add-model');
-  await page.waitForSelector('body[data-page="model"][data-ready="true"] #mesh-view', {timeout: 120000});
+  await page.waitForSelector('body[data-page="model"][data-ready="true"] #mesh-view', {timeout: scaled(120000)});
   assert.match(await messageText(), /^added page_bowl: \d+ stable poses$/);
   const added = server.ctl(['model', 'show', 'page_bowl']);
   assert.equal(added.category, 'bowl');
@@ -153,7 +154,7 @@ test('a mesh added from the page is registered; a bad one is refused; delete rem
 
 test("the mug's page shows the mesh in 3D, its poses and their affordances", async () => {
   await open('#/model/ycb_mug');
-  await page.waitForSelector('.pose[data-pose="2"] img[src^="data:image/png"]', {timeout: 30000});
+  await page.waitForSelector('.pose[data-pose="2"] img[src^="data:image/png"]', {timeout: scaled(30000)});
   const poses = server.ctl(['model', 'show', 'ycb_mug']).stable_poses;
   assert.equal(await page.$$eval('.pose', (cards) => cards.length), Math.min(12, poses.length));
   // The 3D view drew the mesh: its canvas is not one colour.
@@ -205,11 +206,11 @@ test('a retrain started on the page runs to its end, and its version is served',
   const versionsBefore = server.ctl(['classifiers', 'list']).versions.length;
   await open('#/classifiers');
   await page.click('#retrain');
-  await page.waitForSelector('#job-status[data-state]', {timeout: 300000});
+  await page.waitForSelector('#job-status[data-state]', {timeout: scaled(300000)});
   assert.equal(await page.$eval('#job-status', (e) => e.dataset.state), 'SUCCEEDED');
   const versions = server.ctl(['classifiers', 'list']).versions;
   assert.equal(versions.length, versionsBefore + 1);
-  await page.waitForSelector(`#versions-table tr[data-version="${versions[0].version}"]`, {timeout: 30000});
+  await page.waitForSelector(`#versions-table tr[data-version="${versions[0].version}"]`, {timeout: scaled(30000)});
   await shoot('classifiers');
 });
 
@@ -221,7 +222,7 @@ test('a real PoseCNN frame recognised on the page shows the bowl, compared acros
   await (await page.$('#colour-file')).uploadFile(join(POSECNN, '000003-color.png'));
   await page.select('#camera', 'posecnn');
   await page.click('#recognize');
-  await page.waitForSelector('#objects-table', {timeout: 120000});
+  await page.waitForSelector('#objects-table', {timeout: scaled(120000)});
   const named = await page.$$eval('#objects-table > tbody > tr', (rows) => rows.map((r) => r.dataset.model));
   assert.ok(named.includes('ycb_bowl'), `named: ${named}`);
   // The bowl found resting in a stable pose (a second, partial match of it may have none).
@@ -248,7 +249,7 @@ test('a real PoseCNN frame recognised on the page shows the bowl, compared acros
 test('an earlier classifier version is served again from the page', async () => {
   await open('#/classifiers');
   await page.click('#versions-table tr[data-version="1"] button.rollback');
-  await page.waitForSelector('#versions-table tr[data-version="1"] b', {timeout: 30000});
+  await page.waitForSelector('#versions-table tr[data-version="1"] b', {timeout: scaled(30000)});
   const versions = server.ctl(['classifiers', 'list']).versions;
   assert.deepEqual(versions.filter((v) => v.serving).map((v) => v.version), [1]);
   assert.equal(server.ctl(['model', 'show', 'ycb_bowl']).classifier_version, 1);
@@ -261,14 +262,14 @@ test('a model placed in the annotation view is refined by ICP onto its object', 
   await page.select('#annotate-camera', 'posecnn');
   await page.select('#annotate-model', 'ycb_bowl');
   await page.click('#annotate-load');
-  await page.waitForSelector('#annotate-cloud[data-points]', {timeout: 60000});
+  await page.waitForSelector('#annotate-cloud[data-points]', {timeout: scaled(60000)});
   const image = await (await page.$('#annotate-image')).boundingBox();
   // The bowl of frame 3 stands at about pixel (435, 335).
   await page.mouse.click(image.x + 435 * image.width / 640, image.y + 335 * image.height / 480);
-  await page.waitForSelector('#annotate-image[data-labelled="1"]', {timeout: 30000});
+  await page.waitForSelector('#annotate-image[data-labelled="1"]', {timeout: scaled(30000)});
   await page.click('#nudge-x-plus');
   await page.click('#refine');
-  await page.waitForSelector('#annotate-objects .icp', {timeout: 60000});
+  await page.waitForSelector('#annotate-objects .icp', {timeout: scaled(60000)});
   const fitness = Number((await page.$eval('#annotate-objects .icp', (e) => e.textContent)).match(/fitness ([\d.]+)/)[1]);
   assert.ok(fitness > 0.8, `ICP fitness ${fitness}`);
   await shoot('annotation');
@@ -297,6 +298,7 @@ test('a sequence annotated on the page is the dataset annotate sequence writes',
   // The sequence's table holds the demo models; nothing is recognised, so no views are made.
   const demo = await startAffordd(['--view-threads', '0']);
   const tab = await browser.newPage();
+  tab.setDefaultTimeout(scaled(30000));
   try {
     await tab.setViewport({width: 1400, height: 1000});
     await tab.evaluateOnNewDocument((token) => sessionStorage.setItem('affordd-token', token), ADMIN_TOKEN);
@@ -306,13 +308,13 @@ test('a sequence annotated on the page is the dataset annotate sequence writes',
     await (await tab.$('#annotate-depth')).uploadFile(join(sequence, 'depth/000000.png'));
     await (await tab.$('#annotate-poses')).uploadFile(join(sequence, 'truth/first_poses.json'));
     await tab.click('#annotate-load');
-    await tab.waitForSelector('#annotate-image[data-labelled="6"]', {timeout: 60000});
+    await tab.waitForSelector('#annotate-image[data-labelled="6"]', {timeout: scaled(60000)});
     const names = readdirSync(join(sequence, 'rgb')).sort();
     await (await tab.$('#sequence-colour')).uploadFile(...names.map((n) => join(sequence, 'rgb', n)));
     await (await tab.$('#sequence-depth')).uploadFile(...names.map((n) => join(sequence, 'depth', n)));
     await tab.type('#marker-length', '0.05');
     await tab.click('#sequence-run');
-    await tab.waitForSelector('#sequence-status[data-annotated]', {timeout: 300000});
+    await tab.waitForSelector('#sequence-status[data-annotated]', {timeout: scaled(300000)});
     assert.equal(await tab.$eval('#sequence-status', (e) => e.dataset.annotated), '5');
     await tab.click('#sequence-next');
     assert.equal(await tab.$eval('#sequence-page', (e) => e.dataset.frame), '000001');

@@ -15,6 +15,7 @@
 #include "affordance/v1/affordance.grpc.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/time_scale.h"
 
 namespace afford::testing {
 namespace {
@@ -47,7 +48,7 @@ grpc::Status CallWithEmptyRequest(const std::shared_ptr<grpc::Channel>& channel,
   grpc::GenericStub stub(channel);
   grpc::CompletionQueue queue;
   grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  context.set_deadline(std::chrono::system_clock::now() + Scaled(std::chrono::seconds(30)));
   if (!token.empty()) context.AddMetadata("authorization", std::string("Bearer ") + token);
   const std::string path = "/" + method.service()->full_name() + "/" + method.name();
   std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =

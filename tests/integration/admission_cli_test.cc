@@ -17,6 +17,7 @@
 #include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/metrics_scrape.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/time_scale.h"
 
 namespace afford::testing {
 namespace {
@@ -70,7 +71,7 @@ TEST(AdmissionCli, AFrameBeyondTheLimitsIsRefusedWithARetryHint) {
   client::ClientOptions options;
   options.server = server.address();
   client::AffordanceClient client(options);
-  ASSERT_TRUE(client.WaitUntilServing(30));
+  ASSERT_TRUE(client.WaitUntilServing(30 * kTimeScale));
 
   // Four robots send a frame each at once: one is recognised (about a second of work), the
   // others arrive while it is and are refused at once.
@@ -163,7 +164,8 @@ TEST(AdmissionCli, EveryKindOfFrameWorkWaitsForASlot) {
   });
   // Until the frame is in work (at most 30 s).
   bool in_work = false;
-  for (int i = 0; i < 300 && !in_work; ++i) {
+  const auto give_up = DeadlineIn(std::chrono::seconds(30));
+  while (!in_work && std::chrono::steady_clock::now() < give_up) {
     in_work = Samples(Scrape(metrics))["affordd_frames_in_flight"] == 1;
     if (!in_work) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }

@@ -14,6 +14,7 @@
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/time_scale.h"
 
 namespace afford::testing {
 namespace {
@@ -115,7 +116,8 @@ TEST(IsolatedAnalysisCli, AnImporterCrashCostsTheChildNotTheServer) {
   std::thread uploader([&] { upload = server.Ctl({"model", "add", sphere}); });
   // The child stands for the importer: it dies of a segmentation fault while it works.
   bool crashed = false;
-  for (int i = 0; i < 1000 && !crashed; ++i) {
+  const auto give_up = DeadlineIn(std::chrono::seconds(10));
+  while (!crashed && std::chrono::steady_clock::now() < give_up) {
     for (pid_t child : AnalysisChildren(server.pid())) crashed |= kill(child, SIGSEGV) == 0;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }

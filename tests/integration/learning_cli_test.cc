@@ -12,16 +12,17 @@
 #include <thread>
 
 #include "affordance/v1/affordance.grpc.pb.h"
-#include "core/base/sanitizers.h"
 #include "core/geometry/mesh_io.h"
 #include "core/geometry/primitives.h"
 #include "sim/demo_models.h"
 #include "tests/testing/server_process.h"
+#include "tests/testing/time_scale.h"
 
 namespace afford {
 namespace {
 
 using ::afford::testing::CommandResult;
+using ::afford::testing::DeadlineIn;
 using ::afford::testing::ServerProcess;
 using nlohmann::json;
 using ::testing::HasSubstr;
@@ -332,9 +333,8 @@ TEST_F(LearningCliTest, ServingNeverWaitsOnTraining) {
   auto admin = Admin();
   int answered_while_running = 0, calls = 0;
   pb::Job state;
-  // Bounded: the job ends long before (a sanitized build trains several times slower).
-  const auto give_up =
-      std::chrono::steady_clock::now() + std::chrono::seconds(kUnderSlowSanitizer ? 1200 : 300);
+  // Bounded: the job ends long before.
+  const auto give_up = DeadlineIn(std::chrono::seconds(300));
   while (std::chrono::steady_clock::now() < give_up) {
     grpc::ClientContext job_context;
     pb::GetJobRequest get_job;

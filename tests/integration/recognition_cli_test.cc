@@ -28,6 +28,7 @@
 #include "tests/testing/demo_models_in_server.h"
 #include "tests/testing/server_process.h"
 #include "tests/testing/suite_set_up.h"
+#include "tests/testing/time_scale.h"
 
 namespace afford {
 namespace {
@@ -36,7 +37,9 @@ using ::afford::testing::CameraFromObject;
 using ::afford::testing::CommandResult;
 using ::afford::testing::KnownModel;
 using ::afford::testing::RegisterDemoModels;
+using ::afford::testing::Scaled;
 using ::afford::testing::ServerProcess;
+using ::afford::testing::WaitForViewsState;
 using nlohmann::json;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
@@ -59,15 +62,9 @@ class RecognitionCliTest : public ::testing::Test {
       ASSERT_TRUE(RegisterDemoModels(*server_, dir_, kModels, {}, &models_, &error)) << error;
       ASSERT_EQ(server_->Ctl({"label", "import", kDemoLabels}).exit_code, 0);
       // Views are made in the background after registration: wait for them (bounded).
-      for (const std::string& name : kModels) {
-        std::string state;
-        for (int i = 0; i < 600 && state != "ready"; ++i) {
-          const json shown = json::parse(server_->Ctl({"--json", "model", "show", name}).out);
-          state = shown["recognition_views"];
-          if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
-        }
-        ASSERT_EQ(state, "ready") << name;
-      }
+      for (const std::string& name : kModels)
+        ASSERT_EQ(WaitForViewsState(*server_, name, "ready", std::chrono::seconds(120)), "ready")
+            << name;
       // The list says the same per model.
       const json listed = json::parse(server_->Ctl({"--json", "model", "list"}).out);
       ASSERT_EQ(listed["models"].size(), kModels.size());
@@ -606,12 +603,8 @@ TEST_F(RecognitionCliTest, AModelWithoutViewsIsNamedInTheAnswer) {
                           "v 0 0 0.005\nv 0.005 0 0.005\nv 0 0.005 0.005\nv 0.005 0.005 0.005\n"
                           "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
   ASSERT_EQ(server_->Ctl({"model", "add", speck}).exit_code, 0);
-  std::string state;
-  for (int i = 0; i < 300 && state.rfind("failed", 0) != 0; ++i) {
-    state =
-        json::parse(server_->Ctl({"--json", "model", "show", "speck"}).out)["recognition_views"];
-    if (state.rfind("failed", 0) != 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+  const std::string state =
+      WaitForViewsState(*server_, "speck", "failed", std::chrono::seconds(30));
   ASSERT_THAT(state, HasSubstr("failed: no view of the mesh had enough points"));
   const int ball = ModelIndex("ball");
   const std::string frame = dir_ + "/ball.png";
@@ -662,7 +655,7 @@ TEST_F(RecognitionCliTest, BadFramesAndOptionsAreRefusedWithTheRightCode) {
       grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
   auto call = [&](const pb::RecognizeRequest& request, pb::RecognizeResponse* response) {
     grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    context.set_deadline(std::chrono::system_clock::now() + Scaled(std::chrono::seconds(60)));
     return stub->Recognize(&context, request, response);
   };
   pb::RecognizeRequest request;

@@ -7,6 +7,14 @@ import subprocess
 import tempfile
 import time
 
+# The waits here are for a plain build; a sanitizer build runs many times slower and multiplies
+# them (tests/CMakeLists.txt sets the factor, tests/testing/time_scale.h says why).
+TIME_SCALE = int(os.environ.get("AFFORD_TEST_TIME_SCALE", "1"))
+
+
+def scaled(seconds: float) -> float:
+    return seconds * TIME_SCALE
+
 
 class Affordd:
     """The affordd binary named by $AFFORDD, listening on a free loopback port."""
@@ -19,7 +27,7 @@ class Affordd:
                 [os.environ["AFFORDD"], "--listen", "127.0.0.1:0", "--db",
                  os.path.join(self.dir, "models.db"), *flags],
                 stdout=subprocess.PIPE, stderr=log, text=True)
-        ready, _, _ = select.select([self.process.stdout], [], [], 30)
+        ready, _, _ = select.select([self.process.stdout], [], [], scaled(30))
         line = self.process.stdout.readline() if ready else ""
         if "listening on" not in line:
             self.stop()
@@ -35,7 +43,7 @@ class Affordd:
         if self.process.poll() is None:
             self.process.terminate()
             try:
-                self.process.wait(20)
+                self.process.wait(scaled(20))
             except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
@@ -43,11 +51,11 @@ class Affordd:
 
 
 def run(*command: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(command, capture_output=True, text=True, timeout=scaled(timeout))
 
 
 def wait_until(predicate, timeout_s: float, poll_s: float = 0.2) -> bool:
-    deadline = time.monotonic() + timeout_s
+    deadline = time.monotonic() + scaled(timeout_s)
     while time.monotonic() < deadline:
         if predicate():
             return True

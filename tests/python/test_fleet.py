@@ -20,7 +20,7 @@ import box_scene
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy",
                                 "nginx"))
 import render  # noqa: E402  deploy/nginx/render.py
-from server import Affordd, wait_until
+from server import Affordd, scaled, wait_until
 
 NGINX = shutil.which("nginx") or "/usr/sbin/nginx"
 BOX_SIZE_M = (0.12, 0.08, 0.05)
@@ -76,7 +76,7 @@ class FleetBehindNginxTest(unittest.TestCase):
     @staticmethod
     def healthy(address) -> bool:
         try:
-            return affordance.connect(address).health(timeout=2) == "SERVING"
+            return affordance.connect(address).health(timeout=scaled(2)) == "SERVING"
         except affordance.AffordanceError:
             return False
 
@@ -92,7 +92,7 @@ class FleetBehindNginxTest(unittest.TestCase):
                 if stop.is_set():
                     return
                 try:
-                    answer = through_balancer.recognize(depth_mm, INTRINSICS, timeout=30)
+                    answer = through_balancer.recognize(depth_mm, INTRINSICS, timeout=scaled(30))
                     results.append((time.monotonic(), [o.model for o in answer.objects]))
                 except affordance.AffordanceError as error:
                     results.append((time.monotonic(), error))
@@ -182,7 +182,7 @@ class ReplicaFromADirectoryTest(unittest.TestCase):
             self.assertEqual((status["role"], status["writer"], status["models"],
                               status["serving"]), ("replica", directory, 1, True))
             health = subprocess.run([os.environ["AFFORDCTL"], "--server", replica.address,
-                                     "health"], capture_output=True, text=True, timeout=30)
+                                     "health"], capture_output=True, text=True, timeout=scaled(30))
             self.assertEqual(health.returncode, 0, health.stderr)
             self.assertEqual(health.stdout,
                              f"SERVING  replica of {directory}, snapshot {published}, 1 models\n")

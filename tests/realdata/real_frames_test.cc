@@ -25,6 +25,7 @@ namespace {
 
 using ::afford::testing::CommandResult;
 using ::afford::testing::ServerProcess;
+using ::afford::testing::WaitForViewsState;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -46,15 +47,9 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
       ASSERT_EQ(
           server_->Ctl({"label", "import", (data_ / "labels/affordances.json").string()}).exit_code,
           0);
-      for (const std::string& name : kYcb) {
-        std::string state;
-        for (int i = 0; i < 600 && state != "ready"; ++i) {
-          state =
-              json::parse(server_->Ctl({"--json", "model", "show", name}).out)["recognition_views"];
-          if (state != "ready") std::this_thread::sleep_for(std::chrono::milliseconds(200));
-        }
-        ASSERT_EQ(state, "ready") << name;
-      }
+      for (const std::string& name : kYcb)
+        ASSERT_EQ(WaitForViewsState(*server_, name, "ready", std::chrono::seconds(120)), "ready")
+            << name;
     });
   }
   void SetUp() override { ASSERT_TRUE(suite_set_up_.ok()) << suite_set_up_.failures(); }

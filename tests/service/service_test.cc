@@ -15,6 +15,7 @@
 #include "service/view_catalog.h"
 #include "storage/model_store.h"
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/time_scale.h"
 
 namespace afford {
 namespace {
@@ -122,12 +123,13 @@ TEST(ViewCatalogTest, RenderingStopsForAModelDeletedMeanwhile) {
   options.threads = 1;
   ViewCatalog catalog(store->get(), options);
   ASSERT_THAT(catalog.Start(), IsOk());
-  for (int i = 0; i < 2000 && catalog.BeingMade() != "ball"; ++i)
+  const auto give_up = testing::DeadlineIn(std::chrono::seconds(10));
+  while (catalog.BeingMade() != "ball" && std::chrono::steady_clock::now() < give_up)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(catalog.BeingMade(), std::optional<std::string>("ball"));
   ASSERT_THAT((*store)->DeleteModel("ball"), IsOk());
   catalog.ModelChanged("ball");
-  ASSERT_TRUE(catalog.WaitIdle(std::chrono::seconds(60)));
+  ASSERT_TRUE(catalog.WaitIdle(testing::Scaled(std::chrono::seconds(60))));
   EXPECT_EQ(catalog.Abandoned(), 1);
   EXPECT_TRUE(catalog.Ready().empty());
   EXPECT_EQ(catalog.StateOf("ball"), "pending");  // not ready, not failed: gone

@@ -10,10 +10,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
-
-#include "core/base/sanitizers.h"
 
 namespace afford::testing {
 namespace {
@@ -63,7 +62,7 @@ CommandResult RunCommand(const std::vector<std::string>& argv, int timeout_s,
   close(out_pipe[1]);
   close(err_pipe[1]);
   pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  const auto deadline = DeadlineIn(std::chrono::seconds(timeout_s));
   int open_fds = 2;
   char buffer[65536];
   while (open_fds > 0 && std::chrono::steady_clock::now() < deadline) {
@@ -124,10 +123,8 @@ bool ServerProcess::Start() {
     execv(args[0], args.data());
     _exit(127);
   }
-  // The first line is "affordd listening on HOST:PORT" (a sanitized server making its demo
-  // models takes several times longer).
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::seconds(kUnderSlowSanitizer ? 300 : 30);
+  // The first line is "affordd listening on HOST:PORT".
+  const auto deadline = DeadlineIn(std::chrono::seconds(30));
   std::vector<std::string> lines;
   while ((lines = StdoutLines()).empty() && std::chrono::steady_clock::now() < deadline) {
     if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
@@ -157,35 +154,34 @@ std::string ServerProcess::StderrText() const {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+namespace {
+
+// Waits up to `wait` (scaled) for `pid` to exit, then kills it; its wait status.
+int WaitOrKill(pid_t pid, std::chrono::seconds wait) {
+  int status = 0;
+  const auto deadline = DeadlineIn(wait);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return status;
+}
+
+}  // namespace
+
 void ServerProcess::Stop() {
   if (pid_ <= 0) return;
   kill(pid_, SIGTERM);
-  int status = 0;
-  for (int i = 0; i < 200; ++i) {
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      return;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  kill(pid_, SIGKILL);
-  waitpid(pid_, &status, 0);
+  WaitOrKill(pid_, std::chrono::seconds(10));
   pid_ = -1;
 }
 
 int ServerProcess::Terminate() {
   if (pid_ <= 0) return -1;
   kill(pid_, SIGTERM);
-  int status = 0;
-  for (int i = 0; i < 1200; ++i) {
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      return status;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  kill(pid_, SIGKILL);
-  waitpid(pid_, &status, 0);
+  const int status = WaitOrKill(pid_, std::chrono::seconds(60));
   pid_ = -1;
   return status;
 }
@@ -209,6 +205,20 @@ CommandResult ServerProcess::Afford(const std::vector<std::string>& args, int ti
   std::vector<std::string> argv = {AffordPath(), "--server", address_};
   argv.insert(argv.end(), args.begin(), args.end());
   return RunCommand(argv, timeout_s);
+}
+
+std::string WaitForViewsState(const ServerProcess& server, const std::string& model,
+                              const std::string& state, std::chrono::seconds wait) {
+  const auto deadline = DeadlineIn(wait);
+  std::string seen;
+  while (true) {
+    const CommandResult shown = server.Ctl({"--json", "model", "show", model});
+    const nlohmann::json answer = nlohmann::json::parse(shown.out, nullptr, false);
+    if (answer.is_object() && answer.contains("recognition_views"))
+      seen = answer["recognition_views"].get<std::string>();
+    if (seen.rfind(state, 0) == 0 || std::chrono::steady_clock::now() >= deadline) return seen;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
 }
 
 }  // namespace afford::testing

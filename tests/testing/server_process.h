@@ -1,11 +1,15 @@
 #pragma once
 // Starts the real affordd binary on 127.0.0.1:0 with a temporary database, and runs the real
-// affordctl against it. Used by the integration and real-data suites.
+// affordctl against it. Used by the integration and real-data suites. Every time limit here is
+// for a plain build and is multiplied by the build's time scale (time_scale.h).
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <string>
 #include <vector>
+
+#include "tests/testing/time_scale.h"
 
 namespace afford::testing {
 
@@ -28,7 +32,7 @@ class ServerProcess {
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
 
-  bool Start();  // false when the server did not print its address within 30 s (sanitized: 300)
+  bool Start();  // false when the server did not print its address within 30 s
   void Stop();   // SIGTERM, then wait
   void Kill();   // SIGKILL: a crash, for recovery tests
   // SIGTERM, and the wait status once it has exited (within 60 s; then it is killed).
@@ -62,5 +66,10 @@ std::string AffordDPath();
 std::string AffordPath();
 // A new empty temporary directory.
 std::string MakeTempDir(const std::string& prefix);
+
+// Polls `affordctl model show MODEL` until the state of its recognition views starts with
+// `state` ("ready", "failed") or `wait` (scaled) has passed; the last state seen.
+std::string WaitForViewsState(const ServerProcess& server, const std::string& model,
+                              const std::string& state, std::chrono::seconds wait);
 
 }  // namespace afford::testing
