@@ -8,8 +8,8 @@ target_link_libraries(afford_client PUBLIC afford::proto gRPC::grpc++ PRIVATE af
 add_executable(affordctl affordctl.cc affordctl_common.cc affordctl_learning.cc affordctl_parts.cc
                affordctl_annotate.cc frame_files.cc)
 # OpenCV decodes pictures (interactive labelling, label PNGs, overlays); PCL reads PCD frames;
-# Eigen turns poses (annotation step moves).
-target_link_libraries(affordctl PRIVATE afford::client afford::frames nlohmann_json::nlohmann_json ${OpenCV_LIBS}
+# Eigen turns poses (annotation step moves); geometry bakes an OBJ's material colours.
+target_link_libraries(affordctl PRIVATE afford::client afford::frames afford::geometry nlohmann_json::nlohmann_json ${OpenCV_LIBS}
                       ${PCL_LIBRARIES} Eigen3::Eigen afford_warnings)
 target_include_directories(affordctl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(affordctl PRIVATE ${PCL_DEFINITIONS})

@@ -17,10 +17,12 @@
 #include <sstream>
 #include <thread>
 
+#include "absl/strings/str_join.h"
 #include "client/affordance_client.h"
 #include "client/affordctl_common.h"
 #include "client/cli_args.h"
 #include "client/mesh_manifest.h"
+#include "core/geometry/obj_materials.h"
 
 namespace afford::ctl {
 const char kProgram[] = "affordctl";
@@ -28,13 +30,17 @@ const char kUsage[] =
     "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
     "\n"
     "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
-    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace] [--wait [--wait-s S]]\n"
+    "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace] [--wait [--wait-s S]] "
+    "[--no-material-colours]\n"
     "            [--parts-property NAME | --parts-colours [--colour-tolerance N] | --parts-file "
     "F]\n"
     "      Registers a mesh (obj, ply, stl, off, glb, gltf). A folder registers every mesh in it\n"
     "      (name = file stem, category = parent folder); a CSV manifest has a `file` column and\n"
     "      optional `model_name`, `category`, `scale_to_m`, `up_axis` columns. --wait waits (up\n"
     "      to S seconds, default 900) until the added models' recognition views are ready.\n"
+    "      An OBJ's material colours (its mtllib's Kd and map_Kd textures, beside it) are baked\n"
+    "      into its vertices before upload, so frames' colour images can be checked against\n"
+    "      them; --no-material-colours sends the file as it is.\n"
     "  model list [--category C]   with how many models' views are still pending\n"
     "  model show NAME [--classifier-version V]  stable poses: index, up, probability,\n"
     "      tipping angle, affordances (predicted by version V instead of the serving one)\n"
@@ -247,6 +253,36 @@ bool WaitForViews(Cli& cli, const std::vector<std::string>& names, double wait_s
   }
 }
 
+// What baking an OBJ's material colours into its vertices did (obj_materials.h).
+struct MaterialColours {
+  bool baked = false;
+  int vertices = 0;
+  std::vector<std::string> files;
+  std::string not_used;  // why they could not be used, when the OBJ has materials
+};
+
+// Bakes the material colours of the OBJ `bytes` (read from `file`) into its vertices, in place.
+MaterialColours BakeMaterialColours(const fs::path& file, std::string& bytes) {
+  MaterialColours result;
+  const fs::path folder = file.parent_path();
+  auto read_side_file = [&](const std::string& path) -> std::optional<std::string> {
+    std::string content, error;
+    if (!ReadFile(folder / path, content, error)) return std::nullopt;
+    return content;
+  };
+  absl::StatusOr<std::optional<afford::BakedObjColours>> baked =
+      afford::BakeObjMaterialColours(bytes, read_side_file);
+  if (!baked.ok()) {
+    result.not_used = std::string(baked.status().message());
+  } else if (baked->has_value()) {
+    result.baked = true;
+    result.vertices = (*baked)->coloured_vertices;
+    result.files = (*baked)->files;
+    bytes = std::move((*baked)->obj);
+  }
+  return result;
+}
+
 int ModelAdd(Cli& cli) {
   if (cli.args.positional.size() < 3) return Usage("model add needs FILE, DIR or MANIFEST.csv");
   const fs::path target = cli.args.positional[2];
@@ -270,9 +306,12 @@ int ModelAdd(Cli& cli) {
     grpc::Status status;
     pb::AddModelResponse response;
     const auto start = std::chrono::steady_clock::now();
+    MaterialColours colours;
     if (!ReadFile(job.file, bytes, error)) {
       status = grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, error);
     } else {
+      if (job.header.format() == "obj" && !cli.args.Has("no-material-colours"))
+        colours = BakeMaterialColours(job.file, bytes);
       afford::client::ProgressCallback progress;
       if (tty && !cli.quiet && bytes.size() > (1u << 20)) {
         progress = [&](size_t sent, size_t total) { DrawProgress(name, sent, total); };
@@ -290,6 +329,14 @@ int ModelAdd(Cli& cli) {
                      response.replaced() ? "replaced" : "added",
                      response.model().stable_poses_size(), response.model().summary().face_count(),
                      seconds);
+        if (colours.baked) {
+          std::fprintf(stderr, "    colours of its materials baked into %d vertices (%s)\n",
+                       colours.vertices, absl::StrJoin(colours.files, ", ").c_str());
+        }
+        if (!colours.not_used.empty()) {
+          std::fprintf(stderr, "    warning: its material colours are not used: %s\n",
+                       colours.not_used.c_str());
+        }
         for (const std::string& w : response.model().warnings()) {
           std::fprintf(stderr, "    warning: %s\n", w.c_str());
         }
@@ -300,6 +347,12 @@ int ModelAdd(Cli& cli) {
     }
     if (cli.json_output) {
       json entry = {{"file", job.file.string()}, {"name", name}, {"ok", status.ok()}};
+      if (colours.baked) {
+        entry["material_colours"] = {{"baked_vertices", colours.vertices},
+                                     {"files", colours.files}};
+      } else if (!colours.not_used.empty()) {
+        entry["material_colours"] = {{"not_used", colours.not_used}};
+      }
       if (status.ok()) {
         entry["model"] = ModelJson(response.model());
         entry["replaced"] = response.replaced();
@@ -319,6 +372,8 @@ int ModelAdd(Cli& cli) {
     } else if (results[0]["ok"].get<bool>()) {
       json model = results[0]["model"];
       model["replaced"] = results[0]["replaced"];
+      if (results[0].contains("material_colours"))
+        model["material_colours"] = results[0]["material_colours"];
       std::cout << model.dump(2) << "\n";
     } else {
       std::cout << json{{"error", results[0]["error"]}}.dump(2) << "\n";
@@ -460,7 +515,7 @@ int main(int argc, char** argv) {
           argc, argv,
           {"json", "quiet", "replace", "help", "clear", "interactive", "all-poses", "wait",
            "no-combined", "parts-colours", "no-icp", "refine", "image-only-markers",
-           "refine-every-frame", "points"},
+           "refine-every-frame", "points", "no-material-colours"},
           cli.args, error)) {
     return Usage(error);
   }

@@ -27,6 +27,7 @@ endfunction()
 afford_test(geometry_test
   SOURCES core/geometry/camera_test.cc core/geometry/mesh_colours_test.cc
           core/geometry/mesh_io_test.cc core/geometry/nearest_points_test.cc
+          core/geometry/obj_materials_test.cc
           core/geometry/oriented_box_test.cc
   LIBS afford::geometry afford::sim assimp::assimp ${OpenCV_LIBS})
 

@@ -8,57 +8,19 @@
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <cstdint>
-#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <string>
 
 #include "absl/strings/ascii.h"
 #include "core/base/status_macros.h"
 #include "core/geometry/file_vertices.h"
+#include "core/geometry/texture_image.h"
 
 namespace afford {
 namespace {
 
-constexpr int kMaxTextureSide = 8192;
-
-// Width and height a PNG or JPEG declares, read without decoding; none for anything else.
-std::optional<std::pair<int, int>> DeclaredImageSize(const unsigned char* p, size_t n) {
-  static const unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  auto be16 = [&](size_t i) { return p[i] << 8 | p[i + 1]; };
-  if (n >= 24 && std::equal(kPng, kPng + 8, p)) {
-    auto be32 = [&](size_t i) {
-      return static_cast<int64_t>(p[i]) << 24 | p[i + 1] << 16 | p[i + 2] << 8 | p[i + 3];
-    };
-    if (be32(16) > kMaxTextureSide || be32(20) > kMaxTextureSide) return std::make_pair(-1, -1);
-    return std::make_pair(static_cast<int>(be32(16)), static_cast<int>(be32(20)));
-  }
-  if (n < 4 || p[0] != 0xFF || p[1] != 0xD8) return std::nullopt;
-  // JPEG: the markers up to the first start of frame (SOF0..SOF15 but DHT, JPG and DAC).
-  for (size_t i = 2; i + 9 < n;) {
-    if (p[i] != 0xFF) return std::nullopt;
-    const int marker = p[i + 1];
-    if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC)
-      return std::make_pair(be16(i + 7), be16(i + 5));
-    i += 2 + be16(i + 2);
-  }
-  return std::nullopt;
-}
-
-// An image to sample, rows from the top.
-struct Texture {
-  int width = 0, height = 0;
-  std::vector<Rgb> texels;
-  Rgb At(double u, double v) const {  // assimp's texture coordinates: v up
-    // Repeated outside [0, 1] (glTF's default); 1 itself is the last texel's edge.
-    auto wrap = [](double t) { return t >= 0 && t <= 1 ? t : t - std::floor(t); };
-    const int x = std::min(width - 1, static_cast<int>(wrap(u) * width));
-    const int y = std::min(height - 1, static_cast<int>((1 - wrap(v)) * height));
-    return texels[static_cast<size_t>(y) * width + x];
-  }
-};
-
-std::optional<Texture> DecodeTexture(const aiTexture& t) {
-  Texture out;
+std::optional<TextureImage> DecodeTexture(const aiTexture& t) {
+  TextureImage out;
   if (t.mHeight > 0) {  // uncompressed, BGRA texels
     if (t.mWidth > kMaxTextureSide || t.mHeight > kMaxTextureSide) return std::nullopt;
     out.width = static_cast<int>(t.mWidth);
@@ -67,25 +29,7 @@ std::optional<Texture> DecodeTexture(const aiTexture& t) {
       out.texels.push_back({t.pcData[i].r, t.pcData[i].g, t.pcData[i].b});
     return out;
   }
-  const auto* bytes = reinterpret_cast<const unsigned char*>(t.pcData);
-  const std::optional<std::pair<int, int>> size = DeclaredImageSize(bytes, t.mWidth);
-  if (!size || size->first <= 0 || size->second <= 0) return std::nullopt;
-  cv::Mat image;
-  try {
-    image = cv::imdecode(std::vector<uchar>(bytes, bytes + t.mWidth), cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-    return std::nullopt;
-  }
-  if (image.empty() || image.cols != size->first || image.rows != size->second) return std::nullopt;
-  out.width = image.cols;
-  out.height = image.rows;
-  for (int y = 0; y < image.rows; ++y) {
-    for (int x = 0; x < image.cols; ++x) {
-      const cv::Vec3b& c = image.at<cv::Vec3b>(y, x);
-      out.texels.push_back({c[2], c[1], c[0]});
-    }
-  }
-  return out;
+  return DecodeTextureImage(reinterpret_cast<const unsigned char*>(t.pcData), t.mWidth);
 }
 
 Rgb Scaled(const Rgb& c, const aiColor4D& factor) {
@@ -106,7 +50,7 @@ bool CollectColouredVertices(const aiScene& scene, const aiNode& node, const aiM
         mesh.mMaterialIndex < scene.mNumMaterials ? scene.mMaterials[mesh.mMaterialIndex] : nullptr;
     aiColor4D factor(1, 1, 1, 1);
     bool factor_set = false;
-    std::optional<Texture> texture;
+    std::optional<TextureImage> texture;
     if (material != nullptr && material->GetName() != aiString(AI_DEFAULT_MATERIAL_NAME)) {
       factor_set = material->Get(AI_MATKEY_BASE_COLOR, factor) == AI_SUCCESS ||
                    material->Get(AI_MATKEY_COLOR_DIFFUSE, factor) == AI_SUCCESS;

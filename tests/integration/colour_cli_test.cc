@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -46,6 +47,39 @@ std::string ColouredPly(const TriangleMesh& mesh, const std::vector<Rgb>& colour
   for (const Eigen::Vector3i& f : mesh.faces)
     absl::StrAppend(&out, "3 ", f[0], " ", f[1], " ", f[2], "\n");
   return out;
+}
+
+// A tin as an OBJ whose colours are in its material library and texture beside it, as the YCB
+// meshes come: its texture is red above and blue below, its side's texture coordinates run
+// from v = 0 at the bottom to 1 at the top. Writes NAME.obj, NAME.mtl and, unless
+// `with_texture` is false, NAME.png into `dir`.
+void WriteTexturedTin(const std::string& dir, const std::string& name, bool with_texture) {
+  constexpr int kSides = 24;
+  constexpr double kRadius = 0.04, kHeight = 0.12;
+  std::string obj = absl::StrCat("mtllib ", name, ".mtl\n");
+  for (int ring = 0; ring < 2; ++ring) {
+    for (int i = 0; i < kSides; ++i) {
+      const double angle = 2 * M_PI * i / kSides;
+      absl::StrAppend(&obj, "v ", kRadius * std::cos(angle), " ", kRadius * std::sin(angle), " ",
+                      ring * kHeight, "\n");
+    }
+  }
+  absl::StrAppend(&obj, "v 0 0 0\nv 0 0 ", kHeight, "\nvt 0.5 0\nvt 0.5 1\n");
+  absl::StrAppend(&obj, "usemtl tin\n");
+  const int bottom_centre = 2 * kSides + 1, top_centre = 2 * kSides + 2;
+  for (int i = 0; i < kSides; ++i) {
+    const int b0 = i + 1, b1 = (i + 1) % kSides + 1, t0 = b0 + kSides, t1 = b1 + kSides;
+    absl::StrAppend(&obj, "f ", b0, "/1 ", b1, "/1 ", t1, "/2\n", "f ", b0, "/1 ", t1, "/2 ", t0,
+                    "/2\n", "f ", top_centre, "/2 ", t0, "/2 ", t1, "/2\n", "f ", bottom_centre,
+                    "/1 ", b1, "/1 ", b0, "/1\n");
+  }
+  std::ofstream(dir + "/" + name + ".obj") << obj;
+  std::ofstream(dir + "/" + name + ".mtl") << "newmtl tin\nKd 1 1 1\nmap_Kd " << name << ".png\n";
+  if (!with_texture) return;
+  cv::Mat texture(2, 1, CV_8UC3);
+  texture.at<cv::Vec3b>(0, 0) = cv::Vec3b(kRed.b, kRed.g, kRed.r);
+  texture.at<cv::Vec3b>(1, 0) = cv::Vec3b(kBlue.b, kBlue.g, kBlue.r);
+  ASSERT_TRUE(cv::imwrite(dir + "/" + name + ".png", texture));
 }
 
 class ColourCliTest : public ::testing::Test {
@@ -183,6 +217,40 @@ TEST_F(ColourCliTest, ExplainSaysHowMuchOfTheSurfaceHasTheModelsColour) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("named red_tin"));
   EXPECT_THAT(r.out, HasSubstr("pixels of its surface have its colour")) << r.out;
+}
+
+// An OBJ's texture colours its vertices through the CLI: the model has the colours of all its
+// 50 vertices; sent as it is, or without its texture, it has none and is registered all the same.
+TEST_F(ColourCliTest, AnObjsMaterialColoursAreBakedIntoItsVerticesOnUpload) {
+  WriteTexturedTin(dir_, "textured_tin", true);
+  const CommandResult added =
+      server_->Ctl({"--json", "model", "add", dir_ + "/textured_tin.obj", "--wait"});
+  ASSERT_EQ(added.exit_code, 0) << added.err;
+  EXPECT_EQ(
+      json::parse(added.out)["material_colours"],
+      json::parse(R"({"baked_vertices": 50, "files": ["textured_tin.mtl", "textured_tin.png"]})"));
+  const json shown = json::parse(server_->Ctl({"--json", "model", "show", "textured_tin"}).out);
+  EXPECT_EQ(shown["coloured_vertices"], 50);
+
+  const CommandResult as_is = server_->Ctl(
+      {"model", "add", dir_ + "/textured_tin.obj", "--name", "plain_tin", "--no-material-colours"});
+  ASSERT_EQ(as_is.exit_code, 0) << as_is.err;
+  EXPECT_EQ(
+      json::parse(server_->Ctl({"--json", "model", "show", "plain_tin"}).out)["coloured_vertices"],
+      0);
+
+  WriteTexturedTin(dir_, "untextured_tin", false);
+  const CommandResult without = server_->Ctl({"model", "add", dir_ + "/untextured_tin.obj"});
+  ASSERT_EQ(without.exit_code, 0) << without.err;
+  EXPECT_THAT(without.err, HasSubstr("warning: its material colours are not used: the texture "
+                                     "'untextured_tin.png' (map_Kd) cannot be read"));
+  EXPECT_EQ(
+      json::parse(
+          server_->Ctl({"--json", "model", "show", "untextured_tin"}).out)["coloured_vertices"],
+      0);
+  // The other tests see the red tin alone.
+  for (const char* name : {"textured_tin", "plain_tin", "untextured_tin"})
+    EXPECT_EQ(server_->Ctl({"model", "rm", name}).exit_code, 0) << name;
 }
 
 TEST_F(ColourCliTest, BadColourOptionsAndImagesAreRefusedInWords) {
