@@ -90,7 +90,7 @@ target_compile_definitions(integration_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT
 
 afford_test(realdata_test
   SOURCES realdata/real_meshes_test.cc realdata/real_frames_test.cc
-  LIBS afford_test_server_process nlohmann_json::nlohmann_json)
+  LIBS afford_test_server_process afford::sim afford::stable_poses nlohmann_json::nlohmann_json)
 target_compile_definitions(realdata_test PRIVATE AFFORD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 afford_test(realscenes_test

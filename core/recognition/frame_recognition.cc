@@ -537,7 +537,6 @@ std::vector<int> FrameRecognition::Decide(std::vector<Piece>& pieces,
   std::vector<bool> dropped(pieces.size(), false);
   for (size_t i = 0; i < pieces.size(); ++i) {
     const Piece& piece = pieces[i];
-    if (piece.parent >= 0 && dropped[piece.parent]) dropped[i] = true;
     if (!piece.stack_base) continue;
     const int at = static_cast<int>(i), whole = piece.replaces;
     const bool stands = accepted[i] && parts_likely[i] > 0 && parts_unlikely[i] == 0 &&
@@ -548,6 +547,11 @@ std::vector<int> FrameRecognition::Decide(std::vector<Piece>& pieces,
     } else if (whole >= 0) {
       dropped[whole] = true;
     }
+  }
+  // What was split off a piece dropped goes with it (parts come after what they were split
+  // from, and a stack's lower object after the whole cluster's parts).
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    if (pieces[i].parent >= 0 && dropped[pieces[i].parent]) dropped[i] = true;
   }
   std::vector<int> out;
   for (size_t i = 0; i < pieces.size(); ++i) {
@@ -582,7 +586,6 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
     PassResult found = RecognizePass(round);
     Round next;
     std::vector<int> piece_of_entry(pending.size(), -1);
-    std::vector<bool> was_split(pending.size(), false);
     for (size_t c = 0; c < pending.size(); ++c) {
       if (!found[c].ok()) return found[c].status();
       if (!found[c]->has_value()) continue;
@@ -676,7 +679,6 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         if (splits) {
           piece.explained = static_cast<double>(piece.pixels - rest.pixels.size());
           SplitOff(rest.pixels, round.owners[c], static_cast<int>(pieces.size()), tried.role, next);
-          was_split[c] = true;
         }
       }
       piece.cluster_pixels = pending[c];
@@ -684,9 +686,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       pieces.push_back(std::move(piece));
     }
     if (pass == 0) {
-      for (size_t c = 0; c < pending.size(); ++c) {
-        if (!was_split[c]) TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
-      }
+      for (size_t c = 0; c < pending.size(); ++c)
+        TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
     }
     for (size_t c = 0; c < pending.size(); ++c) {
       if (round.parents[c] >= 0)

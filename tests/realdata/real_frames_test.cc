@@ -11,11 +11,14 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
 
+#include "core/stable_poses/model_analysis.h"
+#include "sim/synthetic_scene.h"
 #include "tests/testing/server_process.h"
 #include "tests/testing/shared_data.h"
 #include "tests/testing/suite_set_up.h"
@@ -155,6 +158,84 @@ TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Frames, ChairDeskFramesTest, ::testing::Values(3, 4));
+
+// The YCB mesh `file` of ../shared/data/meshes/ycb (in metres, +Z up) with its stable poses,
+// and its pose whose up is +Z.
+struct YcbMesh {
+  TriangleMesh mesh;
+  StablePoseResult poses;
+  int upright = 0;
+  double height_m = 0;  // upright
+};
+YcbMesh LoadYcbMesh(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  ModelAnalysisOptions options;
+  options.import.format = file.extension().string().substr(1);
+  auto analysis = AnalyzeModel(bytes, options);
+  EXPECT_TRUE(analysis.ok()) << file << ": " << analysis.status();
+  YcbMesh out;
+  if (!analysis.ok()) return out;
+  out.mesh = std::move(analysis->imported.mesh);
+  out.poses = std::move(analysis->stable);
+  for (size_t k = 0; k < out.poses.poses.size(); ++k)
+    if (out.poses.poses[k].up.z() > out.poses.poses[out.upright].up.z())
+      out.upright = static_cast<int>(k);
+  for (const Eigen::Vector3d& v : out.mesh.vertices)
+    out.height_m = std::max(out.height_m, (out.poses.poses[out.upright].table_from_model * v).z());
+  return out;
+}
+
+class YcbStackTest : public PoseCnnFramesTest {};
+
+// A soup can standing on the wider master chef can, in synthetic Kinect frames 0.9 m away with
+// the seven YCB models registered: one cluster, whose outline steps in where the chef can ends.
+// Both cans are named, each at its place. With the noise of seed 3 the taller bleach bottle
+// fits the cluster whole (unlikely right) and splits it: such a cluster is tried as a stack
+// too, as one no answer split.
+TEST_P(YcbStackTest, ASoupCanOnAChefCanIsFoundAsBothCans) {
+  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn"
+                              << " (set AFFORD_SHARED_DATA)";
+  const YcbMesh chef = LoadYcbMesh(data_ / "meshes/ycb/YcbMasterChefCan.obj");
+  const YcbMesh soup = LoadYcbMesh(data_ / "meshes/ycb/YcbTomatoSoupCan.obj");
+  std::vector<SceneModel> models = {{&chef.mesh, &chef.poses}, {&soup.mesh, &soup.poses}};
+  PlacedObject bottom{0, chef.upright, 0, 0, 1.0, 0, 0};
+  PlacedObject top{1, soup.upright, 0.002, -0.003, 2.5, 0, chef.height_m};
+  SceneOptions options;
+  options.seed = GetParam();
+  options.look_at = Eigen::Vector3d(0, 0, chef.height_m);
+  options.camera_distance_m = 0.9;
+  options.camera_elevation_rad = 0.53;  // 30 degrees
+  auto scene = RenderScene(models, {bottom, top}, options);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  const std::string frame =
+      (fs::temp_directory_path() / ("ycb_stack_" + std::to_string(GetParam()) + ".png")).string();
+  std::ofstream(frame, std::ios::binary) << *EncodeDepthPng(scene->depth_mm, 640, 480);
+  const CommandResult r =
+      server_->Afford({"--json", "recognize", frame, "--fx", "525", "--fy", "525", "--cx", "319.5",
+                       "--cy", "239.5", "--depth-scale", "1000", "--min-confidence", "0"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json answer = json::parse(r.out);
+  EXPECT_EQ(answer["clusters"], 1);
+  const std::vector<std::pair<std::string, const YcbMesh*>> cans = {{"YcbMasterChefCan", &chef},
+                                                                    {"YcbTomatoSoupCan", &soup}};
+  for (size_t k = 0; k < cans.size(); ++k) {
+    const BoundingBox box = ComputeBoundingBox(cans[k].second->mesh.vertices);
+    const Eigen::Vector3d centre = (box.min + box.max) / 2;
+    bool found = false;
+    for (const json& o : answer["objects"]) {
+      if (o["model"] != cans[k].first) continue;
+      Eigen::Isometry3d camera_from_object = Eigen::Isometry3d::Identity();
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 4; ++j)
+          camera_from_object.matrix()(i, j) = o["camera_from_object"][i][j];
+      found |= (camera_from_object * centre - scene->camera_from_object[k] * centre).norm() < 0.02;
+    }
+    EXPECT_TRUE(found) << cans[k].first << " not named at its place: " << answer.dump(1);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, YcbStackTest, ::testing::Values(1, 2, 3));
 
 }  // namespace
 }  // namespace afford
