@@ -5,7 +5,7 @@
 # not the project's, see docs/security.md). Under tsan a report does not fail the process that
 # printed it: every process logs its reports to build-tsan/tsan-reports, and
 # deploy/tsan_reports.py sorts them by whose code they are in and fails when any is the
-# project's.
+# project's. The tests' waits are multiplied by the build's time scale (tests/CMakeLists.txt).
 # Usage: deploy/sanitize.sh [asan|tsan] [CTEST ARGS...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
