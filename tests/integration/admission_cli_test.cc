@@ -15,7 +15,6 @@
 
 #include "client/affordance_client.h"
 #include "tests/testing/demo_models_in_server.h"
-#include "tests/testing/metrics_scrape.h"
 #include "tests/testing/server_process.h"
 #include "tests/testing/time_scale.h"
 
@@ -116,12 +115,8 @@ TEST(AdmissionCli, AFrameBeyondTheLimitsIsRefusedWithARetryHint) {
 // recognised (one in work, none queued) each is refused with the same retry hint; once the
 // server is free, each gets its own answer (here: what its empty request lacks).
 TEST(AdmissionCli, EveryKindOfFrameWorkWaitsForASlot) {
-  ServerProcess server("", {"--no-demo-models", "--frames-in-work", "1", "--frames-queued", "0",
-                            "--metrics", "127.0.0.1:0"});
+  ServerProcess server("", {"--no-demo-models", "--frames-in-work", "1", "--frames-queued", "0"});
   ASSERT_TRUE(server.Start());
-  const std::vector<std::string> lines = server.StdoutLines();
-  ASSERT_GE(lines.size(), 2u);
-  const std::string metrics = lines[1].substr(lines[1].rfind(' ') + 1);
   std::string error;
   std::vector<KnownModel> models;
   ASSERT_TRUE(RegisterDemoModels(server, MakeTempDir("admission_kinds"), {"box"}, {"--wait"},
@@ -162,21 +157,25 @@ TEST(AdmissionCli, EveryKindOfFrameWorkWaitsForASlot) {
     pb::RecognizeResponse response;
     recognised = client.Recognize(FloorFrame(3000), &response);
   });
-  // Until the frame is in work (at most 30 s).
-  bool in_work = false;
+  // Refinement is asked until it is refused, which it is once the frame is in work (at most
+  // 30 s); the other two kinds are asked at once after it, while the frame is still in work
+  // (it takes about a second). Its own call, not a metrics scrape, says the frame is in work:
+  // under a sanitizer a scrape can take longer than the frame.
+  grpc::Status refine_busy;
   const auto give_up = DeadlineIn(std::chrono::seconds(30));
-  while (!in_work && std::chrono::steady_clock::now() < give_up) {
-    in_work = Samples(Scrape(metrics))["affordd_frames_in_flight"] == 1;
-    if (!in_work) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_TRUE(in_work) << "the frame never went into work";
+  do {
+    refine_busy = refine();
+    if (refine_busy.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  } while (std::chrono::steady_clock::now() < give_up);
+  const grpc::Status render_busy = render(), annotate_busy = annotate();
+  robot.join();
   const std::string busy =
       "the server is busy: 1 frames in work and 0 waiting, its limits (affordd --frames-in-work "
       "1, --frames-queued 0); retry in about";
-  const grpc::Status refine_busy = refine(), render_busy = render(), annotate_busy = annotate();
-  robot.join();
+  ASSERT_EQ(refine_busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+      << "the frame never went into work: " << refine_busy.error_message();
   ASSERT_TRUE(recognised.ok()) << recognised.error_message();
-  EXPECT_EQ(refine_busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_THAT(refine_busy.error_message(), HasSubstr(busy));
   EXPECT_EQ(render_busy.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   EXPECT_THAT(render_busy.error_message(), HasSubstr(busy));
