@@ -13,7 +13,7 @@ import numpy as np
 
 import affordance
 import box_scene
-from server import Affordd, run
+from server import Affordd, run, scaled
 
 BOX_SIZE_M = (0.12, 0.08, 0.05)
 INTRINSICS = affordance.Intrinsics(box_scene.FX, box_scene.FY, box_scene.CX, box_scene.CY)
@@ -149,7 +149,8 @@ class ClientAgainstServerTest(unittest.TestCase):
         overlay = os.path.join(self.dir, "overlay.png")
         result = run(sys.executable, example, self.depth_path, "--server", self.server.address,
                      "--fx", str(box_scene.FX), "--fy", str(box_scene.FY), "--cx",
-                     str(box_scene.CX), "--cy", str(box_scene.CY), "--overlay", overlay)
+                     str(box_scene.CX), "--cy", str(box_scene.CY), "--overlay", overlay,
+                     "--timeout", str(scaled(30)))
         self.assertEqual(result.returncode, 0, result.stderr)
         self.assertRegex(result.stdout, r"^py_box: at \(")
         self.assertIn("  available: ", result.stdout)

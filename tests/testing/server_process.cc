@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -204,6 +205,14 @@ CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeo
 CommandResult ServerProcess::Afford(const std::vector<std::string>& args, int timeout_s) const {
   std::vector<std::string> argv = {AffordPath(), "--server", address_};
   argv.insert(argv.end(), args.begin(), args.end());
+  // afford's own deadline for a frame (60 s) is for a plain build too; a test that sets one
+  // keeps it.
+  const bool frames = std::find(args.begin(), args.end(), "recognize") != args.end() ||
+                      std::find(args.begin(), args.end(), "stream") != args.end();
+  if (kTimeScale > 1 && frames &&
+      std::find(args.begin(), args.end(), "--deadline-ms") == args.end()) {
+    argv.insert(argv.end(), {"--deadline-ms", std::to_string(60000 * kTimeScale)});
+  }
   return RunCommand(argv, timeout_s);
 }
 

@@ -25,6 +25,8 @@ def main() -> int:
                         help="depth units per metre (1000: millimetres)")
     parser.add_argument("--rgb", help="colour image of the same size")
     parser.add_argument("--overlay", help="write the answer drawn over the frame here (PNG)")
+    parser.add_argument("--timeout", type=float, default=30.0,
+                        help="seconds to wait for the answer")
     args = parser.parse_args()
 
     depth = cv2.imread(args.depth, cv2.IMREAD_UNCHANGED)
@@ -37,7 +39,7 @@ def main() -> int:
     client = affordance.connect(args.server)  # token: $AFFORD_TOKEN
     answer = client.recognize(depth, affordance.Intrinsics(args.fx, args.fy, args.cx, args.cy),
                               rgb, depth_units_per_m=args.depth_scale,
-                              return_overlay=bool(args.overlay))
+                              return_overlay=bool(args.overlay), timeout=args.timeout)
     for obj in answer.objects:
         x, y, z = obj.camera_from_object[:3, 3]
         print(f"{obj.model}: at ({x:.3f}, {y:.3f}, {z:.3f}) m, confidence {obj.confidence:.2f}, "
