@@ -27,7 +27,8 @@
 namespace afford::ctl {
 const char kProgram[] = "affordctl";
 const char kUsage[] =
-    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] COMMAND ...\n"
+    "usage: affordctl [--server HOST:PORT] [--json] [--quiet] [--deadline-s S] COMMAND ...\n"
+    "  (--deadline-s: how long each call may take, default 600 s; 6 h for annotate)\n"
     "\n"
     "  model add FILE|DIR|MANIFEST.csv [--name N] [--category C] [--scale S | --units mm|cm|m|in]\n"
     "            [--up +X|-X|+Y|-Y|+Z|-Z] [--replace] [--wait [--wait-s S]] "
@@ -529,6 +530,12 @@ int main(int argc, char** argv) {
   if (!ConnectionOptions(cli, options, error)) return Usage(error);
   // A recorded sequence of hundreds of frames streams over one call.
   if (cli.args.positional[0] == "annotate") options.deadline_s = 6 * 3600;
+  if (cli.args.Has("deadline-s")) {
+    const std::optional<double> seconds = ParseSeconds(cli.args.Get("deadline-s"));
+    if (!seconds || *seconds > 7 * 24 * 3600)
+      return Usage("--deadline-s needs a number of seconds above 0, at most a week");
+    options.deadline_s = static_cast<int>(std::ceil(*seconds));
+  }
   cli.client = std::make_unique<AffordanceClient>(options);
 
   const std::vector<std::string>& p = cli.args.positional;

@@ -48,12 +48,15 @@ void ExpectServing(const ServerProcess& server, const std::string& dir) {
 
 TEST(IsolatedAnalysisCli, AnAnalysisBeyondItsTimeLimitIsRefused) {
   const std::string dir = MakeTempDir("isolation_time");
-  ServerProcess server("", {"--no-demo-models", "--analysis-timeout-s", "1"});
+  // A second, in a plain build: the box takes a fraction of it, the sphere seconds.
+  const std::string limit = std::to_string(kTimeScale);
+  ServerProcess server("", {"--no-demo-models", "--analysis-timeout-s", limit});
   ASSERT_TRUE(server.Start());
   const CommandResult slow = server.Ctl({"model", "add", WriteFineSphere(dir)});
   EXPECT_EQ(slow.exit_code, 1);
   EXPECT_THAT(slow.err, HasSubstr("RESOURCE_EXHAUSTED: analysing the mesh took longer than the "
-                                  "limit of 1 s (affordd --analysis-timeout-s)"));
+                                  "limit of " +
+                                  limit + " s (affordd --analysis-timeout-s)"));
   ExpectServing(server, dir);
 }
 

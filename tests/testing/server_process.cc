@@ -198,6 +198,9 @@ void ServerProcess::Kill() {
 CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeout_s,
                                  const std::string& stdin_text) const {
   std::vector<std::string> argv = {AffordctlPath(), "--server", address_};
+  // affordctl's own deadline for a call (600 s) is for a plain build too.
+  if (kTimeScale > 1 && std::find(args.begin(), args.end(), "--deadline-s") == args.end())
+    argv.insert(argv.end(), {"--deadline-s", std::to_string(600 * kTimeScale)});
   argv.insert(argv.end(), args.begin(), args.end());
   return RunCommand(argv, timeout_s, stdin_text);
 }
