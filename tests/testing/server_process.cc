@@ -111,6 +111,12 @@ bool ServerProcess::Start() {
   out_path_ = db_path_ + ".out";
   std::vector<std::string> argv = {AffordDPath(), "--listen", "127.0.0.1:0", "--db", db_path_};
   argv.insert(argv.end(), extra_flags_.begin(), extra_flags_.end());
+  // The server drops a connection whose ping it sees answered 10 s late; a sanitizer build
+  // under load is that slow (a real frame's call was reset under TSan). A test of keepalive
+  // sets its own.
+  if (kTimeScale > 1 &&
+      std::find(extra_flags_.begin(), extra_flags_.end(), "--keepalive-s") == extra_flags_.end())
+    argv.insert(argv.end(), {"--keepalive-s", std::to_string(20 * kTimeScale)});
   // Emptied first: an earlier server on the same database wrote its own address there.
   std::ofstream(out_path_, std::ios::trunc).close();
   pid_ = fork();
