@@ -9,8 +9,10 @@ protobuf code included), anything else (Debian's gRPC, protobuf, absl, TBB, Open
 C++ runtime) is a system library's. A report is
 - the project's when every stack is: both sides run instrumented code, so TSan sees all the
   synchronisation there is and the race is real;
-- at the boundary when some stacks are the project's and some a library's: an object handed
-  between threads inside an uninstrumented library (a call gRPC allocates on one thread and
+- at the boundary when some stacks are the project's and some a library's, or when the memory
+  raced on is a block an uninstrumented library allocated (a buffer gRPC allocates, which the
+  project's code on one thread writes a message into and on another parses it from): an
+  object handed between threads inside that library (a call gRPC allocates on one thread and
   gives its handler on another through its completion queue) looks unsynchronised to TSan,
   which cannot see that library's locks; these are listed by the project's function, not failed;
 - a system library's when no stack is the project's.
@@ -27,17 +29,18 @@ STACK_HEAD = re.compile(r"^  \S.*:$")  # "  Write of size 8 at 0x... by thread T
 
 
 def reports_in(path):
-    """Yields (kind, [stacks of frames]) for each report of one log file."""
-    kind, stacks = None, []
+    """Yields (kind, [stacks of frames], the stack that allocated the block raced on or None)
+    for each report of one log file."""
+    kind, stacks, allocation = None, [], None
     with open(path, errors="replace") as log:
         for line in log:
             line = line.rstrip("\n")
             if line.startswith("WARNING: ThreadSanitizer:"):
                 kind = re.sub(r" \(pid=\d+\)", "", line.split(":", 2)[2].strip())
-                stacks = []
+                stacks, allocation = [], None
             elif line.startswith("SUMMARY: ThreadSanitizer") and kind:
-                yield kind, stacks
-                kind, stacks = None, []
+                yield kind, stacks, allocation
+                kind, stacks, allocation = None, [], None
             elif kind is None:
                 continue
             elif STACK_HEAD.match(line):
@@ -45,7 +48,11 @@ def reports_in(path):
                 # synchronisation, says nothing of whose code races.
                 made = (line.startswith(("  Location", "  Thread", "  As if synchronized")) or
                         "created at" in line)
-                stacks.append(None if made else [])
+                if line.startswith("  Location is heap block"):
+                    allocation = []
+                    stacks.append(allocation)  # its frames go there, not into a racing stack
+                else:
+                    stacks.append(None if made else [])
             elif stacks and stacks[-1] is not None and (m := FRAME.match(line)):
                 stacks[-1].append(m.groupdict())
 
@@ -68,11 +75,14 @@ def main():
     project = []
     files = sorted(os.listdir(log_dir)) if os.path.isdir(log_dir) else []
     for name in files:
-        for kind, stacks in reports_in(os.path.join(log_dir, name)):
+        for kind, stacks, allocation in reports_in(os.path.join(log_dir, name)):
             kinds[kind] += 1
-            deciding = [f for f in map(deciding_frame, [s for s in stacks if s]) if f]
+            racing = [s for s in stacks if s and s is not allocation]
+            deciding = [f for f in map(deciding_frame, racing) if f]
             own = [f for f in deciding if f["file"].startswith(source)]
-            if own and len(own) == len(deciding):
+            allocator = deciding_frame(allocation) if allocation else None
+            library_block = allocator is not None and not allocator["file"].startswith(source)
+            if own and len(own) == len(deciding) and not library_block:
                 project.append((name, kind, [f"{f['function']} {f['file']}" for f in own]))
             elif own:
                 for f in own:
