@@ -143,14 +143,16 @@ int Resolve(const std::string& token, size_t count) {
 absl::StatusOr<std::optional<BakedObjColours>> BakeObjMaterialColours(
     std::string_view obj, const ObjSideFileReader& read_side_file) {
   const std::vector<absl::string_view> lines = Lines(absl::string_view(obj.data(), obj.size()));
+  std::vector<std::vector<std::string>> line_tokens;  // each line's, read once for three passes
+  line_tokens.reserve(lines.size());
+  for (absl::string_view line : lines) line_tokens.push_back(Tokens(line));
   BakedObjColours baked;
   std::map<std::string, Material> materials;
   std::map<std::string, std::shared_ptr<const TextureImage>> decoded;
   std::vector<std::string> libraries;
   bool every_vertex_coloured = true;
   size_t vertex_count = 0;
-  for (absl::string_view line : lines) {
-    const std::vector<std::string> tokens = Tokens(line);
+  for (const std::vector<std::string>& tokens : line_tokens) {
     if (tokens.empty()) continue;
     if (tokens[0] == "mtllib") {
       for (size_t i = 1; i < tokens.size(); ++i) libraries.push_back(Slashed(tokens[i]));
@@ -170,8 +172,7 @@ absl::StatusOr<std::optional<BakedObjColours>> BakeObjMaterialColours(
   std::vector<int> corners(vertex_count, 0);
   size_t vertices_so_far = 0, faces = 0, uncoloured_faces = 0;
   Material* material = nullptr;
-  for (absl::string_view line : lines) {
-    const std::vector<std::string> tokens = Tokens(line);
+  for (const std::vector<std::string>& tokens : line_tokens) {
     if (tokens.empty()) continue;
     if (tokens[0] == "v") {
       ++vertices_so_far;
@@ -227,8 +228,9 @@ absl::StatusOr<std::optional<BakedObjColours>> BakeObjMaterialColours(
   }
 
   size_t vertex = 0;
-  for (absl::string_view line : lines) {
-    const std::vector<std::string> tokens = Tokens(line);
+  for (size_t l = 0; l < lines.size(); ++l) {
+    const absl::string_view line = lines[l];
+    const std::vector<std::string>& tokens = line_tokens[l];
     if (!tokens.empty() && tokens[0] == "v" && tokens.size() >= 4) {
       Eigen::Vector3d colour(255, 255, 255);
       if (corners[vertex] > 0) {

@@ -25,6 +25,19 @@ std::vector<char*> CArgs(const std::vector<std::string>& argv) {
   return c;
 }
 
+// Waits up to `wait` (scaled) for `pid` to exit, then kills it; its wait status.
+int WaitOrKill(pid_t pid, std::chrono::seconds wait) {
+  int status = 0;
+  const auto deadline = DeadlineIn(wait);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return status;
+}
+
 }  // namespace
 
 std::string AffordctlPath() { return AFFORD_AFFORDCTL_PATH; }
@@ -160,23 +173,6 @@ std::string ServerProcess::StderrText() const {
   std::ifstream in(log_path_);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
-
-namespace {
-
-// Waits up to `wait` (scaled) for `pid` to exit, then kills it; its wait status.
-int WaitOrKill(pid_t pid, std::chrono::seconds wait) {
-  int status = 0;
-  const auto deadline = DeadlineIn(wait);
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return status;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
-  return status;
-}
-
-}  // namespace
 
 void ServerProcess::Stop() {
   if (pid_ <= 0) return;
