@@ -26,20 +26,24 @@ const char kUsage[] =
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
     "            [--deadline-ms MS] [--min-confidence C] [--overlay OUT.png] [--labels OUT.png]\n"
     "            [--explain] [--stacks-without-step] [--min-colour-agreement A]\n"
+    "            [--no-pcd-colours]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
-    "      (intrinsics are fitted to a PCD's points when not given). --depth-scale: depth\n"
-    "      units per metre of 16-bit files (default 1000, millimetres; TUM 5000; YCB-Video\n"
-    "      10000). --overlay writes the frame with each model drawn in its pose; --labels\n"
-    "      the part-label image (paper 001 palette) of the models in the poses found.\n"
+    "      (intrinsics are fitted to a PCD's points when not given; its rgb/rgba colours are\n"
+    "      sent as the frame's colour image unless --rgb gives one or --no-pcd-colours).\n"
+    "      --depth-scale: depth units per metre of 16-bit files (default 1000, millimetres;\n"
+    "      TUM 5000; YCB-Video 10000). --overlay writes the frame with each model drawn in its\n"
+    "      pose; --labels the part-label image (paper 001 palette) of the models in the poses\n"
+    "      found.\n"
     "      --min-confidence: answers less likely right than C (0..1, default 0.5) come back\n"
     "      as unknown objects. --explain: what came of every cluster: the model named with\n"
     "      its confidence and evidence, or the model that fitted best and why it was refused;\n"
     "      under each, the other models tried on it and why they were not the answer.\n"
     "      --stacks-without-step: also look for objects stacked on one as wide (a can on the\n"
     "      same can), which show no step in their outline; slower on cluttered frames.\n"
-    "      --min-colour-agreement: with --rgb (registered to the depth), an answer whose model's\n"
-    "      mesh has vertex colours must have them on at least share A of its surface seen\n"
-    "      (0..1, default 0.5; 0: no check), else it comes back as an unknown object.\n"
+    "      --min-colour-agreement: with a colour image (registered to the depth), an answer\n"
+    "      whose model's mesh has vertex colours must have them on at least share A of its\n"
+    "      surface seen (0..1, default 0.5; 0: no check), else it comes back as an unknown\n"
+    "      object.\n"
     "  stream FRAME|DIR ... (same options; --overlay-dir DIR for one picture per frame)\n"
     "      Streams the frames over one call (a folder: its .png/.tif/.tiff/.pcd files by name)\n"
     "      and prints one line (or one JSON object per line) per frame with its timing.\n"
@@ -276,6 +280,7 @@ bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::Re
   }
   if (scale) files.depth_units_per_m = *scale;
   files.rgb_path = cli.args.Get("rgb");
+  files.pcd_colour = !cli.args.Has("no-pcd-colours");
   if (max_objects) o.set_max_objects(static_cast<int>(*max_objects));
   if (k) o.set_k_neighbours(static_cast<int>(*k));
   deadline_ms = deadline ? static_cast<int>(*deadline) : 0;
@@ -462,9 +467,10 @@ int Stream(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(argc, argv,
-                                    {"json", "help", "points", "explain", "stacks-without-step"},
-                                    cli.args, error)) {
+  if (!afford::client::ParseCliArgs(
+          argc, argv,
+          {"json", "help", "points", "explain", "stacks-without-step", "no-pcd-colours"}, cli.args,
+          error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {

@@ -47,13 +47,13 @@ bool SetIntrinsics(const FrameFileOptions& o, pb::DepthFrame* frame, std::string
 }
 
 // u = fx x/z + cx and v = fy y/z + cy, least squares over the cloud's valid points.
-bool FitIntrinsics(const pcl::PointCloud<pcl::PointXYZ>& cloud, pb::CameraIntrinsics* out) {
+bool FitIntrinsics(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, pb::CameraIntrinsics* out) {
   Eigen::Matrix2d au = Eigen::Matrix2d::Zero(), av = Eigen::Matrix2d::Zero();
   Eigen::Vector2d bu = Eigen::Vector2d::Zero(), bv = Eigen::Vector2d::Zero();
   int n = 0;
   for (uint32_t v = 0; v < cloud.height; ++v) {
     for (uint32_t u = 0; u < cloud.width; ++u) {
-      const pcl::PointXYZ& p = cloud.at(u, v);
+      const pcl::PointXYZRGBA& p = cloud.at(u, v);
       if (!std::isfinite(p.z) || p.z <= 0) continue;
       const Eigen::Vector2d ru(p.x / p.z, 1), rv(p.y / p.z, 1);
       au += ru * ru.transpose();
@@ -72,10 +72,42 @@ bool FitIntrinsics(const pcl::PointCloud<pcl::PointXYZ>& cloud, pb::CameraIntrin
   return std::isfinite(fu[0]) && std::isfinite(fv[0]) && fu[0] > 0 && fv[0] > 0;
 }
 
+// Whether the PCD file's header names a colour field (`rgb` or `rgba`, packed 8-bit channels).
+bool PcdHasColour(pcl::PCDReader& reader, const std::string& path) {
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, type = 0;
+  unsigned int offset = 0;
+  if (reader.readHeader(path, header, origin, orientation, version, type, offset) < 0) return false;
+  for (const pcl::PCLPointField& field : header.fields) {
+    if (field.name == "rgb" || field.name == "rgba") return true;
+  }
+  return false;
+}
+
+// The cloud's colours as a PNG of its width x height, registered to its depth by construction
+// (one colour per point); false when every point is black (a colour field left unfilled).
+bool EncodePcdColours(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, std::string* png) {
+  cv::Mat image(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_8UC3);
+  bool any = false;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const pcl::PointXYZRGBA& p = cloud[i];
+    image.at<cv::Vec3b>(static_cast<int>(i / cloud.width), static_cast<int>(i % cloud.width)) =
+        cv::Vec3b(p.b, p.g, p.r);
+    any = any || p.r != 0 || p.g != 0 || p.b != 0;
+  }
+  std::vector<uchar> bytes;
+  if (!any || !cv::imencode(".png", image, bytes)) return false;
+  png->assign(bytes.begin(), bytes.end());
+  return true;
+}
+
 bool LoadPcd(const std::string& path, const FrameFileOptions& options, pb::DepthFrame* frame,
              std::string* error) {
-  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::PointCloud<pcl::PointXYZRGBA> cloud;
   pcl::PCDReader reader;
+  const bool has_colour = PcdHasColour(reader, path);
   if (reader.read(path, cloud) < 0) {
     *error = "cannot read PCD file '" + path + "'";
     return false;
@@ -94,6 +126,10 @@ bool LoadPcd(const std::string& path, const FrameFileOptions& options, pb::Depth
     std::memcpy(&data[i * sizeof(float)], &z, sizeof(float));
   }
   frame->set_data(std::move(data));
+  if (has_colour && options.pcd_colour && options.rgb_path.empty()) {
+    std::string png;
+    if (EncodePcdColours(cloud, &png)) frame->set_rgb_png(std::move(png));
+  }
   if (options.fx_px) return SetIntrinsics(options, frame, error);
   if (!FitIntrinsics(cloud, frame->mutable_intrinsics())) {
     *error = "cannot fit intrinsics to PCD file '" + path + "'; give --fx --fy --cx --cy";

@@ -21,6 +21,7 @@ struct Material {
   std::optional<Eigen::Vector3d> diffuse;  // Kd, 0..1
   std::string texture_path;                // map_Kd, relative to the OBJ's folder
   std::shared_ptr<const TextureImage> texture;
+  double opacity = 1;  // `d`, or 1 - `Tr`: below kMinOpacity a camera sees through the surface
 };
 
 std::vector<std::string> Tokens(absl::string_view line) {
@@ -94,6 +95,10 @@ absl::Status ReadMaterialLibrary(const std::string& library_path,
                IsNumber(tokens[1]) && IsNumber(tokens[2]) && IsNumber(tokens[3])) {
       current->diffuse = Eigen::Vector3d(std::atof(tokens[1].c_str()), std::atof(tokens[2].c_str()),
                                          std::atof(tokens[3].c_str()));
+    } else if (current != nullptr && (tokens[0] == "d" || tokens[0] == "Tr") &&
+               tokens.size() >= 2 && IsNumber(tokens.back())) {
+      const double value = std::atof(tokens.back().c_str());  // after `-halo`, if any
+      current->opacity = tokens[0] == "d" ? value : 1 - value;
     } else if (current != nullptr && tokens[0] == "map_Kd") {
       const std::string file = Slashed(MapFile(tokens));
       if (!file.empty()) current->texture_path = FolderOf(library_path) + file;
@@ -186,6 +191,11 @@ absl::StatusOr<std::optional<BakedObjColours>> BakeObjMaterialColours(
             absl::StrCat("the OBJ uses the material '", name, "', which no library defines"));
       }
       material = &it->second;
+      if (material->opacity < kMinOpacity) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "the OBJ's material '", name, "' is transparent (opacity ", material->opacity,
+            "): a camera sees what is behind it, not the material's colour"));
+      }
       if (!material->texture_path.empty() && !material->texture) {
         const absl::Status loaded = LoadTexture(*material, read_side_file, decoded, baked.files);
         if (!loaded.ok()) return loaded;

@@ -22,6 +22,10 @@
 
 namespace afford {
 
+// A material less opaque than this (`d`, or 1 - `Tr`, in its library) has no colour of its own
+// that a camera sees: a glass shows what stands behind it.
+inline constexpr double kMinOpacity = 0.95;
+
 struct BakedObjColours {
   std::string obj;                 // the OBJ, its vertices coloured
   int coloured_vertices = 0;       // vertices some face uses (the others are white)
@@ -34,8 +38,8 @@ using ObjSideFileReader = std::function<std::optional<std::string>(const std::st
 // None when there is nothing to bake: the OBJ names no material library, or every vertex has
 // a colour already. NOT_FOUND when a library or texture it names cannot be read;
 // INVALID_ARGUMENT when a texture does not decode (PNG or JPEG, at most 8192 px a side), a face
-// uses a material no library defines, or a face has no colour from its material (none named,
-// or one with neither Kd nor map_Kd) — each saying which.
+// uses a material no library defines or a transparent one, or a face has no colour from its
+// material (none named, or one with neither Kd nor map_Kd) — each saying which.
 absl::StatusOr<std::optional<BakedObjColours>> BakeObjMaterialColours(
     std::string_view obj, const ObjSideFileReader& read_side_file);
 

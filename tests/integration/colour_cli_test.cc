@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -133,6 +134,27 @@ class ColourCliTest : public ::testing::Test {
       }
     }
     ASSERT_TRUE(cv::imwrite(Path(name, "colour"), bgr));
+    WritePcd(dir_ + "/" + name + ".pcd", scene->depth_mm, scene->colour);
+  }
+  // The frame as an organised binary PCD cloud with its colours (`x y z rgb`), as PCL writes
+  // a Kinect's: the kIntrinsics camera, NaN where the depth is missing.
+  static void WritePcd(const std::string& path, const std::vector<uint16_t>& depth_mm,
+                       const ColourImage& colour) {
+    std::ofstream out(path, std::ios::binary);
+    out << "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+           "WIDTH 640\nHEIGHT 480\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 307200\nDATA binary\n";
+    for (int y = 0; y < 480; ++y) {
+      for (int x = 0; x < 640; ++x) {
+        const float z = depth_mm[y * 640 + x] * 0.001f;
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        const float point[3] = {z > 0 ? (x - 319.5f) * z / 525 : nan,
+                                z > 0 ? (y - 239.5f) * z / 525 : nan, z > 0 ? z : nan};
+        const Rgb& c = colour.At(x, y);
+        const uint32_t rgb = (255u << 24) | (uint32_t{c.r} << 16) | (uint32_t{c.g} << 8) | c.b;
+        out.write(reinterpret_cast<const char*>(point), sizeof(point));
+        out.write(reinterpret_cast<const char*>(&rgb), sizeof(rgb));
+      }
+    }
   }
   static std::string Path(const std::string& name, const std::string& kind) {
     return dir_ + "/" + name + "-" + kind + ".png";
@@ -208,6 +230,40 @@ TEST_F(ColourCliTest, DepthAloneOrWithTheCheckOffNamesTheLookAlike) {
       << "measured and reported, not acted on";
 }
 
+// A PCD cloud carries its own colours: they are checked as a colour image would be, unless
+// --no-pcd-colours.
+TEST_F(ColourCliTest, APcdCloudsOwnColoursAreChecked) {
+  WriteFrame("red", kRed);
+  WriteFrame("blue", kBlue);
+  auto recognize = [](const std::string& name, const std::vector<std::string>& flags) {
+    std::vector<std::string> args = {"--json", "recognize", dir_ + "/" + name + ".pcd"};
+    args.insert(args.end(), kIntrinsics.begin(), kIntrinsics.end() - 2);  // no --depth-scale
+    args.insert(args.end(), flags.begin(), flags.end());
+    const CommandResult r = server_->Afford(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r.exit_code == 0 ? json::parse(r.out) : json();
+  };
+  const json red = recognize("red", {});
+  ASSERT_EQ(red["objects"].size(), 1u) << red.dump(1);
+  EXPECT_EQ(red["objects"][0]["model"], "red_tin");
+  EXPECT_GT(red["objects"][0]["colour"]["agreement"].get<double>(), 0.95);
+
+  const json blue = recognize("blue", {});
+  EXPECT_TRUE(blue["objects"].empty()) << blue.dump(1);
+  ASSERT_EQ(blue["unknown_objects"].size(), 1u);
+  EXPECT_THAT(blue["unknown_objects"][0]["reason"].get<std::string>(),
+              HasSubstr("but the frame's colours are not its"));
+
+  const json depth_only = recognize("blue", {"--no-pcd-colours"});
+  ASSERT_EQ(depth_only["objects"].size(), 1u) << depth_only.dump(1);
+  EXPECT_EQ(depth_only["objects"][0]["model"], "red_tin");
+  EXPECT_TRUE(depth_only["objects"][0]["colour"].is_null());
+  // A colour image given beside the cloud is the one checked.
+  const json given = recognize("blue", {"--rgb", Path("red", "colour")});
+  ASSERT_EQ(given["objects"].size(), 1u) << given.dump(1);
+  EXPECT_GT(given["objects"][0]["colour"]["agreement"].get<double>(), 0.95);
+}
+
 TEST_F(ColourCliTest, ExplainSaysHowMuchOfTheSurfaceHasTheModelsColour) {
   WriteFrame("red", kRed);
   std::vector<std::string> args = {"recognize", Path("red", "depth"), "--rgb",
@@ -248,8 +304,19 @@ TEST_F(ColourCliTest, AnObjsMaterialColoursAreBakedIntoItsVerticesOnUpload) {
       json::parse(
           server_->Ctl({"--json", "model", "show", "untextured_tin"}).out)["coloured_vertices"],
       0);
+  // A glass's material is transparent: a camera sees what is behind it, not its colour.
+  std::ofstream(dir_ + "/glass.obj") << "mtllib glass.mtl\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\n"
+                                        "v 0 0 0.1\nusemtl glass\nf 1 3 2\nf 1 2 4\nf 1 4 3\n"
+                                        "f 2 3 4\n";
+  std::ofstream(dir_ + "/glass.mtl") << "newmtl glass\nKd 0.48 0.64 0.64\nd 0.2\n";
+  const CommandResult glass = server_->Ctl({"model", "add", dir_ + "/glass.obj"});
+  ASSERT_EQ(glass.exit_code, 0) << glass.err;
+  EXPECT_THAT(glass.err, HasSubstr("warning: its material colours are not used: the OBJ's "
+                                   "material 'glass' is transparent (opacity 0.2)"));
+  EXPECT_EQ(
+      json::parse(server_->Ctl({"--json", "model", "show", "glass"}).out)["coloured_vertices"], 0);
   // The other tests see the red tin alone.
-  for (const char* name : {"textured_tin", "plain_tin", "untextured_tin"})
+  for (const char* name : {"textured_tin", "plain_tin", "untextured_tin", "glass"})
     EXPECT_EQ(server_->Ctl({"model", "rm", name}).exit_code, 0) << name;
 }
 

@@ -127,5 +127,24 @@ TEST(ObjMaterialsTest, WhatCannotBeBakedIsSaid) {
             "has neither Kd nor map_Kd, or its texture has no coordinates on the face)");
 }
 
+// A glass's material colour is not what a camera sees of it; an opaque material's `d 1` or
+// `Tr 0` is baked as usual.
+TEST(ObjMaterialsTest, ATransparentMaterialHasNoColourToBake) {
+  const std::string triangle = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n";
+  auto message = [&](const std::string& library) {
+    const auto baked = BakeObjMaterialColours(triangle, Folder({{"a.mtl", library}}));
+    return baked.ok() ? std::string("baked") : std::string(baked.status().message());
+  };
+  const std::string refused =
+      "the OBJ's material 'a' is transparent (opacity 0.2): a camera sees what is behind it, not "
+      "the material's colour";
+  EXPECT_EQ(message("newmtl a\nKd 0.48 0.64 0.64\nd 0.2\n"), refused);
+  EXPECT_EQ(message("newmtl a\nKd 0.48 0.64 0.64\nTr 0.8\n"), refused);
+  EXPECT_EQ(message("newmtl a\nKd 0.48 0.64 0.64\nd -halo 0.2\n"), refused);
+  EXPECT_EQ(message("newmtl a\nKd 1 0 0\nd 1.000000\n"), "baked");
+  EXPECT_EQ(message("newmtl a\nKd 1 0 0\nTr 0.0000\n"), "baked");
+  EXPECT_EQ(message("newmtl a\nKd 1 0 0\nd 0.97\n"), "baked");
+}
+
 }  // namespace
 }  // namespace afford
