@@ -46,7 +46,8 @@ afford_test(affordance_test
   LIBS afford::affordance afford::sim)
 
 afford_test(recognition_test
-  SOURCES core/recognition/confidence_test.cc core/recognition/frame_recognition_test.cc
+  SOURCES core/recognition/confidence_test.cc core/recognition/convex_parts_test.cc
+          core/recognition/frame_recognition_test.cc
           core/recognition/colour_check_test.cc core/recognition/icp_test.cc
           core/recognition/matching_test.cc core/recognition/verification_test.cc
           core/recognition/roll_alignment_test.cc core/recognition/roll_histogram_test.cc

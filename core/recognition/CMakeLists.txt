@@ -13,13 +13,14 @@
 #   size_prior         the models a cluster's size allows
 #   symmetry           the axes a model is round about
 #   stacking           where a cluster may be one object standing on another
+#   convex_parts       a cluster of touching objects cut at its concave creases
 #   frame_context      the frame and the steps the stages share (refine and verify)
 #   frame_recognition  the whole, in rounds that split touching objects
 #   confidence         the probability that an answer is right, calibrated
 #   colour_check       a model's colours against the frame's colour image
 afford_library(recognition
-  SOURCES coarse_alignment.cc colour_check.cc confidence.cc frame_context.cc frame_recognition.cc
-          icp.cc matching.cc model_measures.cc model_views.cc parallel.cc pose_search.cc
+  SOURCES coarse_alignment.cc colour_check.cc confidence.cc convex_parts.cc frame_context.cc
+          frame_recognition.cc icp.cc matching.cc model_measures.cc model_views.cc parallel.cc pose_search.cc
           roll_histogram.cc segmentation.cc set_down.cc size_prior.cc stacking.cc symmetry.cc
           verification.cc view_descriptors.cc
   PUBLIC afford::frames afford::render afford::stable_poses

@@ -12,6 +12,7 @@
 #include "core/base/status_macros.h"
 #include "core/base/stopwatch.h"
 #include "core/recognition/coarse_alignment.h"
+#include "core/recognition/convex_parts.h"
 #include "core/recognition/frame_context.h"
 #include "core/recognition/matching.h"
 #include "core/recognition/parallel.h"
@@ -101,10 +102,12 @@ class FrameRecognition {
     bool stack_base = false;
     bool stack_without_step = false;  // a base cut by size (StackingOptions::by_size)
     int replaces = -1;
+    bool convex_part = false;  // of its cluster's convex parts (or split off one)
   };
   // A cluster of a round tried as a stack's lower object, or split off one.
   struct StackTry {
-    enum class Role { kNone, kBase, kPart } role = Role::kNone;
+    // kConvexPart: a convex part of a cluster no answer is likely right for, or split off one.
+    enum class Role { kNone, kBase, kPart, kConvexPart } role = Role::kNone;
     float height_m = 0;         // a base: where it is cut
     bool without_step = false;  // a base: cut where a model ends, the outline showing no step
     int replaces = -1;          // a base: the whole cluster's piece
@@ -147,8 +150,12 @@ class FrameRecognition {
                 Round& next) const;
   // When no answer on the cluster `pixels` is likely right (`whole_piece`: its piece, -1 when
   // refused), its parts below the heights where it may be a stack, to the next round.
-  void TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
+  // Whether it did.
+  bool TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
                   const std::vector<Piece>& pieces, Round& next) const;
+  // The convex parts of the cluster `pixels`, which no answer is likely right for, to the
+  // next round as objects of their own (SplitOptions::convex_parts).
+  void TryConvexParts(const std::vector<int>& pixels, int owner, Round& next) const;
   // The pieces answered (indices into `pieces`), their clusters' outcomes completed.
   std::vector<int> Decide(std::vector<Piece>& pieces, std::vector<ClusterOutcome>& outcome) const;
   // One cluster of a pass as its recognition goes: its candidates through ICP and
@@ -414,7 +421,7 @@ void FrameRecognition::SplitOff(const std::vector<int>& unexplained, int owner, 
   }
 }
 
-void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
+bool FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
                                   const std::vector<Piece>& pieces, Round& next) const {
   const StackingOptions& stacking = frame_.options().stacking;
   const double noise_at_1m = frame_.segmentation().depth_noise_at_1m;
@@ -422,7 +429,7 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
       whole_piece < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole_piece].h, noise_at_1m));
   // The lower object and what stands on it take two more rounds.
   if (whole_confidence >= stacking.below_confidence || frame_.options().split.max_passes < 2)
-    return;
+    return false;
   const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
   const float scale = DistanceScaleOf(pixels);
   const double noise = scale * frame_.options().acceptance.inlier_distance_m;
@@ -434,7 +441,7 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
     for (const int pixel : pixels) points.push_back(frame_.cloud().points[pixel]);
     height = StackingHeightBySize(points, support, pose_sizes_, scale, noise, stacking);
   }
-  if (!height) return;
+  if (!height) return false;
   std::vector<int> lower;
   std::vector<Eigen::Vector3f> lower_points, upper_points;
   for (const int pixel : pixels) {
@@ -453,7 +460,7 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   if (static_cast<int>(lower.size()) < frame_.options().split.min_pixels ||
       ModelsOfSize(pose_sizes_, SizeOnSupport(lower_points, support), noise, 1).empty() ||
       ModelsOfSize(pose_sizes_, SizeOnSupport(upper_points, cut), noise, 1).empty())
-    return;
+    return false;
   StackTry tried;
   tried.role = StackTry::Role::kBase;
   tried.height_m = *height;
@@ -462,6 +469,33 @@ void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   tried.whole = pixels;
   std::sort(tried.whole.begin(), tried.whole.end());
   next.Add(std::move(lower), owner, -1, std::move(tried));
+  return true;
+}
+
+void FrameRecognition::TryConvexParts(const std::vector<int>& pixels, int owner,
+                                      Round& next) const {
+  const SplitOptions& split = frame_.options().split;
+  if (!split.convex_parts || split.max_passes < 1) return;
+  ConvexPartsOptions options;
+  const float scale = DistanceScaleOf(pixels);
+  options.seed_m = split.convex_patch_m * scale;
+  options.voxel_m = options.seed_m / 3;
+  options.concavity_tolerance_deg = split.convex_tolerance_deg;
+  options.min_pixels = split.min_pixels;
+  std::vector<std::vector<int>> parts = ConvexParts(frame_.cloud(), pixels, options);
+  if (parts.size() < 2) return;
+  // Only a part some model stands as high as and covers may be an object of its own.
+  const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
+  const double noise = scale * frame_.options().acceptance.inlier_distance_m;
+  for (std::vector<int>& part : parts) {
+    std::vector<Eigen::Vector3f> points;
+    points.reserve(part.size());
+    for (const int pixel : part) points.push_back(frame_.cloud().points[pixel]);
+    if (ModelsOfSize(pose_sizes_, SizeOnSupport(points, support), noise, 1).empty()) continue;
+    StackTry tried;
+    tried.role = StackTry::Role::kConvexPart;
+    next.Add(std::move(part), owner, -1, std::move(tried));
+  }
 }
 
 // Parts come after what they were split from: decided last first, each object is judged on
@@ -548,6 +582,21 @@ std::vector<int> FrameRecognition::Decide(std::vector<Piece>& pieces,
       dropped[whole] = true;
     }
   }
+  // A cluster cut into its convex parts has two explanations: its answers as a whole (with
+  // what they split off, or as a stack) and its parts' answers. The likelier stands: the one
+  // whose answers' pixels, each weighed by its confidence, are more.
+  std::vector<double> as_whole(outcome.size(), 0), in_parts(outcome.size(), 0);
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    if (!accepted[i] || dropped[i]) continue;
+    const double weight = confidence(static_cast<int>(i)) * pieces[i].h.cluster_pixels;
+    (pieces[i].convex_part ? in_parts : as_whole)[pieces[i].h.cluster] += weight;
+  }
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const int cluster = pieces[i].h.cluster;
+    const bool loses = pieces[i].convex_part ? in_parts[cluster] <= as_whole[cluster]
+                                             : as_whole[cluster] < in_parts[cluster];
+    if (loses) dropped[i] = true;
+  }
   // What was split off a piece dropped goes with it (parts come after what they were split
   // from, and a stack's lower object after the whole cluster's parts).
   for (size_t i = 0; i < pieces.size(); ++i) {
@@ -597,7 +646,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       // Whether this piece is its cluster's best so far: then a refusal of it is the cluster's.
       // A stack tried is the cluster's only once its lower object is accepted.
       const bool best =
-          tried.role == StackTry::Role::kNone &&
+          (tried.role == StackTry::Role::kNone || tried.role == StackTry::Role::kConvexPart) &&
           (!cluster_outcome.best_tried || piece.h.score > cluster_outcome.best_tried->score);
       if (best) {
         cluster_outcome.best_tried = piece.h;
@@ -610,6 +659,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         }
       };
       piece.parent = round.parents[c];
+      piece.convex_part = tried.role == StackTry::Role::kConvexPart;
       piece.pixels = pending[c].size();
       piece.explained = piece.h.cluster_explained * static_cast<double>(piece.pixels);
       const ObjectHypothesis& h = piece.h;
@@ -686,8 +736,15 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       pieces.push_back(std::move(piece));
     }
     if (pass == 0) {
-      for (size_t c = 0; c < pending.size(); ++c)
+      const double noise_at_1m = frame_.segmentation().depth_noise_at_1m;
+      for (size_t c = 0; c < pending.size(); ++c) {
         TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
+        const int whole = piece_of_entry[c];
+        const double whole_confidence =
+            whole < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole].h, noise_at_1m));
+        if (whole_confidence < frame_.options().stacking.below_confidence)
+          TryConvexParts(pending[c], round.owners[c], next);
+      }
     }
     for (size_t c = 0; c < pending.size(); ++c) {
       if (round.parents[c] >= 0)

@@ -81,6 +81,14 @@ struct SplitOptions {
   // An object with less than this share of its seen surface inside the image is not split,
   // nor split off: part of it is not judged.
   double seen_whole_share = 0.95;
+  // A cluster refused outright (no model both fits it and is borne out by the frame) is cut
+  // into its convex parts where touching objects meet in a concave crease, and each part of at
+  // least `min_pixels` is recognised in the next pass (convex_parts.h): supervoxels about
+  // `convex_patch_m` wide (times the frame's distance scale) join where they meet convex or
+  // within `convex_tolerance_deg` of flat.
+  bool convex_parts = true;
+  float convex_patch_m = 0.015f;
+  float convex_tolerance_deg = 10;
 };
 
 // Two objects stacked make one cluster, which no single model explains well: a cluster whose

@@ -94,7 +94,6 @@ TEST_P(PoseCnnFramesTest, TablePlaneClustersAndAnswersFromRegisteredModels) {
   EXPECT_LT(answer["support_plane"]["normal"][1].get<double>(), -0.5);
   EXPECT_GT(answer["support_plane"]["offset_m"].get<double>(), 0.3);
   EXPECT_GE(answer["clusters"].get<int>(), 2);
-  EXPECT_LE(answer["objects"].size(), answer["clusters"].get<size_t>());
   for (const json& object : answer["objects"]) {
     EXPECT_EQ(kYcb.count(object["model"]), 1u) << object["model"];
     EXPECT_GE(object["score"].get<double>(), 0.45);
@@ -158,6 +157,40 @@ TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Frames, ChairDeskFramesTest, ::testing::Values(3, 4));
+
+// In frame 2 the bleach bottle stands before the master chef can, and the soup can lies against
+// it: one cluster, which no model explains, cut at the creases where they touch. Each is named
+// at its place (the boxes read off the colour image), in the stable pose it rests in.
+TEST_F(PoseCnnFramesTest, TouchingObjectsAreEachFound) {
+  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn"
+                              << " (set AFFORD_SHARED_DATA)";
+  struct Placed {
+    std::string model;
+    int min_x, max_x, min_y, max_y;
+    std::string available;  // an affordance of the pose it rests in
+  };
+  const std::vector<Placed> touching = {{"ycb_bleach_cleanser", 215, 310, 30, 290, "unstable"},
+                                        {"YcbMasterChefCan", 300, 410, 155, 320, "stackable-onto"},
+                                        {"YcbTomatoSoupCan", 365, 500, 260, 360, "rollable"}};
+  const CommandResult r =
+      Recognize(2, (fs::temp_directory_path() / "touching-overlay.png").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json answer = json::parse(r.out);
+  for (const Placed& object : touching) {
+    const json* found = nullptr;
+    for (const json& o : answer["objects"]) {
+      const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
+                   z = o["camera_from_object"][2][3];
+      const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
+      if (o["model"] == object.model && u >= object.min_x && u <= object.max_x &&
+          v >= object.min_y && v <= object.max_y) {
+        found = &o;
+      }
+    }
+    ASSERT_NE(found, nullptr) << object.model << " not found: " << r.out;
+    EXPECT_EQ((*found)["affordances"][object.available]["state"], "available") << object.model;
+  }
+}
 
 // The YCB mesh `file` of ../shared/data/meshes/ycb (in metres, +Z up) with its stable poses,
 // and its pose whose up is +Z.
