@@ -583,19 +583,23 @@ std::vector<int> FrameRecognition::Decide(std::vector<Piece>& pieces,
     }
   }
   // A cluster cut into its convex parts has two explanations: its answers as a whole (with
-  // what they split off, or as a stack) and its parts' answers. The likelier stands: the one
-  // whose answers' pixels, each weighed by its confidence, are more.
+  // what they split off) and its parts' answers. A stack that stands is the whole's: a convex
+  // part must rest on the support, so what stands on another object is no part of its own.
+  // Else the likelier stands: the one whose answers' pixels, each weighed by its confidence,
+  // are more.
   std::vector<double> as_whole(outcome.size(), 0), in_parts(outcome.size(), 0);
+  std::vector<bool> stacked(outcome.size(), false);
   for (size_t i = 0; i < pieces.size(); ++i) {
     if (!accepted[i] || dropped[i]) continue;
+    const int cluster = pieces[i].h.cluster;
     const double weight = confidence(static_cast<int>(i)) * pieces[i].h.cluster_pixels;
-    (pieces[i].convex_part ? in_parts : as_whole)[pieces[i].h.cluster] += weight;
+    (pieces[i].convex_part ? in_parts : as_whole)[cluster] += weight;
+    if (pieces[i].stack_base) stacked[cluster] = true;
   }
   for (size_t i = 0; i < pieces.size(); ++i) {
     const int cluster = pieces[i].h.cluster;
-    const bool loses = pieces[i].convex_part ? in_parts[cluster] <= as_whole[cluster]
-                                             : as_whole[cluster] < in_parts[cluster];
-    if (loses) dropped[i] = true;
+    const bool parts_win = !stacked[cluster] && in_parts[cluster] > as_whole[cluster];
+    if (pieces[i].convex_part != parts_win) dropped[i] = true;
   }
   // What was split off a piece dropped goes with it (parts come after what they were split
   // from, and a stack's lower object after the whole cluster's parts).
@@ -631,6 +635,9 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
   }
   const std::vector<std::vector<int>>& pending = round.clusters;
   std::vector<ClusterOutcome> outcome(pending.size());
+  // Convex parts are recognised in a round of their own, after the others: in a round with a
+  // stack's lower object they would take its pixels from it.
+  Round convex_parts;
   for (int pass = 0; !pending.empty(); ++pass) {
     PassResult found = RecognizePass(round);
     Round next;
@@ -743,7 +750,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         const double whole_confidence =
             whole < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole].h, noise_at_1m));
         if (whole_confidence < frame_.options().stacking.below_confidence)
-          TryConvexParts(pending[c], round.owners[c], next);
+          TryConvexParts(pending[c], round.owners[c], convex_parts);
       }
     }
     for (size_t c = 0; c < pending.size(); ++c) {
@@ -751,6 +758,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         split_parts.push_back({pending[c], round.owners[c], round.parents[c], piece_of_entry[c]});
     }
     round = std::move(next);
+    if (round.clusters.empty()) std::swap(round, convex_parts);
   }
   const std::vector<int> answered = Decide(pieces, outcome);
   std::vector<bool> is_answer(pieces.size(), false);
