@@ -774,10 +774,35 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
     out.push_back(std::move(piece.h));
   }
   // What an answer left unexplained and no answer stands on is an object no model explains.
+  // Where a cluster's convex parts are its answers, that is what of the cluster no answer
+  // covers: the parts refused, the ones no model's size allowed, the strips between parts.
+  std::vector<bool> in_parts(outcome.size(), false);
+  for (const int i : answered) {
+    if (pieces[i].convex_part) in_parts[pieces[i].h.cluster] = true;
+  }
   for (SplitPart& part : split_parts) {
+    if (in_parts[part.owner]) continue;
     if (is_answer[part.parent] && (part.piece < 0 || !is_answer[part.piece])) {
       std::sort(part.pixels.begin(), part.pixels.end());
       outcome[part.owner].unexplained_parts.push_back(std::move(part.pixels));
+    }
+  }
+  for (size_t cluster = 0; cluster < outcome.size(); ++cluster) {
+    if (!in_parts[cluster]) continue;
+    std::vector<int> covered, rest;
+    for (const ObjectHypothesis& h : out) {
+      if (h.cluster == static_cast<int>(cluster))
+        covered.insert(covered.end(), h.pixels.begin(), h.pixels.end());
+    }
+    std::vector<int> whole = frame_.segmentation().clusters[cluster];
+    std::sort(whole.begin(), whole.end());
+    std::sort(covered.begin(), covered.end());
+    std::set_difference(whole.begin(), whole.end(), covered.begin(), covered.end(),
+                        std::back_inserter(rest));
+    for (std::vector<int>& part : ClusterPixels(
+             frame_.cloud(), rest, static_cast<float>(split.tolerance_m), split.min_pixels)) {
+      std::sort(part.begin(), part.end());
+      outcome[cluster].unexplained_parts.push_back(std::move(part));
     }
   }
   std::sort(out.begin(), out.end(),

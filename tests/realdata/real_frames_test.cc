@@ -192,6 +192,33 @@ TEST_F(PoseCnnFramesTest, TouchingObjectsAreEachFound) {
   }
 }
 
+// In frame 5 the bleach bottle stands in one cluster with a cracker box, a drill, a sugar box
+// and a clamp, none of them registered. The bottle is cut out and named at its place (its box
+// read off the colour image); what is left of the cluster comes back as an unknown object, not
+// dropped.
+TEST_F(PoseCnnFramesTest, ABottleCutOutOfClutterLeavesTheRestUnknown) {
+  ASSERT_NE(server_, nullptr) << "no " << data_ / "scenes/posecnn"
+                              << " (set AFFORD_SHARED_DATA)";
+  const CommandResult r =
+      Recognize(5, (fs::temp_directory_path() / "clutter-overlay.png").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json answer = json::parse(r.out);
+  bool bottle = false;
+  for (const json& o : answer["objects"]) {
+    const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
+                 z = o["camera_from_object"][2][3];
+    const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
+    bottle |= o["model"] == "ycb_bleach_cleanser" && u >= 100 && u <= 245 && v >= 50 && v <= 315;
+  }
+  EXPECT_TRUE(bottle) << r.out;
+  int left_over_points = 0;
+  for (const json& u : answer["unknown_objects"]) {
+    if (u["reason"].get<std::string>().find("left over beside an answer") != std::string::npos)
+      left_over_points += u["cluster_points"].get<int>();
+  }
+  EXPECT_GT(left_over_points, 20000) << r.out;
+}
+
 // The YCB mesh `file` of ../shared/data/meshes/ycb (in metres, +Z up) with its stable poses,
 // and its pose whose up is +Z.
 struct YcbMesh {
