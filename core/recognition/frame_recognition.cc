@@ -342,7 +342,9 @@ absl::Status FrameRecognition::FitCandidates(const Pass& pass, size_t c, Cluster
     RETURN_IF_ERROR(SetDown(frame_, cluster, best_candidate->view, best_camera_from_view, best));
   }
   t.set_down_s += SecondsSince(stage);
-  if (best.score < options.search.below_score && options.search.turns > 0) {
+  // A convex part is not searched: its cluster was, whole.
+  const bool convex_part = pass.round.tries[c].role == StackTry::Role::kConvexPart;
+  if (best.score < options.search.below_score && options.search.turns > 0 && !convex_part) {
     stage = std::chrono::steady_clock::now();
     work.searched = ModelsToSearch(frame_, pose_sizes_, cluster, candidates);
     work.finds.resize(work.searched.size(), std::vector<Refined>());
