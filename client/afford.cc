@@ -26,7 +26,7 @@ const char kUsage[] =
     "            [--models a,b] [--max-objects N] [--descriptor cvfh|vfh|esf] [--k N]\n"
     "            [--deadline-ms MS] [--min-confidence C] [--overlay OUT.png] [--labels OUT.png]\n"
     "            [--explain] [--stacks-without-step] [--min-colour-agreement A]\n"
-    "            [--no-pcd-colours]\n"
+    "            [--no-pcd-colours] [--no-convex-parts]\n"
     "      FRAME: a 16-bit depth PNG, a 16-bit or float TIFF, or an organised PCD cloud\n"
     "      (intrinsics are fitted to a PCD's points when not given; its rgb/rgba colours are\n"
     "      sent as the frame's colour image unless --rgb gives one or --no-pcd-colours).\n"
@@ -40,6 +40,8 @@ const char kUsage[] =
     "      under each, the other models tried on it and why they were not the answer.\n"
     "      --stacks-without-step: also look for objects stacked on one as wide (a can on the\n"
     "      same can), which show no step in their outline; slower on cluttered frames.\n"
+    "      --no-convex-parts: do not cut unsure clusters at their concave creases into\n"
+    "      touching objects (faster on cluttered frames, fewer objects found).\n"
     "      --min-colour-agreement: with a colour image (registered to the depth), an answer\n"
     "      whose model's mesh has vertex colours must have them on at least share A of its\n"
     "      surface seen (0..1, default 0.5; 0: no check), else it comes back as an unknown\n"
@@ -270,6 +272,7 @@ bool ReadOptions(const Cli& cli, afford::client::FrameFileOptions& files, pb::Re
   if (min_confidence) o.set_min_confidence(*min_confidence);
   if (min_colour) o.set_min_colour_agreement(*min_colour);
   o.set_stacks_without_step(cli.args.Has("stacks-without-step"));
+  if (cli.args.Has("no-convex-parts")) o.set_convex_parts(false);
   if (scale && !(*scale > 0 && std::isfinite(*scale))) {
     // The server reads 0 as "not given" (millimetres): refused here, not silently changed.
     error =
@@ -467,10 +470,10 @@ int Stream(Cli& cli) {
 int main(int argc, char** argv) {
   Cli cli;
   std::string error;
-  if (!afford::client::ParseCliArgs(
-          argc, argv,
-          {"json", "help", "points", "explain", "stacks-without-step", "no-pcd-colours"}, cli.args,
-          error)) {
+  if (!afford::client::ParseCliArgs(argc, argv,
+                                    {"json", "help", "points", "explain", "stacks-without-step",
+                                     "no-pcd-colours", "no-convex-parts"},
+                                    cli.args, error)) {
     return Usage(error);
   }
   if (cli.args.Has("help") || cli.args.positional.empty()) {

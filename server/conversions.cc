@@ -299,6 +299,7 @@ absl::StatusOr<FrameRequest> FromProto(const affordance::v1::RecognizeRequest& r
   if (o.has_min_confidence()) out.min_confidence = o.min_confidence();
   if (o.has_min_colour_agreement()) out.min_colour_agreement = o.min_colour_agreement();
   out.stacks_without_step = o.stacks_without_step();
+  if (o.has_convex_parts()) out.convex_parts = o.convex_parts();
   out.overlay = o.return_overlay();
   out.rgb_png = f.rgb_png();
   return out;

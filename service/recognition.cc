@@ -244,6 +244,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     options.matching.descriptor = request.descriptor;
     options.matching.k_neighbours = request.k_neighbours;
     options.stacking.by_size = request.stacks_without_step;
+    options.split.convex_parts = request.convex_parts;
     options.deadline = request.deadline;
     options.cancelled = request.cancelled;
     ASSIGN_OR_RETURN(hypotheses, RecognizeClusters(cloud, *segmentation, recognition_models,

@@ -54,6 +54,8 @@ struct FrameRequest {
   double min_colour_agreement = kDefaultMinColourAgreement;
   // Stacks of objects as wide as each other tried too (StackingOptions::by_size).
   bool stacks_without_step = false;
+  // Clusters no answer is likely right for cut at their concave creases (SplitOptions).
+  bool convex_parts = true;
   bool overlay = false;  // draw FrameResult::overlay_png
   std::string rgb_png;   // optional colour image of the frame (registered to the depth)
 };

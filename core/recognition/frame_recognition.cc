@@ -153,9 +153,9 @@ class FrameRecognition {
   // Whether it did.
   bool TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
                   const std::vector<Piece>& pieces, Round& next) const;
-  // The convex parts of the cluster `pixels`, which no answer is likely right for, to the
-  // next round as objects of their own (SplitOptions::convex_parts).
-  void TryConvexParts(const std::vector<int>& pixels, int owner, Round& next) const;
+  // The convex parts of the cluster `pixels`, which no answer is likely right for, that may be
+  // objects of their own (SplitOptions::convex_parts); none when it does not fall apart.
+  std::vector<std::vector<int>> ConvexPartsOf(const std::vector<int>& pixels, int owner) const;
   // The pieces answered (indices into `pieces`), their clusters' outcomes completed.
   std::vector<int> Decide(std::vector<Piece>& pieces, std::vector<ClusterOutcome>& outcome) const;
   // One cluster of a pass as its recognition goes: its candidates through ICP and
@@ -474,10 +474,10 @@ bool FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   return true;
 }
 
-void FrameRecognition::TryConvexParts(const std::vector<int>& pixels, int owner,
-                                      Round& next) const {
+std::vector<std::vector<int>> FrameRecognition::ConvexPartsOf(const std::vector<int>& pixels,
+                                                              int owner) const {
   const SplitOptions& split = frame_.options().split;
-  if (!split.convex_parts || split.max_passes < 1) return;
+  if (!split.convex_parts || split.max_passes < 1) return {};
   ConvexPartsOptions options;
   const float scale = DistanceScaleOf(pixels);
   options.seed_m = split.convex_patch_m * scale;
@@ -485,19 +485,19 @@ void FrameRecognition::TryConvexParts(const std::vector<int>& pixels, int owner,
   options.concavity_tolerance_deg = split.convex_tolerance_deg;
   options.min_pixels = split.min_pixels;
   std::vector<std::vector<int>> parts = ConvexParts(frame_.cloud(), pixels, options);
-  if (parts.size() < 2) return;
+  if (parts.size() < 2) return {};
   // Only a part some model stands as high as and covers may be an object of its own.
   const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
   const double noise = scale * frame_.options().acceptance.inlier_distance_m;
+  std::vector<std::vector<int>> objects;
   for (std::vector<int>& part : parts) {
     std::vector<Eigen::Vector3f> points;
     points.reserve(part.size());
     for (const int pixel : part) points.push_back(frame_.cloud().points[pixel]);
-    if (ModelsOfSize(pose_sizes_, SizeOnSupport(points, support), noise, 1).empty()) continue;
-    StackTry tried;
-    tried.role = StackTry::Role::kConvexPart;
-    next.Add(std::move(part), owner, -1, std::move(tried));
+    if (!ModelsOfSize(pose_sizes_, SizeOnSupport(points, support), noise, 1).empty())
+      objects.push_back(std::move(part));
   }
+  return objects;
 }
 
 // Parts come after what they were split from: decided last first, each object is judged on
@@ -746,13 +746,24 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
     }
     if (pass == 0) {
       const double noise_at_1m = frame_.segmentation().depth_noise_at_1m;
+      std::vector<size_t> unsure;  // the clusters to cut into convex parts, over the threads
       for (size_t c = 0; c < pending.size(); ++c) {
         TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
         const int whole = piece_of_entry[c];
         const double whole_confidence =
             whole < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole].h, noise_at_1m));
-        if (whole_confidence < frame_.options().stacking.below_confidence)
-          TryConvexParts(pending[c], round.owners[c], convex_parts);
+        if (whole_confidence < frame_.options().stacking.below_confidence) unsure.push_back(c);
+      }
+      std::vector<std::vector<std::vector<int>>> parts(unsure.size());
+      RunInParallel(unsure.size(), threads_, [&](size_t i, int) {
+        parts[i] = ConvexPartsOf(pending[unsure[i]], round.owners[unsure[i]]);
+      });
+      for (size_t i = 0; i < unsure.size(); ++i) {
+        for (std::vector<int>& part : parts[i]) {
+          StackTry tried;
+          tried.role = StackTry::Role::kConvexPart;
+          convex_parts.Add(std::move(part), round.owners[unsure[i]], -1, std::move(tried));
+        }
       }
     }
     for (size_t c = 0; c < pending.size(); ++c) {

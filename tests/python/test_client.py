@@ -112,6 +112,16 @@ class ClientAgainstServerTest(unittest.TestCase):
         # The box's mesh has no colours: nothing to compare them with.
         self.assertEqual([o.colour_agreement for o in answer.objects], [None])
 
+    def test_convex_parts_are_on_unless_turned_off(self):
+        on = self.client.recognize_request(self.depth_mm, INTRINSICS)
+        self.assertFalse(on.options.HasField("convex_parts"))  # the server's default: on
+        off = self.client.recognize_request(self.depth_mm, INTRINSICS, convex_parts=False)
+        self.assertTrue(off.options.HasField("convex_parts"))
+        self.assertFalse(off.options.convex_parts)
+        # A lone box is whole either way.
+        answer = self.client.recognize(self.depth_mm, INTRINSICS, convex_parts=False)
+        self.assertEqual([o.model for o in answer.objects], ["py_box"])
+
     def test_a_colour_agreement_outside_0_to_1_is_refused(self):
         with self.assertRaises(affordance.AffordanceError) as raised:
             self.client.recognize(self.depth_mm, INTRINSICS, min_colour_agreement=2.0)

@@ -65,15 +65,21 @@ class PoseCnnFramesTest : public ::testing::TestWithParam<int> {
   // Every answer that passed verification is named (--min-confidence 0): these tests check the
   // support, the poses and the affordances of what recognition finds on a real frame; how many
   // of those answers the default confidence gate lets through is bench/real_frames_eval.sh's.
-  static CommandResult Recognize(int index, const std::string& overlay) {
+  static CommandResult Recognize(int index, const std::string& overlay,
+                                 const std::vector<std::string>& flags = {}) {
     const fs::path dir = data_ / "scenes" / "posecnn";
     char stem[16];
     std::snprintf(stem, sizeof(stem), "%06d", index);
-    return server_->Afford(
-        {"--json", "recognize", (dir / (std::string(stem) + "-depth.png")).string(), "--fx",
-         "1066.778", "--fy", "1067.487", "--cx", "312.9869", "--cy", "241.3109", "--depth-scale",
-         "10000", "--rgb", (dir / (std::string(stem) + "-color.png")).string(), "--overlay",
-         overlay, "--min-confidence", "0"});
+    std::vector<std::string> args = {
+        "--json",    "recognize", (dir / (std::string(stem) + "-depth.png")).string(),
+        "--fx",      "1066.778",  "--fy",
+        "1067.487",  "--cx",      "312.9869",
+        "--cy",      "241.3109",  "--depth-scale",
+        "10000",     "--rgb",     (dir / (std::string(stem) + "-color.png")).string(),
+        "--overlay", overlay,     "--min-confidence",
+        "0"};
+    args.insert(args.end(), flags.begin(), flags.end());
+    return server_->Afford(args);
   }
   static fs::path data_;
   static ServerProcess* server_;
@@ -190,6 +196,12 @@ TEST_F(PoseCnnFramesTest, TouchingObjectsAreEachFound) {
     ASSERT_NE(found, nullptr) << object.model << " not found: " << r.out;
     EXPECT_EQ((*found)["affordances"][object.available]["state"], "available") << object.model;
   }
+  // Not cut into parts, the cluster resembles none of them.
+  const CommandResult whole = Recognize(
+      2, (fs::temp_directory_path() / "touching-overlay.png").string(), {"--no-convex-parts"});
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  for (const json& o : json::parse(whole.out)["objects"])
+    EXPECT_NE(o["model"], "ycb_bleach_cleanser") << whole.out;
 }
 
 // In frame 5 the bleach bottle stands in one cluster with a cracker box, a drill, a sugar box

@@ -221,6 +221,7 @@ class Client:
                           return_overlay: bool = False, return_part_labels: bool = False,
                           stacks_without_step: bool = False,
                           min_colour_agreement: Optional[float] = None,
+                          convex_parts: bool = True,
                           frame_id: int = 0) -> pb.RecognizeRequest:
         """The RecognizeRequest that recognize() sends (for custom streams)."""
         options = pb.RecognizeOptions(models=list(models), max_objects=max_objects,
@@ -231,6 +232,8 @@ class Client:
             options.min_confidence = min_confidence
         if min_colour_agreement is not None:
             options.min_colour_agreement = min_colour_agreement
+        if not convex_parts:
+            options.convex_parts = False
         return pb.RecognizeRequest(frame=depth_frame(depth, intrinsics, rgb, depth_units_per_m),
                                    options=options, frame_id=frame_id)
 
@@ -240,6 +243,7 @@ class Client:
                   return_overlay: bool = False, return_part_labels: bool = False,
                   stacks_without_step: bool = False,
                   min_colour_agreement: Optional[float] = None,
+                  convex_parts: bool = True,
                   timeout: Optional[float] = 30.0) -> Recognition:
         """Recognises the objects in one depth frame.
 
@@ -249,13 +253,16 @@ class Client:
         stacks_without_step: also look for objects stacked on one as wide (a can on the same
         can); slower on cluttered frames. min_colour_agreement: with rgb, an answer whose model's
         mesh has vertex colours must have them on this share of its seen surface (server default
-        0.5; 0: no check), else it comes back as an unknown object.
+        0.5; 0: no check), else it comes back as an unknown object. convex_parts: False does
+        not cut unsure clusters at their concave creases into touching objects (faster on
+        cluttered frames, fewer objects found).
         """
         request = self.recognize_request(
             depth, intrinsics, rgb, depth_units_per_m=depth_units_per_m, models=models,
             max_objects=max_objects, min_confidence=min_confidence,
             return_overlay=return_overlay, return_part_labels=return_part_labels,
-            stacks_without_step=stacks_without_step, min_colour_agreement=min_colour_agreement)
+            stacks_without_step=stacks_without_step, min_colour_agreement=min_colour_agreement,
+            convex_parts=convex_parts)
         return self.recognize_proto(request, timeout)
 
     def recognize_proto(self, request: pb.RecognizeRequest,
@@ -268,6 +275,7 @@ class Client:
                          max_objects: int = 0, min_confidence: Optional[float] = None,
                          return_overlay: bool = False, stacks_without_step: bool = False,
                          min_colour_agreement: Optional[float] = None,
+                         convex_parts: bool = True,
                          timeout: Optional[float] = None) -> Iterator[Recognition]:
         """Recognises a sequence of frames over one streaming call, answers in order.
 
@@ -286,7 +294,7 @@ class Client:
                     depth_units_per_m=item.depth_units_per_m, models=models,
                     max_objects=max_objects, min_confidence=min_confidence,
                     return_overlay=return_overlay, stacks_without_step=stacks_without_step,
-                    min_colour_agreement=min_colour_agreement,
+                    min_colour_agreement=min_colour_agreement, convex_parts=convex_parts,
                     frame_id=position if item.frame_id is None else item.frame_id)
 
         try:
