@@ -20,6 +20,7 @@
 #include "core/recognition/set_down.h"
 #include "core/recognition/stacking.h"
 #include "core/recognition/view_descriptors.h"
+#include "core/stable_poses/pose_groups.h"
 
 namespace afford {
 
@@ -728,6 +729,14 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         }
       }
       if (pass > 0 && !rests) {
+        refuse(Refusal::kPartNotResting);
+        continue;
+      }
+      // A convex part is an object resting on the support by itself: in one of its model's
+      // stable poses.
+      const std::vector<Eigen::Vector3d>& ups = frame_.models()[h.model].stable_ups;
+      if (piece.convex_part && !ups.empty() &&
+          !MatchStablePose(h.camera_from_object, support.normal, ups)) {
         refuse(Refusal::kPartNotResting);
         continue;
       }
