@@ -1,9 +1,11 @@
 #include "client/frame_files.h"
 
+#include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -72,20 +74,6 @@ bool FitIntrinsics(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, pb::CameraIn
   return std::isfinite(fu[0]) && std::isfinite(fv[0]) && fu[0] > 0 && fv[0] > 0;
 }
 
-// Whether the PCD file's header names a colour field (`rgb` or `rgba`, packed 8-bit channels).
-bool PcdHasColour(pcl::PCDReader& reader, const std::string& path) {
-  pcl::PCLPointCloud2 header;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
-  int version = 0, type = 0;
-  unsigned int offset = 0;
-  if (reader.readHeader(path, header, origin, orientation, version, type, offset) < 0) return false;
-  for (const pcl::PCLPointField& field : header.fields) {
-    if (field.name == "rgb" || field.name == "rgba") return true;
-  }
-  return false;
-}
-
 // The cloud's colours as a PNG of its width x height, registered to its depth by construction
 // (one colour per point); false when every point is black (a colour field left unfilled).
 bool EncodePcdColours(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, std::string* png) {
@@ -105,13 +93,18 @@ bool EncodePcdColours(const pcl::PointCloud<pcl::PointXYZRGBA>& cloud, std::stri
 
 bool LoadPcd(const std::string& path, const FrameFileOptions& options, pb::DepthFrame* frame,
              std::string* error) {
-  pcl::PointCloud<pcl::PointXYZRGBA> cloud;
-  pcl::PCDReader reader;
-  const bool has_colour = PcdHasColour(reader, path);
-  if (reader.read(path, cloud) < 0) {
+  pcl::PCLPointCloud2 fields;
+  if (pcl::PCDReader().read(path, fields) < 0) {
     *error = "cannot read PCD file '" + path + "'";
     return false;
   }
+  // A colour field (`rgb` or `rgba`, packed 8-bit channels), or none: then the colours read
+  // are not the cloud's.
+  const bool has_colour =
+      std::any_of(fields.fields.begin(), fields.fields.end(),
+                  [](const pcl::PCLPointField& f) { return f.name == "rgb" || f.name == "rgba"; });
+  pcl::PointCloud<pcl::PointXYZRGBA> cloud;
+  pcl::fromPCLPointCloud2(fields, cloud);
   if (cloud.height <= 1) {
     *error = "PCD file '" + path + "' is not an organised cloud (height 1); expected the " +
              "sensor's width x height points";

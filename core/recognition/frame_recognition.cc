@@ -150,10 +150,10 @@ class FrameRecognition {
   void SplitOff(const std::vector<int>& unexplained, int owner, int parent, StackTry::Role role,
                 Round& next) const;
   // When no answer on the cluster `pixels` is likely right (`whole_piece`: its piece, -1 when
-  // refused), its parts below the heights where it may be a stack, to the next round.
-  // Whether it did.
-  bool TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
-                  const std::vector<Piece>& pieces, Round& next) const;
+  // refused; `whole_confidence` its answer's, 0 when refused), its parts below the heights
+  // where it may be a stack, to the next round.
+  void TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
+                  double whole_confidence, Round& next) const;
   // The convex parts of the cluster `pixels`, which no answer is likely right for, that may be
   // objects of their own (SplitOptions::convex_parts); none when it does not fall apart.
   std::vector<std::vector<int>> ConvexPartsOf(const std::vector<int>& pixels, int owner) const;
@@ -424,15 +424,12 @@ void FrameRecognition::SplitOff(const std::vector<int>& unexplained, int owner, 
   }
 }
 
-bool FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
-                                  const std::vector<Piece>& pieces, Round& next) const {
+void FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int whole_piece,
+                                  double whole_confidence, Round& next) const {
   const StackingOptions& stacking = frame_.options().stacking;
-  const double noise_at_1m = frame_.segmentation().depth_noise_at_1m;
-  const double whole_confidence =
-      whole_piece < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole_piece].h, noise_at_1m));
   // The lower object and what stands on it take two more rounds.
   if (whole_confidence >= stacking.below_confidence || frame_.options().split.max_passes < 2)
-    return false;
+    return;
   const TablePlane& support = frame_.segmentation().SupportOf(static_cast<size_t>(owner));
   const float scale = DistanceScaleOf(pixels);
   const double noise = scale * frame_.options().acceptance.inlier_distance_m;
@@ -444,7 +441,7 @@ bool FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
     for (const int pixel : pixels) points.push_back(frame_.cloud().points[pixel]);
     height = StackingHeightBySize(points, support, pose_sizes_, scale, noise, stacking);
   }
-  if (!height) return false;
+  if (!height) return;
   std::vector<int> lower;
   std::vector<Eigen::Vector3f> lower_points, upper_points;
   for (const int pixel : pixels) {
@@ -463,7 +460,7 @@ bool FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   if (static_cast<int>(lower.size()) < frame_.options().split.min_pixels ||
       ModelsOfSize(pose_sizes_, SizeOnSupport(lower_points, support), noise, 1).empty() ||
       ModelsOfSize(pose_sizes_, SizeOnSupport(upper_points, cut), noise, 1).empty())
-    return false;
+    return;
   StackTry tried;
   tried.role = StackTry::Role::kBase;
   tried.height_m = *height;
@@ -472,7 +469,6 @@ bool FrameRecognition::TryAsStack(const std::vector<int>& pixels, int owner, int
   tried.whole = pixels;
   std::sort(tried.whole.begin(), tried.whole.end());
   next.Add(std::move(lower), owner, -1, std::move(tried));
-  return true;
 }
 
 std::vector<std::vector<int>> FrameRecognition::ConvexPartsOf(const std::vector<int>& pixels,
@@ -757,10 +753,10 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       const double noise_at_1m = frame_.segmentation().depth_noise_at_1m;
       std::vector<size_t> unsure;  // the clusters to cut into convex parts, over the threads
       for (size_t c = 0; c < pending.size(); ++c) {
-        TryAsStack(pending[c], round.owners[c], piece_of_entry[c], pieces, next);
         const int whole = piece_of_entry[c];
         const double whole_confidence =
             whole < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole].h, noise_at_1m));
+        TryAsStack(pending[c], round.owners[c], whole, whole_confidence, next);
         if (whole_confidence < frame_.options().stacking.below_confidence) unsure.push_back(c);
       }
       std::vector<std::vector<std::vector<int>>> parts(unsure.size());
@@ -784,10 +780,12 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
   }
   const std::vector<int> answered = Decide(pieces, outcome);
   std::vector<bool> is_answer(pieces.size(), false);
+  std::vector<bool> in_parts(outcome.size(), false);  // a cluster answered by its convex parts
   std::vector<ObjectHypothesis> out;
   for (const int i : answered) {
     is_answer[i] = true;
     Piece& piece = pieces[i];
+    if (piece.convex_part) in_parts[piece.h.cluster] = true;
     std::vector<int> own = piece.cluster_pixels, taken = piece.taken_pixels;
     std::sort(own.begin(), own.end());
     std::sort(taken.begin(), taken.end());
@@ -798,10 +796,6 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
   // What an answer left unexplained and no answer stands on is an object no model explains.
   // Where a cluster's convex parts are its answers, that is what of the cluster no answer
   // covers: the parts refused, the ones no model's size allowed, the strips between parts.
-  std::vector<bool> in_parts(outcome.size(), false);
-  for (const int i : answered) {
-    if (pieces[i].convex_part) in_parts[pieces[i].h.cluster] = true;
-  }
   for (SplitPart& part : split_parts) {
     if (in_parts[part.owner]) continue;
     if (is_answer[part.parent] && (part.piece < 0 || !is_answer[part.piece])) {

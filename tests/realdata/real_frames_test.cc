@@ -123,6 +123,20 @@ struct SeenObject {
       not_available;  // an affordance it has in the pose it stands in, and one it has not
 };
 
+// The answer naming `model` whose origin projects, with the PoseCNN camera, into the pixel box
+// [min_x, max_x] x [min_y, max_y] (the last such, as the answers come); null when none does.
+const json* AnswerAt(const json& answer, const std::string& model, int min_x, int max_x, int min_y,
+                     int max_y) {
+  const json* found = nullptr;
+  for (const json& o : answer["objects"]) {
+    const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
+                 z = o["camera_from_object"][2][3];
+    const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
+    if (o["model"] == model && u >= min_x && u <= max_x && v >= min_y && v <= max_y) found = &o;
+  }
+  return found;
+}
+
 class ChairDeskFramesTest : public PoseCnnFramesTest {};
 
 TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
@@ -141,16 +155,8 @@ TEST_P(ChairDeskFramesTest, ObjectsOnTheDeskAreFoundStandingOnIt) {
   const json answer = json::parse(r.out);
   const double floor_offset = answer["support_plane"]["offset_m"];
   for (const SeenObject& object : seen.at(GetParam())) {
-    const json* found = nullptr;
-    for (const json& o : answer["objects"]) {
-      const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
-                   z = o["camera_from_object"][2][3];
-      const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
-      if (o["model"] == object.model && u >= object.min_x && u <= object.max_x &&
-          v >= object.min_y && v <= object.max_y) {
-        found = &o;
-      }
-    }
+    const json* found =
+        AnswerAt(answer, object.model, object.min_x, object.max_x, object.min_y, object.max_y);
     ASSERT_NE(found, nullptr) << object.model << " not found in frame " << GetParam() << ": "
                               << r.out;
     // It stands on the desk, 0.6-0.7 m above the floor.
@@ -183,16 +189,8 @@ TEST_F(PoseCnnFramesTest, TouchingObjectsAreEachFound) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json answer = json::parse(r.out);
   for (const Placed& object : touching) {
-    const json* found = nullptr;
-    for (const json& o : answer["objects"]) {
-      const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
-                   z = o["camera_from_object"][2][3];
-      const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
-      if (o["model"] == object.model && u >= object.min_x && u <= object.max_x &&
-          v >= object.min_y && v <= object.max_y) {
-        found = &o;
-      }
-    }
+    const json* found =
+        AnswerAt(answer, object.model, object.min_x, object.max_x, object.min_y, object.max_y);
     ASSERT_NE(found, nullptr) << object.model << " not found: " << r.out;
     EXPECT_EQ((*found)["affordances"][object.available]["state"], "available") << object.model;
   }
@@ -215,14 +213,7 @@ TEST_F(PoseCnnFramesTest, ABottleCutOutOfClutterLeavesTheRestUnknown) {
       Recognize(5, (fs::temp_directory_path() / "clutter-overlay.png").string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json answer = json::parse(r.out);
-  bool bottle = false;
-  for (const json& o : answer["objects"]) {
-    const double x = o["camera_from_object"][0][3], y = o["camera_from_object"][1][3],
-                 z = o["camera_from_object"][2][3];
-    const double u = 1066.778 * x / z + 312.9869, v = 1067.487 * y / z + 241.3109;
-    bottle |= o["model"] == "ycb_bleach_cleanser" && u >= 100 && u <= 245 && v >= 50 && v <= 315;
-  }
-  EXPECT_TRUE(bottle) << r.out;
+  EXPECT_NE(AnswerAt(answer, "ycb_bleach_cleanser", 100, 245, 50, 315), nullptr) << r.out;
   int left_over_points = 0;
   for (const json& u : answer["unknown_objects"]) {
     if (u["reason"].get<std::string>().find("left over beside an answer") != std::string::npos)
