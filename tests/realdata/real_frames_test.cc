@@ -194,6 +194,13 @@ TEST_F(PoseCnnFramesTest, TouchingObjectsAreEachFound) {
     ASSERT_NE(found, nullptr) << object.model << " not found: " << r.out;
     EXPECT_EQ((*found)["affordances"][object.available]["state"], "available") << object.model;
   }
+  // The same frame is cut the same way again: the same objects and unknown objects.
+  const CommandResult same =
+      Recognize(2, (fs::temp_directory_path() / "touching-again.png").string());
+  ASSERT_EQ(same.exit_code, 0) << same.err;
+  const json repeated = json::parse(same.out);
+  EXPECT_EQ(repeated["objects"], answer["objects"]);
+  EXPECT_EQ(repeated["unknown_objects"], answer["unknown_objects"]);
   // Not cut into parts, the cluster resembles none of them.
   const CommandResult whole = Recognize(
       2, (fs::temp_directory_path() / "touching-overlay.png").string(), {"--no-convex-parts"});

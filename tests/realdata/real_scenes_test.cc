@@ -9,9 +9,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <map>
+#include <string>
 
 #include "core/frames/depth_frame.h"
+#include "core/recognition/convex_parts.h"
 #include "core/recognition/segmentation.h"
 #include "tests/testing/shared_data.h"
 
@@ -136,6 +140,50 @@ TEST(MosdStackTest, StackedBoxesFormOneCluster) {
   ASSERT_EQ(s.cluster_purity.size(), 1u);
   EXPECT_LT(s.cluster_purity[0], 0.6);  // three objects in one cluster
   for (const auto& [part, c] : s.part_completeness) EXPECT_GE(c, 0.95) << "part " << part;
+}
+
+// A PoseCNN frame (a real RealSense-like frame of YCB objects, 16-bit PNG, 10000 per metre)
+// as a cloud.
+bool LoadPoseCnn(int index, OrganizedCloud& cloud) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06d-depth.png", index);
+  std::ifstream in(afford::testing::SharedDataDir() / "scenes" / "posecnn" / name,
+                   std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  EncodedDepthFrame frame;
+  frame.camera = {640, 480, 1066.778, 1067.487, 312.9869, 241.3109, {}};
+  frame.encoding = DepthEncoding::kPng16;
+  frame.depth_units_per_m = 10000;
+  frame.data = bytes;
+  const absl::StatusOr<DepthImage> depth = DecodeDepthFrame(frame);
+  if (!depth.ok()) return false;
+  cloud = BackProject(*depth, frame.camera);
+  return true;
+}
+
+// The convex parts of a real cluster are the same however the heap lies: each cluster of the
+// PoseCNN frames cut ten times, with memory of other sizes taken in between. (PCL's LCCP joins
+// small segments in the order of pointers.)
+TEST(ConvexPartsOfRealFramesTest, AClusterIsCutTheSameEveryTime) {
+  int cut = 0;
+  for (int index = 1; index <= 5; ++index) {
+    OrganizedCloud cloud;
+    ASSERT_TRUE(LoadPoseCnn(index, cloud))
+        << "no PoseCNN frame " << index << " (set AFFORD_SHARED_DATA)";
+    const auto seg = SegmentScene(cloud);
+    ASSERT_TRUE(seg.ok()) << seg.status();
+    for (const std::vector<int>& cluster : seg->clusters) {
+      const auto first = recognition_internal::ConvexParts(cloud, cluster, {});
+      cut += first.size() > 1 ? 1 : 0;
+      std::vector<std::vector<char>> taken;
+      for (int again = 1; again < 10; ++again) {
+        taken.emplace_back(static_cast<size_t>(again) * 4099);
+        EXPECT_EQ(recognition_internal::ConvexParts(cloud, cluster, {}), first)
+            << "frame " << index << ", cluster of " << cluster.size() << " points, try " << again;
+      }
+    }
+  }
+  EXPECT_GE(cut, 3);  // clusters that fall apart, whose cut could move
 }
 
 }  // namespace

@@ -9,12 +9,15 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 
 namespace afford {
 namespace {
 
 using recognition_internal::ConvexParts;
 using recognition_internal::ConvexPartsOptions;
+using recognition_internal::JoinSmallSegments;
+using Segments = std::vector<std::vector<uint32_t>>;
 
 constexpr int kWidth = 640, kHeight = 480;
 constexpr float kFocal = 525, kCx = 319.5f, kCy = 239.5f;
@@ -87,6 +90,30 @@ TEST(ConvexPartsTest, PartsBelowTheirMinimumAreLeftOut) {
   ConvexPartsOptions options;
   options.min_pixels = static_cast<int>(pixels.size());  // more than either side has
   EXPECT_TRUE(ConvexParts(cloud, pixels, options).empty());
+}
+
+TEST(ConvexPartsTest, ASmallSegmentJoinsItsLargestNeighbour) {
+  // A strip of one supervoxel (6) between two sides of five, and a segment of two (12, 13)
+  // touching only the right side; a lone small segment (20) touches nothing.
+  const Segments segments = {{1, 2, 3, 4, 5}, {6}, {7, 8, 9, 10, 11, 14}, {12, 13}, {20}};
+  const std::multimap<uint32_t, uint32_t> adjacency = {{1, 2}, {2, 3},   {5, 6},   {6, 7},
+                                                       {7, 8}, {11, 12}, {12, 13}, {13, 14}};
+  const Segments joined = JoinSmallSegments(segments, adjacency, 3);
+  EXPECT_EQ(joined, (Segments{{1, 2, 3, 4, 5}, {6, 7, 8, 9, 10, 11, 12, 13, 14}, {20}}));
+  // Nothing is small enough below one supervoxel.
+  EXPECT_EQ(JoinSmallSegments(segments, adjacency, 0),
+            (Segments{{1, 2, 3, 4, 5}, {6}, {7, 8, 9, 10, 11, 14}, {12, 13}, {20}}));
+}
+
+TEST(ConvexPartsTest, JoiningDependsNotOnTheOrderSegmentsComeIn) {
+  // The strip 6 touches two sides of five: a tie, which goes to the side of the lowest label,
+  // however the segments, their labels and the adjacency pairs are ordered.
+  const std::multimap<uint32_t, uint32_t> adjacency = {{5, 6}, {6, 7}};
+  const Segments expected = {{1, 2, 3, 4, 5, 6}, {7, 8, 9, 10, 11}};
+  EXPECT_EQ(JoinSmallSegments({{1, 2, 3, 4, 5}, {6}, {7, 8, 9, 10, 11}}, adjacency, 3), expected);
+  EXPECT_EQ(JoinSmallSegments({{11, 10, 9, 8, 7}, {6}, {5, 4, 3, 2, 1}}, adjacency, 3), expected);
+  EXPECT_EQ(JoinSmallSegments({{6}, {7, 8, 9, 10, 11}, {3, 1, 2, 5, 4}}, {{6, 5}, {7, 6}}, 3),
+            expected);
 }
 
 }  // namespace
