@@ -36,10 +36,9 @@ constexpr char kRetryReads[] = R"({"methodConfig": [{
 AffordanceClient::AffordanceClient(ClientOptions options) : options_(std::move(options)) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(256 << 20);
-  // A robot on Wi-Fi learns within 40 s that its connection is gone (affordd allows pings
-  // every 5 s).
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 30'000);
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10'000);
+  const int keepalive_s = std::max(options_.keepalive_s, 1);
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, keepalive_s * 1000);
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, keepalive_s * 500);
   args.SetServiceConfigJSON(kRetryReads);
   // A frame must be kept whole to be sent again.
   args.SetInt(GRPC_ARG_PER_RPC_RETRY_BUFFER_SIZE, 256 << 20);

@@ -17,6 +17,10 @@ struct ClientOptions {
   int deadline_s = 600;          // per call
   size_t chunk_bytes = 1 << 20;  // mesh upload chunk size
   std::string token;             // sent as `authorization: Bearer TOKEN` on every call
+  // The connection is pinged every keepalive_s while idle or waiting, and given up when a
+  // ping goes unanswered for keepalive_s / 2 more: a robot on Wi-Fi learns within 45 s that
+  // its link is gone (affordd accepts pings at any rate).
+  int keepalive_s = 30;
   // TLS: any of these set makes the channel TLS. The CA that signed the server's certificate
   // (empty: the system's roots); a client certificate and key for mutual TLS.
   std::string tls_ca_pem, tls_cert_pem, tls_key_pem;

@@ -228,7 +228,9 @@ const char kConnectionUsage[] =
     "  --server defaults to $AFFORD_SERVER, else 127.0.0.1:50051.\n"
     "  --token-file FILE: the bearer token of a server started with --tokens (else\n"
     "  $AFFORD_TOKEN). --tls-ca FILE: talk TLS, trusting the CA that signed the server's\n"
-    "  certificate; --tls-cert FILE --tls-key FILE: this client's certificate (mutual TLS).\n";
+    "  certificate; --tls-cert FILE --tls-key FILE: this client's certificate (mutual TLS).\n"
+    "  --keepalive-s N: ping the server every N s, give the link up when a ping goes\n"
+    "  unanswered N/2 s more (1-3600, default 30).\n";
 
 bool ConnectionOptions(const Cli& cli, afford::client::ClientOptions& options, std::string& error) {
   options.server = ServerAddress(cli);
@@ -260,6 +262,16 @@ bool ConnectionOptions(const Cli& cli, afford::client::ClientOptions& options, s
     return false;
   }
   options.tls = cli.args.Has("tls-ca") || cli.args.Has("tls-cert");
+  if (cli.args.Has("keepalive-s")) {
+    int64_t keepalive_s = 0;
+    if (!ParseInt64(cli.args.Get("keepalive-s"), keepalive_s) || keepalive_s < 1 ||
+        keepalive_s > 3600) {
+      error = "--keepalive-s must be a whole number of seconds from 1 to 3600, not '" +
+              cli.args.Get("keepalive-s") + "'";
+      return false;
+    }
+    options.keepalive_s = static_cast<int>(keepalive_s);
+  }
   const std::string& host = options.server;
   const bool loopback = host.rfind("127.", 0) == 0 || host.rfind("localhost", 0) == 0 ||
                         host.rfind("[::1]", 0) == 0 || host.rfind("unix:", 0) == 0;

@@ -15,6 +15,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <climits>
+#include <cstdint>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <thread>
 
@@ -51,6 +56,8 @@ class FreezableRelay {
   int port() const { return port_; }
   // From now on no byte passes either way; both connections stay open.
   void Freeze() { frozen_ = true; }
+  // Freezes once `bytes` have passed from the client to the server (the link dies mid-frame).
+  void FreezeAfterClientBytes(size_t bytes) { freeze_after_ = bytes; }
 
  private:
   void Run() {
@@ -77,6 +84,8 @@ class FreezableRelay {
           break;
         }
         const int to = from == 1 ? server : client;
+        if (from == 1 && (client_bytes_ += static_cast<size_t>(n)) >= freeze_after_)
+          frozen_ = true;  // this read still passes
         for (ssize_t sent = 0; sent < n;) {
           const ssize_t m = write(to, buffer + sent, static_cast<size_t>(n - sent));
           if (m <= 0) break;
@@ -92,6 +101,8 @@ class FreezableRelay {
   int listener_ = -1;
   int port_ = 0;
   std::atomic<bool> stop_{false}, frozen_{false};
+  std::atomic<size_t> freeze_after_{SIZE_MAX};
+  size_t client_bytes_ = 0;
   std::thread thread_;
 };
 
@@ -171,6 +182,44 @@ TEST_F(KeepaliveTest, ARobotWhoseLinkDiedHasItsStreamEnded) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(StreamEnded(server_)) << server_.StderrText();
+}
+
+// The CLIs ping too: `afford --keepalive-s 1` whose link dies in the middle of a frame gives up
+// with UNAVAILABLE within about a ping period and a half (10 s bounds the wait: with the
+// default 30 s it takes 15 s more); a bad value is refused.
+TEST(CliKeepaliveTest, AClientWhoseLinkDiedGivesUp) {
+  // The server itself pings too rarely to matter here.
+  ServerProcess server("", {"--no-demo-models", "--keepalive-s", "600"});
+  ASSERT_TRUE(server.Start());
+  FreezableRelay relay(PortOf(server.address()));
+  ASSERT_GT(relay.port(), 0);
+  relay.FreezeAfterClientBytes(100'000);
+  // A frame of noise, which does not compress: about 600 KB as a PNG.
+  cv::Mat depth(480, 640, CV_16UC1);
+  cv::randu(depth, 500, 3000);
+  const std::string frame = MakeTempDir("afford_keepalive_") + "/noise.png";
+  ASSERT_TRUE(cv::imwrite(frame, depth));
+  const std::vector<std::string> call = {
+      AffordPath(), "--server",      "127.0.0.1:" + std::to_string(relay.port()),
+      "stream",     frame,           "--fx",
+      "525",        "--fy",          "525",
+      "--cx",       "319.5",         "--cy",
+      "239.5",      "--deadline-ms", "60000"};
+  std::vector<std::string> pinging = call;
+  pinging.insert(pinging.begin() + 3, {"--keepalive-s", "1"});
+  const CommandResult r = RunCommand(pinging, 10);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("UNAVAILABLE")) << r.err;
+  EXPECT_THAT(r.err, ::testing::Not(::testing::HasSubstr("DEADLINE_EXCEEDED"))) << r.err;
+
+  std::vector<std::string> bad = call;
+  bad.insert(bad.begin() + 3, {"--keepalive-s", "0"});
+  const CommandResult refused = RunCommand(bad, 30);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_THAT(refused.err, ::testing::HasSubstr(
+                               "--keepalive-s must be a whole number of seconds from 1 to 3600, "
+                               "not '0'"));
+  std::filesystem::remove_all(std::filesystem::path(frame).parent_path());
 }
 
 }  // namespace

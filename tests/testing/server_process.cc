@@ -197,18 +197,31 @@ void ServerProcess::Kill() {
   pid_ = -1;
 }
 
+namespace {
+
+// The CLIs give a link up when a ping goes unanswered 15 s; a sanitizer build of the server
+// under load is that slow. A test of keepalive sets its own.
+void AddScaledKeepalive(const std::vector<std::string>& args, std::vector<std::string>& argv) {
+  if (kTimeScale > 1 && std::find(args.begin(), args.end(), "--keepalive-s") == args.end())
+    argv.insert(argv.end(), {"--keepalive-s", std::to_string(std::min(30 * kTimeScale, 3600))});
+}
+
+}  // namespace
+
 CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeout_s,
                                  const std::string& stdin_text) const {
   std::vector<std::string> argv = {AffordctlPath(), "--server", address_};
   // affordctl's own deadline for a call (600 s) is for a plain build too.
   if (kTimeScale > 1 && std::find(args.begin(), args.end(), "--deadline-s") == args.end())
     argv.insert(argv.end(), {"--deadline-s", std::to_string(600 * kTimeScale)});
+  AddScaledKeepalive(args, argv);
   argv.insert(argv.end(), args.begin(), args.end());
   return RunCommand(argv, timeout_s, stdin_text);
 }
 
 CommandResult ServerProcess::Afford(const std::vector<std::string>& args, int timeout_s) const {
   std::vector<std::string> argv = {AffordPath(), "--server", address_};
+  AddScaledKeepalive(args, argv);
   argv.insert(argv.end(), args.begin(), args.end());
   // afford's own deadline for a frame (60 s) is for a plain build too; a test that sets one
   // keeps it.
