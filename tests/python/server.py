@@ -7,6 +7,8 @@ import subprocess
 import tempfile
 import time
 
+import affordance
+
 # The waits here are for a plain build; a sanitizer build runs many times slower and multiplies
 # them (tests/CMakeLists.txt sets the factor, tests/testing/time_scale.h says why).
 TIME_SCALE = int(os.environ.get("AFFORD_TEST_TIME_SCALE", "1"))
@@ -16,16 +18,25 @@ def scaled(seconds: float) -> float:
     return seconds * TIME_SCALE
 
 
+def connect(address: str, **options) -> "affordance.Client":
+    """affordance.connect, pinging as slowly as the build is slow (as the C++ harness does)."""
+    options.setdefault("keepalive_s", min(30 * TIME_SCALE, 3600))
+    return affordance.connect(address, **options)
+
+
 class Affordd:
     """The affordd binary named by $AFFORDD, listening on a free loopback port."""
 
     def __init__(self, *flags: str):
         self.dir = tempfile.mkdtemp(prefix="afford_python_")
         self.stderr_path = os.path.join(self.dir, "affordd.err")
+        # The server drops a connection whose ping is answered late; a sanitizer build is slow.
+        keepalive = (["--keepalive-s", str(20 * TIME_SCALE)]
+                     if TIME_SCALE > 1 and "--keepalive-s" not in flags else [])
         with open(self.stderr_path, "wb") as log:
             self.process = subprocess.Popen(
                 [os.environ["AFFORDD"], "--listen", "127.0.0.1:0", "--db",
-                 os.path.join(self.dir, "models.db"), *flags],
+                 os.path.join(self.dir, "models.db"), *keepalive, *flags],
                 stdout=subprocess.PIPE, stderr=log, text=True)
         ready, _, _ = select.select([self.process.stdout], [], [], scaled(30))
         line = self.process.stdout.readline() if ready else ""

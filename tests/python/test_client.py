@@ -13,7 +13,7 @@ import numpy as np
 
 import affordance
 import box_scene
-from server import Affordd, run, scaled
+from server import Affordd, connect, run, scaled
 
 BOX_SIZE_M = (0.12, 0.08, 0.05)
 INTRINSICS = affordance.Intrinsics(box_scene.FX, box_scene.FY, box_scene.CX, box_scene.CY)
@@ -23,7 +23,7 @@ class ClientAgainstServerTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.server = Affordd("--no-demo-models")
-        cls.client = affordance.connect(cls.server.address)
+        cls.client = connect(cls.server.address)
         cls.dir = tempfile.mkdtemp(prefix="afford_python_test_")
         cls.box_path = os.path.join(cls.dir, "py_box.obj")
         with open(cls.box_path, "w") as f:
@@ -183,7 +183,7 @@ class ClientWithTokensTest(unittest.TestCase):
                 f.write(f"{role} {hashlib.sha256(token.encode()).hexdigest()}\n")
         server = Affordd("--no-demo-models", "--tokens", tokens)
         try:
-            anonymous = affordance.connect(server.address, token="")
+            anonymous = connect(server.address, token="")
             self.assertEqual(anonymous.health(), "SERVING")
             with self.assertRaises(affordance.AffordanceError) as raised:
                 anonymous.models()
@@ -191,7 +191,7 @@ class ClientWithTokensTest(unittest.TestCase):
             token_file = os.path.join(directory, "robot.token")
             with open(token_file, "w") as f:
                 f.write("robot-secret\n")
-            robot = affordance.connect(server.address, token_file=token_file)
+            robot = connect(server.address, token_file=token_file)
             self.assertEqual(robot.models(), [])
             box = os.path.join(directory, "box.obj")
             with open(box, "w") as f:
@@ -201,7 +201,7 @@ class ClientWithTokensTest(unittest.TestCase):
             self.assertEqual(raised.exception.code.name, "PERMISSION_DENIED")
             os.environ["AFFORD_TOKEN"] = "admin-secret"
             try:
-                admin = affordance.connect(server.address)
+                admin = connect(server.address)
             finally:
                 del os.environ["AFFORD_TOKEN"]
             self.assertEqual(admin.add_model(box, scale_to_m=0.001).name, "box")

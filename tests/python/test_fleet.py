@@ -20,7 +20,7 @@ import box_scene
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy",
                                 "nginx"))
 import render  # noqa: E402  deploy/nginx/render.py
-from server import Affordd, scaled, wait_until
+from server import Affordd, connect, scaled, wait_until
 
 NGINX = shutil.which("nginx") or "/usr/sbin/nginx"
 BOX_SIZE_M = (0.12, 0.08, 0.05)
@@ -76,14 +76,14 @@ class FleetBehindNginxTest(unittest.TestCase):
     @staticmethod
     def healthy(address) -> bool:
         try:
-            return affordance.connect(address).health(timeout=scaled(2)) == "SERVING"
+            return connect(address).health(timeout=scaled(2)) == "SERVING"
         except affordance.AffordanceError:
             return False
 
     def test_replicas_serve_a_new_model_and_survive_one_stopping(self):
         depth_mm, _ = box_scene.render(BOX_SIZE_M, 0.35,
                                        box_scene.look_at([0.15, -0.55, 0.55], [0.0, 0.0, 0.03]))
-        through_balancer = affordance.connect(self.balancer)
+        through_balancer = connect(self.balancer)
         stop = threading.Event()
         results = []  # (time, models found, or the error)
 
@@ -107,7 +107,7 @@ class FleetBehindNginxTest(unittest.TestCase):
                 f.write(box_scene.box_obj(BOX_SIZE_M))
             added_at = time.monotonic()
             self.assertEqual(through_balancer.add_model(box, scale_to_m=0.001).name, "py_box")
-            replicas = [affordance.connect(r.address) for r in self.replicas]
+            replicas = [connect(r.address) for r in self.replicas]
 
             def serves_box(client):
                 return [(s.name, s.recognition_views) for s in client.model_summaries()] == \
@@ -147,7 +147,7 @@ class ReplicaWithoutItsWriterTest(unittest.TestCase):
     def test_a_replica_serves_nothing_until_its_first_copy(self):
         replica = Affordd("--replica-of", f"127.0.0.1:{free_port()}")  # nobody listens there
         try:
-            client = affordance.connect(replica.address)
+            client = connect(replica.address)
             self.assertEqual(client.health(), "NOT_SERVING")
             with self.assertRaises(affordance.AffordanceError) as refused:
                 client.models()
@@ -169,8 +169,8 @@ class ReplicaFromADirectoryTest(unittest.TestCase):
             box = os.path.join(directory, "shelf_box.obj")
             with open(box, "w") as f:
                 f.write(box_scene.box_obj(BOX_SIZE_M))
-            affordance.connect(writer.address).add_model(box, scale_to_m=0.001, wait=True)
-            follower = affordance.connect(replica.address)
+            connect(writer.address).add_model(box, scale_to_m=0.001, wait=True)
+            follower = connect(replica.address)
             self.assertTrue(wait_until(
                 lambda: [(s.name, s.recognition_views) for s in follower.model_summaries()]
                 == [("shelf_box", "ready")], REPLICATION_LIMIT_S))
@@ -186,7 +186,7 @@ class ReplicaFromADirectoryTest(unittest.TestCase):
             self.assertEqual(health.returncode, 0, health.stderr)
             self.assertEqual(health.stdout,
                              f"SERVING  replica of {directory}, snapshot {published}, 1 models\n")
-            mine = affordance.connect(writer.address).server_status()
+            mine = connect(writer.address).server_status()
             self.assertEqual((mine["role"], mine["snapshot_version"]), ("writer", published))
             # Old snapshots are pruned: at most three stay.
             snapshots = [n for n in os.listdir(directory) if re.match(r"affordd-\d+\.db$", n)]

@@ -17,7 +17,7 @@ import numpy as np
 
 import affordance
 import box_scene
-from server import Affordd
+from server import Affordd, connect
 
 BOX_SIZE_M = (0.12, 0.08, 0.05)
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "client", "python", "examples")
@@ -43,7 +43,7 @@ class Ros1NodeTest(unittest.TestCase):
         box_path = os.path.join(cls.dir, "ros_box.obj")
         with open(box_path, "w") as f:
             f.write(box_scene.box_obj(BOX_SIZE_M))
-        with affordance.connect(cls.server.address) as client:
+        with connect(cls.server.address) as client:
             client.add_model(box_path, category="box", scale_to_m=0.001, wait=True)
         cls.node_log = open(os.path.join(cls.dir, "node.log"), "wb")
         cls.node = subprocess.Popen(
@@ -108,7 +108,7 @@ class Ros1NodeTest(unittest.TestCase):
         centre = np.array([0.0, 0.0, BOX_SIZE_M[2] / 2, 1.0])
         self.assertLess(np.linalg.norm((found @ centre - truth @ centre)[:3]), 0.01)
         # What the node publishes is what the service answers for the same depth frame.
-        with affordance.connect(self.server.address) as client:
+        with connect(self.server.address) as client:
             direct = client.recognize(depth_mm, affordance.Intrinsics(
                 box_scene.FX, box_scene.FY, box_scene.CX, box_scene.CY))
         self.assertEqual(len(direct.objects), 1)
