@@ -17,12 +17,14 @@
 //   them. --procedural-seed S picks them (default 202, which no rule was tuned on; 101 was
 //   looked at while the evidence was developed).
 // --procedural-train N: N models of each family (seed 7) join every training set.
+// --test-data DIR: the labelled models of another data folder as a test, as the procedural
+//   families are (bench/catalogue_heldout.py makes one from meshes nobody tuned on).
 //
 // Usage: affordance_eval [--data DIR] [--split alternate|source|category] [--folds K]
 //                        [--seed S] [--png FILE] [--threads N] [--timing N]
 //                        [--classifiers svm,boost,rf] [--descriptors see,...]
 //                        [--procedural N] [--procedural-seed S] [--procedural-train N]
-//                        [--show TEXT]
+//                        [--test-data DIR] [--show TEXT]
 // --timing N trains on N models drawn in turn from all labelled ones (copies are separate
 // groups), prints the training time and stops: training time against the number of models.
 
@@ -326,8 +328,63 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
 
 }  // namespace
 
+// A test set none of the shared models is: the computed evidence alone on it, and the
+// classifiers trained on every shared model (and `extra_training`) predicting it. False when
+// training fails.
+bool PrintHeldOut(const std::vector<afford::bench::LabelledMesh>& test_models,
+                  const std::string& title, const std::vector<afford::bench::LabelledMesh>& models,
+                  const std::vector<afford::bench::LabelledMesh>& extra_training,
+                  afford::TrainingOptions options) {
+  PrintComputedOnAll(test_models, title.c_str());
+  std::vector<afford::TrainingExample> train;
+  std::map<std::string, int64_t> category_id;
+  const std::vector<afford::bench::LabelledMesh>* sets[] = {&models, &extra_training};
+  for (const auto* set : sets) {
+    for (const auto& m : *set) {
+      if (!m.error.empty()) continue;
+      const int64_t id =
+          category_id.emplace(m.category, static_cast<int64_t>(category_id.size())).first->second;
+      for (afford::TrainingExample e : m.poses) {
+        e.group = id;
+        train.push_back(std::move(e));
+      }
+    }
+  }
+  options.keep_all_candidates = false;
+  auto result = afford::TrainClassifiers(train, options);
+  if (!result.ok()) return false;
+  std::array<Tally, afford::kAffordanceCount> served;
+  std::array<std::string, afford::kAffordanceCount> missed;
+  for (const auto& m : test_models) {
+    if (!m.error.empty()) continue;
+    for (size_t k = 0; k < m.poses.size(); ++k) {
+      for (Affordance a : afford::kAllAffordances) {
+        const auto& target = m.poses[k].target[static_cast<int>(a)];
+        auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
+        if (!target.has_value() || !p.ok()) continue;
+        served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
+        if ((*p >= 0.5) != *target && a != Affordance::kUnstable)
+          missed[static_cast<int>(a)] += MissedPose(m, k, *p >= 0.5);
+      }
+    }
+  }
+  std::printf(
+      "**Served, trained on the shared models%s, predicting the %s**\n\n| affordance | "
+      "balanced accuracy, poses weighted | per pose | served by |\n|---|---|---|---|\n",
+      extra_training.empty() ? "" : " and procedural seed 7", title.c_str());
+  for (const afford::CandidateMetrics& c : result->classifiers.Selected()) {
+    const Tally& t = served[static_cast<int>(c.affordance)];
+    std::printf("| %s | %.3f | %.3f | %s+%s |\n", afford::AffordanceName(c.affordance).c_str(),
+                t.Weighted(), t.PerPose(), c.descriptor.c_str(),
+                afford::ClassifierKindName(c.classifier).c_str());
+  }
+  PrintServedMisses(missed);
+  std::printf("\n");
+  return true;
+}
+
 int main(int argc, char** argv) {
-  fs::path data = "../shared/data";
+  fs::path data = "../shared/data", test_data;
   std::string png, split = "alternate", show;
   afford::TrainingOptions options;
   options.keep_all_candidates = true;
@@ -336,6 +393,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--data") data = argv[i + 1];
+    if (flag == "--test-data") test_data = argv[i + 1];
     if (flag == "--folds") options.folds = std::atoi(argv[i + 1]);
     if (flag == "--seed") options.seed = std::strtoull(argv[i + 1], nullptr, 10);
     if (flag == "--png") png = argv[i + 1];
@@ -393,51 +451,21 @@ int main(int argc, char** argv) {
     const auto test_models =
         afford::bench::MakeProceduralMeshes(procedural_test, procedural_seed, wanted, threads);
     const std::string title = "procedural families (seed " + std::to_string(procedural_seed) + ")";
-    PrintComputedOnAll(test_models, title.c_str());
-    std::vector<afford::TrainingExample> train;
-    std::map<std::string, int64_t> category_id;
-    const std::vector<afford::bench::LabelledMesh>* sets[] = {&models, &extra_training};
-    for (const auto* set : sets) {
-      for (const auto& m : *set) {
-        if (!m.error.empty()) continue;
-        const int64_t id =
-            category_id.emplace(m.category, static_cast<int64_t>(category_id.size())).first->second;
-        for (afford::TrainingExample e : m.poses) {
-          e.group = id;
-          train.push_back(std::move(e));
-        }
-      }
+    if (!PrintHeldOut(test_models, title, models, extra_training, options)) return 1;
+  }
+  if (!test_data.empty()) {
+    const std::vector<afford::bench::LabelledMesh> test_models =
+        afford::bench::LoadLabelledMeshes(test_data, wanted, threads, &error);
+    if (test_models.empty()) {
+      std::fprintf(stderr, "%s\n", error.c_str());
+      return 2;
     }
-    options.keep_all_candidates = false;
-    auto result = afford::TrainClassifiers(train, options);
-    if (!result.ok()) return 1;
-    std::array<Tally, afford::kAffordanceCount> served;
-    std::array<std::string, afford::kAffordanceCount> missed;
     for (const auto& m : test_models) {
-      for (size_t k = 0; k < m.poses.size(); ++k) {
-        for (Affordance a : afford::kAllAffordances) {
-          const auto& target = m.poses[k].target[static_cast<int>(a)];
-          auto p = result->classifiers.PredictAvailable(a, m.poses[k].features);
-          if (!target.has_value() || !p.ok()) continue;
-          served[static_cast<int>(a)].Add(*target, *p >= 0.5, m.weight[k]);
-          if ((*p >= 0.5) != *target && a != Affordance::kUnstable)
-            missed[static_cast<int>(a)] += MissedPose(m, k, *p >= 0.5);
-        }
-      }
+      if (!m.error.empty())
+        std::fprintf(stderr, "%s: %s; skipped\n", m.key.c_str(), m.error.c_str());
     }
-    std::printf(
-        "**Served, trained on the shared models%s, predicting the %s**\n\n| affordance | "
-        "balanced accuracy, poses weighted | per pose | served by |\n|---|---|---|---|\n",
-        extra_training.empty() ? "" : " and procedural seed 7", title.c_str());
-    for (const afford::CandidateMetrics& c : result->classifiers.Selected()) {
-      const Tally& t = served[static_cast<int>(c.affordance)];
-      std::printf("| %s | %.3f | %.3f | %s+%s |\n", afford::AffordanceName(c.affordance).c_str(),
-                  t.Weighted(), t.PerPose(), c.descriptor.c_str(),
-                  afford::ClassifierKindName(c.classifier).c_str());
-    }
-    PrintServedMisses(missed);
-    std::printf("\n");
-    options.keep_all_candidates = true;
+    const std::string title = "held-out models of " + test_data.string();
+    if (!PrintHeldOut(test_models, title, models, extra_training, options)) return 1;
   }
   if (split == "source" || split == "category")
     return RunGroupedSplit(models, extra_training, split, options);

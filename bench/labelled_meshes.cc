@@ -186,6 +186,8 @@ std::vector<LabelledMesh> LoadLabelledMeshes(const fs::path& data,
   std::map<std::string, std::string> source;
   for (const char* folder : {"furniture", "ycb"}) {
     std::vector<client::ManifestEntry> entries;
+    // A data folder may hold one of the two (a held-out set: bench/catalogue_heldout.py).
+    if (!fs::exists(data / "meshes" / folder)) continue;
     if (!client::ReadMeshManifest(data / "meshes" / folder / "manifest.csv", entries, *error)) {
       return {};
     }
