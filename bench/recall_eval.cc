@@ -292,19 +292,23 @@ int Run(const std::map<std::string, std::string>& flags) {
   std::vector<const SharedMesh*> cans;
   for (const SharedMesh& m : table)
     if (m.source == "ycb" && (m.category == "can" || m.category == "mug")) cans.push_back(&m);
-  if (table.empty() || floor.empty() || cans.empty()) {
-    std::fprintf(stderr, "recall_eval: no meshes under %s/meshes\n", data.c_str());
+  const std::vector<std::string> sensors =
+      absl::StrSplit(flag("sensors", "kinect,realsense"), ',', absl::SkipEmpty());
+  const std::vector<std::string> settings =
+      absl::StrSplit(flag("settings", "table_near,table_far,floor,stacked,occluded,border"), ',',
+                     absl::SkipEmpty());
+  // Stacks are of the YCB cans and mug; a data folder without them (a held-out catalogue,
+  // bench/catalogue_heldout.py) is scored in the other settings.
+  const bool stacks = std::find(settings.begin(), settings.end(), "stacked") != settings.end();
+  if (table.empty() || floor.empty() || (stacks && cans.empty())) {
+    std::fprintf(stderr, "recall_eval: no meshes under %s/meshes%s\n", data.c_str(),
+                 stacks && cans.empty() ? " (stacked needs the YCB cans and mug)" : "");
     return 1;
   }
 
   std::printf(
       "| setting | sensor | objects | named | named (any confidence) | upright named |"
       " pose class right | median ms |\n|---|---|---|---|---|---|---|---|\n");
-  const std::vector<std::string> sensors =
-      absl::StrSplit(flag("sensors", "kinect,realsense"), ',', absl::SkipEmpty());
-  const std::vector<std::string> settings =
-      absl::StrSplit(flag("settings", "table_near,table_far,floor,stacked,occluded,border"), ',',
-                     absl::SkipEmpty());
   for (const std::string& sensor : sensors) {
     for (const std::string& setting : settings) {
       Tally tally;
