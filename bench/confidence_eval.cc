@@ -20,8 +20,9 @@
 // Usage:
 //   confidence_eval manifest DATA OUT.csv     the meshes of both worlds, to register
 //   confidence_eval run --server ADDR --data DATA --world a|b [--scenes N] [--seed S]
-//                       [--as-made 0.03]
-//       prints one JSON line per answer and per distractor in view
+//                       [--as-made 0.03] [--distractors DIR]
+//       prints one JSON line per answer and per distractor in view; --distractors adds the
+//       world's table-top meshes of another data folder as distractors (world "a+held-out")
 //   confidence_eval fit SAMPLES.jsonl [--world a|b|all]   fits the confidence model
 //   confidence_eval report SAMPLES.jsonl [--png OUT.png] [--fit-on a]
 //       calibration per world and unknown objects, of the server's confidences or (--fit-on)
@@ -158,6 +159,24 @@ int Run(const std::map<std::string, std::string>& flags) {
   std::vector<Mesh> meshes;
   for (Mesh& m : LoadMeshes(flag("data", "../shared/data")))
     if (m.world == world) meshes.push_back(std::move(m));
+  // Distractors nobody tuned on: the table-top meshes of the world's categories in another
+  // data folder (bench/catalogue_heldout.py), never registered. Their lines carry the world as
+  // "a+held-out".
+  std::string world_label = world;
+  if (const std::string more = flag("distractors", ""); !more.empty()) {
+    const WorldPlan& plan = Worlds().at(world);
+    for (afford::bench::SharedMesh& other : afford::bench::LoadSharedMeshes(
+             more, {"furniture"}, [&](const std::string&category, const afford::BoundingBox&box) {
+               return plan.categories.count(category) > 0 &&
+                      (box.max - box.min).maxCoeff() <= kMaxTableTopM;
+             })) {
+      Mesh m;
+      static_cast<afford::bench::SharedMesh&>(m) = std::move(other);
+      m.world = world;
+      meshes.push_back(std::move(m));
+    }
+    world_label = world + "+held-out";
+  }
   // The server's stable poses and their groups, per registered model.
   std::map<std::string, std::vector<Eigen::Vector3d>> server_ups;
   std::map<std::string, std::vector<int>> group_of;
@@ -289,7 +308,7 @@ int Run(const std::map<std::string, std::string>& flags) {
         }
       }
       json line = {{"kind", "answer"},
-                   {"world", world},
+                   {"world", world_label},
                    {"seed", seed},
                    {"scene", s},
                    {"model", o.model()},
@@ -311,7 +330,7 @@ int Run(const std::map<std::string, std::string>& flags) {
       const Mesh& m = meshes[placed[i].model];
       if (scene->visible_pixels[i] < 800) continue;  // mostly hidden or outside the picture
       json line = {{"kind", m.registered ? "registered" : "distractor"},
-                   {"world", world},
+                   {"world", world_label},
                    {"seed", seed},
                    {"scene", s},
                    {"object", m.name},
