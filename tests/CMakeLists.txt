@@ -130,7 +130,7 @@ add_subdirectory(fuzz)
 
 # The Python client against the real server (Debian's python3: its grpcio, numpy and OpenCV).
 find_program(AFFORD_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
-foreach(suite test_client test_ros test_ros1 test_fleet)
+foreach(suite test_client test_ros test_ros1 test_fleet test_catalogue_heldout)
   add_test(NAME Python.${suite} COMMAND ${AFFORD_SYSTEM_PYTHON} -m unittest -v ${suite}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python.${suite} PROPERTIES TIMEOUT ${AFFORD_TEST_TIMEOUT} ENVIRONMENT
