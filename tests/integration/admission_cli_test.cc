@@ -69,6 +69,7 @@ TEST(AdmissionCli, AFrameBeyondTheLimitsIsRefusedWithARetryHint) {
       << error;
   client::ClientOptions options;
   options.server = server.address();
+  options.deadline_s *= kTimeScale;  // the client's own 600 s is for a plain build
   client::AffordanceClient client(options);
   ASSERT_TRUE(client.WaitUntilServing(30 * kTimeScale));
 
@@ -153,6 +154,7 @@ TEST(AdmissionCli, EveryKindOfFrameWorkWaitsForASlot) {
   std::thread robot([&] {
     client::ClientOptions options;
     options.server = server.address();
+    options.deadline_s *= kTimeScale;
     client::AffordanceClient client(options);
     pb::RecognizeResponse response;
     recognised = client.Recognize(FloorFrame(3000), &response);
