@@ -50,6 +50,8 @@ const char* RefusalName(afford::Refusal r) {
       return "unsure";
     case afford::Refusal::kColourDisagrees:
       return "colour disagrees";
+    case afford::Refusal::kSizeDiffers:
+      return "size differs";
   }
   return "?";
 }
