@@ -50,8 +50,6 @@ const char* RefusalName(afford::Refusal r) {
       return "unsure";
     case afford::Refusal::kColourDisagrees:
       return "colour disagrees";
-    case afford::Refusal::kSizeDiffers:
-      return "size differs";
   }
   return "?";
 }

@@ -52,10 +52,6 @@ ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_
 namespace recognition_internal {
 namespace {
 
-// How far apart a cluster point and the model's surface may be to pair in FittedScale, at 1 m
-// (times the distance scale): beyond a 10% size error of a 30 cm object's rim.
-constexpr double kFittedScaleReachM = 0.03;
-
 // The clusters' indices, most pixels first (ties in index order).
 std::vector<size_t> LargestFirst(const std::vector<std::vector<int>>& clusters) {
   std::vector<size_t> order(clusters.size());
@@ -388,8 +384,6 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::Finish(
     best.rmse_m = ExplainedRmse(*d.index, seen, check);
     best.extents_mismatch = ExtentsMismatch(
         d.index->points(), UnoccludedInFrame(frame_.cloud(), seen, check), cluster.support.normal);
-    best.fitted_scale = FittedScale(d.index->points(), seen,
-                                    static_cast<float>(kFittedScaleReachM * d.distance_scale));
     t.verify_s += SecondsSince(stage);
   }
   return std::optional<ObjectHypothesis>(std::move(best));
