@@ -326,7 +326,12 @@ void WriteChart(const std::string& path, const std::vector<std::string>& descrip
   cv::imwrite(path, img);
 }
 
-}  // namespace
+// The meshes that could not be analysed, on stderr.
+void ReportSkipped(const std::vector<afford::bench::LabelledMesh>& models) {
+  for (const auto& m : models) {
+    if (!m.error.empty()) std::fprintf(stderr, "%s: %s; skipped\n", m.key.c_str(), m.error.c_str());
+  }
+}
 
 // A test set none of the shared models is: the computed evidence alone on it, and the
 // classifiers trained on every shared model (and `extra_training`) predicting it. False when
@@ -383,6 +388,8 @@ bool PrintHeldOut(const std::vector<afford::bench::LabelledMesh>& test_models,
   return true;
 }
 
+}  // namespace
+
 int main(int argc, char** argv) {
   fs::path data = "../shared/data", test_data;
   std::string png, split = "alternate", show;
@@ -433,9 +440,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto t1 = Clock::now();
-  for (const auto& m : models) {
-    if (!m.error.empty()) std::fprintf(stderr, "%s: %s; skipped\n", m.key.c_str(), m.error.c_str());
-  }
+  ReportSkipped(models);
   std::printf("descriptors of %zu models: %.1f s on %d threads\n\n", models.size(), Seconds(t0, t1),
               threads);
   if (!show.empty()) {
@@ -460,10 +465,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", error.c_str());
       return 2;
     }
-    for (const auto& m : test_models) {
-      if (!m.error.empty())
-        std::fprintf(stderr, "%s: %s; skipped\n", m.key.c_str(), m.error.c_str());
-    }
+    ReportSkipped(test_models);
     const std::string title = "held-out models of " + test_data.string();
     if (!PrintHeldOut(test_models, title, models, extra_training, options)) return 1;
   }

@@ -15,11 +15,15 @@ namespace afford::recognition_internal {
 std::vector<std::vector<uint32_t>> JoinSmallSegments(
     std::vector<std::vector<uint32_t>> segments, const std::multimap<uint32_t, uint32_t>& adjacency,
     size_t max_small) {
+  // The empty ones dropped, the rest by their lowest label (each ascending already).
+  auto in_order = [&segments] {
+    segments.erase(std::remove_if(segments.begin(), segments.end(),
+                                  [](const std::vector<uint32_t>& s) { return s.empty(); }),
+                   segments.end());
+    std::sort(segments.begin(), segments.end());
+  };
   for (std::vector<uint32_t>& segment : segments) std::sort(segment.begin(), segment.end());
-  segments.erase(std::remove_if(segments.begin(), segments.end(),
-                                [](const std::vector<uint32_t>& s) { return s.empty(); }),
-                 segments.end());
-  std::sort(segments.begin(), segments.end());
+  in_order();
   std::map<uint32_t, size_t> segment_of;  // supervoxel label -> index into `segments`
   for (size_t i = 0; i < segments.size(); ++i) {
     for (const uint32_t label : segments[i]) segment_of[label] = i;
@@ -67,10 +71,7 @@ std::vector<std::vector<uint32_t>> JoinSmallSegments(
     segments[into] = std::move(joined);
     segments[small].clear();
   }
-  segments.erase(std::remove_if(segments.begin(), segments.end(),
-                                [](const std::vector<uint32_t>& s) { return s.empty(); }),
-                 segments.end());
-  std::sort(segments.begin(), segments.end());
+  in_order();
   return segments;
 }
 

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -36,6 +37,15 @@ int WaitOrKill(pid_t pid, std::chrono::seconds wait) {
   kill(pid, SIGKILL);
   waitpid(pid, &status, 0);
   return status;
+}
+
+// The tools' own waits (deadlines, keepalive) are for a plain build: in a sanitizer build,
+// `flag` with `plain` times the time scale (at most `most`) goes into `argv` unless the test
+// gave `flag` itself in `given`.
+void ScaleUnlessGiven(const std::vector<std::string>& given, const std::string& flag, int plain,
+                      std::vector<std::string>& argv, int most = std::numeric_limits<int>::max()) {
+  if (kTimeScale > 1 && std::find(given.begin(), given.end(), flag) == given.end())
+    argv.insert(argv.end(), {flag, std::to_string(std::min(plain * kTimeScale, most))});
 }
 
 }  // namespace
@@ -127,9 +137,7 @@ bool ServerProcess::Start() {
   // The server drops a connection whose ping it sees answered 10 s late; a sanitizer build
   // under load is that slow (a real frame's call was reset under TSan). A test of keepalive
   // sets its own.
-  if (kTimeScale > 1 &&
-      std::find(extra_flags_.begin(), extra_flags_.end(), "--keepalive-s") == extra_flags_.end())
-    argv.insert(argv.end(), {"--keepalive-s", std::to_string(20 * kTimeScale)});
+  ScaleUnlessGiven(extra_flags_, "--keepalive-s", 20, argv);
   // Emptied first: an earlier server on the same database wrote its own address there.
   std::ofstream(out_path_, std::ios::trunc).close();
   pid_ = fork();
@@ -197,40 +205,25 @@ void ServerProcess::Kill() {
   pid_ = -1;
 }
 
-namespace {
-
-// The CLIs give a link up when a ping goes unanswered 15 s; a sanitizer build of the server
-// under load is that slow. A test of keepalive sets its own.
-void AddScaledKeepalive(const std::vector<std::string>& args, std::vector<std::string>& argv) {
-  if (kTimeScale > 1 && std::find(args.begin(), args.end(), "--keepalive-s") == args.end())
-    argv.insert(argv.end(), {"--keepalive-s", std::to_string(std::min(30 * kTimeScale, 3600))});
-}
-
-}  // namespace
-
+// The CLIs' own waits: affordctl's deadline for a call (600 s), afford's for a frame (60 s),
+// and both CLIs' keepalive (a link given up when a ping goes unanswered 15 s), which a
+// sanitizer build of the server under load outlasts.
 CommandResult ServerProcess::Ctl(const std::vector<std::string>& args, int timeout_s,
                                  const std::string& stdin_text) const {
   std::vector<std::string> argv = {AffordctlPath(), "--server", address_};
-  // affordctl's own deadline for a call (600 s) is for a plain build too.
-  if (kTimeScale > 1 && std::find(args.begin(), args.end(), "--deadline-s") == args.end())
-    argv.insert(argv.end(), {"--deadline-s", std::to_string(600 * kTimeScale)});
-  AddScaledKeepalive(args, argv);
+  ScaleUnlessGiven(args, "--deadline-s", 600, argv);
+  ScaleUnlessGiven(args, "--keepalive-s", 30, argv, 3600);
   argv.insert(argv.end(), args.begin(), args.end());
   return RunCommand(argv, timeout_s, stdin_text);
 }
 
 CommandResult ServerProcess::Afford(const std::vector<std::string>& args, int timeout_s) const {
   std::vector<std::string> argv = {AffordPath(), "--server", address_};
-  AddScaledKeepalive(args, argv);
+  ScaleUnlessGiven(args, "--keepalive-s", 30, argv, 3600);
   argv.insert(argv.end(), args.begin(), args.end());
-  // afford's own deadline for a frame (60 s) is for a plain build too; a test that sets one
-  // keeps it.
   const bool frames = std::find(args.begin(), args.end(), "recognize") != args.end() ||
                       std::find(args.begin(), args.end(), "stream") != args.end();
-  if (kTimeScale > 1 && frames &&
-      std::find(args.begin(), args.end(), "--deadline-ms") == args.end()) {
-    argv.insert(argv.end(), {"--deadline-ms", std::to_string(60000 * kTimeScale)});
-  }
+  if (frames) ScaleUnlessGiven(args, "--deadline-ms", 60000, argv);
   return RunCommand(argv, timeout_s);
 }
 
