@@ -50,6 +50,8 @@ const char* RefusalName(afford::Refusal r) {
       return "unsure";
     case afford::Refusal::kColourDisagrees:
       return "colour disagrees";
+    case afford::Refusal::kSizeDiffers:
+      return "size differs";
   }
   return "?";
 }
@@ -219,8 +221,18 @@ int Run(const std::map<std::string, std::string>& flags) {
   icp.max_distance_m = recognition.refinement.icp_max_distance_m * cluster.distance_scale;
   if (auto r = frame.RefineAndVerifyPose(0, cluster, true_pose, none, ri::IcpSource::kInImage))
     PrintVerification("as placed", *r);
-  if (auto r = frame.RefineAndVerifyPose(0, cluster, true_pose, icp, ri::IcpSource::kInImage))
+  if (auto r = frame.RefineAndVerifyPose(0, cluster, true_pose, icp, ri::IcpSource::kInImage)) {
     PrintVerification("after ICP from it", *r);
+    // The size check (FittedScale) at the truth and after ICP, against the depth noise there.
+    for (const auto& [what, pose_tried] :
+         {std::pair{"as placed", true_pose}, std::pair{"after ICP", r->camera_from_object}}) {
+      std::printf("  fits at scale %.3f %s (noise %.1f mm)\n",
+                  afford::FittedScale(index.points(), frame.SeenSurface(0, pose_tried),
+                                      0.03f * cluster.distance_scale),
+                  what,
+                  1000 * segmentation->axial_noise_at_1m * pose_tried.translation().squaredNorm());
+    }
+  }
   // How far the stable-pose search's basin reaches: the truth turned about the support's
   // normal, started and refined as the search starts and refines each of its turns.
   afford::IcpOptions planar = icp;

@@ -131,6 +131,7 @@ json RecognitionJson(const pb::RecognizeResponse& r) {
                              {{"score_margin", o.evidence().score_margin()},
                               {"rmse_to_noise", o.evidence().rmse_to_noise()},
                               {"extents_mismatch", o.evidence().extents_mismatch()}}},
+                            {"fitted_scale", o.fitted_scale()},
                             {"cluster_points", o.cluster_points()},
                             {"support_plane", PlaneJson(o.support_plane())},
                             {"camera_from_object", MatrixJson(o.camera_from_object())},
@@ -183,10 +184,10 @@ void PrintExplanation(const pb::RecognizeResponse& r) {
   for (const pb::RecognizedObject& o : r.objects()) {
     std::printf(
         "    named %s: confidence %.3f, score %.3f (support %.3f, explained %.3f; margin %.3f, "
-        "rmse/noise %.2f, extents mismatch %.2f), %d points\n",
+        "rmse/noise %.2f, extents mismatch %.2f, fits at scale %.3f), %d points\n",
         o.model().c_str(), o.confidence(), o.score(), o.model_support(), o.cluster_explained(),
         o.evidence().score_margin(), o.evidence().rmse_to_noise(), o.evidence().extents_mismatch(),
-        o.cluster_points());
+        o.fitted_scale(), o.cluster_points());
     if (o.has_colour()) {
       std::printf("      colour: %.3f of %d pixels of its surface have its colour\n",
                   o.colour().agreement(), o.colour().pixels_compared());

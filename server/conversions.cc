@@ -324,6 +324,7 @@ void ToProto(const FrameResult& result, affordance::v1::RecognizeResponse* respo
     out->mutable_evidence()->set_score_margin(o.evidence.score_margin);
     out->mutable_evidence()->set_rmse_to_noise(o.evidence.rmse_to_noise);
     out->mutable_evidence()->set_extents_mismatch(o.evidence.extents_mismatch);
+    out->set_fitted_scale(o.hypothesis.fitted_scale);
     out->set_cluster_points(o.cluster_points);
     for (const OtherFit& fit : o.other_fits) SetOtherFit(fit, out->add_other_fits());
     if (o.colour) SetColourCheck(o.colour, out->mutable_colour());

@@ -114,6 +114,10 @@ std::string RefusalReason(const std::optional<ObjectHypothesis>& best, Refusal r
                           colour->compared, " pixels of its surface have its colour (",
                           absl::SixDigits(colour->share()), " < min_colour_agreement ",
                           bounds.min_colour_agreement, ")");
+    case Refusal::kSizeDiffers:
+      return absl::StrCat(fit, " but is not the object's size: the model fits it best scaled by ",
+                          absl::SixDigits(best->fitted_scale), " (more than ",
+                          acceptance.max_scale_error * 100, "% from its own)");
     case Refusal::kNone:
       break;
   }
@@ -289,6 +293,11 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     if (colour && colour->share() < request.min_colour_agreement) {
       if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kColourDisagrees, colour}).second)
         doubtful_parts.push_back({h, Refusal::kColourDisagrees, colour});
+      continue;
+    }
+    if (std::abs(h.fitted_scale - 1) > options.acceptance.max_scale_error) {
+      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kSizeDiffers, colour}).second)
+        doubtful_parts.push_back({h, Refusal::kSizeDiffers, colour});
       continue;
     }
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {

@@ -52,6 +52,10 @@ ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_
 namespace recognition_internal {
 namespace {
 
+// How far apart a cluster point and the model's surface may be to pair in FittedScale, at 1 m
+// (times the distance scale): beyond a 10% size error of a 30 cm object's rim.
+constexpr double kFittedScaleReachM = 0.03;
+
 // The clusters' indices, most pixels first (ties in index order).
 std::vector<size_t> LargestFirst(const std::vector<std::vector<int>>& clusters) {
   std::vector<size_t> order(clusters.size());
@@ -159,6 +163,8 @@ class FrameRecognition {
   std::vector<std::vector<int>> ConvexPartsOf(const std::vector<int>& pixels, int owner) const;
   // The pieces answered (indices into `pieces`), their clusters' outcomes completed.
   std::vector<int> Decide(std::vector<Piece>& pieces, std::vector<ClusterOutcome>& outcome) const;
+  // The scale by which an answer's model fits `pixels` best (FittedScale), the answer's own.
+  double FittedScaleOf(const ObjectHypothesis& answer, const std::vector<int>& pixels) const;
   // One cluster of a pass as its recognition goes: its candidates through ICP and
   // verification and the best set down (FitCandidates); when unsure, searched in stable poses,
   // one model at a time on any thread (pose_search.h); then the search's finds taken in order
@@ -387,6 +393,17 @@ absl::StatusOr<std::optional<ObjectHypothesis>> FrameRecognition::Finish(
     t.verify_s += SecondsSince(stage);
   }
   return std::optional<ObjectHypothesis>(std::move(best));
+}
+
+double FrameRecognition::FittedScaleOf(const ObjectHypothesis& answer,
+                                       const std::vector<int>& pixels) const {
+  if (!frame_.in_frame() || pixels.empty()) return 1;
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(pixels.size());
+  for (const int pixel : pixels) points.push_back(frame_.cloud().points[pixel]);
+  return FittedScale(DownsampleToVoxels(points, frame_.options().views.voxel_m),
+                     frame_.SeenSurface(answer.model, answer.camera_from_object),
+                     static_cast<float>(kFittedScaleReachM * DistanceScaleOf(pixels)));
 }
 
 float FrameRecognition::DistanceScaleOf(const std::vector<int>& pixels) const {
@@ -791,6 +808,17 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
     std::sort(taken.begin(), taken.end());
     std::set_difference(own.begin(), own.end(), taken.begin(), taken.end(),
                         std::back_inserter(piece.h.pixels));
+    // Its size on its own pixels, less the parts split off it that no model explains either
+    // (objects beside or on it).
+    std::vector<int> split_off;
+    for (const SplitPart& part : split_parts)
+      if (part.parent == i)
+        split_off.insert(split_off.end(), part.pixels.begin(), part.pixels.end());
+    std::sort(split_off.begin(), split_off.end());
+    std::vector<int> measured;
+    std::set_difference(piece.h.pixels.begin(), piece.h.pixels.end(), split_off.begin(),
+                        split_off.end(), std::back_inserter(measured));
+    piece.h.fitted_scale = FittedScaleOf(piece.h, measured);
     out.push_back(std::move(piece.h));
   }
   // What an answer left unexplained and no answer stands on is an object no model explains.

@@ -41,6 +41,9 @@ struct ObjectHypothesis {
   // surface (ExtentsMismatch; measured only with a camera, else 0).
   double runner_up_score = 0;
   double extents_mismatch = 0;
+  // The scale by which the model fits the answer's own points best (FittedScale; 1 without a
+  // camera): those of `pixels`, less the parts split off it that no model explains.
+  double fitted_scale = 1;
   // The residual even the right pose leaves: the model's surface is kept as points
   // ModelViews::spacing_m apart, and a point of the object's surface lies on average (RMS)
   // spacing / sqrt(6) from the nearest of them.
@@ -71,7 +74,7 @@ struct RecognitionTimings {
 // rest on the support, it explains too little of its cluster, or its score is too low (the
 // AcceptanceOptions and SplitOptions bounds); kUnsure: it was accepted, but the service found
 // it less likely right than the request asks, kColourDisagrees: or the frame's colours are not
-// the model's (service/recognition.h).
+// the model's, kSizeDiffers: or its model fits best at another size (service/recognition.h).
 enum class Refusal {
   kNone,
   kContradicted,
@@ -80,7 +83,8 @@ enum class Refusal {
   kExplainsTooLittle,
   kLowScore,
   kUnsure,
-  kColourDisagrees
+  kColourDisagrees,
+  kSizeDiffers
 };
 
 // What recognition made of one of the segmentation's clusters.

@@ -62,6 +62,11 @@ struct AcceptanceOptions {
   // seen past the table's edge) reaches far below it. Above it is allowed: an object may
   // stand on another.
   double max_sink_m = 0.02;
+  // A made object is its mesh's size within a few percent (the benchmarks render objects
+  // stretched by up to 3% per axis): an answer whose model fits best grown or shrunk by more
+  // than this (FittedScale) is another object of its shape, a 22 cm ball is not the 24 cm
+  // one. The service returns it as an unknown object.
+  double max_scale_error = 0.06;
 };
 
 // A well supported object explaining less of its cluster than `below_explained` is split off

@@ -246,4 +246,48 @@ double ExtentsMismatch(const std::vector<Eigen::Vector3f>& cluster,
   return worst;
 }
 
+double FittedScale(const std::vector<Eigen::Vector3f>& cluster,
+                   const std::vector<Eigen::Vector3f>& seen_model, float max_distance_m) {
+  constexpr int kSteps = 20;
+  constexpr size_t kMinPairs = 20;
+  if (cluster.size() < kMinPairs || seen_model.size() < kMinPairs) return 1;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& q : seen_model) centre += q.cast<double>();
+  centre /= static_cast<double>(seen_model.size());
+  double scale = 1;
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3f> placed(seen_model.size());
+  for (int step = 0; step < kSteps; ++step) {
+    for (size_t i = 0; i < seen_model.size(); ++i) {
+      placed[i] = (centre + scale * (seen_model[i].cast<double>() - centre) + shift).cast<float>();
+    }
+    const NearestPoints surface(placed);
+    // Least squares over the pairs (a on the model about its centre, b on the cluster):
+    // b = scale * a + shift.
+    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> pairs;
+    for (const Eigen::Vector3f& p : cluster) {
+      const int j = surface.Nearest(p, max_distance_m * max_distance_m, nullptr);
+      if (j >= 0)
+        pairs.emplace_back(seen_model[j].cast<double>() - centre, p.cast<double>() - centre);
+    }
+    if (pairs.size() < kMinPairs) return 1;
+    Eigen::Vector3d mean_a = Eigen::Vector3d::Zero(), mean_b = Eigen::Vector3d::Zero();
+    for (const auto& [a, b] : pairs) {
+      mean_a += a;
+      mean_b += b;
+    }
+    mean_a /= static_cast<double>(pairs.size());
+    mean_b /= static_cast<double>(pairs.size());
+    double along = 0, spread = 0;
+    for (const auto& [a, b] : pairs) {
+      along += (a - mean_a).dot(b - mean_b);
+      spread += (a - mean_a).squaredNorm();
+    }
+    if (spread <= 0) return 1;
+    scale = along / spread;
+    shift = mean_b - scale * mean_a;
+  }
+  return scale;
+}
+
 }  // namespace afford

@@ -428,6 +428,43 @@ TEST_F(RecognitionCliTest, OptionsRestrictAndLimit) {
 
 // The box is not among the models asked for: it comes back as an unknown object, with its box
 // on the table, its height and pixels, drawn grey in the overlay; the ball is named as before.
+// A ball a tenth larger than the registered one has its shape but not its size: the model
+// fits it best shrunk, and the answer comes back as an unknown object saying so. The ball
+// itself is named.
+TEST_F(RecognitionCliTest, ABallOfAnotherSizeIsNotTheRegisteredBall) {
+  const KnownModel& ball = models_[ModelIndex("ball")];
+  // The larger ball in the table's frame, resting where the registered one rests.
+  const Eigen::Isometry3d on_table = ball.poses.poses[0].table_from_model;
+  TriangleMesh larger = ball.mesh;
+  for (Eigen::Vector3d& v : larger.vertices) v = 1.1 * (on_table * v);
+  StablePoseResult rests = ball.poses;
+  rests.poses.resize(1);
+  rests.poses[0].table_from_model = Eigen::Isometry3d::Identity();
+  SceneOptions options;
+  options.seed = 5;
+  const auto scene = RenderScene({{&larger, &rests}}, {{0, 0, 0.0, 0.0, 0.0, 0}}, options);
+  ASSERT_TRUE(scene.ok()) << scene.status();
+  const std::string frame = dir_ + "/larger_ball.png";
+  std::ofstream(frame, std::ios::binary) << *EncodeDepthPng(scene->depth_mm, 640, 480);
+  const json answer = RecognizeJson(frame, {"--models", "ball"});
+  EXPECT_TRUE(answer["objects"].empty()) << answer.dump(1);
+  ASSERT_EQ(answer["unknown_objects"].size(), 1u) << answer.dump(1);
+  const std::string reason = answer["unknown_objects"][0]["reason"];
+  EXPECT_THAT(reason, HasSubstr("ball fitted best"));
+  const std::string says = "but is not the object's size: the model fits it best scaled by ";
+  ASSERT_THAT(reason, HasSubstr(says));
+  EXPECT_THAT(reason, HasSubstr("(more than 6% from its own)"));
+  // The object is 1.1 times the model; the fit to its visible cap comes within 3%.
+  const double scale = std::stod(reason.substr(reason.find(says) + says.size()));
+  EXPECT_NEAR(scale, 1.1, 0.03) << reason;
+
+  const std::string same = dir_ + "/same_ball.png";
+  WriteScene({{ModelIndex("ball"), 0, 0.0, 0.0, 0.0, 0}}, same, 5);
+  const json named = RecognizeJson(same, {"--models", "ball"});
+  ASSERT_EQ(named["objects"].size(), 1u) << named.dump(1);
+  EXPECT_EQ(named["objects"][0]["model"], "ball");
+}
+
 TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
   const int box = ModelIndex("box"), ball = ModelIndex("ball");
   const std::string frame = dir_ + "/known_and_unknown.png";

@@ -181,6 +181,9 @@ TEST_F(StackRecognitionTest, ASoupCanOnAWiderCanIsFoundAsTwo) {
     EXPECT_LT((h.camera_from_object * centre - stack.camera_from_object[h.model] * centre).norm(),
               0.01)
         << "model " << h.model;
+    // Each measured at its own size on its own pixels, the other can's left out.
+    EXPECT_NEAR(h.fitted_scale, 1.0, 0.03) << "model " << h.model;
+    EXPECT_LT(h.pixels.size(), stack.segmentation.clusters[0].size());
   }
 }
 

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "core/geometry/primitives.h"
+#include "core/recognition/recognition_options.h"
 #include "core/render/rasterizer.h"
 #include "sim/synthetic_scene.h"
 
@@ -248,6 +249,38 @@ TEST(FrameVerificationTest, NoCameraOrNoPointsScoresNothing) {
   EXPECT_DOUBLE_EQ(VerifyInFrame(without_camera, cluster, VisibleAlone(Can(), At(0, 0))).score,
                    0.0);
   EXPECT_DOUBLE_EQ(VerifyInFrame(frame.cloud, cluster, {}).score, 0.0);
+}
+
+// The cap of a sphere of radius `r` a camera 1 m away sees (points 2 mm apart), with a
+// Kinect-like wobble of +-1.5 mm along the rays.
+std::vector<Eigen::Vector3f> SphereCap(float r, float wobble) {
+  std::vector<Eigen::Vector3f> out;
+  const Eigen::Vector3f centre(0.05f, -0.02f, 1.0f);
+  int i = 0;
+  for (float x = -r; x <= r; x += 0.002f) {
+    for (float y = -r; y <= r; y += 0.002f) {
+      const float d = r * r - x * x - y * y;
+      if (d <= 0) continue;
+      const float noise = wobble * std::sin(static_cast<float>(++i) * 12.9898f);
+      out.push_back(centre + Eigen::Vector3f(x, y, -std::sqrt(d) + noise));
+    }
+  }
+  return out;
+}
+
+TEST(FittedScaleTest, TheObjectsOwnModelFitsAtItsSizeAndAnotherSizeDoesNot) {
+  const std::vector<Eigen::Vector3f> seen = SphereCap(0.12f, 0);
+  // The 24 cm ball's model on its own cap: 1; on a 22 cm ball's cap (moved by ICP so that it
+  // hugs it, here: centred where the cap is): about 11/12.
+  EXPECT_NEAR(FittedScale(SphereCap(0.12f, 0.0015f), seen, 0.03f), 1.0, 0.01);
+  const double smaller = FittedScale(SphereCap(0.11f, 0.0015f), seen, 0.03f);
+  EXPECT_NEAR(smaller, 11.0 / 12.0, 0.02);
+  EXPECT_GT(std::abs(smaller - 1), AcceptanceOptions().max_scale_error);
+  // A ball a fifth larger.
+  EXPECT_GT(FittedScale(SphereCap(0.144f, 0.0015f), seen, 0.03f),
+            1 + AcceptanceOptions().max_scale_error);
+  // Too few points to say: 1.
+  EXPECT_EQ(FittedScale({seen.begin(), seen.begin() + 10}, seen, 0.03f), 1.0);
 }
 
 }  // namespace
