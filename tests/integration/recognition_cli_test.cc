@@ -463,6 +463,7 @@ TEST_F(RecognitionCliTest, ABallOfAnotherSizeIsNotTheRegisteredBall) {
   const json named = RecognizeJson(same, {"--models", "ball"});
   ASSERT_EQ(named["objects"].size(), 1u) << named.dump(1);
   EXPECT_EQ(named["objects"][0]["model"], "ball");
+  EXPECT_NEAR(named["objects"][0]["fitted_scale"].get<double>(), 1.0, 0.03) << named.dump(1);
 }
 
 TEST_F(RecognitionCliTest, AnUnregisteredObjectIsAnsweredAsUnknown) {
