@@ -145,14 +145,13 @@ Calibration MeasureCalibration(const std::vector<double>& confidences,
 }
 
 const ConfidenceModel& DefaultConfidenceModel() {
-  // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1114 answers of both
-  // worlds' scenes of seeds 11-20 (docs/confidence.md), answers of another size than their
-  // model's already refused; checked on other seeds, across the worlds and on recall_eval's
-  // settings.
+  // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1801 answers of both
+  // worlds' scenes of seeds 11-20 (docs/confidence.md); checked on other seeds, across the
+  // worlds and on recall_eval's settings.
   static const ConfidenceModel model = [] {
     ConfidenceModel m;
-    m.bias = -4.5578;
-    m.weights = {1.0143, 0.9906, 7.5342, -0.7254, -3.1354};
+    m.bias = -4.5483;
+    m.weights = {0.7315, 1.2204, 6.9680, -0.7724, -5.0716};
     return m;
   }();
   return model;

@@ -105,6 +105,7 @@ class FrameRecognition {
     std::vector<int> cluster_pixels;  // ascending
     std::vector<int> taken_pixels;    // of the accepted parts
     bool stack_base = false;
+    float top_m = 0;                  // a base: its model's top over the support, in its pose
     bool stack_without_step = false;  // a base cut by size (StackingOptions::by_size)
     int replaces = -1;
     bool convex_part = false;  // of its cluster's convex parts (or split off one)
@@ -702,6 +703,7 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
         if (!frame_.SeenWhole(seen)) continue;
         const Unexplained rest = UnexplainedBy(std::move(seen), tried.whole, support, scale);
         piece.stack_base = true;
+        piece.top_m = high;
         piece.stack_without_step = tried.without_step;
         piece.replaces = tried.replaces;
         piece.pixels = tried.whole.size();
@@ -809,7 +811,8 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
     std::set_difference(own.begin(), own.end(), taken.begin(), taken.end(),
                         std::back_inserter(piece.h.pixels));
     // Its size on its own pixels, less the parts split off it that no model explains either
-    // (objects beside or on it).
+    // (objects beside or on it), and for a stack's lower object less what reaches above its
+    // model's top (the foot of the object on it, near enough to its top to count as its own).
     std::vector<int> split_off;
     for (const SplitPart& part : split_parts)
       if (part.parent == i)
@@ -818,6 +821,15 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
     std::vector<int> measured;
     std::set_difference(piece.h.pixels.begin(), piece.h.pixels.end(), split_off.begin(),
                         split_off.end(), std::back_inserter(measured));
+    if (piece.stack_base) {
+      const TablePlane& support = frame_.segmentation().SupportOf(piece.h.cluster);
+      measured.erase(std::remove_if(measured.begin(), measured.end(),
+                                    [&](int pixel) {
+                                      return support.SignedDistance(frame_.cloud().points[pixel]) >
+                                             piece.top_m;
+                                    }),
+                     measured.end());
+    }
     piece.h.fitted_scale = FittedScaleOf(piece.h, measured);
     out.push_back(std::move(piece.h));
   }
