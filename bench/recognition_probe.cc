@@ -227,8 +227,9 @@ int Run(const std::map<std::string, std::string>& flags) {
     for (const auto& [what, pose_tried] :
          {std::pair{"as placed", true_pose}, std::pair{"after ICP", r->camera_from_object}}) {
       std::printf("  fits at scale %.3f %s (noise %.1f mm)\n",
-                  afford::FittedScale(index.points(), frame.SeenSurface(0, pose_tried),
-                                      0.03f * cluster.distance_scale),
+                  afford::FittedScale(
+                      index.points(), frame.SeenSurface(0, pose_tried),
+                      static_cast<float>(afford::kFittedScaleReachAt1mM * cluster.distance_scale)),
                   what,
                   1000 * segmentation->axial_noise_at_1m * pose_tried.translation().squaredNorm());
     }

@@ -52,10 +52,6 @@ ConfidenceFeatures ConfidenceFeaturesOf(const ObjectHypothesis& h, double depth_
 namespace recognition_internal {
 namespace {
 
-// How far apart a cluster point and the model's surface may be to pair in FittedScale, at 1 m
-// (times the distance scale): beyond a 10% size error of a 30 cm object's rim.
-constexpr double kFittedScaleReachM = 0.03;
-
 // The clusters' indices, most pixels first (ties in index order).
 std::vector<size_t> LargestFirst(const std::vector<std::vector<int>>& clusters) {
   std::vector<size_t> order(clusters.size());
@@ -404,7 +400,7 @@ double FrameRecognition::FittedScaleOf(const ObjectHypothesis& answer,
   for (const int pixel : pixels) points.push_back(frame_.cloud().points[pixel]);
   return FittedScale(DownsampleToVoxels(points, frame_.options().views.voxel_m),
                      frame_.SeenSurface(answer.model, answer.camera_from_object),
-                     static_cast<float>(kFittedScaleReachM * DistanceScaleOf(pixels)));
+                     static_cast<float>(kFittedScaleReachAt1mM * DistanceScaleOf(pixels)));
 }
 
 float FrameRecognition::DistanceScaleOf(const std::vector<int>& pixels) const {

@@ -42,7 +42,8 @@ struct ObjectHypothesis {
   double runner_up_score = 0;
   double extents_mismatch = 0;
   // The scale by which the model fits the answer's own points best (FittedScale; 1 without a
-  // camera): those of `pixels`, less the parts split off it that no model explains.
+  // camera): those of `pixels`, less the parts split off it that no model explains and, for a
+  // stack's lower object, what reaches above its model's top.
   double fitted_scale = 1;
   // The residual even the right pose leaves: the model's surface is kept as points
   // ModelViews::spacing_m apart, and a point of the object's surface lies on average (RMS)

@@ -117,5 +117,8 @@ double ExtentsMismatch(const std::vector<Eigen::Vector3f>& cluster,
 // noise, and 6% of them beyond 6% with a RealSense's (docs/confidence.md, "The size check").
 double FittedScale(const std::vector<Eigen::Vector3f>& cluster,
                    const std::vector<Eigen::Vector3f>& seen_model, float max_distance_m);
+// How far apart a cluster point and the model's surface may be to pair in FittedScale, at 1 m
+// (times the depth noise's distance scale): beyond a 10% size error of a 30 cm object's rim.
+inline constexpr double kFittedScaleReachAt1mM = 0.03;
 
 }  // namespace afford
