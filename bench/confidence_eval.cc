@@ -323,7 +323,8 @@ int Run(const std::map<std::string, std::string>& flags) {
                    {"cluster_explained", o.cluster_explained()},
                    {"score_margin", o.evidence().score_margin()},
                    {"rmse_to_noise", o.evidence().rmse_to_noise()},
-                   {"extents_mismatch", o.evidence().extents_mismatch()}};
+                   {"extents_mismatch", o.evidence().extents_mismatch()},
+                   {"fitted_scale", o.fitted_scale()}};
       std::printf("%s\n", line.dump().c_str());
     }
     for (size_t i = 0; i < placed.size(); ++i) {

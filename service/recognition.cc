@@ -258,8 +258,8 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
 
   stage = std::chrono::steady_clock::now();
   const double noise = segmentation->depth_noise_at_1m;
-  // Clusters whose best answer was less likely right than asked, or not of the model's colour:
-  // they become unknown objects unless another answer stands on them.
+  // Clusters whose best answer was not of the model's size, less likely right than asked, or
+  // not of the model's colour: they become unknown objects unless another answer stands on them.
   struct Doubtful {
     ObjectHypothesis hypothesis;
     Refusal refusal = Refusal::kUnsure;
@@ -272,6 +272,12 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   for (const ObjectHypothesis& h : hypotheses) {
     const ConfidenceFeatures evidence = ConfidenceFeaturesOf(h, noise);
     const double confidence = Confidence(evidence);
+    // Not the object's size says more than unsure: it is checked first.
+    if (std::abs(h.fitted_scale - 1) > options.acceptance.max_scale_error) {
+      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kSizeDiffers, std::nullopt}).second)
+        doubtful_parts.push_back({h, Refusal::kSizeDiffers, std::nullopt});
+      continue;
+    }
     if (confidence < request.min_confidence) {
       // The first is the best: hypotheses are best first.
       if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kUnsure, std::nullopt}).second)
@@ -293,11 +299,6 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
     if (colour && colour->share() < request.min_colour_agreement) {
       if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kColourDisagrees, colour}).second)
         doubtful_parts.push_back({h, Refusal::kColourDisagrees, colour});
-      continue;
-    }
-    if (std::abs(h.fitted_scale - 1) > options.acceptance.max_scale_error) {
-      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kSizeDiffers, colour}).second)
-        doubtful_parts.push_back({h, Refusal::kSizeDiffers, colour});
       continue;
     }
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {

@@ -35,8 +35,15 @@ struct ConfidenceModel {
   static constexpr std::array<int, kConfidenceTerms> kSigns = {+1, +1, +1, -1, -1};
 };
 
-// The model the service answers with (fitted as docs/confidence.md describes).
+// The model the service answers with: how likely an answer that passed all of the service's
+// checks, its size among them, is right (fitted as docs/confidence.md describes).
 const ConfidenceModel& DefaultConfidenceModel();
+
+// The model recognition's own choices read (whether a cluster is cut, whether a stack stands,
+// which of a cluster's explanations wins): how likely a hypothesis is right before its size is
+// checked, which comes after those choices. Kept apart so that refitting what the service
+// answers does not move what it finds.
+const ConfidenceModel& DecisionConfidenceModel();
 
 // The probability, in (0, 1); monotone in each feature in the direction of its sign.
 double Confidence(const ConfidenceModel& model, const ConfidenceFeatures& features);

@@ -567,11 +567,13 @@ std::vector<int> FrameRecognition::Decide(std::vector<Piece>& pieces,
   // one must be likely right itself.
   const double noise = frame_.segmentation().depth_noise_at_1m;
   const double likely = frame_.options().stacking.below_confidence;
-  auto confidence = [&](int i) { return Confidence(ConfidenceFeaturesOf(pieces[i].h, noise)); };
+  auto confidence = [&](int i) {
+    return Confidence(DecisionConfidenceModel(), ConfidenceFeaturesOf(pieces[i].h, noise));
+  };
   auto fit_confidence = [&](int i) {
     ConfidenceFeatures f = ConfidenceFeaturesOf(pieces[i].h, noise);
     f.score_margin = pieces[i].h.score;
-    return Confidence(f);
+    return Confidence(DecisionConfidenceModel(), f);
   };
   std::vector<int> parts_likely(pieces.size(), 0), parts_unlikely(pieces.size(), 0);
   for (size_t i = 0; i < pieces.size(); ++i) {
@@ -770,7 +772,9 @@ absl::StatusOr<std::vector<ObjectHypothesis>> FrameRecognition::Run(
       for (size_t c = 0; c < pending.size(); ++c) {
         const int whole = piece_of_entry[c];
         const double whole_confidence =
-            whole < 0 ? 0 : Confidence(ConfidenceFeaturesOf(pieces[whole].h, noise_at_1m));
+            whole < 0 ? 0
+                      : Confidence(DecisionConfidenceModel(),
+                                   ConfidenceFeaturesOf(pieces[whole].h, noise_at_1m));
         TryAsStack(pending[c], round.owners[c], whole, whole_confidence, next);
         if (whole_confidence < frame_.options().stacking.below_confidence) unsure.push_back(c);
       }
