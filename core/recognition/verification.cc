@@ -257,6 +257,9 @@ double FittedScale(const std::vector<Eigen::Vector3f>& cluster,
   double scale = 1;
   Eigen::Vector3d shift = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3f> placed(seen_model.size());
+  // Each cluster point's partner (-1: none) in the last step: when a step pairs the points as
+  // the one before did, its fit is that step's and so is every later one's, so it stops there.
+  std::vector<int> partner, previous;
   for (int step = 0; step < kSteps; ++step) {
     for (size_t i = 0; i < seen_model.size(); ++i) {
       placed[i] = (centre + scale * (seen_model[i].cast<double>() - centre) + shift).cast<float>();
@@ -265,11 +268,16 @@ double FittedScale(const std::vector<Eigen::Vector3f>& cluster,
     // Least squares over the pairs (a on the model about its centre, b on the cluster):
     // b = scale * a + shift.
     std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> pairs;
-    for (const Eigen::Vector3f& p : cluster) {
+    previous.swap(partner);
+    partner.resize(cluster.size());
+    for (size_t i = 0; i < cluster.size(); ++i) {
+      const Eigen::Vector3f& p = cluster[i];
       const int j = surface.Nearest(p, max_distance_m * max_distance_m, nullptr);
+      partner[i] = j;
       if (j >= 0)
         pairs.emplace_back(seen_model[j].cast<double>() - centre, p.cast<double>() - centre);
     }
+    if (partner == previous) break;
     if (pairs.size() < kMinPairs) return 1;
     Eigen::Vector3d mean_a = Eigen::Vector3d::Zero(), mean_b = Eigen::Vector3d::Zero();
     for (const auto& [a, b] : pairs) {

@@ -111,10 +111,11 @@ double ExtentsMismatch(const std::vector<Eigen::Vector3f>& cluster,
 // The scale by which the model's seen surface, grown or shrunk about its centre (and moved,
 // not turned), fits the cluster's points best: 1 for the object's own model, within how far a
 // made object differs from its mesh. Correspondences are each cluster point's nearest surface
-// point within `max_distance_m`, found anew after each of a few steps; 1 when fewer than 20
-// points correspond. The noisier the points, the wider a right model's reading spreads: on
-// renders of the seven YCB objects alone 1-1.7 m away, at most 4.6% off with a Kinect's
-// noise, and 6% of them beyond 6% with a RealSense's (docs/confidence.md, "The size check").
+// point within `max_distance_m`, found anew after each step until they repeat (at most 20
+// steps); 1 when fewer than 20 points correspond. The noisier the points, the wider a right model's
+// reading spreads: on renders of the seven YCB objects alone 1-1.7 m away, at most 4.6% off with a
+// Kinect's noise, and 6% of them beyond 6% with a RealSense's (docs/confidence.md, "The size
+// check").
 double FittedScale(const std::vector<Eigen::Vector3f>& cluster,
                    const std::vector<Eigen::Vector3f>& seen_model, float max_distance_m);
 // How far apart a cluster point and the model's surface may be to pair in FittedScale, at 1 m
