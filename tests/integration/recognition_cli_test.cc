@@ -457,6 +457,11 @@ TEST_F(RecognitionCliTest, ABallOfAnotherSizeIsNotTheRegisteredBall) {
   // The object is 1.1 times the model; the fit to its visible cap comes within 3%.
   const double scale = std::stod(reason.substr(reason.find(says) + says.size()));
   EXPECT_NEAR(scale, 1.1, 0.03) << reason;
+  // The size is checked before the confidence: asked for near certainty, the reason given is
+  // still the size, which says what is wrong.
+  const json strict = RecognizeJson(frame, {"--models", "ball", "--min-confidence", "0.9999"});
+  ASSERT_EQ(strict["unknown_objects"].size(), 1u) << strict.dump(1);
+  EXPECT_THAT(strict["unknown_objects"][0]["reason"].get<std::string>(), HasSubstr(says));
 
   const std::string same = dir_ + "/same_ball.png";
   WriteScene({{ModelIndex("ball"), 0, 0.0, 0.0, 0.0, 0}}, same, 5);
