@@ -55,7 +55,8 @@ std::vector<SearchedModel> ModelsToSearch(const FrameContext& frame, const PoseS
     if (searched[m] || models_searched >= search.models) continue;
     searched[m] = 1;
     ++models_searched;
-    out.push_back({m, frame.SearchedPosesOf(m)});
+    std::vector<size_t> poses = PosesAsHighAs(sizes, cluster, m);
+    if (!poses.empty()) out.push_back({m, std::move(poses)});
   }
   // The descriptors of a noisy or distant cluster can miss its model altogether; models of its
   // size are searched too, in the poses that give it.

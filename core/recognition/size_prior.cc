@@ -31,6 +31,21 @@ std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterI
                       most);
 }
 
+std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const ClusterInFrame& cluster,
+                                  int model) {
+  const FrameContext& frame = sizes.frame();
+  const double noise = cluster.distance_scale * frame.options().acceptance.inlier_distance_m;
+  const double seen = SizeOnSupport(cluster.points.points(), cluster.support).height_m;
+  const std::vector<size_t>& searched = frame.SearchedPosesOf(model);
+  const std::vector<StandingSize>& in_pose = sizes.Of(model);
+  std::vector<size_t> poses;
+  for (size_t k = 0; k < searched.size(); ++k) {
+    const double height = in_pose[k].height_m;
+    if (seen <= height + kHeightShare * height + noise) poses.push_back(searched[k]);
+  }
+  return poses;
+}
+
 std::vector<SizeFit> ModelsOfSize(const PoseSizes& sizes, const StandingSize& seen, double noise,
                                   int most) {
   std::vector<SizeFit> fits;
