@@ -46,8 +46,7 @@ std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterI
 // stands at least as high as the cluster less 10% and the noise's allowance: an object resting
 // in a pose reaches the model's height there, and what a camera sees of it (cut by an
 // occluder or the image's border) is never higher.
-std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const ClusterInFrame& cluster,
-                                  int model);
+std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const ClusterInFrame& cluster, int model);
 // The same for a size measured on the support, `noise` the allowance.
 std::vector<SizeFit> ModelsOfSize(const PoseSizes& sizes, const StandingSize& seen, double noise,
                                   int most);
