@@ -621,14 +621,16 @@ TEST(RoundAxesTest, ABallIsRoundAboutEveryAxis) {
 
 // The stable-pose search runs model by model on any thread, and the service measures each
 // model once (MeasureModel) instead of in every frame: neither may change the best fit tried
-// on any cluster. Only the bottle of kBoxMugBottle is registered, and every cluster is searched
-// with any better fit taken, so that the search's finds decide the box's and the mug's fits.
+// on any cluster. Only the mug of kBoxMugBottle is registered, and every cluster is searched
+// with any better fit taken, so that the search's finds decide the box's and the bottle's fits
+// (the mug stands as high as either cluster in some of its poses; a model is searched only in
+// those).
 TEST_F(ViewRecognitionTest, FitsDoNotDependOnTheThreadsNorOnModelsMeasuredBefore) {
   const Scene scene = Render(meshes_, analyses_, kBoxMugBottle);
   auto seg = SegmentScene(scene.cloud);
   ASSERT_TRUE(seg.ok()) << seg.status();
   ASSERT_EQ(seg->clusters.size(), 3u);
-  std::vector<RecognitionModel> measured = RecognitionModels({2});
+  std::vector<RecognitionModel> measured = RecognitionModels({1});
   for (RecognitionModel& m : measured) m.measures = MeasureModel(m);
   // Each cluster's best fit tried, with the search on `threads` threads (none: no search).
   auto best_tried = [&](int threads, bool with_measures) {
@@ -639,7 +641,7 @@ TEST_F(ViewRecognitionTest, FitsDoNotDependOnTheThreadsNorOnModelsMeasuredBefore
     options.search.min_score = 0;
     std::vector<ClusterOutcome> outcomes;
     auto found =
-        RecognizeClusters(scene.cloud, *seg, with_measures ? measured : RecognitionModels({2}),
+        RecognizeClusters(scene.cloud, *seg, with_measures ? measured : RecognitionModels({1}),
                           options, nullptr, &outcomes);
     EXPECT_TRUE(found.ok()) << found.status();
     std::vector<ObjectHypothesis> fits;
