@@ -269,19 +269,22 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
   std::vector<Doubtful> doubtful_parts;     // the others: parts split off a cluster
   std::optional<ColourImage> colour_image;  // decoded when a model with colours is first checked
   std::vector<bool> named(segmentation->clusters.size(), false);
+  // The first per cluster is its best: hypotheses are best first.
+  auto put_aside = [&](const ObjectHypothesis& h, Refusal refusal,
+                       const std::optional<ColourAgreement>& colour) {
+    if (!doubtful.emplace(h.cluster, Doubtful{h, refusal, colour}).second)
+      doubtful_parts.push_back({h, refusal, colour});
+  };
   for (const ObjectHypothesis& h : hypotheses) {
     const ConfidenceFeatures evidence = ConfidenceFeaturesOf(h, noise);
     const double confidence = Confidence(evidence);
     // Not the object's size says more than unsure: it is checked first.
     if (std::abs(h.fitted_scale - 1) > options.acceptance.max_scale_error) {
-      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kSizeDiffers, std::nullopt}).second)
-        doubtful_parts.push_back({h, Refusal::kSizeDiffers, std::nullopt});
+      put_aside(h, Refusal::kSizeDiffers, std::nullopt);
       continue;
     }
     if (confidence < request.min_confidence) {
-      // The first is the best: hypotheses are best first.
-      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kUnsure, std::nullopt}).second)
-        doubtful_parts.push_back({h, Refusal::kUnsure, std::nullopt});
+      put_aside(h, Refusal::kUnsure, std::nullopt);
       continue;
     }
     const CatalogEntry& entry = *models[h.model];
@@ -297,8 +300,7 @@ absl::StatusOr<FrameResult> RecognizeFrame(storage::ModelStore& store, const Vie
       if (!colour->measured(check)) colour.reset();
     }
     if (colour && colour->share() < request.min_colour_agreement) {
-      if (!doubtful.emplace(h.cluster, Doubtful{h, Refusal::kColourDisagrees, colour}).second)
-        doubtful_parts.push_back({h, Refusal::kColourDisagrees, colour});
+      put_aside(h, Refusal::kColourDisagrees, colour);
       continue;
     }
     if (request.max_objects > 0 && static_cast<int>(result.objects.size()) >= request.max_objects) {

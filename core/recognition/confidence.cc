@@ -148,12 +148,7 @@ const ConfidenceModel& DecisionConfidenceModel() {
   // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1801 answers of both
   // worlds' scenes of seeds 11-20 as served before the size check (docs/confidence.md); checked
   // on other seeds, across the worlds and on recall_eval's settings.
-  static const ConfidenceModel model = [] {
-    ConfidenceModel m;
-    m.bias = -4.5483;
-    m.weights = {0.7315, 1.2204, 6.9680, -0.7724, -5.0716};
-    return m;
-  }();
+  static const ConfidenceModel model{-4.5483, {0.7315, 1.2204, 6.9680, -0.7724, -5.0716}};
   return model;
 }
 
@@ -161,12 +156,7 @@ const ConfidenceModel& DefaultConfidenceModel() {
   // Fitted by `bench/confidence_eval fit SAMPLES --world all` on the 1116 answers that both
   // worlds' scenes of seeds 11-20 give with the size check (docs/confidence.md); checked on
   // other seeds, across the worlds and on scenes with held-out look-alikes.
-  static const ConfidenceModel model = [] {
-    ConfidenceModel m;
-    m.bias = -4.7117;
-    m.weights = {1.0200, 1.0117, 7.7848, -0.7082, -3.0440};
-    return m;
-  }();
+  static const ConfidenceModel model{-4.7117, {1.0200, 1.0117, 7.7848, -0.7082, -3.0440}};
   return model;
 }
 

@@ -49,18 +49,19 @@ std::vector<SearchedModel> ModelsToSearch(const FrameContext& frame, const PoseS
   const PoseSearchOptions& search = frame.options().search;
   std::vector<char> searched(frame.models().size(), 0);
   std::vector<SearchedModel> out;
+  const SeenSize seen = SeenSizeOf(frame, cluster);
   int models_searched = 0;
   for (const Candidate& candidate : candidates) {
     const int m = candidate.model;
     if (searched[m] || models_searched >= search.models) continue;
     searched[m] = 1;
     ++models_searched;
-    std::vector<size_t> poses = PosesAsHighAs(sizes, cluster, m);
+    std::vector<size_t> poses = PosesAsHighAs(sizes, seen, m);
     if (!poses.empty()) out.push_back({m, std::move(poses)});
   }
   // The descriptors of a noisy or distant cluster can miss its model altogether; models of its
   // size are searched too, in the poses that give it.
-  for (const SizeFit& fit : SizeCompatibleModels(sizes, cluster, search.size_models)) {
+  for (const SizeFit& fit : ModelsOfSize(sizes, seen.size, seen.noise, search.size_models)) {
     if (searched[fit.model]) continue;
     searched[fit.model] = 1;
     out.push_back({fit.model, fit.poses});

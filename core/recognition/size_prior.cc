@@ -24,24 +24,25 @@ const std::vector<StandingSize>& PoseSizes::Of(int model) const {
   return sizes_[model];
 }
 
-std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
-                                          int most) {
-  return ModelsOfSize(sizes, SizeOnSupport(cluster.points.points(), cluster.support),
-                      cluster.distance_scale * sizes.frame().options().acceptance.inlier_distance_m,
-                      most);
+SeenSize SeenSizeOf(const FrameContext& frame, const ClusterInFrame& cluster) {
+  return {SizeOnSupport(cluster.points.points(), cluster.support),
+          cluster.distance_scale * frame.options().acceptance.inlier_distance_m};
 }
 
-std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const ClusterInFrame& cluster,
-                                  int model) {
-  const FrameContext& frame = sizes.frame();
-  const double noise = cluster.distance_scale * frame.options().acceptance.inlier_distance_m;
-  const double seen = SizeOnSupport(cluster.points.points(), cluster.support).height_m;
-  const std::vector<size_t>& searched = frame.SearchedPosesOf(model);
+std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
+                                          int most) {
+  const SeenSize seen = SeenSizeOf(sizes.frame(), cluster);
+  return ModelsOfSize(sizes, seen.size, seen.noise, most);
+}
+
+std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const SeenSize& seen, int model) {
+  const std::vector<size_t>& searched = sizes.frame().SearchedPosesOf(model);
   const std::vector<StandingSize>& in_pose = sizes.Of(model);
   std::vector<size_t> poses;
   for (size_t k = 0; k < searched.size(); ++k) {
     const double height = in_pose[k].height_m;
-    if (seen <= height + kHeightShare * height + noise) poses.push_back(searched[k]);
+    if (seen.size.height_m <= height + kHeightShare * height + seen.noise)
+      poses.push_back(searched[k]);
   }
   return poses;
 }

@@ -36,17 +36,25 @@ class PoseSizes {
   mutable std::vector<std::once_flag> measured_;
 };
 
+// What a cluster shows of its object's size on its support, and the allowance the noise gives
+// it (the cluster's distance scale times the inlier distance).
+struct SeenSize {
+  StandingSize size;
+  double noise = 0;
+};
+SeenSize SeenSizeOf(const FrameContext& frame, const ClusterInFrame& cluster);
+
 // The models (of those searched in stable poses) whose height in some searched pose is the
-// cluster's within 10% and the noise's allowance (the cluster's distance scale times the
-// inlier distance), and whose footprint there is at least the cluster's inner 80% less the
-// same; closest first (in height, then in the footprint's inner long extent), at most `most`.
+// cluster's within 10% and the noise's allowance (SeenSizeOf), and whose footprint there is at
+// least the cluster's inner 80% less the same; closest first (in height, then in the footprint's
+// inner long extent), at most `most`.
 std::vector<SizeFit> SizeCompatibleModels(const PoseSizes& sizes, const ClusterInFrame& cluster,
                                           int most);
 // The searched poses of `model` (FrameContext::SearchedPosesOf, in that order) in which it
 // stands at least as high as the cluster less 10% and the noise's allowance: an object resting
 // in a pose reaches the model's height there, and what a camera sees of it (cut by an
 // occluder or the image's border) is never higher.
-std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const ClusterInFrame& cluster, int model);
+std::vector<size_t> PosesAsHighAs(const PoseSizes& sizes, const SeenSize& seen, int model);
 // The same for a size measured on the support, `noise` the allowance.
 std::vector<SizeFit> ModelsOfSize(const PoseSizes& sizes, const StandingSize& seen, double noise,
                                   int most);
